@@ -1,0 +1,99 @@
+"""Simplified instantaneous model (paper Sec. III.A, Table 1 and Eq. 10), vector form.
+
+Per wing: lift ``kL phidot^2`` along +x, drag ``kD phidot^2`` opposite the wing velocity
+``sign(phidot) t`` (t the stroke tangent), acting at the centre of pressure
+``p = root + ycp spar + xcp (sin(a) x + cos(a) v_hat)``; moment ``p x F`` about the CG.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import planform, spar_direction, stroke_tangent
+from ..vehicle import Vehicle
+from .coefficients import drag_coefficient, lift_coefficient
+
+WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+WRENCH_UNITS = ("N", "N", "N", "N m", "N m", "N m")
+
+
+@dataclass(frozen=True)
+class QuasiSteadyConstants:
+    """Constants of the simplified model for one vehicle (SI).
+
+    Attributes
+    ----------
+    kL, kD : float
+        rho/2 C(alpha) IA (kg m): lift and drag per unit phidot^2 (N s^2/rad^2).
+    ycp, xcp : float
+        Centre of pressure in the planform frame (m).
+    alpha : float
+        Hinge angle (rad).
+    root : tuple of float
+        Right wing root (m) from the CG; the left is mirrored in y.
+    IA : float
+        Planform second moment (m^4).
+    """
+
+    kL: float
+    kD: float
+    ycp: float
+    xcp: float
+    alpha: float
+    root: tuple[float, float, float]
+    IA: float
+
+    @classmethod
+    def from_vehicle(cls, vehicle: Vehicle) -> QuasiSteadyConstants:
+        pf = planform(vehicle.wing)
+        a = vehicle.wing.alpha
+        q = 0.5 * vehicle.air_density * pf.IA
+        return cls(
+            kL=float(q * lift_coefficient(a)),
+            kD=float(q * drag_coefficient(a)),
+            ycp=pf.ycp,
+            xcp=pf.xcp,
+            alpha=a,
+            root=tuple(float(v) for v in vehicle.wing_root),
+            IA=pf.IA,
+        )
+
+    def root_of(self, side: int) -> np.ndarray:
+        """Root position (m) of the right (+1) or left (-1) wing."""
+        dx, hw, dz = self.root
+        return np.array([dx, side * hw, dz])
+
+
+def wing_wrench(
+    k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.ndarray
+) -> np.ndarray:
+    """Instantaneous body-frame wrench [Fx, Fy, Fz, Mx, My, Mz] (N, N m) of one wing.
+
+    Parameters
+    ----------
+    k : QuasiSteadyConstants
+    side : int
+        +1 right wing, -1 left wing.
+    phi, phidot : array_like
+        Stroke angle (rad) and rate (rad/s), same shape.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+    """
+    phi = np.asarray(phi, dtype=float)
+    phidot = np.asarray(phidot, dtype=float)
+    q = phidot**2
+    s = np.sign(phidot)[..., None]
+    spar = spar_direction(phi, side)
+    v_hat = s * stroke_tangent(phi, side)
+    x_hat = np.array([1.0, 0.0, 0.0])
+    force = q[..., None] * (k.kL * x_hat - k.kD * v_hat)
+    p = (
+        k.root_of(side)
+        + k.ycp * spar
+        + k.xcp * (np.sin(k.alpha) * x_hat + np.cos(k.alpha) * v_hat)
+    )
+    return np.concatenate([force, np.cross(p, force)], axis=-1)

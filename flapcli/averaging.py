@@ -1,0 +1,400 @@
+"""Cycle averages of the simplified model and the control derivatives at any operating point.
+
+Two independent routes, both SI:
+
+* **closed form**: each stroke segment spans a fixed range of the phase theta, phi =
+  A cos(theta) + offset and phidot^2 dt = A^2 Omega sin^2(theta) dtheta, so every average is a
+  combination of the phase integrals of sin^2(theta) {1, cos(A cos theta), sin(A cos theta)},
+  i.e. of Bessel J1 and Struve H1 of the amplitude A = 1 + dA with sin/cos of the offset:
+
+  ====================  =======  ================  =================
+  segment (phase)       1        cos(A cos th)     sin(A cos th)
+  ====================  =======  ================  =================
+  up [0, pi)            pi/2     pi J1(A)/A        0
+  down 1 [pi, 3pi/2)    pi/4     pi J1(A)/(2A)     -pi H1(A)/(2A)
+  down 2 [3pi/2, 2pi)   pi/4     pi J1(A)/(2A)     +pi H1(A)/(2A)
+  ====================  =======  ================  =================
+
+  Partial derivatives in (omega, delta, offset, dA) follow analytically, with
+  d[A J1(A)]/dA = A J0(A) and d[A H1(A)]/dA = A H0(A).
+* **numerical**: Gauss-Legendre quadrature in time of the instantaneous vector model
+  (:func:`flapcli.aero.quasi_steady.wing_wrench`) on each segment of the forcing function
+  (:mod:`flapcli.kinematics`), differentiated by a five-point central difference.
+
+Control inputs (columns of B_A1): ``delta_R, delta_L, d_omega_R, d_omega_L, eta_R, eta_L``;
+B_A2 holds d(G)/d(eta_prev) for ``eta_prev_R, eta_prev_L``. Rows: ``Fx, Fy, Fz, Mx, My, Mz``.
+Note the paper's Eq. 65 writes ``B_A2 [-eta_prev]`` with ``B_A2 = -dG/d(eta_prev)``; the
+product is the same.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import special
+
+from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS, QuasiSteadyConstants, wing_wrench
+from .kinematics import StrokeCycle, cycle_from_bias
+from .vehicle import Vehicle
+
+INPUTS = ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "eta_R", "eta_L")
+PREV_INPUTS = ("eta_prev_R", "eta_prev_L")
+INPUT_UNITS = {
+    "delta_R": "rad/s",
+    "delta_L": "rad/s",
+    "d_omega_R": "rad/s",
+    "d_omega_L": "rad/s",
+    "eta_R": "rad",
+    "eta_L": "rad",
+    "eta_prev_R": "rad",
+    "eta_prev_L": "rad",
+}
+TIMINGS = ("paper", "realizable")
+SIDES = (1, -1)  # right, left
+
+
+def hover_frequency(vehicle: Vehicle, k: QuasiSteadyConstants | None = None) -> float:
+    """Hover frequency omega0 = sqrt(m g / kL) (rad/s): both wings' mean lift equals weight."""
+    k = k or QuasiSteadyConstants.from_vehicle(vehicle)
+    return float(np.sqrt(vehicle.weight / k.kL))
+
+
+# --------------------------------------------------------------------------- closed form
+def _wrench_basis(k: QuasiSteadyConstants, side: int, s: float) -> np.ndarray:
+    """Coefficients (6, 3) of the wrench per phidot^2 on the basis [1, cos phi, sin phi].
+
+    ``s`` is the sign of phidot (-1 upstroke, +1 downstroke). From p x F with
+    K = kL xcp cos(a) + kD (dx + xcp sin(a)).
+    """
+    dx, hw, dz = k.root
+    K = k.kL * k.xcp * np.cos(k.alpha) + k.kD * (dx + k.xcp * np.sin(k.alpha))
+    kL, kD, ycp = k.kL, k.kD, k.ycp
+    return np.array(
+        [
+            [kL, 0.0, 0.0],
+            [0.0, 0.0, kD * s * side],
+            [0.0, -kD * s, 0.0],
+            [-kD * s * side * ycp, -kD * s * side * hw, -kD * s * side * dz],
+            [kL * dz, s * K, kL * ycp],
+            [-side * kL * hw, -side * kL * ycp, side * s * K],
+        ]
+    )
+
+
+def _phase_integrals(A: float) -> tuple[np.ndarray, np.ndarray]:
+    """A^2-weighted phase integrals of sin^2 {1, cos(A cos th), sin(A cos th)} per segment.
+
+    Returns the integrals (3 segments, 3) and their derivatives with respect to A (only the
+    second half of the downstroke carries the amplitude A; the others use A = 1).
+    """
+    j1 = special.j1(1.0)
+    h1 = special.struve(1, 1.0)
+    ints = np.array(
+        [
+            [np.pi / 2, np.pi * j1, 0.0],
+            [np.pi / 4, np.pi * j1 / 2, -np.pi * h1 / 2],
+            [np.pi * A**2 / 4, np.pi * A * special.j1(A) / 2, np.pi * A * special.struve(1, A) / 2],
+        ]
+    )
+    d_ints = np.zeros((3, 3))
+    d_ints[2] = [np.pi * A / 2, np.pi * A * special.j0(A) / 2, np.pi * A * special.struve(0, A) / 2]
+    return ints, d_ints
+
+
+def _trig_rotate(ints: np.ndarray, offset: float) -> np.ndarray:
+    """Map integrals of [1, cos(A cos), sin(A cos)] to [1, cos phi, sin phi], phi = A cos + offset."""
+    c, s = np.cos(offset), np.sin(offset)
+    out = np.empty_like(ints)
+    out[..., 0] = ints[..., 0]
+    out[..., 1] = c * ints[..., 1] - s * ints[..., 2]
+    out[..., 2] = c * ints[..., 2] + s * ints[..., 1]
+    return out
+
+
+def _closed_form_parts(k: QuasiSteadyConstants, side: int, cycle: StrokeCycle):
+    w, d = cycle.omega, cycle.delta
+    A = 1.0 + cycle.dA
+    ints, d_ints = _phase_integrals(A)
+    basis_up = _wrench_basis(k, side, -1.0)
+    basis_dn = _wrench_basis(k, side, +1.0)
+    rot = _trig_rotate(ints, cycle.offset)
+    q_up = basis_up @ rot[0]
+    q_dn = basis_dn @ (rot[1] + rot[2])
+    return w, d, ints, d_ints, basis_up, basis_dn, rot, q_up, q_dn
+
+
+def cycle_average_closed(k: QuasiSteadyConstants, side: int, cycle: StrokeCycle) -> np.ndarray:
+    """Cycle-averaged wrench (6,) of one wing over one cycle, closed form (N, N m)."""
+    w, d, *_, q_up, q_dn = _closed_form_parts(k, side, cycle)
+    s = cycle.sigma
+    return w / (2 * np.pi) * ((w - d) * q_up + (w + s) * q_dn)
+
+
+def cycle_partials_closed(
+    k: QuasiSteadyConstants, side: int, cycle: StrokeCycle
+) -> dict[str, np.ndarray]:
+    """Analytic partial derivatives of the cycle average with respect to the cycle parameters.
+
+    Returns a dict with keys ``omega`` (N s/rad), ``delta`` (N s/rad), ``offset`` (N/rad) and
+    ``dA`` (N), each a (6,) wrench derivative (N m for moments).
+    """
+    w, d, ints, d_ints, basis_up, basis_dn, rot, q_up, q_dn = _closed_form_parts(k, side, cycle)
+    s = cycle.sigma
+    den = (w - 2 * d) ** 2
+    sig_d = w**2 / den
+    sig_w = -2 * d**2 / den
+    mean_omega = (
+        1 / (2 * np.pi) * ((w - d) * q_up + (w + s) * q_dn)
+        + w / (2 * np.pi) * (q_up + (1 + sig_w) * q_dn)
+    )
+    mean_delta = w / (2 * np.pi) * (-q_up + sig_d * q_dn)
+    # d/d(offset) of [1, cos phi, sin phi] integrals is [0, -sin, cos].
+    d_rot = np.zeros_like(rot)
+    d_rot[..., 1] = -rot[..., 2]
+    d_rot[..., 2] = rot[..., 1]
+    mean_offset = w / (2 * np.pi) * (
+        (w - d) * (basis_up @ d_rot[0]) + (w + s) * (basis_dn @ (d_rot[1] + d_rot[2]))
+    )
+    d_rot_A = _trig_rotate(d_ints, cycle.offset)
+    mean_dA = w / (2 * np.pi) * (w + s) * (basis_dn @ d_rot_A[2])
+    return {"omega": mean_omega, "delta": mean_delta, "offset": mean_offset, "dA": mean_dA}
+
+
+# --------------------------------------------------------------------------- numerical
+def cycle_average_numerical(
+    k: QuasiSteadyConstants, side: int, cycle: StrokeCycle, nodes_per_segment: int = 40
+) -> np.ndarray:
+    """Cycle-averaged wrench (6,) by Gauss-Legendre quadrature in time of the vector model.
+
+    The integrand is analytic inside each segment of the forcing function, so the quadrature
+    converges spectrally; 40 nodes per segment reach round-off for admissible cycles.
+    """
+    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
+    bounds = cycle.segment_bounds()
+    total = np.zeros(6)
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        t = a + (b - a) * (x + 1) / 2
+        # Evaluate strictly inside the segment: nodes never touch the bounds.
+        wrench = wing_wrench(k, side, cycle.position(t), cycle.rate(t))
+        total += (b - a) / 2 * (wts @ wrench)
+    return total / cycle.period
+
+
+# --------------------------------------------------------------------------- derivatives
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Per-wing commands about which the derivatives are taken (rad/s, rad).
+
+    ``eta`` is the bias command of the current cycle, ``eta_prev`` that of the one before.
+    """
+
+    omega_R: float
+    omega_L: float
+    delta_R: float = 0.0
+    delta_L: float = 0.0
+    eta_R: float = 0.0
+    eta_L: float = 0.0
+    eta_prev_R: float = 0.0
+    eta_prev_L: float = 0.0
+
+    @classmethod
+    def hover(cls, omega0: float) -> OperatingPoint:
+        return cls(omega_R=omega0, omega_L=omega0)
+
+    def wing(self, side: int) -> tuple[float, float, float, float]:
+        """(omega, delta, eta, eta_prev) of the right (+1) or left (-1) wing."""
+        if side == 1:
+            return self.omega_R, self.delta_R, self.eta_R, self.eta_prev_R
+        return self.omega_L, self.delta_L, self.eta_L, self.eta_prev_L
+
+
+def _chain(partials: dict[str, np.ndarray], timing: str) -> dict[str, np.ndarray]:
+    """Derivatives in (delta, omega, eta, eta_prev) from those in the cycle parameters."""
+    if timing == "paper":  # offset = eta, dA = eta - eta_prev
+        d_eta = partials["offset"] + partials["dA"]
+        d_prev = -partials["dA"]
+    elif timing == "realizable":  # offset = eta_prev, dA = eta - eta_prev
+        d_eta = partials["dA"]
+        d_prev = partials["offset"] - partials["dA"]
+    else:
+        raise ValueError(f"unknown bias timing {timing!r}")
+    return {"delta": partials["delta"], "omega": partials["omega"], "eta": d_eta, "eta_prev": d_prev}
+
+
+def _assemble(per_wing: dict[int, dict[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    R, L = per_wing[1], per_wing[-1]
+    B1 = np.column_stack([R["delta"], L["delta"], R["omega"], L["omega"], R["eta"], L["eta"]])
+    B2 = np.column_stack([R["eta_prev"], L["eta_prev"]])
+    return B1, B2
+
+
+def control_matrices_closed(
+    k: QuasiSteadyConstants, op: OperatingPoint, timing: str = "paper"
+) -> tuple[np.ndarray, np.ndarray]:
+    """B_A1 (6, 6) and B_A2 = dG/d(eta_prev) (6, 2) at ``op`` from the closed forms."""
+    per_wing = {}
+    for side in SIDES:
+        omega, delta, eta, eta_prev = op.wing(side)
+        cycle = cycle_from_bias(omega, delta, eta, eta_prev, timing)
+        per_wing[side] = _chain(cycle_partials_closed(k, side, cycle), timing)
+    return _assemble(per_wing)
+
+
+def control_matrices_numerical(
+    k: QuasiSteadyConstants,
+    op: OperatingPoint,
+    timing: str = "paper",
+    rel_step: float = 2e-3,
+    nodes_per_segment: int = 40,
+) -> tuple[np.ndarray, np.ndarray]:
+    """B_A1 and B_A2 by five-point central differences of the quadrature average.
+
+    Steps: ``rel_step * omega`` for delta and omega (rad/s), ``rel_step`` rad for the biases.
+    Truncation error ~ h^4, round-off ~ eps/h: both far below 1e-6 relative.
+    """
+    per_wing = {}
+    for side in SIDES:
+        omega, delta, eta, eta_prev = op.wing(side)
+        base = {"omega": omega, "delta": delta, "eta": eta, "eta_prev": eta_prev}
+        steps = {"omega": rel_step * omega, "delta": rel_step * omega, "eta": rel_step,
+                 "eta_prev": rel_step}
+
+        def mean(p, side=side):
+            cyc = cycle_from_bias(p["omega"], p["delta"], p["eta"], p["eta_prev"], timing)
+            return cycle_average_numerical(k, side, cyc, nodes_per_segment)
+
+        derivs = {}
+        for name, h in steps.items():
+            vals = []
+            for m in (-2, -1, 1, 2):
+                p = dict(base)
+                p[name] += m * h
+                vals.append(mean(p))
+            derivs[name] = (vals[0] - 8 * vals[1] + 8 * vals[2] - vals[3]) / (12 * h)
+        per_wing[side] = derivs
+    return _assemble(per_wing)
+
+
+def total_average_closed(k: QuasiSteadyConstants, op: OperatingPoint, timing: str = "realizable"):
+    """Cycle-averaged wrench (6,) of both wings at ``op`` (N, N m), closed form."""
+    total = np.zeros(6)
+    for side in SIDES:
+        omega, delta, eta, eta_prev = op.wing(side)
+        total += cycle_average_closed(k, side, cycle_from_bias(omega, delta, eta, eta_prev, timing))
+    return total
+
+
+# --------------------------------------------------------------------------- result object
+def matrix_rank(M: np.ndarray, rtol: float = 1e-9) -> tuple[int, np.ndarray]:
+    """Rank of M (singular values above ``rtol`` times the largest) and its singular values."""
+    sv = np.linalg.svd(M, compute_uv=False)
+    if sv.size == 0 or sv[0] == 0:
+        return 0, sv
+    return int(np.sum(sv > rtol * sv[0])), sv
+
+
+@dataclass(frozen=True)
+class DerivativesResult:
+    """Control derivatives of a vehicle at an operating point, both routes and both timings.
+
+    Matrices are keyed by timing (``paper``, ``realizable``) and method (``closed_form``,
+    ``numerical``): ``B_A1[timing][method]`` is (6, 6), ``B_A2[timing][method]`` (6, 2).
+    """
+
+    vehicle_name: str
+    omega0: float
+    IA: float
+    xcp: float
+    ycp: float
+    kL: float
+    kD: float
+    operating_point: OperatingPoint
+    B_A1: dict = field(repr=False)
+    B_A2: dict = field(repr=False)
+    rank_rtol: float = 1e-9
+
+    @property
+    def hover_frequency_hz(self) -> float:
+        return self.omega0 / (2 * np.pi)
+
+    def rank(self, timing: str = "paper") -> tuple[int, np.ndarray]:
+        """Rank and singular values of the closed-form B_A1 of ``timing``."""
+        return matrix_rank(self.B_A1[timing]["closed_form"], self.rank_rtol)
+
+    def to_pandas(self, timing: str = "paper"):
+        """One row per entry: output, input, closed_form, numerical, abs_diff, rel_diff, unit.
+
+        ``rel_diff`` is relative to the entry; for structural zeros (closed form below 1e-12
+        of its row's largest entry) it is relative to the row's largest entry instead.
+        """
+        import pandas as pd
+
+        cf = np.hstack([self.B_A1[timing]["closed_form"], self.B_A2[timing]["closed_form"]])
+        nu = np.hstack([self.B_A1[timing]["numerical"], self.B_A2[timing]["numerical"]])
+        rows = []
+        for i, out in enumerate(WRENCH_NAMES):
+            row_max = np.max(np.abs(cf[i]))
+            for j, inp in enumerate(INPUTS + PREV_INPUTS):
+                diff = abs(cf[i, j] - nu[i, j])
+                structural = abs(cf[i, j]) <= 1e-12 * row_max
+                ref = row_max if structural else abs(cf[i, j])
+                rows.append(
+                    {
+                        "output": out,
+                        "input": inp,
+                        "closed_form": cf[i, j],
+                        "numerical": nu[i, j],
+                        "abs_diff": diff,
+                        "rel_diff": diff / ref if ref > 0 else 0.0,
+                        "structural_zero": bool(structural),
+                        "unit": f"{WRENCH_UNITS[i]}/({INPUT_UNITS[inp]})",
+                        "timing": timing,
+                    }
+                )
+        return pd.DataFrame(rows)
+
+    def max_rel_diff(self, timing: str = "paper") -> float:
+        """Largest closed-form vs numerical relative difference over non-structural entries."""
+        df = self.to_pandas(timing)
+        return float(df.loc[~df["structural_zero"], "rel_diff"].max())
+
+
+def control_derivatives(
+    vehicle: Vehicle,
+    op: OperatingPoint | None = None,
+    numerical: bool = True,
+    rank_rtol: float = 1e-9,
+) -> DerivativesResult:
+    """Closed-form (and, if ``numerical``, quadrature) control derivatives of ``vehicle``.
+
+    ``op`` defaults to hover (both wings at omega0, no split cycle, no bias).
+    """
+    k = QuasiSteadyConstants.from_vehicle(vehicle)
+    omega0 = hover_frequency(vehicle, k)
+    op = op or OperatingPoint.hover(omega0)
+    B1, B2 = {}, {}
+    for timing in TIMINGS:
+        b1c, b2c = control_matrices_closed(k, op, timing)
+        B1[timing] = {"closed_form": b1c}
+        B2[timing] = {"closed_form": b2c}
+        if numerical:
+            b1n, b2n = control_matrices_numerical(k, op, timing)
+            B1[timing]["numerical"] = b1n
+            B2[timing]["numerical"] = b2n
+        else:
+            B1[timing]["numerical"] = np.full_like(b1c, np.nan)
+            B2[timing]["numerical"] = np.full_like(b2c, np.nan)
+    return DerivativesResult(
+        vehicle_name=vehicle.name,
+        omega0=omega0,
+        IA=k.IA,
+        xcp=k.xcp,
+        ycp=k.ycp,
+        kL=k.kL,
+        kD=k.kD,
+        operating_point=op,
+        B_A1=B1,
+        B_A2=B2,
+        rank_rtol=rank_rtol,
+    )

@@ -1,0 +1,88 @@
+"""Planform integrals, span quadrature and wing frames (SI).
+
+Planform (MODEL.md): chord c constant from the root to r = b, then tapering linearly to zero at
+the tip r = R. Moments are about the wing root.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .vehicle import Wing
+
+
+def chord_at(wing: Wing, r: np.ndarray | float) -> np.ndarray:
+    """Chord c(r) (m) at span r (m) from the root; zero outside [0, R]."""
+    r = np.asarray(r, dtype=float)
+    c, b, R = wing.chord, wing.taper_start, wing.length
+    taper = c * (R - r) / (R - b)
+    out = np.where(r < b, c, taper)
+    return np.where((r < 0) | (r > R), 0.0, out)
+
+
+@dataclass(frozen=True)
+class Planform:
+    """Area moments of the planform.
+
+    Attributes
+    ----------
+    IA : float
+        Second area moment about the root, integral r^2 c(r) dr (m^4).
+    ycp : float
+        Spanwise centre of the r^2-weighted load, integral r^3 c dr / IA (m).
+    xcp : float
+        Chordwise centre, -integral (c/2) r^2 c dr / IA (m); negative: it trails the spar.
+    area : float
+        Planform area (m^2).
+    """
+
+    IA: float
+    ycp: float
+    xcp: float
+    area: float
+
+
+def planform(wing: Wing) -> Planform:
+    """Closed-form planform integrals of a wing (MODEL.md)."""
+    c, b, R = wing.chord, wing.taper_start, wing.length
+    L = R - b
+    # Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R].
+    IA = c * b**3 / 3 + c / L * (R**4 / 12 - R * b**3 / 3 + b**4 / 4)
+    I3 = c * b**4 / 4 + c / L * (R * (R**4 - b**4) / 4 - (R**5 - b**5) / 5)
+    # integral r^2 c^2 dr: rectangle c^2 b^3/3; taper c^2/L^2 integral r^2 (R - r)^2 dr.
+    def _taper_sq(r):
+        return R**2 * r**3 / 3 - R * r**4 / 2 + r**5 / 5
+
+    I2c2 = c**2 * b**3 / 3 + c**2 / L**2 * (_taper_sq(R) - _taper_sq(b))
+    area = c * b + c * L / 2
+    return Planform(IA=IA, ycp=I3 / IA, xcp=-0.5 * I2c2 / IA, area=area)
+
+
+def span_nodes(wing: Wing, points_per_piece: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes (m) and weights (m) on each straight piece of the planform.
+
+    With ``n`` points per piece, polynomials of degree 2n-1 in r integrate exactly on each
+    piece, so the still-air loads (degree <= 4) are exact from n = 3.
+    """
+    x, w = np.polynomial.legendre.leggauss(int(points_per_piece))
+    nodes, weights = [], []
+    for lo, hi in ((0.0, wing.taper_start), (wing.taper_start, wing.length)):
+        if hi - lo <= 0:
+            continue
+        nodes.append(lo + (hi - lo) * (x + 1) / 2)
+        weights.append(w * (hi - lo) / 2)
+    return np.concatenate(nodes), np.concatenate(weights)
+
+
+def spar_direction(phi: np.ndarray | float, side: int) -> np.ndarray:
+    """Unit spar vector(s) in the body frame; ``side`` +1 right, -1 left. Shape (..., 3)."""
+    phi = np.asarray(phi, dtype=float)
+    return np.stack([np.zeros_like(phi), side * np.cos(phi), np.sin(phi)], axis=-1)
+
+
+def stroke_tangent(phi: np.ndarray | float, side: int) -> np.ndarray:
+    """d(spar)/d(phi): the unit stroke tangent in the body frame. Shape (..., 3)."""
+    phi = np.asarray(phi, dtype=float)
+    return np.stack([np.zeros_like(phi), -side * np.sin(phi), np.cos(phi)], axis=-1)

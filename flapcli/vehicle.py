@@ -1,0 +1,147 @@
+"""Vehicle parameters as frozen SI dataclasses (the bottom floor: no I/O, no units parsing).
+
+Frames (MODEL.md): body x up at hover (lift along +x), y toward the right wing, z fore/aft
+(the direction the wings sweep). The right wing root is at ``wing_root``; the left root is
+its mirror image in y.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+AIR_DENSITY_SEA_LEVEL = 1.225  # kg/m^3
+STANDARD_GRAVITY = 9.81  # m/s^2 (the paper's value)
+
+
+@dataclass(frozen=True)
+class Wing:
+    """Planform and hinge of one wing (both wings are mirror images).
+
+    Parameters
+    ----------
+    chord : float
+        Chord c (m), constant from the root out to ``taper_start``.
+    taper_start : float
+        Span b (m) where the chord starts tapering linearly to zero at the tip.
+    length : float
+        Span R (m) from the root to the tip.
+    alpha : float
+        Angle between the chord and the stroke plane (rad), set by the passive hinge.
+    """
+
+    chord: float
+    taper_start: float
+    length: float
+    alpha: float
+
+
+@dataclass(frozen=True)
+class Body:
+    """Fuselage box extents (m) along body x (height), y (width), z (depth); CG at its centre."""
+
+    height: float
+    width: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Actuator limits used by allocation, attainable sets and controllers.
+
+    Parameters
+    ----------
+    delta_max_fraction : float
+        Largest |delta| as a fraction of omega (dimensionless); sigma is singular at 0.5.
+    omega_min, omega_max : float
+        Wingbeat frequency bounds (rad/s). ``nan`` means "relative to hover", see
+        ``omega_range_fraction``.
+    omega_range_fraction : float
+        Used when omega_min/omega_max are not given: omega0 * (1 -/+ fraction).
+    eta_max : float
+        Largest |bias| (rad).
+    """
+
+    delta_max_fraction: float = 0.15
+    omega_min: float = float("nan")
+    omega_max: float = float("nan")
+    omega_range_fraction: float = 0.3
+    eta_max: float = float(np.deg2rad(10.0))
+
+    def omega_bounds(self, omega0: float) -> tuple[float, float]:
+        """Frequency bounds (rad/s) given the hover frequency omega0 (rad/s)."""
+        lo = self.omega_min if np.isfinite(self.omega_min) else omega0 * (1 - self.omega_range_fraction)
+        hi = self.omega_max if np.isfinite(self.omega_max) else omega0 * (1 + self.omega_range_fraction)
+        return float(lo), float(hi)
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A flapping-wing vehicle, SI units.
+
+    Parameters
+    ----------
+    name : str
+        Label used in reports.
+    mass : float
+        Mass (kg); wing mass neglected.
+    body : Body
+        Box extents (m), used for the default inertia and output scaling.
+    wing : Wing
+        Planform and hinge angle.
+    wing_root : tuple of float
+        Right wing root (m) from the CG, body frame ``(dx, w/2, dz)``.
+    air_density : float
+        Air density (kg/m^3).
+    gravity : float
+        Gravitational acceleration (m/s^2).
+    inertia : tuple of float or None
+        Principal moments of inertia ``(Ixx, Iyy, Izz)`` (kg m^2); a uniform box by default.
+    limits : Limits
+        Actuator limits.
+    """
+
+    name: str
+    mass: float
+    body: Body
+    wing: Wing
+    wing_root: tuple[float, float, float]
+    air_density: float = AIR_DENSITY_SEA_LEVEL
+    gravity: float = STANDARD_GRAVITY
+    inertia: tuple[float, float, float] | None = None
+    limits: Limits = field(default_factory=Limits)
+
+    @property
+    def weight(self) -> float:
+        """Weight m*g (N)."""
+        return self.mass * self.gravity
+
+    @property
+    def inertia_diag(self) -> np.ndarray:
+        """Principal moments of inertia (kg m^2): given, else a uniform box about its centre."""
+        if self.inertia is not None:
+            return np.asarray(self.inertia, dtype=float)
+        h, w, d = self.body.height, self.body.width, self.body.depth
+        m = self.mass
+        return np.array([m * (w**2 + d**2), m * (h**2 + d**2), m * (h**2 + w**2)]) / 12.0
+
+    def root(self, side: int) -> np.ndarray:
+        """Wing root position (m) from the CG; ``side`` +1 right, -1 left."""
+        dx, hw, dz = self.wing_root
+        return np.array([dx, side * hw, dz], dtype=float)
+
+    def replace(self, **changes) -> Vehicle:
+        """A copy with some fields changed (dataclasses.replace)."""
+        return replace(self, **changes)
+
+
+def paper_vehicle() -> Vehicle:
+    """The vehicle of the paper's Table 2 (Oppenheimer, Doman, Sigthorsson 2011)."""
+    return Vehicle(
+        name="paper-2011",
+        mass=90e-6,
+        body=Body(height=14e-3, width=8e-3, depth=3e-3),
+        wing=Wing(chord=4e-3, taper_start=3e-3, length=15e-3, alpha=float(np.deg2rad(45.0))),
+        wing_root=(2e-3, 4e-3, 0.0),
+    )
