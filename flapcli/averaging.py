@@ -347,8 +347,8 @@ class DerivativesResult:
                         "numerical": nu[i, j],
                         "abs_diff": diff,
                         "rel_diff": diff / ref if ref > 0 else 0.0,
-                        "structural_zero": bool(structural),
                         "unit": f"{WRENCH_UNITS[i]}/({INPUT_UNITS[inp]})",
+                        "structural_zero": bool(structural),
                         "timing": timing,
                     }
                 )

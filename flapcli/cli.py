@@ -1,0 +1,170 @@
+"""Command-line interface: thin typer commands that hand off to library functions."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from . import __version__
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Design studies of flapping-wing MAVs controlled by biased split-cycle wingbeats.",
+)
+
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def default_vehicle_path() -> Path:
+    """The shipped paper vehicle (Table 2)."""
+    return Path(str(resources.files("flapcli") / "data" / "paper_vehicle.yaml"))
+
+
+def _err(msg: str) -> None:
+    typer.echo(msg, err=True)
+
+
+def handle_errors(fn):
+    """Bad input -> one line per problem on stderr, exit 2, no traceback."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        from .config import ConfigError
+        from .report.io import OutputError
+
+        try:
+            return fn(*args, **kwargs)
+        except ConfigError as exc:
+            for p in exc.problems:
+                _err(f"error: {p}")
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        except OutputError as exc:
+            _err(f"error: {exc}")
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+
+    return wrapper
+
+
+def _console():
+    from rich.console import Console
+
+    return Console(highlight=False, width=None if sys.stdout.isatty() else 150)
+
+
+def _print_matrix_table(title: str, B, rows, cols) -> None:
+    from rich.table import Table
+
+    from .report.derivatives import format_matrix
+
+    t = Table(title=title, title_justify="left")
+    t.add_column("")
+    for c in cols:
+        t.add_column(c, justify="right")
+    for r in format_matrix(B, rows, cols):
+        t.add_row(*r)
+    _console().print(t)
+
+
+OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder (default: a new "
+                                             "folder under reports/).")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object to stdout.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an --out folder that holds "
+                                        "another run.")]
+
+
+@app.command()
+@handle_errors
+def derivatives(
+    vehicle: Annotated[Path | None, typer.Argument(help="Vehicle YAML (default: the paper's "
+                                                   "Table 2 vehicle).")] = None,
+    out: OutOpt = None,
+    json_: JsonOpt = False,
+    timing: Annotated[str, typer.Option(help="Bias timing of the B_A1/B_A2 shown: paper "
+                                        "(Sec. VI) or realizable (Sec. II).")] = "paper",
+    stability: Annotated[bool, typer.Option("--stability", help="Also the truth model's "
+                                            "stability derivatives at hover.")] = False,
+    force: ForceOpt = False,
+) -> None:
+    """Cycle-averaged control derivatives at hover: B_A1 and B_A2, closed form beside
+    numerical averaging, with the hover frequency."""
+    from .averaging import INPUTS, PREV_INPUTS, TIMINGS, control_derivatives
+    from .config import ConfigError, Problem, load_vehicle, vehicle_to_dict
+    from .report.derivatives import derivatives_summary, write_derivatives
+    from .report.io import Manifest, plan_output, to_json
+
+    if timing not in TIMINGS:
+        raise ConfigError([Problem("--timing", "", f"must be one of {', '.join(TIMINGS)}; "
+                                   f"got {timing!r}")])
+    path = vehicle or default_vehicle_path()
+    veh = load_vehicle(path)
+    folder = plan_output(out, "derivatives", veh.name, force=force)
+    manifest = Manifest(folder, "derivatives", {"vehicle": vehicle_to_dict(veh)},
+                        inputs={"vehicle": str(path), "timing": timing}).start()
+    import time
+
+    t0 = time.time()
+    res = control_derivatives(veh)
+    stab = None
+    if stability:
+        from .analysis import stability_derivatives
+
+        stab = stability_derivatives(veh)
+    manifest.data["timings_s"]["compute"] = time.time() - t0
+    summary = write_derivatives(folder, res, timing, stab)
+    manifest.finish("complete")
+    if json_:
+        typer.echo(to_json(derivatives_summary(res, timing, stab)))
+        return
+    rank, sv = res.rank(timing)
+    con = _console()
+    con.print(f"[bold]{veh.name}[/]: hover frequency omega0 = {res.omega0:.2f} rad/s "
+              f"= {res.hover_frequency_hz:.2f} Hz;  IA = {res.IA:.4e} m^4, ycp = "
+              f"{res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm, kL = {res.kL:.5e}, "
+              f"kD = {res.kD:.5e}")
+    from .aero.quasi_steady import WRENCH_NAMES
+
+    _print_matrix_table(f"B_A1, {timing} timing (closed form; N or N m per rad/s or rad)",
+                        res.B_A1[timing]["closed_form"], WRENCH_NAMES, INPUTS)
+    _print_matrix_table(f"B_A2 = dG/d(eta_prev), {timing} timing",
+                        res.B_A2[timing]["closed_form"], WRENCH_NAMES, PREV_INPUTS)
+    con.print(f"rank B_A1 = {rank} (singular values above {res.rank_rtol:g} x largest; "
+              f"condition number {sv[0] / sv[-1]:.3g})")
+    con.print(f"closed form vs numerical averaging: max relative difference "
+              f"{summary['max_rel_diff']:.2e} ({timing}), "
+              f"{summary['max_rel_diff_realizable']:.2e} (realizable)")
+    if timing == "paper":
+        con.print("timing: paper (Sec. VI: offset = eta, dA = eta - eta_prev; reproduces the "
+                  "printed derivatives). The simulator flies --timing realizable.")
+    else:
+        con.print("timing: realizable (Sec. II: offset = eta_prev, dA = eta - eta_prev; the "
+                  "wing position is continuous).")
+    if stab is not None:
+        _print_matrix_table("Stability derivatives (truth model, hover)", stab.matrix,
+                            WRENCH_NAMES, stab.columns)
+    con.print(f"wrote {folder}/derivatives.csv, summary.json, B_A1.png")
+
+
+def version_callback(value: bool):
+    if value:
+        typer.echo(f"flapcli {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", callback=version_callback,
+                                          is_eager=True, help="Show the version.")] = False,
+) -> None:
+    """flapcli: derivatives, rank, sweep, fly."""
+
+
+def run() -> None:  # pragma: no cover
+    app()
+    sys.exit(0)

@@ -1,0 +1,1 @@
+"""Outputs: atomic files, run folders, manifests, tables and figures (never physics)."""

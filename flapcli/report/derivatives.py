@@ -1,0 +1,81 @@
+"""Exporters for :class:`flapcli.averaging.DerivativesResult`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..aero.quasi_steady import WRENCH_NAMES
+from ..averaging import INPUTS, PREV_INPUTS, DerivativesResult
+from .io import atomic_savefig, atomic_write_csv, atomic_write_json
+
+
+def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability=None) -> dict:
+    """The JSON object of ``flapcli derivatives --json``."""
+    rank, sv = res.rank(timing)
+    rank_r, sv_r = res.rank("realizable")
+    cf = {t: res.B_A1[t]["closed_form"] for t in res.B_A1}
+    out = {
+        "vehicle": res.vehicle_name,
+        "timing": timing,
+        "omega0_rad_s": res.omega0,
+        "hover_frequency_hz": res.hover_frequency_hz,
+        "IA_m4": res.IA,
+        "xcp_m": res.xcp,
+        "ycp_m": res.ycp,
+        "kL": res.kL,
+        "kD": res.kD,
+        "rank": rank,
+        "rank_rtol": res.rank_rtol,
+        "singular_values": sv,
+        "condition_number": float(sv[0] / sv[-1]) if sv[-1] > 0 else None,
+        "rows": list(WRENCH_NAMES),
+        "columns": list(INPUTS),
+        "columns_B_A2": list(PREV_INPUTS),
+        "B_A1": cf[timing],
+        "B_A2": res.B_A2[timing]["closed_form"],
+        "B_A1_numerical": res.B_A1[timing]["numerical"],
+        "B_A2_numerical": res.B_A2[timing]["numerical"],
+        "B_A1_paper": cf["paper"],
+        "B_A2_paper": res.B_A2["paper"]["closed_form"],
+        "B_A1_realizable": cf["realizable"],
+        "B_A2_realizable": res.B_A2["realizable"]["closed_form"],
+        "rank_realizable": rank_r,
+        "singular_values_realizable": sv_r,
+        "max_rel_diff": res.max_rel_diff(timing),
+        "max_rel_diff_realizable": res.max_rel_diff("realizable"),
+        "units": {"B_A1 columns": "N or N m per rad/s (delta, d_omega), per rad (eta)",
+                  "B_A2": "d(G)/d(eta_prev), N or N m per rad"},
+    }
+    if stability is not None:
+        out["stability"] = stability.matrix
+        out["stability_rows"] = list(WRENCH_NAMES)
+        out["stability_columns"] = list(stability.columns)
+    return out
+
+
+def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stability=None) -> dict:
+    """Write derivatives.csv, summary.json, the B_A1 heatmap (and stability.csv)."""
+    import pandas as pd
+
+    from .figures import close, control_matrix_heatmap
+
+    df = pd.concat([res.to_pandas(timing),
+                    res.to_pandas("realizable" if timing == "paper" else "paper")])
+    atomic_write_csv(folder / "derivatives.csv", df)
+    summary = derivatives_summary(res, timing, stability)
+    atomic_write_json(folder / "summary.json", summary)
+    fig = control_matrix_heatmap(
+        res.B_A1[timing]["closed_form"],
+        f"B_A1 ({timing} timing), {res.vehicle_name}: omega0 = {res.omega0:.2f} rad/s",
+    )
+    atomic_savefig(folder / "B_A1.png", fig)
+    close(fig)
+    if stability is not None:
+        atomic_write_csv(folder / "stability.csv", stability.to_pandas())
+    return summary
+
+
+def format_matrix(B: np.ndarray, rows, cols) -> list[list[str]]:
+    return [[r] + [f"{v: .4e}" if v != 0 else "0" for v in B[i]] for i, r in enumerate(rows)]
