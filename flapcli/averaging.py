@@ -131,9 +131,7 @@ def cycle_average_closed(k: QuasiSteadyConstants, side: int, cycle: StrokeCycle)
     return w / (2 * np.pi) * ((w - d) * q_up + (w + s) * q_dn)
 
 
-def cycle_partials_closed(
-    k: QuasiSteadyConstants, side: int, cycle: StrokeCycle
-) -> dict[str, np.ndarray]:
+def cycle_partials_closed(k: QuasiSteadyConstants, side: int, cycle: StrokeCycle) -> dict[str, np.ndarray]:
     """Analytic partial derivatives of the cycle average with respect to the cycle parameters.
 
     Returns a dict with keys ``omega`` (N s/rad), ``delta`` (N s/rad), ``offset`` (N/rad) and
@@ -144,17 +142,16 @@ def cycle_partials_closed(
     den = (w - 2 * d) ** 2
     sig_d = w**2 / den
     sig_w = -2 * d**2 / den
-    mean_omega = (
-        1 / (2 * np.pi) * ((w - d) * q_up + (w + s) * q_dn)
-        + w / (2 * np.pi) * (q_up + (1 + sig_w) * q_dn)
+    mean_omega = 1 / (2 * np.pi) * ((w - d) * q_up + (w + s) * q_dn) + w / (2 * np.pi) * (
+        q_up + (1 + sig_w) * q_dn
     )
     mean_delta = w / (2 * np.pi) * (-q_up + sig_d * q_dn)
     # d/d(offset) of [1, cos phi, sin phi] integrals is [0, -sin, cos].
     d_rot = np.zeros_like(rot)
     d_rot[..., 1] = -rot[..., 2]
     d_rot[..., 2] = rot[..., 1]
-    mean_offset = w / (2 * np.pi) * (
-        (w - d) * (basis_up @ d_rot[0]) + (w + s) * (basis_dn @ (d_rot[1] + d_rot[2]))
+    mean_offset = (
+        w / (2 * np.pi) * ((w - d) * (basis_up @ d_rot[0]) + (w + s) * (basis_dn @ (d_rot[1] + d_rot[2])))
     )
     d_rot_A = _trig_rotate(d_ints, cycle.offset)
     mean_dA = w / (2 * np.pi) * (w + s) * (basis_dn @ d_rot_A[2])
@@ -219,7 +216,12 @@ def _chain(partials: dict[str, np.ndarray], timing: str) -> dict[str, np.ndarray
         d_prev = partials["offset"] - partials["dA"]
     else:
         raise ValueError(f"unknown bias timing {timing!r}")
-    return {"delta": partials["delta"], "omega": partials["omega"], "eta": d_eta, "eta_prev": d_prev}
+    return {
+        "delta": partials["delta"],
+        "omega": partials["omega"],
+        "eta": d_eta,
+        "eta_prev": d_prev,
+    }
 
 
 def _assemble(per_wing: dict[int, dict[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -257,8 +259,12 @@ def control_matrices_numerical(
     for side in SIDES:
         omega, delta, eta, eta_prev = op.wing(side)
         base = {"omega": omega, "delta": delta, "eta": eta, "eta_prev": eta_prev}
-        steps = {"omega": rel_step * omega, "delta": rel_step * omega, "eta": rel_step,
-                 "eta_prev": rel_step}
+        steps = {
+            "omega": rel_step * omega,
+            "delta": rel_step * omega,
+            "eta": rel_step,
+            "eta_prev": rel_step,
+        }
 
         def mean(p, side=side):
             cyc = cycle_from_bias(p["omega"], p["delta"], p["eta"], p["eta_prev"], timing)

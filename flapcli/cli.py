@@ -72,24 +72,29 @@ def _print_matrix_table(title: str, B, rows, cols) -> None:
     _console().print(t)
 
 
-OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder (default: a new "
-                                             "folder under reports/).")]
+OutOpt = Annotated[
+    Path | None, typer.Option("--out", help="Output folder (default: a new folder under reports/).")
+]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object to stdout.")]
-ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an --out folder that holds "
-                                        "another run.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an --out folder that holds another run.")]
 
 
 @app.command()
 @handle_errors
 def derivatives(
-    vehicle: Annotated[Path | None, typer.Argument(help="Vehicle YAML (default: the paper's "
-                                                   "Table 2 vehicle).")] = None,
+    vehicle: Annotated[
+        Path | None, typer.Argument(help="Vehicle YAML (default: the paper's Table 2 vehicle).")
+    ] = None,
     out: OutOpt = None,
     json_: JsonOpt = False,
-    timing: Annotated[str, typer.Option(help="Bias timing of the B_A1/B_A2 shown: paper "
-                                        "(Sec. VI) or realizable (Sec. II).")] = "paper",
-    stability: Annotated[bool, typer.Option("--stability", help="Also the truth model's "
-                                            "stability derivatives at hover.")] = False,
+    timing: Annotated[
+        str,
+        typer.Option(help="Bias timing of the B_A1/B_A2 shown: paper (Sec. VI) or realizable (Sec. II)."),
+    ] = "paper",
+    stability: Annotated[
+        bool,
+        typer.Option("--stability", help="Also the truth model's stability derivatives at hover."),
+    ] = False,
     force: ForceOpt = False,
 ) -> None:
     """Cycle-averaged control derivatives at hover: B_A1 and B_A2, closed form beside
@@ -100,13 +105,16 @@ def derivatives(
     from .report.io import Manifest, plan_output, to_json
 
     if timing not in TIMINGS:
-        raise ConfigError([Problem("--timing", "", f"must be one of {', '.join(TIMINGS)}; "
-                                   f"got {timing!r}")])
+        raise ConfigError([Problem("--timing", "", f"must be one of {', '.join(TIMINGS)}; got {timing!r}")])
     path = vehicle or default_vehicle_path()
     veh = load_vehicle(path)
     folder = plan_output(out, "derivatives", veh.name, force=force)
-    manifest = Manifest(folder, "derivatives", {"vehicle": vehicle_to_dict(veh)},
-                        inputs={"vehicle": str(path), "timing": timing}).start()
+    manifest = Manifest(
+        folder,
+        "derivatives",
+        {"vehicle": vehicle_to_dict(veh)},
+        inputs={"vehicle": str(path), "timing": timing},
+    ).start()
     import time
 
     t0 = time.time()
@@ -124,30 +132,49 @@ def derivatives(
         return
     rank, sv = res.rank(timing)
     con = _console()
-    con.print(f"[bold]{veh.name}[/]: hover frequency omega0 = {res.omega0:.2f} rad/s "
-              f"= {res.hover_frequency_hz:.2f} Hz;  IA = {res.IA:.4e} m^4, ycp = "
-              f"{res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm, kL = {res.kL:.5e}, "
-              f"kD = {res.kD:.5e}")
+    con.print(
+        f"[bold]{veh.name}[/]: hover frequency omega0 = {res.omega0:.2f} rad/s "
+        f"= {res.hover_frequency_hz:.2f} Hz;  IA = {res.IA:.4e} m^4, ycp = "
+        f"{res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm, kL = {res.kL:.5e}, "
+        f"kD = {res.kD:.5e}"
+    )
     from .aero.quasi_steady import WRENCH_NAMES
 
-    _print_matrix_table(f"B_A1, {timing} timing (closed form; N or N m per rad/s or rad)",
-                        res.B_A1[timing]["closed_form"], WRENCH_NAMES, INPUTS)
-    _print_matrix_table(f"B_A2 = dG/d(eta_prev), {timing} timing",
-                        res.B_A2[timing]["closed_form"], WRENCH_NAMES, PREV_INPUTS)
-    con.print(f"rank B_A1 = {rank} (singular values above {res.rank_rtol:g} x largest; "
-              f"condition number {sv[0] / sv[-1]:.3g})")
-    con.print(f"closed form vs numerical averaging: max relative difference "
-              f"{summary['max_rel_diff']:.2e} ({timing}), "
-              f"{summary['max_rel_diff_realizable']:.2e} (realizable)")
+    _print_matrix_table(
+        f"B_A1, {timing} timing (closed form; N or N m per rad/s or rad)",
+        res.B_A1[timing]["closed_form"],
+        WRENCH_NAMES,
+        INPUTS,
+    )
+    _print_matrix_table(
+        f"B_A2 = dG/d(eta_prev), {timing} timing",
+        res.B_A2[timing]["closed_form"],
+        WRENCH_NAMES,
+        PREV_INPUTS,
+    )
+    con.print(
+        f"rank B_A1 = {rank} (singular values above {res.rank_rtol:g} x largest; "
+        f"condition number {sv[0] / sv[-1]:.3g})"
+    )
+    con.print(
+        f"closed form vs numerical averaging: max relative difference "
+        f"{summary['max_rel_diff']:.2e} ({timing}), "
+        f"{summary['max_rel_diff_realizable']:.2e} (realizable)"
+    )
     if timing == "paper":
-        con.print("timing: paper (Sec. VI: offset = eta, dA = eta - eta_prev; reproduces the "
-                  "printed derivatives). The simulator flies --timing realizable.")
+        con.print(
+            "timing: paper (Sec. VI: offset = eta, dA = eta - eta_prev; reproduces the "
+            "printed derivatives). The simulator flies --timing realizable."
+        )
     else:
-        con.print("timing: realizable (Sec. II: offset = eta_prev, dA = eta - eta_prev; the "
-                  "wing position is continuous).")
+        con.print(
+            "timing: realizable (Sec. II: offset = eta_prev, dA = eta - eta_prev; the "
+            "wing position is continuous)."
+        )
     if stab is not None:
-        _print_matrix_table("Stability derivatives (truth model, hover)", stab.matrix,
-                            WRENCH_NAMES, stab.columns)
+        _print_matrix_table(
+            "Stability derivatives (truth model, hover)", stab.matrix, WRENCH_NAMES, stab.columns
+        )
     con.print(f"wrote {folder}/derivatives.csv, summary.json, B_A1.png")
 
 
@@ -159,8 +186,10 @@ def version_callback(value: bool):
 
 @app.callback()
 def main(
-    version: Annotated[bool, typer.Option("--version", callback=version_callback,
-                                          is_eager=True, help="Show the version.")] = False,
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=version_callback, is_eager=True, help="Show the version."),
+    ] = False,
 ) -> None:
     """flapcli: derivatives, rank, sweep, fly."""
 

@@ -20,9 +20,7 @@ from .vehicle import AIR_DENSITY_SEA_LEVEL, STANDARD_GRAVITY, Body, Limits, Vehi
 
 MAX_FILE_BYTES = 1_000_000  # a config is a few kB; anything larger is refused unread
 MAX_EXPANDED_NODES = 200_000  # alias expansion budget ("billion laughs" fails fast)
-ALLOWED_TAGS = {
-    "tag:yaml.org,2002:" + t for t in ("str", "int", "float", "bool", "null", "map", "seq")
-}
+ALLOWED_TAGS = {"tag:yaml.org,2002:" + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
 
 
 # --------------------------------------------------------------------------- problems
@@ -71,36 +69,70 @@ def _convert(node, loader, path, lines, budget, file) -> Any:
     budget[0] += 1
     if budget[0] > MAX_EXPANDED_NODES:
         raise ConfigError(
-            [Problem(file, "", f"document expands to more than {MAX_EXPANDED_NODES} nodes "
-                     "(alias bomb?)", node.start_mark.line + 1)]
+            [
+                Problem(
+                    file,
+                    "",
+                    f"document expands to more than {MAX_EXPANDED_NODES} nodes (alias bomb?)",
+                    node.start_mark.line + 1,
+                )
+            ]
         )
     lines.setdefault(path, node.start_mark.line + 1)
     if node.tag not in ALLOWED_TAGS:
         raise ConfigError(
-            [Problem(file, _path_str(path), f"YAML tag {node.tag!r} is not allowed "
-                     "(plain data only)", node.start_mark.line + 1)]
+            [
+                Problem(
+                    file,
+                    _path_str(path),
+                    f"YAML tag {node.tag!r} is not allowed (plain data only)",
+                    node.start_mark.line + 1,
+                )
+            ]
         )
     if isinstance(node, yaml.MappingNode):
         out = {}
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                raise ConfigError([Problem(file, _path_str(path), "mapping keys must be plain "
-                                           "scalars", key_node.start_mark.line + 1)])
+                raise ConfigError(
+                    [
+                        Problem(
+                            file,
+                            _path_str(path),
+                            "mapping keys must be plain scalars",
+                            key_node.start_mark.line + 1,
+                        )
+                    ]
+                )
             key = loader.construct_object(key_node)
             if key == "<<":
-                raise ConfigError([Problem(file, _path_str(path), "merge keys '<<' are not "
-                                           "supported", key_node.start_mark.line + 1)])
+                raise ConfigError(
+                    [
+                        Problem(
+                            file,
+                            _path_str(path),
+                            "merge keys '<<' are not supported",
+                            key_node.start_mark.line + 1,
+                        )
+                    ]
+                )
             key = str(key)
             if key in out:
-                raise ConfigError([Problem(file, _path_str(path + (key,)), "duplicate key",
-                                           key_node.start_mark.line + 1)])
+                raise ConfigError(
+                    [
+                        Problem(
+                            file,
+                            _path_str(path + (key,)),
+                            "duplicate key",
+                            key_node.start_mark.line + 1,
+                        )
+                    ]
+                )
             lines[path + (key,)] = key_node.start_mark.line + 1
             out[key] = _convert(value_node, loader, path + (key,), lines, budget, file)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [
-            _convert(n, loader, path + (i,), lines, budget, file) for i, n in enumerate(node.value)
-        ]
+        return [_convert(n, loader, path + (i,), lines, budget, file) for i, n in enumerate(node.value)]
     return loader.construct_object(node)
 
 
@@ -120,8 +152,9 @@ def load_yaml(path: str | os.PathLike) -> Document:
         raise ConfigError([Problem(file, "", "not a regular file")])
     size = p.stat().st_size
     if size > MAX_FILE_BYTES:
-        raise ConfigError([Problem(file, "", f"file is {size} bytes; configs are limited to "
-                                   f"{MAX_FILE_BYTES} bytes")])
+        raise ConfigError(
+            [Problem(file, "", f"file is {size} bytes; configs are limited to {MAX_FILE_BYTES} bytes")]
+        )
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
@@ -203,8 +236,7 @@ def parse_quantity(value: Any, kind: str) -> float:
             want = "dimensionless" if dim == "" else dim
             if qdim != want:
                 raise ValueError(
-                    f"{value!r} is not a {kind.replace('_', ' ')} (its dimension is {qdim}; "
-                    f"e.g. {example!r})"
+                    f"{value!r} is not a {kind.replace('_', ' ')} (its dimension is {qdim}; e.g. {example!r})"
                 )
             if kind != "dimensionless" and q.unitless and not isinstance(value, (int, float)):
                 if kind not in ("angle",):
@@ -250,15 +282,23 @@ class Reader:
         for key in obj:
             if key not in allowed:
                 hint = _closest(key, allowed)
-                self.error(path + (key,), "unknown key" + (f" (did you mean {hint!r}?)" if hint
-                                                            else ""))
+                self.error(path + (key,), "unknown key" + (f" (did you mean {hint!r}?)" if hint else ""))
         for key in sorted(required):
             if key not in obj:
                 self.error(path + (key,), "missing required key")
         return obj
 
-    def quantity(self, obj: dict, path: tuple, key: str, kind: str, default=None,
-                 positive: bool = False, nonnegative: bool = False, required: bool = True):
+    def quantity(
+        self,
+        obj: dict,
+        path: tuple,
+        key: str,
+        kind: str,
+        default=None,
+        positive: bool = False,
+        nonnegative: bool = False,
+        required: bool = True,
+    ):
         """Read ``obj[key]`` as an SI float; returns ``default`` (or nan) on problems."""
         if key not in obj:
             if default is None and required:
@@ -302,8 +342,7 @@ class Reader:
             return default
         return value
 
-    def integer(self, obj: dict, path: tuple, key: str, default: int, lo: int = 1,
-                hi: int = 10**9):
+    def integer(self, obj: dict, path: tuple, key: str, default: int, lo: int = 1, hi: int = 10**9):
         value = obj.get(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
             self.error(path + (key,), f"expected a whole number, got {value!r}")
@@ -326,8 +365,18 @@ def _closest(key: str, allowed) -> str | None:
 
 
 # --------------------------------------------------------------------------- vehicle
-VEHICLE_KEYS = {"name", "mass", "body", "wing", "wing_root", "air_density", "gravity", "inertia",
-                "limits", "description"}
+VEHICLE_KEYS = {
+    "name",
+    "mass",
+    "body",
+    "wing",
+    "wing_root",
+    "air_density",
+    "gravity",
+    "inertia",
+    "limits",
+    "description",
+}
 LIMIT_KEYS = {"delta_max_fraction", "omega_min", "omega_max", "omega_range_fraction", "eta_max"}
 
 
@@ -342,14 +391,33 @@ def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle
         r.error(path + ("name",), "must be a non-empty string")
         name = default_name
     mass = r.quantity(obj, path, "mass", "mass", positive=True)
-    body_obj = r.mapping(obj.get("body", {}), path + ("body",), {"height", "width", "depth"},
-                         {"height", "width", "depth"}) if "body" in obj else {}
+    body_obj = (
+        r.mapping(
+            obj.get("body", {}),
+            path + ("body",),
+            {"height", "width", "depth"},
+            {"height", "width", "depth"},
+        )
+        if "body" in obj
+        else {}
+    )
     bp = path + ("body",)
-    body = Body(*(r.quantity(body_obj, bp, k, "length", positive=True)
-                  for k in ("height", "width", "depth"))) if body_obj else None
+    body = (
+        Body(*(r.quantity(body_obj, bp, k, "length", positive=True) for k in ("height", "width", "depth")))
+        if body_obj
+        else None
+    )
     wp = path + ("wing",)
-    wing_obj = r.mapping(obj.get("wing", {}), wp, {"chord", "taper_start", "length", "alpha"},
-                         {"chord", "taper_start", "length", "alpha"}) if "wing" in obj else {}
+    wing_obj = (
+        r.mapping(
+            obj.get("wing", {}),
+            wp,
+            {"chord", "taper_start", "length", "alpha"},
+            {"chord", "taper_start", "length", "alpha"},
+        )
+        if "wing" in obj
+        else {}
+    )
     wing = None
     if wing_obj:
         chord = r.quantity(wing_obj, wp, "chord", "length", positive=True)
@@ -359,18 +427,18 @@ def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle
         if math.isfinite(b) and math.isfinite(R) and R > 0 and not b < R:
             r.error(wp + ("taper_start",), f"taper_start must be below length ({b:g} m >= {R:g} m)")
         if math.isfinite(alpha) and not 0 < alpha < math.pi / 2:
-            r.error(wp + ("alpha",), f"alpha must lie in (0, 90) deg, got "
-                    f"{math.degrees(alpha):g} deg")
+            r.error(wp + ("alpha",), f"alpha must lie in (0, 90) deg, got {math.degrees(alpha):g} deg")
         wing = Wing(chord=chord, taper_start=b, length=R, alpha=alpha)
     rp = path + ("wing_root",)
-    root_obj = r.mapping(obj.get("wing_root", {}), rp, {"x", "y", "z"}, {"x", "y", "z"}) \
-        if "wing_root" in obj else {}
-    root = tuple(r.quantity(root_obj, rp, k, "length") for k in ("x", "y", "z")) if root_obj \
-        else None
+    root_obj = (
+        r.mapping(obj.get("wing_root", {}), rp, {"x", "y", "z"}, {"x", "y", "z"})
+        if "wing_root" in obj
+        else {}
+    )
+    root = tuple(r.quantity(root_obj, rp, k, "length") for k in ("x", "y", "z")) if root_obj else None
     if root and math.isfinite(root[1]) and not root[1] > 0:
         r.error(rp + ("y",), "the right wing root must lie at positive y (half the body width)")
-    rho = r.quantity(obj, path, "air_density", "density", default=AIR_DENSITY_SEA_LEVEL,
-                     positive=True)
+    rho = r.quantity(obj, path, "air_density", "density", default=AIR_DENSITY_SEA_LEVEL, positive=True)
     g = r.quantity(obj, path, "gravity", "acceleration", default=STANDARD_GRAVITY, positive=True)
     inertia = None
     if "inertia" in obj:
@@ -383,28 +451,52 @@ def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle
         lo = r.mapping(obj["limits"], lp, LIMIT_KEYS)
         if lo:
             d = Limits()
-            frac = r.quantity(lo, lp, "delta_max_fraction", "dimensionless",
-                              default=d.delta_max_fraction, positive=True)
+            frac = r.quantity(
+                lo,
+                lp,
+                "delta_max_fraction",
+                "dimensionless",
+                default=d.delta_max_fraction,
+                positive=True,
+            )
             if math.isfinite(frac) and not frac < 0.5:
-                r.error(lp + ("delta_max_fraction",), "must be below 0.5 (sigma is singular at "
-                        "|delta| = omega/2)")
+                r.error(
+                    lp + ("delta_max_fraction",),
+                    "must be below 0.5 (sigma is singular at |delta| = omega/2)",
+                )
             limits = Limits(
                 delta_max_fraction=frac,
-                omega_min=r.quantity(lo, lp, "omega_min", "frequency", default=math.nan,
-                                     required=False),
-                omega_max=r.quantity(lo, lp, "omega_max", "frequency", default=math.nan,
-                                     required=False),
-                omega_range_fraction=r.quantity(lo, lp, "omega_range_fraction", "dimensionless",
-                                                default=d.omega_range_fraction, positive=True),
+                omega_min=r.quantity(lo, lp, "omega_min", "frequency", default=math.nan, required=False),
+                omega_max=r.quantity(lo, lp, "omega_max", "frequency", default=math.nan, required=False),
+                omega_range_fraction=r.quantity(
+                    lo,
+                    lp,
+                    "omega_range_fraction",
+                    "dimensionless",
+                    default=d.omega_range_fraction,
+                    positive=True,
+                ),
                 eta_max=r.quantity(lo, lp, "eta_max", "angle", default=d.eta_max, positive=True),
             )
-            if (math.isfinite(limits.omega_min) and math.isfinite(limits.omega_max)
-                    and not 0 < limits.omega_min < limits.omega_max):
+            if (
+                math.isfinite(limits.omega_min)
+                and math.isfinite(limits.omega_max)
+                and not 0 < limits.omega_min < limits.omega_max
+            ):
                 r.error(lp, "need 0 < omega_min < omega_max")
     if len(r.problems) > n0 or body is None or wing is None or root is None:
         return None
-    return Vehicle(name=name, mass=mass, body=body, wing=wing, wing_root=root, air_density=rho,
-                   gravity=g, inertia=inertia, limits=limits)
+    return Vehicle(
+        name=name,
+        mass=mass,
+        body=body,
+        wing=wing,
+        wing_root=root,
+        air_density=rho,
+        gravity=g,
+        inertia=inertia,
+        limits=limits,
+    )
 
 
 def load_vehicle(path: str | os.PathLike) -> Vehicle:

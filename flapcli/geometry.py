@@ -51,6 +51,7 @@ def planform(wing: Wing) -> Planform:
     # Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R].
     IA = c * b**3 / 3 + c / L * (R**4 / 12 - R * b**3 / 3 + b**4 / 4)
     I3 = c * b**4 / 4 + c / L * (R * (R**4 - b**4) / 4 - (R**5 - b**5) / 5)
+
     # integral r^2 c^2 dr: rectangle c^2 b^3/3; taper c^2/L^2 integral r^2 (R - r)^2 dr.
     def _taper_sq(r):
         return R**2 * r**3 / 3 - R * r**4 / 2 + r**5 / 5

@@ -1,4 +1,3 @@
-import os
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,11 @@ def make_vehicle(chord, taper_frac, length, alpha_deg, dx=2e-3, hw=4e-3, dz=0.0,
         name="random",
         mass=mass,
         body=Body(14e-3, 2 * hw, 3e-3),
-        wing=Wing(chord=chord, taper_start=taper_frac * length, length=length,
-                  alpha=float(np.deg2rad(alpha_deg))),
+        wing=Wing(
+            chord=chord,
+            taper_start=taper_frac * length,
+            length=length,
+            alpha=float(np.deg2rad(alpha_deg)),
+        ),
         wing_root=(dx, hw, dz),
     )

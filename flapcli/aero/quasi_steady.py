@@ -66,9 +66,7 @@ class QuasiSteadyConstants:
         return np.array([dx, side * hw, dz])
 
 
-def wing_wrench(
-    k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.ndarray
-) -> np.ndarray:
+def wing_wrench(k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.ndarray) -> np.ndarray:
     """Instantaneous body-frame wrench [Fx, Fy, Fz, Mx, My, Mz] (N, N m) of one wing.
 
     Parameters
@@ -91,9 +89,5 @@ def wing_wrench(
     v_hat = s * stroke_tangent(phi, side)
     x_hat = np.array([1.0, 0.0, 0.0])
     force = q[..., None] * (k.kL * x_hat - k.kD * v_hat)
-    p = (
-        k.root_of(side)
-        + k.ycp * spar
-        + k.xcp * (np.sin(k.alpha) * x_hat + np.cos(k.alpha) * v_hat)
-    )
+    p = k.root_of(side) + k.ycp * spar + k.xcp * (np.sin(k.alpha) * x_hat + np.cos(k.alpha) * v_hat)
     return np.concatenate([force, np.cross(p, force)], axis=-1)

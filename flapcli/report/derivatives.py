@@ -45,8 +45,10 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
         "singular_values_realizable": sv_r,
         "max_rel_diff": res.max_rel_diff(timing),
         "max_rel_diff_realizable": res.max_rel_diff("realizable"),
-        "units": {"B_A1 columns": "N or N m per rad/s (delta, d_omega), per rad (eta)",
-                  "B_A2": "d(G)/d(eta_prev), N or N m per rad"},
+        "units": {
+            "B_A1 columns": "N or N m per rad/s (delta, d_omega), per rad (eta)",
+            "B_A2": "d(G)/d(eta_prev), N or N m per rad",
+        },
     }
     if stability is not None:
         out["stability"] = stability.matrix
@@ -61,8 +63,7 @@ def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stabili
 
     from .figures import close, control_matrix_heatmap
 
-    df = pd.concat([res.to_pandas(timing),
-                    res.to_pandas("realizable" if timing == "paper" else "paper")])
+    df = pd.concat([res.to_pandas(timing), res.to_pandas("realizable" if timing == "paper" else "paper")])
     atomic_write_csv(folder / "derivatives.csv", df)
     summary = derivatives_summary(res, timing, stability)
     atomic_write_json(folder / "summary.json", summary)

@@ -24,8 +24,15 @@ def control_matrix_heatmap(B: np.ndarray, title: str, inputs=INPUTS, outputs=WRE
     ax.set_yticks(range(len(outputs)), outputs)
     for i in range(B.shape[0]):
         for j in range(B.shape[1]):
-            ax.text(j, i, f"{B[i, j]:.2e}" if B[i, j] != 0 else "0", ha="center", va="center",
-                    fontsize=7, color="black")
+            ax.text(
+                j,
+                i,
+                f"{B[i, j]:.2e}" if B[i, j] != 0 else "0",
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="black",
+            )
     fig.colorbar(im, ax=ax, label="entry / largest |entry| of its row")
     ax.set_title(title)
     fig.tight_layout()

@@ -97,8 +97,9 @@ def _slug(text: str) -> str:
     return keep.strip("-") or "run"
 
 
-def plan_output(out: Path | None, command: str, config_name: str, force: bool = False,
-                resume: bool = False) -> Path:
+def plan_output(
+    out: Path | None, command: str, config_name: str, force: bool = False, resume: bool = False
+) -> Path:
     """Choose the output folder without creating it.
 
     Without ``out``: a new folder ``reports/<command>-<config>-<time>``. An explicit ``out``
@@ -127,11 +128,17 @@ def git_revision() -> str | None:
     """The git revision of the flapcli source tree, when it is a checkout."""
     here = Path(__file__).resolve().parent
     try:
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
-                             text=True, timeout=5)
+        rev = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
         if rev.returncode == 0:
-            dirty = subprocess.run(["git", "status", "--porcelain"], cwd=here,
-                                   capture_output=True, text=True, timeout=5)
+            dirty = subprocess.run(
+                ["git", "status", "--porcelain"],
+                cwd=here,
+                capture_output=True,
+                text=True,
+                timeout=5,
+            )
             return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         pass
@@ -142,8 +149,18 @@ def library_versions() -> dict[str, str | None]:
     from importlib import metadata
 
     out = {"python": sys.version.split()[0]}
-    for name in ("numpy", "scipy", "numba", "pandas", "matplotlib", "pint", "pyyaml", "typer",
-                 "dask", "distributed"):
+    for name in (
+        "numpy",
+        "scipy",
+        "numba",
+        "pandas",
+        "matplotlib",
+        "pint",
+        "pyyaml",
+        "typer",
+        "dask",
+        "distributed",
+    ):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
@@ -155,8 +172,14 @@ class Manifest:
     """``manifest.json`` of a report folder, written at the start (status "running",
     partial) and rewritten at the end with the final status and timings."""
 
-    def __init__(self, folder: Path, command: str, config: dict, seeds: dict | None = None,
-                 inputs: dict | None = None):
+    def __init__(
+        self,
+        folder: Path,
+        command: str,
+        config: dict,
+        seeds: dict | None = None,
+        inputs: dict | None = None,
+    ):
         self.folder = Path(folder)
         self.t0 = time.time()
         self.data = {
@@ -169,8 +192,12 @@ class Manifest:
             "config_si": config,
             "seeds": seeds or {},
             "versions": library_versions(),
-            "platform": {"system": platform.platform(), "machine": platform.machine(),
-                         "processor": platform.processor(), "cpu_count": os.cpu_count()},
+            "platform": {
+                "system": platform.platform(),
+                "machine": platform.machine(),
+                "processor": platform.processor(),
+                "cpu_count": os.cpu_count(),
+            },
             "started": datetime.now(timezone.utc).isoformat(),
             "finished": None,
             "status": "running",

@@ -18,13 +18,27 @@ CSV_COLUMNS = ["output", "input", "closed_form", "numerical", "abs_diff", "rel_d
 
 def test_derivatives_json_and_files(tmp_path):
     out = tmp_path / "d"
-    res = runner.invoke(app, ["derivatives", str(CONFIGS / "paper_vehicle.yaml"), "--out",
-                              str(out), "--json"])
+    res = runner.invoke(
+        app, ["derivatives", str(CONFIGS / "paper_vehicle.yaml"), "--out", str(out), "--json"]
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
-    for key in ("omega0_rad_s", "hover_frequency_hz", "IA_m4", "xcp_m", "ycp_m", "kL", "kD",
-                "rank", "singular_values", "B_A1", "B_A2", "max_rel_diff", "B_A1_realizable",
-                "B_A2_realizable"):
+    for key in (
+        "omega0_rad_s",
+        "hover_frequency_hz",
+        "IA_m4",
+        "xcp_m",
+        "ycp_m",
+        "kL",
+        "kD",
+        "rank",
+        "singular_values",
+        "B_A1",
+        "B_A2",
+        "max_rel_diff",
+        "B_A1_realizable",
+        "B_A2_realizable",
+    ):
         assert key in data
     assert data["omega0_rad_s"] == pytest.approx(754.28, abs=0.005)
     assert data["rank"] == 6
@@ -69,21 +83,36 @@ def test_shipped_config_equals_packaged_default():
 @pytest.mark.parametrize(
     "text, field",
     [
-        ("mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
-         "wing: {chord: 4 kg, taper_start: 3 mm, length: 15 mm, alpha: 45 deg}\n"
-         "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n", "wing.chord"),
-        ("mass: -90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
-         "wing: {chord: 4 mm, taper_start: 3 mm, length: 15 mm, alpha: 45 deg}\n"
-         "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n", "mass"),
-        ("mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
-         "wing: {chord: 4 mm, taper_start: 15 mm, length: 15 mm, alpha: 45 deg}\n"
-         "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n", "wing.taper_start"),
-        ("mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
-         "wing: {chord: 4 mm, taper_start: 3 mm, length: 15 mm, alpha: 95 deg}\n"
-         "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n", "wing.alpha"),
-        ("mass: 90 mg\nbdy: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
-         "wing: {chord: 4 mm, taper_start: 3 mm, length: 15 mm, alpha: 45 deg}\n"
-         "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n", "bdy"),
+        (
+            "mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
+            "wing: {chord: 4 kg, taper_start: 3 mm, length: 15 mm, alpha: 45 deg}\n"
+            "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n",
+            "wing.chord",
+        ),
+        (
+            "mass: -90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
+            "wing: {chord: 4 mm, taper_start: 3 mm, length: 15 mm, alpha: 45 deg}\n"
+            "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n",
+            "mass",
+        ),
+        (
+            "mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
+            "wing: {chord: 4 mm, taper_start: 15 mm, length: 15 mm, alpha: 45 deg}\n"
+            "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n",
+            "wing.taper_start",
+        ),
+        (
+            "mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
+            "wing: {chord: 4 mm, taper_start: 3 mm, length: 15 mm, alpha: 95 deg}\n"
+            "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n",
+            "wing.alpha",
+        ),
+        (
+            "mass: 90 mg\nbdy: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
+            "wing: {chord: 4 mm, taper_start: 3 mm, length: 15 mm, alpha: 45 deg}\n"
+            "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n",
+            "bdy",
+        ),
         ("mass: [90 mg\n", "invalid YAML"),
     ],
 )

@@ -32,8 +32,13 @@ geometries = st.tuples(
 
 
 @settings(max_examples=40, deadline=None)
-@given(g=geometries, frac=st.floats(-0.4, 0.4), off=st.floats(-0.5, 0.5),
-       dA=st.floats(-0.5, 0.5), side=st.sampled_from([1, -1]))
+@given(
+    g=geometries,
+    frac=st.floats(-0.4, 0.4),
+    off=st.floats(-0.5, 0.5),
+    dA=st.floats(-0.5, 0.5),
+    side=st.sampled_from([1, -1]),
+)
 def test_closed_form_average_equals_quadrature(g, frac, off, dA, side):
     v = make_vehicle(*g[:4], dx=g[4], hw=g[5], dz=g[6])
     k = QuasiSteadyConstants.from_vehicle(v)
@@ -47,16 +52,22 @@ def test_closed_form_average_equals_quadrature(g, frac, off, dA, side):
 
 
 @settings(max_examples=12, deadline=None)
-@given(g=geometries, frac=st.floats(-0.3, 0.3), eta=st.floats(-0.2, 0.2),
-       prev=st.floats(-0.2, 0.2), dw=st.floats(-0.2, 0.2),
-       timing=st.sampled_from(["paper", "realizable"]))
+@given(
+    g=geometries,
+    frac=st.floats(-0.3, 0.3),
+    eta=st.floats(-0.2, 0.2),
+    prev=st.floats(-0.2, 0.2),
+    dw=st.floats(-0.2, 0.2),
+    timing=st.sampled_from(["paper", "realizable"]),
+)
 def test_closed_form_derivatives_equal_numerical_anywhere(g, frac, eta, prev, dw, timing):
     """Issue 2: closed form and numerical agree to 1e-6 on any valid geometry and point."""
     v = make_vehicle(*g[:4], dx=g[4], hw=g[5], dz=g[6])
     k = QuasiSteadyConstants.from_vehicle(v)
     w0 = hover_frequency(v, k)
-    op = OperatingPoint(w0 * (1 + dw), w0 * (1 - dw / 2), frac * w0, -frac * w0 / 2, eta, -eta,
-                        prev, 0.5 * prev)
+    op = OperatingPoint(
+        w0 * (1 + dw), w0 * (1 - dw / 2), frac * w0, -frac * w0 / 2, eta, -eta, prev, 0.5 * prev
+    )
     c1, c2 = control_matrices_closed(k, op, timing)
     n1, n2 = control_matrices_numerical(k, op, timing)
     for c, n in ((c1, n1), (c2, n2)):
@@ -65,19 +76,26 @@ def test_closed_form_derivatives_equal_numerical_anywhere(g, frac, eta, prev, dw
 
 
 # MODEL.md, "Reference matrix for the Table 2 vehicle" (numerical averaging, paper timing)
-B_A1_REF = np.array([
-    [0, 0, 1.170518e-06, 1.170518e-06, 2.207250e-04, 2.207250e-04],
-    [0, 0, 0, 0, 1.185045e-04, -1.185045e-04],
-    [-4.863108e-07, -4.863108e-07, 0, 0, -1.594624e-04, -1.594624e-04],
-    [-6.924681e-09, 6.924681e-09, 0, 0, -2.515798e-06, 2.515798e-06],
-    [2.681576e-10, 2.681576e-10, 0, 0, 4.720197e-06, 4.720197e-06],
-    [0, 0, -1.396553e-08, 1.396553e-08, -2.339588e-06, 2.339588e-06],
-])
-B_A2_REF = np.array([
-    [-2.207250e-04, -2.207250e-04], [-1.185045e-04, 1.185045e-04],
-    [1.594624e-04, 1.594624e-04], [2.515798e-06, -2.515798e-06],
-    [-1.219028e-06, -1.219028e-06], [2.339588e-06, -2.339588e-06],
-])
+B_A1_REF = np.array(
+    [
+        [0, 0, 1.170518e-06, 1.170518e-06, 2.207250e-04, 2.207250e-04],
+        [0, 0, 0, 0, 1.185045e-04, -1.185045e-04],
+        [-4.863108e-07, -4.863108e-07, 0, 0, -1.594624e-04, -1.594624e-04],
+        [-6.924681e-09, 6.924681e-09, 0, 0, -2.515798e-06, 2.515798e-06],
+        [2.681576e-10, 2.681576e-10, 0, 0, 4.720197e-06, 4.720197e-06],
+        [0, 0, -1.396553e-08, 1.396553e-08, -2.339588e-06, 2.339588e-06],
+    ]
+)
+B_A2_REF = np.array(
+    [
+        [-2.207250e-04, -2.207250e-04],
+        [-1.185045e-04, 1.185045e-04],
+        [1.594624e-04, 1.594624e-04],
+        [2.515798e-06, -2.515798e-06],
+        [-1.219028e-06, -1.219028e-06],
+        [2.339588e-06, -2.339588e-06],
+    ]
+)
 
 
 def _row_rel(a, b):
@@ -143,9 +161,15 @@ MIRROR = np.array([1, -1, 1, -1, 1, -1])  # y -> -y flips Fy, Mx, Mz
 
 
 @settings(max_examples=25, deadline=None)
-@given(dw=st.floats(-0.2, 0.2), dR=st.floats(-0.3, 0.3), dL=st.floats(-0.3, 0.3),
-       eR=st.floats(-0.2, 0.2), eL=st.floats(-0.2, 0.2), pR=st.floats(-0.2, 0.2),
-       pL=st.floats(-0.2, 0.2))
+@given(
+    dw=st.floats(-0.2, 0.2),
+    dR=st.floats(-0.3, 0.3),
+    dL=st.floats(-0.3, 0.3),
+    eR=st.floats(-0.2, 0.2),
+    eL=st.floats(-0.2, 0.2),
+    pR=st.floats(-0.2, 0.2),
+    pL=st.floats(-0.2, 0.2),
+)
 def test_mirror_symmetry(dw, dR, dL, eR, eL, pR, pL):
     """Swapping left and right inputs mirrors the wrench in y."""
     from flapcli.vehicle import paper_vehicle

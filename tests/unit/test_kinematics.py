@@ -37,15 +37,16 @@ def test_position_continuous_inside_cycle(frac, off, dA):
 
 
 @settings(max_examples=30, deadline=None)
-@given(etas=st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=8),
-       fracs=st.lists(st.floats(-0.3, 0.3), min_size=8, max_size=8))
+@given(
+    etas=st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=8),
+    fracs=st.lists(st.floats(-0.3, 0.3), min_size=8, max_size=8),
+)
 def test_realizable_timing_is_continuous_across_cycles(etas, fracs):
     """Position and rate match at every cycle boundary, whatever the bias sequence."""
     prev = 0.0
     cycles = []
     for i, eta in enumerate(etas):
-        cycles.append(cycle_from_bias(OMEGA0 * (1 + 0.1 * fracs[i]), fracs[i] * 200, eta, prev,
-                                      "realizable"))
+        cycles.append(cycle_from_bias(OMEGA0 * (1 + 0.1 * fracs[i]), fracs[i] * 200, eta, prev, "realizable"))
         prev = eta
     for a, b in zip(cycles[:-1], cycles[1:], strict=True):
         end = a.position(a.period * (1 - 1e-14))
