@@ -178,6 +178,84 @@ def derivatives(
     con.print(f"wrote {folder}/derivatives.csv, summary.json, B_A1.png")
 
 
+@app.command()
+@handle_errors
+def fly(
+    mission: Annotated[Path, typer.Argument(help="Mission YAML.")],
+    out: OutOpt = None,
+    json_: JsonOpt = False,
+    force: ForceOpt = False,
+) -> None:
+    """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
+    called once per wing cycle; writes time histories, per-cycle controls and figures."""
+    from .config import load_mission, make_controller, mission_to_dict
+    from .report.flight import flight_summary, write_flight
+    from .report.io import Manifest, plan_output, to_json
+    from .sim import simulate
+
+    m = load_mission(mission)
+    folder = plan_output(out, "fly", m.name, force=force)
+    controller = make_controller(m)
+    manifest = Manifest(folder, "fly", mission_to_dict(m), inputs={"mission": str(mission)})
+    if m.vehicle_path_escapes:
+        manifest.data["notes"].append(
+            f"vehicle file {m.vehicle_source} lies outside the mission's folder ('..' or a symlink)"
+        )
+    manifest.start()
+    res = _fly_with_progress(m, controller, simulate, quiet=json_)
+    extra = controller.summary(res) if hasattr(controller, "summary") else {}
+    summary = write_flight(folder, res, extra)
+    manifest.data["timings_s"]["flight_loop"] = res.wall_time
+    manifest.finish("complete" if res.status == "ok" else res.status, partial=res.partial, reason=res.reason)
+    if json_:
+        typer.echo(to_json(flight_summary(res, extra)))
+    else:
+        con = _console()
+        con.print(
+            f"[bold]{m.name}[/]: status {res.status}{' (' + res.reason + ')' if res.reason else ''}; "
+            f"{res.simulated_time:.3f} s simulated in {res.wall_time:.2f} s "
+            f"({summary['real_time_factor']:.1f}x real time), {summary['cycles']} wingbeats"
+        )
+        p = summary["final_position_m"]
+        con.print(f"final position X, Y, Z = {p[0] * 1e3:.3f}, {p[1] * 1e3:.3f}, {p[2] * 1e3:.3f} mm")
+        for k, v in extra.items():
+            if isinstance(v, float):
+                con.print(f"{k} = {v:.6g}")
+        con.print(f"wrote {folder}/timeseries.csv, controls.csv, summary.json, figures")
+    if res.status == "diverged":
+        _err(f"error: flight diverged: {res.reason}; partial history written to {folder}")
+        raise typer.Exit(EXIT_RUN_FAILED)
+    if res.status == "interrupted":
+        _err(f"interrupted: {res.reason}; partial history written to {folder}")
+        raise typer.Exit(130)
+
+
+def _fly_with_progress(m, controller, simulate, quiet: bool):
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    cols = (
+        TextColumn("flying"),
+        BarColumn(),
+        TextColumn("{task.completed:.2f}/{task.total:.2f} s"),
+        TimeRemainingColumn(),
+    )
+    with Progress(
+        *cols,
+        transient=True,
+        disable=quiet or not sys.stderr.isatty(),
+        console=__import__("rich.console").console.Console(stderr=True),
+    ) as prog:
+        task = prog.add_task("fly", total=m.duration)
+        return simulate(
+            m.vehicle,
+            controller,
+            m.duration,
+            m.initial,
+            m.settings,
+            progress=lambda t: prog.update(task, completed=t),
+        )
+
+
 def version_callback(value: bool):
     if value:
         typer.echo(f"flapcli {__version__}")

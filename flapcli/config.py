@@ -531,3 +531,298 @@ def path_escapes(base_file: Path, target: Path) -> bool:
         return False
     except ValueError:
         return True
+
+
+# --------------------------------------------------------------------------- mission
+MAX_MISSION_DURATION = 600.0  # s: a sane bound for a wingbeat-resolved flight
+MISSION_KEYS = {
+    "name",
+    "description",
+    "vehicle",
+    "duration",
+    "initial",
+    "controller",
+    "simulation",
+    "waypoints",
+}
+INITIAL_KEYS = {"position", "attitude_deg", "velocity", "rates", "on_orbit"}
+SIM_KEYS = {
+    "model",
+    "blade_elements",
+    "steps_per_cycle",
+    "max_tilt_deg",
+    "ground_altitude",
+    "max_speed",
+    "record_every",
+}
+OPEN_LOOP_KEYS = {
+    "type",
+    "omega",
+    "omega_R",
+    "omega_L",
+    "delta",
+    "delta_R",
+    "delta_L",
+    "eta",
+    "eta_R",
+    "eta_L",
+}
+WINGBEAT_KEYS = {
+    "type",
+    "allocation",
+    "position_bandwidth",
+    "attitude_bandwidth",
+    "heading",
+    "weights",
+    "lqr",
+    "integral",
+    "feedback",
+}
+WAYPOINT_KEYS = {"time", "position", "heading"}
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """Inertial position (m) to reach at ``time`` (s); optional heading (rad)."""
+
+    time: float
+    position: tuple[float, float, float]
+    heading: float | None = None
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A flight: vehicle, duration (s), initial conditions, controller spec, numerics."""
+
+    name: str
+    vehicle: Vehicle
+    duration: float
+    initial: Any
+    settings: Any
+    controller: dict
+    waypoints: tuple[Waypoint, ...] = ()
+    vehicle_source: str = "inline"
+    vehicle_path_escapes: bool = False
+
+
+def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
+    """A vehicle given as a path (relative to the mission file) or inline."""
+    if isinstance(ref, dict):
+        return read_vehicle(r, ref, path), "inline", False
+    if not isinstance(ref, str) or not ref.strip():
+        r.error(path, "expected a vehicle file path or an inline vehicle mapping")
+        return None, "", False
+    target = resolve_relative(doc.path, ref)
+    escapes = path_escapes(doc.path, target)
+    try:
+        vdoc = load_yaml(target)
+    except ConfigError as exc:
+        for p in exc.problems:
+            r.problems.append(
+                Problem(p.file, p.path, p.message + f" (referenced by {doc.file}: {_path_str(path)})", p.line)
+            )
+        return None, str(target), escapes
+    vr = Reader(vdoc)
+    veh = read_vehicle(vr, vdoc.data, default_name=Path(target).stem)
+    r.problems.extend(vr.problems)
+    return veh, str(target), escapes
+
+
+def _sequence(r: Reader, obj: dict, path: tuple, key: str, kind: str, default):
+    """A quantity or a list of them (applied cycle by cycle, the last one held)."""
+    if key not in obj:
+        return default
+    val = obj[key]
+    items = val if isinstance(val, list) else [val]
+    if not items:
+        r.error(path + (key,), "empty list")
+        return default
+    out = []
+    for i, v in enumerate(items):
+        try:
+            out.append(parse_quantity(v, kind))
+        except ValueError as exc:
+            r.error(path + ((key, i) if isinstance(val, list) else (key,)), str(exc))
+            out.append(math.nan)
+    return tuple(out)
+
+
+def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Mission | None:
+    """Build a :class:`Mission`, recording every problem in ``r``."""
+    from .sim import InitialConditions, SimulationSettings
+
+    data = doc.data if data is None else data
+    obj = r.mapping(data, path, MISSION_KEYS, {"vehicle", "duration"})
+    if not obj:
+        return None
+    n0 = len(r.problems)
+    vehicle, vsrc, escapes = (None, "", False)
+    if "vehicle" in obj:
+        vehicle, vsrc, escapes = _read_vehicle_ref(r, doc, obj["vehicle"], path + ("vehicle",))
+    duration = r.quantity(obj, path, "duration", "time", positive=True)
+    if math.isfinite(duration) and duration > MAX_MISSION_DURATION:
+        r.error(
+            path + ("duration",), f"{duration:g} s is beyond the sane bound of {MAX_MISSION_DURATION:g} s"
+        )
+    ip = path + ("initial",)
+    io = r.mapping(obj.get("initial", {}), ip, INITIAL_KEYS)
+    on_orbit = io.get("on_orbit", True)
+    if not isinstance(on_orbit, bool):
+        r.error(ip + ("on_orbit",), "expected true or false")
+        on_orbit = True
+    att = io.get("attitude_deg", [0, 0, 0])
+    if not (
+        isinstance(att, list)
+        and len(att) == 3
+        and all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in att)
+    ):
+        r.error(ip + ("attitude_deg",), "expected three finite numbers (roll, pitch, yaw in deg)")
+        att = [0, 0, 0]
+    initial = InitialConditions(
+        position=r.vector(io, ip, "position", "length", default=(0.0, 0.0, 0.0)),
+        attitude_deg=tuple(float(a) for a in att),
+        velocity=r.vector(io, ip, "velocity", "velocity", default=(0.0, 0.0, 0.0)),
+        rates=r.vector(io, ip, "rates", "angular_rate", default=(0.0, 0.0, 0.0)),
+        on_orbit=on_orbit,
+    )
+    sp = path + ("simulation",)
+    so = r.mapping(obj.get("simulation", {}), sp, SIM_KEYS)
+    d = SimulationSettings()
+    ground = None
+    if "ground_altitude" in so:
+        ground = r.quantity(so, sp, "ground_altitude", "length")
+    settings = SimulationSettings(
+        model=r.choice(so, sp, "model", ("truth", "quasi_steady", "averaged"), d.model),
+        blade_elements=r.integer(so, sp, "blade_elements", d.blade_elements, lo=2, hi=400),
+        steps_per_cycle=r.integer(so, sp, "steps_per_cycle", d.steps_per_cycle, lo=8, hi=4000),
+        max_tilt_deg=r.quantity(
+            so, sp, "max_tilt_deg", "dimensionless", default=d.max_tilt_deg, positive=True
+        ),
+        ground_altitude=ground,
+        max_speed=r.quantity(so, sp, "max_speed", "velocity", default=d.max_speed, positive=True),
+        record_every=r.integer(so, sp, "record_every", d.record_every, lo=1, hi=1000),
+    )
+    waypoints = []
+    if "waypoints" in obj:
+        wl = obj["waypoints"]
+        wp_path = path + ("waypoints",)
+        if not isinstance(wl, list) or not wl:
+            r.error(wp_path, "expected a non-empty list of waypoints")
+        else:
+            last = -math.inf
+            for i, w in enumerate(wl):
+                pp = wp_path + (i,)
+                wo = r.mapping(w, pp, WAYPOINT_KEYS, {"time", "position"})
+                if not wo:
+                    continue
+                tw = r.quantity(wo, pp, "time", "time", nonnegative=True)
+                if math.isfinite(tw):
+                    if not tw > last:
+                        r.error(pp + ("time",), "waypoint times must increase")
+                    if math.isfinite(duration) and tw > duration:
+                        r.error(
+                            pp + ("time",),
+                            f"waypoint time {tw:g} s is after the end of the mission ({duration:g} s)",
+                        )
+                    last = tw
+                pos = r.vector(wo, pp, "position", "length")
+                hd = r.quantity(wo, pp, "heading", "angle", required=False) if "heading" in wo else None
+                waypoints.append(Waypoint(tw, pos, hd))
+    ctl_default = "wingbeat" if waypoints else "open_loop"
+    cp = path + ("controller",)
+    co = obj.get("controller", {"type": ctl_default})
+    if not isinstance(co, dict):
+        r.error(cp, "expected a mapping")
+        co = {"type": ctl_default}
+    ctype = co.get("type", ctl_default)
+    controller: dict = {"type": ctype}
+    if ctype == "open_loop":
+        r.mapping(co, cp, OPEN_LOOP_KEYS)
+        for name, kind in (("omega", "frequency"), ("delta", "angular_rate"), ("eta", "angle")):
+            both = _sequence(r, co, cp, name, kind, None)
+            for side in ("R", "L"):
+                seq = _sequence(r, co, cp, f"{name}_{side}", kind, both)
+                if seq is not None:
+                    controller[f"{name}_{side}"] = seq
+                    if name == "omega" and any(math.isfinite(s) and s < 0 for s in seq):
+                        r.error(cp + (f"{name}_{side}",), "frequencies must not be negative")
+        for side in ("R", "L"):
+            om = controller.get(f"omega_{side}")
+            de = controller.get(f"delta_{side}")
+            if om and de:
+                for o, dl in zip(om, de, strict=False):
+                    if o > 0 and not abs(dl) < 0.5 * o:
+                        r.error(
+                            cp + (f"delta_{side}",),
+                            f"|delta| = {abs(dl):g} rad/s must stay below omega/2 = {o / 2:g} rad/s",
+                        )
+                        break
+    elif ctype == "wingbeat":
+        r.mapping(co, cp, WINGBEAT_KEYS)
+        controller.update({k: v for k, v in co.items() if k != "type"})
+        alloc = co.get("allocation", "hover")
+        if alloc not in ("hover", "scheduled"):
+            r.error(cp + ("allocation",), f"must be one of hover, scheduled; got {alloc!r}")
+        if not waypoints:
+            r.error(path + ("waypoints",), "a wingbeat controller needs waypoints")
+    else:
+        r.error(cp + ("type",), f"must be one of open_loop, wingbeat; got {ctype!r}")
+    if len(r.problems) > n0 or vehicle is None:
+        return None
+    name = obj.get("name", Path(doc.file).stem)
+    return Mission(
+        name=str(name),
+        vehicle=vehicle,
+        duration=duration,
+        initial=initial,
+        settings=settings,
+        controller=controller,
+        waypoints=tuple(waypoints),
+        vehicle_source=vsrc,
+        vehicle_path_escapes=escapes,
+    )
+
+
+def load_mission(path: str | os.PathLike) -> Mission:
+    doc = load_yaml(path)
+    r = Reader(doc)
+    m = read_mission(r, doc)
+    r.raise_if_problems()
+    return m
+
+
+def mission_to_dict(m: Mission) -> dict:
+    from dataclasses import asdict
+
+    return {
+        "name": m.name,
+        "vehicle": vehicle_to_dict(m.vehicle),
+        "vehicle_source": m.vehicle_source,
+        "vehicle_path_escapes": m.vehicle_path_escapes,
+        "duration_s": m.duration,
+        "initial": asdict(m.initial),
+        "simulation": asdict(m.settings),
+        "controller": m.controller,
+        "waypoints": [asdict(w) for w in m.waypoints],
+    }
+
+
+def make_controller(mission: Mission):
+    """The controller object a mission asks for (open-loop trim by default)."""
+    from .averaging import hover_frequency
+    from .control.open_loop import OpenLoop
+
+    spec = mission.controller
+    if spec["type"] == "open_loop":
+        w0 = hover_frequency(mission.vehicle)
+        return OpenLoop(
+            omega_R=spec.get("omega_R", (w0,)),
+            omega_L=spec.get("omega_L", (w0,)),
+            delta_R=spec.get("delta_R", (0.0,)),
+            delta_L=spec.get("delta_L", (0.0,)),
+            eta_R=spec.get("eta_R", (0.0,)),
+            eta_L=spec.get("eta_L", (0.0,)),
+        )
+    from .control.wingbeat import WingbeatController
+
+    return WingbeatController.from_mission(mission)

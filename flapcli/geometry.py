@@ -61,17 +61,25 @@ def planform(wing: Wing) -> Planform:
     return Planform(IA=IA, ycp=I3 / IA, xcp=-0.5 * I2c2 / IA, area=area)
 
 
-def span_nodes(wing: Wing, points_per_piece: int) -> tuple[np.ndarray, np.ndarray]:
+def span_nodes(
+    wing: Wing, points_per_piece: int, outer_points: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes (m) and weights (m) on each straight piece of the planform.
 
     With ``n`` points per piece, polynomials of degree 2n-1 in r integrate exactly on each
-    piece, so the still-air loads (degree <= 4) are exact from n = 3.
+    piece, so the still-air loads (degree <= 4) are exact from n = 3. ``outer_points`` sets
+    the tapered piece's count separately (default: the same); a planform with no rectangular
+    piece (taper_start = 0) puts both counts on the taper.
     """
-    x, w = np.polynomial.legendre.leggauss(int(points_per_piece))
+    n_in = int(points_per_piece)
+    n_out = n_in if outer_points is None else int(outer_points)
+    if wing.taper_start <= 0:
+        n_in, n_out = 0, n_in + n_out
     nodes, weights = [], []
-    for lo, hi in ((0.0, wing.taper_start), (wing.taper_start, wing.length)):
-        if hi - lo <= 0:
+    for lo, hi, n in ((0.0, wing.taper_start, n_in), (wing.taper_start, wing.length, n_out)):
+        if hi - lo <= 0 or n <= 0:
             continue
+        x, w = np.polynomial.legendre.leggauss(n)
         nodes.append(lo + (hi - lo) * (x + 1) / 2)
         weights.append(w * (hi - lo) / 2)
     return np.concatenate(nodes), np.concatenate(weights)

@@ -1,0 +1,73 @@
+"""Benchmark: real-time factor of a 2 s truth-model hover at the default fidelity, one core.
+
+Prints the one-time compilation (or cache load) separately, the cost of one right-hand side
+(both wings, truth model) in microseconds, and simulated seconds per wall second.
+Run: ``python benchmarks/bench_fly.py``.
+"""
+
+import math
+import os
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from flapcli.aero.kernels import constants_array  # noqa: E402
+from flapcli.aero.truth import BladeElements  # noqa: E402
+from flapcli.averaging import hover_frequency  # noqa: E402
+from flapcli.control.open_loop import OpenLoop  # noqa: E402
+from flapcli.dynamics import initial_state, rk4_interval  # noqa: E402
+from flapcli.sim import SimulationSettings, simulate, warm_up  # noqa: E402
+from flapcli.vehicle import paper_vehicle  # noqa: E402
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    warm_up()
+    compile_s = time.perf_counter() - t0
+    v = paper_vehicle()
+    s = SimulationSettings()
+    w0 = hover_frequency(v)
+    # right-hand side cost: one RK4 step = 4 RHS
+    el = BladeElements.from_vehicle(v, s.blade_elements)
+    const = constants_array(v)
+    y = initial_state((0, 0, 0), (0.01, 0.02, 0.0), (1, 0, 0, 0), (0.1, 0.2, 0.3))
+    wings = np.array([[1.0, w0, 0.0, 0.0, 0.0, -1.0]] * 2)
+    n = 20000
+    states = np.empty((n, 13))
+    t1 = time.perf_counter()
+    rk4_interval(
+        0.0,
+        y,
+        1e-6,
+        n,
+        wings,
+        0,
+        el.r,
+        el.weight,
+        el.chord,
+        const,
+        np.zeros(6),
+        v.mass,
+        v.gravity,
+        v.inertia_diag,
+        states,
+        np.zeros(19),
+    )
+    rhs_us = (time.perf_counter() - t1) / (4 * n) * 1e6
+    best = math.inf
+    for _ in range(3):
+        res = simulate(v, OpenLoop((w0,), (w0,)), 2.0, settings=s)
+        best = min(best, res.wall_time)
+    print(f"model: truth, blade_elements={s.blade_elements}, steps_per_cycle={s.steps_per_cycle}")
+    print(f"one-time compilation / cache load: {compile_s:.2f} s")
+    print(f"right-hand side (both wings): {rhs_us:.2f} us")
+    print(
+        f"2 s hover: wall {best:.3f} s -> real-time factor {2.0 / best:.1f}x "
+        f"(simulated seconds per wall second; target >= 10x), status {res.status}"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,127 @@
+"""Numba kernels of the aerodynamic models on plain float arrays (no allocations inside).
+
+Wing parameters for one integration interval, per wing (row of a (2, 6) array):
+``[A, Omega, phase0, t_start, offset, stroke_sign]`` so that, for t in the interval,
+``phi = A cos(Omega (t - t_start) + phase0) + offset``,
+``phidot = -A Omega sin(Omega (t - t_start) + phase0)``.
+
+Vehicle constants (1-D array, see :data:`CONST_FIELDS`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+CONST_FIELDS = ("rho", "alpha", "kL", "kD", "ycp", "xcp", "dx", "hw", "dz")
+DEG = math.pi / 180.0
+
+
+@njit(cache=True, fastmath=False)
+def wing_kinematics(wp, t):
+    """(phi, phidot) of one wing from its interval parameters ``wp`` (6,) at time t (s)."""
+    arg = wp[1] * (t - wp[3]) + wp[2]
+    return wp[0] * math.cos(arg) + wp[4], -wp[0] * wp[1] * math.sin(arg)
+
+
+@njit(cache=True)
+def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords, const, out):
+    """Add the truth-model wrench of one wing to ``out`` (6,). See flapcli.aero.truth."""
+    rho, a = const[0], const[1]
+    dx, hw, dz = const[6], const[7], const[8]
+    sa, ca = math.sin(a), math.cos(a)
+    cph, sph = math.cos(phi), math.sin(phi)
+    # spar e, tangent t (body frame); e_x = 0, t_x = 0
+    ey, ez = side * cph, sph
+    ty, tz = -side * sph, cph
+    # chord direction (TE -> LE) and plate normal, both in the plane normal to e
+    cx, cy, cz = sa, ca * s * ty, ca * s * tz
+    nx, ny, nz = ca, -sa * s * ty, -sa * s * tz
+    ry = side * hw
+    for j in range(r_nodes.shape[0]):
+        r = r_nodes[j]
+        c = chords[j]
+        half = 0.5 * c
+        px = dx - half * cx
+        py = ry + r * ey - half * cy
+        pz = dz + r * ez - half * cz
+        # velocity: flapping + translation + rotation
+        vx = vb[0] + wb[1] * pz - wb[2] * py
+        vy = r * phidot * ty + vb[1] + wb[2] * px - wb[0] * pz
+        vz = r * phidot * tz + vb[2] + wb[0] * py - wb[1] * px
+        ve = vy * ey + vz * ez
+        vy -= ve * ey
+        vz -= ve * ez
+        wx, wy, wz = -vx, -vy, -vz
+        sp2 = wx * wx + wy * wy + wz * wz
+        if sp2 <= 0.0:
+            continue
+        sp = math.sqrt(sp2)
+        wx /= sp
+        wy /= sp
+        wz /= sp
+        dotc = abs(wx * cx + wy * cy + wz * cz)
+        if dotc > 1.0:
+            dotc = 1.0
+        aoa_deg = math.acos(dotc) / DEG
+        CL = 0.225 + 1.58 * math.sin((2.13 * aoa_deg - 7.2) * DEG)
+        CD = 1.92 - 1.55 * math.cos((2.04 * aoa_deg - 9.82) * DEG)
+        dn = wx * nx + wy * ny + wz * nz
+        sgn = 1.0 if dn >= 0.0 else -1.0
+        mx, my, mz = sgn * nx, sgn * ny, sgn * nz
+        dn *= sgn
+        lx, ly, lz = mx - dn * wx, my - dn * wy, mz - dn * wz
+        ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+        if ln > 1e-12:
+            lx /= ln
+            ly /= ln
+            lz /= ln
+        else:
+            lx, ly, lz = 0.0, 0.0, 0.0
+        q = 0.5 * rho * sp2 * c * weights[j]
+        fx = q * (CD * wx + CL * lx)
+        fy = q * (CD * wy + CL * ly)
+        fz = q * (CD * wz + CL * lz)
+        out[0] += fx
+        out[1] += fy
+        out[2] += fz
+        out[3] += py * fz - pz * fy
+        out[4] += pz * fx - px * fz
+        out[5] += px * fy - py * fx
+
+
+@njit(cache=True)
+def quasi_steady_wing_accumulate(side, phi, phidot, s, const, out):
+    """Add the simplified-model wrench (Table 1, Eq. 10) of one wing to ``out`` (6,)."""
+    a, kL, kD, ycp, xcp = const[1], const[2], const[3], const[4], const[5]
+    dx, hw, dz = const[6], const[7], const[8]
+    q = phidot * phidot
+    cph, sph = math.cos(phi), math.sin(phi)
+    ey, ez = side * cph, sph
+    ty, tz = -side * sph, cph
+    fx = kL * q
+    fy = -kD * q * s * ty
+    fz = -kD * q * s * tz
+    sa, ca = math.sin(a), math.cos(a)
+    px = dx + xcp * sa
+    py = side * hw + ycp * ey + xcp * ca * s * ty
+    pz = dz + ycp * ez + xcp * ca * s * tz
+    out[0] += fx
+    out[1] += fy
+    out[2] += fz
+    out[3] += py * fz - pz * fy
+    out[4] += pz * fx - px * fz
+    out[5] += px * fy - py * fx
+
+
+def constants_array(vehicle) -> np.ndarray:
+    """Vehicle constants for the kernels, in the order of :data:`CONST_FIELDS`."""
+    from .quasi_steady import QuasiSteadyConstants
+
+    k = QuasiSteadyConstants.from_vehicle(vehicle)
+    dx, hw, dz = vehicle.wing_root
+    return np.array(
+        [vehicle.air_density, vehicle.wing.alpha, k.kL, k.kD, k.ycp, k.xcp, dx, hw, dz], dtype=np.float64
+    )

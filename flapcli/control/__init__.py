@@ -1,0 +1,1 @@
+"""Controllers (called once per wing cycle) and control allocation."""

@@ -1,0 +1,58 @@
+"""The controller interface: one call per wing cycle, at the start of that wing's upstroke."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+RIGHT, LEFT = 1, -1
+
+
+@dataclass(frozen=True)
+class WingCommand:
+    """Commands one wing holds for its whole next cycle (zero-order hold).
+
+    omega (rad/s), delta (rad/s), eta (rad): the bias command eta_i. In the realizable timing
+    the wing flies this cycle with offset eta_(i-1) and dA = eta_i - eta_(i-1).
+    """
+
+    omega: float
+    delta: float = 0.0
+    eta: float = 0.0
+
+
+@dataclass(frozen=True)
+class CycleContext:
+    """What a controller sees when a wing starts a cycle.
+
+    Attributes
+    ----------
+    t : float
+        Time (s).
+    side : int
+        +1 right wing, -1 left wing.
+    cycle_index : int
+        Index of the cycle about to start for this wing (0 first).
+    state : ndarray (13,)
+        Instantaneous state (see :class:`flapcli.dynamics.StateIndex`).
+    mean_state : ndarray (13,) or None
+        State averaged over this wing's previous cycle (None on the first).
+    mean_wrench : ndarray (6,) or None
+        Aerodynamic wrench averaged over the previous cycle (N, N m).
+    """
+
+    t: float
+    side: int
+    cycle_index: int
+    state: np.ndarray
+    mean_state: np.ndarray | None = None
+    mean_wrench: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+
+class Controller(Protocol):
+    """Anything that returns a wing's command for its next cycle."""
+
+    def command(self, ctx: CycleContext) -> WingCommand: ...

@@ -1,0 +1,256 @@
+"""6-DOF rigid-body equations with flapping-wing loads, and the fixed-step RK4 kernel.
+
+State vector (13,), one order everywhere (see :class:`StateIndex`):
+``[X, Y, Z, u, v, w, q0, q1, q2, q3, p, q, r]``: inertial position (m; X up), body velocity
+(m/s), attitude quaternion body -> inertial (scalar first), body rates (rad/s). Gravity acts
+along -X. At hover the body and inertial frames coincide; "roll" about body x turns the heading.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .aero.kernels import quasi_steady_wing_accumulate, truth_wing_accumulate, wing_kinematics
+
+MODEL_TRUTH, MODEL_QUASI_STEADY, MODEL_AVERAGED = 0, 1, 2
+MODEL_CODES = {"truth": MODEL_TRUTH, "quasi_steady": MODEL_QUASI_STEADY, "averaged": MODEL_AVERAGED}
+N_STATE = 13
+
+
+class StateIndex:
+    """Slices of the state vector."""
+
+    position = slice(0, 3)
+    velocity = slice(3, 6)
+    quaternion = slice(6, 10)
+    rates = slice(10, 13)
+
+
+def initial_state(position, velocity_body, quaternion, rates) -> np.ndarray:
+    y = np.zeros(N_STATE)
+    y[StateIndex.position] = position
+    y[StateIndex.velocity] = velocity_body
+    y[StateIndex.quaternion] = np.asarray(quaternion) / np.linalg.norm(quaternion)
+    y[StateIndex.rates] = rates
+    return y
+
+
+# --------------------------------------------------------------------------- attitude helpers
+def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Quaternion (body -> inertial) of Z-Y-X Euler angles (rad): R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix body -> inertial, shape (..., 3, 3)."""
+    q = np.asarray(q, dtype=float)
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack(
+        [
+            np.stack([1 - 2 * (q2**2 + q3**2), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)], -1),
+            np.stack([2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)], -1),
+            np.stack([2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1**2 + q2**2)], -1),
+        ],
+        -2,
+    )
+
+
+def quat_to_euler(q: np.ndarray) -> np.ndarray:
+    """Z-Y-X Euler angles (rad) [roll, pitch, yaw], shape (..., 3)."""
+    q = np.asarray(q, dtype=float)
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    roll = np.arctan2(2 * (q0 * q1 + q2 * q3), 1 - 2 * (q1**2 + q2**2))
+    pitch = np.arcsin(np.clip(2 * (q0 * q2 - q3 * q1), -1, 1))
+    yaw = np.arctan2(2 * (q0 * q3 + q1 * q2), 1 - 2 * (q2**2 + q3**2))
+    return np.stack([roll, pitch, yaw], -1)
+
+
+def tilt_angle(q: np.ndarray) -> np.ndarray:
+    """Angle (rad) between body x and inertial X (up)."""
+    R = quat_to_matrix(q)
+    return np.arccos(np.clip(R[..., 0, 0], -1, 1))
+
+
+# --------------------------------------------------------------------------- kernels
+@njit(cache=True)
+def wrench_at(t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, out):
+    """Body-frame aerodynamic wrench (6,) of both wings at (t, y) into ``out``."""
+    for i in range(6):
+        out[i] = 0.0
+    if model == MODEL_AVERAGED:
+        for i in range(6):
+            out[i] = fixed_wrench[i]
+        return
+    vb = y[3:6]
+    wb = y[10:13]
+    for k in range(2):
+        side = 1 if k == 0 else -1
+        phi, phidot = wing_kinematics(wings[k], t)
+        if model == MODEL_TRUTH:
+            truth_wing_accumulate(
+                side, phi, phidot, wings[k, 5], vb, wb, r_nodes, weights, chords, const, out
+            )
+        else:
+            quasi_steady_wing_accumulate(side, phi, phidot, wings[k, 5], const, out)
+
+
+@njit(cache=True)
+def rigid_body_rhs(y, wrench, mass, gravity, inertia, dy):
+    """Derivative of the state under a body-frame wrench (N, N m)."""
+    u, v, w = y[3], y[4], y[5]
+    q0, q1, q2, q3 = y[6], y[7], y[8], y[9]
+    p, q, r = y[10], y[11], y[12]
+    R00 = 1 - 2 * (q2 * q2 + q3 * q3)
+    R01 = 2 * (q1 * q2 - q0 * q3)
+    R02 = 2 * (q1 * q3 + q0 * q2)
+    R10 = 2 * (q1 * q2 + q0 * q3)
+    R11 = 1 - 2 * (q1 * q1 + q3 * q3)
+    R12 = 2 * (q2 * q3 - q0 * q1)
+    R20 = 2 * (q1 * q3 - q0 * q2)
+    R21 = 2 * (q2 * q3 + q0 * q1)
+    R22 = 1 - 2 * (q1 * q1 + q2 * q2)
+    dy[0] = R00 * u + R01 * v + R02 * w
+    dy[1] = R10 * u + R11 * v + R12 * w
+    dy[2] = R20 * u + R21 * v + R22 * w
+    # gravity (-g along inertial X) in body axes: R^T [-g, 0, 0]
+    gx, gy, gz = -gravity * R00, -gravity * R01, -gravity * R02
+    dy[3] = wrench[0] / mass + gx - (q * w - r * v)
+    dy[4] = wrench[1] / mass + gy - (r * u - p * w)
+    dy[5] = wrench[2] / mass + gz - (p * v - q * u)
+    dy[6] = 0.5 * (-q1 * p - q2 * q - q3 * r)
+    dy[7] = 0.5 * (q0 * p + q2 * r - q3 * q)
+    dy[8] = 0.5 * (q0 * q + q3 * p - q1 * r)
+    dy[9] = 0.5 * (q0 * r + q1 * q - q2 * p)
+    Ix, Iy, Iz = inertia[0], inertia[1], inertia[2]
+    dy[10] = (wrench[3] - (Iz - Iy) * q * r) / Ix
+    dy[11] = (wrench[4] - (Ix - Iz) * r * p) / Iy
+    dy[12] = (wrench[5] - (Iy - Ix) * p * q) / Iz
+
+
+@njit(cache=True)
+def _rhs(
+    t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, mass, gravity, inertia, wrench, dy
+):
+    wrench_at(t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, wrench)
+    rigid_body_rhs(y, wrench, mass, gravity, inertia, dy)
+
+
+@njit(cache=True)
+def rk4_interval(
+    t0,
+    y,
+    h,
+    n,
+    wings,
+    model,
+    r_nodes,
+    weights,
+    chords,
+    const,
+    fixed_wrench,
+    mass,
+    gravity,
+    inertia,
+    states,
+    means,
+):
+    """Advance ``y`` in place by ``n`` RK4 steps of ``h`` from ``t0``; the wing parameters are
+    fixed over the interval (no stroke event inside it).
+
+    ``states`` (n, 13) receives the state after each step; ``means`` (19,) accumulates the
+    time integral of the state (13, trapezoid) and of the wrench (6, RK4 weights).
+    """
+    k1 = np.empty(13)
+    k2 = np.empty(13)
+    k3 = np.empty(13)
+    k4 = np.empty(13)
+    tmp = np.empty(13)
+    w1 = np.empty(6)
+    w2 = np.empty(6)
+    w3 = np.empty(6)
+    w4 = np.empty(6)
+    t = t0
+    for i in range(n):
+        _rhs(
+            t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, mass, gravity, inertia, w1, k1
+        )
+        for j in range(13):
+            tmp[j] = y[j] + 0.5 * h * k1[j]
+        _rhs(
+            t + 0.5 * h,
+            tmp,
+            wings,
+            model,
+            r_nodes,
+            weights,
+            chords,
+            const,
+            fixed_wrench,
+            mass,
+            gravity,
+            inertia,
+            w2,
+            k2,
+        )
+        for j in range(13):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        _rhs(
+            t + 0.5 * h,
+            tmp,
+            wings,
+            model,
+            r_nodes,
+            weights,
+            chords,
+            const,
+            fixed_wrench,
+            mass,
+            gravity,
+            inertia,
+            w3,
+            k3,
+        )
+        for j in range(13):
+            tmp[j] = y[j] + h * k3[j]
+        _rhs(
+            t + h,
+            tmp,
+            wings,
+            model,
+            r_nodes,
+            weights,
+            chords,
+            const,
+            fixed_wrench,
+            mass,
+            gravity,
+            inertia,
+            w4,
+            k4,
+        )
+        for j in range(13):
+            yn = y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            means[j] += 0.5 * h * (y[j] + yn)  # trapezoid: cycle means for feedback
+            y[j] = yn
+        for j in range(6):
+            means[13 + j] += h / 6.0 * (w1[j] + 2.0 * w2[j] + 2.0 * w3[j] + w4[j])
+        nq = math.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
+        for j in range(6, 10):
+            y[j] /= nq
+        for j in range(13):
+            states[i, j] = y[j]
+        t = t0 + (i + 1) * h
+    return t
