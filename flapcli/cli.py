@@ -180,6 +180,112 @@ def derivatives(
 
 @app.command()
 @handle_errors
+def rank(
+    vehicle: Annotated[
+        Path | None, typer.Argument(help="Vehicle YAML (default: the paper's Table 2 vehicle).")
+    ] = None,
+    scheme: Annotated[str, typer.Option(help="bias | sccpfm | bobweight | all")] = "all",
+    out: OutOpt = None,
+    json_: JsonOpt = False,
+    timing: Annotated[
+        str, typer.Option(help="Bias timing of B_A1: realizable (flown) or paper.")
+    ] = "realizable",
+    rtol: Annotated[
+        float, typer.Option(help="Rank tolerance relative to the largest singular value (scaled matrices).")
+    ] = 1e-8,
+    force: ForceOpt = False,
+) -> None:
+    """What the actuation scheme can control: ranks, singular values, missing wrench
+    directions, hover modes, controllability and attainable forces and moments."""
+    from .analysis import SCHEMES, rank_analysis
+    from .config import ConfigError, Problem, load_vehicle, vehicle_to_dict
+    from .report.io import Manifest, plan_output, to_json
+    from .report.rank import write_rank
+
+    if scheme not in SCHEMES + ("all",):
+        raise ConfigError(
+            [Problem("--scheme", "", f"must be one of {', '.join(SCHEMES)}, all; got {scheme!r}")]
+        )
+    if timing not in ("paper", "realizable"):
+        raise ConfigError([Problem("--timing", "", f"must be paper or realizable; got {timing!r}")])
+    if not 0 < rtol < 1:
+        raise ConfigError([Problem("--rtol", "", f"must lie in (0, 1); got {rtol}")])
+    path = vehicle or default_vehicle_path()
+    veh = load_vehicle(path)
+    folder = plan_output(out, "rank", veh.name, force=force)
+    manifest = Manifest(
+        folder,
+        "rank",
+        {"vehicle": vehicle_to_dict(veh)},
+        inputs={"vehicle": str(path), "scheme": scheme, "timing": timing, "rtol": rtol},
+    ).start()
+    schemes = SCHEMES if scheme == "all" else (scheme,)
+    res = rank_analysis(veh, schemes, rtol=rtol, timing=timing)
+    summary = write_rank(folder, res)
+    manifest.finish("complete")
+    if json_:
+        typer.echo(to_json(summary))
+        return
+    from rich.table import Table
+
+    con = _console()
+    t = Table(
+        title=f"{veh.name}: control effectiveness at hover ({timing} timing; rank tol "
+        f"{rtol:g} x largest scaled singular value)",
+        title_justify="left",
+    )
+    for c in (
+        "scheme",
+        "inputs",
+        "rank",
+        "cond (SI)",
+        "cond (scaled)",
+        "cannot produce",
+        "hover ctrb rank",
+        "Gramian min eig",
+    ):
+        t.add_column(c)
+    for name, rep in res.schemes.items():
+        t.add_row(
+            name,
+            str(len(rep.scheme.inputs)),
+            str(rep.rank),
+            f"{rep.condition_number:.3g}",
+            f"{rep.condition_number_scaled:.3g}",
+            ", ".join(rep.uncontrollable_directions) or "-",
+            f"{rep.hover['rank']}/12",
+            f"{rep.hover['gramian_min_eig']:.3g}",
+        )
+    con.print(t)
+    t2 = Table(
+        title="Attainable wrench increments about hover (pseudoinverse allocation; first input to saturate)",
+        title_justify="left",
+    )
+    t2.add_column("axis")
+    for name in res.schemes:
+        t2.add_column(name)
+    from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS
+
+    for i, ax in enumerate(WRENCH_NAMES):
+        cells = []
+        for name, rep in res.schemes.items():
+            a = rep.to_dict()["attainable"][2 * i]
+            cells.append(
+                f"{a['max_pinv']:.3g} {WRENCH_UNITS[i]} ({a['saturates_first']})"
+                if a["max_pinv"] > 0
+                else "-"
+            )
+        t2.add_row(ax, *cells)
+    con.print(t2)
+    modes = ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in res.hover_modes)
+    con.print(f"open-loop hover modes (1/s): {modes}")
+    for line in res.explanation:
+        con.print(f"- {line}")
+    con.print(f"wrote {folder}/rank.csv, summary.json, singular_values.png")
+
+
+@app.command()
+@handle_errors
 def fly(
     mission: Annotated[Path, typer.Argument(help="Mission YAML.")],
     out: OutOpt = None,

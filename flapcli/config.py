@@ -194,6 +194,8 @@ QUANTITY_KINDS = {
     "angular_rate": ("rad/s", "1 / [time]", "10 deg/s"),
     "frequency": ("rad/s", "1 / [time]", "120 Hz"),
     "inertia": ("kg*m^2", "[mass] * [length] ** 2", "1.6e-9 kg*m^2"),
+    "force": ("N", "[length] * [mass] / [time] ** 2", "0.9 mN"),
+    "moment": ("N*m", "[length] ** 2 * [mass] / [time] ** 2", "12 uN*m"),
     "dimensionless": ("", "", "0.1"),
 }
 

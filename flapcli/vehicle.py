@@ -77,6 +77,25 @@ class Limits:
 
 
 @dataclass(frozen=True)
+class Scaling:
+    """Scales for conditioning and attainable-set reports; ``nan`` means the default.
+
+    Parameters
+    ----------
+    force : float
+        Force scale (N); default the weight m g.
+    moment : float
+        Moment scale (N m); default the weight times the body height.
+    bobweight_travel : float
+        Largest CG shift (m) of the bobweight scheme along body z.
+    """
+
+    force: float = float("nan")
+    moment: float = float("nan")
+    bobweight_travel: float = 0.5e-3
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """A flapping-wing vehicle, SI units.
 
@@ -111,6 +130,24 @@ class Vehicle:
     gravity: float = STANDARD_GRAVITY
     inertia: tuple[float, float, float] | None = None
     limits: Limits = field(default_factory=Limits)
+    scaling: Scaling = field(default_factory=Scaling)
+
+    @property
+    def scaling_force(self) -> float:
+        """Force scale (N): ``scaling.force`` or the weight."""
+        return self.scaling.force if np.isfinite(self.scaling.force) else self.weight
+
+    @property
+    def scaling_moment(self) -> float:
+        """Moment scale (N m): ``scaling.moment`` or weight x body height."""
+        if np.isfinite(self.scaling.moment):
+            return self.scaling.moment
+        return self.weight * self.body.height
+
+    @property
+    def scaling_bobweight_travel(self) -> float:
+        """Bobweight CG travel (m)."""
+        return self.scaling.bobweight_travel
 
     @property
     def weight(self) -> float:

@@ -1,0 +1,584 @@
+"""What the vehicle can control: ranks, stability derivatives, hover modes, controllability.
+
+Result objects only (``to_pandas``/``to_dict``); no plotting, no files. SI throughout.
+
+Hover linear model (12 states, cycle-averaged): ``x = [X, Y, Z, u, v, w, phi_x, phi_y, phi_z,
+p, q, r]``: inertial position (m), body velocity (m/s), small rotations about body x, y, z
+(rad), body rates (rad/s). At hover body and inertial frames coincide, so
+``d(pos)/dt = v``, ``dv/dt = (S_v v + S_w w + B_F u)/m + g [0, phi_z, -phi_y]``,
+``d(phi)/dt = w``, ``dw/dt = I^-1 (S_Mv v + S_Mw w + B_M u)``, with ``S`` the truth model's
+stability derivatives and ``B`` the scheme's control effectiveness.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import linalg
+
+from .aero.kernels import constants_array
+from .aero.quasi_steady import WRENCH_NAMES, QuasiSteadyConstants
+from .aero.truth import BladeElements
+from .averaging import OperatingPoint, control_matrices_closed, hover_frequency
+from .dynamics import wrench_at
+from .kinematics import StrokeCycle
+from .vehicle import Vehicle
+
+STABILITY_COLUMNS = ("u", "v", "w", "p", "q", "r")
+STATE_NAMES = ("X", "Y", "Z", "u", "v", "w", "phi_x", "phi_y", "phi_z", "p", "q", "r")
+SCHEMES = ("sccpfm", "bobweight", "bias")
+DEFAULT_RTOL = 1e-8
+
+
+# --------------------------------------------------------------------------- stability
+def truth_cycle_average(
+    vehicle: Vehicle,
+    v_body,
+    w_body,
+    omega: float | None = None,
+    n_elements: int = 24,
+    nodes_per_segment: int = 48,
+    phase_lag: float = 0.0,
+) -> np.ndarray:
+    """Cycle-averaged truth-model wrench (6,) with the body moving at a constant body velocity
+    (m/s) and rate (rad/s); both wings at ``omega`` (default omega0), the left one lagging by
+    ``phase_lag`` (s). Gauss quadrature in time on each stroke segment."""
+    k = QuasiSteadyConstants.from_vehicle(vehicle)
+    omega = omega or hover_frequency(vehicle, k)
+    el = BladeElements.from_vehicle(vehicle, n_elements)
+    const = constants_array(vehicle)
+    cyc = StrokeCycle(omega)
+    b = cyc.segment_bounds()
+    x, wq = np.polynomial.legendre.leggauss(nodes_per_segment)
+    y = np.zeros(13)
+    y[3:6] = v_body
+    y[6] = 1.0
+    y[10:13] = w_body
+    out = np.zeros(6)
+    w = np.empty(6)
+    up, dn = omega, omega  # delta = 0
+    seg_params = [
+        [1.0, up, 0.0, 0.0, 0.0, -1.0],
+        [1.0, dn, 0.0, 0.0, 0.0, 1.0],
+        [1.0, dn, 0.0, 0.0, 0.0, 1.0],
+    ]
+    # each wing separately (phase lag shifts the left wing's cycle; the mean is per wing)
+    for side_row in (0, 1):
+        for s in range(3):
+            ta, tb = b[s], b[s + 1]
+            for xi, wi in zip(x, wq, strict=True):
+                tau = ta + (tb - ta) * (xi + 1) / 2
+                wings = np.zeros((2, 6))
+                wings[side_row] = seg_params[s]
+                other = 1 - side_row
+                wings[other] = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]  # A = 0: no load
+                wrench_at(tau, y, wings, 0, el.r, el.weight, el.chord, const, np.zeros(6), w)
+                out += (tb - ta) / 2 * wi * w
+    del phase_lag  # the per-wing cycle mean does not depend on the lag between the wings
+    return out / cyc.period
+
+
+@dataclass(frozen=True)
+class StabilityDerivatives:
+    """d(wrench)/d(body velocity, rate) at hover (6x6; rows Fx..Mz, columns u, v, w, p, q, r).
+
+    Units: N/(m/s), N/(rad/s), N m/(m/s), N m/(rad/s)."""
+
+    matrix: np.ndarray
+    columns: tuple = STABILITY_COLUMNS
+
+    def to_pandas(self):
+        import pandas as pd
+
+        df = pd.DataFrame(self.matrix, index=list(WRENCH_NAMES), columns=list(self.columns))
+        df.index.name = "output"
+        return df.reset_index()
+
+
+def stability_derivatives(
+    vehicle: Vehicle, dv: float = 1e-5, dw: float = 1e-3, n_elements: int = 24, nodes_per_segment: int = 48
+) -> StabilityDerivatives:
+    """Central differences of the truth model's cycle average about hover.
+
+    Steps: ``dv`` m/s for velocities, ``dw`` rad/s for rates. The truth model is not smooth at
+    rest (the lift direction jumps where the relative wind crosses the plate normal near stroke
+    reversal), which leaves an O(step) error; at these steps it is below 1e-5 relative and the
+    cross terms that vanish by symmetry are below 1e-5 of their row (MODEL.md's values to 4
+    digits)."""
+    S = np.zeros((6, 6))
+    for j in range(6):
+        h = dv if j < 3 else dw
+        e = np.zeros(6)
+        e[j] = h
+        plus = truth_cycle_average(
+            vehicle, e[:3], e[3:], n_elements=n_elements, nodes_per_segment=nodes_per_segment
+        )
+        minus = truth_cycle_average(
+            vehicle, -e[:3], -e[3:], n_elements=n_elements, nodes_per_segment=nodes_per_segment
+        )
+        S[:, j] = (plus - minus) / (2 * h)
+    return StabilityDerivatives(S)
+
+
+# --------------------------------------------------------------------------- schemes
+@dataclass(frozen=True)
+class Scheme:
+    """An actuation scheme's control effectiveness at hover.
+
+    Attributes
+    ----------
+    name : str
+    inputs : tuple of str
+    B : ndarray (6, m)
+        d(cycle-averaged wrench)/d(input), rows Fx..Mz (N, N m per input unit).
+    input_ranges : ndarray (m,)
+        Admissible |input| used to scale (rad/s, rad, m).
+    persistent_B : ndarray (6, m)
+        Effect of an input held constant cycle after cycle (for the bias: B_A1 + B_A2).
+    """
+
+    name: str
+    inputs: tuple
+    B: np.ndarray
+    input_ranges: np.ndarray
+    input_units: tuple
+    persistent_B: np.ndarray
+    input_bounds: np.ndarray  # (m, 2): lower, upper increments about hover
+
+
+def actuation_schemes(vehicle: Vehicle, timing: str = "realizable") -> dict[str, Scheme]:
+    """The three schemes at hover: ``sccpfm`` (delta, omega per wing), ``bobweight`` (sccpfm plus
+    a CG shift along body z: dMy/dz_cg = -m g), ``bias`` (the paper's 6 inputs)."""
+    k = QuasiSteadyConstants.from_vehicle(vehicle)
+    w0 = hover_frequency(vehicle, k)
+    B1, B2 = control_matrices_closed(k, OperatingPoint.hover(w0), timing)
+    lim = vehicle.limits
+    d_max = lim.delta_max_fraction * w0
+    lo, hi = lim.omega_bounds(w0)
+    dw_lo, dw_hi = lo - w0, hi - w0
+    e_max = lim.eta_max
+    z_max = vehicle.scaling_bobweight_travel
+    sccpfm_B = B1[:, :4]
+    sccpfm_bounds = np.array([[-d_max, d_max]] * 2 + [[dw_lo, dw_hi]] * 2)
+    sccpfm_ranges = np.array([d_max, d_max, max(-dw_lo, dw_hi), max(-dw_lo, dw_hi)])
+    units4 = ("rad/s",) * 4
+    bob_col = np.zeros((6, 1))
+    bob_col[4, 0] = -vehicle.mass * vehicle.gravity
+    persistent = B1.copy()
+    persistent[:, 4:] += B2
+    return {
+        "sccpfm": Scheme(
+            "sccpfm",
+            ("delta_R", "delta_L", "d_omega_R", "d_omega_L"),
+            sccpfm_B,
+            sccpfm_ranges,
+            units4,
+            sccpfm_B,
+            sccpfm_bounds,
+        ),
+        "bobweight": Scheme(
+            "bobweight",
+            ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "z_cg"),
+            np.hstack([sccpfm_B, bob_col]),
+            np.append(sccpfm_ranges, z_max),
+            units4 + ("m",),
+            np.hstack([sccpfm_B, bob_col]),
+            np.vstack([sccpfm_bounds, [[-z_max, z_max]]]),
+        ),
+        "bias": Scheme(
+            "bias",
+            ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "eta_R", "eta_L"),
+            B1,
+            np.append(sccpfm_ranges, [e_max, e_max]),
+            units4 + ("rad", "rad"),
+            persistent,
+            np.vstack([sccpfm_bounds, [[-e_max, e_max]] * 2]),
+        ),
+    }
+
+
+def output_scales(vehicle: Vehicle) -> np.ndarray:
+    """Scales of [Fx, Fy, Fz, Mx, My, Mz]: weight (N) and weight x body height (N m), unless
+    the vehicle's ``scaling`` overrides them."""
+    f = vehicle.scaling_force
+    m = vehicle.scaling_moment
+    return np.array([f, f, f, m, m, m])
+
+
+def numerical_rank(M: np.ndarray, rtol: float = DEFAULT_RTOL) -> tuple[int, np.ndarray]:
+    """Rank: the number of singular values above ``rtol`` times the largest."""
+    sv = np.linalg.svd(M, compute_uv=False)
+    if sv.size == 0 or sv[0] == 0:
+        return 0, sv
+    return int(np.sum(sv > rtol * sv[0])), sv
+
+
+def name_directions(null_basis: np.ndarray, names=WRENCH_NAMES, tol: float = 1e-6) -> list[str]:
+    """Name the directions spanned by ``null_basis`` (6, k): lone axes first ("Fy"), then each
+    remaining combination by its two largest parts ("My independently of Fz")."""
+    N = np.array(null_basis, dtype=float)
+    out = []
+    if N.size == 0:
+        return out
+    Q, _ = np.linalg.qr(N)
+    for i, name in enumerate(names):
+        e = np.zeros(len(names))
+        e[i] = 1.0
+        if np.linalg.norm(e - Q @ (Q.T @ e)) < 1e-6:
+            out.append(name)
+    axes = [i for i, n in enumerate(names) if n in out]
+    # remove the lone axes from the basis and name what is left
+    P = np.eye(len(names))
+    for i in axes:
+        P[i, i] = 0.0
+    R = P @ Q
+    if R.size:
+        U, s, _ = np.linalg.svd(R, full_matrices=False)
+        for j in range(int(np.sum(s > 1e-6))):
+            v = U[:, j]
+            order = np.argsort(-np.abs(v))
+            big = [i for i in order if abs(v[i]) > tol * np.abs(v).max() and abs(v[i]) > 1e-3]
+            if len(big) >= 2:
+                out.append(f"{names[big[0]]} independently of " + ", ".join(names[i] for i in big[1:]))
+            elif big:
+                out.append(names[big[0]])
+    return out
+
+
+@dataclass(frozen=True)
+class HoverModel:
+    """Cycle-averaged linear hover dynamics ``dx/dt = A x + B u`` (12 states, see module)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    inputs: tuple
+    states: tuple = STATE_NAMES
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        ev = np.linalg.eigvals(self.A)
+        return ev[np.lexsort((ev.imag, -ev.real))]
+
+
+def hover_model(
+    vehicle: Vehicle, B_wrench: np.ndarray, stability: StabilityDerivatives, inputs=()
+) -> HoverModel:
+    """Linearise the rigid body about hover with the stability derivatives and a wrench input
+    matrix (6, m)."""
+    m = vehicle.mass
+    g = vehicle.gravity
+    Iinv = 1.0 / vehicle.inertia_diag
+    S = stability.matrix
+    A = np.zeros((12, 12))
+    A[0:3, 3:6] = np.eye(3)
+    A[3:6, 3:6] = S[:3, :3] / m
+    A[3:6, 9:12] = S[:3, 3:] / m
+    A[4, 8] = g  # dv/dt = g phi_z
+    A[5, 7] = -g  # dw/dt = -g phi_y
+    A[6:9, 9:12] = np.eye(3)
+    A[9:12, 3:6] = Iinv[:, None] * S[3:, :3]
+    A[9:12, 9:12] = Iinv[:, None] * S[3:, 3:]
+    B = np.zeros((12, B_wrench.shape[1]))
+    B[3:6] = B_wrench[:3] / m
+    B[9:12] = Iinv[:, None] * B_wrench[3:]
+    return HoverModel(A, B, tuple(inputs))
+
+
+def state_scales(vehicle: Vehicle, tau: float = 0.1) -> np.ndarray:
+    """State scales for the Gramian: body height h for positions, h / tau for velocities,
+    1 rad for angles, 1/tau for rates (tau = 0.1 s, a manoeuvre time)."""
+    h = vehicle.body.height
+    return np.array([h] * 3 + [h / tau] * 3 + [1.0] * 3 + [1.0 / tau] * 3)
+
+
+def controllability(
+    A: np.ndarray,
+    B: np.ndarray,
+    x_scale: np.ndarray,
+    u_scale: np.ndarray,
+    horizon: float = 0.5,
+    rtol: float = DEFAULT_RTOL,
+) -> dict:
+    """Kalman rank, smallest eigenvalue of the scaled finite-horizon Gramian, PBH modes.
+
+    The Gramian ``W(T) = int_0^T e^{At} B B^T e^{A^T t} dt`` (composite Gauss quadrature of
+    matrix exponentials; Van Loan's block exponential loses all precision here because the
+    roll damping makes e^{-AT} huge) is taken in scaled
+    coordinates ``x_s = x / x_scale``, ``u_s = u / u_scale``; its smallest eigenvalue is the
+    least scaled state energy reachable with unit scaled input energy over ``horizon`` (s).
+    """
+    n = A.shape[0]
+    Dx = np.diag(1.0 / x_scale)
+    As = Dx @ A @ np.diag(x_scale)
+    Bs = Dx @ B @ np.diag(u_scale)
+    C = np.hstack([np.linalg.matrix_power(As, i) @ Bs for i in range(n)])
+    # normalise the Krylov blocks column-wise so one scale does not swamp the rank test
+    Cn = C / np.maximum(np.linalg.norm(C, axis=0), 1e-300)
+    rank, _ = numerical_rank(Cn, rtol)
+    xg, wg = np.polynomial.legendre.leggauss(8)
+    panels = 16
+    W = np.zeros((n, n))
+    BBt = Bs @ Bs.T
+    for k in range(panels):
+        a, b = horizon * k / panels, horizon * (k + 1) / panels
+        for xi, wi in zip(xg, wg, strict=True):
+            E = linalg.expm(As * (a + (b - a) * (xi + 1) / 2))
+            W += (b - a) / 2 * wi * (E @ BBt @ E.T)
+    W = 0.5 * (W + W.T)
+    gram_min = float(np.min(np.linalg.eigvalsh(W)))
+    modes = []
+    for lam in np.linalg.eigvals(As):
+        pbh = np.hstack([As - lam * np.eye(n), Bs.astype(complex)])
+        r, _ = numerical_rank(pbh, 1e-9)
+        if r < n:
+            modes.append(complex(lam))
+    return {"rank": rank, "gramian_min_eig": gram_min, "uncontrollable_modes": modes, "horizon_s": horizon}
+
+
+def attainable_wrench(B: np.ndarray, bounds: np.ndarray, names=WRENCH_NAMES) -> list[dict]:
+    """Largest increment of each wrench axis (both signs) under the input bounds.
+
+    ``pinv``: along the pseudoinverse allocation u = B^+ e_i (what the controller does), scaled
+    until the first input reaches its bound (named). ``optimal``: the linear programme's
+    optimum over all allocations that produce only that axis.
+    """
+    from scipy.optimize import linprog
+
+    Bp = np.linalg.pinv(B)
+    out = []
+    m = B.shape[1]
+    for i, name in enumerate(names):
+        e = np.zeros(B.shape[0])
+        e[i] = 1.0
+        for sign in (1.0, -1.0):
+            u = Bp @ (sign * e)
+            achieved = B @ u
+            if np.linalg.norm(achieved - sign * e) > 1e-6 or np.allclose(u, 0):
+                out.append({"axis": name, "sign": int(sign), "pinv": 0.0, "saturates": None, "optimal": 0.0})
+                continue
+            with np.errstate(divide="ignore"):
+                lim = np.where(u > 0, bounds[:, 1] / u, np.where(u < 0, bounds[:, 0] / u, np.inf))
+            j = int(np.argmin(lim))
+            # LP: maximise t with B u = t sign e, bounds on u
+            c = np.zeros(m + 1)
+            c[-1] = -1.0
+            A_eq = np.hstack([B, -(sign * e)[:, None]])
+            res = linprog(
+                c,
+                A_eq=A_eq,
+                b_eq=np.zeros(B.shape[0]),
+                bounds=[tuple(b) for b in bounds] + [(0, None)],
+                method="highs",
+            )
+            out.append(
+                {
+                    "axis": name,
+                    "sign": int(sign),
+                    "pinv": float(lim[j]),
+                    "saturates": j,
+                    "optimal": float(res.x[-1]) if res.success else math.nan,
+                }
+            )
+    return out
+
+
+@dataclass
+class SchemeReport:
+    """Rank and controllability of one scheme (result object)."""
+
+    scheme: Scheme
+    rank: int
+    singular_values: np.ndarray
+    singular_values_scaled: np.ndarray
+    condition_number: float
+    condition_number_scaled: float
+    uncontrollable_directions: list
+    hover: dict
+    attainable: list
+    persistent: dict = field(default_factory=dict)
+    five_dof: dict | None = None
+
+    def to_dict(self) -> dict:
+        names = self.scheme.inputs
+        att = []
+        for a in self.attainable:
+            att.append(
+                {
+                    "axis": a["axis"],
+                    "sign": a["sign"],
+                    "max_pinv": a["pinv"],
+                    "max_optimal": a["optimal"],
+                    "saturates_first": names[a["saturates"]] if a["saturates"] is not None else None,
+                    "unit": "N" if a["axis"].startswith("F") else "N m",
+                }
+            )
+        d = {
+            "inputs": list(names),
+            "input_units": list(self.scheme.input_units),
+            "rank": self.rank,
+            "singular_values": self.singular_values,
+            "singular_values_scaled": self.singular_values_scaled,
+            "condition_number": self.condition_number,
+            "condition_number_scaled": self.condition_number_scaled,
+            "uncontrollable_directions": self.uncontrollable_directions,
+            "hover_controllability_rank": self.hover["rank"],
+            "gramian_min_eig": self.hover["gramian_min_eig"],
+            "uncontrollable_modes": [[z.real, z.imag] for z in self.hover["uncontrollable_modes"]],
+            "attainable": att,
+        }
+        if self.persistent:
+            d["persistent"] = self.persistent
+        if self.five_dof is not None:
+            d["five_dof"] = self.five_dof
+        return d
+
+
+@dataclass
+class RankResult:
+    """What a vehicle can control, per scheme, and its open-loop hover modes."""
+
+    vehicle_name: str
+    rtol: float
+    schemes: dict
+    hover_modes: np.ndarray
+    stability: StabilityDerivatives
+    timing: str
+    explanation: list
+
+    def to_dict(self) -> dict:
+        out = {name: rep.to_dict() for name, rep in self.schemes.items()}
+        out["hover_modes"] = [[z.real, z.imag] for z in self.hover_modes]
+        out["unstable_modes"] = [
+            {"eigenvalue": [z.real, z.imag], "doubling_time_s": math.log(2) / z.real}
+            for z in self.hover_modes
+            if z.real > 1e-9
+        ]
+        out["rank_rtol"] = self.rtol
+        out["timing"] = self.timing
+        out["stability"] = self.stability.matrix
+        out["explanation"] = self.explanation
+        return out
+
+    def to_pandas(self):
+        import pandas as pd
+
+        rows = []
+        for name, rep in self.schemes.items():
+            for i, sv in enumerate(rep.singular_values):
+                rows.append(
+                    {
+                        "scheme": name,
+                        "index": i,
+                        "singular_value": sv,
+                        "singular_value_scaled": rep.singular_values_scaled[i],
+                        "rank": rep.rank,
+                        "condition_number": rep.condition_number,
+                        "condition_number_scaled": rep.condition_number_scaled,
+                        "hover_controllability_rank": rep.hover["rank"],
+                        "gramian_min_eig": rep.hover["gramian_min_eig"],
+                        "uncontrollable_directions": "; ".join(rep.uncontrollable_directions),
+                    }
+                )
+        return pd.DataFrame(rows)
+
+
+def _scheme_report(vehicle, sch: Scheme, stab, rtol, y_scale, x_scale) -> SchemeReport:
+    Bs = (sch.B / y_scale[:, None]) * sch.input_ranges[None, :]
+    rank, sv = numerical_rank(sch.B, rtol)
+    rank_s, sv_s = numerical_rank(Bs, rtol)
+    U, s, _ = np.linalg.svd(Bs)
+    null = U[:, rank_s:] if rank_s < 6 else np.zeros((6, 0))
+    directions = name_directions(null)
+    model = hover_model(vehicle, sch.B, stab, sch.inputs)
+    ctrb = controllability(model.A, model.B, x_scale, sch.input_ranges, rtol=rtol)
+    rep = SchemeReport(
+        scheme=sch,
+        rank=rank_s,
+        singular_values=sv,
+        singular_values_scaled=sv_s,
+        condition_number=float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf,
+        condition_number_scaled=float(sv_s[0] / sv_s[-1]) if sv_s[-1] > 0 else math.inf,
+        uncontrollable_directions=directions,
+        hover=ctrb,
+        attainable=attainable_wrench(sch.B, sch.input_bounds),
+    )
+    if sch.name == "bias":
+        Ps = (sch.persistent_B / y_scale[:, None]) * sch.input_ranges[None, :]
+        pr, psv = numerical_rank(Ps, rtol)
+        Up, _, _ = np.linalg.svd(Ps)
+        pm = hover_model(vehicle, sch.persistent_B, stab, sch.inputs)
+        pc = controllability(pm.A, pm.B, x_scale, sch.input_ranges, rtol=rtol)
+        rep.persistent = {
+            "rank": pr,
+            "singular_values_scaled": psv,
+            "uncontrollable_directions": name_directions(Up[:, pr:]),
+            "hover_controllability_rank": pc["rank"],
+            "gramian_min_eig": pc["gramian_min_eig"],
+        }
+        # the paper's 5-DOF controller commands Fx, Fz, Mx, My, Mz and never Fy
+        sel = np.delete(np.eye(6), 1, axis=1) * y_scale[:, None]
+        fm = hover_model(vehicle, sel, stab, ("Fx", "Fz", "Mx", "My", "Mz"))
+        fc = controllability(fm.A, fm.B, x_scale, np.ones(5), rtol=rtol)
+        rep.five_dof = {
+            "commands": ["Fx", "Fz", "Mx", "My", "Mz"],
+            "hover_controllability_rank": fc["rank"],
+            "gramian_min_eig": fc["gramian_min_eig"],
+            "uncontrollable_modes": [[z.real, z.imag] for z in fc["uncontrollable_modes"]],
+        }
+    return rep
+
+
+def rank_analysis(
+    vehicle: Vehicle,
+    schemes=SCHEMES,
+    rtol: float = DEFAULT_RTOL,
+    timing: str = "realizable",
+    stability: StabilityDerivatives | None = None,
+) -> RankResult:
+    """Ranks, conditioning, named missing directions, hover modes and controllability."""
+    stab = stability or stability_derivatives(vehicle)
+    all_s = actuation_schemes(vehicle, timing)
+    y_scale = output_scales(vehicle)
+    x_scale = state_scales(vehicle)
+    reps = {name: _scheme_report(vehicle, all_s[name], stab, rtol, y_scale, x_scale) for name in schemes}
+    modes = hover_model(vehicle, np.zeros((6, 1)), stab).eigenvalues
+    return RankResult(vehicle.name, rtol, reps, modes, stab, timing, explain(reps, modes))
+
+
+def explain(reps: dict, modes: np.ndarray) -> list[str]:
+    """Plain-language reading of the numbers."""
+    lines = []
+    for name, rep in reps.items():
+        miss = ", ".join(rep.uncontrollable_directions) or "none"
+        lines.append(
+            f"{name}: B has rank {rep.rank} of 6 (cannot produce: {miss}); hover "
+            f"dynamics controllability rank {rep.hover['rank']} of 12."
+        )
+    unstable = [z for z in modes if z.real > 1e-9]
+    if unstable:
+        fastest = max(z.real for z in unstable)
+        lines.append(
+            f"Open-loop hover has {len(unstable)} unstable mode(s); the fastest doubles "
+            f"in {math.log(2) / fastest * 1e3:.0f} ms (pendulum-like coupling of fore/aft "
+            "and lateral velocity into attitude through dMy/dw and dMz/dv)."
+        )
+    if "bias" in reps and reps["bias"].persistent:
+        p = reps["bias"].persistent
+        lines.append(
+            "bias: B_A1 is rank 6 per wingbeat, but only the pitching moment of the bias "
+            "persists when it is held: held cycle after cycle the bias gives rank "
+            f"{p['rank']} (missing: {', '.join(p['uncontrollable_directions']) or 'none'}). "
+            "Fy from the bias comes only from changing it, one wingbeat at a time."
+        )
+    if any(rep.rank < 6 and rep.hover["rank"] == 12 for rep in reps.values()):
+        lines.append(
+            "Kalman controllability and wrench rank disagree: a scheme that cannot produce "
+            "every force and moment independently can still steer all 12 hover states, because "
+            "gravity couples attitude into translation (tilting body x toward Y or Z turns the "
+            "lift into a side or fore/aft force). Rank of B counts instantaneous independent "
+            "wrench axes; controllability counts what can be reached over time, and the Gramian "
+            "says at what cost."
+        )
+    return lines
