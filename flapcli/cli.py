@@ -268,7 +268,7 @@ def rank(
 
     for i, ax in enumerate(WRENCH_NAMES):
         cells = []
-        for name, rep in res.schemes.items():
+        for rep in res.schemes.values():
             a = rep.to_dict()["attainable"][2 * i]
             cells.append(
                 f"{a['max_pinv']:.3g} {WRENCH_UNITS[i]} ({a['saturates_first']})"
