@@ -68,6 +68,18 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     )
 
 
+def rotation(q) -> np.ndarray:
+    """Rotation matrix body -> inertial of one quaternion (fast scalar path)."""
+    q0, q1, q2, q3 = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+    return np.array(
+        [
+            [1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)],
+            [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 - q0 * q1)],
+            [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2)],
+        ]
+    )
+
+
 def quat_to_euler(q: np.ndarray) -> np.ndarray:
     """Z-Y-X Euler angles (rad) [roll, pitch, yaw], shape (..., 3)."""
     q = np.asarray(q, dtype=float)

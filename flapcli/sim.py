@@ -288,7 +288,7 @@ def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.nda
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         mid = 0.5 * (a + b)
         for o in osc:
-            while o.cycle is not None and o.next_event <= mid:
+            while o.cycle is not None and o.segment < 2 and o.next_event <= mid:
                 o.advance()
         wings = np.stack([o.interval_params() for o in osc])
         if model == MODEL_AVERAGED:
@@ -473,7 +473,7 @@ def simulate(
             params_list.append(wings)
             fixed_list.append(fixed.copy())
             states = np.empty((n, N_STATE))
-            means = np.zeros(19)  # noqa: F841 (filled by the kernel)
+            means = np.zeros(19)
             rk4_interval(
                 t,
                 y,

@@ -1,0 +1,103 @@
+"""Control allocation: desired cycle-averaged wrench -> per-wing inputs (paper Eq. 69).
+
+Inputs ``u = [delta_R, delta_L, d_omega_R, d_omega_L, eta_R, eta_L]`` (rad/s, rad/s, rad).
+
+The paper's Eq. 69 solves ``B_A1 u = G_des - B_A2 (-eta_prev)`` every wingbeat: a dead-beat
+cancellation of the previous bias. In the realizable timing (what an oscillator flies) that
+makes the bias obey eta_i ~ -1.87 eta_(i-1): it alternates and grows (MODEL.md). flapcli
+instead allocates through the bias's *persistent* effectiveness (the pitching moment a bias
+held cycle after cycle gives, B_A1 + B_A2 on the bias columns) and leaves the one-wingbeat
+transients of a bias change to the feedback loop; with the paper's timing the same pseudoinverse
+is used on its own matrices.
+
+Inputs are scaled by their admissible ranges before the pseudoinverse (minimum scaled-effort
+solution), and a saturation policy keeps altitude and attitude first: the primary commands
+(Fx and the three moments) are allocated, scaled down uniformly if an input would exceed its
+bound, then the secondary commands (the forces Fy, Fz) take what authority is left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..aero.quasi_steady import QuasiSteadyConstants
+from ..averaging import OperatingPoint, control_matrices_closed
+
+PRIMARY = (0, 3, 4, 5)  # Fx, Mx, My, Mz
+SECONDARY = (1, 2)  # Fy, Fz
+
+
+def persistent_matrix(B1: np.ndarray, B2: np.ndarray) -> np.ndarray:
+    """Effectiveness of inputs held constant over many cycles: bias columns B_A1 + B_A2."""
+    P = B1.copy()
+    P[:, 4:] += B2
+    return P
+
+
+@dataclass
+class Allocator:
+    """Pseudoinverse allocation with input scaling and prioritised saturation.
+
+    Attributes
+    ----------
+    B : ndarray (6, 6)
+        Allocation matrix (persistent effectiveness by default).
+    lower, upper : ndarray (6,)
+        Input increment bounds about trim.
+    commanded_axes : tuple of int
+        Wrench rows the controller commands (the paper's 5-DOF: all but Fy).
+    """
+
+    B: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    commanded_axes: tuple = (0, 2, 3, 4, 5)
+
+    def _pinv(self, rows) -> np.ndarray:
+        scale = np.maximum(np.abs(self.lower), np.abs(self.upper))
+        Bs = self.B[list(rows)] * scale[None, :]
+        return scale[:, None] * np.linalg.pinv(Bs, rcond=1e-10)
+
+    def __post_init__(self):
+        rows = list(self.commanded_axes)
+        self._P = self._pinv(rows)
+        self._rows = rows
+
+    def allocate(self, wrench_des: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """Inputs for the desired wrench increment (6,), and the scale factors applied to the
+        primary and secondary commands (1 = no saturation)."""
+        w = np.asarray(wrench_des, float)[self._rows]
+        prim = np.array([r in PRIMARY for r in self._rows])
+        u1 = self._P @ np.where(prim, w, 0.0)
+        s1 = self._max_scale(np.zeros(6), u1)
+        u = s1 * u1
+        u2 = self._P @ np.where(prim, 0.0, w)
+        s2 = self._max_scale(u, u2)
+        u = u + s2 * u2
+        return np.minimum(np.maximum(u, self.lower), self.upper), s1, s2
+
+    def _max_scale(self, base: np.ndarray, du: np.ndarray) -> float:
+        s = 1.0
+        for j in range(6):
+            if du[j] > 0:
+                s = min(s, (self.upper[j] - base[j]) / du[j])
+            elif du[j] < 0:
+                s = min(s, (self.lower[j] - base[j]) / du[j])
+        return max(0.0, s)
+
+
+def operating_point_matrices(
+    k: QuasiSteadyConstants,
+    omega_R,
+    omega_L,
+    delta_R=0.0,
+    delta_L=0.0,
+    eta_R=0.0,
+    eta_L=0.0,
+    timing="realizable",
+):
+    """B_A1, B_A2 at a (current) operating point from the closed forms (scheduled allocation)."""
+    op = OperatingPoint(omega_R, omega_L, delta_R, delta_L, eta_R, eta_L, eta_R, eta_L)
+    return control_matrices_closed(k, op, timing)
