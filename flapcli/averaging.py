@@ -82,14 +82,17 @@ def _wrench_basis(k: QuasiSteadyConstants, side: int, s: float) -> np.ndarray:
     )
 
 
+_J1_1 = float(special.j1(1.0))
+_H1_1 = float(special.struve(1, 1.0))
+
+
 def _phase_integrals(A: float) -> tuple[np.ndarray, np.ndarray]:
     """A^2-weighted phase integrals of sin^2 {1, cos(A cos th), sin(A cos th)} per segment.
 
     Returns the integrals (3 segments, 3) and their derivatives with respect to A (only the
     second half of the downstroke carries the amplitude A; the others use A = 1).
     """
-    j1 = special.j1(1.0)
-    h1 = special.struve(1, 1.0)
+    j1, h1 = _J1_1, _H1_1
     ints = np.array(
         [
             [np.pi / 2, np.pi * j1, 0.0],

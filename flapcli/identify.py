@@ -4,30 +4,41 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from .analysis import stability_derivatives
 from .averaging import hover_frequency
 from .control.open_loop import OpenLoop
 from .sim import InitialConditions, SimulationSettings, simulate
 from .vehicle import Vehicle
 
 
-def phase_yaw_derivative(vehicle: Vehicle, theta: float = 0.05, settings=None) -> float:
-    """dMz/d(theta) (N m per rad): the persistent yaw moment of a phase difference ``theta``
-    (right wing ahead of the left, rad of wingbeat phase) between otherwise trimmed wings.
+def phase_wrench_derivative(
+    vehicle: Vehicle, theta: float = 0.05, settings=None, stability=None
+) -> np.ndarray:
+    """d(cycle-mean wrench)/d(theta) (6,) (N or N m per rad): the persistent loads of a phase
+    difference ``theta`` (right wing ahead of the left, rad of wingbeat phase) between
+    otherwise trimmed wings.
 
     Out of phase, the wings' drag no longer cancels: the body rolls (about x) at the
-    wingbeat, and with the flapping this rectifies into a mean moment about z (MODEL.md). It
-    is measured on the truth model, body free, from the cycle-mean Mz of the second wingbeat
-    after the left wing is delayed by ``theta`` / omega0 (before the body rates build up), by
-    central difference in ``theta``. Table 2: about +8.6e-7 N m/rad, against the direct effect
-    of the differential frequency dMz/d(omega_R - omega_L) = -1.4e-8 N m s/rad: the phase term
-    dominates after two wingbeats.
+    wingbeat, and with the flapping this rectifies into mean loads the cycle averages do not
+    contain (MODEL.md). Measured on the body-free model of ``settings`` (truth by default) from
+    the cycle-mean wrench of the second and third wingbeats after the left wing is delayed by
+    ``theta`` / omega0, less the stability derivatives' share of the body motion, by central
+    difference in ``theta``. Table 2, truth model: dFy/dtheta ~ +5.4e-6 N/rad, dMz/dtheta ~
+    +8.6e-7 N m/rad, dMx/dtheta ~ -1.5e-8 N m/rad; the differential frequency's direct
+    effect dMz/d(omega_R - omega_L) is -1.4e-8 N m s/rad, so after two wingbeats the phase, not
+    the frequency, is the yaw actuator, and of the opposite sign. Zero for the quasi-steady and
+    averaged models.
     """
     w0 = hover_frequency(vehicle)
     st = settings or SimulationSettings()
+    S = (stability or stability_derivatives(vehicle)).matrix
     out = []
     for th in (theta, -theta):
         wl1 = 2 * math.pi * w0 / (2 * math.pi + th)
-        res = simulate(vehicle, OpenLoop((w0,), (wl1, w0)), 3 * 2 * math.pi / w0, InitialConditions(), st)
-        cyc = [c for c in res.cycles if c["side"] == 1 and "mean_wrench" in c]
-        out.append(cyc[1]["mean_wrench"][5])
+        res = simulate(vehicle, OpenLoop((w0,), (wl1, w0)), 4 * 2 * math.pi / w0, InitialConditions(), st)
+        cyc = [c for c in res.cycles if c["side"] == 1 and "mean_wrench" in c][1:3]
+        loads = [c["mean_wrench"] - S @ np.r_[c["mean_state"][3:6], c["mean_state"][10:13]] for c in cyc]
+        out.append(np.mean(loads, axis=0))
     return (out[0] - out[1]) / (2 * theta)

@@ -38,7 +38,12 @@ from scipy import linalg
 
 from ..aero.quasi_steady import QuasiSteadyConstants
 from ..analysis import hover_model, stability_derivatives
-from ..averaging import OperatingPoint, control_matrices_closed, hover_frequency
+from ..averaging import (
+    OperatingPoint,
+    control_matrices_closed,
+    hover_frequency,
+    total_average_closed,
+)
 from ..dynamics import quat_to_euler, rotation
 from .allocation import Allocator, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
@@ -61,7 +66,7 @@ DEFAULT_WEIGHTS = {
     "Fz": 3.0e-5,
     "Mx": 3.0e-8,
     "My": 1.5e-8,
-    "nu": 20.0,
+    "nu": 2.0,
 }
 
 
@@ -112,7 +117,7 @@ class WingbeatController:
     allocation: str = "hover"
     weights: dict = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
     integral: bool = True
-    phase_yaw: float = 0.0  # c_theta, dMz/d(theta) (N m/rad), from flapcli.identify
+    phase_wrench: np.ndarray | None = None  # d(wrench)/d(theta) (6,), flapcli.identify
 
     def __post_init__(self):
         v = self.vehicle
@@ -143,7 +148,9 @@ class WingbeatController:
         A[:12, :12] = hm.A
         B[:12] = hm.B
         B[:12, 4] = hm.B[:12, 4] * self.b_yaw  # direct yaw moment of nu
-        A[:12, 15] = hm.B[:12, 4] * self.phase_yaw  # rectified yaw moment of the phase
+        pw = np.zeros(6) if self.phase_wrench is None else np.asarray(self.phase_wrench, float)
+        self.phase_yaw = float(pw[5])
+        A[:12, 15] = hover_model(v, pw[:, None], stab).B[:12, 0]  # rectified loads of the phase
         B[15, 4] = 1.0  # theta' = nu
         A[12:15, 0:3] = np.eye(3)
         w = self.weights
@@ -187,20 +194,18 @@ class WingbeatController:
         w.update({k: float(v) for k, v in (spec.get("weights") or {}).items()})
         traj = Trajectory.from_waypoints(mission.waypoints, math.radians(mission.initial.attitude_deg[0]))
         fb = spec.get("feedback") or {}
-        from ..identify import phase_yaw_derivative
+        from ..identify import phase_wrench_derivative
 
-        c_theta = (
-            float(spec["phase_yaw"])
-            if "phase_yaw" in spec
-            else phase_yaw_derivative(mission.vehicle, settings=mission.settings)
-        )
+        pw = phase_wrench_derivative(mission.vehicle, settings=mission.settings)
+        if "phase_yaw" in spec:
+            pw[5] = float(spec["phase_yaw"])
         return cls(
             mission.vehicle,
             traj,
             spec.get("allocation", "hover"),
             w,
             integral=bool(fb.get("integral", True)),
-            phase_yaw=c_theta,
+            phase_wrench=pw,
         )
 
     # ------------------------------------------------------------------ reference
@@ -229,19 +234,35 @@ class WingbeatController:
             return 0.0
         return ph[1] - ph[-1]
 
-    def _allocator(self) -> Allocator:
+    def _allocate(self, wrench: np.ndarray):
+        """Inputs for a desired wrench increment about trim.
+
+        ``hover``: the pseudoinverse of the hover matrices (the paper). ``scheduled``: a Newton
+        step about the current operating point, ``u = u_cur + B(op)^+ (w_des - dG(op))``, with
+        ``dG(op)`` the closed-form cycle average at the current inputs (held: eta_prev = eta)
+        minus trim, and ``B(op)`` re-evaluated there (every eighth wingbeat)."""
         if self.allocation != "scheduled" or not self.last:
-            return self.allocator_hover
+            return self.allocator_hover.allocate(wrench)
         u = self.u
         op = OperatingPoint(self.omega0 + u[2], self.omega0 + u[3], u[0], u[1], u[4], u[5], u[4], u[5])
-        B1, B2 = control_matrices_closed(self.k, op, "realizable")
-        return Allocator(persistent_matrix(B1, B2), self.lower, self.upper)
+        self._sched_count = getattr(self, "_sched_count", 0) + 1
+        if self._sched_count % 8 == 1 or not hasattr(self, "_B_sched"):
+            B1, B2 = control_matrices_closed(self.k, op, "realizable")
+            self._B_sched = persistent_matrix(B1, B2)
+        dG = total_average_closed(self.k, op, "realizable")
+        dG[0] -= self.vehicle.weight
+        alloc = Allocator(self._B_sched, self.lower - u, self.upper - u)
+        du, s1, s2 = alloc.allocate(wrench - dG)
+        return np.minimum(np.maximum(u + du, self.lower), self.upper), s1, s2
 
     def command(self, ctx: CycleContext) -> WingCommand:
         t = ctx.t
         i = 0 if ctx.side == RIGHT else 1
-        if self.last and abs(t - self.last["t"]) < 1e-9:
-            # both wings start together: one control computation serves both
+        if self.last and t - self.last["t"] < 0.5 * self.T and ctx.side != self.last["side"]:
+            # one control computation per wingbeat serves both wings: the wing that starts
+            # second (within half a cycle) takes its share of the first one's (computing again
+            # at each wing's own start would hand each wing half of a different solution once
+            # the wings desynchronise, and that alternation is unstable)
             u = self.u
             cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
             self.wing_clock[ctx.side] = (t, ctx.cycle_index, cmd.omega)
@@ -249,12 +270,24 @@ class WingbeatController:
         prev_clock = self.wing_clock.get(ctx.side)
         if prev_clock is not None:
             self.wing_clock[ctx.side] = (t, ctx.cycle_index, prev_clock[2])
-        if ctx.mean_state is not None:
-            x_meas = ctx.mean_state.copy()
-            t_meas = t - 0.5 * self.T
-        else:
-            x_meas = ctx.state.copy()
-            t_meas = t
+        if ctx.mean_state is None:
+            # first wingbeat: no cycle mean yet, and the instantaneous state carries the
+            # periodic orbit (a sampled state would read it as an error): hold trim
+            self.last = {
+                "t": t,
+                "wrench": np.zeros(6),
+                "s1": 1.0,
+                "s2": 1.0,
+                "phase": 0.0,
+                "Mz_total": 0.0,
+                "side": ctx.side,
+            }
+            self.u = np.zeros(6)
+            self.t_last = t
+            self.wing_clock[ctx.side] = (t, ctx.cycle_index, self.omega0)
+            return WingCommand(omega=self.omega0)
+        x_meas = ctx.mean_state.copy()
+        t_meas = t - 0.5 * self.T
         q = x_meas[6:10] / np.linalg.norm(x_meas[6:10])
         p_c, v_c, a_c, q_c, Rc = self.reference(t_meas)
         R = rotation(q)
@@ -274,8 +307,7 @@ class WingbeatController:
         e[15] = phase
         # the cycle mean stands for the middle of the last cycle: predict it half a cycle ahead,
         # to the start of the cycle the command is held for (where the ZOH design samples)
-        if ctx.mean_state is not None:
-            e = self.Ah @ e + self.Bh @ self.w_prev
+        e = self.Ah @ e + self.Bh @ self.w_prev
         w5 = -self.K @ e
         self.w_prev = w5.copy()
         # feedforward of the commanded vertical acceleration
@@ -287,7 +319,7 @@ class WingbeatController:
         wrench[0] += self.vehicle.mass * a_n[0]
         # heading feedforward: overcome the flapping counter-torque and accelerate the turn
         wrench[3] += self.inertia[0] * psi_acc_n - self.S[3, 3] * psi_dot_n
-        u, s1, s2 = self._allocator().allocate(wrench)
+        u, s1, s2 = self._allocate(wrench)
         self.u = u
         self.last = {
             "t": t,
@@ -295,6 +327,7 @@ class WingbeatController:
             "s1": s1,
             "s2": s2,
             "phase": phase,
+            "side": ctx.side,
             "Mz_total": self.b_yaw * w5[4] + self.phase_yaw * phase,
         }
         cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
