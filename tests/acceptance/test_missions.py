@@ -1,0 +1,51 @@
+"""Acceptance: the paper's Sec. VII flight with the truth model (issue 7's "done when").
+
+Source of the targets: the paper (Oppenheimer, Doman & Sigthorsson 2011, Sec. VII: trim about
+120 Hz, bias about 3 deg) and the project's mission criteria.
+"""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from flapcli.cli import app
+
+from ..conftest import CONFIGS
+
+runner = CliRunner()
+
+
+def _fly(tmp_path, path, allocation=None):
+    f = path
+    if allocation:
+        text = path.read_text().replace("allocation: hover", f"allocation: {allocation}")
+        text = text.replace("vehicle: paper_vehicle.yaml", f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}")
+        f = tmp_path / f"m_{allocation}.yaml"
+        f.write_text(text)
+    res = runner.invoke(app, ["fly", str(f), "--json", "--out", str(tmp_path / "out")])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("allocation", ["hover", "scheduled"])
+def test_paper_mission(tmp_path, allocation):
+    d = _fly(tmp_path, CONFIGS / "paper_mission.yaml", allocation)
+    assert d["status"] == "ok"
+    assert d["trim_frequency_hz"] == pytest.approx(120.0, abs=1.0)
+    assert d["max_position_error_m"] <= 5e-3
+    assert d["final_position_error_m"] <= 1e-3
+    assert d["max_attitude_error_deg"] <= 5.0
+    assert d["max_abs_bias_deg"] < 10.0
+    for key in ("rms_position_error_m", "simulated_time_s", "wall_time_s", "cycles"):
+        assert key in d
+
+
+@pytest.mark.slow
+def test_box_mission_and_hover(tmp_path):
+    d = _fly(tmp_path, CONFIGS / "box_mission.yaml")
+    assert d["status"] == "ok" and d["max_position_error_m"] <= 5e-3
+    assert d["max_attitude_error_deg"] <= 5.0 and d["final_position_error_m"] <= 1e-3
+    h = _fly(tmp_path / "h", CONFIGS / "hover.yaml")
+    assert h["status"] == "ok" and h["max_position_error_m"] <= 0.5e-3
