@@ -407,3 +407,52 @@ def control_derivatives(
         B_A2=B2,
         rank_rtol=rank_rtol,
     )
+
+
+# --------------------------------------------------------------------------- batches
+def _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side: int, s: float) -> np.ndarray:
+    """:func:`_wrench_basis` for arrays of designs: (N, 6, 3)."""
+    K = kL * xcp * np.cos(alpha) + kD * (dx + xcp * np.sin(alpha))
+    z = np.zeros_like(kL)
+    rows = [
+        [kL, z, z],
+        [z, z, kD * s * side],
+        [z, -kD * s, z],
+        [-kD * s * side * ycp, -kD * s * side * hw, -kD * s * side * dz],
+        [kL * dz, s * K, kL * ycp],
+        [-side * kL * hw, -side * kL * ycp, side * s * K],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def hover_matrices_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0, timing="realizable"):
+    """B_A1 (N, 6, 6) and B_A2 (N, 6, 2) at hover for arrays of designs (closed form).
+
+    At hover (delta = 0, offset = 0, dA = 0) the phase integrals are constants, so the
+    derivatives are the per-design basis coefficients times fixed vectors; this is the same
+    algebra as :func:`cycle_partials_closed`, vectorised over designs (tested equal).
+    """
+    arrs = [np.atleast_1d(np.asarray(a, float)) for a in (kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0)]
+    kL, kD, ycp, xcp, alpha, dx, hw, dz, w = np.broadcast_arrays(*arrs)
+    ints, d_ints = _phase_integrals(1.0)
+    d_rot = np.zeros_like(ints)
+    d_rot[:, 1] = -ints[:, 2]
+    d_rot[:, 2] = ints[:, 1]
+    out = {}
+    for side in SIDES:
+        bu = _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side, -1.0)
+        bd = _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side, +1.0)
+        q_up = bu @ ints[0]
+        q_dn = bd @ (ints[1] + ints[2])
+        ww = w[:, None]
+        p = {
+            "omega": ww / np.pi * (q_up + q_dn),
+            "delta": ww / (2 * np.pi) * (-q_up + q_dn),
+            "offset": ww**2 / (2 * np.pi) * (bu @ d_rot[0] + bd @ (d_rot[1] + d_rot[2])),
+            "dA": ww**2 / (2 * np.pi) * (bd @ d_ints[2]),
+        }
+        out[side] = _chain(p, timing)
+    R, L = out[1], out[-1]
+    B1 = np.stack([R["delta"], L["delta"], R["omega"], L["omega"], R["eta"], L["eta"]], axis=-1)
+    B2 = np.stack([R["eta_prev"], L["eta_prev"]], axis=-1)
+    return B1, B2

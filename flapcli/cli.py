@@ -294,14 +294,15 @@ def fly(
 ) -> None:
     """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
     called once per wing cycle; writes time histories, per-cycle controls and figures."""
-    from .config import load_mission, make_controller, mission_to_dict
+    from .config import load_mission, mission_to_dict
+    from .missions import build_controller
     from .report.flight import flight_summary, write_flight
     from .report.io import Manifest, plan_output, to_json
     from .sim import simulate
 
     m = load_mission(mission)
     folder = plan_output(out, "fly", m.name, force=force)
-    controller = make_controller(m)
+    controller = build_controller(m)
     manifest = Manifest(folder, "fly", mission_to_dict(m), inputs={"mission": str(mission)})
     if m.vehicle_path_escapes:
         manifest.data["notes"].append(
@@ -360,6 +361,194 @@ def _fly_with_progress(m, controller, simulate, quiet: bool):
             m.settings,
             progress=lambda t: prog.update(task, completed=t),
         )
+
+
+@app.command()
+@handle_errors
+def sweep(
+    spec_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="Sweep YAML.")],
+    out: OutOpt = None,
+    workers: Annotated[int | None, typer.Option(help="Local worker processes (default: all cores).")] = None,
+    dask: Annotated[
+        str | None,
+        typer.Option("--dask", help="Address of a Dask scheduler (tcp://host:8786) to run on instead."),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Skip the designs already in --out's results.csv.")
+    ] = False,
+    force: ForceOpt = False,
+    json_: JsonOpt = False,
+) -> None:
+    """The same metrics over a grid or sample of vehicle geometries, in parallel; every
+    finished design is appended to results.csv as it completes."""
+    import hashlib
+    import os
+    import signal
+    import time
+
+    from .config import ConfigError, Problem, load_sweep, sweep_to_dict
+    from .report.io import Manifest, atomic_savefig, atomic_write_json, plan_output, to_json
+    from .report.sweep import FLY_COLUMNS, ResultsCSV, sweep_figures
+    from .sweep import evaluate_batch, generate_designs, run_sweep, summarize
+
+    spec = load_sweep(spec_file)
+    if workers is not None and workers < 1:
+        raise ConfigError([Problem("--workers", "", f"must be at least 1, got {workers}")])
+    if resume and out is None:
+        raise ConfigError([Problem("--resume", "", "needs --out (the folder to resume)")])
+    folder = plan_output(out, "sweep", spec.name, force=force, resume=resume)
+    resolved = sweep_to_dict(spec)
+    spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
+    results = folder / "results.csv"
+    done_ids: set = set()
+    if resume and results.exists():
+        import json as _json
+
+        old = (
+            _json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").exists() else {}
+        )
+        if old.get("sweep_hash") not in (None, spec_hash):
+            raise ConfigError(
+                [
+                    Problem(
+                        str(spec_file),
+                        "",
+                        f"{folder} holds results of a different sweep configuration; refusing to resume",
+                    )
+                ]
+            )
+        done_ids = set(ResultsCSV.read(results)["design_id"].astype(str))
+    elif force and results.exists():
+        results.unlink()
+    designs = list(enumerate(generate_designs(spec)))
+    pending = [(i, d) for i, d in designs if _design_key(d) not in done_ids]
+    probe = evaluate_batch(
+        spec.base, [(0, designs[0][1])], tuple(m for m in spec.metrics if m != "fly"), None
+    )[0]
+    cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
+    cols += [k for k in probe if k not in cols]
+    if "fly" in spec.metrics:
+        cols += FLY_COLUMNS
+    n_workers = workers or os.cpu_count() or 1
+    manifest = Manifest(
+        folder,
+        "sweep",
+        resolved,
+        seeds={"design": spec.seed},
+        inputs={"sweep": str(spec_file), "workers": n_workers, "dask": dask, "resume": resume},
+    )
+    manifest.data["sweep_hash"] = spec_hash
+    manifest.data["designs_total"] = len(designs)
+    manifest.data["designs_skipped_on_resume"] = len(designs) - len(pending)
+    manifest.start()
+    csvw = ResultsCSV(results, cols)
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_term)
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    t0 = time.time()
+    status = "complete"
+    done = [0]
+    try:
+        with Progress(
+            TextColumn("sweep"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]:.0f} designs/s"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=__import__("rich.console").console.Console(stderr=True),
+            disable=json_ or not sys.stderr.isatty(),
+            transient=True,
+        ) as prog:
+            task = prog.add_task("sweep", total=len(pending), rate=0.0)
+
+            def on_rows(rows):
+                csvw.append(rows)
+
+            def progress(n):
+                done[0] += n
+                prog.update(task, advance=n, rate=done[0] / max(time.time() - t0, 1e-9))
+
+            run_sweep(spec, pending, on_rows, workers=n_workers, dask_address=dask, progress=progress)
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+    elapsed = time.time() - t0
+    manifest.data["timings_s"]["evaluation"] = elapsed
+    manifest.data["designs_evaluated_this_run"] = done[0]
+    if status == "interrupted":
+        manifest.finish("interrupted", partial=True)
+        _err(
+            f"interrupted: {done[0]} of {len(pending)} designs finished this run are in "
+            f"{results}; rerun with --resume --out {folder} to continue"
+        )
+        raise typer.Exit(130)
+    csvw.finalize_sorted()
+    df = ResultsCSV.read(results)
+    rows = df.to_dict("records")
+    metric_cols = [
+        c
+        for c in cols
+        if c not in ("design_index", "design_id", *spec.paths, "status", "reason")
+        and df[c].dtype.kind in "fi"
+    ]
+    summary_rows = summarize(rows, metric_cols)
+    counts = df["status"].value_counts().to_dict()
+    summary = {
+        "designs": len(df),
+        "status_counts": counts,
+        "elapsed_s": elapsed,
+        "designs_per_second": done[0] / elapsed if elapsed > 0 else None,
+        "workers": n_workers if not dask else None,
+        "dask": dask,
+        "best_worst": summary_rows,
+        "results": str(results),
+    }
+    atomic_write_json(folder / "summary.json", summary)
+    from .report.figures import close
+
+    for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
+        atomic_savefig(folder / f"{name}.png", fig)
+        close(fig)
+    manifest.finish("complete")
+    if json_:
+        typer.echo(to_json(summary))
+        return
+    from rich.table import Table
+
+    con = _console()
+    con.print(
+        f"[bold]{spec.name}[/]: {len(df)} designs ({', '.join(f'{v} {k}' for k, v in counts.items())}); "
+        f"{done[0]} evaluated in {elapsed:.2f} s ({summary['designs_per_second'] or 0:.0f} designs/s)"
+    )
+    t = Table(title="best and worst designs per metric (status ok)", title_justify="left")
+    for c in ("metric", "min", "design", "max", "design"):
+        t.add_column(c)
+    for r in summary_rows:
+        if r["metric"].startswith(("sv_", "saturates")):
+            continue
+        t.add_row(r["metric"], f"{r['min']:.4g}", r["min_design"], f"{r['max']:.4g}", r["max_design"])
+    con.print(t)
+    con.print(f"wrote {results}, summary.json, figures")
+
+
+def _design_key(params: dict) -> str:
+    from .sweep import design_id
+
+    return design_id(params)
 
 
 def version_callback(value: bool):

@@ -809,22 +809,162 @@ def mission_to_dict(m: Mission) -> dict:
     }
 
 
-def make_controller(mission: Mission):
-    """The controller object a mission asks for (open-loop trim by default)."""
-    from .averaging import hover_frequency
-    from .control.open_loop import OpenLoop
+# --------------------------------------------------------------------------- sweep
+SWEEP_KEYS = {
+    "name",
+    "description",
+    "vehicle",
+    "design",
+    "samples",
+    "seed",
+    "parameters",
+    "metrics",
+    "fly",
+    "batch_size",
+}
+PARAM_KEYS = {"values", "start", "stop", "num", "low", "high", "distribution", "mean", "std"}
 
-    spec = mission.controller
-    if spec["type"] == "open_loop":
-        w0 = hover_frequency(mission.vehicle)
-        return OpenLoop(
-            omega_R=spec.get("omega_R", (w0,)),
-            omega_L=spec.get("omega_L", (w0,)),
-            delta_R=spec.get("delta_R", (0.0,)),
-            delta_L=spec.get("delta_L", (0.0,)),
-            eta_R=spec.get("eta_R", (0.0,)),
-            eta_L=spec.get("eta_L", (0.0,)),
-        )
-    from .control.wingbeat import WingbeatController
 
-    return WingbeatController.from_mission(mission)
+def read_sweep(r: Reader, doc: Document):
+    """Build a :class:`flapcli.sweep.SweepSpec`, recording every problem in ``r``."""
+    import numpy as np
+
+    from .sweep import METRICS, PARAMETER_KINDS, ParameterSpec, SweepSpec
+
+    obj = r.mapping(doc.data, (), SWEEP_KEYS, {"vehicle", "parameters"})
+    if not obj:
+        return None
+    n0 = len(r.problems)
+    base = None
+    if "vehicle" in obj:
+        base, _, _ = _read_vehicle_ref(r, doc, obj["vehicle"], ("vehicle",))
+    design = r.choice(obj, (), "design", ("grid", "lhs", "random"), "grid")
+    samples = r.integer(obj, (), "samples", 100, lo=1, hi=10_000_000)
+    seed = r.integer(obj, (), "seed", 1, lo=0, hi=2**32 - 1)
+    batch = r.integer(obj, (), "batch_size", 512, lo=1, hi=100_000)
+    params = []
+    po = obj.get("parameters")
+    if not isinstance(po, dict) or not po:
+        r.error(("parameters",), "expected a non-empty mapping of dotted paths")
+        po = {}
+    for path, spec in po.items():
+        pp = ("parameters", path)
+        if path not in PARAMETER_KINDS:
+            hint = _closest(path, PARAMETER_KINDS)
+            r.error(
+                pp,
+                "not a sweepable parameter"
+                + (f" (did you mean {hint!r}?)" if hint else f"; one of {', '.join(PARAMETER_KINDS)}"),
+            )
+            continue
+        kind = PARAMETER_KINDS[path]
+        so = r.mapping(spec, pp, PARAM_KEYS)
+        if not so:
+            continue
+        values = None
+        if "values" in so:
+            vl = so["values"]
+            if not isinstance(vl, list) or not vl:
+                r.error(pp + ("values",), "expected a non-empty list")
+            else:
+                values = []
+                for i, x in enumerate(vl):
+                    try:
+                        values.append(parse_quantity(x, kind))
+                    except ValueError as exc:
+                        r.error(pp + ("values", i), str(exc))
+                values = tuple(values)
+        elif "start" in so or "stop" in so or "num" in so:
+            a = r.quantity(so, pp, "start", kind)
+            b = r.quantity(so, pp, "stop", kind)
+            num = r.integer(so, pp, "num", 0, lo=1, hi=100_000)
+            if "num" not in so:
+                r.error(pp + ("num",), "missing required key")
+            if math.isfinite(a) and math.isfinite(b) and num:
+                values = tuple(float(x) for x in np.linspace(a, b, num))
+        dist = r.choice(so, pp, "distribution", ("uniform", "normal"), "uniform")
+        low = high = mean = std = None
+        if dist == "normal":
+            mean = r.quantity(so, pp, "mean", kind)
+            std = r.quantity(so, pp, "std", kind, positive=True)
+        elif "low" in so or "high" in so:
+            low = r.quantity(so, pp, "low", kind)
+            high = r.quantity(so, pp, "high", kind)
+            if math.isfinite(low) and math.isfinite(high) and not low < high:
+                r.error(pp, f"need low < high (got {low:g}, {high:g} SI)")
+        if design == "grid" and values is None:
+            r.error(pp, "a grid design needs values: [...] or start/stop/num")
+        if design != "grid" and values is None and low is None and mean is None:
+            r.error(pp, f"a {design} design needs low/high, mean/std (distribution: normal) or values")
+        params.append(ParameterSpec(path, values, low, high, dist, mean, std))
+    metrics = []
+    fly_ref = obj.get("fly")
+    ml = obj.get("metrics", ["derivatives", "rank"])
+    if not isinstance(ml, list) or not ml:
+        r.error(("metrics",), "expected a non-empty list")
+        ml = []
+    for i, m in enumerate(ml):
+        if isinstance(m, dict) and set(m) == {"fly"}:
+            fly_ref = m["fly"]
+        elif m in METRICS and m != "fly":
+            metrics.append(m)
+        else:
+            r.error(("metrics", i), f"unknown metric {m!r} (derivatives, rank, or {{fly: mission.yaml}}}})")
+    mission = None
+    if fly_ref is not None:
+        metrics.append("fly")
+        if not isinstance(fly_ref, str):
+            r.error(("fly",), "expected a mission file path")
+        else:
+            target = resolve_relative(doc.path, fly_ref)
+            try:
+                mdoc = load_yaml(target)
+                mr = Reader(mdoc)
+                mission = read_mission(mr, mdoc)
+                r.problems.extend(mr.problems)
+            except ConfigError as exc:
+                r.problems.extend(exc.problems)
+    if design == "grid" and params and all(p.values for p in params):
+        n = 1
+        for p in params:
+            n *= len(p.values)
+        if n > 10_000_000:
+            r.error(("parameters",), f"the grid has {n} designs; the limit is 10,000,000")
+    if len(r.problems) > n0 or base is None:
+        return None
+    name = obj.get("name", Path(doc.file).stem)
+    return SweepSpec(
+        name=str(name),
+        base=base,
+        parameters=tuple(params),
+        design=design,
+        samples=samples,
+        seed=seed,
+        metrics=tuple(dict.fromkeys(metrics)),
+        mission=mission,
+        batch_size=batch,
+    )
+
+
+def load_sweep(path: str | os.PathLike):
+    doc = load_yaml(path)
+    r = Reader(doc)
+    s = read_sweep(r, doc)
+    r.raise_if_problems()
+    return s
+
+
+def sweep_to_dict(s) -> dict:
+    from dataclasses import asdict
+
+    return {
+        "name": s.name,
+        "base_vehicle": vehicle_to_dict(s.base),
+        "design": s.design,
+        "samples": s.samples,
+        "seed": s.seed,
+        "metrics": list(s.metrics),
+        "parameters": [asdict(p) for p in s.parameters],
+        "batch_size": s.batch_size,
+        "mission": mission_to_dict(s.mission) if s.mission is not None else None,
+    }

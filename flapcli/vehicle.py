@@ -182,3 +182,36 @@ def paper_vehicle() -> Vehicle:
         wing=Wing(chord=4e-3, taper_start=3e-3, length=15e-3, alpha=float(np.deg2rad(45.0))),
         wing_root=(2e-3, 4e-3, 0.0),
     )
+
+
+def vehicle_problems(v: Vehicle) -> list[tuple[str, str]]:
+    """Physical admissibility of a vehicle: (dotted field, message) for every violation."""
+    out = []
+
+    def finite_pos(path, x):
+        if not (np.isfinite(x) and x > 0):
+            out.append((path, f"must be positive and finite, got {x!r}"))
+
+    finite_pos("mass", v.mass)
+    for k in ("height", "width", "depth"):
+        finite_pos(f"body.{k}", getattr(v.body, k))
+    finite_pos("wing.chord", v.wing.chord)
+    finite_pos("wing.length", v.wing.length)
+    if not (np.isfinite(v.wing.taper_start) and v.wing.taper_start >= 0):
+        out.append(("wing.taper_start", f"must not be negative, got {v.wing.taper_start!r}"))
+    elif np.isfinite(v.wing.length) and not v.wing.taper_start < v.wing.length:
+        out.append(
+            (
+                "wing.taper_start",
+                f"taper_start must be below length ({v.wing.taper_start:g} m >= {v.wing.length:g} m)",
+            )
+        )
+    if not (0 < v.wing.alpha < np.pi / 2):
+        out.append(("wing.alpha", f"alpha must lie in (0, 90) deg, got {np.rad2deg(v.wing.alpha):g} deg"))
+    if not (np.isfinite(v.wing_root[1]) and v.wing_root[1] > 0):
+        out.append(("wing_root.y", "the right wing root must lie at positive y"))
+    finite_pos("air_density", v.air_density)
+    finite_pos("gravity", v.gravity)
+    if not 0 < v.limits.delta_max_fraction < 0.5:
+        out.append(("limits.delta_max_fraction", "must lie in (0, 0.5)"))
+    return out

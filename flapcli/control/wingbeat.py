@@ -133,7 +133,10 @@ class WingbeatController:
             [-d_max, -d_max, lo - self.omega0, lo - self.omega0, -lim.eta_max, -lim.eta_max]
         )
         self.upper = np.array([d_max, d_max, hi - self.omega0, hi - self.omega0, lim.eta_max, lim.eta_max])
-        self.allocator_hover = Allocator(persistent_matrix(B1, B2), self.lower, self.upper)
+        self.u_trim = self._solve_trim(persistent_matrix(B1, B2))
+        self.allocator_hover = Allocator(
+            persistent_matrix(B1, B2), self.lower - self.u_trim, self.upper - self.u_trim
+        )
         # design model
         stab = stability_derivatives(v)
         self.S = stab.matrix
@@ -183,20 +186,36 @@ class WingbeatController:
         self.w_prev = np.zeros(5)
         self.wing_clock = {}  # side -> (t_start, index, omega)
         self.last = {}
-        self.u = np.zeros(6)
+        self.u = self.u_trim.copy()
         self.log_times: list[float] = []
+
+    def _solve_trim(self, P: np.ndarray) -> np.ndarray:
+        """Inputs that hold the actual vehicle in hover on the averaged model: mean wrench
+        [m g, 0, 0, 0, 0, 0] with the bias held (Newton on the closed forms; a wing root off
+        the CG's z, for one, needs a bias to cancel its persistent pitching moment)."""
+        u = np.zeros(6)
+        rows = [0, 2, 3, 4, 5]
+        scale = np.maximum(np.abs(self.lower), np.abs(self.upper))
+        Pinv = scale[:, None] * np.linalg.pinv(P[rows] * scale[None, :])
+        target = np.array([self.vehicle.weight, 0, 0, 0, 0, 0])
+        for _ in range(20):
+            op = OperatingPoint(self.omega0 + u[2], self.omega0 + u[3], u[0], u[1], u[4], u[5], u[4], u[5])
+            r = target - total_average_closed(self.k, op, "realizable")
+            if np.all(np.abs(r[rows]) <= 1e-12 * np.array([1, 1, 1e-2, 1e-2, 1e-2]) * target[0]):
+                break
+            u = np.clip(u + Pinv @ r[rows], self.lower, self.upper)
+        return u
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_mission(cls, mission) -> WingbeatController:
+    def from_mission(cls, mission, phase_wrench=None) -> WingbeatController:
+        """Build from a mission spec; ``phase_wrench`` from :mod:`flapcli.identify`."""
         spec = mission.controller
         w = dict(DEFAULT_WEIGHTS)
         w.update({k: float(v) for k, v in (spec.get("weights") or {}).items()})
         traj = Trajectory.from_waypoints(mission.waypoints, math.radians(mission.initial.attitude_deg[0]))
         fb = spec.get("feedback") or {}
-        from ..identify import phase_wrench_derivative
-
-        pw = phase_wrench_derivative(mission.vehicle, settings=mission.settings)
+        pw = np.zeros(6) if phase_wrench is None else np.array(phase_wrench, float)
         if "phase_yaw" in spec:
             pw[5] = float(spec["phase_yaw"])
         return cls(
@@ -242,7 +261,8 @@ class WingbeatController:
         ``dG(op)`` the closed-form cycle average at the current inputs (held: eta_prev = eta)
         minus trim, and ``B(op)`` re-evaluated there (every eighth wingbeat)."""
         if self.allocation != "scheduled" or not self.last:
-            return self.allocator_hover.allocate(wrench)
+            du, s1, s2 = self.allocator_hover.allocate(wrench)
+            return self.u_trim + du, s1, s2
         u = self.u
         op = OperatingPoint(self.omega0 + u[2], self.omega0 + u[3], u[0], u[1], u[4], u[5], u[4], u[5])
         self._sched_count = getattr(self, "_sched_count", 0) + 1
@@ -282,10 +302,11 @@ class WingbeatController:
                 "Mz_total": 0.0,
                 "side": ctx.side,
             }
-            self.u = np.zeros(6)
+            self.u = self.u_trim.copy()
             self.t_last = t
             self.wing_clock[ctx.side] = (t, ctx.cycle_index, self.omega0)
-            return WingCommand(omega=self.omega0)
+            u = self.u
+            return WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
         x_meas = ctx.mean_state.copy()
         t_meas = t - 0.5 * self.T
         q = x_meas[6:10] / np.linalg.norm(x_meas[6:10])
