@@ -423,7 +423,10 @@ def sweep(
     designs = list(enumerate(generate_designs(spec)))
     pending = [(i, d) for i, d in designs if _design_key(d) not in done_ids]
     probe = evaluate_batch(
-        spec.base, [(0, designs[0][1])], tuple(m for m in spec.metrics if m != "fly"), None
+        spec.base,
+        [(0, {})],  # the base design fixes the columns
+        tuple(m for m in spec.metrics if m != "fly"),
+        None,
     )[0]
     cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
     cols += [k for k in probe if k not in cols]
@@ -474,14 +477,16 @@ def sweep(
         ) as prog:
             task = prog.add_task("sweep", total=len(pending), rate=0.0)
 
-            def on_rows(rows):
-                csvw.append(rows)
+            def on_rows(text):
+                csvw.append_text(text)
 
             def progress(n):
                 done[0] += n
                 prog.update(task, advance=n, rate=done[0] / max(time.time() - t0, 1e-9))
 
-            run_sweep(spec, pending, on_rows, workers=n_workers, dask_address=dask, progress=progress)
+            run_sweep(
+                spec, pending, on_rows, workers=n_workers, dask_address=dask, progress=progress, columns=cols
+            )
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
@@ -498,14 +503,13 @@ def sweep(
         raise typer.Exit(130)
     csvw.finalize_sorted()
     df = ResultsCSV.read(results)
-    rows = df.to_dict("records")
     metric_cols = [
         c
         for c in cols
         if c not in ("design_index", "design_id", *spec.paths, "status", "reason")
         and df[c].dtype.kind in "fi"
     ]
-    summary_rows = summarize(rows, metric_cols)
+    summary_rows = summarize(df, metric_cols)
     counts = df["status"].value_counts().to_dict()
     summary = {
         "designs": len(df),
@@ -570,3 +574,7 @@ def main(
 def run() -> None:  # pragma: no cover
     app()
     sys.exit(0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()

@@ -15,14 +15,14 @@ import itertools
 import json
 import math
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .aero.quasi_steady import WRENCH_NAMES, QuasiSteadyConstants
 from .analysis import output_scales
-from .averaging import hover_frequency, hover_matrices_batch
+from .averaging import hover_matrices_batch
 from .geometry import planform
 from .vehicle import Vehicle, vehicle_problems
 
@@ -146,21 +146,18 @@ def _closed_form_metrics(vehicles: list[Vehicle], metrics) -> list[dict]:
     ks = [QuasiSteadyConstants.from_vehicle(v) for v in vehicles]
     col = {f: np.array([getattr(k, f) for k in ks]) for f in ("kL", "kD", "ycp", "xcp", "alpha", "IA")}
     root = np.array([k.root for k in ks])
-    w0 = np.array([hover_frequency(v, k) for v, k in zip(vehicles, ks, strict=True)])
-    rows = [dict() for _ in range(n)]
-    for i in range(n):
-        rows[i].update(
-            {
-                "omega0_rad_s": w0[i],
-                "hover_frequency_hz": w0[i] / (2 * math.pi),
-                "IA_m4": col["IA"][i],
-                "kL": col["kL"][i],
-                "kD": col["kD"][i],
-                "xcp_m": col["xcp"][i],
-                "ycp_m": col["ycp"][i],
-                "area_m2": planform(vehicles[i].wing).area,
-            }
-        )
+    mass_g = np.array([v.mass * v.gravity for v in vehicles])
+    w0 = np.sqrt(mass_g / col["kL"])
+    cols: dict[str, list] = {
+        "omega0_rad_s": w0,
+        "hover_frequency_hz": w0 / (2 * math.pi),
+        "IA_m4": col["IA"],
+        "kL": col["kL"],
+        "kD": col["kD"],
+        "xcp_m": col["xcp"],
+        "ycp_m": col["ycp"],
+        "area_m2": np.array([planform(v.wing).area for v in vehicles]),
+    }
     B1, B2 = hover_matrices_batch(
         col["kL"],
         col["kD"],
@@ -175,23 +172,22 @@ def _closed_form_metrics(vehicles: list[Vehicle], metrics) -> list[dict]:
     )
     if "derivatives" in metrics:
         sv = np.linalg.svd(B1, compute_uv=False)
-        for i in range(n):
-            rows[i]["condition_number"] = sv[i, 0] / sv[i, -1]
-            rows[i]["dMy_deta_persistent"] = B1[i, 4, 4] + B2[i, 4, 0]
-            rows[i]["dFx_domega"] = B1[i, 0, 2]
-            rows[i]["dMz_domega"] = B1[i, 5, 2]
-            rows[i]["dMx_ddelta"] = B1[i, 3, 0]
+        cols["condition_number"] = sv[:, 0] / sv[:, -1]
+        cols["dMy_deta_persistent"] = B1[:, 4, 4] + B2[:, 4, 0]
+        cols["dFx_domega"] = B1[:, 0, 2]
+        cols["dMz_domega"] = B1[:, 5, 2]
+        cols["dMx_ddelta"] = B1[:, 3, 0]
     if "rank" in metrics:
         # input ranges and output scales (as flapcli.analysis)
         lim = [v.limits for v in vehicles]
-        dmax = np.array([l.delta_max_fraction for l in lim]) * w0
-        bounds = [l.omega_bounds(w) for l, w in zip(lim, w0, strict=True)]
+        dmax = np.array([li.delta_max_fraction for li in lim]) * w0
+        bounds = [li.omega_bounds(w) for li, w in zip(lim, w0, strict=True)]
         wr = np.array([max(w - b[0], b[1] - w) for b, w in zip(bounds, w0, strict=True)])
-        emax = np.array([l.eta_max for l in lim])
+        emax = np.array([li.eta_max for li in lim])
         zmax = np.array([v.scaling_bobweight_travel for v in vehicles])
         ys = np.stack([output_scales(v) for v in vehicles])
         bob = np.zeros((n, 6, 1))
-        bob[:, 4, 0] = -np.array([v.mass * v.gravity for v in vehicles])
+        bob[:, 4, 0] = -mass_g
         schemes = {
             "sccpfm": (B1[:, :, :4], np.stack([dmax, dmax, wr, wr], -1)),
             "bobweight": (
@@ -203,14 +199,13 @@ def _closed_form_metrics(vehicles: list[Vehicle], metrics) -> list[dict]:
         for name, (B, rng) in schemes.items():
             Bs = B / ys[:, :, None] * rng[:, None, :]
             sv = np.linalg.svd(Bs, compute_uv=False)
-            rank = np.sum(sv > 1e-8 * sv[:, :1], axis=1)
-            for i in range(n):
-                rows[i][f"rank_{name}"] = int(rank[i])
-                rows[i][f"condition_number_scaled_{name}"] = (
-                    sv[i, 0] / sv[i, -1] if sv[i, -1] > 0 else math.inf
+            cols[f"rank_{name}"] = np.sum(sv > 1e-8 * sv[:, :1], axis=1)
+            with np.errstate(divide="ignore"):
+                cols[f"condition_number_scaled_{name}"] = np.where(
+                    sv[:, -1] > 0, sv[:, 0] / np.where(sv[:, -1] > 0, sv[:, -1], 1), np.inf
                 )
-                for j in range(sv.shape[1]):
-                    rows[i][f"sv_{name}_{j + 1}"] = sv[i, j]
+            for j in range(sv.shape[1]):
+                cols[f"sv_{name}_{j + 1}"] = sv[:, j]
         # attainable wrench of the bias scheme along each axis (pseudoinverse allocation)
         Bp = np.linalg.pinv(B1)
         rng = schemes["bias"][1]
@@ -218,13 +213,14 @@ def _closed_form_metrics(vehicles: list[Vehicle], metrics) -> list[dict]:
         for a, axis in enumerate(WRENCH_NAMES):
             u = Bp[:, :, a]  # inputs per unit of this axis
             with np.errstate(divide="ignore"):
-                ratio = np.where(np.abs(u) > 0, rng / np.abs(u), np.inf)
+                ratio = np.where(np.abs(u) > 0, rng / np.where(np.abs(u) > 0, np.abs(u), 1), np.inf)
             j = np.argmin(ratio, axis=1)
             unit = "N" if axis.startswith("F") else "Nm"
-            for i in range(n):
-                rows[i][f"attainable_{axis}_{unit}"] = float(ratio[i, j[i]])
-                rows[i][f"saturates_{axis}"] = names_in[j[i]]
-    return rows
+            cols[f"attainable_{axis}_{unit}"] = ratio[np.arange(n), j]
+            cols[f"saturates_{axis}"] = [names_in[k] for k in j]
+    lists = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in cols.items()}
+    keys = list(lists)
+    return [dict(zip(keys, vals, strict=True)) for vals in zip(*lists.values(), strict=True)]
 
 
 def _fly_metrics(vehicle: Vehicle, mission) -> dict:
@@ -274,7 +270,7 @@ def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple,
             if "__failed__" in val:
                 rows[i]["status"], rows[i]["reason"] = "failed", val["__failed__"]
             else:
-                if not all(np.isfinite(x) for x in val.values() if isinstance(x, float)):
+                if not all(math.isfinite(x) for x in val.values() if type(x) is float):
                     rows[i]["status"], rows[i]["reason"] = "failed", "non-finite metric"
                 rows[i].update(val)
     if "fly" in metrics and mission is not None:
@@ -313,74 +309,92 @@ class SweepRun:
     rows: list = field(default_factory=list)
 
 
+def evaluate_batch_csv(base, batch, metrics, mission, columns) -> tuple[int, str]:
+    """:func:`evaluate_batch`, formatted as CSV lines where it runs (in the worker)."""
+    from .report.sweep import format_rows
+
+    rows = evaluate_batch(base, batch, metrics, mission)
+    return len(rows), format_rows(rows, columns)
+
+
 def run_sweep(
     spec: SweepSpec,
     pending: list[tuple[int, dict]],
-    on_rows: Callable[[list], None],
+    on_rows: Callable,
     workers: int = 1,
     dask_address: str | None = None,
     dask_client=None,
     progress: Callable[[int], None] | None = None,
+    columns: list | None = None,
 ) -> None:
-    """Evaluate ``pending`` designs, calling ``on_rows`` with each finished batch's rows.
+    """Evaluate ``pending`` designs, calling ``on_rows`` with each finished batch.
 
-    ``workers`` local processes (1: in this process), or a Dask scheduler at
-    ``dask_address`` (or an existing ``dask_client``). The rows do not depend on either.
+    ``on_rows`` receives the batch's CSV text when ``columns`` is given (formatted in the
+    worker), else its list of row dicts. ``workers`` local processes (1: in this process), or a
+    Dask scheduler at ``dask_address`` (or an existing ``dask_client``). The rows depend on
+    neither.
     """
     size = auto_batch_size(spec, len(pending), workers)
     todo = batches(pending, size)
-    args = (spec.base, spec.metrics, spec.mission)
+    if columns is not None:
+        fn, args = evaluate_batch_csv, (spec.metrics, spec.mission, columns)
+    else:
+        fn, args = evaluate_batch, (spec.metrics, spec.mission)
+
+    def handle(result):
+        n = result[0] if columns is not None else len(result)
+        on_rows(result[1] if columns is not None else result)
+        if progress:
+            progress(n)
+
     if dask_address or dask_client is not None:
         from dask.distributed import Client, as_completed
 
         client = dask_client or Client(dask_address)
         try:
-            futs = [client.submit(evaluate_batch, args[0], b, args[1], args[2], pure=False) for b in todo]
+            base = client.scatter(spec.base, broadcast=True)
+            futs = [client.submit(fn, base, b, *args, pure=False) for b in todo]
             for fut in as_completed(futs):
-                rows = fut.result()
-                on_rows(rows)
-                if progress:
-                    progress(len(rows))
+                handle(fut.result())
         finally:
             if dask_client is None:
                 client.close()
         return
     if workers <= 1:
         for b in todo:
-            rows = evaluate_batch(args[0], b, args[1], args[2])
-            on_rows(rows)
-            if progress:
-                progress(len(rows))
+            handle(fn(spec.base, b, *args))
         return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = [ex.submit(evaluate_batch, args[0], b, args[1], args[2]) for b in todo]
+        futs = [ex.submit(fn, spec.base, b, *args) for b in todo]
         try:
             for fut in as_completed(futs):
-                rows = fut.result()
-                on_rows(rows)
-                if progress:
-                    progress(len(rows))
+                handle(fut.result())
         except BaseException:
             for f in futs:
                 f.cancel()
             raise
 
 
-def summarize(rows: Iterable[dict], metrics_cols: list[str]) -> list[dict]:
-    """Best and worst design per numeric metric (among status ok)."""
-    ok = [r for r in rows if r.get("status") == "ok"]
+def summarize(df, metrics_cols: list[str]) -> list[dict]:
+    """Best and worst design per numeric metric (among status ok) of a results table."""
+    ok = df[df["status"] == "ok"]
     out = []
     for c in metrics_cols:
-        vals = [
-            (r[c], r["design_id"]) for r in ok if isinstance(r.get(c), (int, float)) and np.isfinite(r[c])
-        ]
-        if not vals:
+        col = ok[c].replace([np.inf, -np.inf], np.nan).dropna()
+        if col.empty:
             continue
-        lo = min(vals)
-        hi = max(vals)
-        out.append({"metric": c, "min": lo[0], "min_design": lo[1], "max": hi[0], "max_design": hi[1]})
+        i, j = col.idxmin(), col.idxmax()
+        out.append(
+            {
+                "metric": c,
+                "min": float(col[i]),
+                "min_design": str(ok.at[i, "design_id"]),
+                "max": float(col[j]),
+                "max_design": str(ok.at[j, "design_id"]),
+            }
+        )
     return out

@@ -34,10 +34,15 @@ KEY_METRICS = [
 
 
 def _fmt(v) -> str:
+    t = type(v)
+    if t is float:
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
+    if t is int or t is str:
+        return str(v)
     if v is None:
         return ""
     if isinstance(v, (float, np.floating)):
-        return repr(float(v)) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
+        return _fmt(float(v))
     if isinstance(v, (np.integer,)):
         return str(int(v))
     return str(v)
@@ -46,8 +51,8 @@ def _fmt(v) -> str:
 class ResultsCSV:
     """``results.csv``: header once, then each finished batch appended in one write + fsync.
 
-    A kill can at worst cut the last line short; :meth:`read` drops such a line (and the next
-    append starts on a fresh line), so the file is always a valid CSV of complete rows.
+    A kill can at worst cut the last line short; opening the file again (resume) and
+    :meth:`read` drop such a line, so the file always reads as a CSV of complete rows.
     """
 
     def __init__(self, path: Path, columns: list[str]):
@@ -70,16 +75,15 @@ class ResultsCSV:
     def _repair(self) -> None:
         data = self.path.read_bytes()
         if data and not data.endswith(b"\n"):
-            cut = data.rfind(b"\n") + 1
             with open(self.path, "r+b") as fh:
-                fh.truncate(cut)
+                fh.truncate(data.rfind(b"\n") + 1)
 
     def append(self, rows: list[dict]) -> None:
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        for r in rows:
-            w.writerow([_fmt(r.get(c)) for c in self.columns])
-        self._write(buf.getvalue())
+        self.append_text(format_rows(rows, self.columns))
+
+    def append_text(self, text: str) -> None:
+        """Append complete, already formatted lines (one write, then fsync)."""
+        self._write(text)
 
     @staticmethod
     def read(path: Path):
@@ -91,21 +95,24 @@ class ResultsCSV:
         return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""])
 
     def finalize_sorted(self) -> None:
-        """Rewrite sorted by design order (atomically), once the sweep is complete."""
-        from .io import atomic_write_text
+        """Rewrite sorted by design order (atomically, lines kept byte for byte), once the
+        sweep is complete."""
+        from .io import atomic_write_bytes
 
-        df = self.read(self.path).sort_values("design_index", kind="stable")
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(self.columns)
-        for rec in df.to_dict("records"):
-            w.writerow(
-                [
-                    _fmt(rec.get(c)) if not (isinstance(rec.get(c), float) and math.isnan(rec.get(c))) else ""
-                    for c in self.columns
-                ]
-            )
-        atomic_write_text(self.path, buf.getvalue())
+        self._repair()
+        lines = self.path.read_bytes().split(b"\n")
+        header, body = lines[0], [ln for ln in lines[1:] if ln]
+        body.sort(key=lambda ln: int(ln.split(b",", 1)[0]))
+        atomic_write_bytes(self.path, b"\n".join([header, *body]) + b"\n")
+
+
+def format_rows(rows: list[dict], columns: list[str]) -> str:
+    """CSV lines of rows in a fixed column order (floats as repr: exact round trip)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    for r in rows:
+        w.writerow([_fmt(r.get(c)) for c in columns])
+    return buf.getvalue()
 
 
 def sweep_figures(df, params: list[str], grid: bool):

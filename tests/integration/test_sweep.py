@@ -1,0 +1,173 @@
+"""Design studies: determinism, physics trend, invalid/failed rows, Dask, kill and resume."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from flapcli.cli import app
+from flapcli.sweep import ParameterSpec, SweepSpec, generate_designs
+from flapcli.vehicle import paper_vehicle
+
+from ..conftest import CONFIGS
+
+runner = CliRunner()
+
+
+def _write(tmp_path, body: str, name="s.yaml"):
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    f = tmp_path / name
+    f.write_text("vehicle: veh.yaml\n" + body)
+    return f
+
+
+def _rows(path):
+    df = pd.read_csv(path, keep_default_na=False, na_values=[""])
+    return df.sort_values("design_id").reset_index(drop=True)
+
+
+def test_same_seed_same_designs_and_lhs_strata():
+    spec = SweepSpec(
+        "t",
+        paper_vehicle(),
+        (ParameterSpec("mass", low=80e-6, high=100e-6), ParameterSpec("wing.chord", low=3e-3, high=5e-3)),
+        design="lhs",
+        samples=50,
+        seed=3,
+    )
+    a, b = generate_designs(spec), generate_designs(spec)
+    assert a == b
+    m = np.array([d["mass"] for d in a])
+    # Latin hypercube: one sample in each of the 50 equal strata
+    strata = np.floor((m - 80e-6) / (20e-6 / 50)).astype(int)
+    assert sorted(strata) == list(range(50))
+
+
+def test_grid_sweep_physics_invalid_rows_and_outputs(tmp_path):
+    f = _write(
+        tmp_path,
+        "design: grid\nparameters:\n"
+        "  wing.length: {values: [2 mm, 12 mm, 15 mm, 18 mm]}\n"
+        "  wing.chord: {values: [3 mm, 4 mm]}\nmetrics: [derivatives, rank]\n",
+    )
+    out = tmp_path / "o"
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--json"])
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 8 and list(df["design_index"]) == list(range(8))
+    for c in (
+        "design_id",
+        "wing.length",
+        "wing.chord",
+        "status",
+        "reason",
+        "hover_frequency_hz",
+        "omega0_rad_s",
+        "IA_m4",
+        "kL",
+        "kD",
+        "rank_bias",
+        "rank_sccpfm",
+        "rank_bobweight",
+        "condition_number_scaled_bias",
+        "attainable_My_Nm",
+    ):
+        assert c in df.columns
+    bad = df[df["wing.length"] == 0.002]
+    assert (bad["status"] == "invalid").all()
+    assert bad["reason"].str.contains("taper_start").all()
+    ok = df[df["status"] == "ok"]
+    assert (ok["rank_bias"] == 6).all() and (ok["rank_sccpfm"] == 4).all()
+    for chord, g in ok.groupby("wing.chord"):
+        g = g.sort_values("wing.length")
+        # omega0 = sqrt(m g / kL), kL ~ IA grows with R: hover frequency falls with length
+        assert np.all(np.diff(g["hover_frequency_hz"].to_numpy()) < 0)
+    assert list(out.glob("heatmap_*.png"))
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "complete" and man["seeds"] == {"design": 1}
+
+
+def test_failed_evaluation_becomes_a_row(monkeypatch):
+    import flapcli.sweep as sw
+
+    real = sw._closed_form_metrics
+
+    def flaky(vehicles, metrics):
+        if any(abs(v.mass - 85e-6) < 1e-12 for v in vehicles):
+            raise RuntimeError("boom")
+        return real(vehicles, metrics)
+
+    monkeypatch.setattr(sw, "_closed_form_metrics", flaky)
+    spec = SweepSpec("t", paper_vehicle(), (ParameterSpec("mass", values=(80e-6, 85e-6, 90e-6)),))
+    rows = sw.evaluate_batch(spec.base, list(enumerate(generate_designs(spec))), spec.metrics)
+    st = {r["mass"]: (r["status"], r["reason"]) for r in rows}
+    assert st[85e-6] == ("failed", "RuntimeError: boom")
+    assert st[80e-6][0] == "ok" and st[90e-6][0] == "ok"
+
+
+def test_dask_local_cluster_equals_local_run(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    f = _write(
+        tmp_path,
+        "design: lhs\nsamples: 300\nseed: 5\nbatch_size: 64\nparameters:\n"
+        "  wing.length: {low: 10 mm, high: 20 mm}\n  wing.alpha: {low: 20 deg, high: 70 deg}\n",
+    )
+    assert (
+        runner.invoke(app, ["sweep", str(f), "--out", str(tmp_path / "local"), "--workers", "2"]).exit_code
+        == 0
+    )
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        res = runner.invoke(
+            app, ["sweep", str(f), "--out", str(tmp_path / "dask"), "--dask", cluster.scheduler_address]
+        )
+    assert res.exit_code == 0, res.output
+    a, b = _rows(tmp_path / "local" / "results.csv"), _rows(tmp_path / "dask" / "results.csv")
+    pd.testing.assert_frame_equal(a, b)
+
+
+def _sweep_cmd(f, out, *extra):
+    return [sys.executable, "-m", "flapcli.cli", "sweep", str(f), "--out", str(out), "--workers", "1", *extra]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_sweep_resumes_to_the_same_rows(tmp_path, sig):
+    f = _write(
+        tmp_path,
+        "design: lhs\nsamples: 12000\nseed: 2\nbatch_size: 100\nparameters:\n"
+        "  wing.length: {low: 10 mm, high: 20 mm}\n  mass: {low: 80 mg, high: 100 mg}\n"
+        "metrics: [derivatives, rank]\n",
+    )
+    full = tmp_path / "full"
+    assert subprocess.run(_sweep_cmd(f, full), capture_output=True).returncode == 0
+    cut = tmp_path / "cut"
+    proc = subprocess.Popen(_sweep_cmd(f, cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    res_csv = cut / "results.csv"
+    deadline = time.time() + 60
+    while time.time() < deadline:  # wait until some rows are on disk
+        if res_csv.exists() and res_csv.stat().st_size > 150_000:
+            break
+        time.sleep(0.05)
+    proc.send_signal(sig)
+    proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    partial = pd.read_csv(res_csv)  # valid CSV after the kill
+    assert 0 < len(partial) < 12000
+    man = json.loads((cut / "manifest.json").read_text())
+    assert man["partial"] is True
+    # an --out holding results is refused without --resume
+    again = subprocess.run(_sweep_cmd(f, cut), capture_output=True, text=True)
+    assert again.returncode == 2 and "--resume" in again.stderr
+    done = subprocess.run(_sweep_cmd(f, cut, "--resume"), capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    pd.testing.assert_frame_equal(_rows(full / "results.csv"), _rows(res_csv))
+    man = json.loads((cut / "manifest.json").read_text())
+    assert man["status"] == "complete" and man["designs_skipped_on_resume"] == len(partial)
