@@ -309,7 +309,16 @@ def fly(
             f"vehicle file {m.vehicle_source} lies outside the mission's folder ('..' or a symlink)"
         )
     manifest.start()
-    res = _fly_with_progress(m, controller, simulate, quiet=json_)
+    import signal
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_term)
+    try:
+        res = _fly_with_progress(m, controller, simulate, quiet=json_)
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
     extra = controller.summary(res) if hasattr(controller, "summary") else {}
     summary = write_flight(folder, res, extra)
     manifest.data["timings_s"]["flight_loop"] = res.wall_time
@@ -547,6 +556,33 @@ def sweep(
         t.add_row(r["metric"], f"{r['min']:.4g}", r["min_design"], f"{r['max']:.4g}", r["max_design"])
     con.print(t)
     con.print(f"wrote {results}, summary.json, figures")
+
+
+@app.command()
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="Vehicle, mission or sweep YAML files.")],
+    kind: Annotated[str | None, typer.Option(help="vehicle | mission | sweep (default: from "
+                                             "the keys).")] = None,
+) -> None:
+    """Check config files without running anything: every problem, with file, key and line;
+    exit status 0 when all are valid, 2 when not."""
+    from .config import validate_file
+
+    if kind not in (None, "vehicle", "mission", "sweep"):
+        _err(f"error: --kind: must be vehicle, mission or sweep; got {kind!r}")
+        raise typer.Exit(EXIT_BAD_INPUT)
+    bad = 0
+    for f in files:
+        k, problems = validate_file(f, kind)
+        if problems:
+            bad += 1
+            for p in problems:
+                _err(f"error: {p}")
+        else:
+            typer.echo(f"ok: {f} ({k})")
+    if bad:
+        _err(f"{bad} of {len(files)} file(s) invalid")
+        raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def _design_key(params: dict) -> str:

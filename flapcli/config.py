@@ -210,6 +210,10 @@ def units():
     return _UREG
 
 
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"
+
+
 def parse_quantity(value: Any, kind: str) -> float:
     """Convert a bare SI number or a unit string to an SI float.
 
@@ -238,7 +242,7 @@ def parse_quantity(value: Any, kind: str) -> float:
             want = "dimensionless" if dim == "" else dim
             if qdim != want:
                 raise ValueError(
-                    f"{value!r} is not a {kind.replace('_', ' ')} (its dimension is {qdim}; e.g. {example!r})"
+                    f"{value!r} is not {_article(kind)} {kind.replace('_', ' ')} (its dimension is {qdim}; e.g. {example!r})"
                 )
             if kind != "dimensionless" and q.unitless and not isinstance(value, (int, float)):
                 if kind not in ("angle",):
@@ -269,12 +273,15 @@ class Reader:
         self.problems: list[Problem] = []
 
     def error(self, path: tuple, message: str) -> None:
+        """Record a problem (once: the same key and message are not repeated)."""
         line = None
         for k in range(len(path), -1, -1):
             line = self.doc.lines.get(tuple(path[:k]))
             if line:
                 break
-        self.problems.append(Problem(self.doc.file, _path_str(path), message, line))
+        p = Problem(self.doc.file, _path_str(path), message, line)
+        if p not in self.problems:
+            self.problems.append(p)
 
     def mapping(self, obj, path: tuple, allowed: set, required: set = frozenset()) -> dict:
         """Check ``obj`` is a mapping with only ``allowed`` keys and all ``required`` ones."""
@@ -858,9 +865,10 @@ def read_sweep(r: Reader, doc: Document):
             )
             continue
         kind = PARAMETER_KINDS[path]
-        so = r.mapping(spec, pp, PARAM_KEYS)
-        if not so:
+        if not isinstance(spec, dict):
+            r.error(pp, f"expected a mapping, got {type(spec).__name__}")
             continue
+        so = r.mapping(spec, pp, PARAM_KEYS)
         values = None
         if "values" in so:
             vl = so["values"]
@@ -968,3 +976,34 @@ def sweep_to_dict(s) -> dict:
         "batch_size": s.batch_size,
         "mission": mission_to_dict(s.mission) if s.mission is not None else None,
     }
+
+
+# --------------------------------------------------------------------------- validate
+def detect_kind(data) -> str:
+    """vehicle | mission | sweep, from the top-level keys of a document."""
+    if isinstance(data, dict):
+        if "parameters" in data or "design" in data:
+            return "sweep"
+        if "duration" in data or "waypoints" in data or "controller" in data:
+            return "mission"
+    return "vehicle"
+
+
+def validate_file(path: str | os.PathLike, kind: str | None = None) -> tuple[str, list[Problem]]:
+    """Check one config file without running anything: (kind, every problem found)."""
+    try:
+        doc = load_yaml(path)
+    except ConfigError as exc:
+        return kind or "unknown", exc.problems
+    k = kind or detect_kind(doc.data)
+    r = Reader(doc)
+    try:
+        if k == "vehicle":
+            read_vehicle(r, doc.data, default_name=Path(path).stem)
+        elif k == "mission":
+            read_mission(r, doc)
+        else:
+            read_sweep(r, doc)
+    except ConfigError as exc:
+        r.problems.extend(exc.problems)
+    return k, r.problems

@@ -84,7 +84,7 @@ def test_grid_sweep_physics_invalid_rows_and_outputs(tmp_path):
     assert bad["reason"].str.contains("taper_start").all()
     ok = df[df["status"] == "ok"]
     assert (ok["rank_bias"] == 6).all() and (ok["rank_sccpfm"] == 4).all()
-    for chord, g in ok.groupby("wing.chord"):
+    for _chord, g in ok.groupby("wing.chord"):
         g = g.sort_values("wing.length")
         # omega0 = sqrt(m g / kL), kL ~ IA grows with R: hover frequency falls with length
         assert np.all(np.diff(g["hover_frequency_hz"].to_numpy()) < 0)

@@ -1,0 +1,2 @@
+vehicle: no_such_vehicle.yaml
+duration: 1 s

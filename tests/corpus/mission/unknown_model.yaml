@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+duration: 1 s
+simulation: {model: cfd}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+design: grid
+parameters: {mass: {low: 80 mg, high: 100 mg}}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+design: random
+parameters: {mass: {low: 100 mg, high: 80 mg}}

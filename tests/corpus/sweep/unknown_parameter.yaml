@@ -1,0 +1,2 @@
+vehicle: ../vehicle_ok.yaml
+parameters: {wing.span: {values: [10 mm]}}

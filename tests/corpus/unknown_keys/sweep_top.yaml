@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+parameters: {mass: {values: [90 mg]}}
+workers: 4

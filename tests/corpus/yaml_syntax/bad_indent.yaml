@@ -1,0 +1,2 @@
+mass: 90 mg
+  body: 3

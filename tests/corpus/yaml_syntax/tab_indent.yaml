@@ -1,0 +1,2 @@
+wing:
+	chord: 4 mm

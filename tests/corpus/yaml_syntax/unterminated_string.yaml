@@ -1,0 +1,2 @@
+name: "paper
+mass: 90 mg

@@ -1,0 +1,1 @@
+mass: !!python/object/apply:os.system ['echo pwned']
