@@ -242,7 +242,8 @@ def parse_quantity(value: Any, kind: str) -> float:
             want = "dimensionless" if dim == "" else dim
             if qdim != want:
                 raise ValueError(
-                    f"{value!r} is not {_article(kind)} {kind.replace('_', ' ')} (its dimension is {qdim}; e.g. {example!r})"
+                    f"{value!r} is not {_article(kind)} {kind.replace('_', ' ')} "
+                    f"(its dimension is {qdim}; e.g. {example!r})"
                 )
             if kind != "dimensionless" and q.unitless and not isinstance(value, (int, float)):
                 if kind not in ("angle",):

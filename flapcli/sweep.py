@@ -10,7 +10,9 @@ lost when a sweep is interrupted.
 
 from __future__ import annotations
 
+import csv
 import hashlib
+import io
 import itertools
 import json
 import math
@@ -286,6 +288,30 @@ def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple,
     return rows
 
 
+def _fmt(v) -> str:
+    t = type(v)
+    if t is float:
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
+    if t is int or t is str:
+        return str(v)
+    if v is None:
+        return ""
+    if isinstance(v, (float, np.floating)):
+        return _fmt(float(v))
+    if isinstance(v, (np.integer,)):
+        return str(int(v))
+    return str(v)
+
+
+def format_rows(rows: list[dict], columns: list[str]) -> str:
+    """CSV lines of rows in a fixed column order (floats as repr: exact round trip)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    for r in rows:
+        w.writerow([_fmt(r.get(c)) for c in columns])
+    return buf.getvalue()
+
+
 # --------------------------------------------------------------------------- execution
 def batches(designs: list[tuple[int, dict]], size: int) -> list[list[tuple[int, dict]]]:
     return [designs[i : i + size] for i in range(0, len(designs), size)]
@@ -311,8 +337,6 @@ class SweepRun:
 
 def evaluate_batch_csv(base, batch, metrics, mission, columns) -> tuple[int, str]:
     """:func:`evaluate_batch`, formatted as CSV lines where it runs (in the worker)."""
-    from .report.sweep import format_rows
-
     rows = evaluate_batch(base, batch, metrics, mission)
     return len(rows), format_rows(rows, columns)
 

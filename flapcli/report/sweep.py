@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import csv
 import io
-import math
 import os
 from pathlib import Path
 
 import numpy as np
+
+from ..sweep import format_rows
 
 FLY_COLUMNS = [
     "fly_status",
@@ -31,21 +31,6 @@ KEY_METRICS = [
     "fly_max_position_error_m",
     "fly_final_position_error_m",
 ]
-
-
-def _fmt(v) -> str:
-    t = type(v)
-    if t is float:
-        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
-    if t is int or t is str:
-        return str(v)
-    if v is None:
-        return ""
-    if isinstance(v, (float, np.floating)):
-        return _fmt(float(v))
-    if isinstance(v, (np.integer,)):
-        return str(int(v))
-    return str(v)
 
 
 class ResultsCSV:
@@ -104,15 +89,6 @@ class ResultsCSV:
         header, body = lines[0], [ln for ln in lines[1:] if ln]
         body.sort(key=lambda ln: int(ln.split(b",", 1)[0]))
         atomic_write_bytes(self.path, b"\n".join([header, *body]) + b"\n")
-
-
-def format_rows(rows: list[dict], columns: list[str]) -> str:
-    """CSV lines of rows in a fixed column order (floats as repr: exact round trip)."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    for r in rows:
-        w.writerow([_fmt(r.get(c)) for c in columns])
-    return buf.getvalue()
 
 
 def sweep_figures(df, params: list[str], grid: bool):
