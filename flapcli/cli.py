@@ -317,6 +317,11 @@ def fly(
     old_term = signal.signal(signal.SIGTERM, on_term)
     try:
         res = _fly_with_progress(m, controller, simulate, quiet=json_)
+    except KeyboardInterrupt:
+        # before the flight loop took over (it handles interrupts itself): nothing flown yet
+        manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
+        _err(f"interrupted before the flight began; nothing flown ({folder})")
+        raise typer.Exit(130) from None
     finally:
         signal.signal(signal.SIGTERM, old_term)
     extra = controller.summary(res) if hasattr(controller, "summary") else {}
@@ -561,8 +566,9 @@ def sweep(
 @app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Vehicle, mission or sweep YAML files.")],
-    kind: Annotated[str | None, typer.Option(help="vehicle | mission | sweep (default: from "
-                                             "the keys).")] = None,
+    kind: Annotated[
+        str | None, typer.Option(help="vehicle | mission | sweep (default: from the keys).")
+    ] = None,
 ) -> None:
     """Check config files without running anything: every problem, with file, key and line;
     exit status 0 when all are valid, 2 when not."""

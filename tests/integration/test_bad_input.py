@@ -19,9 +19,22 @@ runner = CliRunner()
 def test_corpus_is_large_and_covers_every_kind():
     assert len(EXPECTED) >= 40
     cats = {k.split("/")[0] for k in EXPECTED}
-    assert {"yaml_syntax", "duplicate_keys", "wrong_types", "unknown_keys", "wrong_dimensions",
-            "not_finite", "zero_negative", "physics", "empty", "missing_files", "yaml_tags",
-            "alias_bomb", "sweep", "mission"} <= cats
+    assert {
+        "yaml_syntax",
+        "duplicate_keys",
+        "wrong_types",
+        "unknown_keys",
+        "wrong_dimensions",
+        "not_finite",
+        "zero_negative",
+        "physics",
+        "empty",
+        "missing_files",
+        "yaml_tags",
+        "alias_bomb",
+        "sweep",
+        "mission",
+    } <= cats
 
 
 def _command_for(path: Path) -> list[str]:
@@ -41,8 +54,7 @@ def test_bad_input(case, tmp_path):
     errors = [ln for ln in res.stderr.splitlines() if ln.startswith("error: ")]
     assert errors, res.stderr
     for ln in errors:  # one line per problem, naming the file
-        assert ln.startswith("error: " + str(f.parent)) or "referenced by" in ln or \
-            "no_such" in ln
+        assert ln.startswith("error: " + str(f.parent)) or "referenced by" in ln or "no_such" in ln
     for sub in EXPECTED[case]:
         assert sub in res.stderr, (sub, res.stderr)
     # the command that would run it refuses too, writing nothing

@@ -14,8 +14,10 @@ from ..conftest import CONFIGS
 
 def _start(tmp_path, out):
     m = tmp_path / "long.yaml"
-    m.write_text(f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}\nduration: 60 s\n"
-                 "waypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n")
+    m.write_text(
+        f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}\nduration: 60 s\n"
+        "waypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+    )
     cmd = [sys.executable, "-m", "flapcli.cli", "fly", str(m), "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
@@ -23,7 +25,7 @@ def _start(tmp_path, out):
         if (out / "manifest.json").exists():
             break
         time.sleep(0.05)
-    time.sleep(3.0)
+    time.sleep(5.0)  # controller design and kernel load take ~1 s; then it flies
     return proc, m
 
 
@@ -52,7 +54,11 @@ def test_sigkill_during_flight_leaves_a_partial_manifest_and_rerun_works(tmp_pat
     assert man["status"] == "running" and man["partial"] is True  # never finished
     assert not list(out.glob(".*.tmp"))
     m.write_text(m.read_text().replace("60 s", "0.05 s"))
-    res = subprocess.run([sys.executable, "-m", "flapcli.cli", "fly", str(m), "--out", str(out),
-                          "--force"], capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-m", "flapcli.cli", "fly", str(m), "--out", str(out), "--force"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr
     assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
