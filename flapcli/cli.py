@@ -72,6 +72,21 @@ def _print_matrix_table(title: str, B, rows, cols) -> None:
     _console().print(t)
 
 
+def _vehicle_run(vehicle: Path | None, out: Path | None, command: str, force: bool, inputs: dict):
+    """Load the vehicle (the paper's by default), choose the output folder and start the
+    manifest: the shared first steps of ``derivatives`` and ``rank``."""
+    from .config import load_vehicle, vehicle_to_dict
+    from .report.io import Manifest, plan_output
+
+    path = vehicle or default_vehicle_path()
+    veh = load_vehicle(path)
+    folder = plan_output(out, command, veh.name, force=force)
+    manifest = Manifest(
+        folder, command, {"vehicle": vehicle_to_dict(veh)}, inputs={"vehicle": str(path), **inputs}
+    ).start()
+    return veh, folder, manifest
+
+
 OutOpt = Annotated[
     Path | None, typer.Option("--out", help="Output folder (default: a new folder under reports/).")
 ]
@@ -100,21 +115,13 @@ def derivatives(
     """Cycle-averaged control derivatives at hover: B_A1 and B_A2, closed form beside
     numerical averaging, with the hover frequency."""
     from .averaging import INPUTS, PREV_INPUTS, TIMINGS, control_derivatives
-    from .config import ConfigError, Problem, load_vehicle, vehicle_to_dict
+    from .config import ConfigError, Problem
     from .report.derivatives import derivatives_summary, write_derivatives
-    from .report.io import Manifest, plan_output, to_json
+    from .report.io import to_json
 
     if timing not in TIMINGS:
         raise ConfigError([Problem("--timing", "", f"must be one of {', '.join(TIMINGS)}; got {timing!r}")])
-    path = vehicle or default_vehicle_path()
-    veh = load_vehicle(path)
-    folder = plan_output(out, "derivatives", veh.name, force=force)
-    manifest = Manifest(
-        folder,
-        "derivatives",
-        {"vehicle": vehicle_to_dict(veh)},
-        inputs={"vehicle": str(path), "timing": timing},
-    ).start()
+    veh, folder, manifest = _vehicle_run(vehicle, out, "derivatives", force, {"timing": timing})
     import time
 
     t0 = time.time()
@@ -198,8 +205,8 @@ def rank(
     """What the actuation scheme can control: ranks, singular values, missing wrench
     directions, hover modes, controllability and attainable forces and moments."""
     from .analysis import SCHEMES, rank_analysis
-    from .config import ConfigError, Problem, load_vehicle, vehicle_to_dict
-    from .report.io import Manifest, plan_output, to_json
+    from .config import ConfigError, Problem
+    from .report.io import to_json
     from .report.rank import write_rank
 
     if scheme not in SCHEMES + ("all",):
@@ -210,15 +217,9 @@ def rank(
         raise ConfigError([Problem("--timing", "", f"must be paper or realizable; got {timing!r}")])
     if not 0 < rtol < 1:
         raise ConfigError([Problem("--rtol", "", f"must lie in (0, 1); got {rtol}")])
-    path = vehicle or default_vehicle_path()
-    veh = load_vehicle(path)
-    folder = plan_output(out, "rank", veh.name, force=force)
-    manifest = Manifest(
-        folder,
-        "rank",
-        {"vehicle": vehicle_to_dict(veh)},
-        inputs={"vehicle": str(path), "scheme": scheme, "timing": timing, "rtol": rtol},
-    ).start()
+    veh, folder, manifest = _vehicle_run(
+        vehicle, out, "rank", force, {"scheme": scheme, "timing": timing, "rtol": rtol}
+    )
     schemes = SCHEMES if scheme == "all" else (scheme,)
     res = rank_analysis(veh, schemes, rtol=rtol, timing=timing)
     summary = write_rank(folder, res)

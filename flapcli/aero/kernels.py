@@ -26,6 +26,17 @@ def wing_kinematics(wp, t):
     return wp[0] * math.cos(arg) + wp[4], -wp[0] * wp[1] * math.sin(arg)
 
 
+@njit(cache=True, inline="always")
+def add_load(out, px, py, pz, fx, fy, fz):
+    """Add a force (N) acting at p (m from the CG) and its moment p x F to ``out`` (6,)."""
+    out[0] += fx
+    out[1] += fy
+    out[2] += fz
+    out[3] += py * fz - pz * fy
+    out[4] += pz * fx - px * fz
+    out[5] += px * fy - py * fx
+
+
 @njit(cache=True)
 def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords, const, out):
     """Add the truth-model wrench of one wing to ``out`` (6,). See flapcli.aero.truth."""
@@ -84,12 +95,7 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
         fx = q * (CD * wx + CL * lx)
         fy = q * (CD * wy + CL * ly)
         fz = q * (CD * wz + CL * lz)
-        out[0] += fx
-        out[1] += fy
-        out[2] += fz
-        out[3] += py * fz - pz * fy
-        out[4] += pz * fx - px * fz
-        out[5] += px * fy - py * fx
+        add_load(out, px, py, pz, fx, fy, fz)
 
 
 @njit(cache=True)
@@ -108,12 +114,7 @@ def quasi_steady_wing_accumulate(side, phi, phidot, s, const, out):
     px = dx + xcp * sa
     py = side * hw + ycp * ey + xcp * ca * s * ty
     pz = dz + ycp * ez + xcp * ca * s * tz
-    out[0] += fx
-    out[1] += fy
-    out[2] += fz
-    out[3] += py * fz - pz * fy
-    out[4] += pz * fx - px * fz
-    out[5] += px * fy - py * fx
+    add_load(out, px, py, pz, fx, fy, fz)
 
 
 def constants_array(vehicle) -> np.ndarray:
