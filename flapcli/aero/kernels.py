@@ -69,10 +69,10 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
         sp2 = wx * wx + wy * wy + wz * wz
         if sp2 <= 0.0:
             continue
-        sp = math.sqrt(sp2)
-        wx /= sp
-        wy /= sp
-        wz /= sp
+        inv = 1.0 / math.sqrt(sp2)
+        wx *= inv
+        wy *= inv
+        wz *= inv
         dotc = abs(wx * cx + wy * cy + wz * cz)
         if dotc > 1.0:
             dotc = 1.0
@@ -81,14 +81,14 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
         CD = 1.92 - 1.55 * math.cos((2.04 * aoa_deg - 9.82) * DEG)
         dn = wx * nx + wy * ny + wz * nz
         sgn = 1.0 if dn >= 0.0 else -1.0
-        mx, my, mz = sgn * nx, sgn * ny, sgn * nz
         dn *= sgn
-        lx, ly, lz = mx - dn * wx, my - dn * wy, mz - dn * wz
-        ln = math.sqrt(lx * lx + ly * ly + lz * lz)
-        if ln > 1e-12:
-            lx /= ln
-            ly /= ln
-            lz /= ln
+        # the wind, the chord and the normal all lie in the plane normal to the spar, so the
+        # part of the normal perpendicular to the wind has length |w . c| = dotc
+        if dotc > 1e-12:
+            il = 1.0 / dotc
+            lx = (sgn * nx - dn * wx) * il
+            ly = (sgn * ny - dn * wy) * il
+            lz = (sgn * nz - dn * wz) * il
         else:
             lx, ly, lz = 0.0, 0.0, 0.0
         q = 0.5 * rho * sp2 * c * weights[j]
