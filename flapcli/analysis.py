@@ -97,6 +97,14 @@ class StabilityDerivatives:
         return df.reset_index()
 
 
+def stability_for_model(vehicle: Vehicle, model: str = "truth") -> StabilityDerivatives:
+    """Stability derivatives of the aerodynamic model a flight uses: the truth model's, or
+    zero for ``quasi_steady`` and ``averaged`` (their loads do not depend on body motion)."""
+    if model == "truth":
+        return stability_derivatives(vehicle)
+    return StabilityDerivatives(np.zeros((6, 6)))
+
+
 def stability_derivatives(
     vehicle: Vehicle, dv: float = 1e-5, dw: float = 1e-3, n_elements: int = 24, nodes_per_segment: int = 48
 ) -> StabilityDerivatives:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .analysis import stability_derivatives
+from .analysis import stability_for_model
 from .averaging import hover_frequency
 from .control.open_loop import OpenLoop
 from .sim import InitialConditions, SimulationSettings, simulate
@@ -33,7 +33,7 @@ def phase_wrench_derivative(
     """
     w0 = hover_frequency(vehicle)
     st = settings or SimulationSettings()
-    S = (stability or stability_derivatives(vehicle)).matrix
+    S = (stability or stability_for_model(vehicle, st.model)).matrix
     out = []
     for th in (theta, -theta):
         wl1 = 2 * math.pi * w0 / (2 * math.pi + th)

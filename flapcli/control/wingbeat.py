@@ -37,7 +37,7 @@ import numpy as np
 from scipy import linalg
 
 from ..aero.quasi_steady import QuasiSteadyConstants
-from ..analysis import hover_model, stability_derivatives
+from ..analysis import hover_model, stability_for_model
 from ..averaging import (
     OperatingPoint,
     control_matrices_closed,
@@ -118,6 +118,7 @@ class WingbeatController:
     weights: dict = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
     integral: bool = True
     phase_wrench: np.ndarray | None = None  # d(wrench)/d(theta) (6,), flapcli.identify
+    model: str = "truth"  # the aerodynamic model flown: its stability derivatives design the loop
 
     def __post_init__(self):
         v = self.vehicle
@@ -138,7 +139,7 @@ class WingbeatController:
             persistent_matrix(B1, B2), self.lower - self.u_trim, self.upper - self.u_trim
         )
         # design model
-        stab = stability_derivatives(v)
+        stab = stability_for_model(v, self.model)
         self.S = stab.matrix
         self.inertia = v.inertia_diag
         sel = np.zeros((6, 5))
@@ -178,7 +179,7 @@ class WingbeatController:
         self.Ah[ix], self.Bh[keep] = Ah, Bh
         self.Ad, self.Bd, self.K = np.eye(N_X), np.zeros((N_X, 5)), np.zeros((5, N_X))
         self.Ad[ix], self.Bd[keep], self.K[:, keep] = Ad, Bd, K
-        cl = np.abs(np.linalg.eigvals(self.Ad - self.Bd @ self.K))
+        cl = np.abs(np.linalg.eigvals(Ad - Bd @ K))  # the designed states only
         self.closed_loop_radius = float(cl.max())
         # running controller state
         self.integral_state = np.zeros(3)
@@ -225,6 +226,7 @@ class WingbeatController:
             w,
             integral=bool(fb.get("integral", True)),
             phase_wrench=pw,
+            model=mission.settings.model,
         )
 
     # ------------------------------------------------------------------ reference

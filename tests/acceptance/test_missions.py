@@ -49,3 +49,25 @@ def test_box_mission_and_hover(tmp_path):
     assert d["max_attitude_error_deg"] <= 5.0 and d["final_position_error_m"] <= 1e-3
     h = _fly(tmp_path / "h", CONFIGS / "hover.yaml")
     assert h["status"] == "ok" and h["max_position_error_m"] <= 0.5e-3
+
+
+@pytest.mark.slow
+def test_controller_on_the_quasi_steady_model_uses_its_own_derivatives():
+    """The design model follows the model flown: on the quasi-steady plant (no body-motion
+    aerodynamics) the identified phase loads vanish and the attitude is held as on truth."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from flapcli.config import load_mission
+    from flapcli.missions import build_controller
+    from flapcli.sim import simulate
+
+    m = load_mission(CONFIGS / "paper_mission.yaml")
+    m = replace(m, settings=replace(m.settings, model="quasi_steady"))
+    c = build_controller(m)
+    assert np.all(np.abs(c.phase_wrench) < 1e-3 * np.array([1e-5, 1e-5, 1e-5, 1e-7, 1e-7, 1e-6]) * 1e3)
+    r = simulate(m.vehicle, c, m.duration, m.initial, m.settings)
+    s = c.summary(r)
+    assert r.status == "ok" and s["max_attitude_error_deg"] < 5.0
+    assert s["max_position_error_m"] < 5e-3 and c.closed_loop_radius < 1.0
