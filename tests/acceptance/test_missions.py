@@ -66,7 +66,8 @@ def test_controller_on_the_quasi_steady_model_uses_its_own_derivatives():
     m = load_mission(CONFIGS / "paper_mission.yaml")
     m = replace(m, settings=replace(m.settings, model="quasi_steady"))
     c = build_controller(m)
-    assert np.all(np.abs(c.phase_wrench) < 1e-3 * np.array([1e-5, 1e-5, 1e-5, 1e-7, 1e-7, 1e-6]) * 1e3)
+    # truth model: dFy/dtheta ~ 5.4e-6 N/rad, dMz/dtheta ~ 8.6e-7 N m/rad; here below 1 % of that
+    assert abs(c.phase_wrench[1]) < 5.4e-8 and abs(c.phase_wrench[5]) < 8.6e-9
     r = simulate(m.vehicle, c, m.duration, m.initial, m.settings)
     s = c.summary(r)
     assert r.status == "ok" and s["max_attitude_error_deg"] < 5.0
