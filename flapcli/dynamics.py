@@ -185,80 +185,41 @@ def rk4_interval(
     ``states`` (n, 13) receives the state after each step; ``means`` (19,) accumulates the
     time integral of the state (13, trapezoid) and of the wrench (6, RK4 weights).
     """
-    k1 = np.empty(13)
-    k2 = np.empty(13)
-    k3 = np.empty(13)
-    k4 = np.empty(13)
+    K = np.empty((4, 13))  # stage derivatives
+    W = np.empty((4, 6))  # stage wrenches
     tmp = np.empty(13)
-    w1 = np.empty(6)
-    w2 = np.empty(6)
-    w3 = np.empty(6)
-    w4 = np.empty(6)
+    c = (0.0, 0.5, 0.5, 1.0)  # stage times, and the weights of the previous stage's slope
+    b = (1.0, 2.0, 2.0, 1.0)  # stage weights (over 6)
     t = t0
     for i in range(n):
-        _rhs(
-            t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, mass, gravity, inertia, w1, k1
-        )
+        for st in range(4):
+            for j in range(13):
+                tmp[j] = y[j] if st == 0 else y[j] + c[st] * h * K[st - 1, j]
+            _rhs(
+                t + c[st] * h,
+                tmp,
+                wings,
+                model,
+                r_nodes,
+                weights,
+                chords,
+                const,
+                fixed_wrench,
+                mass,
+                gravity,
+                inertia,
+                W[st],
+                K[st],
+            )
         for j in range(13):
-            tmp[j] = y[j] + 0.5 * h * k1[j]
-        _rhs(
-            t + 0.5 * h,
-            tmp,
-            wings,
-            model,
-            r_nodes,
-            weights,
-            chords,
-            const,
-            fixed_wrench,
-            mass,
-            gravity,
-            inertia,
-            w2,
-            k2,
-        )
-        for j in range(13):
-            tmp[j] = y[j] + 0.5 * h * k2[j]
-        _rhs(
-            t + 0.5 * h,
-            tmp,
-            wings,
-            model,
-            r_nodes,
-            weights,
-            chords,
-            const,
-            fixed_wrench,
-            mass,
-            gravity,
-            inertia,
-            w3,
-            k3,
-        )
-        for j in range(13):
-            tmp[j] = y[j] + h * k3[j]
-        _rhs(
-            t + h,
-            tmp,
-            wings,
-            model,
-            r_nodes,
-            weights,
-            chords,
-            const,
-            fixed_wrench,
-            mass,
-            gravity,
-            inertia,
-            w4,
-            k4,
-        )
-        for j in range(13):
-            yn = y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            yn = y[j]
+            for st in range(4):
+                yn += h / 6.0 * b[st] * K[st, j]
             means[j] += 0.5 * h * (y[j] + yn)  # trapezoid: cycle means for feedback
             y[j] = yn
         for j in range(6):
-            means[13 + j] += h / 6.0 * (w1[j] + 2.0 * w2[j] + 2.0 * w3[j] + w4[j])
+            for st in range(4):
+                means[13 + j] += h / 6.0 * b[st] * W[st, j]
         nq = math.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
         for j in range(6, 10):
             y[j] /= nq
