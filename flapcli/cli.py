@@ -396,15 +396,9 @@ def sweep(
 ) -> None:
     """The same metrics over a grid or sample of vehicle geometries, in parallel; every
     finished design is appended to results.csv as it completes."""
-    import hashlib
-    import os
-    import signal
-    import time
-
     from .config import ConfigError, Problem, load_sweep, sweep_to_dict
-    from .report.io import Manifest, atomic_savefig, atomic_write_json, plan_output, to_json
-    from .report.sweep import FLY_COLUMNS, ResultsCSV, sweep_figures
-    from .sweep import evaluate_batch, generate_designs, run_sweep, summarize
+    from .report.io import plan_output, to_json
+    from .report.sweep_job import SweepMismatch, cpu_count, run_sweep_job
 
     spec = load_sweep(spec_file)
     if workers is not None and workers < 1:
@@ -412,59 +406,56 @@ def sweep(
     if resume and out is None:
         raise ConfigError([Problem("--resume", "", "needs --out (the folder to resume)")])
     folder = plan_output(out, "sweep", spec.name, force=force, resume=resume)
-    resolved = sweep_to_dict(spec)
-    spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
-    results = folder / "results.csv"
-    done_ids: set = set()
-    if resume and results.exists():
-        import json as _json
-
-        old = (
-            _json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").exists() else {}
+    try:
+        res = run_sweep_job(
+            spec,
+            sweep_to_dict(spec),
+            {"sweep": str(spec_file)},
+            folder,
+            workers=workers or cpu_count(),
+            dask=dask,
+            resume=resume,
+            force=force,
+            progress=lambda total: _progress_bar(total, json_),
         )
-        if old.get("sweep_hash") not in (None, spec_hash):
-            raise ConfigError(
-                [
-                    Problem(
-                        str(spec_file),
-                        "",
-                        f"{folder} holds results of a different sweep configuration; refusing to resume",
-                    )
-                ]
-            )
-        done_ids = set(ResultsCSV.read(results)["design_id"].astype(str))
-    elif force and results.exists():
-        results.unlink()
-    designs = list(enumerate(generate_designs(spec)))
-    pending = [(i, d) for i, d in designs if _design_key(d) not in done_ids]
-    probe = evaluate_batch(
-        spec.base,
-        [(0, {})],  # the base design fixes the columns
-        tuple(m for m in spec.metrics if m != "fly"),
-        None,
-    )[0]
-    cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
-    cols += [k for k in probe if k not in cols]
-    if "fly" in spec.metrics:
-        cols += FLY_COLUMNS
-    n_workers = workers or os.cpu_count() or 1
-    manifest = Manifest(
-        folder,
-        "sweep",
-        resolved,
-        seeds={"design": spec.seed},
-        inputs={"sweep": str(spec_file), "workers": n_workers, "dask": dask, "resume": resume},
+    except SweepMismatch as exc:
+        raise ConfigError([Problem(str(spec_file), "", str(exc))]) from None
+    if res.status == "interrupted":
+        _err(
+            f"interrupted: {res.evaluated} of {res.pending} designs finished this run are in "
+            f"{res.results}; rerun with --resume --out {folder} to continue"
+        )
+        raise typer.Exit(130)
+    summary = res.summary
+    if json_:
+        typer.echo(to_json(summary))
+        return
+    from rich.table import Table
+
+    con = _console()
+    tally = ", ".join(f"{v} {k}" for k, v in summary["status_counts"].items())
+    con.print(
+        f"[bold]{spec.name}[/]: {summary['designs']} designs ({tally}); {res.evaluated} "
+        f"evaluated in {summary['elapsed_s']:.2f} s "
+        f"({summary['designs_per_second'] or 0:.0f} designs/s)"
     )
-    manifest.data["sweep_hash"] = spec_hash
-    manifest.data["designs_total"] = len(designs)
-    manifest.data["designs_skipped_on_resume"] = len(designs) - len(pending)
-    manifest.start()
-    csvw = ResultsCSV(results, cols)
+    t = Table(title="best and worst designs per metric (status ok)", title_justify="left")
+    for c in ("metric", "min", "design", "max", "design"):
+        t.add_column(c)
+    for r in summary["best_worst"]:
+        if r["metric"].startswith(("sv_", "saturates")):
+            continue
+        t.add_row(r["metric"], f"{r['min']:.4g}", r["min_design"], f"{r['max']:.4g}", r["max_design"])
+    con.print(t)
+    con.print(f"wrote {res.results}, summary.json, figures")
 
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
 
-    old_term = signal.signal(signal.SIGTERM, on_term)
+def _progress_bar(total: int, quiet: bool):
+    """A rich progress bar with rate and ETA (on a terminal), as a context yielding update."""
+    import contextlib
+    import time
+
+    from rich.console import Console
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -474,10 +465,9 @@ def sweep(
         TimeRemainingColumn,
     )
 
-    t0 = time.time()
-    status = "complete"
-    done = [0]
-    try:
+    @contextlib.contextmanager
+    def bar():
+        t0 = time.time()
         with Progress(
             TextColumn("sweep"),
             BarColumn(),
@@ -486,82 +476,14 @@ def sweep(
             TimeElapsedColumn(),
             TextColumn("ETA"),
             TimeRemainingColumn(),
-            console=__import__("rich.console").console.Console(stderr=True),
-            disable=json_ or not sys.stderr.isatty(),
+            console=Console(stderr=True),
+            disable=quiet or not sys.stderr.isatty(),
             transient=True,
         ) as prog:
-            task = prog.add_task("sweep", total=len(pending), rate=0.0)
+            task = prog.add_task("sweep", total=total, rate=0.0)
+            yield lambda done: prog.update(task, completed=done, rate=done / max(time.time() - t0, 1e-9))
 
-            def on_rows(text):
-                csvw.append_text(text)
-
-            def progress(n):
-                done[0] += n
-                prog.update(task, advance=n, rate=done[0] / max(time.time() - t0, 1e-9))
-
-            run_sweep(
-                spec, pending, on_rows, workers=n_workers, dask_address=dask, progress=progress, columns=cols
-            )
-    except KeyboardInterrupt:
-        status = "interrupted"
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
-    elapsed = time.time() - t0
-    manifest.data["timings_s"]["evaluation"] = elapsed
-    manifest.data["designs_evaluated_this_run"] = done[0]
-    if status == "interrupted":
-        manifest.finish("interrupted", partial=True)
-        _err(
-            f"interrupted: {done[0]} of {len(pending)} designs finished this run are in "
-            f"{results}; rerun with --resume --out {folder} to continue"
-        )
-        raise typer.Exit(130)
-    csvw.finalize_sorted()
-    df = ResultsCSV.read(results)
-    metric_cols = [
-        c
-        for c in cols
-        if c not in ("design_index", "design_id", *spec.paths, "status", "reason")
-        and df[c].dtype.kind in "fi"
-    ]
-    summary_rows = summarize(df, metric_cols)
-    counts = df["status"].value_counts().to_dict()
-    summary = {
-        "designs": len(df),
-        "status_counts": counts,
-        "elapsed_s": elapsed,
-        "designs_per_second": done[0] / elapsed if elapsed > 0 else None,
-        "workers": n_workers if not dask else None,
-        "dask": dask,
-        "best_worst": summary_rows,
-        "results": str(results),
-    }
-    atomic_write_json(folder / "summary.json", summary)
-    from .report.figures import close
-
-    for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
-        atomic_savefig(folder / f"{name}.png", fig)
-        close(fig)
-    manifest.finish("complete")
-    if json_:
-        typer.echo(to_json(summary))
-        return
-    from rich.table import Table
-
-    con = _console()
-    con.print(
-        f"[bold]{spec.name}[/]: {len(df)} designs ({', '.join(f'{v} {k}' for k, v in counts.items())}); "
-        f"{done[0]} evaluated in {elapsed:.2f} s ({summary['designs_per_second'] or 0:.0f} designs/s)"
-    )
-    t = Table(title="best and worst designs per metric (status ok)", title_justify="left")
-    for c in ("metric", "min", "design", "max", "design"):
-        t.add_column(c)
-    for r in summary_rows:
-        if r["metric"].startswith(("sv_", "saturates")):
-            continue
-        t.add_row(r["metric"], f"{r['min']:.4g}", r["min_design"], f"{r['max']:.4g}", r["max_design"])
-    con.print(t)
-    con.print(f"wrote {results}, summary.json, figures")
+    return bar()
 
 
 @app.command()
@@ -590,12 +512,6 @@ def validate(
     if bad:
         _err(f"{bad} of {len(files)} file(s) invalid")
         raise typer.Exit(EXIT_BAD_INPUT)
-
-
-def _design_key(params: dict) -> str:
-    from .sweep import design_id
-
-    return design_id(params)
 
 
 def version_callback(value: bool):

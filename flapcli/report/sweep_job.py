@@ -1,0 +1,158 @@
+"""A sweep as a job on disk: resume bookkeeping, the manifest, results.csv, summary, figures.
+
+The CLI hands a loaded :class:`flapcli.sweep.SweepSpec` and an output folder to
+:func:`run_sweep_job`; evaluation itself is :func:`flapcli.sweep.run_sweep`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..sweep import design_id, evaluate_batch, generate_designs, run_sweep, summarize
+from .io import Manifest, atomic_savefig, atomic_write_json, to_json
+from .sweep import FLY_COLUMNS, ResultsCSV, sweep_figures
+
+
+class SweepMismatch(Exception):
+    """--resume on a folder made by a different sweep configuration."""
+
+
+@dataclass
+class SweepOutcome:
+    """How a sweep job ended: ``complete`` (with its summary) or ``interrupted``."""
+
+    status: str
+    folder: Path
+    results: Path
+    evaluated: int
+    pending: int
+    summary: dict | None = None
+
+
+def result_columns(spec) -> list[str]:
+    """The fixed columns of results.csv (the base design's metrics fix them)."""
+    probe = evaluate_batch(spec.base, [(0, {})], tuple(m for m in spec.metrics if m != "fly"))[0]
+    cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
+    cols += [k for k in probe if k not in cols]
+    if "fly" in spec.metrics:
+        cols += FLY_COLUMNS
+    return cols
+
+
+def run_sweep_job(
+    spec,
+    resolved: dict,
+    inputs: dict,
+    folder: Path,
+    *,
+    workers: int,
+    dask: str | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: Callable[[int], contextlib.AbstractContextManager] | None = None,
+) -> SweepOutcome:
+    """Run (or resume) a sweep into ``folder``.
+
+    ``progress(total)`` returns a context manager yielding ``update(n_done)``. Ctrl-C or
+    SIGTERM ends the job as ``interrupted``: the rows finished so far stay in results.csv and
+    the manifest says partial.
+    """
+    spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
+    results = folder / "results.csv"
+    done_ids: set = set()
+    if resume and results.exists():
+        man = folder / "manifest.json"
+        old = json.loads(man.read_text()) if man.exists() else {}
+        if old.get("sweep_hash") not in (None, spec_hash):
+            raise SweepMismatch(
+                f"{folder} holds results of a different sweep configuration; refusing to resume"
+            )
+        done_ids = set(ResultsCSV.read(results)["design_id"].astype(str))
+    elif force and results.exists():
+        results.unlink()
+    designs = list(enumerate(generate_designs(spec)))
+    pending = [(i, d) for i, d in designs if design_id(d) not in done_ids]
+    cols = result_columns(spec)
+    manifest = Manifest(
+        folder,
+        "sweep",
+        resolved,
+        seeds={"design": spec.seed},
+        inputs={**inputs, "workers": workers, "dask": dask, "resume": resume},
+    )
+    manifest.data.update(
+        sweep_hash=spec_hash,
+        designs_total=len(designs),
+        designs_skipped_on_resume=len(designs) - len(pending),
+    )
+    manifest.start()
+    csvw = ResultsCSV(results, cols)
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_term)
+    t0 = time.time()
+    done = [0]
+    status = "complete"
+    bar = progress(len(pending)) if progress else contextlib.nullcontext(lambda n: None)
+    try:
+        with bar as update:
+
+            def count(n):
+                done[0] += n
+                update(done[0])
+
+            run_sweep(
+                spec,
+                pending,
+                csvw.append_text,
+                workers=workers,
+                dask_address=dask,
+                progress=count,
+                columns=cols,
+            )
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+    elapsed = time.time() - t0
+    manifest.data["timings_s"]["evaluation"] = elapsed
+    manifest.data["designs_evaluated_this_run"] = done[0]
+    if status == "interrupted":
+        manifest.finish("interrupted", partial=True)
+        return SweepOutcome("interrupted", folder, results, done[0], len(pending))
+    csvw.finalize_sorted()
+    df = ResultsCSV.read(results)
+    fixed = ("design_index", "design_id", *spec.paths, "status", "reason")
+    metric_cols = [c for c in cols if c not in fixed and df[c].dtype.kind in "fi"]
+    summary = {
+        "designs": len(df),
+        "status_counts": df["status"].value_counts().to_dict(),
+        "elapsed_s": elapsed,
+        "designs_per_second": done[0] / elapsed if elapsed > 0 else None,
+        "workers": workers if not dask else None,
+        "dask": dask,
+        "best_worst": summarize(df, metric_cols),
+        "results": str(results),
+    }
+    atomic_write_json(folder / "summary.json", summary)
+    from .figures import close
+
+    for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
+        atomic_savefig(folder / f"{name}.png", fig)
+        close(fig)
+    manifest.finish("complete")
+    return SweepOutcome("complete", folder, results, done[0], len(pending), summary)
+
+
+def cpu_count() -> int:
+    return os.cpu_count() or 1
