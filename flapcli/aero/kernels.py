@@ -73,22 +73,25 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
         wx *= inv
         wy *= inv
         wz *= inv
-        dotc = abs(wx * cx + wy * cy + wz * cz)
+        wc = wx * cx + wy * cy + wz * cz
+        dotc = abs(wc)
         if dotc > 1.0:
             dotc = 1.0
         aoa_deg = math.acos(dotc) / DEG
         CL = 0.225 + 1.58 * math.sin((2.13 * aoa_deg - 7.2) * DEG)
         CD = 1.92 - 1.55 * math.cos((2.04 * aoa_deg - 9.82) * DEG)
+        # lift: the part of the plate normal (on the side the wind blows toward) perpendicular
+        # to the wind. Wind, chord and normal all lie in the plane normal to the spar, where
+        # w = (w.c) c + (w.n) n, so that part is |w.c| sgn(w.n) n - |w.n| sgn(w.c) c: unit length,
+        # with no cancellation when the wind is nearly normal to the plate.
         dn = wx * nx + wy * ny + wz * nz
-        sgn = 1.0 if dn >= 0.0 else -1.0
-        dn *= sgn
-        # the wind, the chord and the normal all lie in the plane normal to the spar, so the
-        # part of the normal perpendicular to the wind has length |w . c| = dotc
         if dotc > 1e-12:
-            il = 1.0 / dotc
-            lx = (sgn * nx - dn * wx) * il
-            ly = (sgn * ny - dn * wy) * il
-            lz = (sgn * nz - dn * wz) * il
+            sn = 1.0 if dn >= 0.0 else -1.0
+            sc = 1.0 if wc >= 0.0 else -1.0
+            an = abs(dn)
+            lx = dotc * sn * nx - an * sc * cx
+            ly = dotc * sn * ny - an * sc * cy
+            lz = dotc * sn * nz - an * sc * cz
         else:
             lx, ly, lz = 0.0, 0.0, 0.0
         q = 0.5 * rho * sp2 * c * weights[j]

@@ -85,10 +85,15 @@ def truth_wing_wrench(
     w_hat = wind / safe[:, None]
     cos_aoa = np.clip(np.abs(w_hat @ chord_dir), 0.0, 1.0)
     aoa = np.arccos(cos_aoa)
-    n = np.where((w_hat @ normal)[:, None] >= 0, normal, -normal)
-    lift_dir = n - (np.sum(n * w_hat, axis=1))[:, None] * w_hat
-    ln = np.linalg.norm(lift_dir, axis=1)
-    lift_dir = np.where(ln[:, None] > 1e-12, lift_dir / np.where(ln > 0, ln, 1.0)[:, None], 0.0)
+    # lift direction: the part of the plate normal (taken on the side the wind blows toward)
+    # perpendicular to the wind. In the plane normal to the spar, w = (w.c) c + (w.n) n, so
+    # that part is |w.c| sgn(w.n) n - |w.n| sgn(w.c) c (unit length, well conditioned).
+    wc = w_hat @ chord_dir
+    wn = w_hat @ normal
+    sn = np.where(wn >= 0, 1.0, -1.0)
+    sc = np.where(wc >= 0, 1.0, -1.0)
+    lift_dir = (np.abs(wc) * sn)[:, None] * normal - (np.abs(wn) * sc)[:, None] * chord_dir
+    lift_dir = np.where((cos_aoa > 1e-12)[:, None], lift_dir, 0.0)
     q = 0.5 * vehicle.air_density * speed2 * c[:, 0] * elements.weight
     dF = q[:, None] * (drag_coefficient(aoa)[:, None] * w_hat + lift_coefficient(aoa)[:, None] * lift_dir)
     dF = np.where(speed[:, None] > 0, dF, 0.0)

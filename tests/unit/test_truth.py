@@ -1,7 +1,7 @@
 """Truth model: at rest it equals the simplified model; the numba kernel equals the reference."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flapcli.aero.kernels import constants_array, truth_wing_accumulate
@@ -51,6 +51,24 @@ def test_equal_strips_converge_slowly_gauss_is_exact(paper):
     assert abs(got / ref - 1) < 1e-13
 
 
+def _wind_off_plate_axes(vehicle, el, side, phi, phidot, s, vb, wb, tol=1e-9):
+    """True when every element's relative wind is at least ``tol`` (cosine) away from the
+    plate's plane and from its normal."""
+    from flapcli.geometry import spar_direction, stroke_tangent
+
+    a = vehicle.wing.alpha
+    e, t = spar_direction(phi, side), stroke_tangent(phi, side)
+    x = np.array([1.0, 0.0, 0.0])
+    chord = np.sin(a) * x + np.cos(a) * s * t
+    normal = np.cos(a) * x - np.sin(a) * s * t
+    p = vehicle.root(side) + el.r[:, None] * e - 0.5 * el.chord[:, None] * chord
+    vel = el.r[:, None] * phidot * t + vb + np.cross(wb, p)
+    vel -= (vel @ e)[:, None] * e
+    speed = np.linalg.norm(vel, axis=1)
+    w = vel[speed > 0] / speed[speed > 0, None]
+    return bool(np.all(np.abs(w @ chord) > tol) and np.all(np.abs(w @ normal) > tol))
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     vb=st.lists(st.floats(-2, 2), min_size=3, max_size=3),
@@ -61,10 +79,14 @@ def test_equal_strips_converge_slowly_gauss_is_exact(paper):
     s=st.sampled_from([1.0, -1.0]),
 )
 def test_kernel_equals_numpy_reference(vb, wb, phi, phidot, side, s):
+    """Equal to round-off, except on the measure-zero set where the lift direction is undefined
+    (relative wind exactly in the plate's plane or along its normal: CL(0) and CL(90 deg) are
+    not zero, so the lift flips there with the rounding of w.n or w.c); such draws are skipped."""
     from flapcli.vehicle import paper_vehicle
 
     paper = paper_vehicle()
     el = BladeElements.from_vehicle(paper, 12)
+    assume(_wind_off_plate_axes(paper, el, side, phi, phidot, s, np.array(vb), np.array(wb)))
     ref = truth_wing_wrench(paper, el, side, phi, phidot, s, np.array(vb), np.array(wb))
     out = np.zeros(6)
     truth_wing_accumulate(
