@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import special
 
-from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS, QuasiSteadyConstants, wing_wrench
+from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS, QuasiSteadyConstants, hover_frequency, wing_wrench
 from .kinematics import StrokeCycle, cycle_from_bias
 from .vehicle import Vehicle
 
@@ -52,12 +52,6 @@ INPUT_UNITS = {
 }
 TIMINGS = ("paper", "realizable")
 SIDES = (1, -1)  # right, left
-
-
-def hover_frequency(vehicle: Vehicle, k: QuasiSteadyConstants | None = None) -> float:
-    """Hover frequency omega0 = sqrt(m g / kL) (rad/s): both wings' mean lift equals weight."""
-    k = k or QuasiSteadyConstants.from_vehicle(vehicle)
-    return float(np.sqrt(vehicle.weight / k.kL))
 
 
 # --------------------------------------------------------------------------- closed form

@@ -10,15 +10,15 @@ def build_controller(mission):
     """The controller a mission asks for: open-loop trim by default, or the wingbeat
     controller with the phase loads identified on the mission's own aerodynamic model."""
     spec = mission.controller
-    if spec["type"] == "open_loop":
+    if spec.type == "open_loop":
         w0 = hover_frequency(mission.vehicle)
         return OpenLoop(
-            omega_R=spec.get("omega_R", (w0,)),
-            omega_L=spec.get("omega_L", (w0,)),
-            delta_R=spec.get("delta_R", (0.0,)),
-            delta_L=spec.get("delta_L", (0.0,)),
-            eta_R=spec.get("eta_R", (0.0,)),
-            eta_L=spec.get("eta_L", (0.0,)),
+            omega_R=spec.per_wing("omega", "R") or (w0,),
+            omega_L=spec.per_wing("omega", "L") or (w0,),
+            delta_R=spec.per_wing("delta", "R") or (0.0,),
+            delta_L=spec.per_wing("delta", "L") or (0.0,),
+            eta_R=spec.per_wing("eta", "R") or (0.0,),
+            eta_L=spec.per_wing("eta", "L") or (0.0,),
         )
     from .control.wingbeat import WingbeatController
     from .identify import phase_wrench_derivative

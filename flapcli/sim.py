@@ -31,54 +31,10 @@ from .dynamics import (
     wrench_at,
 )
 from .kinematics import StrokeCycle
+from .mission import InitialConditions, SimulationSettings
 from .vehicle import Vehicle
 
 STATE_COLUMNS = ("X", "Y", "Z", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r")
-
-
-@dataclass(frozen=True)
-class SimulationSettings:
-    """Numerics and stop rules of a flight.
-
-    Attributes
-    ----------
-    model : str
-        ``truth`` | ``quasi_steady`` | ``averaged``.
-    blade_elements : int
-        Gauss points per wing, split over the planform's two straight pieces.
-    steps_per_cycle : int
-        RK4 steps per hover wingbeat; steps are aligned with every stroke event of both wings.
-    max_tilt_deg : float
-        A flight whose body x tilts further from vertical than this has diverged (deg).
-    ground_altitude : float or None
-        Inertial X (m) below which the flight stops on ground contact.
-    max_speed : float
-        Speed (m/s) beyond which the flight has diverged.
-    record_every : int
-        Keep every n-th RK4 step in the time history.
-    """
-
-    model: str = "truth"
-    blade_elements: int = 12
-    steps_per_cycle: int = 48
-    max_tilt_deg: float = 90.0
-    ground_altitude: float | None = None
-    max_speed: float = 20.0
-    record_every: int = 3
-
-
-@dataclass(frozen=True)
-class InitialConditions:
-    """Initial state: inertial position (m), Z-Y-X Euler attitude (deg), inertial velocity
-    (m/s), body rates (rad/s). ``on_orbit`` adds minus the cycle mean of the integrated
-    periodic accelerations of the first wingbeat to velocity and rates (MODEL.md), so that a
-    trimmed hover starts on its periodic orbit instead of drifting."""
-
-    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    attitude_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rates: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    on_orbit: bool = True
 
 
 class WingOscillator:
@@ -360,8 +316,8 @@ def simulate(
     vehicle: Vehicle,
     controller: Controller,
     duration: float,
-    initial: InitialConditions = InitialConditions(),
-    settings: SimulationSettings = SimulationSettings(),
+    initial: InitialConditions | None = None,
+    settings: SimulationSettings | None = None,
     progress: Callable[[float], None] | None = None,
     observer: Callable[[CycleContext, WingCommand], dict | None] | None = None,
 ) -> FlightResult:
@@ -372,6 +328,8 @@ def simulate(
     steps_per_cycle. Each wing asks the controller for its command at the start of each of
     its cycles and holds it for the cycle.
     """
+    initial = initial or InitialConditions()
+    settings = settings or SimulationSettings()
     compile_time = warm_up()
     model = MODEL_CODES[settings.model]
     k = QuasiSteadyConstants.from_vehicle(vehicle)

@@ -19,6 +19,7 @@ import math
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Literal
 
 import numpy as np
 
@@ -26,27 +27,32 @@ from .aero.quasi_steady import WRENCH_NAMES, QuasiSteadyConstants
 from .analysis import output_scales
 from .averaging import hover_matrices_batch
 from .geometry import planform
+from .spec import choice, custom, integer, spec_fields, text
 from .vehicle import Vehicle, vehicle_problems
 
-#: Sweepable dotted paths and the kind of quantity each takes.
-PARAMETER_KINDS = {
-    "mass": "mass",
-    "wing.chord": "length",
-    "wing.taper_start": "length",
-    "wing.length": "length",
-    "wing.alpha": "angle",
-    "wing_root.x": "length",
-    "wing_root.y": "length",
-    "wing_root.z": "length",
-    "body.height": "length",
-    "body.width": "length",
-    "body.depth": "length",
-    "air_density": "density",
-    "gravity": "acceleration",
-    "limits.eta_max": "angle",
-    "limits.delta_max_fraction": "dimensionless",
-    "limits.omega_range_fraction": "dimensionless",
-}
+
+def sweepable_parameters() -> dict[str, tuple[str, str]]:
+    """Dotted paths into the vehicle that a sweep may vary: path -> (unit kind, stored unit),
+    read off the vehicle's specs (every scalar quantity, and each component of ``wing_root``)."""
+    out: dict[str, tuple[str, str]] = {}
+
+    def walk(cls, prefix):
+        for f in spec_fields(cls):
+            info = f.info
+            if info.form == "quantity":
+                out[prefix + f.key] = (info.kind, info.unit)
+            elif info.form == "vector" and info.keys:
+                for k in info.keys:
+                    out[f"{prefix}{f.key}.{k}"] = (info.kind, info.unit)
+            elif info.form == "spec":
+                walk(info.item, f"{prefix}{f.key}.")
+
+    walk(Vehicle, "")
+    return out
+
+
+#: Sweepable dotted paths -> unit kind (see :func:`sweepable_parameters`).
+PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().items()}
 METRICS = ("derivatives", "rank", "fly")
 SCHEME_NAMES = ("sccpfm", "bobweight", "bias")
 
@@ -82,18 +88,42 @@ class ParameterSpec:
 
 
 @dataclass(frozen=True)
+class ParameterRange:
+    """How one parameter is written in a sweep file (its quantities of the parameter's kind)."""
+
+    values: tuple | None = custom(None, doc="explicit values (grid; or sampled uniformly among them)")
+    start: float | None = custom(None, doc="first grid value (with stop and num)")
+    stop: float | None = custom(None, doc="last grid value")
+    num: int | None = integer(None, doc="number of grid values from start to stop", ge=1, le=100_000)
+    low: float | None = custom(None, doc="lower bound of a uniform distribution (lhs, random)")
+    high: float | None = custom(None, doc="upper bound of a uniform distribution")
+    distribution: Literal["uniform", "normal"] = choice("uniform", doc="distribution of lhs/random samples")
+    mean: float | None = custom(None, doc="mean of a normal distribution")
+    std: float | None = custom(None, doc="standard deviation of a normal distribution")
+
+
+@dataclass(frozen=True)
 class SweepSpec:
     """A design study: base vehicle, parameters, design type, metrics (SI)."""
 
-    name: str
-    base: Vehicle
-    parameters: tuple[ParameterSpec, ...]
-    design: str = "grid"
-    samples: int = 100
-    seed: int = 1
-    metrics: tuple[str, ...] = ("derivatives", "rank")
-    mission: object | None = None  # a flapcli.config.Mission when metrics has "fly"
-    batch_size: int = 0  # 0: automatic
+    name: str = text(doc="label used in reports (default: the file name)")
+    base: Vehicle = custom(
+        doc="the base design: a vehicle file (relative to this file) or inline", key="vehicle"
+    )
+    parameters: tuple[ParameterSpec, ...] = custom(
+        doc="dotted paths into the vehicle, each with values, start/stop/num, low/high or mean/std"
+    )
+    design: Literal["grid", "lhs", "random"] = choice("grid", doc="full grid, Latin hypercube or random")
+    samples: int = integer(100, doc="number of designs of lhs and random designs", ge=1, le=10_000_000)
+    seed: int = integer(1, doc="seed of lhs and random designs", ge=0, le=2**32 - 1)
+    metrics: tuple[str, ...] = custom(
+        ("derivatives", "rank"), doc="what to compute per design: derivatives, rank, {fly: MISSION.yaml}"
+    )
+    mission: object | None = custom(
+        None, doc="a mission flown with every design (same as {fly: ...} in metrics)", key="fly"
+    )
+    batch_size: int = integer(0, doc="designs per task; 0 chooses automatically", ge=0, le=100_000)
+    description: str = text("", doc="free text, kept in the manifest")
 
     @property
     def paths(self) -> tuple[str, ...]:

@@ -7,12 +7,15 @@ its mirror image in y.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .spec import field_problems, nested, quantity, text, vector
+
 AIR_DENSITY_SEA_LEVEL = 1.225  # kg/m^3
 STANDARD_GRAVITY = 9.81  # m/s^2 (the paper's value)
+AIR_VISCOSITY = 1.81e-5  # Pa s, dynamic viscosity of air near 15-20 C
 
 
 @dataclass(frozen=True)
@@ -31,19 +34,34 @@ class Wing:
         Angle between the chord and the stroke plane (rad), set by the passive hinge.
     """
 
-    chord: float
-    taper_start: float
-    length: float
-    alpha: float
+    chord: float = quantity("length", doc="chord c, constant from the root out to taper_start", gt=0)
+    taper_start: float = quantity(
+        "length", doc="span b where the chord starts tapering linearly to zero at the tip", ge=0
+    )
+    length: float = quantity("length", doc="span R from the root to the tip", gt=0)
+    alpha: float = quantity("angle", doc="angle between the chord and the stroke plane (passive hinge)")
+
+    def check(self) -> list[tuple[str, str]]:
+        out = []
+        if np.isfinite(self.length) and self.taper_start >= 0 and not self.taper_start < self.length:
+            out.append(
+                (
+                    "taper_start",
+                    f"taper_start must be below length ({self.taper_start:g} m >= {self.length:g} m)",
+                )
+            )
+        if not 0 < self.alpha < np.pi / 2:
+            out.append(("alpha", f"alpha must lie in (0, 90) deg, got {np.rad2deg(self.alpha):g} deg"))
+        return out
 
 
 @dataclass(frozen=True)
 class Body:
     """Fuselage box extents (m) along body x (height), y (width), z (depth); CG at its centre."""
 
-    height: float
-    width: float
-    depth: float
+    height: float = quantity("length", doc="box extent along body x (up at hover)", gt=0)
+    width: float = quantity("length", doc="box extent along body y (toward the right wing)", gt=0)
+    depth: float = quantity("length", doc="box extent along body z (fore/aft)", gt=0)
 
 
 @dataclass(frozen=True)
@@ -63,11 +81,33 @@ class Limits:
         Largest |bias| (rad).
     """
 
-    delta_max_fraction: float = 0.15
-    omega_min: float = float("nan")
-    omega_max: float = float("nan")
-    omega_range_fraction: float = 0.3
-    eta_max: float = float(np.deg2rad(10.0))
+    delta_max_fraction: float = quantity(
+        "number", 0.15, doc="largest |delta| as a fraction of omega (sigma is singular at 0.5)", gt=0
+    )
+    omega_min: float = quantity(
+        "frequency", float("nan"), doc="lowest wingbeat frequency (default: from omega_range_fraction)", gt=0
+    )
+    omega_max: float = quantity(
+        "frequency", float("nan"), doc="highest wingbeat frequency (default: from omega_range_fraction)", gt=0
+    )
+    omega_range_fraction: float = quantity(
+        "number", 0.3, doc="without omega_min/omega_max: omega within omega0 (1 -/+ fraction)", gt=0, lt=1
+    )
+    eta_max: float = quantity("angle", float(np.deg2rad(10.0)), doc="largest |bias| eta", gt=0)
+
+    def check(self) -> list[tuple[str, str]]:
+        out = []
+        if not self.delta_max_fraction < 0.5:
+            out.append(("delta_max_fraction", "must be below 0.5 (sigma is singular at |delta| = omega/2)"))
+        if (
+            np.isfinite(self.omega_min)
+            and np.isfinite(self.omega_max)
+            and not self.omega_min < self.omega_max
+        ):
+            out.append(("", "need 0 < omega_min < omega_max"))
+        if not self.eta_max < np.pi / 2:
+            out.append(("eta_max", f"must be below 90 deg, got {np.rad2deg(self.eta_max):g} deg"))
+        return out
 
     def omega_bounds(self, omega0: float) -> tuple[float, float]:
         """Frequency bounds (rad/s) given the hover frequency omega0 (rad/s)."""
@@ -90,9 +130,13 @@ class Scaling:
         Largest CG shift (m) of the bobweight scheme along body z.
     """
 
-    force: float = float("nan")
-    moment: float = float("nan")
-    bobweight_travel: float = 0.5e-3
+    force: float = quantity("force", float("nan"), doc="force scale of rank reports (default: weight)", gt=0)
+    moment: float = quantity(
+        "moment", float("nan"), doc="moment scale of rank reports (default: weight x body height)", gt=0
+    )
+    bobweight_travel: float = quantity(
+        "length", 0.5e-3, doc="largest CG shift along body z of the bobweight scheme", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -119,18 +163,48 @@ class Vehicle:
         Principal moments of inertia ``(Ixx, Iyy, Izz)`` (kg m^2); a uniform box by default.
     limits : Limits
         Actuator limits.
+    scaling : Scaling
+        Output scales of the rank reports and the bobweight travel.
+    air_viscosity : float
+        Dynamic viscosity of the air (Pa s), for Reynolds numbers.
     """
 
-    name: str
-    mass: float
-    body: Body
-    wing: Wing
-    wing_root: tuple[float, float, float]
-    air_density: float = AIR_DENSITY_SEA_LEVEL
-    gravity: float = STANDARD_GRAVITY
-    inertia: tuple[float, float, float] | None = None
-    limits: Limits = field(default_factory=Limits)
-    scaling: Scaling = field(default_factory=Scaling)
+    name: str = text(doc="label used in reports (default: the file name)")
+    mass: float = quantity("mass", doc="mass; wing mass neglected", gt=0)
+    body: Body = nested(Body, doc="fuselage box, CG at its centre", required=True)
+    wing: Wing = nested(
+        Wing, doc="planform and hinge of the right wing (the left is its mirror)", required=True
+    )
+    wing_root: tuple[float, float, float] = vector(
+        "length",
+        doc="right wing root from the CG, body axes (the left is mirrored in y)",
+        keys=("x", "y", "z"),
+    )
+    air_density: float = quantity("density", AIR_DENSITY_SEA_LEVEL, doc="air density", gt=0)
+    gravity: float = quantity("acceleration", STANDARD_GRAVITY, doc="gravitational acceleration", gt=0)
+    inertia: tuple[float, float, float] | None = vector(
+        "inertia", None, doc="principal moments of inertia Ixx, Iyy, Izz (default: a uniform box)", gt=0
+    )
+    limits: Limits = nested(Limits, doc="actuator limits")
+    scaling: Scaling = nested(Scaling, doc="scales of the rank reports")
+    air_viscosity: float = quantity("viscosity", AIR_VISCOSITY, doc="dynamic viscosity of the air", gt=0)
+    description: str = text("", doc="free text, kept in the manifest")
+
+    def check(self) -> list[tuple[str, str]]:
+        out = []
+        if np.isfinite(self.wing_root[1]) and not self.wing_root[1] > 0:
+            out.append(("wing_root.y", "the right wing root must lie at positive y (half the body width)"))
+        if self.inertia is not None and all(np.isfinite(self.inertia)) and min(self.inertia) > 0:
+            i = sorted(self.inertia)
+            if i[2] > (i[0] + i[1]) * (1 + 1e-9):
+                out.append(
+                    (
+                        "inertia",
+                        "principal moments must satisfy the triangle inequality "
+                        f"(largest {i[2]:.4g} > sum of the others {i[0] + i[1]:.4g} kg m^2)",
+                    )
+                )
+        return out
 
     @property
     def scaling_force(self) -> float:
@@ -185,33 +259,6 @@ def paper_vehicle() -> Vehicle:
 
 
 def vehicle_problems(v: Vehicle) -> list[tuple[str, str]]:
-    """Physical admissibility of a vehicle: (dotted field, message) for every violation."""
-    out = []
-
-    def finite_pos(path, x):
-        if not (np.isfinite(x) and x > 0):
-            out.append((path, f"must be positive and finite, got {x!r}"))
-
-    finite_pos("mass", v.mass)
-    for k in ("height", "width", "depth"):
-        finite_pos(f"body.{k}", getattr(v.body, k))
-    finite_pos("wing.chord", v.wing.chord)
-    finite_pos("wing.length", v.wing.length)
-    if not (np.isfinite(v.wing.taper_start) and v.wing.taper_start >= 0):
-        out.append(("wing.taper_start", f"must not be negative, got {v.wing.taper_start!r}"))
-    elif np.isfinite(v.wing.length) and not v.wing.taper_start < v.wing.length:
-        out.append(
-            (
-                "wing.taper_start",
-                f"taper_start must be below length ({v.wing.taper_start:g} m >= {v.wing.length:g} m)",
-            )
-        )
-    if not (0 < v.wing.alpha < np.pi / 2):
-        out.append(("wing.alpha", f"alpha must lie in (0, 90) deg, got {np.rad2deg(v.wing.alpha):g} deg"))
-    if not (np.isfinite(v.wing_root[1]) and v.wing_root[1] > 0):
-        out.append(("wing_root.y", "the right wing root must lie at positive y"))
-    finite_pos("air_density", v.air_density)
-    finite_pos("gravity", v.gravity)
-    if not 0 < v.limits.delta_max_fraction < 0.5:
-        out.append(("limits.delta_max_fraction", "must lie in (0, 0.5)"))
-    return out
+    """Physical admissibility of a vehicle: (dotted field, message) for every violation (the
+    bounds and checks declared in the specs above)."""
+    return field_problems(v)

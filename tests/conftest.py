@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from flapcli.vehicle import Body, Vehicle, Wing, paper_vehicle
+
 # The suite is deterministic by default (the same examples on every run and machine, so that a
 # red CI run means a change, not a lucky draw); `--hypothesis-profile=explore` draws new ones.
 settings.register_profile("default", derandomize=True, deadline=None, database=None)
 settings.register_profile("explore", deadline=None)
 settings.load_profile("default")
-
-from flapcli.vehicle import Body, Vehicle, Wing, paper_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"

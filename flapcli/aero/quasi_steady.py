@@ -66,6 +66,16 @@ class QuasiSteadyConstants:
         return np.array([dx, side * hw, dz])
 
 
+def hover_frequency(vehicle: Vehicle, k: QuasiSteadyConstants | None = None) -> float:
+    """Hover frequency omega0 = sqrt(m g / kL) (rad/s): both wings' mean lift equals weight.
+
+    With phidot = -omega sin(theta) over a symmetric stroke of unit amplitude the cycle mean of
+    phidot^2 is omega^2 / 2 per wing, so two wings lift kL omega^2 on average.
+    """
+    k = k or QuasiSteadyConstants.from_vehicle(vehicle)
+    return float(np.sqrt(vehicle.weight / k.kL))
+
+
 def wing_wrench(k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.ndarray) -> np.ndarray:
     """Instantaneous body-frame wrench [Fx, Fy, Fz, Mx, My, Mz] (N, N m) of one wing.
 

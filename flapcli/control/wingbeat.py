@@ -211,20 +211,21 @@ class WingbeatController:
     @classmethod
     def from_mission(cls, mission, phase_wrench=None) -> WingbeatController:
         """Build from a mission spec; ``phase_wrench`` from :mod:`flapcli.identify`."""
+        from dataclasses import asdict
+
         spec = mission.controller
         w = dict(DEFAULT_WEIGHTS)
-        w.update({k: float(v) for k, v in (spec.get("weights") or {}).items()})
+        w.update(asdict(spec.weights))
         traj = Trajectory.from_waypoints(mission.waypoints, math.radians(mission.initial.attitude_deg[0]))
-        fb = spec.get("feedback") or {}
         pw = np.zeros(6) if phase_wrench is None else np.array(phase_wrench, float)
-        if "phase_yaw" in spec:
-            pw[5] = float(spec["phase_yaw"])
+        if spec.phase_yaw is not None:
+            pw[5] = float(spec.phase_yaw)
         return cls(
             mission.vehicle,
             traj,
-            spec.get("allocation", "hover"),
+            spec.allocation,
             w,
-            integral=bool(fb.get("integral", True)),
+            integral=spec.feedback.integral,
             phase_wrench=pw,
             model=mission.settings.model,
         )

@@ -73,7 +73,7 @@ def test_fly_open_loop_hover(tmp_path):
 def test_diverging_flight_exit_1_partial(tmp_path):
     m = _mission(
         tmp_path,
-        "duration: 1 s\ncontroller: {type: open_loop, eta: 12 deg}\nsimulation: {max_tilt_deg: 20}\n",
+        "duration: 1 s\ncontroller: {type: open_loop, eta: 8 deg}\nsimulation: {max_tilt_deg: 20}\n",
     )
     out = tmp_path / "f"
     res = runner.invoke(app, ["fly", str(m), "--out", str(out), "--json"])

@@ -1,0 +1,454 @@
+"""Vehicle, mission and sweep files: references between files, and the checks that need more
+than one spec (hover-dependent limits, missions flown by sweeps).
+
+Each ``read_*`` builds a spec with :class:`~flapcli.config.reader.Reader`, recording every
+problem; ``load_*`` raises :class:`ConfigError` with all of them; ``validate_file`` runs the
+same checks and returns them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ..control.specs import CONTROLLER_SPECS
+from ..mission import Mission
+from ..spec import spec_fields
+from ..vehicle import Vehicle
+from .reader import Reader, closest, spec_to_dict
+from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
+
+KINDS = ("vehicle", "mission", "sweep")
+
+
+# --------------------------------------------------------------------------- paths
+def resolve_relative(base_file: Path, ref: str) -> Path:
+    """A path named in a file, relative to that file's folder."""
+    p = Path(ref)
+    return p if p.is_absolute() else (base_file.parent / p)
+
+
+def path_escapes(base_file: Path, target: Path) -> bool:
+    """True when ``target`` resolves outside the folder of ``base_file`` (via '..' or symlinks)."""
+    try:
+        target.resolve().relative_to(base_file.resolve().parent)
+        return False
+    except (ValueError, OSError):
+        return True
+
+
+# --------------------------------------------------------------------------- vehicle
+def vehicle_hover_problems(v: Vehicle) -> list[tuple[str, str]]:
+    """Checks that need the hover frequency: frequency limits consistent with hover."""
+    from ..aero.quasi_steady import hover_frequency
+
+    out = []
+    try:
+        w0 = hover_frequency(v)
+    except (ValueError, ZeroDivisionError, FloatingPointError):
+        return out
+    if not math.isfinite(w0) or w0 <= 0:
+        return [("wing", "the wing makes no lift at this alpha (hover frequency undefined)")]
+    lo, hi = v.limits.omega_bounds(w0)
+    hz = 1 / (2 * math.pi)
+    if not lo < w0 < hi:
+        out.append(
+            (
+                "limits",
+                f"the hover frequency {w0 * hz:.4g} Hz must lie inside the frequency limits "
+                f"[{lo * hz:.4g}, {hi * hz:.4g}] Hz",
+            )
+        )
+    return out
+
+
+def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle") -> Vehicle | None:
+    """Build a :class:`Vehicle` from a mapping, recording every problem in ``r``."""
+    v = r.read(Vehicle, data, path, defaults={"name": default_name})
+    if v is not None:
+        n0 = len(r.problems)
+        for key, msg in vehicle_hover_problems(v):
+            r.error(path + tuple(key.split(".")), msg)
+        if len(r.problems) > n0:
+            return None
+    return v
+
+
+def load_vehicle(path: str | os.PathLike) -> Vehicle:
+    """Load and validate a vehicle file.
+
+    Raises
+    ------
+    ConfigError
+        With every problem found (file, key, line).
+    """
+    doc = load_yaml(path)
+    r = Reader(doc)
+    kind = detect_kind(doc.data)
+    if kind != "vehicle":
+        raise wrong_kind(doc.file, kind, "vehicle")
+    vehicle = read_vehicle(r, doc.data, default_name=Path(path).stem)
+    r.raise_if_problems()
+    return vehicle
+
+
+def vehicle_to_dict(vehicle: Vehicle) -> dict:
+    """The resolved vehicle in SI, as plain data (manifests, sweeps, and a vehicle file that
+    reads back to the same vehicle)."""
+    d = spec_to_dict(vehicle)
+    d["units"] = "SI (m, kg, s, rad)"
+    return d
+
+
+def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
+    """A vehicle given as a path (relative to the referring file) or inline."""
+    if isinstance(ref, dict):
+        return read_vehicle(r, ref, path), "inline", False
+    if not isinstance(ref, str) or not ref.strip():
+        r.error(path, "expected a vehicle file path or an inline vehicle mapping")
+        return None, "", False
+    target = resolve_relative(doc.path or Path("."), ref)
+    escapes = path_escapes(doc.path or Path("."), target)
+    try:
+        vdoc = load_yaml(target)
+    except ConfigError as exc:
+        for p in exc.problems:
+            r.problems.append(
+                Problem(p.file, p.path, p.message + f" (referenced by {doc.file}: {path_str(path)})", p.line)
+            )
+        return None, str(target), escapes
+    kind = detect_kind(vdoc.data)
+    if kind != "vehicle":
+        r.error(path, f"{target} is a {kind} file, not a vehicle")
+        return None, str(target), escapes
+    vr = Reader(vdoc)
+    veh = read_vehicle(vr, vdoc.data, default_name=Path(target).stem)
+    r.problems.extend(vr.problems)
+    return veh, str(target), escapes
+
+
+# --------------------------------------------------------------------------- mission
+def _read_controller(r: Reader, value: Any, path: tuple, has_waypoints: bool):
+    default = "wingbeat" if has_waypoints else "open_loop"
+    if value is None:
+        value = {"type": default}
+    if not isinstance(value, dict):
+        r.error(path, "expected a mapping")
+        return None
+    ctype = value.get("type", default)
+    if ctype not in CONTROLLER_SPECS:
+        r.error(path + ("type",), f"must be one of {', '.join(CONTROLLER_SPECS)}; got {ctype!r}"[:160])
+        return None
+    return r.read(CONTROLLER_SPECS[ctype], {"type": ctype, **value}, path)
+
+
+def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Mission | None:
+    """Build a :class:`Mission`, recording every problem in ``r``."""
+    data = doc.data if data is None else data
+    found: dict[str, Any] = {}
+
+    def vehicle(rd, value, p):
+        veh, found["source"], found["escapes"] = _read_vehicle_ref(rd, doc, value, p)
+        return veh
+
+    def controller(rd, value, p):
+        wps = data.get("waypoints") if isinstance(data, dict) else None
+        return _read_controller(rd, value, p, bool(wps))
+
+    n0 = len(r.problems)
+    m = r.read(
+        Mission,
+        data,
+        path,
+        custom={"vehicle": vehicle, "controller": controller},
+        defaults={"name": Path(doc.file).stem},
+    )
+    if m is not None and m.controller is None:
+        ctl = _read_controller(r, None, path + ("controller",), bool(m.waypoints))
+        m = replace(m, controller=ctl)
+        for key, msg in m.check():
+            r.error(path + tuple(_split_key(key)), msg)
+    if m is None or len(r.problems) > n0:
+        return None
+    return replace(
+        m, vehicle_source=found.get("source", "inline"), vehicle_path_escapes=found.get("escapes", False)
+    )
+
+
+def _split_key(key: str) -> list:
+    from .reader import _split
+
+    return _split(key)
+
+
+def load_mission(path: str | os.PathLike) -> Mission:
+    """Load and validate a mission file (and the vehicle it names).
+
+    Raises
+    ------
+    ConfigError
+        With every problem found (file, key, line).
+    """
+    doc = load_yaml(path)
+    kind = detect_kind(doc.data)
+    if kind != "mission":
+        raise wrong_kind(doc.file, kind, "mission")
+    r = Reader(doc)
+    m = read_mission(r, doc)
+    r.raise_if_problems()
+    return m
+
+
+def mission_to_dict(m: Mission) -> dict:
+    """The resolved mission in SI, as plain data (the vehicle inline)."""
+    d = spec_to_dict(m, custom={"vehicle": vehicle_to_dict, "controller": spec_to_dict})
+    d["vehicle_source"] = m.vehicle_source
+    d["vehicle_path_escapes"] = m.vehicle_path_escapes
+    return d
+
+
+# --------------------------------------------------------------------------- sweep
+def _read_parameters(r: Reader, value: Any, path: tuple):
+    from ..sweep import ParameterRange, ParameterSpec, sweepable_parameters
+
+    kinds = sweepable_parameters()
+    if not isinstance(value, dict) or not value:
+        r.error(path, "expected a non-empty mapping of dotted paths")
+        return ()
+    out = []
+    for name, spec in value.items():
+        pp = path + (name,)
+        if name not in kinds:
+            hint = closest(name, kinds)
+            r.error(
+                pp,
+                "not a sweepable parameter"
+                + (f" (did you mean {hint!r}?)" if hint else f"; one of {', '.join(kinds)}"),
+            )
+            continue
+        kind, unit = kinds[name]
+
+        def one(rd, v, p, kind=kind, unit=unit):
+            return rd.quantity(v, p, kind, unit)
+
+        def many(rd, v, p, kind=kind, unit=unit):
+            if not isinstance(v, list) or not v:
+                rd.error(p, "expected a non-empty list")
+                return None
+            return tuple(rd.quantity(x, p + (i,), kind, unit) for i, x in enumerate(v))
+
+        custom = {k: one for k in ("start", "stop", "low", "high", "mean", "std")}
+        custom["values"] = many
+        n0 = len(r.problems)
+        rng = r.read(ParameterRange, spec, pp, custom=custom)
+        if rng is None or len(r.problems) > n0:
+            continue
+        values = rng.values
+        if values is None and (rng.start is not None or rng.stop is not None or rng.num is not None):
+            for k in ("start", "stop", "num"):
+                if getattr(rng, k) is None:
+                    r.error(pp + (k,), "missing required key")
+            if rng.start is not None and rng.stop is not None and rng.num:
+                import numpy as np
+
+                values = tuple(float(x) for x in np.linspace(rng.start, rng.stop, rng.num))
+        if rng.distribution == "normal":
+            for k in ("mean", "std"):
+                if getattr(rng, k) is None:
+                    r.error(pp + (k,), "missing required key")
+            if rng.std is not None and not rng.std > 0:
+                r.error(pp + ("std",), "must be positive")
+        elif rng.low is not None or rng.high is not None:
+            for k in ("low", "high"):
+                if getattr(rng, k) is None:
+                    r.error(pp + (k,), "missing required key")
+            if rng.low is not None and rng.high is not None and not rng.low < rng.high:
+                r.error(pp, f"need low < high (got {rng.low:g}, {rng.high:g} SI)")
+        out.append(
+            ParameterSpec(
+                name,
+                values,
+                rng.low if rng.distribution != "normal" else None,
+                rng.high if rng.distribution != "normal" else None,
+                rng.distribution,
+                rng.mean,
+                rng.std,
+            )
+        )
+    return tuple(out)
+
+
+def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
+    if not isinstance(ref, str) or not ref.strip():
+        r.error(path, "expected a mission file path")
+        return None
+    target = resolve_relative(doc.path or Path("."), ref)
+    try:
+        mdoc = load_yaml(target)
+    except ConfigError as exc:
+        r.problems.extend(exc.problems)
+        return None
+    kind = detect_kind(mdoc.data)
+    if kind != "mission":
+        r.error(path, f"{target} is a {kind} file, not a mission")
+        return None
+    mr = Reader(mdoc)
+    mission = read_mission(mr, mdoc)
+    r.problems.extend(mr.problems)
+    return mission
+
+
+def read_sweep(r: Reader, doc: Document):
+    """Build a :class:`flapcli.sweep.SweepSpec`, recording every problem in ``r``."""
+    from ..sweep import METRICS, SweepSpec
+
+    found: dict[str, Any] = {}
+
+    def vehicle(rd, value, p):
+        return _read_vehicle_ref(rd, doc, value, p)[0]
+
+    def metrics(rd, value, p):
+        if not isinstance(value, list) or not value:
+            rd.error(p, "expected a non-empty list")
+            return ()
+        names = []
+        for i, m in enumerate(value):
+            if isinstance(m, dict) and set(m) == {"fly"}:
+                found["mission"] = _read_fly_mission(rd, doc, m["fly"], p + (i, "fly"))
+                names.append("fly")
+            elif isinstance(m, str) and m in METRICS and m != "fly":
+                names.append(m)
+            else:
+                shown = repr(m) if isinstance(m, (str, int, float)) else type(m).__name__
+                choices = ", ".join(x for x in METRICS if x != "fly")
+                rd.error(p + (i,), f"unknown metric {shown} ({choices}, or {{fly: MISSION.yaml}})"[:200])
+        return tuple(dict.fromkeys(names))
+
+    def fly(rd, value, p):
+        found["mission"] = _read_fly_mission(rd, doc, value, p)
+        return None
+
+    n0 = len(r.problems)
+    s = r.read(
+        SweepSpec,
+        doc.data,
+        (),
+        custom={"vehicle": vehicle, "parameters": _read_parameters, "metrics": metrics, "fly": fly},
+        defaults={"name": Path(doc.file).stem},
+    )
+    if s is None:
+        return None
+    metrics_ = s.metrics
+    if found.get("mission") is not None and "fly" not in metrics_:
+        metrics_ = (*metrics_, "fly")
+    s = replace(s, metrics=metrics_, mission=found.get("mission"))
+    for p in s.parameters:
+        pp = ("parameters", p.path)
+        if s.design == "grid" and p.values is None:
+            r.error(pp, "a grid design needs values: [...] or start/stop/num")
+        if s.design != "grid" and p.values is None and p.low is None and p.mean is None:
+            r.error(pp, f"a {s.design} design needs low/high, mean/std (distribution: normal) or values")
+    if s.design == "grid" and s.parameters and all(p.values for p in s.parameters):
+        n = math.prod(len(p.values) for p in s.parameters)
+        if n > 10_000_000:
+            r.error(("parameters",), f"the grid has {n} designs; the limit is 10,000,000")
+    if len(r.problems) > n0:
+        return None
+    return s
+
+
+def load_sweep(path: str | os.PathLike):
+    """Load and validate a sweep file (and the vehicle and mission it names).
+
+    Raises
+    ------
+    ConfigError
+        With every problem found (file, key, line).
+    """
+    doc = load_yaml(path)
+    kind = detect_kind(doc.data)
+    if kind != "sweep":
+        raise wrong_kind(doc.file, kind, "sweep")
+    r = Reader(doc)
+    s = read_sweep(r, doc)
+    r.raise_if_problems()
+    return s
+
+
+def sweep_to_dict(s) -> dict:
+    """The resolved sweep in SI, as plain data (vehicle and mission inline)."""
+    from dataclasses import asdict
+
+    return {
+        "name": s.name,
+        "base_vehicle": vehicle_to_dict(s.base),
+        "design": s.design,
+        "samples": s.samples,
+        "seed": s.seed,
+        "metrics": list(s.metrics),
+        "parameters": [asdict(p) for p in s.parameters],
+        "batch_size": s.batch_size,
+        "mission": mission_to_dict(s.mission) if s.mission is not None else None,
+    }
+
+
+# --------------------------------------------------------------------------- kinds
+def detect_kind(data) -> str:
+    """vehicle | mission | sweep, from the top-level keys of a document."""
+    if isinstance(data, dict):
+        if "parameters" in data or "design" in data:
+            return "sweep"
+        if "duration" in data or "waypoints" in data or "controller" in data:
+            return "mission"
+    return "vehicle"
+
+
+_COMMAND_FOR = {"vehicle": "flapcli derivatives / rank", "mission": "flapcli fly", "sweep": "flapcli sweep"}
+
+
+def wrong_kind(file: str, kind: str, wanted: str) -> ConfigError:
+    """The one-line error for a file of the wrong kind."""
+    return ConfigError(
+        [
+            Problem(
+                file,
+                "",
+                f"this is a {kind} file; {_COMMAND_FOR[wanted]} needs a {wanted} file "
+                f"({_COMMAND_FOR[kind]} takes this one)",
+            )
+        ]
+    )
+
+
+def validate_file(path: str | os.PathLike, kind: str | None = None) -> tuple[str, list[Problem]]:
+    """Check one config file without running anything: (kind, every problem found)."""
+    try:
+        doc = load_yaml(path)
+    except ConfigError as exc:
+        return kind or "unknown", exc.problems
+    k = kind or detect_kind(doc.data)
+    r = Reader(doc)
+    try:
+        if k == "vehicle":
+            read_vehicle(r, doc.data, default_name=Path(path).stem)
+        elif k == "mission":
+            read_mission(r, doc)
+        else:
+            read_sweep(r, doc)
+    except ConfigError as exc:
+        r.problems.extend(exc.problems)
+    return k, r.problems
+
+
+def spec_keys(cls: type, prefix: str = "") -> list[str]:
+    """Every key path a spec accepts in files (nested specs expanded), for docs and tests."""
+    out = []
+    for f in spec_fields(cls):
+        out.append(prefix + f.key)
+        if f.info.form in ("spec", "specs") and f.info.item is not None:
+            sub = f"{prefix}{f.key}[]." if f.info.form == "specs" else f"{prefix}{f.key}."
+            out.extend(spec_keys(f.info.item, sub))
+    return out

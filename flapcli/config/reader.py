@@ -1,0 +1,231 @@
+"""The generic reader: a mapping from a file becomes a spec dataclass (flapcli.spec).
+
+Every problem is collected (file, key path, line) instead of stopping at the first, so that
+``flapcli validate`` reports them all. The same walk, reversed, gives :func:`spec_to_dict`
+(plain SI data that reads back to the same spec).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Callable
+from typing import Any
+
+from ..spec import SpecField, field_problems, spec_fields
+from .units import parse_quantity
+from .yamlio import ConfigError, Document, Problem, path_str
+
+CustomReader = Callable[["Reader", Any, tuple], Any]
+
+
+def closest(key: str, allowed) -> str | None:
+    """The allowed key nearest to a misspelt one, if any is close."""
+    m = difflib.get_close_matches(str(key), [str(a) for a in allowed], n=1, cutoff=0.6)
+    return m[0] if m else None
+
+
+def _type_name(v: Any) -> str:
+    return {dict: "a mapping", list: "a list", str: "text", bool: "true/false", type(None): "nothing"}.get(
+        type(v), type(v).__name__
+    )
+
+
+class Reader:
+    """Walks a document, building specs and collecting problems instead of stopping."""
+
+    def __init__(self, doc: Document):
+        self.doc = doc
+        self.problems: list[Problem] = []
+
+    # ------------------------------------------------------------------ problems
+    def error(self, path: tuple, message: str) -> None:
+        """Record a problem (once: the same key and message are not repeated)."""
+        line = None
+        for k in range(len(path), -1, -1):
+            line = self.doc.lines.get(tuple(path[:k]))
+            if line:
+                break
+        p = Problem(self.doc.file, path_str(path), message, line)
+        if p not in self.problems:
+            self.problems.append(p)
+
+    def raise_if_problems(self) -> None:
+        if self.problems:
+            raise ConfigError(self.problems)
+
+    # ------------------------------------------------------------------ specs
+    def mapping(self, obj, path: tuple, allowed, required=()) -> dict | None:
+        """``obj`` as a mapping with only ``allowed`` keys and every ``required`` one."""
+        if not isinstance(obj, dict):
+            self.error(path, f"expected a mapping, got {_type_name(obj)}")
+            return None
+        for key in obj:
+            if key not in allowed:
+                hint = closest(key, allowed)
+                self.error(path + (key,), "unknown key" + (f" (did you mean {hint!r}?)" if hint else ""))
+        for key in required:
+            if key not in obj:
+                self.error(path + (key,), "missing required key")
+        return obj
+
+    def read(
+        self,
+        cls: type,
+        obj: Any,
+        path: tuple = (),
+        custom: dict[str, CustomReader] | None = None,
+        defaults: dict[str, Any] | None = None,
+    ):
+        """Build ``cls`` from the mapping ``obj``; None (with problems recorded) when it cannot.
+
+        ``custom`` reads the ``custom`` fields (by key); ``defaults`` replaces declared defaults
+        (and makes a required field optional), e.g. a vehicle's name from its file name.
+        """
+        fields = spec_fields(cls)
+        defaults = defaults or {}
+        required = [f.key for f in fields if f.required and f.key not in defaults]
+        n0 = len(self.problems)
+        obj = self.mapping(obj, path, [f.key for f in fields], required)
+        if obj is None:
+            return None
+        kwargs: dict[str, Any] = {}
+        for f in fields:
+            if f.key not in obj:
+                if f.key in defaults:
+                    kwargs[f.name] = defaults[f.key]
+                elif not f.required:
+                    kwargs[f.name] = f.default
+                continue
+            kwargs[f.name] = self._value(f, obj[f.key], path + (f.key,), custom or {})
+        if len(self.problems) > n0:
+            return None
+        try:
+            out = cls(**kwargs)
+        except (TypeError, ValueError) as exc:  # a spec's own __post_init__ refused it
+            self.error(path, str(exc))
+            return None
+        for key, msg in field_problems(out, recursive=False):
+            self.error(path + tuple(_split(key)), msg)
+        return out if len(self.problems) == n0 else None
+
+    def _value(self, f: SpecField, value: Any, path: tuple, custom: dict[str, CustomReader]):
+        info = f.info
+        form = info.form
+        if form == "quantity":
+            return self.quantity(value, path, info.kind, info.unit)
+        if form == "vector":
+            return self._vector(value, path, info)
+        if form == "sequence":
+            items = value if isinstance(value, list) else [value]
+            if not items:
+                self.error(path, "empty list")
+                return None
+            return tuple(
+                self.quantity(v, path + ((i,) if isinstance(value, list) else ()), info.kind, info.unit)
+                for i, v in enumerate(items)
+            )
+        if form == "integer":
+            return self.integer(value, path, info.ge, info.le)
+        if form == "boolean":
+            if not isinstance(value, bool):
+                self.error(path, f"expected true or false, got {_type_name(value)}")
+                return None
+            return value
+        if form == "text":
+            if not isinstance(value, str) or (f.required and not value.strip()):
+                self.error(path, "must be a non-empty string" if f.required else "expected text")
+                return None
+            return value
+        if form == "choice":
+            if not isinstance(value, str) or value not in info.choices:
+                shown = repr(value) if isinstance(value, (str, int, float)) else _type_name(value)
+                self.error(path, f"must be one of {', '.join(map(str, info.choices))}; got {shown}")
+                return None
+            return value
+        if form == "spec":
+            return self.read(info.item, value, path, custom)
+        if form == "specs":
+            if not isinstance(value, list):
+                self.error(path, f"expected a list, got {_type_name(value)}")
+                return None
+            return tuple(self.read(info.item, v, path + (i,), custom) for i, v in enumerate(value))
+        if form == "custom":
+            if f.key not in custom:
+                raise KeyError(f"no reader for the custom field {f.key!r}")
+            return custom[f.key](self, value, path)
+        raise ValueError(f"unknown field form {form!r}")
+
+    # ------------------------------------------------------------------ scalars
+    def quantity(self, value: Any, path: tuple, kind: str, unit: str = "") -> float:
+        """One quantity in SI (or ``unit``); nan (with a problem recorded) when unreadable."""
+        try:
+            return parse_quantity(value, kind, unit)
+        except ValueError as exc:
+            self.error(path, str(exc))
+            return math.nan
+
+    def integer(self, value: Any, path: tuple, lo=None, hi=None) -> int | None:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.error(path, f"expected a whole number, got {value!r}"[:120])
+            return None
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            self.error(path, f"must be between {lo:g} and {hi:g}, got {value}"[:120])
+            return None
+        return value
+
+    def _vector(self, value: Any, path: tuple, info):
+        if info.keys:
+            obj = self.mapping(value, path, info.keys, info.keys)
+            if obj is None or any(k not in obj for k in info.keys):
+                return None
+            return tuple(self.quantity(obj[k], path + (k,), info.kind, info.unit) for k in info.keys)
+        if not isinstance(value, list) or len(value) != info.size:
+            self.error(path, f"expected a list of {info.size} values")
+            return None
+        return tuple(self.quantity(v, path + (i,), info.kind, info.unit) for i, v in enumerate(value))
+
+
+def _split(dotted: str) -> list:
+    """``waypoints[2].time`` -> ["waypoints", 2, "time"]."""
+    out: list = []
+    for part in dotted.split(".") if dotted else []:
+        while "[" in part:
+            head, _, rest = part.partition("[")
+            if head:
+                out.append(head)
+            idx, _, part = rest.partition("]")
+            out.append(int(idx))
+        if part:
+            out.append(part)
+    return out
+
+
+# --------------------------------------------------------------------------- export
+def spec_to_dict(obj: Any, custom: dict[str, Callable[[Any], Any]] | None = None) -> dict:
+    """A spec as plain data in SI (file keys; nan and None left out), which :meth:`Reader.read`
+    turns back into an equal spec. ``custom`` exports the ``custom`` fields by key."""
+    custom = custom or {}
+    out: dict[str, Any] = {}
+    for f in spec_fields(type(obj)):
+        val = getattr(obj, f.name)
+        form = f.info.form
+        if val is None or (isinstance(val, float) and math.isnan(val)):
+            continue
+        if form == "custom":
+            if f.key in custom:
+                out[f.key] = custom[f.key](val)
+            continue
+        if form == "spec":
+            out[f.key] = spec_to_dict(val, custom)
+        elif form == "specs":
+            out[f.key] = [spec_to_dict(v, custom) for v in val]
+        elif form == "vector" and f.info.keys:
+            out[f.key] = dict(zip(f.info.keys, (float(v) for v in val), strict=True))
+        elif form in ("vector", "sequence"):
+            out[f.key] = [float(v) for v in val]
+        elif form == "quantity":
+            out[f.key] = float(val)
+        else:
+            out[f.key] = val
+    return out

@@ -1,0 +1,110 @@
+"""Controller specs (what a mission's ``controller:`` mapping holds), and their registry.
+
+A controller is chosen by ``type:``. Each entry of :data:`CONTROLLER_SPECS` is the typed spec of
+one controller; its ``controller`` attribute names the class (module:Class) that implements the
+protocol of :class:`flapcli.control.base.Controller` (``from_spec``, ``command``, ``info``,
+``summary``). Adding a controller: write its module and spec, and register the spec here.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+from ..spec import boolean, choice, nested, quantity, sequence
+
+
+@dataclass(frozen=True)
+class OpenLoopSpec:
+    """Fixed commands per wing, or lists applied cycle by cycle (the last one held).
+
+    ``omega``, ``delta`` and ``eta`` set both wings; ``omega_R`` ... ``eta_L`` one wing each and
+    take precedence. Without ``omega`` the wings beat at the hover frequency.
+    """
+
+    controller: ClassVar[str] = "flapcli.control.open_loop:OpenLoop"
+    type: Literal["open_loop"] = choice("open_loop", doc="fixed or scheduled commands (default trim)")
+    omega: tuple[float, ...] | None = sequence("frequency", None, doc="wingbeat frequency, both wings", ge=0)
+    omega_R: tuple[float, ...] | None = sequence("frequency", None, doc="right wing frequency", ge=0)
+    omega_L: tuple[float, ...] | None = sequence("frequency", None, doc="left wing frequency", ge=0)
+    delta: tuple[float, ...] | None = sequence("frequency", None, doc="split-cycle parameter, both wings")
+    delta_R: tuple[float, ...] | None = sequence("frequency", None, doc="right wing split cycle")
+    delta_L: tuple[float, ...] | None = sequence("frequency", None, doc="left wing split cycle")
+    eta: tuple[float, ...] | None = sequence("angle", None, doc="bias, both wings")
+    eta_R: tuple[float, ...] | None = sequence("angle", None, doc="right wing bias")
+    eta_L: tuple[float, ...] | None = sequence("angle", None, doc="left wing bias")
+
+    def per_wing(self, name: str, side: str):
+        """The sequence of ``name`` (omega, delta, eta) for wing ``side`` (R or L), or None."""
+        own = getattr(self, f"{name}_{side}")
+        return own if own is not None else getattr(self, name)
+
+    def check(self) -> list[tuple[str, str]]:
+        out = []
+        for side in ("R", "L"):
+            om = self.per_wing("omega", side)
+            de = self.per_wing("delta", side)
+            if om is None or de is None:
+                continue
+            n = max(len(om), len(de))
+            for i in range(n):
+                o, d = om[min(i, len(om) - 1)], de[min(i, len(de) - 1)]
+                if o > 0 and not abs(d) < 0.5 * o:
+                    own = getattr(self, f"delta_{side}") is not None
+                    msg = f"cycle {i}: |delta| = {abs(d):g} rad/s must stay below omega/2 = {o / 2:g} rad/s"
+                    out.append((f"delta_{side}" if own else "delta", msg))
+                    break
+        return out
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Bryson scales of the wingbeat controller's LQR: the largest acceptable error of each
+    state and the largest acceptable command, in SI (or with units)."""
+
+    position: float = quantity("length", 1.0e-3, doc="position error", gt=0)
+    velocity: float = quantity("velocity", 1.0e-2, doc="velocity error", gt=0)
+    heading: float = quantity("angle", math.radians(3.0), doc="heading error (about body x)", gt=0)
+    tilt: float = quantity("angle", math.radians(3.0), doc="tilt error (about body y and z)", gt=0)
+    rate: float = quantity("angular_rate", 3.0, doc="body rate error", gt=0)
+    integral: float = quantity("number", 2.0e-3, doc="integral of the position error (m s)", gt=0)
+    phase: float = quantity("angle", 0.3, doc="wing phase difference (rad of wingbeat phase)", gt=0)
+    Fx: float = quantity("force", 1.0e-4, doc="lift increment command", gt=0)
+    Fz: float = quantity("force", 3.0e-5, doc="fore/aft force command", gt=0)
+    Mx: float = quantity("moment", 3.0e-8, doc="rolling (heading) moment command", gt=0)
+    My: float = quantity("moment", 1.5e-8, doc="pitching moment command", gt=0)
+    nu: float = quantity("frequency", 2.0, doc="differential frequency omega_R - omega_L command", gt=0)
+
+
+@dataclass(frozen=True)
+class Feedback:
+    """Options of the feedback law."""
+
+    integral: bool = boolean(True, doc="integrate the position errors")
+
+
+@dataclass(frozen=True)
+class WingbeatSpec:
+    """The per-wingbeat LQR with pseudoinverse allocation (paper Sec. VII, redesigned)."""
+
+    controller: ClassVar[str] = "flapcli.control.wingbeat:WingbeatController"
+    type: Literal["wingbeat"] = choice("wingbeat", doc="per-wingbeat LQR and allocation (needs waypoints)")
+    allocation: Literal["hover", "scheduled"] = choice(
+        "hover", doc="pseudoinverse of the hover matrices, or a Newton step at the current inputs"
+    )
+    weights: Weights = nested(Weights, doc="Bryson scales of the LQR")
+    feedback: Feedback = nested(Feedback, doc="feedback options")
+    phase_yaw: float | None = quantity(
+        "number", None, doc="override of the identified yaw moment per rad of wing phase difference (N m/rad)"
+    )
+
+
+CONTROLLER_SPECS: dict[str, type] = {"open_loop": OpenLoopSpec, "wingbeat": WingbeatSpec}
+
+
+def controller_class(spec) -> type:
+    """The class implementing a controller spec (imported on first use)."""
+    module, _, name = spec.controller.partition(":")
+    return getattr(importlib.import_module(module), name)

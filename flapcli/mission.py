@@ -1,0 +1,182 @@
+"""A mission's inputs as typed specs: waypoints, initial state, simulation settings, the mission.
+
+These are plain frozen dataclasses (SI; any other unit spelled in the name, such as
+``attitude_deg``); the file reader (:mod:`flapcli.config`) builds them and the flight
+(:mod:`flapcli.sim`, :mod:`flapcli.fly`) uses them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from .aero.models import AERO_MODELS
+from .spec import boolean, choice, custom, integer, nested, quantity, spec_list, text, vector
+from .vehicle import Vehicle
+
+MAX_MISSION_DURATION = 600.0  # s: a sane bound for a wingbeat-resolved flight
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """Inertial position (m) to reach at ``time`` (s); optional heading (rad).
+
+    The heading is the rotation about the vertical X (right-handed, positive from +Z toward
+    -Y) that points body z, the fore/aft axis, along the leg; zero faces +Z. Without it the
+    vehicle faces along each leg (``atan2(-dY, dZ)``).
+    """
+
+    time: float = quantity("time", doc="time at which to be there", ge=0)
+    position: tuple[float, float, float] = vector("length", doc="inertial position X (up), Y, Z")
+    heading: float | None = quantity("angle", None, doc="heading about X (0 faces +Z; +90 deg faces -Y)")
+
+
+@dataclass(frozen=True)
+class InitialConditions:
+    """Initial state: inertial position (m), Z-Y-X Euler attitude (deg), inertial velocity
+    (m/s), body rates (rad/s). ``on_orbit`` adds minus the cycle mean of the integrated
+    periodic accelerations of the first wingbeat to velocity and rates, so that a trimmed
+    hover starts on its periodic orbit instead of drifting."""
+
+    position: tuple[float, float, float] = vector("length", (0.0, 0.0, 0.0), doc="inertial position (X up)")
+    attitude_deg: tuple[float, float, float] = vector(
+        "angle", (0.0, 0.0, 0.0), unit="deg", doc="Z-Y-X Euler angles: roll (about body x), pitch, yaw"
+    )
+    velocity: tuple[float, float, float] = vector("velocity", (0.0, 0.0, 0.0), doc="inertial velocity")
+    rates: tuple[float, float, float] = vector("angular_rate", (0.0, 0.0, 0.0), doc="body rates p, q, r")
+    on_orbit: bool = boolean(True, doc="start a hover on its periodic orbit (no spurious drift)")
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Numerics and stop rules of a flight.
+
+    Attributes
+    ----------
+    model : str
+        Aerodynamic model flown (:data:`flapcli.aero.models.AERO_MODELS`).
+    blade_elements : int
+        Gauss points per wing, split over the planform's two straight pieces.
+    steps_per_cycle : int
+        RK4 steps per hover wingbeat; steps are aligned with every stroke event of both wings.
+    max_tilt_deg : float
+        A flight whose body x tilts further from vertical than this has diverged (deg).
+    ground_altitude : float or None
+        Inertial X (m) below which the flight stops on ground contact.
+    max_speed : float
+        Speed (m/s) beyond which the flight has diverged.
+    record_every : int
+        Keep every n-th RK4 step in the time history.
+    """
+
+    model: str = choice("truth", options=tuple(AERO_MODELS), doc="aerodynamic model flown")
+    blade_elements: int = integer(12, doc="Gauss points per wing (truth model)", ge=2, le=400)
+    steps_per_cycle: int = integer(48, doc="RK4 steps per hover wingbeat", ge=8, le=4000)
+    max_tilt_deg: float = quantity(
+        "angle",
+        90.0,
+        unit="deg",
+        doc="tilt of body x from vertical that ends the flight as diverged",
+        gt=0,
+        le=180,
+    )
+    ground_altitude: float | None = quantity("length", None, doc="inertial X below which the flight stops")
+    max_speed: float = quantity("velocity", 20.0, doc="speed that ends the flight as diverged", gt=0)
+    record_every: int = integer(3, doc="keep every n-th RK4 step in the time history", ge=1, le=1000)
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A flight: vehicle, duration (s), initial conditions, waypoints, controller, numerics."""
+
+    name: str = text(doc="label used in reports (default: the file name)")
+    vehicle: Vehicle = custom(
+        doc="vehicle file (relative to this file) or an inline vehicle", example="paper_vehicle.yaml"
+    )
+    duration: float = quantity("time", doc="flight time", gt=0, le=MAX_MISSION_DURATION)
+    initial: InitialConditions = nested(InitialConditions, doc="initial state")
+    waypoints: tuple[Waypoint, ...] = spec_list(Waypoint, doc="positions to reach, in order (inertial, X up)")
+    controller: Any = custom(
+        None,
+        doc="controller, chosen by type: open_loop (default without waypoints) or wingbeat",
+        example="{type: wingbeat}",
+    )
+    settings: SimulationSettings = nested(SimulationSettings, doc="numerics and stop rules", key="simulation")
+    description: str = text("", doc="free text, kept in the manifest")
+    vehicle_source: str = "inline"
+    vehicle_path_escapes: bool = False
+
+    def check(self) -> list[tuple[str, str]]:
+        out = []
+        last = -math.inf
+        for i, w in enumerate(self.waypoints):
+            if not w.time > last:
+                out.append((f"waypoints[{i}].time", "waypoint times must increase"))
+            if w.time > self.duration:
+                out.append(
+                    (
+                        f"waypoints[{i}].time",
+                        f"waypoint time {w.time:g} s is after the end of the mission ({self.duration:g} s)",
+                    )
+                )
+            last = w.time
+        ctype = getattr(self.controller, "type", None)
+        if ctype == "wingbeat" and not self.waypoints:
+            out.append(("waypoints", "a wingbeat controller needs waypoints"))
+        if ctype == "open_loop":
+            out.extend(_open_loop_within_limits(self.controller, self.vehicle))
+        return out
+
+
+def _open_loop_within_limits(spec, vehicle: Vehicle) -> list[tuple[str, str]]:
+    """Open-loop commands against the vehicle's limits, on every element of every list."""
+    from .aero.quasi_steady import hover_frequency
+
+    out = []
+    lim = vehicle.limits
+    w0 = hover_frequency(vehicle)
+    lo, hi = lim.omega_bounds(w0)
+    for side in ("R", "L"):
+        for name in ("omega", "delta", "eta"):
+            seq = spec.per_wing(name, side)
+            if not seq:
+                continue
+            key = (
+                f"controller.{name}_{side}"
+                if getattr(spec, f"{name}_{side}") is not None
+                else f"controller.{name}"
+            )
+            for i, x in enumerate(seq):
+                if name == "omega" and x > 0 and not lo <= x <= hi:
+                    out.append(
+                        (
+                            key,
+                            f"cycle {i}: {x / (2 * math.pi):g} Hz is outside the vehicle's limits "
+                            f"[{lo / (2 * math.pi):.4g}, {hi / (2 * math.pi):.4g}] Hz",
+                        )
+                    )
+                    break
+                if name == "eta" and abs(x) > lim.eta_max:
+                    out.append(
+                        (
+                            key,
+                            f"cycle {i}: |eta| = {math.degrees(abs(x)):g} deg is beyond limits.eta_max = "
+                            f"{math.degrees(lim.eta_max):g} deg",
+                        )
+                    )
+                    break
+                if name == "delta":
+                    om = spec.per_wing("omega", side)
+                    o = om[min(i, len(om) - 1)] if om else w0
+                    if abs(x) > lim.delta_max_fraction * o * (1 + 1e-12):
+                        out.append(
+                            (
+                                key,
+                                f"cycle {i}: |delta| = {abs(x):g} rad/s is beyond limits.delta_max_fraction "
+                                f"x omega = {lim.delta_max_fraction * o:g} rad/s",
+                            )
+                        )
+                        break
+    # keys above are dotted from the mission; check() reports them as they are
+    return [(k, m) for k, m in out]
