@@ -13,11 +13,9 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from flapcli.aero.kernels import constants_array  # noqa: E402
-from flapcli.aero.truth import BladeElements  # noqa: E402
 from flapcli.averaging import hover_frequency  # noqa: E402
 from flapcli.control.open_loop import OpenLoop  # noqa: E402
-from flapcli.dynamics import initial_state, rk4_interval  # noqa: E402
+from flapcli.dynamics import initial_state, kernel_args, rk4_interval  # noqa: E402
 from flapcli.sim import SimulationSettings, simulate, warm_up  # noqa: E402
 from flapcli.vehicle import paper_vehicle  # noqa: E402
 
@@ -30,31 +28,13 @@ def main() -> None:
     s = SimulationSettings()
     w0 = hover_frequency(v)
     # right-hand side cost: one RK4 step = 4 RHS
-    el = BladeElements.from_vehicle(v, s.blade_elements)
-    const = constants_array(v)
+    k = kernel_args(v, s.model, s.blade_elements)
     y = initial_state((0, 0, 0), (0.01, 0.02, 0.0), (1, 0, 0, 0), (0.1, 0.2, 0.3))
     wings = np.array([[1.0, w0, 0.0, 0.0, 0.0, -1.0]] * 2)
     n = 20000
     states = np.empty((n, 13))
     t1 = time.perf_counter()
-    rk4_interval(
-        0.0,
-        y,
-        1e-6,
-        n,
-        wings,
-        0,
-        el.r,
-        el.weight,
-        el.chord,
-        const,
-        np.zeros(6),
-        v.mass,
-        v.gravity,
-        v.inertia_diag,
-        states,
-        np.zeros(19),
-    )
+    rk4_interval(0.0, y, 1e-6, n, wings, k, np.zeros(6), states, np.zeros(19))
     rhs_us = (time.perf_counter() - t1) / (4 * n) * 1e6
     best = math.inf
     for _ in range(3):

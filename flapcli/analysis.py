@@ -18,116 +18,19 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import linalg
 
-from .aero.kernels import constants_array
-from .aero.quasi_steady import WRENCH_NAMES, QuasiSteadyConstants
-from .aero.truth import BladeElements
-from .averaging import OperatingPoint, control_matrices_closed, hover_frequency
-from .dynamics import wrench_at
-from .kinematics import StrokeCycle
+from .aero.quasi_steady import WRENCH_NAMES
+from .schemes import SCHEMES, HoverBatch
+from .stability import (  # noqa: F401 - re-exported: the hover model's derivatives
+    STABILITY_COLUMNS,
+    StabilityDerivatives,
+    stability_derivatives,
+    stability_for_model,
+    truth_cycle_average,
+)
 from .vehicle import Vehicle
 
-STABILITY_COLUMNS = ("u", "v", "w", "p", "q", "r")
 STATE_NAMES = ("X", "Y", "Z", "u", "v", "w", "phi_x", "phi_y", "phi_z", "p", "q", "r")
-SCHEMES = ("sccpfm", "bobweight", "bias")
 DEFAULT_RTOL = 1e-8
-
-
-# --------------------------------------------------------------------------- stability
-def truth_cycle_average(
-    vehicle: Vehicle,
-    v_body,
-    w_body,
-    omega: float | None = None,
-    n_elements: int = 24,
-    nodes_per_segment: int = 48,
-    phase_lag: float = 0.0,
-) -> np.ndarray:
-    """Cycle-averaged truth-model wrench (6,) with the body moving at a constant body velocity
-    (m/s) and rate (rad/s); both wings at ``omega`` (default omega0), the left one lagging by
-    ``phase_lag`` (s). Gauss quadrature in time on each stroke segment."""
-    k = QuasiSteadyConstants.from_vehicle(vehicle)
-    omega = omega or hover_frequency(vehicle, k)
-    el = BladeElements.from_vehicle(vehicle, n_elements)
-    const = constants_array(vehicle)
-    cyc = StrokeCycle(omega)
-    b = cyc.segment_bounds()
-    x, wq = np.polynomial.legendre.leggauss(nodes_per_segment)
-    y = np.zeros(13)
-    y[3:6] = v_body
-    y[6] = 1.0
-    y[10:13] = w_body
-    out = np.zeros(6)
-    w = np.empty(6)
-    up, dn = omega, omega  # delta = 0
-    seg_params = [
-        [1.0, up, 0.0, 0.0, 0.0, -1.0],
-        [1.0, dn, 0.0, 0.0, 0.0, 1.0],
-        [1.0, dn, 0.0, 0.0, 0.0, 1.0],
-    ]
-    # each wing separately (phase lag shifts the left wing's cycle; the mean is per wing)
-    for side_row in (0, 1):
-        for s in range(3):
-            ta, tb = b[s], b[s + 1]
-            for xi, wi in zip(x, wq, strict=True):
-                tau = ta + (tb - ta) * (xi + 1) / 2
-                wings = np.zeros((2, 6))
-                wings[side_row] = seg_params[s]
-                other = 1 - side_row
-                wings[other] = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]  # A = 0: no load
-                wrench_at(tau, y, wings, 0, el.r, el.weight, el.chord, const, np.zeros(6), w)
-                out += (tb - ta) / 2 * wi * w
-    del phase_lag  # the per-wing cycle mean does not depend on the lag between the wings
-    return out / cyc.period
-
-
-@dataclass(frozen=True)
-class StabilityDerivatives:
-    """d(wrench)/d(body velocity, rate) at hover (6x6; rows Fx..Mz, columns u, v, w, p, q, r).
-
-    Units: N/(m/s), N/(rad/s), N m/(m/s), N m/(rad/s)."""
-
-    matrix: np.ndarray
-    columns: tuple = STABILITY_COLUMNS
-
-    def to_pandas(self):
-        import pandas as pd
-
-        df = pd.DataFrame(self.matrix, index=list(WRENCH_NAMES), columns=list(self.columns))
-        df.index.name = "output"
-        return df.reset_index()
-
-
-def stability_for_model(vehicle: Vehicle, model: str = "truth") -> StabilityDerivatives:
-    """Stability derivatives of the aerodynamic model a flight uses: the truth model's, or
-    zero for ``quasi_steady`` and ``averaged`` (their loads do not depend on body motion)."""
-    if model == "truth":
-        return stability_derivatives(vehicle)
-    return StabilityDerivatives(np.zeros((6, 6)))
-
-
-def stability_derivatives(
-    vehicle: Vehicle, dv: float = 1e-5, dw: float = 1e-3, n_elements: int = 24, nodes_per_segment: int = 48
-) -> StabilityDerivatives:
-    """Central differences of the truth model's cycle average about hover.
-
-    Steps: ``dv`` m/s for velocities, ``dw`` rad/s for rates. The truth model is not smooth at
-    rest (the lift direction jumps where the relative wind crosses the plate normal near stroke
-    reversal), which leaves an O(step) error; at these steps it is below 1e-5 relative and the
-    cross terms that vanish by symmetry are below 1e-5 of their row (MODEL.md's values to 4
-    digits)."""
-    S = np.zeros((6, 6))
-    for j in range(6):
-        h = dv if j < 3 else dw
-        e = np.zeros(6)
-        e[j] = h
-        plus = truth_cycle_average(
-            vehicle, e[:3], e[3:], n_elements=n_elements, nodes_per_segment=nodes_per_segment
-        )
-        minus = truth_cycle_average(
-            vehicle, -e[:3], -e[3:], n_elements=n_elements, nodes_per_segment=nodes_per_segment
-        )
-        S[:, j] = (plus - minus) / (2 * h)
-    return StabilityDerivatives(S)
 
 
 # --------------------------------------------------------------------------- schemes
@@ -157,54 +60,15 @@ class Scheme:
 
 
 def actuation_schemes(vehicle: Vehicle, timing: str = "realizable") -> dict[str, Scheme]:
-    """The three schemes at hover: ``sccpfm`` (delta, omega per wing), ``bobweight`` (sccpfm plus
-    a CG shift along body z: dMy/dz_cg = -m g), ``bias`` (the paper's 6 inputs)."""
-    k = QuasiSteadyConstants.from_vehicle(vehicle)
-    w0 = hover_frequency(vehicle, k)
-    B1, B2 = control_matrices_closed(k, OperatingPoint.hover(w0), timing)
-    lim = vehicle.limits
-    d_max = lim.delta_max_fraction * w0
-    lo, hi = lim.omega_bounds(w0)
-    dw_lo, dw_hi = lo - w0, hi - w0
-    e_max = lim.eta_max
-    z_max = vehicle.scaling_bobweight_travel
-    sccpfm_B = B1[:, :4]
-    sccpfm_bounds = np.array([[-d_max, d_max]] * 2 + [[dw_lo, dw_hi]] * 2)
-    sccpfm_ranges = np.array([d_max, d_max, max(-dw_lo, dw_hi), max(-dw_lo, dw_hi)])
-    units4 = ("rad/s",) * 4
-    bob_col = np.zeros((6, 1))
-    bob_col[4, 0] = -vehicle.mass * vehicle.gravity
-    persistent = B1.copy()
-    persistent[:, 4:] += B2
-    return {
-        "sccpfm": Scheme(
-            "sccpfm",
-            ("delta_R", "delta_L", "d_omega_R", "d_omega_L"),
-            sccpfm_B,
-            sccpfm_ranges,
-            units4,
-            sccpfm_B,
-            sccpfm_bounds,
-        ),
-        "bobweight": Scheme(
-            "bobweight",
-            ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "z_cg"),
-            np.hstack([sccpfm_B, bob_col]),
-            np.append(sccpfm_ranges, z_max),
-            units4 + ("m",),
-            np.hstack([sccpfm_B, bob_col]),
-            np.vstack([sccpfm_bounds, [[-z_max, z_max]]]),
-        ),
-        "bias": Scheme(
-            "bias",
-            ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "eta_R", "eta_L"),
-            B1,
-            np.append(sccpfm_ranges, [e_max, e_max]),
-            units4 + ("rad", "rad"),
-            persistent,
-            np.vstack([sccpfm_bounds, [[-e_max, e_max]] * 2]),
-        ),
-    }
+    """The schemes of :data:`flapcli.schemes.SCHEMES` at hover for one vehicle: ``sccpfm``
+    (delta, omega per wing), ``bobweight`` (sccpfm plus a CG shift along body z: dMy/dz_cg =
+    -m g), ``bias`` (the paper's 6 inputs)."""
+    h = HoverBatch.from_vehicles([vehicle], timing)
+    out = {}
+    for name, d in SCHEMES.items():
+        m = d.build(h)
+        out[name] = Scheme(name, d.inputs, m.B[0], m.ranges[0], d.input_units, m.persistent[0], m.bounds[0])
+    return out
 
 
 def output_scales(vehicle: Vehicle) -> np.ndarray:
@@ -540,7 +404,7 @@ def _scheme_report(vehicle, sch: Scheme, stab, rtol, y_scale, x_scale) -> Scheme
 
 def rank_analysis(
     vehicle: Vehicle,
-    schemes=SCHEMES,
+    schemes: tuple[str, ...] = tuple(SCHEMES),
     rtol: float = DEFAULT_RTOL,
     timing: str = "realizable",
     stability: StabilityDerivatives | None = None,

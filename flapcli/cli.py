@@ -209,7 +209,7 @@ def rank(
     from .report.io import to_json
     from .report.rank import write_rank
 
-    if scheme not in SCHEMES + ("all",):
+    if scheme not in (*SCHEMES, "all"):
         raise ConfigError(
             [Problem("--scheme", "", f"must be one of {', '.join(SCHEMES)}, all; got {scheme!r}")]
         )
@@ -220,7 +220,7 @@ def rank(
     veh, folder, manifest = _vehicle_run(
         vehicle, out, "rank", force, {"scheme": scheme, "timing": timing, "rtol": rtol}
     )
-    schemes = SCHEMES if scheme == "all" else (scheme,)
+    schemes = tuple(SCHEMES) if scheme == "all" else (scheme,)
     res = rank_analysis(veh, schemes, rtol=rtol, timing=timing)
     summary = write_rank(folder, res)
     manifest.finish("complete")
@@ -296,10 +296,9 @@ def fly(
     """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
     called once per wing cycle; writes time histories, per-cycle controls and figures."""
     from .config import load_mission, mission_to_dict
-    from .missions import build_controller
+    from .fly import build_controller
     from .report.flight import flight_summary, write_flight
     from .report.io import Manifest, plan_output, to_json
-    from .sim import simulate
 
     m = load_mission(mission)
     folder = plan_output(out, "fly", m.name, force=force)
@@ -317,7 +316,7 @@ def fly(
 
     old_term = signal.signal(signal.SIGTERM, on_term)
     try:
-        res = _fly_with_progress(m, controller, simulate, quiet=json_)
+        res = _fly_with_progress(m, controller, quiet=json_)
     except KeyboardInterrupt:
         # before the flight loop took over (it handles interrupts itself): nothing flown yet
         manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
@@ -325,12 +324,12 @@ def fly(
         raise typer.Exit(130) from None
     finally:
         signal.signal(signal.SIGTERM, old_term)
-    extra = controller.summary(res) if hasattr(controller, "summary") else {}
-    summary = write_flight(folder, res, extra)
+    summary = write_flight(folder, res)
+    extra = res.controller_summary
     manifest.data["timings_s"]["flight_loop"] = res.wall_time
     manifest.finish("complete" if res.status == "ok" else res.status, partial=res.partial, reason=res.reason)
     if json_:
-        typer.echo(to_json(flight_summary(res, extra)))
+        typer.echo(to_json(flight_summary(res)))
     else:
         con = _console()
         con.print(
@@ -352,8 +351,10 @@ def fly(
         raise typer.Exit(130)
 
 
-def _fly_with_progress(m, controller, simulate, quiet: bool):
+def _fly_with_progress(m, controller, quiet: bool):
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .fly import fly
 
     cols = (
         TextColumn("flying"),
@@ -368,14 +369,7 @@ def _fly_with_progress(m, controller, simulate, quiet: bool):
         console=__import__("rich.console").console.Console(stderr=True),
     ) as prog:
         task = prog.add_task("fly", total=m.duration)
-        return simulate(
-            m.vehicle,
-            controller,
-            m.duration,
-            m.initial,
-            m.settings,
-            progress=lambda t: prog.update(task, completed=t),
-        )
+        return fly(m, progress=lambda t: prog.update(task, completed=t), controller=controller)
 
 
 @app.command()

@@ -9,15 +9,64 @@ along -X. At hover the body and inertial frames coincide; "roll" about body x tu
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .aero.kernels import quasi_steady_wing_accumulate, truth_wing_accumulate, wing_kinematics
+from .aero.kernels import (
+    constants_array,
+    quasi_steady_wing_accumulate,
+    truth_wing_accumulate,
+    wing_kinematics,
+)
+from .aero.models import AERO_MODELS
+from .aero.truth import BladeElements
 
-MODEL_TRUTH, MODEL_QUASI_STEADY, MODEL_AVERAGED = 0, 1, 2
-MODEL_CODES = {"truth": MODEL_TRUTH, "quasi_steady": MODEL_QUASI_STEADY, "averaged": MODEL_AVERAGED}
+MODEL_TRUTH = AERO_MODELS["truth"].code
+MODEL_QUASI_STEADY = AERO_MODELS["quasi_steady"].code
+MODEL_AVERAGED = AERO_MODELS["averaged"].code
 N_STATE = 13
+
+
+class KernelArgs(NamedTuple):
+    """Everything the flight kernels need besides time, state and wing parameters (SI).
+
+    model : int
+        Kernel code of the aerodynamic model (:data:`flapcli.aero.models.AERO_MODELS`).
+    r_nodes, weights, chords : ndarray
+        Blade elements of one wing: span (m), quadrature weight (m), chord (m).
+    const : ndarray
+        Vehicle constants of the aerodynamic kernels (:data:`flapcli.aero.kernels.CONST_FIELDS`).
+    mass, gravity : float
+        kg, m/s^2.
+    inertia : ndarray (3,)
+        Principal moments of inertia (kg m^2).
+    """
+
+    model: int
+    r_nodes: np.ndarray
+    weights: np.ndarray
+    chords: np.ndarray
+    const: np.ndarray
+    mass: float
+    gravity: float
+    inertia: np.ndarray
+
+
+def kernel_args(vehicle, model: str = "truth", blade_elements: int = 12) -> KernelArgs:
+    """:class:`KernelArgs` of a vehicle flown with ``model`` and ``blade_elements`` per wing."""
+    el = BladeElements.from_vehicle(vehicle, blade_elements)
+    return KernelArgs(
+        AERO_MODELS[model].code,
+        el.r.astype(np.float64),
+        el.weight.astype(np.float64),
+        el.chord.astype(np.float64),
+        constants_array(vehicle),
+        float(vehicle.mass),
+        float(vehicle.gravity),
+        vehicle.inertia_diag.astype(np.float64),
+    )
 
 
 class StateIndex:
@@ -90,33 +139,28 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], -1)
 
 
-def tilt_angle(q: np.ndarray) -> np.ndarray:
-    """Angle (rad) between body x and inertial X (up)."""
-    R = quat_to_matrix(q)
-    return np.arccos(np.clip(R[..., 0, 0], -1, 1))
-
-
 # --------------------------------------------------------------------------- kernels
 @njit(cache=True)
-def wrench_at(t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, out):
-    """Body-frame aerodynamic wrench (6,) of both wings at (t, y) into ``out``."""
+def wrench_at(t, y, wings, k, fixed_wrench, out):
+    """Body-frame aerodynamic wrench (6,) of both wings at (t, y) into ``out``; ``k`` is a
+    :class:`KernelArgs`."""
     for i in range(6):
         out[i] = 0.0
-    if model == MODEL_AVERAGED:
+    if k.model == MODEL_AVERAGED:
         for i in range(6):
             out[i] = fixed_wrench[i]
         return
     vb = y[3:6]
     wb = y[10:13]
-    for k in range(2):
-        side = 1 if k == 0 else -1
-        phi, phidot = wing_kinematics(wings[k], t)
-        if model == MODEL_TRUTH:
+    for j in range(2):
+        side = 1 if j == 0 else -1
+        phi, phidot = wing_kinematics(wings[j], t)
+        if k.model == MODEL_TRUTH:
             truth_wing_accumulate(
-                side, phi, phidot, wings[k, 5], vb, wb, r_nodes, weights, chords, const, out
+                side, phi, phidot, wings[j, 5], vb, wb, k.r_nodes, k.weights, k.chords, k.const, out
             )
         else:
-            quasi_steady_wing_accumulate(side, phi, phidot, wings[k, 5], const, out)
+            quasi_steady_wing_accumulate(side, phi, phidot, wings[j, 5], k.const, out)
 
 
 @njit(cache=True)
@@ -153,34 +197,9 @@ def rigid_body_rhs(y, wrench, mass, gravity, inertia, dy):
 
 
 @njit(cache=True)
-def _rhs(
-    t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, mass, gravity, inertia, wrench, dy
-):
-    wrench_at(t, y, wings, model, r_nodes, weights, chords, const, fixed_wrench, wrench)
-    rigid_body_rhs(y, wrench, mass, gravity, inertia, dy)
-
-
-@njit(cache=True)
-def rk4_interval(
-    t0,
-    y,
-    h,
-    n,
-    wings,
-    model,
-    r_nodes,
-    weights,
-    chords,
-    const,
-    fixed_wrench,
-    mass,
-    gravity,
-    inertia,
-    states,
-    means,
-):
+def rk4_interval(t0, y, h, n, wings, k, fixed_wrench, states, means):
     """Advance ``y`` in place by ``n`` RK4 steps of ``h`` from ``t0``; the wing parameters are
-    fixed over the interval (no stroke event inside it).
+    fixed over the interval (no stroke event inside it). ``k`` is a :class:`KernelArgs`.
 
     ``states`` (n, 13) receives the state after each step; ``means`` (19,) accumulates the
     time integral of the state (13, trapezoid) and of the wrench (6, RK4 weights).
@@ -195,22 +214,8 @@ def rk4_interval(
         for st in range(4):
             for j in range(13):
                 tmp[j] = y[j] if st == 0 else y[j] + c[st] * h * K[st - 1, j]
-            _rhs(
-                t + c[st] * h,
-                tmp,
-                wings,
-                model,
-                r_nodes,
-                weights,
-                chords,
-                const,
-                fixed_wrench,
-                mass,
-                gravity,
-                inertia,
-                W[st],
-                K[st],
-            )
+            wrench_at(t + c[st] * h, tmp, wings, k, fixed_wrench, W[st])
+            rigid_body_rhs(tmp, W[st], k.mass, k.gravity, k.inertia, K[st])
         for j in range(13):
             yn = y[j]
             for st in range(4):

@@ -38,7 +38,7 @@ def phase_wrench_derivative(
     for th in (theta, -theta):
         wl1 = 2 * math.pi * w0 / (2 * math.pi + th)
         res = simulate(vehicle, OpenLoop((w0,), (wl1, w0)), 4 * 2 * math.pi / w0, InitialConditions(), st)
-        cyc = [c for c in res.cycles if c["side"] == 1 and "mean_wrench" in c][1:3]
-        loads = [c["mean_wrench"] - S @ np.r_[c["mean_state"][3:6], c["mean_state"][10:13]] for c in cyc]
+        cyc = [c for c in res.wing_cycles(1) if c.mean_wrench is not None][1:3]
+        loads = [c.mean_wrench - S @ np.r_[c.mean_state[3:6], c.mean_state[10:13]] for c in cyc]
         out.append(np.mean(loads, axis=0))
     return (out[0] - out[1]) / (2 * theta)

@@ -1,7 +1,11 @@
-"""The flight loop: wing oscillators, event-aligned RK4 on the 6-DOF, controller per cycle.
+"""The flight loop: wing oscillators, event-aligned RK4 on the 6-DOF, a controller per cycle.
 
-The simulator (:func:`simulate`), its result (:class:`FlightResult`) and the exporters
-(:mod:`flapcli.report.flight`) are kept apart.
+Three pieces, kept apart: the simulator (:class:`Flight`, run by :func:`simulate`), its
+result (:class:`FlightResult`, with :class:`CycleRecord` per wing cycle), and the exporters
+(:mod:`flapcli.report.flight`). The loop is event driven: every stroke event of either wing
+(upstroke end, mid-downstroke, cycle end) ends an interval of equal RK4 steps (the compiled
+:func:`flapcli.dynamics.rk4_interval`); at a wing's cycle end the controller is asked for that
+wing's next command, then the stop rules are checked.
 """
 
 from __future__ import annotations
@@ -14,16 +18,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .aero.kernels import constants_array
-from .aero.quasi_steady import QuasiSteadyConstants
-from .aero.truth import BladeElements
-from .averaging import cycle_average_closed, hover_frequency
+from .aero.models import AERO_MODELS
+from .aero.quasi_steady import QuasiSteadyConstants, hover_frequency
+from .averaging import cycle_average_closed
 from .control.base import LEFT, RIGHT, Controller, CycleContext, WingCommand
 from .dynamics import (
     MODEL_AVERAGED,
-    MODEL_CODES,
     N_STATE,
+    KernelArgs,
+    StateIndex,
     initial_state,
+    kernel_args,
     quat_from_euler,
     quat_to_euler,
     quat_to_matrix,
@@ -31,62 +36,56 @@ from .dynamics import (
     wrench_at,
 )
 from .kinematics import StrokeCycle
-from .mission import InitialConditions, SimulationSettings
+from .mission import InitialConditions, SimulationSettings  # noqa: F401 - re-exported
 from .vehicle import Vehicle
 
-STATE_COLUMNS = ("X", "Y", "Z", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r")
 
+# --------------------------------------------------------------------------- records
+@dataclass
+class CycleRecord:
+    """One wing cycle: the command held over it, and the means measured over it (SI, rad).
 
-class WingOscillator:
-    """One wing's forcing function across cycles (realizable bias timing)."""
+    Attributes
+    ----------
+    side : int
+        +1 right wing, -1 left wing.
+    index : int
+        Cycle number of this wing (0 first).
+    t_start : float
+        Start of the cycle (s).
+    omega, delta : float
+        Commanded frequency and split cycle (rad/s).
+    eta : float
+        Bias command eta_i (rad); the cycle flies offset eta_(i-1) and dA = eta_i - eta_(i-1).
+    offset, dA : float
+        Bias offset (rad) and amplitude term of the second half-downstroke.
+    complete : bool
+        Whether the cycle ran to its end.
+    mean_state : ndarray (13,) or None
+        State averaged over the cycle.
+    mean_wrench : ndarray (6,) or None
+        Aerodynamic wrench averaged over the cycle (N, N m).
+    controller : dict
+        What the controller reported for this cycle (plain floats).
+    """
 
-    def __init__(self, side: int):
-        self.side = side
-        self.eta_last = 0.0
-        self.cycle: StrokeCycle | None = None
-        self.command: WingCommand | None = None
-        self.t_start = 0.0
-        self.index = -1
-        self.segment = 0
-        self.bounds = np.array([0.0, math.inf])
-
-    def start(self, t: float, cmd: WingCommand) -> None:
-        offset = self.eta_last
-        self.command = cmd
-        self.t_start = t
-        self.index += 1
-        self.segment = 0
-        if cmd.omega > 0:
-            c = StrokeCycle(cmd.omega, cmd.delta, offset, cmd.eta - offset)
-            self.cycle = c
-            self.bounds = t + c.segment_bounds()
-            self.eta_last = cmd.eta
-            up = c.omega - c.delta
-            dn = c.omega + c.sigma
-            self._params = np.array(
-                [
-                    [1.0, up, 0.0, t, c.offset, -1.0],
-                    [1.0, dn, c.xi, t, c.offset, 1.0],
-                    [1.0 + c.dA, dn, c.xi, t, c.offset, 1.0],
-                ]
-            )
-        else:  # wings stopped: hold position, no events
-            self.cycle = None
-            self.bounds = np.array([t, math.inf])
-            self._params = np.array([[1.0, 0.0, 0.0, t, self.eta_last, -1.0]])
+    side: int
+    index: int
+    t_start: float
+    omega: float
+    delta: float
+    eta: float
+    offset: float
+    dA: float
+    complete: bool = False
+    mean_state: np.ndarray | None = None
+    mean_wrench: np.ndarray | None = None
+    controller: dict = field(default_factory=dict)
 
     @property
-    def next_event(self) -> float:
-        return float(self.bounds[self.segment + 1])
-
-    def advance(self) -> bool:
-        """Pass the next event; True when the cycle has ended."""
-        self.segment += 1
-        return self.cycle is None or self.segment >= 3
-
-    def interval_params(self) -> np.ndarray:
-        """[A, Omega, phase0, t_start, offset, stroke_sign] of the current segment."""
-        return self._params[0 if self.cycle is None else self.segment]
+    def period(self) -> float:
+        """Commanded cycle duration 2 pi / omega (s); inf when the wing is stopped."""
+        return 2 * math.pi / self.omega if self.omega > 0 else math.inf
 
 
 @dataclass
@@ -98,16 +97,28 @@ class FlightResult:
     t : ndarray (n,)
         Times (s) of the recorded states.
     states : ndarray (n, 13)
-        States (see :class:`flapcli.dynamics.StateIndex`).
+        States, in the order of :class:`flapcli.dynamics.StateIndex`.
     wing_phi : ndarray (n, 2)
         Stroke angles (rad) of the right and left wings.
     wrench : ndarray (n, 6)
         Body-frame aerodynamic forces and moments (N, N m).
-    cycles : list of dict
-        One record per wing cycle: side, index, t_start, omega, delta, eta, offset, dA,
-        mean state and wrench over the cycle, and what the controller reported.
+    cycles : list of CycleRecord
+        One record per wing cycle, in the order they started.
     status : str
-        ``ok``, ``diverged`` or ``interrupted``.
+        ``ok``, ``diverged`` or ``interrupted`` (a controller's assessment may add ``degraded``).
+    reason : str
+        Why the flight stopped early (empty when it did not).
+    simulated_time, wall_time : float
+        Seconds flown, and seconds of wall time the loop took.
+    settings : SimulationSettings
+        Numerics of the flight.
+    commanded : dict
+        Commanded time histories at ``t`` (``X_cmd`` ... in m, ``roll_cmd_deg`` ...), filled by
+        the controller; empty for open-loop flights.
+    controller_summary : dict
+        The controller's own summary (tracking errors ...), filled by :func:`flapcli.fly.fly`.
+    timings : dict
+        Seconds spent on kernel compilation (or cache load) and in the loop.
     """
 
     t: np.ndarray
@@ -120,31 +131,76 @@ class FlightResult:
     simulated_time: float
     wall_time: float
     settings: SimulationSettings
-    extra: dict = field(default_factory=dict)
+    commanded: dict = field(default_factory=dict)
+    controller_summary: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
 
     @property
     def partial(self) -> bool:
-        return self.status != "ok"
+        """True when the flight stopped before its end (diverged or interrupted)."""
+        return self.status in ("diverged", "interrupted")
+
+    @property
+    def position(self) -> np.ndarray:
+        """Inertial position (m), (n, 3)."""
+        return self.states[:, StateIndex.position]
+
+    @property
+    def velocity_body(self) -> np.ndarray:
+        """Body-frame velocity (m/s), (n, 3)."""
+        return self.states[:, StateIndex.velocity]
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Attitude quaternion body -> inertial, scalar first, (n, 4)."""
+        return self.states[:, StateIndex.quaternion]
+
+    @property
+    def rates(self) -> np.ndarray:
+        """Body rates p, q, r (rad/s), (n, 3)."""
+        return self.states[:, StateIndex.rates]
 
     @property
     def euler(self) -> np.ndarray:
         """Z-Y-X Euler angles (rad) [roll, pitch, yaw] of the recorded states."""
-        return quat_to_euler(self.states[:, 6:10])
-
-    @property
-    def position(self) -> np.ndarray:
-        return self.states[:, 0:3]
-
-    def n_cycles(self, side: int = RIGHT) -> int:
-        return sum(1 for c in self.cycles if c["side"] == side and c.get("complete", True))
+        return quat_to_euler(self.quaternion)
 
     def velocity_inertial(self) -> np.ndarray:
-        R = quat_to_matrix(self.states[:, 6:10])
-        return np.einsum("nij,nj->ni", R, self.states[:, 3:6])
+        """Inertial velocity (m/s), (n, 3)."""
+        R = quat_to_matrix(self.quaternion)
+        return np.einsum("nij,nj->ni", R, self.velocity_body)
+
+    def wing_cycles(self, side: int = RIGHT, complete: bool = True) -> list[CycleRecord]:
+        """The cycles of one wing (only the complete ones by default)."""
+        return [c for c in self.cycles if c.side == side and (c.complete or not complete)]
+
+    def n_cycles(self, side: int = RIGHT) -> int:
+        """Number of complete cycles of one wing."""
+        return len(self.wing_cycles(side))
+
+    def summary(self) -> dict:
+        """The flight in numbers (SI; angles in deg where the key says so), the controller's
+        summary included."""
+        out = {
+            "status": self.status,
+            "reason": self.reason,
+            "partial": self.partial,
+            "model": self.settings.model,
+            "simulated_time_s": self.simulated_time,
+            "wall_time_s": self.wall_time,
+            "real_time_factor": self.simulated_time / self.wall_time if self.wall_time > 0 else None,
+            "cycles": self.n_cycles(RIGHT),
+            "cycles_left": self.n_cycles(LEFT),
+            "final_position_m": self.position[-1],
+            "final_attitude_deg": np.rad2deg(self.euler[-1]),
+            "max_abs_bias_deg": max((abs(math.degrees(c.eta)) for c in self.cycles), default=0.0),
+        }
+        out.update(self.controller_summary)
+        return out
 
     def to_pandas(self):
         """Time history: time, X, Y, Z, inertial and body velocities, roll, pitch, yaw (deg),
-        body rates, wing angles (deg), forces and moments."""
+        body rates, wing angles (deg), forces and moments, commanded histories."""
         import pandas as pd
 
         e = np.rad2deg(self.euler)
@@ -175,53 +231,169 @@ class FlightResult:
             "My": self.wrench[:, 4],
             "Mz": self.wrench[:, 5],
         }
-        for k, v in self.extra.get("timeseries", {}).items():
-            cols[k] = v
+        cols.update(self.commanded)
         return pd.DataFrame(cols)
 
     def controls_to_pandas(self):
         """One row per wingbeat (pairs the i-th cycles of the two wings)."""
         import pandas as pd
 
-        right = [c for c in self.cycles if c["side"] == RIGHT]
-        left = {c["index"]: c for c in self.cycles if c["side"] == LEFT}
+        left = {c.index: c for c in self.cycles if c.side == LEFT}
         rows = []
-        for c in right:
-            lc = left.get(c["index"])
+        for c in (c for c in self.cycles if c.side == RIGHT):
+            lc = left.get(c.index)
             row = {
-                "cycle": c["index"],
-                "t_start": c["t_start"],
-                "omega_R": c["omega"],
-                "omega_L": lc["omega"] if lc else math.nan,
-                "delta_R": c["delta"],
-                "delta_L": lc["delta"] if lc else math.nan,
-                "eta_R": math.degrees(c["eta"]),
-                "eta_L": math.degrees(lc["eta"]) if lc else math.nan,
-                "t_start_L": lc["t_start"] if lc else math.nan,
-                "frequency_R_hz": c["omega"] / (2 * math.pi),
-                "frequency_L_hz": lc["omega"] / (2 * math.pi) if lc else math.nan,
-                "complete": bool(c.get("complete", False)),
+                "cycle": c.index,
+                "t_start": c.t_start,
+                "omega_R": c.omega,
+                "omega_L": lc.omega if lc else math.nan,
+                "delta_R": c.delta,
+                "delta_L": lc.delta if lc else math.nan,
+                "eta_R": math.degrees(c.eta),
+                "eta_L": math.degrees(lc.eta) if lc else math.nan,
+                "t_start_L": lc.t_start if lc else math.nan,
+                "frequency_R_hz": c.omega / (2 * math.pi),
+                "frequency_L_hz": lc.omega / (2 * math.pi) if lc else math.nan,
+                "complete": c.complete,
             }
-            for k, v in c.get("controller", {}).items():
-                row[k] = v
+            row.update(c.controller)
             rows.append(row)
         return pd.DataFrame(rows)
 
 
+# --------------------------------------------------------------------------- oscillators
+class WingOscillator:
+    """One wing's forcing function across cycles (realizable bias timing)."""
+
+    def __init__(self, side: int):
+        self.side = side
+        self.eta_last = 0.0
+        self.cycle: StrokeCycle | None = None
+        self.command: WingCommand | None = None
+        self.t_start = 0.0
+        self.index = -1
+        self.segment = 0
+        self.bounds = np.array([0.0, math.inf])
+        self._params = np.zeros((1, 6))
+
+    def start(self, t: float, cmd: WingCommand) -> None:
+        """Begin the next cycle at ``t`` (s) with ``cmd``: offset eta_(i-1), dA = eta_i - eta_(i-1)."""
+        offset = self.eta_last
+        self.command = cmd
+        self.t_start = t
+        self.index += 1
+        self.segment = 0
+        if cmd.omega > 0:
+            c = StrokeCycle(cmd.omega, cmd.delta, offset, cmd.eta - offset)
+            self.cycle = c
+            self.bounds = t + c.segment_bounds()
+            self.eta_last = cmd.eta
+            up = c.omega - c.delta
+            dn = c.omega + c.sigma
+            self._params = np.array(
+                [
+                    [1.0, up, 0.0, t, c.offset, -1.0],
+                    [1.0, dn, c.xi, t, c.offset, 1.0],
+                    [1.0 + c.dA, dn, c.xi, t, c.offset, 1.0],
+                ]
+            )
+        else:  # wings stopped: hold position, no events
+            self.cycle = None
+            self.bounds = np.array([t, math.inf])
+            self._params = np.array([[1.0, 0.0, 0.0, t, self.eta_last, -1.0]])
+
+    @property
+    def next_event(self) -> float:
+        """Time (s) of this wing's next stroke event."""
+        return float(self.bounds[self.segment + 1])
+
+    def advance(self) -> bool:
+        """Pass the next event; True when the cycle has ended."""
+        self.segment += 1
+        return self.cycle is None or self.segment >= 3
+
+    def interval_params(self) -> np.ndarray:
+        """[A, Omega, phase0, t_start, offset, stroke_sign] of the current segment."""
+        return self._params[0 if self.cycle is None else self.segment]
+
+
+# --------------------------------------------------------------------------- recorder
+class Recorder:
+    """Keeps every ``every``-th RK4 step (and each interval's last) with the index of the wing
+    parameters in force, so that wing angles and loads can be rebuilt after the flight."""
+
+    def __init__(self, every: int, y0: np.ndarray):
+        self.every = every
+        self.t_chunks = [np.array([0.0])]
+        self.y_chunks = [y0[None, :].copy()]
+        self.pidx_chunks = [np.array([0])]
+        self.params: list[np.ndarray] = []
+        self.fixed: list[np.ndarray] = []
+
+    def reset_start(self, y0: np.ndarray) -> None:
+        """Replace the recorded initial state (after the on-orbit correction)."""
+        self.y_chunks[0] = y0[None, :].copy()
+
+    def interval(self, wings: np.ndarray, fixed: np.ndarray, ts: np.ndarray, states: np.ndarray) -> None:
+        """Record one integration interval: its wing parameters and the decimated states."""
+        self.params.append(wings.copy())
+        self.fixed.append(fixed.copy())
+        keep = slice(self.every - 1, None, self.every)
+        sel_t, sel_y = ts[keep], states[keep]
+        if sel_t.size == 0 or sel_t[-1] != ts[-1]:
+            sel_t = np.append(sel_t, ts[-1])
+            sel_y = np.vstack([sel_y, states[-1:]])
+        self.t_chunks.append(sel_t)
+        self.y_chunks.append(sel_y)
+        self.pidx_chunks.append(np.full(sel_t.size, len(self.params) - 1))
+
+    def histories(self, kargs: KernelArgs, fallback_wings: np.ndarray):
+        """(t, states, wing_phi, wrench) of everything recorded."""
+        ts = np.concatenate(self.t_chunks)
+        ys = np.vstack(self.y_chunks)
+        pidx = np.concatenate(self.pidx_chunks).astype(np.int64)
+        params = np.stack(self.params) if self.params else fallback_wings[None]
+        fixed = np.stack(self.fixed) if self.fixed else np.zeros((1, 6))
+        wrench = np.zeros((ts.size, 6))
+        _wrench_series(ts, ys, params, pidx, kargs, fixed, wrench)
+        arg = params[pidx, :, 1] * (ts[:, None] - params[pidx, :, 3]) + params[pidx, :, 2]
+        wing_phi = params[pidx, :, 0] * np.cos(arg) + params[pidx, :, 4]
+        return ts, ys, wing_phi, wrench
+
+
 @njit(cache=True)
-def _wrench_series(ts, ys, params, param_index, model, r_nodes, weights, chords, const, fixed, out):
+def _wrench_series(ts, ys, params, param_index, kargs, fixed, out):
     w = np.empty(6)
     for i in range(ts.shape[0]):
-        wings = params[param_index[i]]
-        wrench_at(
-            ts[i], ys[i], wings[:, :6], model, r_nodes, weights, chords, const, fixed[param_index[i]], w
-        )
+        wrench_at(ts[i], ys[i], params[param_index[i]], kargs, fixed[param_index[i]], w)
         out[i, :] = w
 
 
-def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.ndarray, np.ndarray]:
+# --------------------------------------------------------------------------- stop rules
+def stop_reason(y: np.ndarray, t: float, settings: SimulationSettings) -> str | None:
+    """Why the flight must stop at state ``y`` and time ``t`` (s), or None."""
+    if not math.isfinite(y.sum()):
+        return f"non-finite state at t = {t:.4f} s"
+    # body x against inertial X: R00 = 1 - 2 (q2^2 + q3^2)
+    tilt = math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (y[8] * y[8] + y[9] * y[9]))))
+    if tilt > math.radians(settings.max_tilt_deg):
+        return f"body tilted {math.degrees(tilt):.1f} deg from vertical at t = {t:.4f} s"
+    if settings.ground_altitude is not None and y[0] < settings.ground_altitude:
+        return f"ground contact at t = {t:.4f} s (X = {y[0]:.4f} m)"
+    speed = math.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+    if speed > settings.max_speed:
+        return f"speed {speed:.2f} m/s beyond {settings.max_speed} m/s at t = {t:.4f} s"
+    return None
+
+
+# --------------------------------------------------------------------------- simulator
+def _orbit_correction(
+    vehicle: Vehicle, kargs: KernelArgs, cmds, y0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Minus the cycle mean of the integrated periodic accelerations (body frame) over the
     first right-wing cycle with the body held at its initial state."""
+    if kargs.model == MODEL_AVERAGED:
+        return np.zeros(3), np.zeros(3)
     osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
     for o, c in zip(osc, cmds, strict=True):
         o.start(0.0, c)
@@ -235,8 +407,7 @@ def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.nda
     yrest = y0.copy()
     yrest[3:6] = 0.0
     yrest[10:13] = 0.0
-    R = quat_to_matrix(y0[6:10])
-    g_body = R.T @ np.array([-vehicle.gravity, 0.0, 0.0])
+    g_body = quat_to_matrix(y0[6:10]).T @ np.array([-vehicle.gravity, 0.0, 0.0])
     inertia = vehicle.inertia_diag
     fixed = np.zeros(6)
     # integrate over the union of both wings' segment bounds within [0, T]
@@ -247,17 +418,163 @@ def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.nda
             while o.cycle is not None and o.segment < 2 and o.next_event <= mid:
                 o.advance()
         wings = np.stack([o.interval_params() for o in osc])
-        if model == MODEL_AVERAGED:
-            return np.zeros(3), np.zeros(3)
         for xi, wi in zip(x, wq, strict=True):
             tau = a + (b - a) * (xi + 1) / 2
-            wrench_at(tau, yrest, wings, model, elements.r, elements.weight, elements.chord, const, fixed, w)
-            acc = w[:3] / vehicle.mass + g_body
-            alpha = w[3:] / inertia
+            wrench_at(tau, yrest, wings, kargs, fixed, w)
             weight = (b - a) / 2 * wi * (T - tau) / T
-            acc_int += weight * acc
-            ang_int += weight * alpha
+            acc_int += weight * (w[:3] / vehicle.mass + g_body)
+            ang_int += weight * (w[3:] / inertia)
     return -acc_int, -ang_int
+
+
+class Flight:
+    """The solver state of one flight: oscillators, running integrals, cycle records.
+
+    :meth:`run` flies to the end (or a stop rule) and returns a :class:`FlightResult`.
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        controller: Controller,
+        duration: float,
+        initial: InitialConditions,
+        settings: SimulationSettings,
+        progress: Callable[[float], None] | None = None,
+    ):
+        self.vehicle = vehicle
+        self.controller = controller
+        self.duration = duration
+        self.initial = initial
+        self.settings = settings
+        self.progress = progress
+        self.kargs = kernel_args(vehicle, settings.model, settings.blade_elements)
+        self.k = QuasiSteadyConstants.from_vehicle(vehicle)
+        self.h_nom = 2 * math.pi / hover_frequency(vehicle, self.k) / settings.steps_per_cycle
+        q0 = quat_from_euler(*np.deg2rad(initial.attitude_deg))
+        v_body = quat_to_matrix(q0).T @ np.asarray(initial.velocity, float)
+        self.y = initial_state(initial.position, v_body, q0, initial.rates)
+        self.t = 0.0
+        self.osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
+        self.cum = np.zeros(19)  # running integral of the state (13) and the wrench (6)
+        self.cycles: list[CycleRecord] = []
+        self.open: dict[int, tuple[CycleRecord, float, np.ndarray]] = {}  # side -> (rec, t0, cum0)
+        self.recorder = Recorder(settings.record_every, self.y)
+
+    # ------------------------------------------------------------------ steps
+    def start_cycle(self, o: WingOscillator) -> None:
+        """Close the wing's previous cycle (its means), ask the controller, start the next."""
+        t = self.t
+        mean_state = mean_wrench = None
+        if o.side in self.open:
+            prev, t0, cum0 = self.open[o.side]
+            if t > t0:
+                m = (self.cum - cum0) / (t - t0)
+                mean_state, mean_wrench = m[:13].copy(), m[13:].copy()
+                prev.mean_state, prev.mean_wrench = mean_state, mean_wrench
+            prev.complete = True
+        ctx = CycleContext(t, o.side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
+        cmd = self.controller.command(ctx)
+        if not (math.isfinite(cmd.omega) and math.isfinite(cmd.delta) and math.isfinite(cmd.eta)):
+            raise FloatingPointError(f"controller returned a non-finite command {cmd}")
+        if cmd.omega > 0 and not abs(cmd.delta) < 0.5 * cmd.omega:
+            raise FloatingPointError(f"|delta| = {abs(cmd.delta):.4g} rad/s reaches omega/2")
+        o.start(t, cmd)
+        rec = CycleRecord(
+            side=o.side,
+            index=o.index,
+            t_start=t,
+            omega=cmd.omega,
+            delta=cmd.delta,
+            eta=cmd.eta,
+            offset=o.cycle.offset if o.cycle else 0.0,
+            dA=o.cycle.dA if o.cycle else 0.0,
+            controller=dict(self.controller.info(o.side) or {}),
+        )
+        self.cycles.append(rec)
+        self.open[o.side] = (rec, t, self.cum.copy())
+
+    def _fixed_wrench(self) -> np.ndarray:
+        """The held cycle averages of the averaged model (zero for the others)."""
+        fixed = np.zeros(6)
+        if self.kargs.model == MODEL_AVERAGED:
+            for o in self.osc:
+                if o.cycle is not None:
+                    fixed += cycle_average_closed(self.k, o.side, o.cycle)
+        return fixed
+
+    def step(self) -> str | None:
+        """Integrate to the next stroke event (or the end); start the cycles that end there.
+        Returns a stop reason, or None."""
+        t_next = min(min(o.next_event for o in self.osc), self.duration)
+        n = max(1, math.ceil((t_next - self.t) / self.h_nom - 1e-9))
+        h = (t_next - self.t) / n
+        wings = np.stack([o.interval_params() for o in self.osc])
+        fixed = self._fixed_wrench()
+        states = np.empty((n, N_STATE))
+        means = np.zeros(19)
+        rk4_interval(self.t, self.y, h, n, wings, self.kargs, fixed, states, means)
+        self.cum += means
+        ts = self.t + h * np.arange(1, n + 1)
+        ts[-1] = t_next
+        self.t = t_next
+        self.recorder.interval(wings, fixed, ts, states)
+        reason = stop_reason(self.y, self.t, self.settings)
+        if reason or self.t >= self.duration - 1e-12:
+            return reason
+        for o in self.osc:
+            if o.next_event <= self.t and o.advance():
+                self.start_cycle(o)
+        return None
+
+    def run(self) -> FlightResult:
+        """Fly to the end or to a stop rule; Ctrl-C ends the flight as ``interrupted``."""
+        compile_time = warm_up()
+        status, reason = "ok", ""
+        wall0 = time.perf_counter()
+        try:
+            for o in self.osc:
+                self.start_cycle(o)
+            if self.initial.on_orbit:
+                dv, dw = _orbit_correction(self.vehicle, self.kargs, [o.command for o in self.osc], self.y)
+                self.y[3:6] += dv
+                self.y[10:13] += dw
+                self.recorder.reset_start(self.y)
+            n = 0
+            while self.t < self.duration - 1e-12:
+                stop = self.step()
+                if stop:
+                    status, reason = "diverged", stop
+                    break
+                n += 1
+                if self.progress is not None and n % 64 == 0:
+                    self.progress(self.t)
+        except KeyboardInterrupt:
+            status, reason = "interrupted", f"interrupted at t = {self.t:.4f} s"
+        except FloatingPointError as exc:
+            status, reason = "diverged", f"{exc} at t = {self.t:.4f} s"
+        wall = time.perf_counter() - wall0
+        if status == "ok":
+            for rec, _, _ in self.open.values():
+                if rec.t_start + rec.period <= self.t + 1e-9:
+                    rec.complete = True
+        fallback = np.stack([o.interval_params() for o in self.osc])
+        t, states, wing_phi, wrench = self.recorder.histories(self.kargs, fallback)
+        if self.progress is not None:
+            self.progress(self.t)
+        return FlightResult(
+            t=t,
+            states=states,
+            wing_phi=wing_phi,
+            wrench=wrench,
+            cycles=self.cycles,
+            status=status,
+            reason=reason,
+            simulated_time=self.t,
+            wall_time=wall,
+            settings=self.settings,
+            timings={"compile_s": compile_time, "loop_s": wall},
+        )
 
 
 _COMPILE_TIME: list[float] = []
@@ -271,42 +588,13 @@ def warm_up() -> float:
     from .vehicle import paper_vehicle
 
     v = paper_vehicle()
-    el = BladeElements.from_vehicle(v, 4)
-    const = constants_array(v)
     y = initial_state((0, 0, 0), (0, 0, 0), (1, 0, 0, 0), (0, 0, 0))
     wings = np.array([[1.0, 700.0, 0.0, 0.0, 0.0, -1.0]] * 2)
-    for model in (0, 1, 2):
-        rk4_interval(
-            0.0,
-            y.copy(),
-            1e-5,
-            1,
-            wings,
-            model,
-            el.r,
-            el.weight,
-            el.chord,
-            const,
-            np.zeros(6),
-            v.mass,
-            v.gravity,
-            v.inertia_diag,
-            np.empty((1, 13)),
-            np.zeros(19),
-        )
-    _wrench_series(
-        np.zeros(1),
-        y[None, :],
-        wings[None],
-        np.zeros(1, dtype=np.int64),
-        0,
-        el.r,
-        el.weight,
-        el.chord,
-        const,
-        np.zeros((1, 6)),
-        np.zeros((1, 6)),
-    )
+    for model in AERO_MODELS:
+        k = kernel_args(v, model, 4)
+        rk4_interval(0.0, y.copy(), 1e-5, 1, wings, k, np.zeros(6), np.empty((1, 13)), np.zeros(19))
+    w = np.zeros((1, 6))
+    _wrench_series(np.zeros(1), y[None, :], wings[None], np.zeros(1, dtype=np.int64), k, np.zeros((1, 6)), w)
     dt = time.perf_counter() - t0
     _COMPILE_TIME.append(dt)
     return dt
@@ -319,215 +607,38 @@ def simulate(
     initial: InitialConditions | None = None,
     settings: SimulationSettings | None = None,
     progress: Callable[[float], None] | None = None,
-    observer: Callable[[CycleContext, WingCommand], dict | None] | None = None,
 ) -> FlightResult:
-    """Fly ``vehicle`` for ``duration`` (s) under ``controller``.
+    """Fly ``vehicle`` for ``duration`` (s) under ``controller`` (see :class:`Flight`).
 
     Every stroke event of both wings (upstroke end, mid-downstroke, cycle end) is a step
     boundary; between events ``ceil(dt / h)`` equal RK4 steps, h = (2 pi / omega0) /
     steps_per_cycle. Each wing asks the controller for its command at the start of each of
     its cycles and holds it for the cycle.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    controller : Controller
+        Built from a mission by :func:`flapcli.fly.build_controller`, or any object with the
+        :class:`flapcli.control.base.Controller` protocol.
+    duration : float
+        Seconds to fly.
+    initial : InitialConditions, optional
+        Default: at rest at the origin, level, on the periodic orbit.
+    settings : SimulationSettings, optional
+        Default: truth model, 12 blade elements, 48 steps per wingbeat.
+    progress : callable, optional
+        Called with the simulated time (s) every 64 intervals.
+
+    Returns
+    -------
+    FlightResult
     """
-    initial = initial or InitialConditions()
-    settings = settings or SimulationSettings()
-    compile_time = warm_up()
-    model = MODEL_CODES[settings.model]
-    k = QuasiSteadyConstants.from_vehicle(vehicle)
-    omega0 = hover_frequency(vehicle, k)
-    h_nom = 2 * math.pi / omega0 / settings.steps_per_cycle
-    elements = BladeElements.from_vehicle(vehicle, settings.blade_elements)
-    const = constants_array(vehicle)
-    inertia = vehicle.inertia_diag.astype(np.float64)
-    mass, gravity = float(vehicle.mass), float(vehicle.gravity)
-    max_tilt = math.radians(settings.max_tilt_deg)
-
-    q0 = quat_from_euler(*np.deg2rad(initial.attitude_deg))
-    R0 = quat_to_matrix(q0)
-    y = initial_state(initial.position, R0.T @ np.asarray(initial.velocity, float), q0, initial.rates)
-    osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
-    cum = np.zeros(19)  # running integral of state (13) and wrench (6)
-    t = 0.0
-    cycles: list[dict] = []
-    open_cycle: dict[int, dict] = {}
-    cum_at_start: dict[int, tuple[float, np.ndarray]] = {}
-
-    def start_cycle(o: WingOscillator, t_now: float) -> None:
-        prev = open_cycle.get(o.side)
-        mean_state = mean_wrench = None
-        if prev is not None:
-            t_s, c_s = cum_at_start[o.side]
-            span = t_now - t_s
-            if span > 0:
-                m = (cum - c_s) / span
-                mean_state, mean_wrench = m[:13].copy(), m[13:].copy()
-                prev["mean_state"] = mean_state
-                prev["mean_wrench"] = mean_wrench
-            prev["complete"] = True
-        ctx = CycleContext(
-            t=t_now,
-            side=o.side,
-            cycle_index=o.index + 1,
-            state=y.copy(),
-            mean_state=mean_state,
-            mean_wrench=mean_wrench,
-        )
-        cmd = controller.command(ctx)
-        if not (math.isfinite(cmd.omega) and math.isfinite(cmd.delta) and math.isfinite(cmd.eta)):
-            raise FloatingPointError(f"controller returned a non-finite command {cmd}")
-        if cmd.omega > 0 and not abs(cmd.delta) < 0.5 * cmd.omega:
-            raise FloatingPointError(f"|delta| = {abs(cmd.delta):.4g} rad/s reaches omega/2")
-        o.start(t_now, cmd)
-        rec = {
-            "side": o.side,
-            "index": o.index,
-            "t_start": t_now,
-            "omega": cmd.omega,
-            "delta": cmd.delta,
-            "eta": cmd.eta,
-            "offset": o.cycle.offset if o.cycle else 0.0,
-            "dA": o.cycle.dA if o.cycle else 0.0,
-            "complete": False,
-        }
-        info = getattr(controller, "last_info", None)
-        if callable(info):
-            rec["controller"] = info(o.side) or {}
-        if observer is not None:
-            extra = observer(ctx, cmd)
-            if extra:
-                rec.setdefault("controller", {}).update(extra)
-        cycles.append(rec)
-        open_cycle[o.side] = rec
-        cum_at_start[o.side] = (t_now, cum.copy())
-
-    t_chunks, y_chunks, pidx_chunks = [np.array([0.0])], [y[None, :].copy()], [np.array([0])]
-    params_list: list[np.ndarray] = []
-    fixed_list: list[np.ndarray] = []
-    status, reason = "ok", ""
-    wall0 = time.perf_counter()
-    fixed = np.zeros(6)
-    try:
-        cmds0 = []
-        for o in osc:
-            start_cycle(o, 0.0)
-            cmds0.append(o.command)
-        if initial.on_orbit:
-            dv, dw = _orbit_correction(vehicle, elements, const, cmds0, y, model)
-            y[3:6] += dv
-            y[10:13] += dw
-            y_chunks[0] = y[None, :].copy()
-        n_intervals = 0
-        while t < duration - 1e-12:
-            t_next = min(min(o.next_event for o in osc), duration)
-            n = max(1, math.ceil((t_next - t) / h_nom - 1e-9))
-            h = (t_next - t) / n
-            wings = np.empty((2, 6))
-            wings[0] = osc[0].interval_params()
-            wings[1] = osc[1].interval_params()
-            if model == MODEL_AVERAGED:
-                fixed = np.zeros(6)
-                for o in osc:
-                    if o.cycle is not None:
-                        fixed += cycle_average_closed(k, o.side, o.cycle)
-            params_list.append(wings)
-            fixed_list.append(fixed.copy())
-            states = np.empty((n, N_STATE))
-            means = np.zeros(19)
-            rk4_interval(
-                t,
-                y,
-                h,
-                n,
-                wings,
-                model,
-                elements.r,
-                elements.weight,
-                elements.chord,
-                const,
-                fixed,
-                mass,
-                gravity,
-                inertia,
-                states,
-                means,
-            )
-            cum += means
-            ts = t + h * np.arange(1, n + 1)
-            ts[-1] = t_next
-            t = t_next
-            keep = slice(settings.record_every - 1, None, settings.record_every)
-            sel_t, sel_y = ts[keep], states[keep]
-            if sel_t.size == 0 or sel_t[-1] != t:
-                sel_t = np.append(sel_t, t)
-                sel_y = np.vstack([sel_y, states[-1:]])
-            t_chunks.append(sel_t)
-            y_chunks.append(sel_y)
-            pidx_chunks.append(np.full(sel_t.size, len(params_list) - 1))
-            # stop rules
-            if not math.isfinite(y.sum()):
-                status, reason = "diverged", f"non-finite state at t = {t:.4f} s"
-                break
-            # body x vs inertial X: R00 = 1 - 2 (q2^2 + q3^2)
-            tilt = math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (y[8] * y[8] + y[9] * y[9]))))
-            if tilt > max_tilt:
-                status, reason = (
-                    "diverged",
-                    (f"body tilted {math.degrees(tilt):.1f} deg from vertical at t = {t:.4f} s"),
-                )
-                break
-            if settings.ground_altitude is not None and y[0] < settings.ground_altitude:
-                status, reason = "diverged", f"ground contact at t = {t:.4f} s (X = {y[0]:.4f} m)"
-                break
-            speed = math.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
-            if speed > settings.max_speed:
-                status, reason = (
-                    "diverged",
-                    (f"speed {speed:.2f} m/s beyond {settings.max_speed} m/s at t = {t:.4f} s"),
-                )
-                break
-            if t >= duration - 1e-12:
-                break
-            for o in osc:
-                if o.next_event <= t and o.advance():
-                    start_cycle(o, t)
-            n_intervals += 1
-            if progress is not None and n_intervals % 64 == 0:
-                progress(t)
-    except KeyboardInterrupt:
-        status, reason = "interrupted", f"interrupted at t = {t:.4f} s"
-    except FloatingPointError as exc:
-        status, reason = "diverged", f"{exc} at t = {t:.4f} s"
-    wall = time.perf_counter() - wall0
-    if status == "ok":
-        for rec in open_cycle.values():
-            if rec["t_start"] + 2 * math.pi / max(rec["omega"], 1e-300) <= t + 1e-9:
-                rec["complete"] = True
-    ts = np.concatenate(t_chunks)
-    ys = np.vstack(y_chunks)
-    pidx = np.concatenate(pidx_chunks).astype(np.int64)
-    if params_list:
-        params = np.stack(params_list)
-        fixed_arr = np.stack(fixed_list)
-    else:
-        params = np.stack([np.stack([o.interval_params() for o in osc])])
-        fixed_arr = np.zeros((1, 6))
-    wrench = np.zeros((ts.size, 6))
-    _wrench_series(
-        ts, ys, params, pidx, model, elements.r, elements.weight, elements.chord, const, fixed_arr, wrench
-    )
-    arg = params[pidx, :, 1] * (ts[:, None] - params[pidx, :, 3]) + params[pidx, :, 2]
-    wing_phi = params[pidx, :, 0] * np.cos(arg) + params[pidx, :, 4]
-    if progress is not None:
-        progress(t)
-    return FlightResult(
-        t=ts,
-        states=ys,
-        wing_phi=wing_phi,
-        wrench=wrench,
-        cycles=cycles,
-        status=status,
-        reason=reason,
-        simulated_time=t,
-        wall_time=wall,
-        settings=settings,
-        extra={"compile_time_s": compile_time},
-    )
+    return Flight(
+        vehicle,
+        controller,
+        duration,
+        initial or InitialConditions(),
+        settings or SimulationSettings(),
+        progress,
+    ).run()

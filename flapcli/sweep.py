@@ -18,15 +18,11 @@ import json
 import math
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 
-from .aero.quasi_steady import WRENCH_NAMES, QuasiSteadyConstants
-from .analysis import output_scales
-from .averaging import hover_matrices_batch
-from .geometry import planform
 from .spec import choice, custom, integer, spec_fields, text
 from .vehicle import Vehicle, vehicle_problems
 
@@ -53,8 +49,6 @@ def sweepable_parameters() -> dict[str, tuple[str, str]]:
 
 #: Sweepable dotted paths -> unit kind (see :func:`sweepable_parameters`).
 PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().items()}
-METRICS = ("derivatives", "rank", "fly")
-SCHEME_NAMES = ("sccpfm", "bobweight", "bias")
 
 
 @dataclass(frozen=True)
@@ -172,106 +166,12 @@ def apply_parameters(base: Vehicle, params: dict) -> Vehicle:
 
 
 # --------------------------------------------------------------------------- evaluation
-def _closed_form_metrics(vehicles: list[Vehicle], metrics) -> list[dict]:
-    """Derivative and rank metrics of many designs at once (closed forms, no quadrature)."""
-    n = len(vehicles)
-    ks = [QuasiSteadyConstants.from_vehicle(v) for v in vehicles]
-    col = {f: np.array([getattr(k, f) for k in ks]) for f in ("kL", "kD", "ycp", "xcp", "alpha", "IA")}
-    root = np.array([k.root for k in ks])
-    mass_g = np.array([v.mass * v.gravity for v in vehicles])
-    w0 = np.sqrt(mass_g / col["kL"])
-    cols: dict[str, list] = {
-        "omega0_rad_s": w0,
-        "hover_frequency_hz": w0 / (2 * math.pi),
-        "IA_m4": col["IA"],
-        "kL": col["kL"],
-        "kD": col["kD"],
-        "xcp_m": col["xcp"],
-        "ycp_m": col["ycp"],
-        "area_m2": np.array([planform(v.wing).area for v in vehicles]),
-    }
-    B1, B2 = hover_matrices_batch(
-        col["kL"],
-        col["kD"],
-        col["ycp"],
-        col["xcp"],
-        col["alpha"],
-        root[:, 0],
-        root[:, 1],
-        root[:, 2],
-        w0,
-        "realizable",
-    )
-    if "derivatives" in metrics:
-        sv = np.linalg.svd(B1, compute_uv=False)
-        cols["condition_number"] = sv[:, 0] / sv[:, -1]
-        cols["dMy_deta_persistent"] = B1[:, 4, 4] + B2[:, 4, 0]
-        cols["dFx_domega"] = B1[:, 0, 2]
-        cols["dMz_domega"] = B1[:, 5, 2]
-        cols["dMx_ddelta"] = B1[:, 3, 0]
-    if "rank" in metrics:
-        # input ranges and output scales (as flapcli.analysis)
-        lim = [v.limits for v in vehicles]
-        dmax = np.array([li.delta_max_fraction for li in lim]) * w0
-        bounds = [li.omega_bounds(w) for li, w in zip(lim, w0, strict=True)]
-        wr = np.array([max(w - b[0], b[1] - w) for b, w in zip(bounds, w0, strict=True)])
-        emax = np.array([li.eta_max for li in lim])
-        zmax = np.array([v.scaling_bobweight_travel for v in vehicles])
-        ys = np.stack([output_scales(v) for v in vehicles])
-        bob = np.zeros((n, 6, 1))
-        bob[:, 4, 0] = -mass_g
-        schemes = {
-            "sccpfm": (B1[:, :, :4], np.stack([dmax, dmax, wr, wr], -1)),
-            "bobweight": (
-                np.concatenate([B1[:, :, :4], bob], axis=2),
-                np.stack([dmax, dmax, wr, wr, zmax], -1),
-            ),
-            "bias": (B1, np.stack([dmax, dmax, wr, wr, emax, emax], -1)),
-        }
-        for name, (B, rng) in schemes.items():
-            Bs = B / ys[:, :, None] * rng[:, None, :]
-            sv = np.linalg.svd(Bs, compute_uv=False)
-            cols[f"rank_{name}"] = np.sum(sv > 1e-8 * sv[:, :1], axis=1)
-            with np.errstate(divide="ignore"):
-                cols[f"condition_number_scaled_{name}"] = np.where(
-                    sv[:, -1] > 0, sv[:, 0] / np.where(sv[:, -1] > 0, sv[:, -1], 1), np.inf
-                )
-            for j in range(sv.shape[1]):
-                cols[f"sv_{name}_{j + 1}"] = sv[:, j]
-        # attainable wrench of the bias scheme along each axis (pseudoinverse allocation)
-        Bp = np.linalg.pinv(B1)
-        rng = schemes["bias"][1]
-        names_in = ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "eta_R", "eta_L")
-        for a, axis in enumerate(WRENCH_NAMES):
-            u = Bp[:, :, a]  # inputs per unit of this axis
-            with np.errstate(divide="ignore"):
-                ratio = np.where(np.abs(u) > 0, rng / np.where(np.abs(u) > 0, np.abs(u), 1), np.inf)
-            j = np.argmin(ratio, axis=1)
-            unit = "N" if axis.startswith("F") else "Nm"
-            cols[f"attainable_{axis}_{unit}"] = ratio[np.arange(n), j]
-            cols[f"saturates_{axis}"] = [names_in[k] for k in j]
-    lists = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in cols.items()}
-    keys = list(lists)
-    return [dict(zip(keys, vals, strict=True)) for vals in zip(*lists.values(), strict=True)]
+def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None) -> list[dict]:
+    """Evaluate designs with the metrics of :data:`flapcli.metrics.METRICS`; every design becomes
+    one row (``ok``, ``invalid`` or ``failed``). ``spec`` (the sweep spec) carries what the
+    metrics need beyond the vehicle (the mission of ``fly``)."""
+    from .metrics import METRICS
 
-
-def _fly_metrics(vehicle: Vehicle, mission) -> dict:
-    from .missions import build_controller
-    from .sim import simulate
-
-    m = replace(mission, vehicle=vehicle)
-    ctl = build_controller(m)
-    res = simulate(m.vehicle, ctl, m.duration, m.initial, m.settings)
-    out = {"fly_status": res.status, "fly_reason": res.reason, "fly_simulated_time_s": res.simulated_time}
-    if hasattr(ctl, "summary"):
-        for k, v in ctl.summary(res).items():
-            if isinstance(v, (int, float)):
-                out[f"fly_{k}"] = v
-    return out
-
-
-def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, mission=None) -> list[dict]:
-    """Evaluate designs; every design becomes one row (``ok``, ``invalid`` or ``failed``)."""
     rows, valid, vehicles = [], [], []
     for index, params in batch:
         row = {"design_index": index, "design_id": design_id(params), **params, "status": "ok", "reason": ""}
@@ -287,15 +187,16 @@ def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple,
             valid.append(len(rows))
             vehicles.append(v)
         rows.append(row)
-    fast = tuple(m for m in metrics if m in ("derivatives", "rank"))
-    if fast and vehicles:
+    chosen = [METRICS[m] for m in metrics]
+    batch_metrics = [m for m in chosen if not m.per_design]
+    if batch_metrics and vehicles:
         try:
-            vals = _closed_form_metrics(vehicles, fast)
+            vals = _evaluate(batch_metrics, vehicles, spec)
         except Exception:  # noqa: BLE001 - isolate the failing designs one by one
             vals = []
             for v in vehicles:
                 try:
-                    vals.append(_closed_form_metrics([v], fast)[0])
+                    vals.append(_evaluate(batch_metrics, [v], spec)[0])
                 except Exception as exc:  # noqa: BLE001
                     vals.append({"__failed__": f"{type(exc).__name__}: {exc}"})
         for i, val in zip(valid, vals, strict=True):
@@ -305,17 +206,30 @@ def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple,
                 if not all(math.isfinite(x) for x in val.values() if type(x) is float):
                     rows[i]["status"], rows[i]["reason"] = "failed", "non-finite metric"
                 rows[i].update(val)
-    if "fly" in metrics and mission is not None:
+    for metric in (m for m in chosen if m.per_design):
         for i, v in zip(valid, vehicles, strict=True):
             if rows[i]["status"] != "ok":
                 continue
             try:
-                rows[i].update(_fly_metrics(v, mission))
+                rows[i].update(_evaluate([metric], [v], spec)[0])
             except Exception as exc:  # noqa: BLE001
                 rows[i]["status"] = "failed"
                 rows[i]["reason"] = f"{type(exc).__name__}: {exc}"
                 rows[i]["traceback"] = traceback.format_exc(limit=3).replace("\n", " | ")
     return rows
+
+
+def _evaluate(metrics, vehicles: list[Vehicle], spec) -> list[dict]:
+    """Rows (one dict per vehicle) of the metrics evaluated on one batch."""
+    from .metrics import BatchContext
+
+    ctx = BatchContext(vehicles)
+    cols: dict = {}
+    for m in metrics:
+        cols.update(m.evaluate(ctx, spec))
+    lists = {k: (v.tolist() if isinstance(v, np.ndarray) else list(v)) for k, v in cols.items()}
+    keys = list(lists)
+    return [dict(zip(keys, vals, strict=True)) for vals in zip(*lists.values(), strict=True)]
 
 
 def _fmt(v) -> str:
@@ -356,18 +270,9 @@ def auto_batch_size(spec: SweepSpec, n_designs: int, workers: int) -> int:
     return int(min(4096, max(64, math.ceil(n_designs / (4 * max(1, workers))))))
 
 
-@dataclass
-class SweepRun:
-    """Bookkeeping of a running sweep (rows so far, counts)."""
-
-    total: int
-    done: int = 0
-    rows: list = field(default_factory=list)
-
-
-def evaluate_batch_csv(base, batch, metrics, mission, columns) -> tuple[int, str]:
+def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
     """:func:`evaluate_batch`, formatted as CSV lines where it runs (in the worker)."""
-    rows = evaluate_batch(base, batch, metrics, mission)
+    rows = evaluate_batch(base, batch, metrics, spec)
     return len(rows), format_rows(rows, columns)
 
 
@@ -391,9 +296,9 @@ def run_sweep(
     size = auto_batch_size(spec, len(pending), workers)
     todo = batches(pending, size)
     if columns is not None:
-        fn, args = evaluate_batch_csv, (spec.metrics, spec.mission, columns)
+        fn, args = evaluate_batch_csv, (spec.metrics, spec, columns)
     else:
-        fn, args = evaluate_batch, (spec.metrics, spec.mission)
+        fn, args = evaluate_batch, (spec.metrics, spec)
 
     def handle(result):
         n = result[0] if columns is not None else len(result)

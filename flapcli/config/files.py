@@ -303,7 +303,8 @@ def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
 
 def read_sweep(r: Reader, doc: Document):
     """Build a :class:`flapcli.sweep.SweepSpec`, recording every problem in ``r``."""
-    from ..sweep import METRICS, SweepSpec
+    from ..metrics import METRICS
+    from ..sweep import SweepSpec
 
     found: dict[str, Any] = {}
 

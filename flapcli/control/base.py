@@ -53,6 +53,25 @@ class CycleContext:
 
 
 class Controller(Protocol):
-    """Anything that returns a wing's command for its next cycle."""
+    """The controller protocol: built from its spec, asked once per wing cycle.
 
-    def command(self, ctx: CycleContext) -> WingCommand: ...
+    Implementations are registered by their spec in :data:`flapcli.control.specs.CONTROLLER_SPECS`.
+    """
+
+    @classmethod
+    def from_spec(cls, spec, mission, identified: dict | None = None) -> Controller:
+        """Build from its spec and the mission; ``identified`` holds truth-model quantities
+        measured by flying (:mod:`flapcli.identify`) when the spec asks for them."""
+        ...
+
+    def command(self, ctx: CycleContext) -> WingCommand:
+        """The command the asking wing holds for its next cycle."""
+        ...
+
+    def info(self, side: int) -> dict:
+        """Numbers to add to the record of the cycle just commanded (plain floats)."""
+        ...
+
+    def summary(self, result) -> dict:
+        """Controller-specific summary of a finished flight (tracking errors...)."""
+        ...

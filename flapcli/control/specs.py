@@ -25,6 +25,7 @@ class OpenLoopSpec:
     """
 
     controller: ClassVar[str] = "flapcli.control.open_loop:OpenLoop"
+    identify: ClassVar[tuple[str, ...]] = ()
     type: Literal["open_loop"] = choice("open_loop", doc="fixed or scheduled commands (default trim)")
     omega: tuple[float, ...] | None = sequence("frequency", None, doc="wingbeat frequency, both wings", ge=0)
     omega_R: tuple[float, ...] | None = sequence("frequency", None, doc="right wing frequency", ge=0)
@@ -90,6 +91,7 @@ class WingbeatSpec:
     """The per-wingbeat LQR with pseudoinverse allocation (paper Sec. VII, redesigned)."""
 
     controller: ClassVar[str] = "flapcli.control.wingbeat:WingbeatController"
+    identify: ClassVar[tuple[str, ...]] = ("phase_wrench",)
     type: Literal["wingbeat"] = choice("wingbeat", doc="per-wingbeat LQR and allocation (needs waypoints)")
     allocation: Literal["hover", "scheduled"] = choice(
         "hover", doc="pseudoinverse of the hover matrices, or a Newton step at the current inputs"

@@ -209,11 +209,12 @@ class WingbeatController:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_mission(cls, mission, phase_wrench=None) -> WingbeatController:
-        """Build from a mission spec; ``phase_wrench`` from :mod:`flapcli.identify`."""
+    def from_spec(cls, spec, mission, identified: dict | None = None) -> WingbeatController:
+        """Build from its spec (:class:`flapcli.control.specs.WingbeatSpec`) and the mission;
+        ``identified["phase_wrench"]`` from :mod:`flapcli.identify`."""
+        phase_wrench = (identified or {}).get("phase_wrench")
         from dataclasses import asdict
 
-        spec = mission.controller
         w = dict(DEFAULT_WEIGHTS)
         w.update(asdict(spec.weights))
         traj = Trajectory.from_waypoints(mission.waypoints, math.radians(mission.initial.attitude_deg[0]))
@@ -359,7 +360,8 @@ class WingbeatController:
         self.wing_clock[ctx.side] = (t, ctx.cycle_index, cmd.omega)
         return cmd
 
-    def last_info(self, side: int) -> dict:
+    def info(self, side: int) -> dict:
+        """What the last control computation did (added to the cycle's record)."""
         if not self.last:
             return {}
         w = self.last["wrench"]
@@ -378,13 +380,13 @@ class WingbeatController:
 
     # ------------------------------------------------------------------ reporting
     def summary(self, res) -> dict:
-        """Tracking metrics (and commanded time histories added to ``res.extra``)."""
+        """Tracking metrics (and the commanded time histories, set on ``res.commanded``)."""
         t = res.t
         ref = [self.reference(ti) for ti in t]
         pc = np.array([r[0] for r in ref])
         qc = np.array([r[3] for r in ref])
         ec = np.rad2deg(quat_to_euler(qc))
-        res.extra["timeseries"] = {
+        res.commanded = {
             "X_cmd": pc[:, 0],
             "Y_cmd": pc[:, 1],
             "Z_cmd": pc[:, 2],
@@ -396,19 +398,19 @@ class WingbeatController:
         final_target = self.trajectory.points[-1]
         att_err = []
         for c in res.cycles:
-            if c["side"] != RIGHT or "mean_state" not in c:
+            if c.side != RIGHT or c.mean_state is None:
                 continue
-            ms = c["mean_state"]
+            ms = c.mean_state
             qm = ms[6:10] / np.linalg.norm(ms[6:10])
-            tm = c["t_start"] + 0.5 * 2 * math.pi / c["omega"]
+            tm = c.t_start + 0.5 * c.period
             att_err.append(np.linalg.norm(attitude_error(qm, self.reference(tm)[3])))
-        first = [c["omega"] for c in res.cycles if c["t_start"] < 1.0]
+        first = [c.omega for c in res.cycles if c.t_start < 1.0]
         return {
             "rms_position_error_m": float(np.sqrt(np.mean(err**2))),
             "max_position_error_m": float(err.max()),
             "final_position_error_m": float(np.linalg.norm(res.position[-1] - final_target)),
             "trim_frequency_hz": float(np.mean(first) / (2 * math.pi)) if first else math.nan,
-            "max_abs_bias_deg": float(max(abs(math.degrees(c["eta"])) for c in res.cycles)),
+            "max_abs_bias_deg": float(max(abs(math.degrees(c.eta)) for c in res.cycles)),
             "max_attitude_error_deg": float(math.degrees(max(att_err))) if att_err else math.nan,
             "allocation": self.allocation,
             "closed_loop_spectral_radius": self.closed_loop_radius,

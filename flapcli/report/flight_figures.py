@@ -12,7 +12,7 @@ from .figures import plt
 def flight_figures(res):
     """Yield (name, figure) pairs for a FlightResult (drawing only)."""
     t = res.t
-    cmd = res.extra.get("timeseries", {})
+    cmd = res.commanded
     fig, axs = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
     for i, (ax, lab) in enumerate(zip(axs, ("X (up)", "Y", "Z"), strict=True)):
         ax.plot(t, res.position[:, i] * 1e3, label="flown")

@@ -10,17 +10,6 @@ import numpy as np
 
 from ..sweep import format_rows
 
-FLY_COLUMNS = [
-    "fly_status",
-    "fly_reason",
-    "fly_simulated_time_s",
-    "fly_rms_position_error_m",
-    "fly_max_position_error_m",
-    "fly_final_position_error_m",
-    "fly_trim_frequency_hz",
-    "fly_max_abs_bias_deg",
-    "fly_max_attitude_error_deg",
-]
 KEY_METRICS = [
     "hover_frequency_hz",
     "condition_number_scaled_bias",

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..sweep import design_id, evaluate_batch, generate_designs, run_sweep, summarize
 from .io import Manifest, atomic_savefig, atomic_write_json, to_json
-from .sweep import FLY_COLUMNS, ResultsCSV, sweep_figures
+from .sweep import ResultsCSV, sweep_figures
 
 
 class SweepMismatch(Exception):
@@ -38,12 +38,17 @@ class SweepOutcome:
 
 
 def result_columns(spec) -> list[str]:
-    """The fixed columns of results.csv (the base design's metrics fix them)."""
-    probe = evaluate_batch(spec.base, [(0, {})], tuple(m for m in spec.metrics if m != "fly"))[0]
+    """The fixed columns of results.csv: the metrics' own fixed columns, or those of the base
+    design (closed forms, evaluated once to find them)."""
+    from ..metrics import METRICS
+
     cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
-    cols += [k for k in probe if k not in cols]
-    if "fly" in spec.metrics:
-        cols += FLY_COLUMNS
+    probed = tuple(m for m in spec.metrics if not METRICS[m].fixed_columns)
+    if probed:
+        probe = evaluate_batch(spec.base, [(0, {})], probed, spec)[0]
+        cols += [k for k in probe if k not in cols]
+    for m in spec.metrics:
+        cols += [c for c in METRICS[m].fixed_columns if c not in cols]
     return cols
 
 

@@ -40,9 +40,9 @@ def test_roll_rate_is_damped_by_flapping_counter_torque(paper):
         12 * 2 * math.pi / w0,
         InitialConditions(rates=(p0, 0, 0), on_orbit=False),
     )
-    cyc = [c for c in res.cycles if c["side"] == 1 and "mean_state" in c]
-    p_mean = np.array([c["mean_state"][10] for c in cyc])
-    t_mid = np.array([c["t_start"] for c in cyc]) + math.pi / w0
+    cyc = [c for c in res.cycles if c.side == 1 and c.mean_state is not None]
+    p_mean = np.array([c.mean_state[10] for c in cyc])
+    t_mid = np.array([c.t_start for c in cyc]) + math.pi / w0
     assert p_mean[0] > 0 and np.all(np.diff(p_mean) < 0)
     # exponential decay rate from the cycle means, against -dMx/dp / Ixx = 89 1/s
     rate = -np.polyfit(t_mid[:6], np.log(p_mean[:6]), 1)[0]
@@ -59,10 +59,10 @@ def test_wing_position_continuous_with_changing_bias(paper):
         settings=SimulationSettings(record_every=1),
     )
     for side in (1, -1):
-        cyc = [c for c in res.cycles if c["side"] == side]
+        cyc = [c for c in res.cycles if c.side == side]
         for a, b in zip(cyc[:-1], cyc[1:], strict=True):
-            assert b["offset"] == pytest.approx(a["offset"] + a["dA"], abs=1e-15)
-            assert b["offset"] == pytest.approx(a["eta"], abs=1e-15)
+            assert b.offset == pytest.approx(a.offset + a.dA, abs=1e-15)
+            assert b.offset == pytest.approx(a.eta, abs=1e-15)
     # no jump in the recorded stroke angle beyond what its rate allows in one step
     dphi = np.abs(np.diff(res.wing_phi, axis=0))
     dt = np.diff(res.t)[:, None]
@@ -75,7 +75,7 @@ def test_desynchronised_wings_keep_their_own_periods(paper):
     dur = 0.1
     res = simulate(paper, OpenLoop((wr,), (wl,)), dur, settings=SimulationSettings(record_every=1))
     for side, w in ((1, wr), (-1, wl)):
-        starts = np.array([c["t_start"] for c in res.cycles if c["side"] == side])
+        starts = np.array([c.t_start for c in res.cycles if c.side == side])
         np.testing.assert_allclose(np.diff(starts), 2 * math.pi / w, rtol=1e-12)
         assert len(starts) == math.ceil(dur * w / (2 * math.pi) - 1e-9)
     # every recorded interval has one segment per wing: the stroke angle is smooth inside

@@ -94,18 +94,21 @@ def test_grid_sweep_physics_invalid_rows_and_outputs(tmp_path):
 
 
 def test_failed_evaluation_becomes_a_row(monkeypatch):
+    from dataclasses import replace
+
+    import flapcli.metrics as mt
     import flapcli.sweep as sw
 
-    real = sw._closed_form_metrics
+    real = mt.METRICS["derivatives"]
 
-    def flaky(vehicles, metrics):
-        if any(abs(v.mass - 85e-6) < 1e-12 for v in vehicles):
+    def flaky(ctx, spec):
+        if any(abs(v.mass - 85e-6) < 1e-12 for v in ctx.vehicles):
             raise RuntimeError("boom")
-        return real(vehicles, metrics)
+        return real.evaluate(ctx, spec)
 
-    monkeypatch.setattr(sw, "_closed_form_metrics", flaky)
+    monkeypatch.setitem(mt.METRICS, "derivatives", replace(real, evaluate=flaky))
     spec = SweepSpec("t", paper_vehicle(), (ParameterSpec("mass", values=(80e-6, 85e-6, 90e-6)),))
-    rows = sw.evaluate_batch(spec.base, list(enumerate(generate_designs(spec))), spec.metrics)
+    rows = sw.evaluate_batch(spec.base, list(enumerate(generate_designs(spec))), ("derivatives",), spec)
     st = {r["mass"]: (r["status"], r["reason"]) for r in rows}
     assert st[85e-6] == ("failed", "RuntimeError: boom")
     assert st[80e-6][0] == "ok" and st[90e-6][0] == "ok"

@@ -1,0 +1,193 @@
+"""The registry of sweep metrics: one object per metric, with its columns and its evaluation.
+
+A metric turns a batch of vehicles into columns of results.csv. Closed-form metrics are
+vectorised over the batch (no quadrature per design); per-design metrics (a flight) run one
+design at a time so that one failing design does not take the batch with it. Adding a metric is
+one entry in :data:`METRICS`; ``flapcli sweep``, ``flapcli optimize`` and the documentation pick
+it up from there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from .vehicle import Vehicle
+
+
+class BatchContext:
+    """Quantities of a batch of designs computed once and shared by the metrics."""
+
+    def __init__(self, vehicles: list[Vehicle]):
+        self.vehicles = vehicles
+
+    @cached_property
+    def hover(self):
+        """:class:`flapcli.schemes.HoverBatch` in the realizable timing (the one flown)."""
+        from .schemes import HoverBatch
+
+        return HoverBatch.from_vehicles(self.vehicles, "realizable")
+
+    @cached_property
+    def constants(self) -> dict[str, np.ndarray]:
+        """kL, kD, ycp, xcp, IA of the simplified model per design."""
+        from .aero.quasi_steady import QuasiSteadyConstants
+
+        ks = [QuasiSteadyConstants.from_vehicle(v) for v in self.vehicles]
+        return {f: np.array([getattr(k, f) for k in ks]) for f in ("kL", "kD", "ycp", "xcp", "IA")}
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One sweep metric.
+
+    Attributes
+    ----------
+    name : str
+        Its name in a sweep file's ``metrics:``.
+    description : str
+        One line for the documentation.
+    evaluate : callable
+        ``evaluate(ctx, spec) -> {column: values}`` for the batch ``ctx`` (one value per
+        design, in order); ``spec`` is the sweep spec.
+    smooth : bool
+        Whether its numeric columns are smooth closed forms of the parameters (a gradient
+        optimiser may use them).
+    per_design : bool
+        Evaluated one design at a time (a flight), each in its own try.
+    fixed_columns : tuple
+        Columns known without evaluating (per-design metrics); others are probed on the base
+        design.
+    """
+
+    name: str
+    description: str
+    evaluate: Callable[[BatchContext, Any], dict[str, Any]]
+    smooth: bool = True
+    per_design: bool = False
+    fixed_columns: tuple = field(default=())
+
+
+# --------------------------------------------------------------------------- closed forms
+def _hover_columns(ctx: BatchContext) -> dict[str, Any]:
+    from .geometry import planform
+
+    k, h = ctx.constants, ctx.hover
+    return {
+        "omega0_rad_s": h.omega0,
+        "hover_frequency_hz": h.omega0 / (2 * math.pi),
+        "IA_m4": k["IA"],
+        "kL": k["kL"],
+        "kD": k["kD"],
+        "xcp_m": k["xcp"],
+        "ycp_m": k["ycp"],
+        "area_m2": np.array([planform(v.wing).area for v in ctx.vehicles]),
+    }
+
+
+def _derivatives(ctx: BatchContext, spec) -> dict[str, Any]:
+    h = ctx.hover
+    B1, B2 = h.B1, h.B2
+    sv = np.linalg.svd(B1, compute_uv=False)
+    return {
+        **_hover_columns(ctx),
+        "condition_number": sv[:, 0] / sv[:, -1],
+        "dMy_deta_persistent": B1[:, 4, 4] + B2[:, 4, 0],
+        "dFx_domega": B1[:, 0, 2],
+        "dMz_domega": B1[:, 5, 2],
+        "dMx_ddelta": B1[:, 3, 0],
+    }
+
+
+def _rank(ctx: BatchContext, spec) -> dict[str, Any]:
+    from .aero.quasi_steady import WRENCH_NAMES
+    from .analysis import DEFAULT_RTOL, output_scales
+    from .schemes import SCHEMES
+
+    cols = _hover_columns(ctx)
+    n = len(ctx.vehicles)
+    ys = np.stack([output_scales(v) for v in ctx.vehicles])
+    built = {name: d.build(ctx.hover) for name, d in SCHEMES.items()}
+    for name, m in built.items():
+        Bs = m.B / ys[:, :, None] * m.ranges[:, None, :]
+        sv = np.linalg.svd(Bs, compute_uv=False)
+        cols[f"rank_{name}"] = np.sum(sv > DEFAULT_RTOL * sv[:, :1], axis=1)
+        with np.errstate(divide="ignore"):
+            cols[f"condition_number_scaled_{name}"] = np.where(
+                sv[:, -1] > 0, sv[:, 0] / np.where(sv[:, -1] > 0, sv[:, -1], 1), np.inf
+            )
+        for j in range(sv.shape[1]):
+            cols[f"sv_{name}_{j + 1}"] = sv[:, j]
+    # attainable wrench of the bias scheme along each axis (pseudoinverse allocation)
+    bias = built["bias"]
+    Bp = np.linalg.pinv(bias.B)
+    rng = bias.ranges
+    names_in = SCHEMES["bias"].inputs
+    for a, axis in enumerate(WRENCH_NAMES):
+        u = Bp[:, :, a]  # inputs per unit of this axis
+        with np.errstate(divide="ignore"):
+            ratio = np.where(np.abs(u) > 0, rng / np.where(np.abs(u) > 0, np.abs(u), 1), np.inf)
+        j = np.argmin(ratio, axis=1)
+        unit = "N" if axis.startswith("F") else "Nm"
+        cols[f"attainable_{axis}_{unit}"] = ratio[np.arange(n), j]
+        cols[f"saturates_{axis}"] = [names_in[k] for k in j]
+    return cols
+
+
+# --------------------------------------------------------------------------- flights
+FLY_COLUMNS = (
+    "fly_status",
+    "fly_reason",
+    "fly_simulated_time_s",
+    "fly_rms_position_error_m",
+    "fly_max_position_error_m",
+    "fly_final_position_error_m",
+    "fly_trim_frequency_hz",
+    "fly_max_abs_bias_deg",
+    "fly_max_attitude_error_deg",
+)
+
+
+def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
+    from .fly import fly
+
+    rows = []
+    for vehicle in ctx.vehicles:
+        res = fly(replace(spec.mission, vehicle=vehicle))
+        out = {"fly_status": res.status, "fly_reason": res.reason, "fly_simulated_time_s": res.simulated_time}
+        for k, v in res.controller_summary.items():
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                out[f"fly_{k}"] = v
+        rows.append(out)
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    return {k: [r.get(k) for r in rows] for k in keys}
+
+
+METRICS: dict[str, Metric] = {
+    m.name: m
+    for m in (
+        Metric(
+            "derivatives",
+            "hover frequency, planform, control derivatives and the condition number of B_A1",
+            _derivatives,
+        ),
+        Metric(
+            "rank",
+            "ranks, scaled singular values and condition numbers of each actuation scheme; attainable wrench",
+            _rank,
+        ),
+        Metric(
+            "fly",
+            "a mission flown with every design (truth model): status and tracking errors",
+            _fly,
+            smooth=False,
+            per_design=True,
+            fixed_columns=FLY_COLUMNS,
+        ),
+    )
+}

@@ -1,0 +1,138 @@
+"""Stability derivatives at hover: how the cycle-averaged loads change with body motion.
+
+Cycle averages of an aerodynamic model's wrench with the body moving at small constant
+velocities (u, v, w along body x, y, z) and rates (p, q, r), both wings in phase at omega0,
+by Gauss quadrature in time on each stroke segment and central differences. Generic over the
+models of :data:`flapcli.aero.models.AERO_MODELS`: a model whose loads do not depend on body
+motion has zero derivatives, returned without computation. Result object only, no I/O.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .aero.models import AERO_MODELS
+from .aero.quasi_steady import WRENCH_NAMES, hover_frequency
+from .dynamics import kernel_args, wrench_at
+from .kinematics import StrokeCycle
+from .vehicle import Vehicle
+
+STABILITY_COLUMNS = ("u", "v", "w", "p", "q", "r")
+STABILITY_UNITS = {
+    "u": ("N/(m/s)", "N m/(m/s)"),
+    "v": ("N/(m/s)", "N m/(m/s)"),
+    "w": ("N/(m/s)", "N m/(m/s)"),
+    "p": ("N/(rad/s)", "N m/(rad/s)"),
+    "q": ("N/(rad/s)", "N m/(rad/s)"),
+    "r": ("N/(rad/s)", "N m/(rad/s)"),
+}
+
+
+def model_cycle_average(
+    vehicle: Vehicle,
+    v_body,
+    w_body,
+    omega: float | None = None,
+    model: str = "truth",
+    n_elements: int = 24,
+    nodes_per_segment: int = 48,
+) -> np.ndarray:
+    """Cycle-averaged wrench (6,) (N, N m) of ``model`` with the body moving at a constant body
+    velocity (m/s) and rate (rad/s); both wings at ``omega`` (rad/s, default omega0), no split
+    cycle, no bias. Each wing is averaged over its own cycle (a phase lag between the wings
+    leaves the per-wing means unchanged)."""
+    omega = omega or hover_frequency(vehicle)
+    kargs = kernel_args(vehicle, model, n_elements)
+    cyc = StrokeCycle(omega)
+    b = cyc.segment_bounds()
+    x, wq = np.polynomial.legendre.leggauss(nodes_per_segment)
+    y = np.zeros(13)
+    y[3:6] = v_body
+    y[6] = 1.0
+    y[10:13] = w_body
+    out = np.zeros(6)
+    w = np.empty(6)
+    seg_params = [
+        [1.0, omega, 0.0, 0.0, 0.0, -1.0],
+        [1.0, omega, 0.0, 0.0, 0.0, 1.0],
+        [1.0, omega, 0.0, 0.0, 0.0, 1.0],
+    ]
+    for side_row in (0, 1):
+        for s in range(3):
+            ta, tb = b[s], b[s + 1]
+            wings = np.zeros((2, 6))
+            wings[side_row] = seg_params[s]
+            wings[1 - side_row] = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]  # A = 0: no load
+            for xi, wi in zip(x, wq, strict=True):
+                tau = ta + (tb - ta) * (xi + 1) / 2
+                wrench_at(tau, y, wings, kargs, np.zeros(6), w)
+                out += (tb - ta) / 2 * wi * w
+    return out / cyc.period
+
+
+def truth_cycle_average(vehicle: Vehicle, v_body, w_body, omega: float | None = None, **kw) -> np.ndarray:
+    """:func:`model_cycle_average` of the truth model."""
+    return model_cycle_average(vehicle, v_body, w_body, omega, "truth", **kw)
+
+
+@dataclass(frozen=True)
+class StabilityDerivatives:
+    """d(wrench)/d(body velocity, rate) at hover (6x6; rows Fx..Mz, columns u, v, w, p, q, r).
+
+    Units: N/(m/s), N/(rad/s), N m/(m/s), N m/(rad/s) (see :data:`STABILITY_UNITS`)."""
+
+    matrix: np.ndarray
+    columns: tuple = STABILITY_COLUMNS
+    model: str = "truth"
+
+    def to_pandas(self):
+        """One row per output (Fx..Mz), one column per velocity or rate (units: see the class)."""
+        import pandas as pd
+
+        df = pd.DataFrame(self.matrix, index=list(WRENCH_NAMES), columns=list(self.columns))
+        df.index.name = "output"
+        return df.reset_index()
+
+
+def stability_derivatives(
+    vehicle: Vehicle,
+    dv: float = 1e-5,
+    dw: float = 1e-3,
+    n_elements: int = 24,
+    nodes_per_segment: int = 48,
+    model: str = "truth",
+) -> StabilityDerivatives:
+    """Central differences of a model's cycle average about hover.
+
+    Steps: ``dv`` m/s for velocities, ``dw`` rad/s for rates. The truth model is not smooth at
+    rest (the lift direction jumps where the relative wind crosses the plate normal near stroke
+    reversal), which leaves an O(step) error; at these steps it is below 1e-5 relative, and the
+    cross terms that vanish by symmetry stay below 1e-5 of their row (docs/model.md).
+
+    Examples
+    --------
+    >>> from flapcli import paper_vehicle, stability_derivatives
+    >>> S = stability_derivatives(paper_vehicle()).matrix
+    >>> f"{S[0, 0]:.4e}"  # dFx/du, N/(m/s): the lift falls as the body climbs
+    '-1.9508e-04'
+    """
+    if not AERO_MODELS[model].body_motion_loads:
+        return StabilityDerivatives(np.zeros((6, 6)), model=model)
+    S = np.zeros((6, 6))
+    for j in range(6):
+        h = dv if j < 3 else dw
+        e = np.zeros(6)
+        e[j] = h
+        kw = {"model": model, "n_elements": n_elements, "nodes_per_segment": nodes_per_segment}
+        plus = model_cycle_average(vehicle, e[:3], e[3:], **kw)
+        minus = model_cycle_average(vehicle, -e[:3], -e[3:], **kw)
+        S[:, j] = (plus - minus) / (2 * h)
+    return StabilityDerivatives(S, model=model)
+
+
+def stability_for_model(vehicle: Vehicle, model: str = "truth") -> StabilityDerivatives:
+    """Stability derivatives of the aerodynamic model a flight uses (zero for models whose
+    loads do not depend on body motion)."""
+    return stability_derivatives(vehicle, model=model)
