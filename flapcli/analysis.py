@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from scipy import linalg
@@ -25,7 +26,6 @@ from .stability import (  # noqa: F401 - re-exported: the hover model's derivati
     StabilityDerivatives,
     stability_derivatives,
     stability_for_model,
-    truth_cycle_average,
 )
 from .vehicle import Vehicle
 
@@ -156,6 +156,50 @@ def hover_model(
     B[3:6] = B_wrench[:3] / m
     B[9:12] = Iinv[:, None] * B_wrench[3:]
     return HoverModel(A, B, tuple(inputs))
+
+
+class StateSpace(NamedTuple):
+    """A continuous-time linear model ``dx/dt = A x + B u``, ``y = C x + D u`` with names.
+
+    ``StateSpace(*ss[:4])`` of ``scipy.signal`` or ``control.ss(*ss[:4])`` of python-control
+    take it directly.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    states: tuple
+    inputs: tuple
+    outputs: tuple
+
+
+def hover_state_space(
+    vehicle: Vehicle,
+    scheme: str = "bias",
+    timing: str = "realizable",
+    stability: StabilityDerivatives | None = None,
+) -> StateSpace:
+    """The cycle-averaged linear hover model of a vehicle under an actuation scheme.
+
+    States ``X, Y, Z`` (m, inertial), ``u, v, w`` (m/s, body), ``phi_x, phi_y, phi_z`` (rad,
+    small rotations about body x, y, z), ``p, q, r`` (rad/s); inputs the scheme's
+    (:data:`flapcli.schemes.SCHEMES`: rad/s, rad or m); outputs the full state.
+
+    Examples
+    --------
+    >>> import scipy.signal
+    >>> from flapcli import hover_state_space, paper_vehicle
+    >>> ss = hover_state_space(paper_vehicle(), "bias")
+    >>> ss.A.shape, ss.B.shape, ss.inputs[:2]
+    ((12, 12), (12, 6), ('delta_R', 'delta_L'))
+    >>> sys = scipy.signal.StateSpace(*ss[:4])
+    """
+    stab = stability or stability_derivatives(vehicle)
+    sch = actuation_schemes(vehicle, timing)[scheme]
+    model = hover_model(vehicle, sch.B, stab, sch.inputs)
+    n, m = model.B.shape
+    return StateSpace(model.A, model.B, np.eye(n), np.zeros((n, m)), STATE_NAMES, sch.inputs, STATE_NAMES)
 
 
 def state_scales(vehicle: Vehicle, tau: float = 0.1) -> np.ndarray:

@@ -19,7 +19,7 @@ app = typer.Typer(
     help="Design studies of flapping-wing MAVs controlled by biased split-cycle wingbeats.",
 )
 
-EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_RUN_FAILED, EXIT_BAD_INPUT = 1, 2
 
 
 def default_vehicle_path() -> Path:
@@ -296,7 +296,7 @@ def fly(
     """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
     called once per wing cycle; writes time histories, per-cycle controls and figures."""
     from .config import load_mission, mission_to_dict
-    from .fly import build_controller
+    from .missions import build_controller
     from .report.flight import flight_summary, write_flight
     from .report.io import Manifest, plan_output, to_json
 
@@ -354,7 +354,7 @@ def fly(
 def _fly_with_progress(m, controller, quiet: bool):
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from .fly import fly
+    from .missions import fly
 
     cols = (
         TextColumn("flying"),
@@ -522,11 +522,6 @@ def main(
     ] = False,
 ) -> None:
     """flapcli: derivatives, rank, sweep, fly."""
-
-
-def run() -> None:  # pragma: no cover
-    app()
-    sys.exit(0)
 
 
 if __name__ == "__main__":  # pragma: no cover

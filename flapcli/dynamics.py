@@ -24,7 +24,6 @@ from .aero.models import AERO_MODELS
 from .aero.truth import BladeElements
 
 MODEL_TRUTH = AERO_MODELS["truth"].code
-MODEL_QUASI_STEADY = AERO_MODELS["quasi_steady"].code
 MODEL_AVERAGED = AERO_MODELS["averaged"].code
 N_STATE = 13
 

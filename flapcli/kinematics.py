@@ -27,10 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-UPSTROKE, DOWNSTROKE_1, DOWNSTROKE_2 = 0, 1, 2
-SEGMENT_NAMES = ("upstroke", "downstroke_1", "downstroke_2")
-#: Phase range [start, end) of each segment (rad).
-SEGMENT_PHASES = ((0.0, np.pi), (np.pi, 1.5 * np.pi), (1.5 * np.pi, 2.0 * np.pi))
+UPSTROKE = 0  # segment index of the upstroke; then the two halves of the downstroke
 
 
 def sigma(omega: float, delta: float) -> float:
@@ -41,11 +38,6 @@ def sigma(omega: float, delta: float) -> float:
 def xi(omega: float, delta: float) -> float:
     """Downstroke phase shift xi = -2 pi delta / (omega - 2 delta) (rad)."""
     return -2.0 * np.pi * delta / (omega - 2.0 * delta)
-
-
-def is_admissible(omega: float, delta: float, dA: float = 0.0) -> bool:
-    """True when the cycle is well defined: omega > 0, |delta| < omega/2, 1 + dA > 0."""
-    return bool(omega > 0 and abs(delta) < 0.5 * omega and 1.0 + dA > 0)
 
 
 @dataclass(frozen=True)

@@ -154,7 +154,7 @@ FLY_COLUMNS = (
 
 
 def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
-    from .fly import fly
+    from .missions import fly
 
     rows = []
     for vehicle in ctx.vehicles:

@@ -2,7 +2,7 @@
 
 These are plain frozen dataclasses (SI; any other unit spelled in the name, such as
 ``attitude_deg``); the file reader (:mod:`flapcli.config`) builds them and the flight
-(:mod:`flapcli.sim`, :mod:`flapcli.fly`) uses them.
+(:mod:`flapcli.sim`, :mod:`flapcli.missions`) uses them.
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ class Mission:
 
     name: str = text(doc="label used in reports (default: the file name)")
     vehicle: Vehicle = custom(
-        doc="vehicle file (relative to this file) or an inline vehicle", example="paper_vehicle.yaml"
+        doc="vehicle file (relative to this file) or an inline vehicle", example="path or mapping"
     )
     duration: float = quantity("time", doc="flight time", gt=0, le=MAX_MISSION_DURATION)
     initial: InitialConditions = nested(InitialConditions, doc="initial state")
@@ -100,7 +100,7 @@ class Mission:
     controller: Any = custom(
         None,
         doc="controller, chosen by type: open_loop (default without waypoints) or wingbeat",
-        example="{type: wingbeat}",
+        example="mapping with type",
     )
     settings: SimulationSettings = nested(SimulationSettings, doc="numerics and stop rules", key="simulation")
     description: str = text("", doc="free text, kept in the manifest")

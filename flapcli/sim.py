@@ -116,7 +116,7 @@ class FlightResult:
         Commanded time histories at ``t`` (``X_cmd`` ... in m, ``roll_cmd_deg`` ...), filled by
         the controller; empty for open-loop flights.
     controller_summary : dict
-        The controller's own summary (tracking errors ...), filled by :func:`flapcli.fly.fly`.
+        The controller's own summary (tracking errors ...), filled by :func:`flapcli.missions.fly`.
     timings : dict
         Seconds spent on kernel compilation (or cache load) and in the loop.
     """
@@ -619,7 +619,7 @@ def simulate(
     ----------
     vehicle : Vehicle
     controller : Controller
-        Built from a mission by :func:`flapcli.fly.build_controller`, or any object with the
+        Built from a mission by :func:`flapcli.missions.build_controller`, or any object with the
         :class:`flapcli.control.base.Controller` protocol.
     duration : float
         Seconds to fly.

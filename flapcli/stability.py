@@ -72,11 +72,6 @@ def model_cycle_average(
     return out / cyc.period
 
 
-def truth_cycle_average(vehicle: Vehicle, v_body, w_body, omega: float | None = None, **kw) -> np.ndarray:
-    """:func:`model_cycle_average` of the truth model."""
-    return model_cycle_average(vehicle, v_body, w_body, omega, "truth", **kw)
-
-
 @dataclass(frozen=True)
 class StabilityDerivatives:
     """d(wrench)/d(body velocity, rate) at hover (6x6; rows Fx..Mz, columns u, v, w, p, q, r).

@@ -47,10 +47,6 @@ def sweepable_parameters() -> dict[str, tuple[str, str]]:
     return out
 
 
-#: Sweepable dotted paths -> unit kind (see :func:`sweepable_parameters`).
-PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().items()}
-
-
 @dataclass(frozen=True)
 class ParameterSpec:
     """One swept parameter (SI): explicit ``values``, or a linear ``start/stop/num``, or
@@ -81,19 +77,25 @@ class ParameterSpec:
         return vals[np.minimum((u * len(vals)).astype(int), len(vals) - 1)]
 
 
+_ONE = "a quantity of the parameter's kind"
+_LIST = "a list of quantities of the parameter's kind"
+
+
 @dataclass(frozen=True)
 class ParameterRange:
     """How one parameter is written in a sweep file (its quantities of the parameter's kind)."""
 
-    values: tuple | None = custom(None, doc="explicit values (grid; or sampled uniformly among them)")
-    start: float | None = custom(None, doc="first grid value (with stop and num)")
-    stop: float | None = custom(None, doc="last grid value")
+    values: tuple | None = custom(
+        None, doc="explicit values (grid; or sampled uniformly among them)", example=_LIST
+    )
+    start: float | None = custom(None, doc="first grid value (with stop and num)", example=_ONE)
+    stop: float | None = custom(None, doc="last grid value", example=_ONE)
     num: int | None = integer(None, doc="number of grid values from start to stop", ge=1, le=100_000)
-    low: float | None = custom(None, doc="lower bound of a uniform distribution (lhs, random)")
-    high: float | None = custom(None, doc="upper bound of a uniform distribution")
+    low: float | None = custom(None, doc="lower bound of a uniform distribution (lhs, random)", example=_ONE)
+    high: float | None = custom(None, doc="upper bound of a uniform distribution", example=_ONE)
     distribution: Literal["uniform", "normal"] = choice("uniform", doc="distribution of lhs/random samples")
-    mean: float | None = custom(None, doc="mean of a normal distribution")
-    std: float | None = custom(None, doc="standard deviation of a normal distribution")
+    mean: float | None = custom(None, doc="mean of a normal distribution", example=_ONE)
+    std: float | None = custom(None, doc="standard deviation of a normal distribution", example=_ONE)
 
 
 @dataclass(frozen=True)
@@ -102,19 +104,27 @@ class SweepSpec:
 
     name: str = text(doc="label used in reports (default: the file name)")
     base: Vehicle = custom(
-        doc="the base design: a vehicle file (relative to this file) or inline", key="vehicle"
+        doc="the base design: a vehicle file (relative to this file) or inline",
+        key="vehicle",
+        example="path or mapping",
     )
     parameters: tuple[ParameterSpec, ...] = custom(
-        doc="dotted paths into the vehicle, each with values, start/stop/num, low/high or mean/std"
+        doc="dotted paths into the vehicle, each with values, start/stop/num, low/high or mean/std",
+        example="mapping: path -> range",
     )
     design: Literal["grid", "lhs", "random"] = choice("grid", doc="full grid, Latin hypercube or random")
     samples: int = integer(100, doc="number of designs of lhs and random designs", ge=1, le=10_000_000)
     seed: int = integer(1, doc="seed of lhs and random designs", ge=0, le=2**32 - 1)
     metrics: tuple[str, ...] = custom(
-        ("derivatives", "rank"), doc="what to compute per design: derivatives, rank, {fly: MISSION.yaml}"
+        ("derivatives", "rank"),
+        doc="what to compute per design: derivatives, rank, {fly: MISSION.yaml}",
+        example="list of metrics",
     )
     mission: object | None = custom(
-        None, doc="a mission flown with every design (same as {fly: ...} in metrics)", key="fly"
+        None,
+        doc="a mission flown with every design (same as {fly: ...} in metrics)",
+        key="fly",
+        example="path",
     )
     batch_size: int = integer(0, doc="designs per task; 0 chooses automatically", ge=0, le=100_000)
     description: str = text("", doc="free text, kept in the manifest")
@@ -276,7 +286,7 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
     return len(rows), format_rows(rows, columns)
 
 
-def run_sweep(
+def execute_sweep(
     spec: SweepSpec,
     pending: list[tuple[int, dict]],
     on_rows: Callable,
@@ -336,6 +346,38 @@ def run_sweep(
             for f in futs:
                 f.cancel()
             raise
+
+
+def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None):
+    """Evaluate every design of a sweep in memory and return the results table.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        From :func:`flapcli.load_sweep` (or built in Python).
+    workers : int
+        Local worker processes (1: in this process).
+    dask_address : str, optional
+        A Dask scheduler (``tcp://host:8786``) to run on instead.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per design in design order, with the columns of ``results.csv`` (SI).
+
+    Examples
+    --------
+    >>> from flapcli import load_sweep, run_sweep
+    >>> df = run_sweep(load_sweep("configs/sweep_wing.yaml"))
+    >>> len(df), round(df["hover_frequency_hz"].max(), 1)
+    (231, 213.3)
+    """
+    import pandas as pd
+
+    rows: list[dict] = []
+    designs = list(enumerate(generate_designs(spec)))
+    execute_sweep(spec, designs, rows.extend, workers=workers, dask_address=dask_address)
+    return pd.DataFrame(sorted(rows, key=lambda r: r["design_index"]))
 
 
 def summarize(df, metrics_cols: list[str]) -> list[dict]:

@@ -39,7 +39,9 @@ class Wing:
         "length", doc="span b where the chord starts tapering linearly to zero at the tip", ge=0
     )
     length: float = quantity("length", doc="span R from the root to the tip", gt=0)
-    alpha: float = quantity("angle", doc="angle between the chord and the stroke plane (passive hinge)")
+    alpha: float = quantity(
+        "angle", doc="angle between the chord and the stroke plane (passive hinge), in (0, 90) deg"
+    )
 
     def check(self) -> list[tuple[str, str]]:
         out = []

@@ -95,6 +95,39 @@ def load_vehicle(path: str | os.PathLike) -> Vehicle:
     return vehicle
 
 
+def make_vehicle(data: dict | None = None, **fields) -> Vehicle:
+    """A vehicle from Python data with units, checked exactly as a vehicle file is.
+
+    Parameters
+    ----------
+    data : dict, optional
+        The mapping a vehicle file holds; keyword arguments add to it (or replace keys).
+    **fields
+        Keys of a vehicle file: ``mass="90 mg"``, ``wing={"chord": "4 mm", ...}``...
+
+    Raises
+    ------
+    ConfigError
+        With every problem found (``<python>`` in place of the file name).
+
+    Examples
+    --------
+    >>> from flapcli import make_vehicle
+    >>> v = make_vehicle(
+    ...     name="long-wing", mass="90 mg", body={"height": "14 mm", "width": "8 mm", "depth": "3 mm"},
+    ...     wing={"chord": "4 mm", "taper_start": "3 mm", "length": "18 mm", "alpha": "45 deg"},
+    ...     wing_root={"x": "2 mm", "y": "4 mm", "z": "0 mm"},
+    ... )
+    >>> v.wing.length, round(v.mass, 9)
+    (0.018, 9e-05)
+    """
+    doc = Document("<python>", {**(data or {}), **fields})
+    r = Reader(doc)
+    v = read_vehicle(r, doc.data, default_name="vehicle")
+    r.raise_if_problems()
+    return v
+
+
 def vehicle_to_dict(vehicle: Vehicle) -> dict:
     """The resolved vehicle in SI, as plain data (manifests, sweeps, and a vehicle file that
     reads back to the same vehicle)."""
@@ -196,6 +229,25 @@ def load_mission(path: str | os.PathLike) -> Mission:
     kind = detect_kind(doc.data)
     if kind != "mission":
         raise wrong_kind(doc.file, kind, "mission")
+    r = Reader(doc)
+    m = read_mission(r, doc)
+    r.raise_if_problems()
+    return m
+
+
+def make_mission(data: dict, base: str | os.PathLike = ".") -> Mission:
+    """A mission from Python data with units, checked exactly as a mission file is; a vehicle
+    named by path is looked for relative to the folder ``base``.
+
+    Examples
+    --------
+    >>> from flapcli import make_mission
+    >>> m = make_mission({"vehicle": "configs/paper_vehicle.yaml", "duration": "1 s",
+    ...                   "waypoints": [{"time": "0 s", "position": ["0 mm", "0 mm", "0 mm"]}]})
+    >>> m.controller.type, m.settings.model
+    ('wingbeat', 'truth')
+    """
+    doc = Document("<python>", data, path=Path(base) / "<python>")
     r = Reader(doc)
     m = read_mission(r, doc)
     r.raise_if_problems()

@@ -22,11 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..aero.quasi_steady import QuasiSteadyConstants
-from ..averaging import OperatingPoint, control_matrices_closed
-
-PRIMARY = (0, 3, 4, 5)  # Fx, Mx, My, Mz
-SECONDARY = (1, 2)  # Fy, Fz
+PRIMARY = (0, 3, 4, 5)  # Fx, Mx, My, Mz; the forces Fy, Fz are secondary
 
 
 def persistent_matrix(B1: np.ndarray, B2: np.ndarray) -> np.ndarray:
@@ -86,18 +82,3 @@ class Allocator:
             elif du[j] < 0:
                 s = min(s, (self.lower[j] - base[j]) / du[j])
         return max(0.0, s)
-
-
-def operating_point_matrices(
-    k: QuasiSteadyConstants,
-    omega_R,
-    omega_L,
-    delta_R=0.0,
-    delta_L=0.0,
-    eta_R=0.0,
-    eta_L=0.0,
-    timing="realizable",
-):
-    """B_A1, B_A2 at a (current) operating point from the closed forms (scheduled allocation)."""
-    op = OperatingPoint(omega_R, omega_L, delta_R, delta_L, eta_R, eta_L, eta_R, eta_L)
-    return control_matrices_closed(k, op, timing)

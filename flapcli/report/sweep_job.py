@@ -1,7 +1,7 @@
 """A sweep as a job on disk: resume bookkeeping, the manifest, results.csv, summary, figures.
 
 The CLI hands a loaded :class:`flapcli.sweep.SweepSpec` and an output folder to
-:func:`run_sweep_job`; evaluation itself is :func:`flapcli.sweep.run_sweep`.
+:func:`run_sweep_job`; evaluation itself is :func:`flapcli.sweep.execute_sweep`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..sweep import design_id, evaluate_batch, generate_designs, run_sweep, summarize
+from ..sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
 from .io import Manifest, atomic_savefig, atomic_write_json, to_json
 from .sweep import ResultsCSV, sweep_figures
 
@@ -116,7 +116,7 @@ def run_sweep_job(
                 done[0] += n
                 update(done[0])
 
-            run_sweep(
+            execute_sweep(
                 spec,
                 pending,
                 csvw.append_text,
