@@ -303,7 +303,9 @@ def fly(
     m = load_mission(mission)
     folder = plan_output(out, "fly", m.name, force=force)
     controller = build_controller(m)
-    manifest = Manifest(folder, "fly", mission_to_dict(m), inputs={"mission": str(mission)})
+    manifest = Manifest(
+        folder, "fly", mission_to_dict(m), inputs={"mission": str(mission), "vehicle": m.vehicle_source}
+    )
     if m.vehicle_path_escapes:
         manifest.data["notes"].append(
             f"vehicle file {m.vehicle_source} lies outside the mission's folder ('..' or a symlink)"

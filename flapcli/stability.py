@@ -120,9 +120,8 @@ def stability_derivatives(
         h = dv if j < 3 else dw
         e = np.zeros(6)
         e[j] = h
-        kw = {"model": model, "n_elements": n_elements, "nodes_per_segment": nodes_per_segment}
-        plus = model_cycle_average(vehicle, e[:3], e[3:], **kw)
-        minus = model_cycle_average(vehicle, -e[:3], -e[3:], **kw)
+        plus = model_cycle_average(vehicle, e[:3], e[3:], None, model, n_elements, nodes_per_segment)
+        minus = model_cycle_average(vehicle, -e[:3], -e[3:], None, model, n_elements, nodes_per_segment)
         S[:, j] = (plus - minus) / (2 * h)
     return StabilityDerivatives(S, model=model)
 

@@ -369,8 +369,8 @@ def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None
     --------
     >>> from flapcli import load_sweep, run_sweep
     >>> df = run_sweep(load_sweep("configs/sweep_wing.yaml"))
-    >>> len(df), round(df["hover_frequency_hz"].max(), 1)
-    (231, 213.3)
+    >>> len(df), f"{df['hover_frequency_hz'].max():.1f} Hz"  # 10 mm wings with a 3 mm chord
+    (231, '239.0 Hz')
     """
     import pandas as pd
 

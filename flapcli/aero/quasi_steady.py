@@ -56,7 +56,7 @@ class QuasiSteadyConstants:
             ycp=pf.ycp,
             xcp=pf.xcp,
             alpha=a,
-            root=tuple(float(v) for v in vehicle.wing_root),
+            root=(float(vehicle.wing_root[0]), float(vehicle.wing_root[1]), float(vehicle.wing_root[2])),
             IA=pf.IA,
         )
 

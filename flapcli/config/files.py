@@ -131,9 +131,7 @@ def make_vehicle(data: dict | None = None, **fields) -> Vehicle:
 def vehicle_to_dict(vehicle: Vehicle) -> dict:
     """The resolved vehicle in SI, as plain data (manifests, sweeps, and a vehicle file that
     reads back to the same vehicle)."""
-    d = spec_to_dict(vehicle)
-    d["units"] = "SI (m, kg, s, rad)"
-    return d
+    return spec_to_dict(vehicle)
 
 
 def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
@@ -255,11 +253,9 @@ def make_mission(data: dict, base: str | os.PathLike = ".") -> Mission:
 
 
 def mission_to_dict(m: Mission) -> dict:
-    """The resolved mission in SI, as plain data (the vehicle inline)."""
-    d = spec_to_dict(m, custom={"vehicle": vehicle_to_dict, "controller": spec_to_dict})
-    d["vehicle_source"] = m.vehicle_source
-    d["vehicle_path_escapes"] = m.vehicle_path_escapes
-    return d
+    """The resolved mission in SI, as plain data (the vehicle inline; a mission file that reads
+    back to the same mission)."""
+    return spec_to_dict(m, custom={"vehicle": vehicle_to_dict, "controller": spec_to_dict})
 
 
 # --------------------------------------------------------------------------- sweep

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,6 +13,7 @@ import yaml
 MAX_FILE_BYTES = 1_000_000  # a config is a few kB; anything larger is refused unread
 MAX_EXPANDED_NODES = 200_000  # alias expansion budget ("billion laughs" fails fast)
 MAX_DEPTH = 40  # nesting depth of mappings and lists
+_EXP_FLOAT = re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
 ALLOWED_TAGS = {"tag:yaml.org,2002:" + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
 
 
@@ -91,6 +93,8 @@ def _convert(node, loader, path, lines, budget, file, depth=0) -> Any:
         return [
             _convert(n, loader, path + (i,), lines, budget, file, depth + 1) for i, n in enumerate(node.value)
         ]
+    if node.tag == "tag:yaml.org,2002:str" and node.style is None and _EXP_FLOAT.match(node.value):
+        return float(node.value)  # YAML 1.1 reads 1e-3 as text; YAML 1.2 and every user read a number
     try:
         return loader.construct_object(node)
     except (yaml.YAMLError, ValueError, OverflowError) as exc:

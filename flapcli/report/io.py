@@ -155,7 +155,6 @@ def library_versions() -> dict[str, str | None]:
         "numba",
         "pandas",
         "matplotlib",
-        "pint",
         "pyyaml",
         "typer",
         "dask",
@@ -190,6 +189,7 @@ class Manifest:
             "cwd": os.getcwd(),
             "inputs": inputs or {},
             "config_si": config,
+            "config_units": "SI: m, kg, s, rad, N; keys ending _deg in degrees",
             "seeds": seeds or {},
             "versions": library_versions(),
             "platform": {

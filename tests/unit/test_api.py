@@ -1,0 +1,86 @@
+"""The public Python API (issue 11): what a notebook imports, and the README examples."""
+
+import doctest
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import flapcli
+
+from ..conftest import ROOT
+
+
+def test_all_lists_the_api_and_every_name_resolves():
+    out = subprocess.run(
+        [sys.executable, "-c", "import flapcli; print(flapcli.__all__)"], capture_output=True, text=True
+    )
+    assert out.returncode == 0
+    for name in ("load_vehicle", "load_mission", "load_sweep", "make_vehicle", "control_derivatives"):
+        assert name in out.stdout
+    for name in flapcli.__all__:
+        assert getattr(flapcli, name) is not None, name
+    from flapcli import load_vehicle  # the failing import of the issue
+
+    assert callable(load_vehicle)
+
+
+def test_importing_flapcli_is_cheap():
+    code = "import sys, flapcli; print(sorted(m for m in ('numba', 'scipy', 'pandas', 'matplotlib') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_python_dash_m_runs_the_cli():
+    out = subprocess.run([sys.executable, "-m", "flapcli", "--version"], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == f"flapcli {flapcli.__version__}"
+
+
+def test_version_comes_from_the_package_metadata():
+    from importlib.metadata import version
+
+    assert flapcli.__version__ == version("flapcli")
+    assert "__version__ =" not in (ROOT / "flapcli" / "__init__.py").read_text().split("try:")[0]
+
+
+def test_state_space_goes_into_scipy_signal():
+    import scipy.signal
+
+    ss = flapcli.hover_state_space(flapcli.paper_vehicle(), "sccpfm")
+    sys_ = scipy.signal.StateSpace(*ss[:4])
+    assert sys_.A.shape == (12, 12) and len(ss.inputs) == 4 and ss.states[6] == "phi_x"
+    # the open-loop hover has the unstable fore/aft-pitch pair (docs/model.md)
+    assert np.max(np.linalg.eigvals(ss.A).real) > 1.0
+
+
+def _readme_blocks() -> str:
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    return "\n".join(re.findall(r"```pycon\n(.*?)```", section, re.S))
+
+
+@pytest.mark.slow
+def test_readme_python_api_examples_run(monkeypatch):
+    """The README's Python API section, run as a doctest from the repository root."""
+    monkeypatch.chdir(ROOT)
+    text = _readme_blocks()
+    assert ">>>" in text
+    test = doctest.DocTestParser().get_doctest(text, {}, "README.md#python-api", "README.md", 0)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    runner.run(test)
+    assert runner.failures == 0 and runner.tries > 5
+
+
+@pytest.mark.parametrize(
+    "module",
+    ["flapcli.config.files", "flapcli.analysis", "flapcli.stability", "flapcli.sweep", "flapcli.missions"],
+)
+def test_docstring_examples(module, monkeypatch):
+    import importlib
+
+    monkeypatch.chdir(ROOT)
+    mod = importlib.import_module(module)
+    res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert res.failed == 0
