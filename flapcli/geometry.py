@@ -1,6 +1,6 @@
 """Planform integrals, span quadrature and wing frames (SI).
 
-Planform (MODEL.md): chord c constant from the root to r = b, then tapering linearly to zero at
+Planform (docs/model.md, Sec. 3): chord c constant from the root to r = b, then tapering linearly to zero at
 the tip r = R. Moments are about the wing root.
 """
 
@@ -45,7 +45,7 @@ class Planform:
 
 
 def planform(wing: Wing) -> Planform:
-    """Closed-form planform integrals of a wing (MODEL.md)."""
+    """Closed-form planform integrals of a wing (docs/model.md, Sec. 3)."""
     c, b, R = wing.chord, wing.taper_start, wing.length
     L = R - b
     # Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R].

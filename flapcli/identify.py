@@ -22,7 +22,7 @@ def phase_wrench_derivative(
 
     Out of phase, the wings' drag no longer cancels: the body rolls (about x) at the
     wingbeat, and with the flapping this rectifies into mean loads the cycle averages do not
-    contain (MODEL.md). Measured on the body-free model of ``settings`` (truth by default) from
+    contain (docs/model.md, Sec. 12). Measured on the body-free model of ``settings`` (truth by default) from
     the cycle-mean wrench of the second and third wingbeats after the left wing is delayed by
     ``theta`` / omega0, less the stability derivatives' share of the body motion, by central
     difference in ``theta``. Table 2, truth model: dFy/dtheta ~ +5.4e-6 N/rad, dMz/dtheta ~

@@ -14,7 +14,7 @@ the truth model's stability derivatives (:func:`flapcli.analysis.hover_model`), 
 
 Why the phase: differential frequency (the yaw input) desynchronises the wings, and out of
 phase their drag no longer cancels; the body rolls at the wingbeat and this rectifies into a
-persistent yaw moment ``c_theta theta`` that the cycle averages do not contain (MODEL.md).
+persistent yaw moment ``c_theta theta`` that the cycle averages do not contain (docs/model.md, Sec. 12).
 Measured on the truth model (:func:`flapcli.identify.phase_yaw_derivative`), c_theta is about
 +8.6e-7 N m/rad for Table 2, against the direct effect b = dMz/d(omega_R - omega_L) =
 -1.4e-8 N m s/rad: after two wingbeats the phase, not the frequency, is the yaw actuator, and

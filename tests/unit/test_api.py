@@ -28,7 +28,8 @@ def test_all_lists_the_api_and_every_name_resolves():
 
 
 def test_importing_flapcli_is_cheap():
-    code = "import sys, flapcli; print(sorted(m for m in ('numba', 'scipy', 'pandas', 'matplotlib') if m in sys.modules))"
+    heavy = "('numba', 'scipy', 'pandas', 'matplotlib')"
+    code = f"import sys, flapcli; print(sorted(m for m in {heavy} if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.strip() == "[]"
 

@@ -72,7 +72,7 @@ def test_saturation_keeps_altitude_and_attitude_first():
 
 
 def test_eq69_dead_beat_bias_alternates_in_the_realizable_timing():
-    """MODEL.md: with Eq. 69's cancellation of the previous bias, eta_i ~ k eta_(i-1) with
+    """docs/model.md: with Eq. 69's cancellation of the previous bias, eta_i ~ k eta_(i-1) with
     k ~ -1.87 (realizable; alternating and growing) against +0.26 (paper timing). From the
     closed forms, 5-DOF pseudoinverse: k = -2.10 and +0.24 (the prototype's numbers include
     its feedback loop)."""
