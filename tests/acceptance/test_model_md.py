@@ -2,8 +2,8 @@
 
 Source: docs/model.md (the project's reconstruction of the paper), Sec. 10 "Stability
 derivatives at hover" (12 Gauss points per planform piece, 400-point time quadrature, central
-differences; converged to 4 digits) and "Reference numbers" for the Table 2 vehicle of Oppenheimer, Doman & Sigthorsson,
-JGCD 2011.
+differences; converged to 4 digits) and its reference numbers for the Table 2 vehicle of
+Oppenheimer, Doman & Sigthorsson, JGCD 2011.
 """
 
 import numpy as np
