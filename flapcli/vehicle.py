@@ -13,6 +13,7 @@ import numpy as np
 
 AIR_DENSITY_SEA_LEVEL = 1.225  # kg/m^3
 STANDARD_GRAVITY = 9.81  # m/s^2 (the paper's value)
+AIR_VISCOSITY = 1.81e-5  # Pa s, dynamic viscosity of air near 15-20 C
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,10 @@ class Vehicle:
         Principal moments of inertia ``(Ixx, Iyy, Izz)`` (kg m^2); a uniform box by default.
     limits : Limits
         Actuator limits.
+    scaling : Scaling
+        Output scales of the rank reports and the bobweight travel.
+    air_viscosity : float
+        Dynamic viscosity of the air (Pa s), for Reynolds numbers.
     """
 
     name: str
@@ -131,6 +136,7 @@ class Vehicle:
     inertia: tuple[float, float, float] | None = None
     limits: Limits = field(default_factory=Limits)
     scaling: Scaling = field(default_factory=Scaling)
+    air_viscosity: float = AIR_VISCOSITY
 
     @property
     def scaling_force(self) -> float:

@@ -99,6 +99,62 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
 
 
 @njit(cache=True)
+def truth_wing_power_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords, const, out):
+    """Add the truth-model aerodynamic power (W) of one wing to ``out`` (2,).
+
+    Same arguments as :func:`truth_wing_accumulate`. Each blade element's force is the one that
+    kernel computes (it is called element by element, so the aerodynamic law exists once);
+    the element's mid-chord point moves at ``v = r phidot t + v_body + w_body x p``.
+
+    * ``out[0]`` += flapping power ``-sum F . (r phidot t)``: the rate at which the wing's
+      rotation about its root does work against the air, i.e. what the actuator supplies
+      (massless wings, no elastic storage). It can be negative when the body's motion drives
+      the wing.
+    * ``out[1]`` += power into the air ``-sum F . v``: drag times the relative speed of each
+      element (lift does no work in the air's frame), never negative. The difference from
+      ``out[0]`` is the aerodynamic power delivered to the body, ``sum F . (v_body + w_body x p)``.
+
+    With the body at rest both are equal.
+    """
+    dx, hw, dz = const[6], const[7], const[8]
+    sa, ca = math.sin(const[1]), math.cos(const[1])
+    cph, sph = math.cos(phi), math.sin(phi)
+    ey, ez = side * cph, sph
+    ty, tz = -side * sph, cph
+    cx, cy, cz = sa, ca * s * ty, ca * s * tz
+    ry = side * hw
+    load = np.empty(6)
+    for j in range(r_nodes.shape[0]):
+        for i in range(6):
+            load[i] = 0.0
+        truth_wing_accumulate(
+            side,
+            phi,
+            phidot,
+            s,
+            vb,
+            wb,
+            r_nodes[j : j + 1],
+            weights[j : j + 1],
+            chords[j : j + 1],
+            const,
+            load,
+        )
+        r = r_nodes[j]
+        half = 0.5 * chords[j]
+        px = dx - half * cx
+        py = ry + r * ey - half * cy
+        pz = dz + r * ez - half * cz
+        vy_flap = r * phidot * ty
+        vz_flap = r * phidot * tz
+        vx = vb[0] + wb[1] * pz - wb[2] * py
+        vy = vy_flap + vb[1] + wb[2] * px - wb[0] * pz
+        vz = vz_flap + vb[2] + wb[0] * py - wb[1] * px
+        out[0] -= load[1] * vy_flap + load[2] * vz_flap
+        out[1] -= load[0] * vx + load[1] * vy + load[2] * vz
+
+
+@njit(cache=True)
 def quasi_steady_wing_accumulate(side, phi, phidot, s, const, out):
     """Add the simplified-model wrench (Table 1, Eq. 10) of one wing to ``out`` (6,)."""
     a, kL, kD, ycp, xcp = const[1], const[2], const[3], const[4], const[5]
