@@ -1,0 +1,1201 @@
+"""Design optimisation over dotted vehicle parameters, with constraints and Pareto fronts.
+
+A problem (:class:`OptimizeProblem`) names bounded variables (dotted paths into the vehicle,
+as in sweeps; SI), one objective metric to minimise or maximise, and constraints
+``min <= metric <= max`` on any other metric. :func:`optimize` solves it with scipy:
+
+* ``slsqp``: a gradient method (sequential least squares) from several starts, the starts a
+  Latin hypercube in the scaled box (deterministic from ``seed``). Gradients are central
+  differences (one-sided at the bounds) evaluated as one batch of designs per point, so a
+  batched evaluator costs one call per iterate. The right method where every metric involved
+  is a smooth closed form of the variables (:data:`SMOOTH_METRICS`).
+* ``differential_evolution``: scipy's global method with the constraints as nonlinear
+  constraints, seeded, the population evaluated as one batch per generation, then polished
+  by the gradient method above (kept only when it stays feasible and improves). For
+  non-smooth metrics: integer ranks, singular values and condition numbers (kinks where
+  singular values cross), attainable wrenches (a minimum over inputs), flight metrics.
+* ``auto`` picks ``slsqp`` when every metric of the objective and constraints is smooth,
+  else ``differential_evolution`` (:func:`choose_method`).
+
+Internally every variable is scaled to [0, 1] by its bounds, the objective by the median
+magnitude over the start designs, and each constraint by the magnitude of its bound (or of
+its typical value when the bound is 0), so tolerances are relative:
+
+* a design is feasible when no scaled constraint is violated by more than
+  :data:`FEASIBILITY_TOL`;
+* a constraint is *active* when its scaled slack is at most :data:`ACTIVE_TOL`, a bound is
+  active when the scaled variable lies within :data:`ACTIVE_TOL` of 0 or 1.
+
+Designs the evaluator rejects (invalid vehicles, failed evaluations, non-finite metrics) count
+as violating every constraint by one scaled unit, with the worst objective seen; keep the
+bounds inside the admissible region for the gradient method.
+
+When no start reaches a feasible design, the total squared violation is minimised from the
+least-violating design seen; if that reaches feasibility the optimisation restarts from it,
+else the result has status ``infeasible`` and holds the least-violating design.
+
+Pareto fronts (:class:`Pareto`) use the epsilon-constraint method: optimise the first
+objective with the second bounded by a sweep of levels between its two anchor values.
+
+The evaluator is any callable mapping a list of parameter dicts (dotted path -> SI value) to
+a list of metric dicts (one per design, same order; a ``status`` other than ``ok`` marks a
+rejected design). The default, :class:`SweepEvaluator`, evaluates the sweep's closed-form
+batch metrics plus :data:`flapcli.power.POWER_METRICS`. No I/O, no plotting.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .vehicle import Vehicle
+
+METHODS = ("auto", "slsqp", "differential_evolution")
+SENSES = ("minimize", "maximize")
+#: Statuses of a result.
+STATUSES = ("optimal", "not_converged", "infeasible", "failed")
+#: Largest scaled constraint violation of a feasible design.
+FEASIBILITY_TOL = 1e-6
+#: Largest scaled slack of an active constraint, and scaled distance of an active bound.
+ACTIVE_TOL = 1e-6
+#: Central-difference step in the scaled variables.
+FD_STEP = 1e-6
+
+#: Metrics that are smooth (analytic) functions of every sweepable parameter: closed forms
+#: in the planform, mass, gravity, density, hinge angle and root position.
+SMOOTH_METRICS = frozenset(
+    {
+        "omega0_rad_s",
+        "hover_frequency_hz",
+        "IA_m4",
+        "kL",
+        "kD",
+        "xcp_m",
+        "ycp_m",
+        "area_m2",
+        "dMy_deta_persistent",
+        "dFx_domega",
+        "dMz_domega",
+        "dMx_ddelta",
+        "hover_power_W",
+        "power_loading_N_per_W",
+        "specific_power_W_per_kg",
+        "reynolds_number",
+    }
+)
+
+Evaluate = Callable[[list[dict[str, float]]], list[dict[str, Any]]]
+
+
+# --------------------------------------------------------------------------- problem
+@dataclass(frozen=True)
+class Variable:
+    """A design variable: a dotted path into the vehicle and its bounds (SI)."""
+
+    path: str
+    low: float
+    high: float
+
+    def __post_init__(self):
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise ValueError(f"{self.path}: need finite low < high, got {self.low!r}, {self.high!r}")
+
+
+@dataclass(frozen=True)
+class Objective:
+    """The metric to optimise and the sense (``minimize`` | ``maximize``)."""
+
+    metric: str
+    sense: str = "minimize"
+
+    def __post_init__(self):
+        if self.sense not in SENSES:
+            raise ValueError(f"objective sense must be minimize or maximize, got {self.sense!r}")
+
+    @property
+    def sign(self) -> float:
+        """+1 to minimise, -1 to maximise (the solver always minimises sign * metric)."""
+        return 1.0 if self.sense == "minimize" else -1.0
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """``min <= metric <= max`` (metric units, SI); either bound may be None."""
+
+    metric: str
+    min: float | None = None
+    max: float | None = None
+
+    def __post_init__(self):
+        if self.min is None and self.max is None:
+            raise ValueError(f"constraint on {self.metric}: give min and/or max")
+        for b in (self.min, self.max):
+            if b is not None and not math.isfinite(b):
+                raise ValueError(f"constraint on {self.metric}: bounds must be finite")
+        if self.min is not None and self.max is not None and not self.min <= self.max:
+            raise ValueError(f"constraint on {self.metric}: min {self.min} > max {self.max}")
+
+
+@dataclass(frozen=True)
+class Pareto:
+    """Two objectives traded off by the epsilon-constraint method, ``points`` designs on the
+    front (both anchors included)."""
+
+    objectives: tuple[Objective, Objective]
+    points: int = 9
+
+    def __post_init__(self):
+        if len(self.objectives) != 2:
+            raise ValueError("pareto: exactly two objectives")
+        if self.objectives[0].metric == self.objectives[1].metric:
+            raise ValueError("pareto: the two objectives must be different metrics")
+        if self.points < 2:
+            raise ValueError("pareto: at least 2 points")
+
+
+@dataclass(frozen=True)
+class OptimizeProblem:
+    """An optimisation problem over vehicle parameters.
+
+    Parameters
+    ----------
+    variables : tuple of Variable
+        Dotted paths and bounds (SI); unique paths.
+    objective : Objective or None
+        Required unless ``pareto`` is given (then it defaults to the first Pareto objective).
+    constraints : tuple of Constraint
+        At most one per metric (combine min and max in it).
+    method : str
+        ``auto`` | ``slsqp`` | ``differential_evolution``.
+    seed : int
+        Seeds the multi-start designs and the global method.
+    name : str
+        Label for reports.
+    starts : int
+        Number of starts of the gradient method; 0 means ``max(4, 2 * len(variables))``.
+    max_iterations : int
+        Iterations per gradient start, generations of the global method.
+    pareto : Pareto or None
+        Trace a trade-off front instead of a single optimum.
+    """
+
+    variables: tuple[Variable, ...]
+    objective: Objective | None = None
+    constraints: tuple[Constraint, ...] = ()
+    method: str = "auto"
+    seed: int = 1
+    name: str = "optimize"
+    starts: int = 0
+    max_iterations: int = 200
+    pareto: Pareto | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "variables", tuple(self.variables))
+        object.__setattr__(self, "constraints", tuple(self.constraints))
+        if not self.variables:
+            raise ValueError("at least one variable")
+        paths = [v.path for v in self.variables]
+        if len(set(paths)) != len(paths):
+            raise ValueError("variables: each dotted path once")
+        metrics = [c.metric for c in self.constraints]
+        if len(set(metrics)) != len(metrics):
+            raise ValueError("constraints: one per metric (give min and max in the same one)")
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}; got {self.method!r}")
+        if self.objective is None:
+            if self.pareto is None:
+                raise ValueError("an objective (or a pareto front) is required")
+            object.__setattr__(self, "objective", self.pareto.objectives[0])
+        if self.starts < 0 or self.max_iterations < 1:
+            raise ValueError("starts >= 0 and max_iterations >= 1")
+
+    @property
+    def paths(self) -> tuple[str, ...]:
+        return tuple(v.path for v in self.variables)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([v.low for v in self.variables])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([v.high for v in self.variables])
+
+    @property
+    def n_starts(self) -> int:
+        return self.starts or max(4, 2 * len(self.variables))
+
+    @property
+    def metrics(self) -> tuple[str, ...]:
+        """Every metric the problem reads (objective(s) first, then constraints)."""
+        names = [self.objective.metric]
+        if self.pareto is not None:
+            names += [o.metric for o in self.pareto.objectives]
+        names += [c.metric for c in self.constraints]
+        return tuple(dict.fromkeys(names))
+
+
+def choose_method(problem: OptimizeProblem, smooth_metrics=SMOOTH_METRICS) -> str:
+    """The method :func:`optimize` uses: the problem's, or for ``auto`` ``slsqp`` when every
+    metric it reads is in ``smooth_metrics``, else ``differential_evolution``."""
+    if problem.method != "auto":
+        return problem.method
+    return "slsqp" if all(m in smooth_metrics for m in problem.metrics) else "differential_evolution"
+
+
+# --------------------------------------------------------------------------- evaluator
+@dataclass(frozen=True)
+class SweepEvaluator:
+    """Evaluate designs as a sweep does (closed-form batch metrics), plus the power metrics.
+
+    Parameters
+    ----------
+    base : Vehicle
+        The vehicle the dotted paths modify.
+    metrics : tuple of str
+        The sweep's metric groups (``derivatives``, ``rank``, ``fly``).
+    mission : object, optional
+        A :class:`flapcli.config.Mission` when ``metrics`` holds ``fly``.
+
+    Calling it with a list of parameter dicts returns one row per design: the parameters,
+    ``status`` (``ok`` | ``invalid`` | ``failed``), ``reason`` and the metrics.
+    """
+
+    base: Vehicle
+    metrics: tuple[str, ...] = ("derivatives", "rank")
+    mission: object | None = None
+
+    @property
+    def smooth_metrics(self) -> frozenset:
+        return SMOOTH_METRICS
+
+    def __call__(self, designs: list[dict[str, float]]) -> list[dict[str, Any]]:
+        from .power import power_metrics
+        from .sweep import PARAMETER_KINDS, apply_parameters, evaluate_batch
+
+        for d in designs[:1]:
+            unknown = [p for p in d if p not in PARAMETER_KINDS]
+            if unknown:
+                raise ValueError(f"not a vehicle parameter: {', '.join(unknown)}")
+        rows = evaluate_batch(self.base, list(enumerate(designs)), self.metrics, self.mission)
+        todo = [i for i, r in enumerate(rows) if r["status"] == "ok" and "hover_power_W" not in r]
+        if todo:
+            vals = power_metrics([apply_parameters(self.base, designs[i]) for i in todo])
+            for j, i in enumerate(todo):
+                rows[i].update({k: float(v[j]) for k, v in vals.items()})
+        return rows
+
+
+# --------------------------------------------------------------------------- result
+@dataclass(frozen=True)
+class ConstraintState:
+    """A constraint at a design: its value, bounds, whether it is active or violated."""
+
+    metric: str
+    value: float
+    min: float | None
+    max: float | None
+    active: bool
+    violation: float  # scaled, >= 0
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "min": self.min, "max": self.max, "active": self.active}
+
+
+@dataclass(frozen=True)
+class Landscape:
+    """The objective (and constraints) over the two most influential variables, the others
+    held at the optimum: what a contour figure of the optimum draws.
+
+    Attributes
+    ----------
+    x_path, y_path : str
+        Variables along the axes (``y_path`` None for a one-variable problem).
+    x, y : ndarray
+        Grid values (SI); ``y`` empty for one variable.
+    objective : ndarray (ny, nx) or (nx,)
+        Objective metric values (metric units; nan where a design is rejected).
+    constraints : dict
+        metric -> array of its values on the grid.
+    feasible : ndarray of bool
+    influence : dict
+        path -> range of the objective along that variable through the optimum (metric units).
+    evaluations : int
+        Designs evaluated for the landscape (not counted in the optimisation's).
+    """
+
+    x_path: str
+    y_path: str | None
+    x: np.ndarray
+    y: np.ndarray
+    objective: np.ndarray
+    constraints: dict
+    feasible: np.ndarray
+    influence: dict
+    evaluations: int
+
+
+@dataclass(frozen=True)
+class ParetoResult:
+    """The trade-off front: one row per epsilon level (``to_pandas``)."""
+
+    objectives: tuple[Objective, Objective]
+    points: tuple[dict, ...]
+
+    def to_pandas(self):
+        """Columns: point, epsilon, status, <objective 1>, <objective 2>, variables (SI),
+        dominated (True when another feasible point is at least as good in both)."""
+        import pandas as pd
+
+        return pd.DataFrame(list(self.points))
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """Outcome of :func:`optimize`.
+
+    Attributes
+    ----------
+    problem : OptimizeProblem
+    status : str
+        ``optimal`` (a converged feasible design), ``not_converged`` (feasible, but no start
+        met the convergence test within ``max_iterations``), ``infeasible`` (the
+        least-violating design is reported), ``failed`` (no design could be evaluated).
+    message : str
+    method : str
+        The method used (``slsqp`` | ``differential_evolution``).
+    x : dict
+        Dotted path -> SI value of the reported design.
+    metrics : dict
+        The evaluator's full row at that design.
+    objective_value : float
+        Objective metric at the design (metric units).
+    constraints : tuple of ConstraintState
+    active_bounds : dict
+        Path -> ``low`` | ``high`` for the variables sitting on a bound.
+    evaluations : int
+        Designs evaluated by the optimisation (finite-difference points included; the
+        landscape's are not).
+    history : tuple of dict
+        Every evaluation, in order (see :meth:`history_to_pandas`).
+    convergence : tuple of dict
+        Per iteration (gradient starts) or generation (global method): phase, start,
+        iteration, objective, max_violation, the variables.
+    starts : tuple of dict
+        Outcome of every start (and of the global run, polish, restoration).
+    vehicle : Vehicle or None
+        The base vehicle with the reported design applied (when a base was given).
+    landscape : Landscape or None
+    pareto : ParetoResult or None
+    """
+
+    problem: OptimizeProblem
+    status: str
+    message: str
+    method: str
+    x: dict
+    metrics: dict
+    objective_value: float
+    constraints: tuple
+    active_bounds: dict
+    evaluations: int
+    history: tuple = field(repr=False)
+    convergence: tuple = field(repr=False)
+    starts: tuple = field(repr=False)
+    vehicle: Vehicle | None = field(default=None, repr=False)
+    landscape: Landscape | None = field(default=None, repr=False)
+    pareto: ParetoResult | None = field(default=None, repr=False)
+
+    @property
+    def feasible(self) -> bool:
+        return self.status in ("optimal", "not_converged")
+
+    @property
+    def active_constraints(self) -> tuple[str, ...]:
+        return tuple(c.metric for c in self.constraints if c.active)
+
+    def to_dict(self) -> dict:
+        """The summary contract: ``status``, ``objective`` {metric, value}, ``variables``
+        (path -> SI value), ``constraints`` (metric -> {value, min, max, active}),
+        ``active_bounds`` (path -> low | high), ``evaluations``."""
+        return {
+            "status": self.status,
+            "objective": {"metric": self.problem.objective.metric, "value": self.objective_value},
+            "variables": dict(self.x),
+            "constraints": {c.metric: c.to_dict() for c in self.constraints},
+            "active_bounds": dict(self.active_bounds),
+            "evaluations": self.evaluations,
+        }
+
+    def to_summary(self) -> dict:
+        """:meth:`to_dict` plus the details a report keeps (name, method, message, sense,
+        tolerances, the full metric row, starts, Pareto front)."""
+        d = self.to_dict()
+        d.update(
+            name=self.problem.name,
+            method=self.method,
+            message=self.message,
+            sense=self.problem.objective.sense,
+            seed=self.problem.seed,
+            bounds={v.path: [v.low, v.high] for v in self.problem.variables},
+            tolerances={"feasibility": FEASIBILITY_TOL, "active": ACTIVE_TOL, "fd_step": FD_STEP},
+            metrics={k: v for k, v in self.metrics.items() if isinstance(v, (int, float, str))},
+            starts=list(self.starts),
+            iterations=len(self.convergence),
+        )
+        if self.landscape is not None:
+            d["influence"] = dict(self.landscape.influence)
+        if self.pareto is not None:
+            d["pareto"] = list(self.pareto.points)
+        return d
+
+    def to_pandas(self):
+        """One row per objective, variable and constraint: kind, name, value, min, max,
+        active (for a variable: its bounds, and active = low | high | '')."""
+        import pandas as pd
+
+        rows = [
+            {
+                "kind": "objective",
+                "name": self.problem.objective.metric,
+                "value": self.objective_value,
+                "min": None,
+                "max": None,
+                "active": self.problem.objective.sense,
+            }
+        ]
+        for v in self.problem.variables:
+            rows.append(
+                {
+                    "kind": "variable",
+                    "name": v.path,
+                    "value": self.x.get(v.path, math.nan),
+                    "min": v.low,
+                    "max": v.high,
+                    "active": self.active_bounds.get(v.path, ""),
+                }
+            )
+        for c in self.constraints:
+            rows.append(
+                {
+                    "kind": "constraint",
+                    "name": c.metric,
+                    "value": c.value,
+                    "min": c.min,
+                    "max": c.max,
+                    "active": c.active,
+                }
+            )
+        return pd.DataFrame(rows)
+
+    def history_to_pandas(self):
+        """Every evaluation: evaluation, phase, purpose, the variables (SI), status, the
+        problem's metrics, max_violation (scaled) and feasible."""
+        import pandas as pd
+
+        return pd.DataFrame(list(self.history))
+
+    def convergence_to_pandas(self):
+        import pandas as pd
+
+        return pd.DataFrame(list(self.convergence))
+
+
+# --------------------------------------------------------------------------- engine
+def _as_float(v) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return math.nan
+    return f
+
+
+class _Engine:
+    """Scaled views of the problem over a cached, recorded evaluator."""
+
+    def __init__(self, problem: OptimizeProblem, evaluate: Evaluate, workers: int = 1):
+        self.p = problem
+        self.evaluate = evaluate
+        self.workers = int(workers)
+        self.lo, self.hi = problem.lower, problem.upper
+        self.D = len(problem.variables)
+        self.cache: dict[tuple, dict] = {}
+        self.history: list[dict] = []
+        self.convergence: list[dict] = []
+        self.phase = "start"
+        self.f_scale = 1.0
+        self.objective = problem.objective
+        self.set_constraints(problem.constraints)
+        self._pool = None
+        self.worst_f = 1.0
+
+    # ---- constraints as scaled inequality components g >= 0
+    def set_constraints(self, constraints: Sequence[Constraint], scales: dict | None = None):
+        self.constraints = tuple(constraints)
+        comps = []
+        for c in self.constraints:
+            for side, bound in (("min", c.min), ("max", c.max)):
+                if bound is not None:
+                    comps.append((c.metric, side, float(bound)))
+        self.components = comps
+        self.c_scales = np.array(
+            [(scales or {}).get((m, s), abs(b) if b != 0 else 1.0) for m, s, b in comps], dtype=float
+        )
+
+    def to_si(self, u) -> dict[str, float]:
+        x = self.lo + (self.hi - self.lo) * np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        return {p: float(v) for p, v in zip(self.p.paths, x, strict=True)}
+
+    # ---- evaluation
+    def _call(self, designs: list[dict]) -> list[dict]:
+        if self.workers <= 1 or len(designs) < 2 * self.workers:
+            return list(self.evaluate(designs))
+        if self._pool is None:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            flies = "fly" in tuple(getattr(self.evaluate, "metrics", ()))
+            ctx = mp.get_context("spawn" if flies else "fork")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+        n = math.ceil(len(designs) / self.workers)
+        chunks = [designs[i : i + n] for i in range(0, len(designs), n)]
+        out = []
+        for part in self._pool.map(self.evaluate, chunks):
+            out.extend(part)
+        return out
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def rows(self, U: np.ndarray, purpose: str = "point") -> list[dict]:
+        """Metric rows of scaled designs U (S, D), evaluating the new ones in one batch."""
+        U = np.atleast_2d(np.asarray(U, dtype=float))
+        keys = [tuple(np.clip(u, 0.0, 1.0).tolist()) for u in U]
+        new = list(dict.fromkeys(k for k in keys if k not in self.cache))
+        if new:
+            designs = [self.to_si(k) for k in new]
+            try:
+                out = self._call(designs)
+                if len(out) != len(designs):
+                    raise RuntimeError(f"the evaluator returned {len(out)} rows for {len(designs)} designs")
+            except Exception as exc:  # noqa: BLE001 - a failing batch marks its designs failed
+                out = [{"status": "failed", "reason": f"{type(exc).__name__}: {exc}"} for _ in designs]
+            for k, d, row in zip(new, designs, out, strict=True):
+                row = dict(row)
+                row.setdefault("status", "ok")
+                self.cache[k] = row
+                self._record(k, d, row, purpose)
+        return [self.cache[k] for k in keys]
+
+    def _valid(self, row: dict) -> bool:
+        if row.get("status", "ok") != "ok":
+            return False
+        return all(math.isfinite(_as_float(row.get(m))) for m in self.p.metrics)
+
+    def _record(self, key, design, row, purpose):
+        ok = self._valid(row)
+        status = str(row.get("status", "ok"))
+        entry = {"evaluation": len(self.history), "phase": self.phase, "purpose": purpose, **design}
+        entry["status"] = status if status != "ok" or ok else "failed"
+        entry["reason"] = (
+            str(row.get("reason", "")) if status != "ok" else ("" if ok else "non-finite metric")
+        )
+        for m in self.p.metrics:
+            entry[m] = _as_float(row.get(m))
+        entry["max_violation"] = float(np.max(self.violations_of(row), initial=0.0)) if ok else math.inf
+        entry["feasible"] = bool(ok and entry["max_violation"] <= FEASIBILITY_TOL)
+        self.history.append(entry)
+
+    # ---- scaled functions
+    def f_of(self, row: dict) -> float:
+        if not self._valid(row):
+            return self.worst_f
+        return self.objective.sign * _as_float(row[self.objective.metric]) / self.f_scale
+
+    def g_of(self, row: dict) -> np.ndarray:
+        """Scaled slacks (>= 0 feasible) of every constraint component."""
+        if not self._valid(row):
+            return -np.ones(len(self.components))
+        out = np.empty(len(self.components))
+        for i, (m, side, b) in enumerate(self.components):
+            v = _as_float(row[m])
+            out[i] = (v - b if side == "min" else b - v) / self.c_scales[i]
+        return out
+
+    def violations_of(self, row: dict) -> np.ndarray:
+        return np.maximum(0.0, -self.g_of(row))
+
+    def fg(self, u) -> tuple[float, np.ndarray]:
+        row = self.rows(np.asarray(u)[None, :])[0]
+        return self.f_of(row), self.g_of(row)
+
+    def fd(self, u) -> tuple[np.ndarray, np.ndarray]:
+        """Gradient of f (D,) and Jacobian of g (M, D), central differences (one-sided within
+        FD_STEP of a bound), all points as one batch."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        h = FD_STEP
+        pts, plan = [u], []
+        for i in range(self.D):
+            up, dn = u.copy(), u.copy()
+            a = min(h, 1.0 - u[i])
+            b = min(h, u[i])
+            if a < 0.5 * h:  # at the upper bound: backward difference
+                a, b = 0.0, h
+            elif b < 0.5 * h:  # at the lower bound: forward
+                a, b = h, 0.0
+            up[i] += a
+            dn[i] -= b
+            plan.append((len(pts), len(pts) + 1, a + b))
+            pts += [up, dn]
+        rows = self.rows(np.array(pts), purpose="gradient")
+        f = np.array([self.f_of(r) for r in rows])
+        g = np.array([self.g_of(r) for r in rows]).reshape(len(rows), -1)
+        df = np.empty(self.D)
+        dg = np.empty((g.shape[1], self.D))
+        for i, (jp, jm, step) in enumerate(plan):
+            df[i] = (f[jp] - f[jm]) / step
+            dg[:, i] = (g[jp] - g[jm]) / step
+        return df, dg
+
+    def calibrate(self, U: np.ndarray) -> None:
+        """Objective scale (median |objective| over U) and scales of constraints bounded at 0."""
+        rows = self.rows(U, purpose="start")
+        vals = np.array([_as_float(r.get(self.objective.metric)) for r in rows if self._valid(r)])
+        vals = np.abs(vals[np.isfinite(vals)])
+        vals = vals[vals > 0]
+        self.f_scale = float(np.median(vals)) if vals.size else 1.0
+        for i, (m, _s, b) in enumerate(self.components):
+            if b == 0:
+                cv = np.array([abs(_as_float(r.get(m))) for r in rows if self._valid(r)])
+                cv = cv[np.isfinite(cv) & (cv > 0)]
+                self.c_scales[i] = float(np.median(cv)) if cv.size else 1.0
+        fs = [self.f_of(r) for r in rows if self._valid(r)]
+        self.worst_f = (max(fs) + abs(max(fs)) + 1.0) if fs else 1.0
+
+    def state(self, u) -> dict:
+        row = self.rows(np.asarray(u)[None, :])[0]
+        f = self.f_of(row)
+        viol = self.violations_of(row)
+        return {
+            "u": np.clip(np.asarray(u, dtype=float), 0, 1),
+            "row": row,
+            "f": f,
+            "valid": self._valid(row),
+            "max_violation": float(np.max(viol, initial=0.0)) if self._valid(row) else math.inf,
+            "total_violation": float(np.sum(viol)) if self._valid(row) else math.inf,
+        }
+
+    def log_iteration(self, start, iteration, u):
+        s = self.state(u)
+        self.convergence.append(
+            {
+                "phase": self.phase,
+                "start": start,
+                "iteration": iteration,
+                "objective": _as_float(s["row"].get(self.objective.metric)),
+                "max_violation": s["max_violation"],
+                **self.to_si(u),
+            }
+        )
+
+
+# --------------------------------------------------------------------------- solvers
+def _slsqp(engine: _Engine, u0, start_label, max_iterations: int):
+    from scipy.optimize import minimize
+
+    it = [0]
+
+    def cb(xk):
+        it[0] += 1
+        engine.log_iteration(start_label, it[0], xk)
+
+    cons = []
+    if engine.components:
+        cons = [
+            {
+                "type": "ineq",
+                "fun": lambda u: engine.fg(u)[1],
+                "jac": lambda u: engine.fd(u)[1],
+            }
+        ]
+    engine.log_iteration(start_label, 0, u0)
+    res = minimize(
+        lambda u: engine.fg(u)[0],
+        np.asarray(u0, dtype=float),
+        jac=lambda u: engine.fd(u)[0],
+        method="SLSQP",
+        bounds=[(0.0, 1.0)] * engine.D,
+        constraints=cons,
+        callback=cb,
+        options={"maxiter": max_iterations, "ftol": 1e-15},
+    )
+    return res
+
+
+def _run_starts(engine: _Engine, starts: np.ndarray, max_iterations: int, label: str):
+    outcomes = []
+    for k, u0 in enumerate(starts):
+        res = _slsqp(engine, u0, f"{label}{k + 1}", max_iterations)
+        s = engine.state(res.x)
+        outcomes.append(
+            {
+                "phase": engine.phase,
+                "start": f"{label}{k + 1}",
+                "method": "slsqp",
+                "success": bool(res.success),
+                "message": str(res.message),
+                "iterations": int(getattr(res, "nit", 0)),
+                "objective": _as_float(s["row"].get(engine.objective.metric)),
+                "max_violation": s["max_violation"],
+                "feasible": s["max_violation"] <= FEASIBILITY_TOL,
+                "u": s["u"],
+                **engine.to_si(s["u"]),
+            }
+        )
+    return outcomes
+
+
+def _differential_evolution(engine: _Engine, seed: int, max_iterations: int, polish: bool = True):
+    from scipy.optimize import NonlinearConstraint, differential_evolution
+
+    gen = [0]
+
+    def f_vec(U):
+        U = np.asarray(U, dtype=float)
+        if U.ndim == 1:
+            return engine.f_of(engine.rows(U[None, :], purpose="global")[0])
+        rows = engine.rows(U.T, purpose="global")
+        return np.array([engine.f_of(r) for r in rows])
+
+    def g_vec(U):
+        U = np.asarray(U, dtype=float)
+        if U.ndim == 1:
+            return engine.g_of(engine.rows(U[None, :], purpose="global")[0])
+        rows = engine.rows(U.T, purpose="global")
+        return np.array([engine.g_of(r) for r in rows]).T
+
+    def cb(intermediate_result):
+        gen[0] += 1
+        engine.log_iteration("de", gen[0], intermediate_result.x)
+
+    kwargs = {}
+    if engine.components:
+        kwargs["constraints"] = NonlinearConstraint(g_vec, 0.0, np.inf)
+    res = differential_evolution(
+        f_vec,
+        bounds=[(0.0, 1.0)] * engine.D,
+        seed=seed,
+        maxiter=max_iterations,
+        popsize=15,
+        tol=1e-8,
+        atol=1e-10,
+        init="latinhypercube",
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+        callback=cb,
+        **kwargs,
+    )
+    s = engine.state(res.x)
+    outcomes = [
+        {
+            "phase": engine.phase,
+            "start": "de",
+            "method": "differential_evolution",
+            "success": bool(res.success),
+            "message": str(res.message),
+            "iterations": int(getattr(res, "nit", 0)),
+            "objective": _as_float(s["row"].get(engine.objective.metric)),
+            "max_violation": s["max_violation"],
+            "feasible": s["max_violation"] <= FEASIBILITY_TOL,
+            "u": s["u"],
+            **engine.to_si(s["u"]),
+        }
+    ]
+    if polish:
+        pol = _run_starts(engine, s["u"][None, :], max_iterations, "polish")[0]
+        better = pol["feasible"] and (not outcomes[0]["feasible"] or engine.state(pol["u"])["f"] <= s["f"])
+        pol["success"] = bool(pol["success"] and better)
+        pol["accepted"] = bool(better)
+        outcomes.append(pol)
+    return outcomes
+
+
+def _restore_feasibility(engine: _Engine, max_iterations: int):
+    """Minimise the total squared scaled violation from the least-violating design seen."""
+    from scipy.optimize import minimize
+
+    best = None
+    for key, row in engine.cache.items():
+        if not engine._valid(row):
+            continue
+        tv = float(np.sum(engine.violations_of(row)))
+        if best is None or tv < best[0]:
+            best = (tv, np.array(key))
+    if best is None:
+        return None
+
+    def v2(u):
+        g = engine.fg(u)[1]
+        return float(np.sum(np.minimum(g, 0.0) ** 2))
+
+    def v2_grad(u):
+        g = engine.fg(u)[1]
+        dg = engine.fd(u)[1]
+        return 2.0 * (np.minimum(g, 0.0) @ dg)
+
+    res = minimize(
+        v2,
+        best[1],
+        jac=v2_grad,
+        method="L-BFGS-B",
+        bounds=[(0.0, 1.0)] * engine.D,
+        options={"maxiter": max_iterations, "ftol": 1e-15, "gtol": 1e-12},
+    )
+    cands = [best[1], res.x]
+    return min(cands, key=lambda u: engine.state(u)["total_violation"])
+
+
+def _lhs(D: int, n: int, seed: int) -> np.ndarray:
+    from scipy.stats import qmc
+
+    return qmc.LatinHypercube(d=D, seed=np.random.default_rng(seed)).random(n)
+
+
+def _solve(engine: _Engine, method: str, seed: int, max_iterations: int, n_starts: int, extra_starts=()):
+    """One optimisation on the engine's current objective and constraints: the outcomes of
+    every start and the chosen design (u, status, message)."""
+    starts = _lhs(engine.D, n_starts, seed)
+    if len(extra_starts):
+        starts = np.vstack([np.atleast_2d(extra_starts), starts])
+    if method == "slsqp":
+        outcomes = _run_starts(engine, starts, max_iterations, "start ")
+    else:
+        outcomes = _differential_evolution(engine, seed, max_iterations)
+    feasible = [o for o in outcomes if o["feasible"] and math.isfinite(o["objective"])]
+    if not feasible:
+        engine.phase, phase = "restoration", engine.phase
+        u = _restore_feasibility(engine, max_iterations)
+        engine.phase = phase
+        if u is not None and engine.state(u)["max_violation"] <= FEASIBILITY_TOL:
+            more = _run_starts(engine, u[None, :], max_iterations, "restored ")
+            outcomes += more
+            feasible = [o for o in more if o["feasible"]]
+        if not feasible:
+            if u is None:
+                return outcomes, None, "failed", "no design could be evaluated"
+            return (
+                outcomes,
+                u,
+                "infeasible",
+                "no design satisfies the constraints; reporting the least-violating design",
+            )
+
+    def best_by(o):
+        return engine.state(o["u"])["f"]
+
+    conv = [o for o in feasible if o["success"]]
+    if conv:
+        best = min(conv, key=best_by)
+        return outcomes, best["u"], "optimal", f"{best['start']}: {best['message']}"
+    best = min(feasible, key=best_by)
+    return (
+        outcomes,
+        best["u"],
+        "not_converged",
+        f"feasible, but no start met the convergence test ({best['start']}: {best['message']})",
+    )
+
+
+def _landscape(engine: _Engine, u_opt: np.ndarray, n: int) -> Landscape:
+    """Objective over the two variables along which it varies most through the optimum."""
+    count0 = len(engine.history)
+    D = engine.D
+    m = engine.objective.metric
+    infl = {}
+    line = np.linspace(0, 1, 11)
+    for i, path in enumerate(engine.p.paths):
+        U = np.repeat(u_opt[None, :], line.size, axis=0)
+        U[:, i] = line
+        vals = np.array([_as_float(r.get(m)) for r in engine.rows(U, purpose="landscape")])
+        vals = vals[np.isfinite(vals)]
+        infl[path] = float(np.ptp(vals)) if vals.size else 0.0
+    order = sorted(range(D), key=lambda i: -infl[engine.p.paths[i]])[: min(2, D)]
+    order.sort()
+    g = np.linspace(0, 1, n)
+    if len(order) == 2:
+        gx, gy = np.meshgrid(g, g)
+        U = np.repeat(u_opt[None, :], gx.size, axis=0)
+        U[:, order[0]] = gx.ravel()
+        U[:, order[1]] = gy.ravel()
+        shape = gx.shape
+    else:
+        U = np.repeat(u_opt[None, :], n, axis=0)
+        U[:, order[0]] = g
+        shape = (n,)
+    rows = engine.rows(U, purpose="landscape")
+    obj = np.array([_as_float(r.get(m)) if engine._valid(r) else math.nan for r in rows]).reshape(shape)
+    cons = {
+        c.metric: np.array(
+            [_as_float(r.get(c.metric)) if engine._valid(r) else math.nan for r in rows]
+        ).reshape(shape)
+        for c in engine.constraints
+    }
+    feas = np.array(
+        [
+            engine._valid(r) and float(np.max(engine.violations_of(r), initial=0.0)) <= FEASIBILITY_TOL
+            for r in rows
+        ]
+    ).reshape(shape)
+    lo, hi = engine.lo, engine.hi
+    xs = lo[order[0]] + (hi[order[0]] - lo[order[0]]) * g
+    ys = lo[order[1]] + (hi[order[1]] - lo[order[1]]) * g if len(order) == 2 else np.array([])
+    n_eval = len(engine.history) - count0
+    # the landscape's designs are for the figure, not part of the optimisation's record
+    del engine.history[count0:]
+    return Landscape(
+        x_path=engine.p.paths[order[0]],
+        y_path=engine.p.paths[order[1]] if len(order) == 2 else None,
+        x=xs,
+        y=ys,
+        objective=obj,
+        constraints=cons,
+        feasible=feas,
+        influence=infl,
+        evaluations=n_eval,
+    )
+
+
+def _constraint_states(engine: _Engine, row: dict, constraints) -> tuple[ConstraintState, ...]:
+    g = engine.g_of(row)
+    out = []
+    for c in constraints:
+        idx = [i for i, (m, _s, _b) in enumerate(engine.components) if m == c.metric]
+        slack = g[idx]
+        out.append(
+            ConstraintState(
+                metric=c.metric,
+                value=_as_float(row.get(c.metric)),
+                min=c.min,
+                max=c.max,
+                active=bool(np.any(np.abs(slack) <= ACTIVE_TOL)) and engine._valid(row),
+                violation=float(np.max(np.maximum(0.0, -slack), initial=0.0)),
+            )
+        )
+    return tuple(out)
+
+
+def _active_bounds(engine: _Engine, u: np.ndarray) -> dict:
+    out = {}
+    for path, ui in zip(engine.p.paths, u, strict=True):
+        if ui <= ACTIVE_TOL:
+            out[path] = "low"
+        elif ui >= 1.0 - ACTIVE_TOL:
+            out[path] = "high"
+    return out
+
+
+def _vehicle_of(base: Vehicle | None, x: dict) -> Vehicle | None:
+    if base is None:
+        return None
+    from .sweep import PARAMETER_KINDS, apply_parameters
+
+    if not all(p in PARAMETER_KINDS for p in x):
+        return None
+    return apply_parameters(base, x)
+
+
+def _strip(outcomes):
+    return tuple({k: v for k, v in o.items() if k != "u"} for o in outcomes)
+
+
+def optimize(
+    problem: OptimizeProblem,
+    base_vehicle: Vehicle | None = None,
+    evaluate: Evaluate | None = None,
+    workers: int = 1,
+    smooth_metrics=None,
+    landscape_points: int | None = None,
+) -> OptimizeResult:
+    """Solve an optimisation problem (see the module docstring).
+
+    Parameters
+    ----------
+    problem : OptimizeProblem
+    base_vehicle : Vehicle, optional
+        The vehicle the variables modify; required with the default evaluator.
+    evaluate : callable, optional
+        Batch evaluator: list of {path: SI value} -> list of metric dicts. Default
+        ``SweepEvaluator(base_vehicle)``.
+    workers : int
+        Processes over which each batch is split (1: this process). Worth it only for costly
+        evaluators (flights); closed forms evaluate thousands of designs per second here.
+    smooth_metrics : collection of str, optional
+        Metrics the ``auto`` method may treat as smooth; default the evaluator's
+        ``smooth_metrics`` attribute, else :data:`SMOOTH_METRICS`.
+    landscape_points : int, optional
+        Grid points per axis of the result's :class:`Landscape` (0: none). Default 41, or 0
+        when a flight metric is involved.
+
+    Returns
+    -------
+    OptimizeResult
+        With ``pareto`` filled when the problem asks for a front (the main design is then the
+        first objective's optimum).
+    """
+    if evaluate is None:
+        if base_vehicle is None:
+            raise ValueError("optimize needs a base vehicle or an evaluator")
+        evaluate = SweepEvaluator(base_vehicle)
+    if smooth_metrics is None:
+        smooth_metrics = getattr(evaluate, "smooth_metrics", SMOOTH_METRICS)
+    method = choose_method(problem, smooth_metrics)
+    if landscape_points is None:
+        landscape_points = 0 if any(m.startswith("fly_") for m in problem.metrics) else 41
+    engine = _Engine(problem, evaluate, workers)
+    try:
+        starts = _lhs(engine.D, problem.n_starts, problem.seed)
+        engine.calibrate(starts)
+        if problem.pareto is not None:
+            return _pareto(engine, problem, method, base_vehicle, landscape_points)
+        outcomes, u, status, message = _solve(
+            engine, method, problem.seed, problem.max_iterations, problem.n_starts
+        )
+        return _result(engine, problem, method, outcomes, u, status, message, base_vehicle, landscape_points)
+    finally:
+        engine.close()
+
+
+def _result(engine, problem, method, outcomes, u, status, message, base, landscape_points, pareto=None):
+    if u is None:
+        return OptimizeResult(
+            problem=problem,
+            status="failed",
+            message=message,
+            method=method,
+            x={},
+            metrics={},
+            objective_value=math.nan,
+            constraints=(),
+            active_bounds={},
+            evaluations=len(engine.history),
+            history=tuple(engine.history),
+            convergence=tuple(engine.convergence),
+            starts=_strip(outcomes),
+            pareto=pareto,
+        )
+    u = np.clip(np.asarray(u, dtype=float), 0, 1)
+    row = engine.rows(u[None, :])[0]
+    x = engine.to_si(u)
+    n_eval = len(engine.history)
+    land = None
+    if landscape_points and engine._valid(row):
+        land = _landscape(engine, u, landscape_points)
+    return OptimizeResult(
+        problem=problem,
+        status=status,
+        message=message,
+        method=method,
+        x=x,
+        metrics=dict(row),
+        objective_value=_as_float(row.get(problem.objective.metric)),
+        constraints=_constraint_states(engine, row, problem.constraints),
+        active_bounds=_active_bounds(engine, u),
+        evaluations=n_eval,
+        history=tuple(engine.history),
+        convergence=tuple(engine.convergence),
+        starts=_strip(outcomes),
+        vehicle=_vehicle_of(base, x),
+        landscape=land,
+        pareto=pareto,
+    )
+
+
+# --------------------------------------------------------------------------- pareto
+def _pareto(engine: _Engine, problem: OptimizeProblem, method: str, base, landscape_points) -> OptimizeResult:
+    o1, o2 = problem.pareto.objectives
+    base_cons = {c.metric: c for c in problem.constraints}
+    scales = {(m, s): sc for (m, s, _b), sc in zip(engine.components, engine.c_scales, strict=True)}
+    all_outcomes = []
+
+    def solve(obj: Objective, extra: Constraint | None, phase: str, warm=()):
+        engine.phase = phase
+        engine.objective = obj
+        cons = dict(base_cons)
+        if extra is not None:
+            old = cons.get(extra.metric)
+            lo = [b for b in (extra.min, old.min if old else None) if b is not None]
+            hi = [b for b in (extra.max, old.max if old else None) if b is not None]
+            cons[extra.metric] = Constraint(extra.metric, max(lo) if lo else None, min(hi) if hi else None)
+        engine.set_constraints(tuple(cons.values()), scales)
+        # a common scale for the epsilon constraint: the second objective's typical size
+        for i, (m, _s, _b) in enumerate(engine.components):
+            if m == o2.metric:
+                engine.c_scales[i] = f2_scale
+        starts = _lhs(engine.D, problem.n_starts, problem.seed)
+        engine.calibrate(starts)
+        out = _solve(engine, method, problem.seed, problem.max_iterations, problem.n_starts, warm)
+        all_outcomes.extend(out[0])
+        return out
+
+    engine.objective = o2
+    engine.calibrate(_lhs(engine.D, problem.n_starts, problem.seed))
+    f2_scale = engine.f_scale
+    # anchors: each objective alone
+    _o, u1, st1, msg1 = solve(o1, None, "anchor 1")
+    _o, u2, st2, _m2 = solve(o2, None, "anchor 2")
+    points = []
+    main = (u1, st1, msg1)
+    if u1 is not None and u2 is not None and st1 != "infeasible" and st2 != "infeasible":
+        e_a = _as_float(engine.rows(np.asarray(u1)[None, :])[0].get(o2.metric))
+        e_b = _as_float(engine.rows(np.asarray(u2)[None, :])[0].get(o2.metric))
+        levels = np.linspace(e_b, e_a, problem.pareto.points)
+        warm = np.atleast_2d(u2)
+        for j, eps in enumerate(levels):
+            if j == len(levels) - 1:
+                u, st, msg = u1, st1, msg1
+            else:
+                # a hair of slack at the anchor of objective 2, where the level is attainable only
+                # exactly
+                e = eps + (abs(e_b) * 1e-9 if j == 0 else 0.0) * (1 if o2.sense == "minimize" else -1)
+                extra = (
+                    Constraint(o2.metric, max=e) if o2.sense == "minimize" else Constraint(o2.metric, min=e)
+                )
+                _o, u, st, msg = solve(o1, extra, f"pareto {j + 1}", warm)
+            if u is not None:
+                warm = np.atleast_2d(u)
+            row = engine.rows(np.asarray(u)[None, :])[0] if u is not None else {}
+            points.append(
+                {
+                    "point": j + 1,
+                    "epsilon": float(eps),
+                    "status": st,
+                    o1.metric: _as_float(row.get(o1.metric)),
+                    o2.metric: _as_float(row.get(o2.metric)),
+                    **(engine.to_si(u) if u is not None else {}),
+                    "message": msg,
+                }
+            )
+    # dominated points (both objectives at least as good elsewhere, one strictly)
+    ok = [p for p in points if p["status"] in ("optimal", "not_converged")]
+    for p in points:
+        a1, a2 = o1.sign * p[o1.metric], o2.sign * p[o2.metric]
+        p["dominated"] = any(
+            (o1.sign * q[o1.metric] <= a1 and o2.sign * q[o2.metric] <= a2)
+            and (o1.sign * q[o1.metric] < a1 - 1e-9 * abs(a1) or o2.sign * q[o2.metric] < a2 - 1e-9 * abs(a2))
+            for q in ok
+            if q is not p
+        )
+    front = ParetoResult(objectives=(o1, o2), points=tuple(points))
+    # the main design: the first objective's optimum under the problem's own constraints
+    engine.phase = "anchor 1"
+    engine.objective = o1
+    engine.set_constraints(problem.constraints, scales)
+    u1, st1, msg1 = main
+    return _result(engine, problem, method, all_outcomes, u1, st1, msg1, base, landscape_points, front)

@@ -1,0 +1,287 @@
+"""The optimiser on problems with known answers (custom evaluators), its statuses and records."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from flapcli.optimize import (
+    ACTIVE_TOL,
+    SMOOTH_METRICS,
+    Constraint,
+    Objective,
+    OptimizeProblem,
+    Pareto,
+    SweepEvaluator,
+    Variable,
+    choose_method,
+    optimize,
+)
+from flapcli.report.io import to_json
+
+METHODS = ("slsqp", "differential_evolution")
+
+
+class Counting:
+    """A batch evaluator that counts the designs it is asked for."""
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.calls = 0
+        self.designs = 0
+
+    def __call__(self, designs):
+        self.calls += 1
+        self.designs += len(designs)
+        return [self.fn(d) for d in designs]
+
+
+def rosenbrock(d):
+    x, y = d["x"], d["y"]
+    return {"f": (1 - x) ** 2 + 100 * (y - x * x) ** 2, "g": x + y}
+
+
+def corner(d):
+    """Minimum of the distance to (2, 0.6) with a <= 1 (bound) and a + b <= 1.4: (1, 0.4),
+    where the bound and the constraint are both active (multipliers 1.6 and 0.4)."""
+    return {"f": (d["a"] - 2) ** 2 + (d["b"] - 0.6) ** 2, "s": d["a"] + d["b"]}
+
+
+ROSEN = OptimizeProblem(variables=(Variable("x", -2, 2), Variable("y", -1, 3)), objective=Objective("f"))
+CORNER = OptimizeProblem(
+    variables=(Variable("a", 0.0, 1.0), Variable("b", -2.0, 3.0)),
+    objective=Objective("f"),
+    constraints=(Constraint("s", max=1.4),),
+)
+
+
+def _solve(problem, fn, **kw):
+    return optimize(problem, evaluate=Counting(fn), smooth_metrics={"f", "g", "s"}, landscape_points=0, **kw)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("seed", [0, 1, 2, 7])
+def test_analytic_optimum_found_from_any_seed(method, seed):
+    from dataclasses import replace
+
+    r = _solve(replace(ROSEN, method=method, seed=seed), rosenbrock)
+    assert r.status == "optimal"
+    assert r.method == method
+    assert abs(r.x["x"] - 1) < 1e-4 and abs(r.x["y"] - 1) < 1e-4
+    assert r.objective_value < 1e-8
+    assert r.active_bounds == {}
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("seed", [0, 1, 2, 7])
+def test_optimum_on_a_constraint_and_a_bound_at_once(method, seed):
+    from dataclasses import replace
+
+    r = _solve(replace(CORNER, method=method, seed=seed), corner)
+    assert r.status == "optimal"
+    assert abs(r.x["a"] - 1.0) < 1e-4 and abs(r.x["b"] - 0.4) < 1e-4
+    assert r.active_bounds == {"a": "high"}
+    assert r.active_constraints == ("s",)
+    d = r.to_dict()
+    assert d["constraints"]["s"] == {
+        "value": pytest.approx(1.4, abs=1e-8),
+        "min": None,
+        "max": 1.4,
+        "active": True,
+    }
+
+
+def test_maximize_is_minimize_of_the_negative():
+    p = OptimizeProblem(
+        variables=(Variable("a", 0.0, 1.0), Variable("b", -2.0, 3.0)),
+        objective=Objective("f", "maximize"),
+        constraints=(Constraint("s", min=-1.0, max=1.4),),
+    )
+    r = _solve(p, lambda d: {"f": -corner(d)["f"], "s": corner(d)["s"]})
+    assert r.status == "optimal"
+    assert r.x["a"] == pytest.approx(1.0, abs=1e-6) and r.x["b"] == pytest.approx(0.4, abs=1e-6)
+    assert r.to_dict()["constraints"]["s"]["min"] == -1.0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_infeasible_problem_reports_the_least_violating_design(method):
+    p = OptimizeProblem(
+        variables=(Variable("a", 0.0, 1.0), Variable("b", 0.0, 1.0)),
+        objective=Objective("f"),
+        constraints=(Constraint("s", min=5.0),),
+        method=method,
+    )
+    r = _solve(p, corner)
+    assert r.status == "infeasible"
+    assert not r.feasible
+    assert r.x["a"] == pytest.approx(1.0, abs=1e-6) and r.x["b"] == pytest.approx(1.0, abs=1e-6)
+    (c,) = r.constraints
+    assert c.violation == pytest.approx((5.0 - 2.0) / 5.0, rel=1e-6)  # scaled by the bound
+    assert not c.active
+    assert r.to_dict()["status"] == "infeasible"
+
+
+def test_contract_of_to_dict_and_json():
+    r = _solve(CORNER, corner)
+    d = r.to_dict()
+    assert list(d) == ["status", "objective", "variables", "constraints", "active_bounds", "evaluations"]
+    assert d["objective"] == {"metric": "f", "value": pytest.approx(1.04, rel=1e-9)}
+    assert set(d["variables"]) == {"a", "b"}
+    assert set(d["constraints"]["s"]) == {"value", "min", "max", "active"}
+    assert isinstance(d["evaluations"], int) and d["evaluations"] == len(r.history)
+    json.loads(to_json(d))
+    s = r.to_summary()
+    assert set(d) <= set(s)
+    json.loads(to_json(s))
+    df = r.to_pandas()
+    assert list(df["kind"]) == ["objective", "variable", "variable", "constraint"]
+    assert list(df.columns) == ["kind", "name", "value", "min", "max", "active"]
+
+
+def test_history_records_every_evaluation_once():
+    ev = Counting(corner)
+    r = optimize(CORNER, evaluate=ev, smooth_metrics={"f", "s"}, landscape_points=0)
+    h = r.history_to_pandas()
+    assert len(h) == r.evaluations == ev.designs  # cached: nothing evaluated twice
+    assert len(h.drop_duplicates(subset=["a", "b"])) == len(h)
+    assert set(h["purpose"]) <= {"start", "point", "gradient"}
+    assert {"evaluation", "phase", "a", "b", "status", "f", "s", "max_violation", "feasible"} <= set(
+        h.columns
+    )
+    # batched: far fewer calls than designs (one batch per gradient)
+    assert ev.calls < ev.designs / 2
+    c = r.convergence_to_pandas()
+    assert {"phase", "start", "iteration", "objective", "max_violation", "a", "b"} <= set(c.columns)
+    assert c["start"].nunique() == CORNER.n_starts
+
+
+def test_rejected_designs_are_recorded_and_avoided():
+    def fn(d):
+        if d["a"] < 0.2 and d["b"] > 2.0:
+            return {"status": "invalid", "reason": "no such wing"}
+        return corner(d)
+
+    r = _solve(CORNER, fn)
+    assert r.status == "optimal"
+    assert r.x["a"] == pytest.approx(1.0, abs=1e-6)
+    h = r.history_to_pandas()
+    bad = h[(h["a"] < 0.2) & (h["b"] > 2.0)]
+    assert (bad["status"] == "invalid").all() and (~bad["feasible"]).all()
+
+
+def test_evaluator_that_always_fails_gives_status_failed():
+    def boom(designs):
+        raise RuntimeError("broken")
+
+    r = optimize(CORNER, evaluate=boom, smooth_metrics={"f", "s"})
+    assert r.status == "failed"
+    assert r.x == {}
+    assert math.isnan(r.to_dict()["objective"]["value"])
+    assert (r.history_to_pandas()["status"] == "failed").all()
+
+
+def test_non_finite_metric_counts_as_rejected():
+    r = _solve(CORNER, lambda d: {**corner(d), "f": math.nan} if d["b"] > 2.5 else corner(d))
+    assert r.status == "optimal"
+    h = r.history_to_pandas()
+    assert (h.loc[h["b"] > 2.5, "reason"] == "non-finite metric").all()
+
+
+def test_pareto_front_by_epsilon_constraint():
+    """f1 = |p|^2, f2 = |p - (1, 0)|^2: the front is the segment y = 0, x in [0, 1], where
+    sqrt(f1) + sqrt(f2) = 1."""
+
+    def fn(d):
+        x, y = d["x"], d["y"]
+        return {"f1": x * x + y * y, "f2": (x - 1) ** 2 + y * y}
+
+    p = OptimizeProblem(
+        variables=(Variable("x", -1, 2), Variable("y", -1, 1)),
+        pareto=Pareto((Objective("f1"), Objective("f2")), points=6),
+    )
+    r = optimize(p, evaluate=Counting(fn), smooth_metrics={"f1", "f2"}, landscape_points=0)
+    assert r.problem.objective.metric == "f1"
+    df = r.pareto.to_pandas()
+    assert len(df) == 6
+    assert (df["status"] == "optimal").all()
+    np.testing.assert_allclose(df["y"], 0, atol=1e-5)
+    np.testing.assert_allclose(np.sqrt(df["f1"]) + np.sqrt(df["f2"]), 1, atol=1e-5)
+    np.testing.assert_allclose(df["f2"], np.linspace(0, 1, 6), atol=1e-6)  # the epsilon levels
+    assert not df["dominated"].any()
+    assert r.x["x"] == pytest.approx(0, abs=1e-6)  # the main design: objective 1 alone
+
+
+def test_choose_method():
+    smooth = OptimizeProblem(
+        variables=(Variable("wing.length", 0.01, 0.02),),
+        objective=Objective("hover_power_W"),
+        constraints=(Constraint("hover_frequency_hz", min=110),),
+    )
+    assert choose_method(smooth) == "slsqp"
+    from dataclasses import replace
+
+    for m in ("rank_bias", "saturates_My", "attainable_My_Nm", "fly_max_position_error_m", "sv_bias_6"):
+        assert m not in SMOOTH_METRICS
+        p = replace(smooth, constraints=(Constraint(m, min=0.0),))
+        assert choose_method(p) == "differential_evolution"
+    assert choose_method(replace(smooth, method="differential_evolution")) == "differential_evolution"
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"variables": ()}, "at least one variable"),
+        ({"variables": (Variable("x", 0, 1), Variable("x", 0, 2))}, "once"),
+        ({"objective": None}, "objective"),
+        ({"method": "newton"}, "method"),
+        ({"constraints": (Constraint("f", min=1), Constraint("f", max=2))}, "one per metric"),
+    ],
+)
+def test_problem_validation(kwargs, match):
+    base = {"variables": (Variable("x", 0, 1),), "objective": Objective("f")}
+    with pytest.raises(ValueError, match=match):
+        OptimizeProblem(**{**base, **kwargs})
+
+
+def test_bad_pieces():
+    with pytest.raises(ValueError):
+        Variable("x", 1.0, 1.0)
+    with pytest.raises(ValueError):
+        Variable("x", 0.0, math.inf)
+    with pytest.raises(ValueError):
+        Objective("f", "largest")
+    with pytest.raises(ValueError):
+        Constraint("f")
+    with pytest.raises(ValueError):
+        Constraint("f", min=2, max=1)
+    with pytest.raises(ValueError):
+        Pareto((Objective("f"), Objective("f")))
+
+
+def test_default_evaluator_rejects_unknown_paths(paper):
+    with pytest.raises(ValueError, match="not a vehicle parameter"):
+        SweepEvaluator(paper)([{"wing.span": 0.01}])
+
+
+def test_default_evaluator_rows_have_power_metrics(paper):
+    rows = SweepEvaluator(paper)([{"wing.length": 15e-3}, {"wing.length": 15e-3, "wing.taper_start": 16e-3}])
+    assert rows[0]["status"] == "ok"
+    assert rows[0]["hover_power_W"] == pytest.approx(4.8095e-3, rel=1e-4)
+    assert rows[0]["hover_frequency_hz"] == pytest.approx(120.05, rel=1e-4)
+    assert rows[1]["status"] == "invalid" and "hover_power_W" not in rows[1]
+
+
+def test_workers_give_the_same_result(paper):
+    p = OptimizeProblem(
+        variables=(Variable("wing.length", 10e-3, 20e-3), Variable("wing.chord", 3e-3, 6e-3)),
+        objective=Objective("hover_power_W"),
+        constraints=(Constraint("hover_frequency_hz", min=110.0),),
+    )
+    a = optimize(p, paper, landscape_points=0)
+    b = optimize(p, paper, workers=2, landscape_points=0)
+    assert a.to_dict() == b.to_dict()
+
+
+def test_active_tolerance_is_stated():
+    assert 0 < ACTIVE_TOL <= 1e-5
