@@ -1,0 +1,471 @@
+"""Optimisation outputs: optimum.yaml (a vehicle file), history.csv, summary.json,
+pareto.csv, and figures (convergence, objective landscape, Pareto front).
+
+Figures draw result objects only; every number shown was computed by :mod:`flapcli.optimize`.
+Axes use the units a designer thinks in (mm, mg, deg, Hz, mW), see :func:`metric_display`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .io import atomic_savefig, atomic_write_csv, atomic_write_json, atomic_write_text
+
+# --------------------------------------------------------------------------- display units
+#: Dotted-path kinds (as flapcli.sweep.PARAMETER_KINDS) -> (unit, factor from SI).
+KIND_DISPLAY = {
+    "length": ("mm", 1e3),
+    "mass": ("mg", 1e6),
+    "angle": ("deg", 180.0 / math.pi),
+    "density": ("kg/m³", 1.0),
+    "acceleration": ("m/s²", 1.0),
+    "dimensionless": ("", 1.0),
+    "number": ("", 1.0),
+    "frequency": ("Hz", 1.0 / (2 * math.pi)),
+    "viscosity": ("µPa s", 1e6),
+    "force": ("mN", 1e3),
+    "moment": ("µN m", 1e6),
+}
+#: Metric -> (label, unit, factor from SI).
+METRIC_DISPLAY = {
+    "hover_power_W": ("hover power", "mW", 1e3),
+    "power_loading_N_per_W": ("power loading", "N/W", 1.0),
+    "specific_power_W_per_kg": ("specific power", "W/kg", 1.0),
+    "reynolds_number": ("Reynolds number", "", 1.0),
+    "hover_frequency_hz": ("hover frequency", "Hz", 1.0),
+    "omega0_rad_s": ("hover frequency", "rad/s", 1.0),
+    "IA_m4": ("second area moment IA", "mm⁴", 1e12),
+    "ycp_m": ("centre of pressure ycp", "mm", 1e3),
+    "xcp_m": ("chordwise centre xcp", "mm", 1e3),
+    "area_m2": ("wing area", "mm²", 1e6),
+    "kL": ("kL", "kg m", 1.0),
+    "kD": ("kD", "kg m", 1.0),
+    "dMy_deta_persistent": ("persistent dMy/d(bias)", "µN m/rad", 1e6),
+    "dFx_domega": ("dFx/d(omega)", "µN s/rad", 1e6),
+    "dMz_domega": ("dMz/d(omega)", "nN m s/rad", 1e9),
+    "dMx_ddelta": ("dMx/d(delta)", "nN m s/rad", 1e9),
+    "condition_number": ("condition number of B_A1", "", 1.0),
+}
+
+
+def variable_display(path: str) -> tuple[str, str, float]:
+    """(label, unit, factor from SI) of a dotted path."""
+    from ..sweep import PARAMETER_KINDS
+
+    unit, factor = KIND_DISPLAY.get(PARAMETER_KINDS.get(path, ""), ("", 1.0))
+    return path, unit, factor
+
+
+def metric_display(name: str) -> tuple[str, str, float]:
+    """(label, unit, factor from SI) of a metric; by suffix for the attainable wrenches and
+    lengths, else the bare name."""
+    if name in METRIC_DISPLAY:
+        return METRIC_DISPLAY[name]
+    if name.startswith("attainable_"):
+        axis = name.split("_")[1]
+        if name.endswith("_Nm"):
+            return f"attainable {axis}", "µN m", 1e6
+        if name.endswith("_N"):
+            return f"attainable {axis}", "mN", 1e3
+    if name.startswith("fly_") and name.endswith("_m"):
+        return name[4:-2].replace("_", " "), "mm", 1e3
+    if name.endswith("_deg"):
+        return name[:-4].replace("_", " "), "deg", 1.0
+    return name, "", 1.0
+
+
+def axis_label(label: str, unit: str) -> str:
+    return f"{label} [{unit}]" if unit else label
+
+
+# --------------------------------------------------------------------------- vehicle file
+def _q(value: float, unit: str, factor: float) -> str:
+    return f"{value * factor:.12g} {unit}".strip()
+
+
+def vehicle_file_keys() -> frozenset:
+    """Top-level keys the vehicle-file reader of this flapcli accepts."""
+    from .. import config
+
+    keys = getattr(config, "VEHICLE_KEYS", None)
+    if keys is None:  # spec-driven readers list their keys
+        from ..vehicle import Vehicle
+
+        keys = [k for k in config.spec_keys(Vehicle) if "." not in k]
+    return frozenset(keys)
+
+
+def vehicle_yaml(vehicle, description: str | None = None, header: str | None = None) -> str:
+    """A complete vehicle file (the project's YAML format, units written out) for
+    :func:`flapcli.config.load_vehicle`.
+
+    Every field is written with its unit, 12 significant digits. ``air_viscosity`` and
+    ``scaling`` are written as keys when the vehicle-file reader knows them
+    (:func:`vehicle_file_keys`), else as comments when they differ from their defaults.
+    """
+    from ..vehicle import AIR_VISCOSITY, Scaling
+
+    def s(x):  # a YAML-safe one-line string
+        return '"' + str(x).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+    keys = vehicle_file_keys()
+    w, b = vehicle.wing, vehicle.body
+    lines = []
+    if header:
+        lines += [f"# {ln}" if ln else "#" for ln in header.splitlines()]
+    lines.append(f"name: {s(vehicle.name)}")
+    description = description or getattr(vehicle, "description", "")
+    if description and "description" in keys:
+        lines.append(f"description: {s(description)}")
+    lines.append(f"mass: {_q(vehicle.mass, 'mg', 1e6)}")
+    lines.append(
+        f"body: {{height: {_q(b.height, 'mm', 1e3)}, width: {_q(b.width, 'mm', 1e3)}, "
+        f"depth: {_q(b.depth, 'mm', 1e3)}}}"
+    )
+    lines += [
+        "wing:",
+        f"  chord: {_q(w.chord, 'mm', 1e3)}",
+        f"  taper_start: {_q(w.taper_start, 'mm', 1e3)}",
+        f"  length: {_q(w.length, 'mm', 1e3)}",
+        f"  alpha: {_q(w.alpha, 'deg', 180 / math.pi)}",
+    ]
+    x, y, z = vehicle.wing_root
+    lines.append(f"wing_root: {{x: {_q(x, 'mm', 1e3)}, y: {_q(y, 'mm', 1e3)}, z: {_q(z, 'mm', 1e3)}}}")
+    lines.append(f"air_density: {_q(vehicle.air_density, 'kg/m^3', 1.0)}")
+    lines.append(f"gravity: {_q(vehicle.gravity, 'm/s^2', 1.0)}")
+    mu = getattr(vehicle, "air_viscosity", AIR_VISCOSITY)
+    if "air_viscosity" in keys:
+        lines.append(f"air_viscosity: {_q(mu, 'Pa*s', 1.0)}")
+    if vehicle.inertia is not None:
+        lines.append("inertia: [" + ", ".join(_q(v, "kg*m^2", 1.0) for v in vehicle.inertia) + "]")
+    li = vehicle.limits
+    lines += [
+        "limits:",
+        f"  delta_max_fraction: {li.delta_max_fraction:.12g}",
+        f"  omega_range_fraction: {li.omega_range_fraction:.12g}",
+        f"  eta_max: {_q(li.eta_max, 'deg', 180 / math.pi)}",
+    ]
+    if math.isfinite(li.omega_min):
+        lines.append(f"  omega_min: {_q(li.omega_min, 'rad/s', 1.0)}")
+    if math.isfinite(li.omega_max):
+        lines.append(f"  omega_max: {_q(li.omega_max, 'rad/s', 1.0)}")
+    sc = vehicle.scaling
+    sc_items = [
+        (k, _q(getattr(sc, k), u, 1.0))
+        for k, u in (("force", "N"), ("moment", "N*m"), ("bobweight_travel", "m"))
+        if math.isfinite(getattr(sc, k))
+    ]
+    if "scaling" in keys:
+        lines.append("scaling: {" + ", ".join(f"{k}: {v}" for k, v in sc_items) + "}")
+    elif sc != Scaling():
+        lines.append(
+            "# scaling (this reader has no key for it): " + ", ".join(f"{k} {v}" for k, v in sc_items)
+        )
+    if "air_viscosity" not in keys and mu != AIR_VISCOSITY:
+        lines.append(f"# air_viscosity (this reader has no key for it): {mu:.12g} Pa*s")
+    return "\n".join(lines) + "\n"
+
+
+def _problem_text(problem) -> str:
+    o = problem.objective
+    parts = [f"{o.sense} {o.metric}"]
+    cons = []
+    for c in problem.constraints:
+        if c.min is not None:
+            cons.append(f"{c.metric} >= {c.min:g}")
+        if c.max is not None:
+            cons.append(f"{c.metric} <= {c.max:g}")
+    if cons:
+        parts.append("subject to " + ", ".join(cons))
+    return " ".join(parts)
+
+
+def optimum_yaml(result) -> str:
+    """optimum.yaml of a result: the base vehicle with the reported design applied."""
+    from dataclasses import replace
+
+    if result.vehicle is None:
+        raise ValueError(
+            "the result has no vehicle (no base vehicle, or variables that are not vehicle paths)"
+        )
+    p = result.problem
+    header = [
+        f"Optimum of '{p.name}' ({result.method}, status {result.status}): {_problem_text(p)}.",
+        "Design: " + ", ".join(f"{k} = {_fmt_si(k, v)}" for k, v in result.x.items()) + ".",
+        f"{p.objective.metric} = {result.objective_value:.6g}; {result.evaluations} evaluations.",
+    ]
+    if result.status == "infeasible":
+        viol = [c.metric for c in result.constraints if c.violation > 0]
+        header.append("INFEASIBLE: this is the least-violating design; it violates " + ", ".join(viol) + ".")
+    v = replace(result.vehicle, name=f"{p.name}-optimum")
+    return vehicle_yaml(
+        v, description=f"{p.name}: {_problem_text(p)} ({result.status})", header="\n".join(header)
+    )
+
+
+def _fmt_si(path: str, value: float, digits: int = 6) -> str:
+    label, unit, factor = variable_display(path)
+    return f"{value * factor:.{digits}g} {unit}".strip()
+
+
+# --------------------------------------------------------------------------- tables
+def pareto_table(result):
+    """pareto.csv as a DataFrame (None without a front)."""
+    if result.pareto is None:
+        return None
+    return result.pareto.to_pandas()
+
+
+def write_optimize_report(folder: Path, result, figures: bool = True) -> list[str]:
+    """Write a result's files into ``folder`` (atomically, one by one); returns their names.
+
+    ``optimum.yaml`` (when the result has a vehicle), ``history.csv`` (every evaluation),
+    ``convergence.csv``, ``summary.json`` (:meth:`OptimizeResult.to_summary`),
+    ``pareto.csv`` (with a front) and the figures ``convergence.png``, ``landscape.png``,
+    ``pareto.png``.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    names = []
+    if result.vehicle is not None:
+        atomic_write_text(folder / "optimum.yaml", optimum_yaml(result))
+        names.append("optimum.yaml")
+    atomic_write_csv(folder / "history.csv", result.history_to_pandas())
+    atomic_write_csv(folder / "convergence.csv", result.convergence_to_pandas())
+    atomic_write_json(folder / "summary.json", result.to_summary())
+    names += ["history.csv", "convergence.csv", "summary.json"]
+    if result.pareto is not None:
+        atomic_write_csv(folder / "pareto.csv", pareto_table(result))
+        names.append("pareto.csv")
+    if figures:
+        from .figures import close
+
+        for name, fig in optimize_figures(result):
+            atomic_savefig(folder / f"{name}.png", fig)
+            close(fig)
+            names.append(f"{name}.png")
+    return names
+
+
+# --------------------------------------------------------------------------- figures
+def optimize_figures(result):
+    """Yield (name, figure) for every figure the result supports."""
+    if result.convergence:
+        yield "convergence", convergence_figure(result)
+    if result.landscape is not None:
+        yield "landscape", landscape_figure(result)
+    if result.pareto is not None and any(
+        p["status"] in ("optimal", "not_converged") for p in result.pareto.points
+    ):
+        yield "pareto", pareto_figure(result)
+
+
+def convergence_figure(result):
+    """Objective, its relative gap to the reported design and the largest constraint violation
+    against iteration, one line per start (or per generation of the global method)."""
+    from matplotlib.ticker import MaxNLocator
+
+    from .figures import plt
+
+    df = result.convergence_to_pandas()
+    p = result.problem
+    label, unit, factor = metric_display(p.objective.metric)
+    has_cons = bool(p.constraints)
+    n = 3 if has_cons else 2
+    fig, axs = plt.subplots(n, 1, figsize=(7.5, 2.5 * n + 0.6), sharex=True)
+    groups = list(df.groupby(["phase", "start"], sort=False))
+    legend = len(groups) <= 12
+    ref = result.objective_value
+    floor = 1e-16
+    for (phase, start), g in groups:
+        name = str(start) if phase in ("start", "anchor 1") else f"{phase}: {start}"
+        obj = g["objective"].to_numpy(float)
+        axs[0].plot(g["iteration"], obj * factor, "o-", ms=3, lw=1, label=name)
+        if math.isfinite(ref):
+            gap = np.abs(obj - ref) / max(abs(ref), 1e-300)
+            axs[1].semilogy(g["iteration"], np.clip(gap, floor, None), "o-", ms=3, lw=1)
+        if has_cons:
+            v = np.clip(g["max_violation"].to_numpy(float), floor, None)
+            axs[2].semilogy(g["iteration"], v, "o-", ms=3, lw=1)
+    if math.isfinite(ref):
+        axs[0].axhline(ref * factor, color="k", ls=":", lw=1, label="reported design")
+    axs[0].set_ylabel(axis_label(label, unit))
+    axs[1].set_ylabel("relative gap to the\nreported design")
+    if legend:
+        axs[0].legend(fontsize=7, ncol=2)
+    if has_cons:
+        from ..optimize import FEASIBILITY_TOL
+
+        axs[2].axhline(FEASIBILITY_TOL, color="k", ls="--", lw=1, label="feasibility tolerance")
+        axs[2].set_ylabel("largest constraint violation\n(relative to its bound)")
+        axs[2].legend(fontsize=7)
+    for ax in axs:
+        ax.grid(alpha=0.3, which="major")
+    axs[-1].xaxis.set_major_locator(MaxNLocator(integer=True))
+    axs[-1].set_xlabel("iteration (gradient starts) / generation (global method); zeros drawn at 1e-16")
+    axs[0].set_title(
+        f"Convergence of '{p.name}': {p.objective.sense} {label}\n({result.method}, "
+        f"{result.evaluations} evaluations, status {result.status})",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def _constraint_levels(c):
+    return [(lvl, kind) for lvl, kind in ((c.min, "min"), (c.max, "max")) if lvl is not None]
+
+
+def landscape_figure(result):
+    """The objective over the two most influential variables (the others at the optimum),
+    with each constraint's boundary, the infeasible region shaded and the design marked."""
+    from .figures import plt
+
+    L = result.landscape
+    p = result.problem
+    olabel, ounit, ofac = metric_display(p.objective.metric)
+    xl, xu, xf = variable_display(L.x_path)
+    others = [v.path for v in p.variables if v.path not in (L.x_path, L.y_path)]
+    fixed = ", ".join(f"{k} = {_fmt_si(k, result.x[k])}" for k in others)
+    marker = "*" if result.feasible else "X"
+    design_label = ("optimum" if result.feasible else "least-violating design") + (
+        f": {result.objective_value * ofac:.4g} {ounit}".rstrip()
+    )
+    if L.y_path is None:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+        ax.plot(L.x * xf, L.objective * ofac, "-", color="C0")
+        bad = ~L.feasible
+        if bad.any():
+            ax.fill_between(
+                L.x * xf,
+                0,
+                1,
+                where=bad,
+                transform=ax.get_xaxis_transform(),
+                color="0.6",
+                alpha=0.35,
+                label="infeasible",
+            )
+        ax.plot(
+            result.x[L.x_path] * xf,
+            result.objective_value * ofac,
+            marker,
+            ms=14,
+            color="C3",
+            label=design_label,
+            clip_on=False,
+            zorder=5,
+        )
+        ax.set_xlabel(axis_label(xl, xu))
+        ax.set_ylabel(axis_label(olabel, ounit))
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    else:
+        yl, yu, yf = variable_display(L.y_path)
+        X, Y = np.meshgrid(L.x * xf, L.y * yf)
+        fig, ax = plt.subplots(figsize=(7.5, 5.6))
+        Z = np.ma.masked_invalid(L.objective * ofac)
+        cs = ax.contourf(X, Y, Z, levels=24, cmap="viridis")
+        ax.contour(X, Y, Z, levels=cs.levels[::3], colors="w", linewidths=0.5, alpha=0.6)
+        fig.colorbar(cs, ax=ax, label=axis_label(olabel, ounit))
+        handles = []
+        shaded = False
+        for i, c in enumerate(p.constraints):
+            cl, cu, cf = metric_display(c.metric)
+            vals = L.constraints.get(c.metric)
+            if vals is None or not np.isfinite(vals).any():
+                continue
+            for lvl, kind in _constraint_levels(c):
+                # the violated side, hatched, from the continuous field (smooth boundary)
+                viol = (lvl - vals) if kind == "min" else (vals - lvl)
+                if np.nanmax(viol) > 0:
+                    ax.contourf(X, Y, viol, levels=[0, np.inf], colors=["k"], alpha=0.12)
+                    ax.contourf(X, Y, viol, levels=[0, np.inf], colors="none", hatches=["//"])
+                    shaded = True
+                ax.contour(X, Y, vals, levels=[lvl], colors=[f"C{(i + 1) % 10}"], linewidths=2.2)
+                h = plt.Line2D([], [], color=f"C{(i + 1) % 10}", lw=2.2)
+                text = f"{cl} = {lvl * cf:g} {cu} ({kind})".replace("  ", " ")
+                if not np.nanmin(vals) <= lvl <= np.nanmax(vals):
+                    text += ": not reached in this window"
+                handles.append((h, text))
+        (hopt,) = ax.plot(
+            result.x[L.x_path] * xf,
+            result.x[L.y_path] * yf,
+            marker,
+            ms=16,
+            color="C3",
+            mec="w",
+            mew=1.2,
+            clip_on=False,
+            zorder=5,
+        )
+        handles.append((hopt, design_label))
+        if shaded:
+            handles.append(
+                (plt.Rectangle((0, 0), 1, 1, fc="0.85", ec="k", hatch="//"), "violates a constraint")
+            )
+        if np.isnan(L.objective).any():
+            handles.append((plt.Rectangle((0, 0), 1, 1, fc="w", ec="0.5"), "rejected design (blank)"))
+        ax.legend([h for h, _ in handles], [t for _, t in handles], fontsize=8, loc="best", framealpha=0.9)
+        ax.set_xlabel(axis_label(xl, xu))
+        ax.set_ylabel(axis_label(yl, yu))
+    title = f"'{p.name}': {olabel} over the two most influential variables"
+    if L.y_path is None:
+        title = f"'{p.name}': {olabel} along {L.x_path}"
+    if fixed:
+        title += f"\n(others fixed at the optimum: {fixed})"
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def pareto_figure(result):
+    """The trade-off front: objective 1 against objective 2, dominated points hollow."""
+    from .figures import plt
+
+    o1, o2 = result.pareto.objectives
+    df = result.pareto.to_pandas()
+    ok = df[df["status"].isin(["optimal", "not_converged"])]
+    l1, u1, f1 = metric_display(o1.metric)
+    l2, u2, f2 = metric_display(o2.metric)
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    s = ok.sort_values(o2.metric)
+    ax.plot(s[o2.metric] * f2, s[o1.metric] * f1, "-", color="0.6", lw=1, zorder=1)
+    nd = ok[~ok["dominated"].astype(bool)]
+    dm = ok[ok["dominated"].astype(bool)]
+    ax.plot(
+        nd[o2.metric] * f2, nd[o1.metric] * f1, "o", color="C0", ms=7, label="Pareto-optimal design", zorder=2
+    )
+    if len(dm):
+        ax.plot(dm[o2.metric] * f2, dm[o1.metric] * f1, "o", mfc="none", color="C1", ms=7, label="dominated")
+    paths = [v.path for v in result.problem.variables]
+    if len(paths) <= 3:
+        for _, r in nd.iterrows():
+            txt = "\n".join(_fmt_si(k, r[k], 3) for k in paths)
+            ax.annotate(
+                txt,
+                (r[o2.metric] * f2, r[o1.metric] * f1),
+                textcoords="offset points",
+                xytext=(6, -4),
+                fontsize=6.5,
+                va="top",
+                color="0.25",
+            )
+        ax.plot([], [], " ", label="labels: " + ", ".join(paths))
+    bad = df[~df["status"].isin(["optimal", "not_converged"])]
+    if len(bad):
+        ax.plot([], [], " ", label=f"{len(bad)} level(s) without a feasible design")
+    ax.set_xlabel(axis_label(f"{l2} ({o2.sense})", u2))
+    ax.set_ylabel(axis_label(f"{l1} ({o1.sense})", u1))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(
+        f"'{result.problem.name}': trade-off of {l1} against {l2}\n"
+        f"(epsilon-constraint method, {len(df)} levels)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
