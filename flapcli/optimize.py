@@ -780,9 +780,9 @@ def _differential_evolution(engine: _Engine, seed: int, max_iterations: int, pol
         rows = engine.rows(U.T, purpose="global")
         return np.array([engine.g_of(r) for r in rows]).T
 
-    def cb(intermediate_result):
+    def cb(xk, convergence=None):  # the signature every scipy since 1.10 accepts
         gen[0] += 1
-        engine.log_iteration("de", gen[0], intermediate_result.x)
+        engine.log_iteration("de", gen[0], xk)
 
     kwargs = {}
     if engine.components:
