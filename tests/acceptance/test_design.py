@@ -1,0 +1,123 @@
+"""Issue 15's acceptance criteria for the library: Table 2 hover power by three routes, the
+README example's optimum against its analytic structure and a dense grid, optimum.yaml that
+loads and flies."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from flapcli import power
+from flapcli.averaging import hover_frequency
+from flapcli.optimize import Constraint, Objective, OptimizeProblem, SweepEvaluator, Variable, optimize
+
+from ..conftest import CONFIGS
+
+README_PROBLEM = OptimizeProblem(
+    variables=(Variable("wing.length", 10e-3, 20e-3), Variable("wing.chord", 3e-3, 6e-3)),
+    objective=Objective("hover_power_W"),
+    constraints=(Constraint("hover_frequency_hz", min=110.0),),
+    name="min-power",
+)
+
+
+def test_table2_hover_power_agrees_between_three_routes_to_1e6(paper):
+    closed = power.hover_power(paper)
+    quad = power.wingbeat_power(paper, route="quadrature")
+    truth = power.wingbeat_power(paper, route="truth")
+    assert closed == pytest.approx(4.8095e-3, rel=1e-4)
+    assert abs(quad / closed - 1) < 1e-6
+    assert abs(truth / closed - 1) < 1e-6
+    assert paper.weight / closed == pytest.approx(0.18, abs=0.005)
+    assert closed / paper.mass == pytest.approx(53, abs=0.5)
+
+
+def _analytic_optimum(paper):
+    """Power ~ ycp / sqrt(IA) at fixed mass, and the frequency ~ 1 / sqrt(IA): on the
+    constraint IA is fixed, so the power falls with ycp, i.e. with the span; the shortest wing
+    that still reaches 110 Hz has the largest chord. Chord at its bound, span from the
+    constraint."""
+
+    def f_hz(R, c=6e-3):
+        v = paper.replace(wing=replace(paper.wing, length=R, chord=c))
+        return hover_frequency(v) / (2 * math.pi) - 110.0
+
+    R = brentq(f_hz, 10e-3, 20e-3, xtol=1e-15, rtol=1e-15)
+    return R, 6e-3
+
+
+@pytest.mark.parametrize(
+    "method, seed", [("auto", 1), ("slsqp", 0), ("slsqp", 5), ("differential_evolution", 3)]
+)
+def test_readme_example_optimum(paper, method, seed):
+    r = optimize(replace(README_PROBLEM, method=method, seed=seed), paper, landscape_points=0)
+    R, c = _analytic_optimum(paper)
+    assert r.status == "optimal"
+    assert r.x["wing.length"] == pytest.approx(R, rel=1e-6)
+    assert r.x["wing.chord"] == pytest.approx(c, rel=1e-9)
+    # scaled by the variables' ranges, far inside 1e-4
+    assert abs(r.x["wing.length"] - R) / 10e-3 < 1e-4
+    assert r.active_bounds == {"wing.chord": "high"}
+    assert r.active_constraints == ("hover_frequency_hz",)
+    v = paper.replace(wing=replace(paper.wing, length=R, chord=c))
+    assert r.objective_value == pytest.approx(power.hover_power(v), rel=1e-9)
+    assert r.objective_value == pytest.approx(4.0535e-3, rel=1e-4)
+
+
+def test_readme_example_against_a_dense_grid_and_along_the_constraint(paper):
+    r = optimize(README_PROBLEM, paper, landscape_points=0)
+    L, C = np.meshgrid(np.linspace(10e-3, 20e-3, 201), np.linspace(3e-3, 6e-3, 121))
+    designs = [{"wing.length": a, "wing.chord": b} for a, b in zip(L.ravel(), C.ravel(), strict=True)]
+    rows = SweepEvaluator(paper)(designs)
+    P = np.array([row["hover_power_W"] for row in rows])
+    f = np.array([row["hover_frequency_hz"] for row in rows])
+    feasible = f >= 110.0
+    assert feasible.any() and (~feasible).any()
+    assert P[feasible].min() >= r.objective_value * (1 - 1e-12)  # nothing on the grid beats it
+    # the unconstrained minimum is elsewhere (the largest wing), so the constraint binds
+    assert P.min() < r.objective_value * 0.9
+    # along the constraint the power rises with the span: walk it at several chords
+    prev = None
+    for c in (6e-3, 5e-3, 4e-3, 3e-3):
+
+        def f_hz(R, c=c):
+            v = paper.replace(wing=replace(paper.wing, length=R, chord=c))
+            return hover_frequency(v) / (2 * math.pi) - 110.0
+
+        R = brentq(f_hz, 10e-3, 20e-3)
+        p = power.hover_power(paper.replace(wing=replace(paper.wing, length=R, chord=c)))
+        if prev is not None:
+            assert R > prev[0] and p > prev[1]
+        prev = (R, p)
+
+
+@pytest.mark.slow
+def test_optimum_yaml_validates_and_hovers(tmp_path, paper):
+    from flapcli.config import load_mission, load_vehicle, validate_file
+    from flapcli.missions import build_controller
+    from flapcli.report.optimize import write_optimize_report
+    from flapcli.sim import simulate
+
+    r = optimize(README_PROBLEM, load_vehicle(CONFIGS / "paper_vehicle.yaml"), landscape_points=0)
+    write_optimize_report(tmp_path, r, figures=False)
+    kind, problems = validate_file(tmp_path / "optimum.yaml")
+    assert kind == "vehicle" and problems == []
+    (tmp_path / "hover.yaml").write_text(
+        "name: hover-optimum\nvehicle: optimum.yaml\nduration: 0.5 s\n"
+        "waypoints:\n  - {time: 0 s, position: [0 mm, 0 mm, 0 mm]}\n"
+        "controller: {type: wingbeat, allocation: hover}\n"
+        "simulation: {model: truth, blade_elements: 12, steps_per_cycle: 48}\n"
+    )
+    m = load_mission(tmp_path / "hover.yaml")
+    ctl = build_controller(m)
+    res = simulate(m.vehicle, ctl, m.duration, m.initial, m.settings)
+    assert res.status == "ok"
+    s = ctl.summary(res)
+    assert s["trim_frequency_hz"] == pytest.approx(110.0, rel=1e-3)
+    assert s["max_position_error_m"] < 1e-3
+    fp = power.flight_power(m.vehicle, res)
+    # the flight's mean aerodynamic power is the hover power within a fraction of a percent
+    assert fp.mean_power_W == pytest.approx(r.objective_value, rel=5e-3)
+    assert fp.energy_J == pytest.approx(fp.mean_power_W * 0.5, rel=1e-12)
