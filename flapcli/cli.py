@@ -304,7 +304,14 @@ def fly(
     folder = plan_output(out, "fly", m.name, force=force)
     controller = build_controller(m)
     manifest = Manifest(
-        folder, "fly", mission_to_dict(m), inputs={"mission": str(mission), "vehicle": m.vehicle_source}
+        folder,
+        "fly",
+        mission_to_dict(m),
+        inputs={
+            "mission": str(mission),
+            "vehicle": m.vehicle_source,
+            "vehicle_path_escapes": m.vehicle_path_escapes,
+        },
     )
     if m.vehicle_path_escapes:
         manifest.data["notes"].append(

@@ -139,6 +139,12 @@ def _rank(ctx: BatchContext, spec) -> dict[str, Any]:
     return cols
 
 
+def _power(ctx: BatchContext, spec) -> dict[str, Any]:
+    from .power import power_metrics
+
+    return power_metrics(ctx.vehicles)
+
+
 # --------------------------------------------------------------------------- flights
 FLY_COLUMNS = (
     "fly_status",
@@ -180,6 +186,11 @@ METRICS: dict[str, Metric] = {
             "rank",
             "ranks, scaled singular values and condition numbers of each actuation scheme; attainable wrench",
             _rank,
+        ),
+        Metric(
+            "power",
+            "hover profile power of both wings, power loading, specific power, Reynolds number",
+            _power,
         ),
         Metric(
             "fly",

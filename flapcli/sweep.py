@@ -47,6 +47,10 @@ def sweepable_parameters() -> dict[str, tuple[str, str]]:
     return out
 
 
+#: Sweepable dotted paths -> unit kind (see :func:`sweepable_parameters`).
+PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().items()}
+
+
 @dataclass(frozen=True)
 class ParameterSpec:
     """One swept parameter (SI): explicit ``values``, or a linear ``start/stop/num``, or
@@ -116,8 +120,8 @@ class SweepSpec:
     samples: int = integer(100, doc="number of designs of lhs and random designs", ge=1, le=10_000_000)
     seed: int = integer(1, doc="seed of lhs and random designs", ge=0, le=2**32 - 1)
     metrics: tuple[str, ...] = custom(
-        ("derivatives", "rank"),
-        doc="what to compute per design: derivatives, rank, {fly: MISSION.yaml}",
+        ("derivatives", "rank", "power"),
+        doc="what to compute per design: derivatives, rank, power, {fly: MISSION.yaml}",
         example="list of metrics",
     )
     mission: object | None = custom(

@@ -229,3 +229,62 @@ def spec_to_dict(obj: Any, custom: dict[str, Callable[[Any], Any]] | None = None
         else:
             out[f.key] = val
     return out
+
+
+#: kind -> (unit written in files, factor from SI); SI where a person thinks in SI
+DISPLAY_UNITS = {
+    "length": ("mm", 1e3),
+    "mass": ("mg", 1e6),
+    "time": ("s", 1.0),
+    "angle": ("deg", 180.0 / math.pi),
+    "frequency": ("Hz", 1.0 / (2.0 * math.pi)),
+    "angular_rate": ("deg/s", 180.0 / math.pi),
+    "velocity": ("m/s", 1.0),
+    "acceleration": ("m/s^2", 1.0),
+    "density": ("kg/m^3", 1.0),
+    "viscosity": ("Pa*s", 1.0),
+    "inertia": ("kg*m^2", 1.0),
+    "force": ("N", 1.0),
+    "moment": ("N*m", 1.0),
+    "number": ("", 1.0),
+}
+
+
+def _yaml_value(x: float, kind: str, unit: str) -> str:
+    if unit or kind == "number":  # stored in the unit its name spells (deg), or plain
+        return f"{x:.12g}"
+    u, f = DISPLAY_UNITS[kind]
+    return f"{x * f:.12g} {u}"
+
+
+def spec_to_yaml(obj: Any, header: str | None = None, indent: str = "") -> str:
+    """A spec as the YAML text of its file, every quantity with its unit (12 significant
+    digits), which the reader turns back into the same spec to 1e-11 relative."""
+    import json
+
+    lines = [f"# {ln}" if ln else "#" for ln in (header or "").splitlines()] if header else []
+    for f in spec_fields(type(obj)):
+        val = getattr(obj, f.name)
+        info = f.info
+        if val is None or (isinstance(val, float) and math.isnan(val)) or info.form == "custom":
+            continue
+        if info.form == "spec":
+            body = spec_to_yaml(val, indent=indent + "  ")
+            if body.strip():
+                lines.append(f"{indent}{f.key}:")
+                lines.append(body.rstrip("\n"))
+        elif info.form == "vector" and info.keys:
+            parts = ", ".join(
+                f"{k}: {_yaml_value(v, info.kind, info.unit)}" for k, v in zip(info.keys, val, strict=True)
+            )
+            lines.append(f"{indent}{f.key}: {{{parts}}}")
+        elif info.form in ("vector", "sequence"):
+            lines.append(f"{indent}{f.key}: [{', '.join(_yaml_value(v, info.kind, info.unit) for v in val)}]")
+        elif info.form == "quantity":
+            lines.append(f"{indent}{f.key}: {_yaml_value(val, info.kind, info.unit)}")
+        elif info.form in ("text", "choice"):
+            if val != "" or f.required:
+                lines.append(f"{indent}{f.key}: {json.dumps(val)}")
+        elif info.form in ("integer", "boolean"):
+            lines.append(f"{indent}{f.key}: {json.dumps(val)}")
+    return "\n".join(lines) + "\n"

@@ -98,5 +98,5 @@ def test_vehicle_path_escaping_the_mission_folder_is_allowed_and_reported(tmp_pa
         res = runner.invoke(app, ["fly", str(m), "--out", str(out)])
         assert res.exit_code == 0, res.output
         man = json.loads((out / "manifest.json").read_text())
-        assert man["config_si"]["vehicle_path_escapes"] is True
+        assert man["inputs"]["vehicle_path_escapes"] is True
         assert any("outside" in n for n in man["notes"])
