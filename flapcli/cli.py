@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
+import re
+import signal
 import sys
 from importlib import resources
 from pathlib import Path
@@ -27,35 +31,128 @@ def default_vehicle_path() -> Path:
     return Path(str(resources.files("flapcli") / "data" / "paper_vehicle.yaml"))
 
 
+EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 70
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+
+
+def safe(text: object) -> str:
+    """Text a terminal shows as it is: control characters (escape sequences included) become
+    visible escapes. Consoles print with markup off, so brackets in names stay brackets."""
+    return _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", str(text))
+
+
 def _err(msg: str) -> None:
-    typer.echo(msg, err=True)
+    typer.echo(safe(msg), err=True)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    from .errors import OutsideFolderNote
+
+    _err(f"{'note' if issubclass(category, OutsideFolderNote) else 'warning'}: {message}")
+
+
+def _first_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {lines[0][:200]}" if lines else type(exc).__name__
+
+
+def _crash_log(exc: BaseException) -> str:
+    """Write the traceback of an unexpected failure to a log file; return its path."""
+    import tempfile
+    import time
+    import traceback
+
+    folder = Path(os.environ.get("FLAPCLI_LOG_DIR") or Path(tempfile.gettempdir()) / "flapcli-logs")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"crash-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+        text = f"flapcli {__version__}\nargv: {sys.argv}\n\n" + "".join(traceback.format_exception(exc))
+        path.write_text(text)
+        return str(path)
+    except OSError:
+        return "(no log: the log folder is not writable)"
 
 
 def handle_errors(fn):
-    """Bad input -> one line per problem on stderr, exit 2, no traceback."""
+    """The error boundary of every command: expected failures become one line each on stderr
+    (file and key where there is one): exit 2 for bad input, 1 for a run that failed, 130 for
+    an interrupt; anything unexpected is one line pointing at a log file with the traceback,
+    exit 70. Plausibility warnings and notes print as ``warning:`` / ``note:`` lines."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        from .config import ConfigError
-        from .report.io import OutputError
+        import warnings
 
-        try:
-            return fn(*args, **kwargs)
-        except ConfigError as exc:
-            for p in exc.problems:
-                _err(f"error: {p}")
-            raise typer.Exit(EXIT_BAD_INPUT) from None
-        except OutputError as exc:
-            _err(f"error: {exc}")
-            raise typer.Exit(EXIT_BAD_INPUT) from None
+        from .config import ConfigError
+        from .errors import OutputError, RunError
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", UserWarning)
+            warnings.showwarning = _show_warning
+            try:
+                return fn(*args, **kwargs)
+            except (typer.Exit, typer.Abort, SystemExit):
+                raise
+            except ConfigError as exc:
+                for p in exc.problems:
+                    _err(f"error: {p}")
+                raise typer.Exit(EXIT_BAD_INPUT) from None
+            except OutputError as exc:
+                _err(f"error: {exc}")
+                raise typer.Exit(EXIT_BAD_INPUT) from None
+            except RunError as exc:
+                _err(f"error: {exc}")
+                raise typer.Exit(EXIT_RUN_FAILED) from None
+            except KeyboardInterrupt:
+                _err("interrupted")
+                raise typer.Exit(EXIT_INTERRUPTED) from None
+            except OSError as exc:
+                where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+                _err(f"error: {where}{exc.strerror or exc}")
+                raise typer.Exit(EXIT_BAD_INPUT) from None
+            except (ArithmeticError, ValueError) as exc:
+                import numpy as np
+
+                if isinstance(exc, (np.linalg.LinAlgError, ArithmeticError)):
+                    _err(
+                        f"error: the computation failed ({_first_line(exc)}); the vehicle's "
+                        "numbers may lie far outside the model's range (see the warnings above)"
+                    )
+                    raise typer.Exit(EXIT_RUN_FAILED) from None
+                _err(f"error: internal error ({_first_line(exc)}); traceback in {_crash_log(exc)}")
+                raise typer.Exit(EXIT_INTERNAL) from None
+            except Exception as exc:  # noqa: BLE001 - the boundary: one line, the rest in a log
+                _err(f"error: internal error ({_first_line(exc)}); traceback in {_crash_log(exc)}")
+                raise typer.Exit(EXIT_INTERNAL) from None
 
     return wrapper
+
+
+@contextlib.contextmanager
+def stop_on_signals():
+    """Ctrl-C and SIGTERM set a :class:`flapcli.errors.StopFlag` that long loops poll (no
+    exception in the middle of a computation or a write); a second one stops at once."""
+    from .errors import StopFlag
+
+    flag = StopFlag()
+
+    def handler(signum, frame):
+        if flag:
+            raise KeyboardInterrupt
+        flag.set(signum)
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 def _console():
     from rich.console import Console
 
-    return Console(highlight=False, width=None if sys.stdout.isatty() else 150)
+    return Console(highlight=False, markup=False, width=None if sys.stdout.isatty() else 150)
 
 
 def _print_matrix_table(title: str, B, rows, cols) -> None:
@@ -72,19 +169,21 @@ def _print_matrix_table(title: str, B, rows, cols) -> None:
     _console().print(t)
 
 
+@contextlib.contextmanager
 def _vehicle_run(vehicle: Path | None, out: Path | None, command: str, force: bool, inputs: dict):
-    """Load the vehicle (the paper's by default), choose the output folder and start the
-    manifest: the shared first steps of ``derivatives`` and ``rank``."""
+    """Load the vehicle (the paper's by default), choose and lock the output folder and start
+    the manifest: the shared first steps of ``derivatives`` and ``rank``."""
     from .config import load_vehicle, vehicle_to_dict
-    from .report.io import Manifest, plan_output
+    from .report.io import plan_output, run_folder
 
     path = vehicle or default_vehicle_path()
     veh = load_vehicle(path)
     folder = plan_output(out, command, veh.name, force=force)
-    manifest = Manifest(
-        folder, command, {"vehicle": vehicle_to_dict(veh)}, inputs={"vehicle": str(path), **inputs}
-    ).start()
-    return veh, folder, manifest
+    config = {"vehicle": vehicle_to_dict(veh)}
+    with run_folder(
+        folder, command, config, force=force, inputs={"vehicle": str(path), **inputs}
+    ) as manifest:
+        yield veh, folder, manifest
 
 
 OutOpt = Annotated[
@@ -121,26 +220,26 @@ def derivatives(
 
     if timing not in TIMINGS:
         raise ConfigError([Problem("--timing", "", f"must be one of {', '.join(TIMINGS)}; got {timing!r}")])
-    veh, folder, manifest = _vehicle_run(vehicle, out, "derivatives", force, {"timing": timing})
     import time
 
-    t0 = time.time()
-    res = control_derivatives(veh)
-    stab = None
-    if stability:
-        from .analysis import stability_derivatives
+    with _vehicle_run(vehicle, out, "derivatives", force, {"timing": timing}) as (veh, folder, manifest):
+        t0 = time.time()
+        res = control_derivatives(veh)
+        stab = None
+        if stability:
+            from .stability import stability_derivatives
 
-        stab = stability_derivatives(veh)
-    manifest.data["timings_s"]["compute"] = time.time() - t0
-    summary = write_derivatives(folder, res, timing, stab)
-    manifest.finish("complete")
+            stab = stability_derivatives(veh)
+        manifest.data["timings_s"]["compute"] = time.time() - t0
+        summary = write_derivatives(folder, res, timing, stab)
+        manifest.finish("complete")
     if json_:
         typer.echo(to_json(derivatives_summary(res, timing, stab)))
         return
     rank, sv = res.rank(timing)
     con = _console()
     con.print(
-        f"[bold]{veh.name}[/]: hover frequency omega0 = {res.omega0:.2f} rad/s "
+        f"{safe(veh.name)}: hover frequency omega0 = {res.omega0:.2f} rad/s "
         f"= {res.hover_frequency_hz:.2f} Hz;  IA = {res.IA:.4e} m^4, ycp = "
         f"{res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm, kL = {res.kL:.5e}, "
         f"kD = {res.kD:.5e}"
@@ -217,13 +316,12 @@ def rank(
         raise ConfigError([Problem("--timing", "", f"must be paper or realizable; got {timing!r}")])
     if not 0 < rtol < 1:
         raise ConfigError([Problem("--rtol", "", f"must lie in (0, 1); got {rtol}")])
-    veh, folder, manifest = _vehicle_run(
-        vehicle, out, "rank", force, {"scheme": scheme, "timing": timing, "rtol": rtol}
-    )
-    schemes = tuple(SCHEMES) if scheme == "all" else (scheme,)
-    res = rank_analysis(veh, schemes, rtol=rtol, timing=timing)
-    summary = write_rank(folder, res)
-    manifest.finish("complete")
+    inputs = {"scheme": scheme, "timing": timing, "rtol": rtol}
+    with _vehicle_run(vehicle, out, "rank", force, inputs) as (veh, folder, manifest):
+        schemes = tuple(SCHEMES) if scheme == "all" else (scheme,)
+        res = rank_analysis(veh, schemes, rtol=rtol, timing=timing)
+        summary = write_rank(folder, res)
+        manifest.finish("complete")
     if json_:
         typer.echo(to_json(summary))
         return
@@ -231,7 +329,7 @@ def rank(
 
     con = _console()
     t = Table(
-        title=f"{veh.name}: control effectiveness at hover ({timing} timing; rank tol "
+        title=f"{safe(veh.name)}: control effectiveness at hover ({timing} timing; rank tol "
         f"{rtol:g} x largest scaled singular value)",
         title_justify="left",
     )
@@ -288,7 +386,7 @@ def rank(
 @app.command()
 @handle_errors
 def fly(
-    mission: Annotated[Path, typer.Argument(help="Mission YAML.")],
+    mission: Annotated[Path, typer.Argument(metavar="MISSION.yaml", help="Mission YAML.")],
     out: OutOpt = None,
     json_: JsonOpt = False,
     force: ForceOpt = False,
@@ -296,74 +394,58 @@ def fly(
     """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
     called once per wing cycle; writes time histories, per-cycle controls and figures."""
     from .config import load_mission, mission_to_dict
-    from .missions import build_controller
-    from .report.flight import flight_summary, write_flight
-    from .report.io import Manifest, plan_output, to_json
+    from .report.fly_job import run_fly_job
+    from .report.io import plan_output, to_json
 
     m = load_mission(mission)
     folder = plan_output(out, "fly", m.name, force=force)
-    controller = build_controller(m)
-    manifest = Manifest(
-        folder,
-        "fly",
-        mission_to_dict(m),
-        inputs={
-            "mission": str(mission),
-            "vehicle": m.vehicle_source,
-            "vehicle_path_escapes": m.vehicle_path_escapes,
-        },
-    )
+    inputs = {
+        "mission": str(mission),
+        "vehicle": m.vehicle_source,
+        "vehicle_path_escapes": m.vehicle_path_escapes,
+    }
+    notes = []
     if m.vehicle_path_escapes:
-        manifest.data["notes"].append(
-            f"vehicle file {m.vehicle_source} lies outside the mission's folder ('..' or a symlink)"
+        notes.append(f"vehicle file {m.vehicle_source} lies outside the mission's folder ('..' or a symlink)")
+    with stop_on_signals() as stop, _flight_progress(m.duration, quiet=json_) as progress:
+        job = run_fly_job(
+            m, mission_to_dict(m), inputs, folder, force=force, stop=stop, progress=progress, notes=notes
         )
-    manifest.start()
-    import signal
-
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-
-    old_term = signal.signal(signal.SIGTERM, on_term)
-    try:
-        res = _fly_with_progress(m, controller, quiet=json_)
-    except KeyboardInterrupt:
-        # before the flight loop took over (it handles interrupts itself): nothing flown yet
-        manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
+    if job.status == "not_started":
         _err(f"interrupted before the flight began; nothing flown ({folder})")
-        raise typer.Exit(130) from None
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
-    summary = write_flight(folder, res)
-    extra = res.controller_summary
-    manifest.data["timings_s"]["flight_loop"] = res.wall_time
-    manifest.finish("complete" if res.status == "ok" else res.status, partial=res.partial, reason=res.reason)
+        raise typer.Exit(EXIT_INTERRUPTED)
+    res, summary = job.result, job.summary
     if json_:
-        typer.echo(to_json(flight_summary(res)))
+        typer.echo(to_json(summary))
     else:
         con = _console()
         con.print(
-            f"[bold]{m.name}[/]: status {res.status}{' (' + res.reason + ')' if res.reason else ''}; "
+            f"{safe(m.name)}: status {res.status}{' (' + safe(res.reason) + ')' if res.reason else ''}; "
             f"{res.simulated_time:.3f} s simulated in {res.wall_time:.2f} s "
-            f"({summary['real_time_factor']:.1f}x real time), {summary['cycles']} wingbeats"
+            f"({summary['real_time_factor'] or 0:.1f}x real time), {summary['cycles']} wingbeats"
         )
         p = summary["final_position_m"]
         con.print(f"final position X, Y, Z = {p[0] * 1e3:.3f}, {p[1] * 1e3:.3f}, {p[2] * 1e3:.3f} mm")
-        for k, v in extra.items():
+        for k, v in res.controller_summary.items():
             if isinstance(v, float):
                 con.print(f"{k} = {v:.6g}")
-        con.print(f"wrote {folder}/timeseries.csv, controls.csv, summary.json, figures")
+        con.print(f"wrote {safe(folder)}/timeseries.csv, controls.csv, summary.json, figures")
     if res.status == "diverged":
         _err(f"error: flight diverged: {res.reason}; partial history written to {folder}")
         raise typer.Exit(EXIT_RUN_FAILED)
     if res.status == "interrupted":
         _err(f"interrupted: {res.reason}; partial history written to {folder}")
-        raise typer.Exit(130)
+        raise typer.Exit(EXIT_INTERRUPTED)
+    if job.stop_while_writing:
+        _err(f"interrupted while writing the finished flight; every output was completed in {folder}")
+        raise typer.Exit(EXIT_INTERRUPTED)
 
 
-def _fly_with_progress(m, controller, quiet: bool):
+@contextlib.contextmanager
+def _flight_progress(total: float, quiet: bool):
+    """A progress bar of simulated seconds on a terminal; yields the update callback."""
+    from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    from .missions import fly
 
     cols = (
         TextColumn("flying"),
@@ -372,13 +454,10 @@ def _fly_with_progress(m, controller, quiet: bool):
         TimeRemainingColumn(),
     )
     with Progress(
-        *cols,
-        transient=True,
-        disable=quiet or not sys.stderr.isatty(),
-        console=__import__("rich.console").console.Console(stderr=True),
+        *cols, transient=True, disable=quiet or not sys.stderr.isatty(), console=Console(stderr=True)
     ) as prog:
-        task = prog.add_task("fly", total=m.duration)
-        return fly(m, progress=lambda t: prog.update(task, completed=t), controller=controller)
+        task = prog.add_task("fly", total=total)
+        yield lambda t: prog.update(task, completed=t)
 
 
 @app.command()
@@ -403,24 +482,39 @@ def sweep(
     from .report.io import plan_output, to_json
     from .report.sweep_job import SweepMismatch, cpu_count, run_sweep_job
 
-    spec = load_sweep(spec_file)
-    if workers is not None and workers < 1:
-        raise ConfigError([Problem("--workers", "", f"must be at least 1, got {workers}")])
+    max_workers = 4 * cpu_count()
+    if workers is not None and not 1 <= workers <= max_workers:
+        raise ConfigError(
+            [
+                Problem(
+                    "--workers",
+                    "",
+                    f"must lie between 1 and {max_workers} (4 x the cores), got {workers}"[:160],
+                )
+            ]
+        )
     if resume and out is None:
         raise ConfigError([Problem("--resume", "", "needs --out (the folder to resume)")])
+    if dask is not None and ("://" not in dask or len(dask) > 300):
+        raise ConfigError(
+            [Problem("--dask", "", f"{dask[:80]!r} is not a scheduler address (tcp://host:port)")]
+        )
+    spec = load_sweep(spec_file)
     folder = plan_output(out, "sweep", spec.name, force=force, resume=resume)
     try:
-        res = run_sweep_job(
-            spec,
-            sweep_to_dict(spec),
-            {"sweep": str(spec_file)},
-            folder,
-            workers=workers or cpu_count(),
-            dask=dask,
-            resume=resume,
-            force=force,
-            progress=lambda total: _progress_bar(total, json_),
-        )
+        with stop_on_signals() as stop:
+            res = run_sweep_job(
+                spec,
+                sweep_to_dict(spec),
+                {"sweep": str(spec_file)},
+                folder,
+                workers=workers or cpu_count(),
+                dask=dask,
+                resume=resume,
+                force=force,
+                progress=lambda total: _progress_bar(total, json_),
+                stop=stop,
+            )
     except SweepMismatch as exc:
         raise ConfigError([Problem(str(spec_file), "", str(exc))]) from None
     if res.status == "interrupted":
@@ -428,7 +522,7 @@ def sweep(
             f"interrupted: {res.evaluated} of {res.pending} designs finished this run are in "
             f"{res.results}; rerun with --resume --out {folder} to continue"
         )
-        raise typer.Exit(130)
+        raise typer.Exit(EXIT_INTERRUPTED)
     summary = res.summary
     if json_:
         typer.echo(to_json(summary))
@@ -438,7 +532,7 @@ def sweep(
     con = _console()
     tally = ", ".join(f"{v} {k}" for k, v in summary["status_counts"].items())
     con.print(
-        f"[bold]{spec.name}[/]: {summary['designs']} designs ({tally}); {res.evaluated} "
+        f"{safe(spec.name)}: {summary['designs']} designs ({tally}); {res.evaluated} "
         f"evaluated in {summary['elapsed_s']:.2f} s "
         f"({summary['designs_per_second'] or 0:.0f} designs/s)"
     )
@@ -490,6 +584,7 @@ def _progress_bar(total: int, quiet: bool):
 
 
 @app.command()
+@handle_errors
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Vehicle, mission or sweep YAML files.")],
     kind: Annotated[
@@ -511,7 +606,7 @@ def validate(
             for p in problems:
                 _err(f"error: {p}")
         else:
-            typer.echo(f"ok: {f} ({k})")
+            typer.echo(safe(f"ok: {f} ({k})"))
     if bad:
         _err(f"{bad} of {len(files)} file(s) invalid")
         raise typer.Exit(EXIT_BAD_INPUT)

@@ -28,7 +28,12 @@ def build_controller(mission: Mission):
     return controller_class(spec).from_spec(spec, mission, identified)
 
 
-def fly(mission: Mission, progress: Callable[[float], None] | None = None, controller=None) -> FlightResult:
+def fly(
+    mission: Mission,
+    progress: Callable[[float], None] | None = None,
+    controller=None,
+    should_stop: Callable[[], bool] | None = None,
+) -> FlightResult:
     """Fly a mission: build its controller, simulate, and attach the controller's summary.
 
     Parameters
@@ -39,6 +44,8 @@ def fly(mission: Mission, progress: Callable[[float], None] | None = None, contr
         Called with the simulated time (s) as the flight goes.
     controller : optional
         A controller already built for this mission (default: :func:`build_controller`).
+    should_stop : callable, optional
+        Polled as the flight goes; true ends it as ``interrupted``.
 
     Returns
     -------
@@ -55,7 +62,13 @@ def fly(mission: Mission, progress: Callable[[float], None] | None = None, contr
     """
     controller = controller or build_controller(mission)
     result = simulate(
-        mission.vehicle, controller, mission.duration, mission.initial, mission.settings, progress
+        mission.vehicle,
+        controller,
+        mission.duration,
+        mission.initial,
+        mission.settings,
+        progress,
+        should_stop,
     )
     result.controller_summary = dict(controller.summary(result) or {})
     return result

@@ -441,8 +441,10 @@ class Flight:
         initial: InitialConditions,
         settings: SimulationSettings,
         progress: Callable[[float], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
     ):
         self.vehicle = vehicle
+        self.should_stop = should_stop if should_stop is not None else (lambda: False)
         self.controller = controller
         self.duration = duration
         self.initial = initial
@@ -546,6 +548,9 @@ class Flight:
                 if stop:
                     status, reason = "diverged", stop
                     break
+                if self.should_stop():
+                    status, reason = "interrupted", f"interrupted at t = {self.t:.4f} s"
+                    break
                 n += 1
                 if self.progress is not None and n % 64 == 0:
                     self.progress(self.t)
@@ -607,6 +612,7 @@ def simulate(
     initial: InitialConditions | None = None,
     settings: SimulationSettings | None = None,
     progress: Callable[[float], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> FlightResult:
     """Fly ``vehicle`` for ``duration`` (s) under ``controller`` (see :class:`Flight`).
 
@@ -629,6 +635,9 @@ def simulate(
         Default: truth model, 12 blade elements, 48 steps per wingbeat.
     progress : callable, optional
         Called with the simulated time (s) every 64 intervals.
+    should_stop : callable, optional
+        Polled after every stroke-event interval; when it returns true the flight ends as
+        ``interrupted`` (what Ctrl-C does in the command line).
 
     Returns
     -------
@@ -641,4 +650,5 @@ def simulate(
         initial or InitialConditions(),
         settings or SimulationSettings(),
         progress,
+        should_stop,
     ).run()

@@ -16,6 +16,7 @@ import io
 import itertools
 import json
 import math
+import os
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -290,6 +291,60 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
     return len(rows), format_rows(rows, columns)
 
 
+def _worker_init() -> None:
+    """In each local worker: die with the parent (Linux PR_SET_PDEATHSIG, else a watchdog
+    thread), and leave Ctrl-C to the parent, which stops the sweep cleanly."""
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signal.SIGTERM, 0, 0, 0) == 0:  # PR_SET_PDEATHSIG
+            if os.getppid() != parent:  # the parent died before prctl took effect
+                os._exit(1)
+            return
+    except (OSError, AttributeError):
+        pass
+
+    def watch() -> None:
+        import time
+
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+DASK_CONNECT_TIMEOUT_S = 5.0
+
+
+def connect_dask(address: str):
+    """A Dask client for ``address`` (``tcp://host:port``), failing within a few seconds.
+
+    Raises
+    ------
+    OutputError
+        When the address is malformed or nothing answers there in time.
+    """
+    from .errors import OutputError
+
+    if not isinstance(address, str) or "://" not in address or len(address) > 300:
+        raise OutputError(f"--dask: {address[:80]!r} is not a scheduler address (tcp://host:port)")
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise OutputError("--dask: dask.distributed is not installed (pip install flapcli[dask])") from None
+    try:
+        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise OutputError(f"--dask: cannot reach a scheduler at {address} ({type(exc).__name__})") from None
+
+
 def execute_sweep(
     spec: SweepSpec,
     pending: list[tuple[int, dict]],
@@ -299,14 +354,18 @@ def execute_sweep(
     dask_client=None,
     progress: Callable[[int], None] | None = None,
     columns: list | None = None,
-) -> None:
+    should_stop: Callable[[], bool] | None = None,
+) -> bool:
     """Evaluate ``pending`` designs, calling ``on_rows`` with each finished batch.
 
     ``on_rows`` receives the batch's CSV text when ``columns`` is given (formatted in the
     worker), else its list of row dicts. ``workers`` local processes (1: in this process), or a
     Dask scheduler at ``dask_address`` (or an existing ``dask_client``). The rows depend on
-    neither.
+    neither. ``should_stop`` is polled between results; when it turns true the pending work is
+    cancelled (local workers are terminated) and the function returns False. Returns True when
+    every design was evaluated.
     """
+    stop = should_stop if should_stop is not None else (lambda: False)
     size = auto_batch_size(spec, len(pending), workers)
     todo = batches(pending, size)
     if columns is not None:
@@ -321,35 +380,56 @@ def execute_sweep(
             progress(n)
 
     if dask_address or dask_client is not None:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import wait
 
-        client = dask_client or Client(dask_address)
+        client = dask_client or connect_dask(dask_address)
         try:
             base = client.scatter(spec.base, broadcast=True)
             futs = [client.submit(fn, base, b, *args, pure=False) for b in todo]
-            for fut in as_completed(futs):
-                handle(fut.result())
+            remaining = set(futs)
+            while remaining:
+                if stop():
+                    client.cancel(list(remaining))
+                    return False
+                done, _ = wait(list(remaining), timeout=0.25, return_when="FIRST_COMPLETED")
+                for fut in done:
+                    remaining.discard(fut)
+                    handle(fut.result())
         finally:
             if dask_client is None:
                 client.close()
-        return
+        return True
     if workers <= 1:
         for b in todo:
+            if stop():
+                return False
             handle(fn(spec.base, b, *args))
-        return
+        return True
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = [ex.submit(fn, spec.base, b, *args) for b in todo]
-        try:
-            for fut in as_completed(futs):
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+    finished = False
+    try:
+        futs = {ex.submit(fn, spec.base, b, *args) for b in todo}
+        while futs:
+            if stop():
+                return False
+            done, futs = wait(futs, timeout=0.25, return_when=FIRST_COMPLETED)
+            for fut in done:
                 handle(fut.result())
-        except BaseException:
-            for f in futs:
-                f.cancel()
-            raise
+        finished = True
+        return True
+    finally:
+        if finished:
+            ex.shutdown(wait=True)
+        else:  # stopped or failing: do not wait for running designs
+            procs = list(getattr(ex, "_processes", {}).values())
+            ex.shutdown(wait=False, cancel_futures=True)
+            for p in procs:
+                if p.is_alive():
+                    p.terminate()
 
 
 def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None):

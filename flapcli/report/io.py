@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -17,12 +18,13 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..errors import OutputError
 
 REPORTS_ENV = "FLAPCLI_REPORTS"
 
 
-class OutputError(Exception):
-    """An output folder cannot be used (exit status 2)."""
+#: Hidden lock file of a run folder (held exclusively while a run writes into it).
+LOCK_NAME = ".flapcli.lock"
 
 
 def _jsonable(obj: Any):
@@ -49,20 +51,43 @@ def to_json(obj: Any, indent: int | None = 2) -> str:
     return json.dumps(_jsonable(obj), indent=indent, allow_nan=False)
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def file_mode() -> int:
+    """Permissions of the files flapcli writes: 0666 less the umask (0644 usually)."""
+    return 0o666 & ~_umask()
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename."""
+    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename
+    (a reader sees the old file or the new one, never a part; a symlink at ``path`` is
+    replaced, not followed).
+
+    Raises
+    ------
+    OutputError
+        When the file cannot be written (no space, no permission, ...), naming it.
+    """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
+            os.fchmod(fh.fileno(), file_mode())
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+        tmp = None
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
-        raise
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -97,13 +122,36 @@ def _slug(text: str) -> str:
     return keep.strip("-") or "run"
 
 
+def read_manifest(folder: Path) -> dict | None:
+    """The manifest of a run folder, None when there is none.
+
+    Raises
+    ------
+    OutputError
+        When the manifest exists but is not flapcli's (unreadable, not JSON, no command).
+    """
+    p = Path(folder) / "manifest.json"
+    if not p.exists():
+        return None
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise OutputError(f"{folder}: manifest.json is not a flapcli manifest (unreadable)") from None
+    if not isinstance(data, dict) or "command" not in data or "flapcli_version" not in data:
+        raise OutputError(f"{folder}: manifest.json is not a flapcli manifest")
+    return data
+
+
 def plan_output(
     out: Path | None, command: str, config_name: str, force: bool = False, resume: bool = False
 ) -> Path:
     """Choose the output folder without creating it.
 
-    Without ``out``: a new folder ``reports/<command>-<config>-<time>``. An explicit ``out``
-    that holds another run's results (a manifest) is refused unless ``force`` or ``resume``.
+    Without ``out``: a new folder ``reports/<command>-<config>-<time>``. flapcli writes only
+    into a folder it creates, or one that holds its own manifest of the same command: an
+    explicit ``out`` holding that run is refused unless ``force`` (start again: the run's own
+    files are removed first, see :func:`clear_run`) or ``resume`` (a sweep); a folder holding
+    anything else, a symlink, or another command's run is always refused.
     """
     if out is None:
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -114,14 +162,132 @@ def plan_output(
             cand = Path(f"{base}-{n}")
         return cand
     out = Path(out)
+    if out.is_symlink():
+        raise OutputError(f"{out}: --out is a symlink; give the folder itself")
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: --out exists and is not a folder")
-    if out.is_dir() and (out / "manifest.json").exists() and not (force or resume):
-        raise OutputError(
-            f"{out}: holds another run's results (manifest.json); use --force to overwrite"
-            + (" or --resume to continue it" if command == "sweep" else "")
-        )
+    if out.is_dir():
+        try:
+            entries = [p.name for p in out.iterdir() if p.name != LOCK_NAME]
+        except OSError as exc:
+            raise OutputError(f"{out}: cannot read the folder ({exc.strerror or exc})") from None
+        man = read_manifest(out)
+        if man is None:
+            if entries:
+                raise OutputError(
+                    f"{out}: holds files that are not a flapcli run; flapcli writes only into "
+                    "folders it made (give a new or empty folder)"
+                )
+        elif man.get("command") != command:
+            raise OutputError(f"{out}: holds a 'flapcli {man.get('command')}' run; give another folder")
+        elif not (force or resume):
+            raise OutputError(
+                f"{out}: holds another run's results (manifest.json); use --force to overwrite"
+                + (" or --resume to continue it" if command == "sweep" else "")
+            )
+        elif resume and command != "sweep":
+            raise OutputError(f"{out}: --resume continues sweeps only")
+    else:
+        parent = out.parent if str(out.parent) else Path(".")
+        probe = parent
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        if not os.access(probe, os.W_OK | os.X_OK):
+            raise OutputError(f"{out}: cannot create the folder ({probe} is not writable)")
     return out
+
+
+def clear_run(folder: Path) -> list[str]:
+    """Remove the files of the flapcli run in ``folder`` (those its manifest lists, its temporary
+    files and the manifest), before ``--force`` writes a new run there. Returns their names."""
+    folder = Path(folder)
+    man = read_manifest(folder) or {}
+    names = set(man.get("files", [])) | {"manifest.json"}
+    names |= {p.name for p in folder.glob(".*.tmp")}
+    removed = []
+    for name in sorted(names):
+        p = folder / name
+        if "/" in name or name.startswith(".."):
+            continue
+        if p.is_file() or p.is_symlink():
+            p.unlink()
+            removed.append(name)
+    return removed
+
+
+@contextmanager
+def run_folder(
+    folder: Path,
+    command: str,
+    config: dict,
+    *,
+    force: bool = False,
+    seeds: dict | None = None,
+    inputs: dict | None = None,
+    notes: list[str] | None = None,
+):
+    """A run's folder for the duration of a ``with``: locked, the previous run's own files
+    removed under ``force``, the manifest written at the start (status ``running``) and
+    closed as ``failed`` or ``interrupted`` if the block raises; the block finishes it when
+    the run completes.
+
+    Yields
+    ------
+    Manifest
+    """
+    with RunLock(folder):
+        if force and read_manifest(folder) is not None:
+            clear_run(folder)
+        man = Manifest(folder, command, config, seeds=seeds, inputs=inputs)
+        man.data["notes"].extend(notes or [])
+        man.start()
+        try:
+            yield man
+        except BaseException as exc:
+            interrupted = isinstance(exc, KeyboardInterrupt)
+            reason = (
+                "interrupted (Ctrl-C or SIGTERM)" if interrupted else f"{type(exc).__name__}: {exc}"[:300]
+            )
+            man.close_quietly("interrupted" if interrupted else "failed", reason)
+            raise
+
+
+class RunLock:
+    """An exclusive lock on a run folder for the duration of a run (``fcntl.flock`` on a hidden
+    file), so that two runs cannot write into one folder.
+
+    Raises
+    ------
+    OutputError
+        When another run holds the folder, or it cannot be created.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+        self.fd: int | None = None
+
+    def __enter__(self) -> RunLock:
+        import fcntl
+
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self.fd = os.open(
+                self.folder / LOCK_NAME, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), file_mode()
+            )
+        except OSError as exc:
+            raise OutputError(f"{self.folder}: cannot use the folder ({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(self.fd)
+            self.fd = None
+            raise OutputError(f"{self.folder}: another flapcli run is writing into this folder") from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # closing releases the lock
+            self.fd = None
 
 
 def git_revision() -> str | None:
@@ -208,7 +374,10 @@ class Manifest:
         }
 
     def start(self) -> Manifest:
-        self.folder.mkdir(parents=True, exist_ok=True)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"{self.folder}: cannot create the folder ({exc.strerror or exc})") from None
         self.write()
         return self
 
@@ -225,3 +394,10 @@ class Manifest:
         )
         self.data.update(extra)
         self.write()
+
+    def close_quietly(self, status: str, reason: str) -> None:
+        """Finish as failed or interrupted without raising (the run is already failing)."""
+        try:
+            self.finish(status, partial=True, reason=reason)
+        except (OSError, OutputError):
+            pass

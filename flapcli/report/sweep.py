@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import csv
+import errno
 import io
 import os
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import OutputError
 from ..sweep import format_rows
+from .io import file_mode
 
 KEY_METRICS = [
     "hover_frequency_hz",
@@ -25,24 +29,48 @@ KEY_METRICS = [
 class ResultsCSV:
     """``results.csv``: header once, then each finished batch appended in one write + fsync.
 
-    A kill can at worst cut the last line short; opening the file again (resume) and
-    :meth:`read` drop such a line, so the file always reads as a CSV of complete rows.
+    Appends loop until every byte is written; if the disk refuses (full, quota), the file is cut
+    back to the rows before the batch and :class:`OutputError` says so, so that the file always
+    reads as a CSV of complete rows and ``--resume`` continues it. A kill can at worst cut the
+    last line short; opening the file again drops such a line. Never written through a symlink.
     """
 
     def __init__(self, path: Path, columns: list[str]):
         self.path = Path(path)
         self.columns = columns
+        if self.path.is_symlink():
+            raise OutputError(f"{self.path}: is a symlink; flapcli does not write through symlinks")
         if not self.path.exists() or self.path.stat().st_size == 0:
             self._write(",".join(columns) + "\n", mode="w")
         else:
             self._repair()
 
     def _write(self, text: str, mode: str = "a") -> None:
-        flags = os.O_WRONLY | os.O_CREAT | (os.O_APPEND if mode == "a" else os.O_TRUNC)
-        fd = os.open(self.path, flags, 0o644)
+        flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+        flags |= os.O_APPEND if mode == "a" else os.O_TRUNC
+        data = memoryview(text.encode())
         try:
-            os.write(fd, text.encode())
+            fd = os.open(self.path, flags, file_mode())
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot open ({exc.strerror or exc})") from None
+        start = os.lseek(fd, 0, os.SEEK_END)
+        try:
+            done = 0
+            while done < len(data):
+                n = os.write(fd, data[done:])
+                if n <= 0:
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                done += n
             os.fsync(fd)
+        except OSError as exc:
+            try:
+                os.ftruncate(fd, start)  # no half-written batch stays behind
+            except OSError:
+                pass
+            raise OutputError(
+                f"{self.path}: cannot append ({exc.strerror or exc}); the rows before are kept; "
+                "rerun with --resume once the disk has room"
+            ) from None
         finally:
             os.close(fd)
 
@@ -56,8 +84,9 @@ class ResultsCSV:
         self.append_text(format_rows(rows, self.columns))
 
     def append_text(self, text: str) -> None:
-        """Append complete, already formatted lines (one write, then fsync)."""
-        self._write(text)
+        """Append complete, already formatted lines (one write loop, then fsync)."""
+        if text:
+            self._write(text)
 
     @staticmethod
     def read(path: Path):
@@ -67,6 +96,59 @@ class ResultsCSV:
         if data and not data.endswith(b"\n"):
             data = data[: data.rfind(b"\n") + 1]
         return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""])
+
+    @staticmethod
+    def done_ids(path: Path, columns: list[str], expected: dict[int, str]) -> set[str]:
+        """The design ids already in ``path``, after checking every row can be trusted.
+
+        A row is trusted when the header is this sweep's, the row has every column, its
+        ``design_index`` is a design of this sweep whose ``design_id`` it carries, its status is
+        one of ``ok``, ``invalid``, ``failed``, and no design appears twice. The last line may
+        be cut short by a kill; it is dropped.
+
+        Raises
+        ------
+        OutputError
+            Naming the file and line of the first row that cannot be trusted.
+        """
+        path = Path(path)
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise OutputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        if data and not data.endswith(b"\n"):
+            data = data[: data.rfind(b"\n") + 1]
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise OutputError(f"{path}: not a results file (not UTF-8 text); refusing to resume") from None
+        lines = text.splitlines()
+        if not lines:
+            return set()
+        reader = csv.reader(lines)
+        header = next(reader)
+        if header != columns:
+            raise OutputError(f"{path}:1: the header is not this sweep's columns; refusing to resume")
+        i_index, i_id, i_status = (columns.index(c) for c in ("design_index", "design_id", "status"))
+        seen: set[str] = set()
+        for lineno, row in enumerate(reader, start=2):
+            where = f"{path}:{lineno}"
+            if len(row) != len(columns):
+                raise OutputError(f"{where}: {len(row)} fields, expected {len(columns)}; refusing to resume")
+            try:
+                index = int(row[i_index])
+            except ValueError:
+                raise OutputError(
+                    f"{where}: design_index is not a whole number; refusing to resume"
+                ) from None
+            if expected.get(index) != row[i_id]:
+                raise OutputError(f"{where}: design {index} is not this sweep's design {row[i_id]!r}"[:200])
+            if row[i_status] not in ("ok", "invalid", "failed"):
+                raise OutputError(f"{where}: unknown status; refusing to resume")
+            if row[i_id] in seen:
+                raise OutputError(f"{where}: design {index} appears twice; refusing to resume")
+            seen.add(row[i_id])
+        return seen
 
     def finalize_sorted(self) -> None:
         """Rewrite sorted by design order (atomically, lines kept byte for byte), once the

@@ -8,16 +8,15 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import json
 import os
-import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import StopFlag
 from ..sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
-from .io import Manifest, atomic_savefig, atomic_write_json, to_json
+from .io import Manifest, RunLock, atomic_savefig, atomic_write_json, clear_run, read_manifest, to_json
 from .sweep import ResultsCSV, sweep_figures
 
 
@@ -63,77 +62,81 @@ def run_sweep_job(
     resume: bool = False,
     force: bool = False,
     progress: Callable[[int], contextlib.AbstractContextManager] | None = None,
+    stop: StopFlag | None = None,
 ) -> SweepOutcome:
-    """Run (or resume) a sweep into ``folder``.
+    """Run (or resume) a sweep into ``folder`` (chosen by :func:`flapcli.report.io.plan_output`).
 
-    ``progress(total)`` returns a context manager yielding ``update(n_done)``. Ctrl-C or
-    SIGTERM ends the job as ``interrupted``: the rows finished so far stay in results.csv and
-    the manifest says partial.
+    The folder is locked for the run. ``--resume`` trusts only rows it can check (header,
+    fields, design ids of this sweep); ``--force`` removes the previous run's own files first.
+    ``progress(total)`` returns a context manager yielding ``update(n_done)``. When ``stop``
+    is set (Ctrl-C, SIGTERM) the job ends as ``interrupted``: the rows finished so far stay in
+    results.csv and the manifest says partial. On any failure the manifest is closed as
+    ``failed`` before the error propagates.
     """
+    stop = stop if stop is not None else StopFlag()
     spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
     results = folder / "results.csv"
-    done_ids: set = set()
-    if resume and results.exists():
-        man = folder / "manifest.json"
-        old = json.loads(man.read_text()) if man.exists() else {}
-        if old.get("sweep_hash") not in (None, spec_hash):
+    with RunLock(folder):
+        old = read_manifest(folder)
+        if resume and old is not None and old.get("sweep_hash") not in (None, spec_hash):
             raise SweepMismatch(
                 f"{folder} holds results of a different sweep configuration; refusing to resume"
             )
-        done_ids = set(ResultsCSV.read(results)["design_id"].astype(str))
-    elif force and results.exists():
-        results.unlink()
-    designs = list(enumerate(generate_designs(spec)))
-    pending = [(i, d) for i, d in designs if design_id(d) not in done_ids]
-    cols = result_columns(spec)
-    manifest = Manifest(
-        folder,
-        "sweep",
-        resolved,
-        seeds={"design": spec.seed},
-        inputs={**inputs, "workers": workers, "dask": dask, "resume": resume},
-    )
-    manifest.data.update(
-        sweep_hash=spec_hash,
-        designs_total=len(designs),
-        designs_skipped_on_resume=len(designs) - len(pending),
-    )
-    manifest.start()
+        if force and old is not None and not resume:
+            clear_run(folder)
+        designs = list(enumerate(generate_designs(spec)))
+        cols = result_columns(spec)
+        done_ids: set = set()
+        if resume and results.exists():
+            expected = {i: design_id(d) for i, d in designs}
+            done_ids = ResultsCSV.done_ids(results, cols, expected)
+        pending = [(i, d) for i, d in designs if design_id(d) not in done_ids]
+        manifest = Manifest(
+            folder,
+            "sweep",
+            resolved,
+            seeds={"design": spec.seed},
+            inputs={**inputs, "workers": workers, "dask": dask, "resume": resume},
+        )
+        manifest.data.update(
+            sweep_hash=spec_hash,
+            designs_total=len(designs),
+            designs_skipped_on_resume=len(designs) - len(pending),
+        )
+        manifest.start()
+        try:
+            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop)
+        except BaseException as exc:
+            manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
+            raise
+
+
+def _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop) -> SweepOutcome:
     csvw = ResultsCSV(results, cols)
-
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-
-    old_term = signal.signal(signal.SIGTERM, on_term)
     t0 = time.time()
     done = [0]
-    status = "complete"
     bar = progress(len(pending)) if progress else contextlib.nullcontext(lambda n: None)
-    try:
-        with bar as update:
+    with bar as update:
 
-            def count(n):
-                done[0] += n
-                update(done[0])
+        def count(n):
+            done[0] += n
+            update(done[0])
 
-            execute_sweep(
-                spec,
-                pending,
-                csvw.append_text,
-                workers=workers,
-                dask_address=dask,
-                progress=count,
-                columns=cols,
-            )
-    except KeyboardInterrupt:
-        status = "interrupted"
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
+        finished = execute_sweep(
+            spec,
+            pending,
+            csvw.append_text,
+            workers=workers,
+            dask_address=dask,
+            progress=count,
+            columns=cols,
+            should_stop=stop,
+        )
     elapsed = time.time() - t0
     manifest.data["timings_s"]["evaluation"] = elapsed
     manifest.data["designs_evaluated_this_run"] = done[0]
-    if status == "interrupted":
-        manifest.finish("interrupted", partial=True)
+    if not finished:
+        manifest.finish("interrupted", partial=True, reason="interrupted (Ctrl-C or SIGTERM)")
         return SweepOutcome("interrupted", folder, results, done[0], len(pending))
     csvw.finalize_sorted()
     df = ResultsCSV.read(results)

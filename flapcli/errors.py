@@ -1,0 +1,49 @@
+"""The failures flapcli reports to a user, by what they mean (the CLI maps them to exit codes).
+
+* bad input (exit 2): :class:`flapcli.config.ConfigError` (files, options),
+  :class:`OutputError` (an output folder that cannot be used);
+* a run that could not finish (exit 1): :class:`RunError`;
+* a request to stop (exit 130): :class:`StopFlag` is set by Ctrl-C or SIGTERM and the loops
+  check it between steps, so that no exception lands in the middle of a computation or a write.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+
+class OutputError(Exception):
+    """An output folder or file cannot be used (bad input: exit status 2)."""
+
+
+class RunError(Exception):
+    """A run that started but could not finish (exit status 1)."""
+
+
+class PlausibilityWarning(UserWarning):
+    """An input that is admissible but probably not what was meant (90 kg, a 4 Mm chord)."""
+
+
+class OutsideFolderNote(UserWarning):
+    """A file read from outside the folder of the file that names it."""
+
+
+def warn(message: str, category: type[Warning] = PlausibilityWarning) -> None:
+    """Issue a one-line warning (printed by the CLI as ``warning: ...`` or ``note: ...``)."""
+    warnings.warn(message, category, stacklevel=2)
+
+
+class StopFlag:
+    """Set when the user asked to stop (Ctrl-C, SIGTERM); checked by long loops."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def set(self, signum: int) -> None:
+        self.signal = signum
+
+    def __bool__(self) -> bool:
+        return self.signal is not None
+
+    def __call__(self) -> bool:
+        return self.signal is not None
