@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from .analysis import stability_for_model
 from .averaging import hover_frequency
 from .control.open_loop import OpenLoop
+from .errors import RunError
 from .sim import InitialConditions, SimulationSettings, simulate
 from .vehicle import Vehicle
 
@@ -32,13 +34,21 @@ def phase_wrench_derivative(
     averaged models.
     """
     w0 = hover_frequency(vehicle)
-    st = settings or SimulationSettings()
+    # the vehicle's own numerics, not the mission's stop rules (its ground, its speed limit)
+    st = replace(
+        settings or SimulationSettings(), ground_altitude=None, max_speed=math.inf, max_tilt_deg=180.0
+    )
     S = (stability or stability_for_model(vehicle, st.model)).matrix
     out = []
     for th in (theta, -theta):
         wl1 = 2 * math.pi * w0 / (2 * math.pi + th)
         res = simulate(vehicle, OpenLoop((w0,), (wl1, w0)), 4 * 2 * math.pi / w0, InitialConditions(), st)
         cyc = [c for c in res.wing_cycles(1) if c.mean_wrench is not None][1:3]
+        if res.status != "ok" or len(cyc) < 2 or not np.all(np.isfinite([c.mean_wrench for c in cyc])):
+            raise RunError(
+                f"the identification flight of the wing-phase loads failed ({res.status}"
+                f"{': ' + res.reason if res.reason else ''}); the vehicle may be outside the model's range"
+            )
         loads = [c.mean_wrench - S @ np.r_[c.mean_state[3:6], c.mean_state[10:13]] for c in cyc]
         out.append(np.mean(loads, axis=0))
     return (out[0] - out[1]) / (2 * theta)

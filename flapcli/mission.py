@@ -16,6 +16,17 @@ from .spec import boolean, choice, custom, integer, nested, quantity, spec_list,
 from .vehicle import Vehicle
 
 MAX_MISSION_DURATION = 600.0  # s: a sane bound for a wingbeat-resolved flight
+#: RK4 steps a flight may take (duration x hover frequency x steps per wingbeat): a 600 s flight
+#: at 600 Hz with the default 48 steps per wingbeat; beyond it the flight is refused at load.
+MAX_FLIGHT_STEPS = 20_000_000
+
+
+def flight_steps(mission: Mission) -> float:
+    """RK4 steps a mission's flight takes at the hover frequency (events add a few per cycle)."""
+    from .aero.quasi_steady import hover_frequency
+
+    f0 = hover_frequency(mission.vehicle) / (2 * math.pi)
+    return mission.duration * f0 * (mission.settings.steps_per_cycle + 3)
 
 
 @dataclass(frozen=True)
@@ -121,6 +132,18 @@ class Mission:
                     )
                 )
             last = w.time
+        steps = flight_steps(self)
+        if not steps <= MAX_FLIGHT_STEPS:
+            msg = (
+                f"this flight needs {steps:.3g} RK4 steps (duration x hover frequency x steps per "
+                f"wingbeat); the bound is {MAX_FLIGHT_STEPS:.0e}: shorten it or lower "
+                "simulation.steps_per_cycle"
+            )
+            out.append(("duration", msg))
+        g = self.settings.ground_altitude
+        x0 = self.initial.position[0]
+        if g is not None and not x0 > g:
+            out.append(("initial.position", f"starts at X = {x0:g} m, at or below the ground ({g:g} m)"))
         ctype = getattr(self.controller, "type", None)
         if ctype == "wingbeat" and not self.waypoints:
             out.append(("waypoints", "a wingbeat controller needs waypoints"))

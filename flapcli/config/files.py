@@ -65,8 +65,31 @@ def vehicle_hover_problems(v: Vehicle) -> list[tuple[str, str]]:
     return out
 
 
+def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
+    """Admissible but probably unintended values (warnings, not errors): (key, message)."""
+    from ..aero.quasi_steady import hover_frequency
+
+    out = []
+    if not 1e-6 <= v.mass <= 1.0:
+        out.append(("mass", f"{v.mass:g} kg is outside 1 mg - 1 kg (a unit slip?)"))
+    for k in ("chord", "length"):
+        x = getattr(v.wing, k)
+        if not 1e-3 <= x <= 1.0:
+            out.append((f"wing.{k}", f"{x:g} m is outside 1 mm - 1 m (a unit slip?)"))
+    f0 = hover_frequency(v) / (2 * math.pi)
+    if math.isfinite(f0) and not 10.0 <= f0 <= 2000.0:
+        out.append(
+            (
+                "",
+                f"the hover frequency {f0:.4g} Hz is outside 10 Hz - 2 kHz (insect-scale vehicles)",
+            )
+        )
+    return out
+
+
 def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle") -> Vehicle | None:
-    """Build a :class:`Vehicle` from a mapping, recording every problem in ``r``."""
+    """Build a :class:`Vehicle` from a mapping, recording every problem in ``r`` (and its
+    plausibility warnings in ``r.warnings``)."""
     v = r.read(Vehicle, data, path, defaults={"name": default_name})
     if v is not None:
         n0 = len(r.problems)
@@ -74,6 +97,8 @@ def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle
             r.error(path + tuple(key.split(".")), msg)
         if len(r.problems) > n0:
             return None
+        for key, msg in vehicle_plausibility(v):
+            r.warn(path + tuple(k for k in key.split(".") if k), msg)
     return v
 
 
@@ -143,22 +168,44 @@ def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
         return None, "", False
     target = resolve_relative(doc.path or Path("."), ref)
     escapes = path_escapes(doc.path or Path("."), target)
+    if escapes:
+        r.note(f"{doc.file}: {path_str(path)}: reads {target}, outside this file's folder")
+    vdoc = _referenced(r, doc, target, path, "vehicle")
+    if vdoc is None:
+        return None, str(target), escapes
+    vr = Reader(vdoc)
+    veh = read_vehicle(vr, vdoc.data, default_name=Path(target).stem)
+    r.absorb(vr)
+    return veh, str(target), escapes
+
+
+def _looks_like(kind: str, data) -> bool:
+    """Whether a mapping has at least one key of a flapcli file of ``kind``."""
+    from ..sweep import SweepSpec
+
+    cls = {"vehicle": Vehicle, "mission": Mission, "sweep": SweepSpec}[kind]
+    return isinstance(data, dict) and any(k in data for k in (f.key for f in spec_fields(cls)))
+
+
+def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) -> Document | None:
+    """Load a file named by another, or record why not. A file that is not a flapcli file of
+    that kind is reported without echoing anything it holds."""
     try:
-        vdoc = load_yaml(target)
+        tdoc = load_yaml(target)
     except ConfigError as exc:
         for p in exc.problems:
             r.problems.append(
                 Problem(p.file, p.path, p.message + f" (referenced by {doc.file}: {path_str(path)})", p.line)
             )
-        return None, str(target), escapes
-    kind = detect_kind(vdoc.data)
-    if kind != "vehicle":
-        r.error(path, f"{target} is a {kind} file, not a vehicle")
-        return None, str(target), escapes
-    vr = Reader(vdoc)
-    veh = read_vehicle(vr, vdoc.data, default_name=Path(target).stem)
-    r.problems.extend(vr.problems)
-    return veh, str(target), escapes
+        return None
+    found = detect_kind(tdoc.data)
+    if found != kind:
+        r.error(path, f"{target} is a {found} file, not a {kind}")
+        return None
+    if not _looks_like(kind, tdoc.data):
+        r.error(path, f"{target} is not a flapcli {kind} file (none of its keys)")
+        return None
+    return tdoc
 
 
 # --------------------------------------------------------------------------- mission
@@ -204,9 +251,14 @@ def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Missi
             r.error(path + tuple(_split_key(key)), msg)
     if m is None or len(r.problems) > n0:
         return None
-    return replace(
-        m, vehicle_source=found.get("source", "inline"), vehicle_path_escapes=found.get("escapes", False)
-    )
+    far = [("initial.position", m.initial.position)]
+    far += [(f"waypoints[{i}].position", w.position) for i, w in enumerate(m.waypoints)]
+    for key, p in far:
+        d = math.dist(p, (0.0, 0.0, 0.0))
+        if d > 1000.0:
+            r.warn(path + tuple(_split_key(key)), f"{d:.4g} m from the origin (a unit slip?)")
+    source, escapes = found.get("source", "inline"), found.get("escapes", False)
+    return replace(m, vehicle_source=source, vehicle_path_escapes=escapes)
 
 
 def _split_key(key: str) -> list:
@@ -334,18 +386,14 @@ def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
         r.error(path, "expected a mission file path")
         return None
     target = resolve_relative(doc.path or Path("."), ref)
-    try:
-        mdoc = load_yaml(target)
-    except ConfigError as exc:
-        r.problems.extend(exc.problems)
-        return None
-    kind = detect_kind(mdoc.data)
-    if kind != "mission":
-        r.error(path, f"{target} is a {kind} file, not a mission")
+    if path_escapes(doc.path or Path("."), target):
+        r.note(f"{doc.file}: {path_str(path)}: reads {target}, outside this file's folder")
+    mdoc = _referenced(r, doc, target, path, "mission")
+    if mdoc is None:
         return None
     mr = Reader(mdoc)
     mission = read_mission(mr, mdoc)
-    r.problems.extend(mr.problems)
+    r.absorb(mr)
     return mission
 
 
@@ -489,6 +537,8 @@ def validate_file(path: str | os.PathLike, kind: str | None = None) -> tuple[str
             read_sweep(r, doc)
     except ConfigError as exc:
         r.problems.extend(exc.problems)
+    if not r.problems:
+        r.emit()
     return k, r.problems
 
 

@@ -37,6 +37,8 @@ class Reader:
     def __init__(self, doc: Document):
         self.doc = doc
         self.problems: list[Problem] = []
+        self.warnings: list[Problem] = []  # plausibility: admissible, probably not meant
+        self.notes: list[str] = []  # what the user should know (files read from elsewhere)
 
     # ------------------------------------------------------------------ problems
     def error(self, path: tuple, message: str) -> None:
@@ -50,9 +52,37 @@ class Reader:
         if p not in self.problems:
             self.problems.append(p)
 
+    def warn(self, path: tuple, message: str) -> None:
+        """Record a plausibility warning (the run goes on)."""
+        line = self.doc.lines.get(tuple(path)) or self.doc.lines.get(tuple(path[:1]))
+        w = Problem(self.doc.file, path_str(path), message, line)
+        if w not in self.warnings:
+            self.warnings.append(w)
+
+    def note(self, message: str) -> None:
+        if message not in self.notes:
+            self.notes.append(message)
+
+    def absorb(self, other: Reader) -> None:
+        """Take the problems, warnings and notes of a reader of a file this one references."""
+        self.problems.extend(other.problems)
+        self.warnings.extend(w for w in other.warnings if w not in self.warnings)
+        self.notes.extend(n for n in other.notes if n not in self.notes)
+
     def raise_if_problems(self) -> None:
+        """Raise the problems; otherwise issue the warnings and notes (Python warnings, which the
+        command line prints as ``warning:`` and ``note:`` lines)."""
         if self.problems:
             raise ConfigError(self.problems)
+        self.emit()
+
+    def emit(self) -> None:
+        from ..errors import OutsideFolderNote, warn
+
+        for w in self.warnings:
+            warn(str(w))
+        for n in self.notes:
+            warn(n, OutsideFolderNote)
 
     # ------------------------------------------------------------------ specs
     def mapping(self, obj, path: tuple, allowed, required=()) -> dict | None:
