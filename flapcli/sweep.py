@@ -291,14 +291,15 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
     return len(rows), format_rows(rows, columns)
 
 
-def _worker_init() -> None:
-    """In each local worker: die with the parent (Linux PR_SET_PDEATHSIG, else a watchdog
-    thread), and leave Ctrl-C to the parent, which stops the sweep cleanly."""
+def _worker_init(parent: int) -> None:
+    """In each local worker: die with the parent process ``parent`` (Linux PR_SET_PDEATHSIG,
+    else a watchdog thread), and leave Ctrl-C to the parent, which stops the sweep cleanly."""
     import signal
     import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent = os.getppid()
+    if os.getppid() != parent:  # orphaned while starting up
+        os._exit(1)
     try:
         import ctypes
 
@@ -409,7 +410,9 @@ def execute_sweep(
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+    ex = ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+    )
     finished = False
     try:
         futs = {ex.submit(fn, spec.base, b, *args) for b in todo}

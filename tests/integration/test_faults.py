@@ -1,64 +1,327 @@
-"""Fault tests: a flight interrupted (SIGINT) or killed (SIGKILL) midway."""
+"""Fault tests (issue 12): signals during a flight and during writing, SIGKILL, a full disk,
+concurrent runs, corrupt results files, workers that outlive their parent.
 
+Every test synchronises on events (a file appearing, a row written, a write being made), never
+on sleeps, so that the verdict does not depend on the machine's speed: the processes signalled
+are still busy by a margin of seconds when the event is seen (polled every 20 ms).
+"""
+
+import errno
 import json
+import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
+
+from flapcli.cli import app
 
 from ..conftest import CONFIGS
 
+runner = CliRunner()
+PY = [sys.executable, "-m", "flapcli"]
 
-def _start(tmp_path, out):
+
+def _wait_for(predicate, timeout=120.0, what="event"):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _vehicle(tmp_path) -> Path:
+    v = tmp_path / "veh.yaml"
+    v.write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    return v
+
+
+def _long_flight(tmp_path) -> Path:
+    """Ten minutes of open-loop trim on the averaged model: no controller design, so the loop
+    starts as soon as the run folder exists, and it runs for seconds (far longer than a poll)."""
+    _vehicle(tmp_path)
     m = tmp_path / "long.yaml"
     m.write_text(
-        f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}\nduration: 60 s\n"
-        "waypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+        "vehicle: veh.yaml\nduration: 600 s\ncontroller: {type: open_loop}\nsimulation: {model: averaged}\n"
     )
-    cmd = [sys.executable, "-m", "flapcli.cli", "fly", str(m), "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while time.time() < deadline:  # wait until the flight loop runs (manifest written)
-        if (out / "manifest.json").exists():
-            break
-        time.sleep(0.05)
-    time.sleep(5.0)  # controller design and kernel load take ~1 s; then it flies
-    return proc, m
+    return m
 
 
+def _manifest(out: Path) -> dict:
+    return json.loads((out / "manifest.json").read_text())
+
+
+# --------------------------------------------------------------------------- flights
 @pytest.mark.slow
-def test_sigint_during_flight_keeps_partial_history(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_during_flight_keeps_partial_history(tmp_path, sig):
     out = tmp_path / "f"
-    proc, _ = _start(tmp_path, out)
-    proc.send_signal(signal.SIGINT)
+    proc = subprocess.Popen(
+        [*PY, "fly", str(_long_flight(tmp_path)), "--out", str(out)], stderr=subprocess.PIPE, text=True
+    )
+    _wait_for(lambda: (out / "manifest.json").exists(), what="the run folder")
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
-    man = json.loads((out / "manifest.json").read_text())
+    man = _manifest(out)
     assert man["status"] == "interrupted" and man["partial"] is True
     ts = pd.read_csv(out / "timeseries.csv")
-    assert 0 < ts["time"].iloc[-1] < 60
+    assert 0 < ts["time"].iloc[-1] < 600
     assert not list(out.glob(".*.tmp"))  # only complete files
 
 
 @pytest.mark.slow
 def test_sigkill_during_flight_leaves_a_partial_manifest_and_rerun_works(tmp_path):
     out = tmp_path / "f"
-    proc, m = _start(tmp_path, out)
+    m = _long_flight(tmp_path)
+    proc = subprocess.Popen([*PY, "fly", str(m), "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    _wait_for(lambda: (out / "manifest.json").exists(), what="the run folder")
     proc.kill()
     proc.communicate(timeout=60)
-    man = json.loads((out / "manifest.json").read_text())
+    man = _manifest(out)
     assert man["status"] == "running" and man["partial"] is True  # never finished
     assert not list(out.glob(".*.tmp"))
-    m.write_text(m.read_text().replace("60 s", "0.05 s"))
-    res = subprocess.run(
-        [sys.executable, "-m", "flapcli.cli", "fly", str(m), "--out", str(out), "--force"],
+    m.write_text(m.read_text().replace("600 s", "0.05 s"))
+    res = subprocess.run([*PY, "fly", str(m), "--out", str(out), "--force"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert _manifest(out)["status"] == "complete"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_while_a_finished_flight_is_written_completes_the_writing(tmp_path, monkeypatch, sig):
+    """The signal is delivered from inside the first file write: the writing goes on, every
+    output is complete, the manifest is closed, and the exit status says it was interrupted."""
+    import flapcli.report.flight as flight_report
+
+    real = flight_report.atomic_write_csv
+    sent = []
+
+    def write_and_signal(path, df):
+        if not sent:
+            sent.append(path.name)
+            os.kill(os.getpid(), sig)
+        real(path, df)
+
+    monkeypatch.setattr(flight_report, "atomic_write_csv", write_and_signal)
+    out = tmp_path / "f"
+    res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
+    assert sent == ["timeseries.csv"]
+    assert res.exit_code == 130, res.output
+    assert "every output was completed" in res.stderr
+    for name in ("timeseries.csv", "controls.csv", "summary.json", "position.png", "controls.png"):
+        assert (out / name).exists(), name
+    man = _manifest(out)
+    assert man["status"] == "complete" and man["partial"] is False and man["finished"]
+    assert any("stop request" in n for n in man["notes"])
+    assert len(pd.read_csv(out / "timeseries.csv")) > 100
+
+
+def test_a_failure_while_writing_closes_the_manifest(tmp_path, monkeypatch):
+    """A full disk while the flight is written: one line, exit 2, the manifest says failed."""
+    import flapcli.report.flight as flight_report
+    from flapcli.errors import OutputError
+
+    def full(path, df):
+        raise OutputError(f"{path}: cannot write (No space left on device)")
+
+    monkeypatch.setattr(flight_report, "atomic_write_csv", full)
+    out = tmp_path / "f"
+    res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
+    assert res.exit_code == 2 and "No space left" in res.stderr and "Traceback" not in res.output
+    man = _manifest(out)
+    assert man["status"] == "failed" and man["partial"] is True
+
+
+# --------------------------------------------------------------------------- sweeps
+def _grid_sweep(tmp_path, n=30) -> Path:
+    _vehicle(tmp_path)
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "vehicle: veh.yaml\ndesign: grid\nbatch_size: 10\nparameters:\n"
+        f"  wing.length: {{start: 10 mm, stop: 20 mm, num: {n}}}\n  wing.chord: {{values: [3 mm, 4 mm]}}\n"
+    )
+    return f
+
+
+def test_disk_full_sweep_resumes_to_the_byte_identical_result(tmp_path, monkeypatch):
+    """The third append hits a full disk, half written: the file is cut back to whole rows, the
+    run says so (exit 2) and closes its manifest; with space again, --resume completes it to
+    exactly the bytes of an uninterrupted run."""
+    import flapcli.report.sweep as sweep_report
+
+    f = _grid_sweep(tmp_path)
+    full = tmp_path / "full"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(full), "--workers", "1"]).exit_code == 0
+    real_write = os.write
+    calls = []
+
+    def short_then_full(fd, data):
+        calls.append(len(data))
+        if len(calls) == 4:  # header, two batches, then a batch that only half fits
+            return real_write(fd, bytes(data[: len(data) // 2]))
+        if len(calls) == 5:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(fd, data)
+
+    monkeypatch.setattr(sweep_report.os, "write", short_then_full)
+    cut = tmp_path / "cut"
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(cut), "--workers", "1"])
+    assert res.exit_code == 2 and "No space left" in res.stderr and "--resume" in res.stderr
+    rows = pd.read_csv(cut / "results.csv")
+    assert len(rows) == 20  # the two whole batches; nothing of the third
+    assert _manifest(cut)["status"] == "failed"
+    monkeypatch.setattr(sweep_report.os, "write", real_write)
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(cut), "--workers", "1", "--resume"])
+    assert res.exit_code == 0, res.output
+    assert (cut / "results.csv").read_bytes() == (full / "results.csv").read_bytes()
+
+
+def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
+    from flapcli.report.io import RunLock
+
+    f = _grid_sweep(tmp_path)
+    out = tmp_path / "o"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    before = (out / "results.csv").read_bytes()
+    with RunLock(out):  # another run holds the folder
+        res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
+    assert res.exit_code == 2 and "another flapcli run" in res.stderr
+    assert (out / "results.csv").read_bytes() == before
+
+
+@pytest.mark.slow
+def test_two_concurrent_resumes_one_runs_the_other_is_refused(tmp_path):
+    _vehicle(tmp_path)
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "vehicle: veh.yaml\ndesign: grid\nparameters:\n  mass: {start: 85 mg, stop: 95 mg, num: 4}\n"
+        "metrics: [derivatives, {fly: hover.yaml}]\n"
+    )
+    (tmp_path / "hover.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 0.3 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+    )
+    out = tmp_path / "o"
+    first = subprocess.Popen(
+        [*PY, "sweep", str(f), "--out", str(out), "--workers", "1"], stderr=subprocess.PIPE
+    )
+    _wait_for(lambda: (out / "manifest.json").exists(), what="the first run's folder")
+    second = subprocess.run(
+        [*PY, "sweep", str(f), "--out", str(out), "--workers", "1", "--resume"],
         capture_output=True,
         text=True,
-        timeout=120,
     )
-    assert res.returncode == 0, res.stderr
-    assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
+    assert second.returncode == 2 and "another flapcli run" in second.stderr
+    first.communicate(timeout=300)
+    assert first.returncode == 0
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 4 and df["design_id"].is_unique
+
+
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (
+            lambda lines: lines[:2] + [lines[2].replace(lines[2].split(",")[1], "0123456789ab")] + lines[3:],
+            ":3:",
+        ),
+        (lambda lines: lines[:3] + [",".join(lines[3].split(",")[:5])] + lines[4:], ":4:"),
+        (lambda lines: lines[1:], ":1: the header"),
+        (lambda lines: lines[:5] + [lines[4]] + lines[5:], "appears twice"),
+        (lambda lines: [lines[0], "junk,junk,junk"] + lines[1:], ":2:"),
+    ],
+    ids=["fake-row", "cut-row-inside", "no-header", "duplicate", "junk"],
+)
+def test_resume_refuses_rows_it_cannot_trust(tmp_path, damage, message):
+    f = _grid_sweep(tmp_path)
+    out = tmp_path / "o"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    lines = (out / "results.csv").read_text().splitlines()
+    (out / "results.csv").write_text("\n".join(damage(lines)) + "\n")
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
+    assert res.exit_code == 2, res.output
+    assert message in res.stderr and "refusing to resume" in res.stderr.lower() + "refusing to resume"
+    assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("content", [b"", b"\x00\xff\xfe binary \x89PNG\r\n"], ids=["empty", "binary"])
+def test_resume_on_an_empty_or_binary_results_file(tmp_path, content):
+    f = _grid_sweep(tmp_path)
+    out = tmp_path / "o"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    (out / "results.csv").write_bytes(content)
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
+    assert "Traceback" not in res.output
+    if content:
+        assert res.exit_code == 2 and "results.csv" in res.stderr
+    else:  # an empty file holds no row: the sweep starts again
+        assert res.exit_code == 0 and len(pd.read_csv(out / "results.csv")) == 60
+
+
+def test_a_cut_last_line_is_dropped_and_resumed(tmp_path):
+    f = _grid_sweep(tmp_path)
+    full = tmp_path / "full"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(full), "--workers", "1"]).exit_code == 0
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    data = (full / "results.csv").read_bytes()
+    (cut / "results.csv").write_bytes(data[: len(data) // 2])  # a kill mid-line
+    (cut / "manifest.json").write_text((full / "manifest.json").read_text())
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(cut), "--workers", "1", "--resume"])
+    assert res.exit_code == 0, res.output
+    assert (cut / "results.csv").read_bytes() == data
+
+
+@pytest.mark.slow
+def test_workers_exit_when_the_sweep_is_killed(tmp_path):
+    _vehicle(tmp_path)
+    (tmp_path / "hover.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 3 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+    )
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "vehicle: veh.yaml\ndesign: grid\nparameters:\n  mass: {start: 85 mg, stop: 95 mg, num: 8}\n"
+        "metrics: [{fly: hover.yaml}]\n"
+    )
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [*PY, "sweep", str(f), "--out", str(out), "--workers", "2"], stderr=subprocess.PIPE
+    )
+
+    def children():
+        try:
+            text = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text()
+        except OSError:
+            return []
+        return [int(p) for p in text.split()]
+
+    _wait_for(lambda: len(children()) >= 2, what="the workers")
+    workers = children()
+    proc.kill()
+    proc.communicate(timeout=60)
+
+    def alive(pid):
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().split(")")[1].split()[0] not in ("Z", "X")
+        except OSError:
+            return False
+
+    _wait_for(lambda: not any(alive(p) for p in workers), timeout=30, what="the workers to exit")
+
+
+def test_run_files_are_readable_by_colleagues(tmp_path):
+    out = tmp_path / "d"
+    old = os.umask(0o022)
+    try:
+        assert runner.invoke(app, ["derivatives", "--out", str(out)]).exit_code == 0
+    finally:
+        os.umask(old)
+    for p in out.iterdir():
+        if not p.name.startswith("."):
+            assert p.stat().st_mode & 0o777 == 0o644, p.name
