@@ -143,27 +143,31 @@ def _sweep_cmd(f, out, *extra):
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_killed_sweep_resumes_to_the_same_rows(tmp_path, sig):
+    """Each design flies a short hover (about a second of work), so when the first row is on
+    disk the sweep is seconds from its end: the signal lands midway on any machine."""
     f = _write(
         tmp_path,
-        "design: lhs\nsamples: 12000\nseed: 2\nbatch_size: 100\nparameters:\n"
-        "  wing.length: {low: 10 mm, high: 20 mm}\n  mass: {low: 80 mg, high: 100 mg}\n"
-        "metrics: [derivatives, rank]\n",
+        "design: grid\nparameters:\n  mass: {start: 84 mg, stop: 96 mg, num: 6}\n"
+        "metrics: [derivatives, {fly: hover.yaml}]\n",
+    )
+    (tmp_path / "hover.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 0.5 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
     )
     full = tmp_path / "full"
     assert subprocess.run(_sweep_cmd(f, full), capture_output=True).returncode == 0
     cut = tmp_path / "cut"
     proc = subprocess.Popen(_sweep_cmd(f, cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     res_csv = cut / "results.csv"
-    deadline = time.time() + 60
-    while time.time() < deadline:  # wait until some rows are on disk
-        if res_csv.exists() and res_csv.stat().st_size > 150_000:
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait until the first row is on disk
+        if res_csv.exists() and res_csv.read_bytes().count(b"\n") >= 2:
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     proc.send_signal(sig)
     proc.communicate(timeout=60)
-    assert proc.returncode != 0
+    assert proc.returncode == (130 if sig == signal.SIGINT else -9)
     partial = pd.read_csv(res_csv)  # valid CSV after the kill
-    assert 0 < len(partial) < 12000
+    assert 0 < len(partial) < 6
     man = json.loads((cut / "manifest.json").read_text())
     assert man["partial"] is True
     # an --out holding results is refused without --resume
@@ -171,6 +175,6 @@ def test_killed_sweep_resumes_to_the_same_rows(tmp_path, sig):
     assert again.returncode == 2 and "--resume" in again.stderr
     done = subprocess.run(_sweep_cmd(f, cut, "--resume"), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    pd.testing.assert_frame_equal(_rows(full / "results.csv"), _rows(res_csv))
+    assert res_csv.read_bytes() == (full / "results.csv").read_bytes()
     man = json.loads((cut / "manifest.json").read_text())
     assert man["status"] == "complete" and man["designs_skipped_on_resume"] == len(partial)
