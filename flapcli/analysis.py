@@ -20,7 +20,7 @@ import numpy as np
 from scipy import linalg
 
 from .aero.quasi_steady import WRENCH_NAMES
-from .schemes import SCHEMES, HoverBatch
+from .schemes import SCHEMES, HoverBatch, output_scales_batch, vehicle_values
 from .stability import (  # noqa: F401 - re-exported: the hover model's derivatives
     STABILITY_COLUMNS,
     StabilityDerivatives,
@@ -74,9 +74,7 @@ def actuation_schemes(vehicle: Vehicle, timing: str = "realizable") -> dict[str,
 def output_scales(vehicle: Vehicle) -> np.ndarray:
     """Scales of [Fx, Fy, Fz, Mx, My, Mz]: weight (N) and weight x body height (N m), unless
     the vehicle's ``scaling`` overrides them."""
-    f = vehicle.scaling_force
-    m = vehicle.scaling_moment
-    return np.array([f, f, f, m, m, m])
+    return output_scales_batch(vehicle_values([vehicle]))[0]
 
 
 def numerical_rank(M: np.ndarray, rtol: float = DEFAULT_RTOL) -> tuple[int, np.ndarray]:

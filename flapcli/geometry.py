@@ -30,6 +30,8 @@ class Planform:
     ----------
     IA : float
         Second area moment about the root, integral r^2 c(r) dr (m^4).
+    I3 : float
+        Third area moment about the root, integral r^3 c(r) dr (m^5).
     ycp : float
         Spanwise centre of the r^2-weighted load, integral r^3 c dr / IA (m).
     xcp : float
@@ -39,16 +41,25 @@ class Planform:
     """
 
     IA: float
+    I3: float
     ycp: float
     xcp: float
     area: float
 
 
-def planform(wing: Wing) -> Planform:
-    """Closed-form planform integrals of a wing (docs/model.md, Sec. 3)."""
-    c, b, R = wing.chord, wing.taper_start, wing.length
+def planform_moments(chord, taper_start, length) -> dict[str, np.ndarray]:
+    """Area moments of the planform for scalars or arrays of designs (broadcast), closed form.
+
+    Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R], L = R - b.
+
+    Returns
+    -------
+    dict of ndarray
+        ``area`` (m^2), ``IA`` = integral r^2 c dr (m^4), ``I3`` = integral r^3 c dr (m^5),
+        ``I2c2`` = integral r^2 c^2 dr (m^5).
+    """
+    c, b, R = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (chord, taper_start, length)))
     L = R - b
-    # Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R].
     IA = c * b**3 / 3 + c / L * (R**4 / 12 - R * b**3 / 3 + b**4 / 4)
     I3 = c * b**4 / 4 + c / L * (R * (R**4 - b**4) / 4 - (R**5 - b**5) / 5)
 
@@ -57,8 +68,15 @@ def planform(wing: Wing) -> Planform:
         return R**2 * r**3 / 3 - R * r**4 / 2 + r**5 / 5
 
     I2c2 = c**2 * b**3 / 3 + c**2 / L**2 * (_taper_sq(R) - _taper_sq(b))
-    area = c * b + c * L / 2
-    return Planform(IA=IA, ycp=I3 / IA, xcp=-0.5 * I2c2 / IA, area=area)
+    return {"area": c * b + c * L / 2, "IA": IA, "I3": I3, "I2c2": I2c2}
+
+
+def planform(wing: Wing) -> Planform:
+    """Closed-form planform integrals of a wing (docs/model.md, Sec. 3)."""
+    m = {k: float(v) for k, v in planform_moments(wing.chord, wing.taper_start, wing.length).items()}
+    return Planform(
+        IA=m["IA"], I3=m["I3"], ycp=m["I3"] / m["IA"], xcp=-0.5 * m["I2c2"] / m["IA"], area=m["area"]
+    )
 
 
 def span_nodes(

@@ -21,25 +21,57 @@ from .vehicle import Vehicle
 
 
 class BatchContext:
-    """Quantities of a batch of designs computed once and shared by the metrics."""
+    """A batch of N designs as arrays, and the quantities the metrics share (computed once).
 
-    def __init__(self, vehicles: list[Vehicle]):
-        self.vehicles = vehicles
+    ``value(path)`` is the (N,) array of a dotted path into the vehicle: the swept column, or the
+    base vehicle's value broadcast. ``vehicles`` builds the :class:`Vehicle` objects, for the
+    metrics that need whole vehicles (flights).
+    """
+
+    def __init__(self, base: Vehicle, columns: dict[str, np.ndarray], n: int, vehicles=None):
+        self.base = base
+        self.columns = columns
+        self.n = n
+        self._vehicles = vehicles
+
+    @classmethod
+    def from_vehicles(cls, vehicles: list[Vehicle]) -> BatchContext:
+        from .schemes import vehicle_values
+        from .sweep import sweepable_parameters
+
+        value = vehicle_values(vehicles)
+        cols = {p: value(p) for p in sweepable_parameters()}
+        return cls(vehicles[0], cols, len(vehicles), vehicles)
+
+    def value(self, path: str) -> np.ndarray:
+        if path in self.columns:
+            return self.columns[path]
+        from .schemes import vehicle_values
+
+        return np.broadcast_to(vehicle_values([self.base])(path), (self.n,))
+
+    @cached_property
+    def vehicles(self) -> list[Vehicle]:
+        if self._vehicles is not None:
+            return self._vehicles
+        from .sweep import apply_parameters
+
+        cols = {p: c.tolist() for p, c in self.columns.items()}
+        return [apply_parameters(self.base, {p: c[i] for p, c in cols.items()}) for i in range(self.n)]
 
     @cached_property
     def hover(self):
         """:class:`flapcli.schemes.HoverBatch` in the realizable timing (the one flown)."""
         from .schemes import HoverBatch
 
-        return HoverBatch.from_vehicles(self.vehicles, "realizable")
+        return HoverBatch.from_values(self.value, "realizable")
 
     @cached_property
     def constants(self) -> dict[str, np.ndarray]:
-        """kL, kD, ycp, xcp, IA of the simplified model per design."""
-        from .aero.quasi_steady import QuasiSteadyConstants
+        """kL, kD, ycp, xcp, IA, I3, area of the simplified model per design."""
+        from .schemes import quasi_steady_batch
 
-        ks = [QuasiSteadyConstants.from_vehicle(v) for v in self.vehicles]
-        return {f: np.array([getattr(k, f) for k in ks]) for f in ("kL", "kD", "ycp", "xcp", "IA")}
+        return quasi_steady_batch(self.value)
 
 
 @dataclass(frozen=True)
@@ -75,8 +107,6 @@ class Metric:
 
 # --------------------------------------------------------------------------- closed forms
 def _hover_columns(ctx: BatchContext) -> dict[str, Any]:
-    from .geometry import planform
-
     k, h = ctx.constants, ctx.hover
     return {
         "omega0_rad_s": h.omega0,
@@ -86,7 +116,7 @@ def _hover_columns(ctx: BatchContext) -> dict[str, Any]:
         "kD": k["kD"],
         "xcp_m": k["xcp"],
         "ycp_m": k["ycp"],
-        "area_m2": np.array([planform(v.wing).area for v in ctx.vehicles]),
+        "area_m2": k["area"],
     }
 
 
@@ -106,12 +136,12 @@ def _derivatives(ctx: BatchContext, spec) -> dict[str, Any]:
 
 def _rank(ctx: BatchContext, spec) -> dict[str, Any]:
     from .aero.quasi_steady import WRENCH_NAMES
-    from .analysis import DEFAULT_RTOL, output_scales
-    from .schemes import SCHEMES
+    from .analysis import DEFAULT_RTOL
+    from .schemes import SCHEMES, output_scales_batch
 
     cols = _hover_columns(ctx)
-    n = len(ctx.vehicles)
-    ys = np.stack([output_scales(v) for v in ctx.vehicles])
+    n = ctx.n
+    ys = output_scales_batch(ctx.value)
     built = {name: d.build(ctx.hover) for name, d in SCHEMES.items()}
     for name, m in built.items():
         Bs = m.B / ys[:, :, None] * m.ranges[:, None, :]
@@ -140,9 +170,19 @@ def _rank(ctx: BatchContext, spec) -> dict[str, Any]:
 
 
 def _power(ctx: BatchContext, spec) -> dict[str, Any]:
-    from .power import power_metrics
+    from .power import power_metrics_batch
 
-    return power_metrics(ctx.vehicles)
+    v = ctx.value
+    return power_metrics_batch(
+        v("wing.chord"),
+        v("wing.taper_start"),
+        v("wing.length"),
+        v("wing.alpha"),
+        v("mass"),
+        v("gravity"),
+        v("air_density"),
+        v("air_viscosity"),
+    )
 
 
 # --------------------------------------------------------------------------- flights

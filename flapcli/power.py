@@ -59,6 +59,7 @@ from .aero.kernels import constants_array, truth_wing_power_accumulate, wing_kin
 from .aero.quasi_steady import QuasiSteadyConstants, wing_wrench
 from .aero.truth import BladeElements
 from .averaging import SIDES, OperatingPoint, hover_frequency
+from .geometry import planform_moments
 from .kinematics import StrokeCycle, cycle_from_bias
 from .vehicle import Vehicle
 
@@ -83,30 +84,6 @@ POWER_METRIC_UNITS = {
 
 
 # --------------------------------------------------------------------------- planform moments
-def planform_moments(chord, taper_start, length) -> dict[str, np.ndarray]:
-    """Area moments of the planform (constant chord to ``taper_start``, then linear to zero at
-    the tip) for scalars or arrays of designs, closed form.
-
-    Parameters
-    ----------
-    chord, taper_start, length : float or array_like
-        Chord c (m), taper start b (m) and span R (m); broadcast together; 0 <= b < R.
-
-    Returns
-    -------
-    dict
-        ``area`` (m^2), ``IA`` = integral c r^2 dr (m^4), ``I3`` = integral c r^3 dr (m^5).
-    """
-    c, b, R = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (chord, taper_start, length)))
-    L = R - b
-    # taper piece: c (R - r) / L on [b, R]; integral (R - r) r^n dr = R (R^{n+1} - b^{n+1})/(n+1)
-    # - (R^{n+2} - b^{n+2})/(n+2). Written with L = R - b to stay accurate when b -> R.
-    area = c * b + c * L / 2
-    IA = c * b**3 / 3 + c / L * (R**4 / 12 - R * b**3 / 3 + b**4 / 4)
-    I3 = c * b**4 / 4 + c / L * (R * (R**4 - b**4) / 4 - (R**5 - b**5) / 5)
-    return {"area": area, "IA": IA, "I3": I3}
-
-
 def third_moment(vehicle: Vehicle) -> float:
     """Third moment of the planform, I3 = integral c(r) r^3 dr (m^5), about the wing root."""
     w = vehicle.wing

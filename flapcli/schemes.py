@@ -13,9 +13,51 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .aero.quasi_steady import QuasiSteadyConstants
+from .aero.coefficients import drag_coefficient, lift_coefficient
 from .averaging import hover_matrices_batch
+from .geometry import planform_moments
 from .vehicle import Vehicle
+
+
+def vehicle_values(vehicles: list[Vehicle]) -> Callable[[str], np.ndarray]:
+    """``value(path)`` over a list of vehicles: the (N,) array of a dotted path's values."""
+
+    def value(path: str) -> np.ndarray:
+        head, _, tail = path.partition(".")
+        if head == "wing_root":
+            return np.array([v.wing_root["xyz".index(tail)] for v in vehicles], dtype=float)
+        if tail:
+            return np.array([getattr(getattr(v, head), tail) for v in vehicles], dtype=float)
+        return np.array([getattr(v, head) for v in vehicles], dtype=float)
+
+    return value
+
+
+def quasi_steady_batch(value: Callable[[str], np.ndarray]) -> dict[str, np.ndarray]:
+    """kL, kD (N s^2/rad^2), ycp, xcp (m), IA (m^4), I3 (m^5), area (m^2) of the simplified
+    model over a batch (as :class:`flapcli.aero.quasi_steady.QuasiSteadyConstants`)."""
+    m = planform_moments(value("wing.chord"), value("wing.taper_start"), value("wing.length"))
+    alpha, rho = value("wing.alpha"), value("air_density")
+    q = 0.5 * rho * m["IA"]
+    return {
+        "kL": q * lift_coefficient(alpha),
+        "kD": q * drag_coefficient(alpha),
+        "ycp": m["I3"] / m["IA"],
+        "xcp": -0.5 * m["I2c2"] / m["IA"],
+        "IA": m["IA"],
+        "I3": m["I3"],
+        "area": m["area"],
+    }
+
+
+def output_scales_batch(value: Callable[[str], np.ndarray]) -> np.ndarray:
+    """Scales (N, 6) of [Fx, Fy, Fz, Mx, My, Mz]: the weight (N) and the weight times the body
+    height (N m), unless ``scaling.force`` / ``scaling.moment`` override them."""
+    weight = value("mass") * value("gravity")
+    f, m = value("scaling.force"), value("scaling.moment")
+    fs = np.where(np.isfinite(f), f, weight)
+    ms = np.where(np.isfinite(m), m, weight * value("body.height"))
+    return np.stack([fs, fs, fs, ms, ms, ms], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -51,37 +93,35 @@ class HoverBatch:
     timing: str
 
     @classmethod
-    def from_vehicles(cls, vehicles: list[Vehicle], timing: str = "realizable") -> HoverBatch:
-        ks = [QuasiSteadyConstants.from_vehicle(v) for v in vehicles]
-        col = {f: np.array([getattr(k, f) for k in ks]) for f in ("kL", "kD", "ycp", "xcp", "alpha")}
-        root = np.array([k.root for k in ks])
-        weight = np.array([v.weight for v in vehicles])
-        w0 = np.sqrt(weight / col["kL"])
+    def from_values(cls, value: Callable[[str], np.ndarray], timing: str = "realizable") -> HoverBatch:
+        """From ``value(path)``: the (N,) values of a vehicle's dotted path (``wing.chord``,
+        ``limits.eta_max`` ...) over the batch."""
+        k = quasi_steady_batch(value)
+        weight = value("mass") * value("gravity")
+        w0 = np.sqrt(weight / k["kL"])
+        root = (value("wing_root.x"), value("wing_root.y"), value("wing_root.z"))
         B1, B2 = hover_matrices_batch(
-            col["kL"],
-            col["kD"],
-            col["ycp"],
-            col["xcp"],
-            col["alpha"],
-            root[:, 0],
-            root[:, 1],
-            root[:, 2],
-            w0,
-            timing,
+            k["kL"], k["kD"], k["ycp"], k["xcp"], value("wing.alpha"), *root, w0, timing
         )
-        bounds = np.array([v.limits.omega_bounds(w) for v, w in zip(vehicles, w0, strict=True)])
+        frac = value("limits.omega_range_fraction")
+        lo = np.where(np.isfinite(value("limits.omega_min")), value("limits.omega_min"), w0 * (1 - frac))
+        hi = np.where(np.isfinite(value("limits.omega_max")), value("limits.omega_max"), w0 * (1 + frac))
         return cls(
             B1=B1,
             B2=B2,
             omega0=w0,
-            delta_max=np.array([v.limits.delta_max_fraction for v in vehicles]) * w0,
-            omega_lo=bounds[:, 0] - w0,
-            omega_hi=bounds[:, 1] - w0,
-            eta_max=np.array([v.limits.eta_max for v in vehicles]),
-            bobweight_travel=np.array([v.scaling_bobweight_travel for v in vehicles]),
+            delta_max=value("limits.delta_max_fraction") * w0,
+            omega_lo=lo - w0,
+            omega_hi=hi - w0,
+            eta_max=value("limits.eta_max"),
+            bobweight_travel=value("scaling.bobweight_travel"),
             weight=weight,
             timing=timing,
         )
+
+    @classmethod
+    def from_vehicles(cls, vehicles: list[Vehicle], timing: str = "realizable") -> HoverBatch:
+        return cls.from_values(vehicle_values(vehicles), timing)
 
 
 @dataclass(frozen=True)

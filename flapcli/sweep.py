@@ -10,9 +10,7 @@ lost when a sweep is interrupted.
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import io
 import itertools
 import json
 import math
@@ -25,7 +23,7 @@ from typing import Literal
 import numpy as np
 
 from .spec import choice, custom, integer, spec_fields, text
-from .vehicle import Vehicle, vehicle_problems
+from .vehicle import Vehicle
 
 
 def sweepable_parameters() -> dict[str, tuple[str, str]]:
@@ -181,70 +179,165 @@ def apply_parameters(base: Vehicle, params: dict) -> Vehicle:
 
 
 # --------------------------------------------------------------------------- evaluation
-def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None) -> list[dict]:
-    """Evaluate designs with the metrics of :data:`flapcli.metrics.METRICS`; every design becomes
-    one row (``ok``, ``invalid`` or ``failed``). ``spec`` (the sweep spec) carries what the
-    metrics need beyond the vehicle (the mission of ``fly``)."""
-    from .metrics import METRICS
+def _field_infos() -> dict:
+    """Dotted path -> (the spec class owning it, its field name, its FieldInfo)."""
+    out = {}
 
-    rows, valid, vehicles = [], [], []
-    for index, params in batch:
-        row = {"design_index": index, "design_id": design_id(params), **params, "status": "ok", "reason": ""}
-        try:
-            v = apply_parameters(base, params)
-            probs = vehicle_problems(v)
-        except Exception as exc:  # noqa: BLE001 - a broken design must not stop the sweep
-            probs = [("", f"{type(exc).__name__}: {exc}")]
-        if probs:
-            row["status"] = "invalid"
-            row["reason"] = "; ".join(f"{p}: {m}" if p else m for p, m in probs)
-        else:
-            valid.append(len(rows))
-            vehicles.append(v)
-        rows.append(row)
+    def walk(cls, prefix):
+        for f in spec_fields(cls):
+            if f.info.form == "quantity":
+                out[prefix + f.key] = (cls, f.name, f.info)
+            elif f.info.form == "vector" and f.info.keys:
+                for k in f.info.keys:
+                    out[f"{prefix}{f.key}.{k}"] = (cls, f.name, f.info)
+            elif f.info.form == "spec":
+                walk(f.info.item, f"{prefix}{f.key}.")
+
+    walk(Vehicle, "")
+    return out
+
+
+_INFOS: dict = {}
+
+
+def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> list[list[str]]:
+    """Why each of N designs is not an admissible vehicle (empty lists when it is).
+
+    The base vehicle was checked when it was read, so only the swept paths can break it: their
+    declared bounds are checked on whole columns, and the cross-field checks (``check()``) of the
+    specs they belong to on each design (a wing whose taper starts beyond its tip ...).
+    """
+    if not _INFOS:
+        _INFOS.update(_field_infos())
+    probs: list[list[str]] = [[] for _ in range(n)]
+    groups: dict[str, dict[str, np.ndarray]] = {}
+    for path, col in columns.items():
+        info = _INFOS[path][2]
+        bad = ~np.isfinite(col)
+        for attr, op in (
+            ("gt", np.greater),
+            ("ge", np.greater_equal),
+            ("lt", np.less),
+            ("le", np.less_equal),
+        ):
+            bound = getattr(info, attr)
+            if bound is not None:
+                bad |= ~op(col, bound)
+        for i in np.flatnonzero(bad):
+            msg = info.check(float(col[i])) if np.isfinite(col[i]) else f"must be finite, got {col[i]!r}"
+            probs[i].append(f"{path}: {msg}")
+        head, _, tail = path.partition(".")
+        groups.setdefault(head if tail and head != "wing_root" else "", {})[path] = col
+    for head, cols in groups.items():
+        lists = {p: c.tolist() for p, c in cols.items()}
+        for i in range(n):
+            if probs[i]:
+                continue
+            if head:  # a nested spec (wing, limits, ...): its own cross-field checks
+                obj = replace(getattr(base, head), **{p.partition(".")[2]: v[i] for p, v in lists.items()})
+                probs[i] += [f"{head}.{k}: {m}" if k else f"{head}: {m}" for k, m in obj.check()]
+            else:  # top-level fields and the wing root: the vehicle's own checks
+                v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
+                probs[i] += [f"{k}: {m}" for k, m in v.check()]
+    return probs
+
+
+def evaluate_columns(
+    base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None
+) -> dict[str, list]:
+    """Evaluate designs with the metrics of :data:`flapcli.metrics.METRICS`: the results table
+    of the batch as columns (one entry per design, in order). Every design gets a ``status``
+    (``ok``, ``invalid`` or ``failed``) and a ``reason``; ``spec`` (the sweep spec) carries what
+    the metrics need beyond the vehicle (the mission of ``fly``)."""
+    from .metrics import METRICS, BatchContext
+    from .schemes import vehicle_values
+
+    n = len(batch)
+    paths = list(dict.fromkeys(p for _, d in batch for p in d))  # a sweep's designs share them
+    unknown = [p for p in paths if p not in PARAMETER_KINDS]
+    if unknown:
+        raise ValueError(f"not a vehicle parameter: {', '.join(unknown)}")
+    at_base = vehicle_values([base])
+    params = {}
+    for p in paths:
+        b = float(at_base(p)[0])
+        params[p] = np.array([d.get(p, b) for _, d in batch], dtype=float)
+    out: dict[str, list] = {
+        "design_index": [i for i, _ in batch],
+        "design_id": [design_id(d) for _, d in batch],
+        **{p: c.tolist() for p, c in params.items()},
+    }
+    status, reason = ["ok"] * n, [""] * n
+    for i, pr in enumerate(design_problems(base, params, n)):
+        if pr:
+            status[i], reason[i] = "invalid", "; ".join(pr)
+    valid = [i for i in range(n) if status[i] == "ok"]
+    values: dict[str, list] = {}
+
+    def put(rows_idx: list[int], cols: dict) -> None:
+        bad = np.zeros(len(rows_idx), dtype=bool)
+        for k, v in cols.items():
+            if isinstance(v, np.ndarray) and v.dtype.kind == "f":
+                bad |= ~np.isfinite(v)
+            col = values.setdefault(k, [None] * n)
+            vals = v.tolist() if isinstance(v, np.ndarray) else list(v)
+            if len(rows_idx) == n:
+                values[k] = vals
+                continue
+            for j, i in enumerate(rows_idx):
+                col[i] = vals[j]
+        for j in np.flatnonzero(bad):
+            i = rows_idx[j]
+            if status[i] == "ok":
+                status[i], reason[i] = "failed", "non-finite metric"
+
+    def context(idx: list[int]) -> BatchContext:
+        return BatchContext(base, {p: c[idx] for p, c in params.items()}, len(idx))
+
     chosen = [METRICS[m] for m in metrics]
     batch_metrics = [m for m in chosen if not m.per_design]
-    if batch_metrics and vehicles:
+    if batch_metrics and valid:
         try:
-            vals = _evaluate(batch_metrics, vehicles, spec)
+            ctx = context(valid)
+            cols: dict = {}
+            for m in batch_metrics:
+                cols.update(m.evaluate(ctx, spec))
+            put(valid, cols)
         except Exception:  # noqa: BLE001 - isolate the failing designs one by one
-            vals = []
-            for v in vehicles:
+            for i in valid:
                 try:
-                    vals.append(_evaluate(batch_metrics, [v], spec)[0])
+                    cols = {}
+                    for m in batch_metrics:
+                        cols.update(m.evaluate(context([i]), spec))
+                    put([i], cols)
                 except Exception as exc:  # noqa: BLE001
-                    vals.append({"__failed__": f"{type(exc).__name__}: {exc}"})
-        for i, val in zip(valid, vals, strict=True):
-            if "__failed__" in val:
-                rows[i]["status"], rows[i]["reason"] = "failed", val["__failed__"]
-            else:
-                if not all(math.isfinite(x) for x in val.values() if type(x) is float):
-                    rows[i]["status"], rows[i]["reason"] = "failed", "non-finite metric"
-                rows[i].update(val)
+                    status[i], reason[i] = "failed", f"{type(exc).__name__}: {exc}"
     for metric in (m for m in chosen if m.per_design):
-        for i, v in zip(valid, vehicles, strict=True):
-            if rows[i]["status"] != "ok":
+        for i in valid:
+            if status[i] != "ok":
                 continue
             try:
-                rows[i].update(_evaluate([metric], [v], spec)[0])
+                put([i], metric.evaluate(context([i]), spec))
             except Exception as exc:  # noqa: BLE001
-                rows[i]["status"] = "failed"
-                rows[i]["reason"] = f"{type(exc).__name__}: {exc}"
-                rows[i]["traceback"] = traceback.format_exc(limit=3).replace("\n", " | ")
-    return rows
+                status[i], reason[i] = "failed", f"{type(exc).__name__}: {exc}"
+                values.setdefault("traceback", [None] * n)[i] = traceback.format_exc(limit=3).replace(
+                    "\n", " | "
+                )
+    out["status"], out["reason"] = status, reason
+    out.update(values)
+    return out
 
 
-def _evaluate(metrics, vehicles: list[Vehicle], spec) -> list[dict]:
-    """Rows (one dict per vehicle) of the metrics evaluated on one batch."""
-    from .metrics import BatchContext
+def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None) -> list[dict]:
+    """:func:`evaluate_columns` as one dict per design (``None`` where a metric has no value)."""
+    cols = evaluate_columns(base, batch, metrics, spec)
+    keys = list(cols)
+    return [
+        {k: cols[k][i] for k in keys if cols[k][i] is not None or k in _ALWAYS} for i in range(len(batch))
+    ]
 
-    ctx = BatchContext(vehicles)
-    cols: dict = {}
-    for m in metrics:
-        cols.update(m.evaluate(ctx, spec))
-    lists = {k: (v.tolist() if isinstance(v, np.ndarray) else list(v)) for k, v in cols.items()}
-    keys = list(lists)
-    return [dict(zip(keys, vals, strict=True)) for vals in zip(*lists.values(), strict=True)]
+
+_ALWAYS = {"design_index", "design_id", "status", "reason"}
 
 
 def _fmt(v) -> str:
@@ -262,13 +355,35 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _csv_cell(v) -> str:
+    s = _fmt(v)
+    if type(v) is str and any(c in s for c in ',"\r\n'):
+        return '"' + s.replace('"', '""') + '"'
+    return s
+
+
+def format_columns(cols: dict[str, list], columns: list[str], n: int) -> str:
+    """CSV lines of a column table in a fixed column order (floats as repr: exact round trip)."""
+    text_cols = []
+    for c in columns:
+        col = cols.get(c)
+        if col is None:
+            text_cols.append([""] * n)
+        elif (
+            n
+            and type(col[0]) is float
+            and None not in col
+            and all(type(x) is float for x in col[:: max(1, n // 8)])
+        ):
+            text_cols.append(list(map(repr, col)))  # nan, inf and -inf print as such
+        else:
+            text_cols.append([_csv_cell(x) for x in col])
+    return "".join(",".join(r) + "\n" for r in zip(*text_cols, strict=True))
+
+
 def format_rows(rows: list[dict], columns: list[str]) -> str:
     """CSV lines of rows in a fixed column order (floats as repr: exact round trip)."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    for r in rows:
-        w.writerow([_fmt(r.get(c)) for c in columns])
-    return buf.getvalue()
+    return format_columns({c: [r.get(c) for r in rows] for c in columns}, columns, len(rows))
 
 
 # --------------------------------------------------------------------------- execution
@@ -286,9 +401,8 @@ def auto_batch_size(spec: SweepSpec, n_designs: int, workers: int) -> int:
 
 
 def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
-    """:func:`evaluate_batch`, formatted as CSV lines where it runs (in the worker)."""
-    rows = evaluate_batch(base, batch, metrics, spec)
-    return len(rows), format_rows(rows, columns)
+    """:func:`evaluate_columns`, formatted as CSV lines where it runs (in the worker)."""
+    return len(batch), format_columns(evaluate_columns(base, batch, metrics, spec), columns, len(batch))
 
 
 def _worker_init(parent: int) -> None:
@@ -321,7 +435,7 @@ def _worker_init(parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-DASK_CONNECT_TIMEOUT_S = 5.0
+DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
 
 
 def connect_dask(address: str):

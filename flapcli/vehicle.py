@@ -209,18 +209,6 @@ class Vehicle:
         return out
 
     @property
-    def scaling_force(self) -> float:
-        """Force scale (N): ``scaling.force`` or the weight."""
-        return self.scaling.force if np.isfinite(self.scaling.force) else self.weight
-
-    @property
-    def scaling_moment(self) -> float:
-        """Moment scale (N m): ``scaling.moment`` or weight x body height."""
-        if np.isfinite(self.scaling.moment):
-            return self.scaling.moment
-        return self.weight * self.body.height
-
-    @property
     def scaling_bobweight_travel(self) -> float:
         """Bobweight CG travel (m)."""
         return self.scaling.bobweight_travel
