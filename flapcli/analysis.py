@@ -376,8 +376,13 @@ class RankResult:
         return out
 
     def to_pandas(self):
+        """:meth:`records` as a DataFrame."""
         import pandas as pd
 
+        return pd.DataFrame(self.records())
+
+    def records(self) -> list[dict]:
+        """One row per scheme and singular value."""
         rows = []
         for name, rep in self.schemes.items():
             for i, sv in enumerate(rep.singular_values):
@@ -395,7 +400,7 @@ class RankResult:
                         "uncontrollable_directions": "; ".join(rep.uncontrollable_directions),
                     }
                 )
-        return pd.DataFrame(rows)
+        return rows
 
 
 def _scheme_report(vehicle, sch: Scheme, stab, rtol, y_scale, x_scale) -> SchemeReport:

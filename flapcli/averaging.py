@@ -326,13 +326,18 @@ class DerivativesResult:
         return matrix_rank(self.B_A1[timing]["closed_form"], self.rank_rtol)
 
     def to_pandas(self, timing: str = "paper"):
-        """One row per entry: output, input, closed_form, numerical, abs_diff, rel_diff, unit.
+        """:meth:`records` as a DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame(self.records(timing))
+
+    def records(self, timing: str = "paper") -> list[dict]:
+        """One row per entry: output, input, closed_form, numerical, abs_diff, rel_diff, unit,
+        structural_zero, timing.
 
         ``rel_diff`` is relative to the entry; for structural zeros (closed form below 1e-12
         of its row's largest entry) it is relative to the row's largest entry instead.
         """
-        import pandas as pd
-
         cf = np.hstack([self.B_A1[timing]["closed_form"], self.B_A2[timing]["closed_form"]])
         nu = np.hstack([self.B_A1[timing]["numerical"], self.B_A2[timing]["numerical"]])
         rows = []
@@ -355,12 +360,11 @@ class DerivativesResult:
                         "timing": timing,
                     }
                 )
-        return pd.DataFrame(rows)
+        return rows
 
     def max_rel_diff(self, timing: str = "paper") -> float:
         """Largest closed-form vs numerical relative difference over non-structural entries."""
-        df = self.to_pandas(timing)
-        return float(df.loc[~df["structural_zero"], "rel_diff"].max())
+        return float(max(r["rel_diff"] for r in self.records(timing) if not r["structural_zero"]))
 
 
 def control_derivatives(

@@ -83,12 +83,17 @@ class StabilityDerivatives:
     model: str = "truth"
 
     def to_pandas(self):
-        """One row per output (Fx..Mz), one column per velocity or rate (units: see the class)."""
+        """:meth:`records` as a DataFrame."""
         import pandas as pd
 
-        df = pd.DataFrame(self.matrix, index=list(WRENCH_NAMES), columns=list(self.columns))
-        df.index.name = "output"
-        return df.reset_index()
+        return pd.DataFrame(self.records())
+
+    def records(self) -> list[dict]:
+        """One row per output (Fx..Mz), one column per velocity or rate (units: see the class)."""
+        return [
+            {"output": out, **{c: float(self.matrix[i, j]) for j, c in enumerate(self.columns)}}
+            for i, out in enumerate(WRENCH_NAMES)
+        ]
 
 
 def stability_derivatives(

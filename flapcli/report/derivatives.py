@@ -8,7 +8,7 @@ import numpy as np
 
 from ..aero.quasi_steady import WRENCH_NAMES
 from ..averaging import INPUTS, PREV_INPUTS, DerivativesResult
-from .io import atomic_savefig, atomic_write_csv, atomic_write_json
+from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
 def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability=None) -> dict:
@@ -59,12 +59,10 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
 
 def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stability=None) -> dict:
     """Write derivatives.csv, summary.json, the B_A1 heatmap (and stability.csv)."""
-    import pandas as pd
-
     from .figures import close, control_matrix_heatmap
 
-    df = pd.concat([res.to_pandas(timing), res.to_pandas("realizable" if timing == "paper" else "paper")])
-    atomic_write_csv(folder / "derivatives.csv", df)
+    other = "realizable" if timing == "paper" else "paper"
+    atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
     summary = derivatives_summary(res, timing, stability)
     atomic_write_json(folder / "summary.json", summary)
     fig = control_matrix_heatmap(
@@ -74,7 +72,7 @@ def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stabili
     atomic_savefig(folder / "B_A1.png", fig)
     close(fig)
     if stability is not None:
-        atomic_write_csv(folder / "stability.csv", stability.to_pandas())
+        atomic_write_records(folder / "stability.csv", stability.records())
     return summary
 
 

@@ -103,6 +103,29 @@ def atomic_write_csv(path: Path, df) -> None:
     atomic_write_text(path, df.to_csv(index=False, float_format="%.10g"))
 
 
+def atomic_write_records(path: Path, rows: list[dict], columns: list[str] | None = None) -> None:
+    """Write records (dicts) as CSV atomically without pandas: floats to 10 significant digits,
+    as :func:`atomic_write_csv` writes them; missing values empty."""
+    import csv
+    import io
+
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+
+    def cell(v):
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return ""
+        if isinstance(v, (float, np.floating)):
+            return f"{float(v):.10g}"
+        return v
+
+    for r in rows:
+        w.writerow([cell(r.get(c)) for c in columns])
+    atomic_write_text(path, buf.getvalue())
+
+
 def atomic_savefig(path: Path, fig) -> None:
     """Save a matplotlib figure atomically (PNG)."""
     import io

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_savefig, atomic_write_csv, atomic_write_json
+from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
 def singular_value_figure(res):
@@ -33,7 +33,7 @@ def singular_value_figure(res):
 def write_rank(folder: Path, res) -> dict:
     from .figures import close
 
-    atomic_write_csv(folder / "rank.csv", res.to_pandas())
+    atomic_write_records(folder / "rank.csv", res.records())
     summary = res.to_dict()
     atomic_write_json(folder / "summary.json", summary)
     fig = singular_value_figure(res)
