@@ -77,6 +77,18 @@ def output_scales(vehicle: Vehicle) -> np.ndarray:
     return output_scales_batch(vehicle_values([vehicle]))[0]
 
 
+def input_output_scales(vehicle: Vehicle) -> tuple[dict[str, float], np.ndarray]:
+    """The admissible range of each input (rad/s, rad, m; the bias's also for eta_prev) and the
+    scale of each wrench axis (N, N m): what makes control derivatives comparable."""
+    h = HoverBatch.from_vehicles([vehicle])
+    ranges: dict[str, float] = {}
+    for d in SCHEMES.values():
+        m = d.build(h)
+        ranges.update(zip(d.inputs, (float(x) for x in m.ranges[0]), strict=True))
+    ranges["eta_prev_R"], ranges["eta_prev_L"] = ranges["eta_R"], ranges["eta_L"]
+    return ranges, output_scales(vehicle)
+
+
 def numerical_rank(M: np.ndarray, rtol: float = DEFAULT_RTOL) -> tuple[int, np.ndarray]:
     """Rank: the number of singular values above ``rtol`` times the largest."""
     sv = np.linalg.svd(M, compute_uv=False)
@@ -360,6 +372,7 @@ class RankResult:
     stability: StabilityDerivatives
     timing: str
     explanation: list
+    output_scales: np.ndarray = field(default_factory=lambda: np.ones(6))  # N, N m
 
     def to_dict(self) -> dict:
         out = {name: rep.to_dict() for name, rep in self.schemes.items()}
@@ -463,7 +476,7 @@ def rank_analysis(
     x_scale = state_scales(vehicle)
     reps = {name: _scheme_report(vehicle, all_s[name], stab, rtol, y_scale, x_scale) for name in schemes}
     modes = hover_model(vehicle, np.zeros((6, 1)), stab).eigenvalues
-    return RankResult(vehicle.name, rtol, reps, modes, stab, timing, explain(reps, modes))
+    return RankResult(vehicle.name, rtol, reps, modes, stab, timing, explain(reps, modes), y_scale)
 
 
 def explain(reps: dict, modes: np.ndarray) -> list[str]:

@@ -230,8 +230,10 @@ def derivatives(
             from .stability import stability_derivatives
 
             stab = stability_derivatives(veh)
+        from .analysis import input_output_scales
+
         manifest.data["timings_s"]["compute"] = time.time() - t0
-        summary = write_derivatives(folder, res, timing, stab)
+        summary = write_derivatives(folder, res, timing, stab, input_output_scales(veh))
         manifest.finish("complete")
     if json_:
         typer.echo(to_json(derivatives_summary(res, timing, stab)))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..aero.quasi_steady import WRENCH_NAMES
-from ..averaging import INPUTS, PREV_INPUTS, DerivativesResult
+from ..averaging import INPUT_UNITS, INPUTS, PREV_INPUTS, DerivativesResult
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
@@ -57,20 +57,34 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
     return out
 
 
-def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stability=None) -> dict:
-    """Write derivatives.csv, summary.json, the B_A1 heatmap (and stability.csv)."""
+def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stability=None, scales=None) -> dict:
+    """Write derivatives.csv, summary.json, the B_A1/B_A2 figure (and stability.csv).
+
+    ``scales`` is :func:`flapcli.analysis.input_output_scales` of the vehicle (the figure
+    colours entries by the share of their output's scale that the input's range produces)."""
     from .figures import close, control_matrix_heatmap
 
     other = "realizable" if timing == "paper" else "paper"
     atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
     summary = derivatives_summary(res, timing, stability)
     atomic_write_json(folder / "summary.json", summary)
-    fig = control_matrix_heatmap(
-        res.B_A1[timing]["closed_form"],
-        f"B_A1 ({timing} timing), {res.vehicle_name}: omega0 = {res.omega0:.2f} rad/s",
-    )
-    atomic_savefig(folder / "B_A1.png", fig)
-    close(fig)
+    if scales is not None:
+        ranges, out_scales = scales
+        panels = [
+            (f"B_A1 ({timing} timing)", res.B_A1[timing]["closed_form"], INPUTS),
+            ("B_A2 = dG/d(eta_prev)", res.B_A2[timing]["closed_form"], PREV_INPUTS),
+        ]
+        fig = control_matrix_heatmap(
+            [
+                (n, B, ins, np.array([ranges[i] for i in ins]), tuple(INPUT_UNITS[i] for i in ins))
+                for n, B, ins in panels
+            ],
+            out_scales,
+            f"{res.vehicle_name}: control derivatives at hover "
+            f"(omega0 = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
+        )
+        atomic_savefig(folder / "B_A1.png", fig)
+        close(fig)
     if stability is not None:
         atomic_write_records(folder / "stability.csv", stability.records())
     return summary

@@ -8,34 +8,56 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..aero.quasi_steady import WRENCH_NAMES  # noqa: E402
-from ..averaging import INPUTS  # noqa: E402
+from ..aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS  # noqa: E402
+from .fmt import INPUT_LABELS, eng  # noqa: E402
 
 
-def control_matrix_heatmap(B: np.ndarray, title: str, inputs=INPUTS, outputs=WRENCH_NAMES):
-    """Heatmap of a control matrix normalised per row (sign kept), entries annotated."""
-    B = np.asarray(B, dtype=float)
-    scale = np.max(np.abs(B), axis=1, keepdims=True)
-    scale[scale == 0] = 1.0
-    N = B / scale
-    fig, ax = plt.subplots(figsize=(1.3 * len(inputs) + 2, 0.8 * len(outputs) + 1.5))
-    im = ax.imshow(N, cmap="RdBu_r", vmin=-1, vmax=1)
-    ax.set_xticks(range(len(inputs)), inputs, rotation=30, ha="right")
-    ax.set_yticks(range(len(outputs)), outputs)
-    for i in range(B.shape[0]):
-        for j in range(B.shape[1]):
-            ax.text(
-                j,
-                i,
-                f"{B[i, j]:.2e}" if B[i, j] != 0 else "0",
-                ha="center",
-                va="center",
-                fontsize=7,
-                color="black",
-            )
-    fig.colorbar(im, ax=ax, label="entry / largest |entry| of its row")
-    ax.set_title(title)
-    fig.tight_layout()
+def control_matrix_heatmap(
+    matrices: list[tuple[str, np.ndarray, tuple, np.ndarray, tuple]],
+    output_scales: np.ndarray,
+    title: str,
+    outputs=WRENCH_NAMES,
+    output_units=WRENCH_UNITS,
+):
+    """Heatmaps of control matrices side by side, coloured so that entries compare.
+
+    Each entry is coloured by the share of its output's scale (the weight for forces, the
+    weight times the body height for moments) that the input's whole admissible range
+    produces: ``B_ij * range_j / scale_i``; the cell shows the entry itself in SI with an
+    engineering prefix, in the units of its row over its column.
+
+    Parameters
+    ----------
+    matrices : list of (name, B (6, m), inputs, input ranges (m,), input units)
+    output_scales : ndarray (6,)
+    """
+    shares = [B * rng[None, :] / output_scales[:, None] for _, B, _, rng, _ in matrices]
+    vmax = max(float(np.max(np.abs(s))) for s in shares) or 1.0
+    widths = [B.shape[1] for _, B, *_ in matrices]
+    fig, axs = plt.subplots(
+        1, len(matrices), figsize=(1.35 * sum(widths) + 2.6, 5.2), gridspec_kw={"width_ratios": widths},
+        squeeze=False,
+    )  # fmt: skip
+    im = None
+    for ax, (name, B, inputs, _, units), share in zip(axs[0], matrices, shares, strict=True):
+        im = ax.imshow(share, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
+        ax.set_xticks(
+            range(len(inputs)),
+            [f"{INPUT_LABELS.get(i, i)}\n[{u}]" for i, u in zip(inputs, units, strict=True)],
+        )
+        ax.set_yticks(range(len(outputs)), [f"{o} [{u}]" for o, u in zip(outputs, output_units, strict=True)])
+        for i in range(B.shape[0]):
+            for j in range(B.shape[1]):
+                txt = eng(B[i, j], 3, " ") if B[i, j] != 0 else "0"
+                dark = abs(share[i, j]) > 0.55 * vmax
+                ax.text(j, i, txt, ha="center", va="center", fontsize=8, color="white" if dark else "black")
+        ax.set_title(name)
+    cb = fig.colorbar(im, ax=list(axs[0]), shrink=0.9)
+    cb.set_label(
+        "entry x admissible input range / output scale\n"
+        "(scale: weight for forces, weight x body height for moments)"
+    )
+    fig.suptitle(title)
     return fig
 
 

@@ -10,22 +10,48 @@ from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
 def singular_value_figure(res):
+    """Scaled singular values per scheme with the rank tolerance and what each scheme cannot
+    produce; beside them, the attainable wrench about hover against the weight."""
+    from ..aero.quasi_steady import WRENCH_NAMES
     from .figures import plt
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1, 1.15]})
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (name, rep) in enumerate(res.schemes.items()):
         sv = rep.singular_values_scaled
+        c = colors[k % len(colors)]
+        missing = ", ".join(rep.uncontrollable_directions)
         ax.semilogy(
             np.arange(1, sv.size + 1) + 0.08 * (k - 1),
             np.maximum(sv, 1e-20),
             "o-",
-            label=f"{name} (rank {rep.rank})",
+            color=c,
+            label=f"{name}: rank {rep.rank}; " + (f"cannot produce {missing}" if missing else "every axis"),
         )
+        ax.axhline(res.rtol * sv[0], color=c, ls=":", lw=1)
+    tol = res.rtol * max(r.singular_values_scaled[0] for r in res.schemes.values())
+    ax.annotate(f"rank tolerance ({res.rtol:g} x largest)", (ax.get_xlim()[1], tol), xytext=(-4, 3),
+                textcoords="offset points", ha="right", va="bottom", fontsize=8)  # fmt: skip
     ax.set_xlabel("singular value index")
-    ax.set_ylabel("scaled singular value")
-    ax.set_title(f"{res.vehicle_name}: control effectiveness per scheme (scaled)")
+    ax.set_ylabel("singular value of the scaled matrix")
+    ax.set_title(
+        "control effectiveness at hover (inputs over their ranges, outputs over their scales)", fontsize=9
+    )
     ax.grid(alpha=0.3, which="both")
-    ax.legend()
+    ax.legend(fontsize=7, loc="center right")
+    width = 0.8 / max(1, len(res.schemes))
+    x = np.arange(len(WRENCH_NAMES))
+    for k, (name, rep) in enumerate(res.schemes.items()):
+        att = rep.to_dict()["attainable"]
+        vals = [min(a["max_pinv"] for a in att if a["axis"] == ax_name) for ax_name in WRENCH_NAMES]
+        bx.bar(x + (k - (len(res.schemes) - 1) / 2) * width, np.array(vals) / res.output_scales, width,
+               color=colors[k % len(colors)], label=name)  # fmt: skip
+    bx.set_xticks(x, [f"{n} / W" if n.startswith("F") else f"{n} / (W h)" for n in WRENCH_NAMES])
+    bx.set_ylabel("attainable increment about hover\n(W = weight, h = body height)")
+    bx.set_title("attainable wrench, pseudoinverse allocation (the smaller of + and -)", fontsize=9)
+    bx.grid(alpha=0.3, axis="y")
+    bx.legend(fontsize=8)
+    fig.suptitle(f"{res.vehicle_name}: what each actuation scheme can control ({res.timing} timing)")
     fig.tight_layout()
     return fig
 

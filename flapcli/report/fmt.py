@@ -1,0 +1,44 @@
+"""Number formatting for people: engineering notation, units, Greek input names."""
+
+from __future__ import annotations
+
+import math
+
+_PREFIXES = {-18: "a", -15: "f", -12: "p", -9: "n", -6: "µ", -3: "m", 0: "", 3: "k", 6: "M", 9: "G"}
+
+#: Input names as a reader of the paper knows them (Unicode).
+INPUT_LABELS = {
+    "delta_R": "δ_R",
+    "delta_L": "δ_L",
+    "d_omega_R": "Δω_R",
+    "d_omega_L": "Δω_L",
+    "eta_R": "η_R",
+    "eta_L": "η_L",
+    "eta_prev_R": "η_prev,R",
+    "eta_prev_L": "η_prev,L",
+    "z_cg": "z_cg",
+}
+
+
+def eng(x: float, digits: int = 4, unit: str = "") -> str:
+    """``x`` in engineering notation: ``eng(1.1705e-6, 4, "N")`` -> ``'1.171 µN'`` (the prefix
+    goes on the first unit symbol: ``'1.171 µN s/rad'``); without a unit, ``'1.171e-6'``."""
+    if x == 0:
+        return "0" + (f" {unit}" if unit else "")
+    if not math.isfinite(x):
+        return str(x)
+    e = max(-18, min(9, 3 * math.floor(math.log10(abs(x)) / 3)))
+    s = f"{x / 10.0**e:.{digits}g}"
+    if abs(float(s)) >= 1000 and e < 9:  # rounding carried into the next prefix
+        e += 3
+        s = f"{x / 10.0**e:.{digits}g}"
+    if unit:
+        return f"{s} {_PREFIXES[e]}{unit}".rstrip()
+    return f"{s}e{e}" if e else s
+
+
+def unit_of_entry(row_unit: str, col_unit: str) -> str:
+    """Unit of d(output)/d(input): ``N`` over ``rad/s`` -> ``N s/rad``; over ``rad`` -> ``N/rad``."""
+    if col_unit == "rad/s":
+        return f"{row_unit} s/rad"
+    return f"{row_unit}/{col_unit}"
