@@ -9,6 +9,7 @@ outcome says it arrived). The manifest is closed on every path.
 from __future__ import annotations
 
 from collections.abc import Callable
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,7 +59,9 @@ def run_fly_job(
 
     stop = stop if stop is not None else StopFlag()
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
+        t0 = time.perf_counter()
         controller = build_controller(mission)
+        manifest.data["timings_s"]["controller_design"] = time.perf_counter() - t0
         if stop:
             manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
             return FlightOutcome(
@@ -66,10 +69,10 @@ def run_fly_job(
             )
         res = fly(mission, progress=progress, controller=controller, should_stop=stop)
         stopped_in_flight = res.status == "interrupted"
-        summary = write_flight(folder, res)
-        summary["out_dir"] = str(folder)
         manifest.data["timings_s"]["flight_loop"] = res.wall_time
         manifest.data["timings_s"].update({f"flight_{k}": v for k, v in res.timings.items()})
+        summary = write_flight(folder, res, manifest.data["timings_s"])
+        summary["out_dir"] = str(folder)
         late = bool(stop) and not stopped_in_flight
         if late:
             manifest.data["notes"].append(
