@@ -8,8 +8,8 @@ outcome says it arrived). The manifest is closed on every path.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
