@@ -53,6 +53,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numba import njit
 
 from .aero.coefficients import drag_coefficient, lift_coefficient
 from .aero.kernels import constants_array, truth_wing_power_accumulate, wing_kinematics
@@ -441,6 +442,67 @@ class FlightPower:
         return asdict(self)
 
 
+def _flight_power_nodes(cycles, t_end: float, nodes_per_segment: int):
+    """Gauss nodes in time of every stroke segment of every recorded cycle, cut at ``t_end``:
+    wing side, kernel segment parameters (as :func:`segment_parameters`, started at the
+    cycle's start), node time and quadrature weight, one row per node, in cycle, segment and
+    node order."""
+    cyc = [c for c in cycles if c.omega > 0]
+    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
+    if not cyc:
+        return np.zeros(0), np.zeros((0, 6)), np.zeros(0), np.zeros(0)
+    w = np.array([c.omega for c in cyc], dtype=float)
+    d = np.array([c.delta for c in cyc], dtype=float)
+    off = np.array([c.offset for c in cyc], dtype=float)
+    dA = np.array([c.dA for c in cyc], dtype=float)
+    t0 = np.array([c.t_start for c in cyc], dtype=float)
+    side = np.array([c.side for c in cyc], dtype=float)
+    n = w.size
+    dn = w + d * w / (w - 2.0 * d)  # omega + sigma
+    xi = -2.0 * np.pi * d / (w - 2.0 * d)
+    # (cycle, segment, 6): [A, Omega, phase0, t_start, offset, stroke_sign]
+    par = np.empty((n, 3, 6))
+    par[:, 0] = np.stack([np.ones(n), w - d, np.zeros(n), t0, off, -np.ones(n)], axis=1)
+    par[:, 1] = np.stack([np.ones(n), dn, xi, t0, off, np.ones(n)], axis=1)
+    par[:, 2] = np.stack([1.0 + dA, dn, xi, t0, off, np.ones(n)], axis=1)
+    bounds = np.stack(
+        [np.zeros(n), np.pi / (w - d), np.pi * (3 * w - 2 * d) / (2 * w * (w - d)), 2 * np.pi / w], axis=1
+    )
+    bounds = t0[:, None] + bounds
+    a = bounds[:, :3]
+    b = np.minimum(bounds[:, 1:], t_end)
+    keep = b > a  # (cycle, segment)
+    half = (b - a) / 2
+    tt = a[:, :, None] + half[:, :, None] * (x + 1)  # (cycle, segment, node)
+    wq = half[:, :, None] * wts
+    rows = np.broadcast_to(keep[:, :, None], tt.shape)
+    par_n = np.broadcast_to(par[:, :, None, :], (*tt.shape, 6))
+    side_n = np.broadcast_to(side[:, None, None], tt.shape)
+    return side_n[rows], par_n[rows], tt[rows], wq[rows]
+
+
+@njit(cache=True)
+def _integrate_power_nodes(sides, params, tt, wq, body, r_nodes, weights, chords, const):
+    """Sum over the nodes of weight times the truth-model power (flapping, into the air)."""
+    acc = np.zeros(2)
+    out = np.zeros(2)
+    vb = np.empty(3)
+    wb = np.empty(3)
+    for k in range(tt.shape[0]):
+        phi, phidot = wing_kinematics(params[k], tt[k])
+        for i in range(3):
+            vb[i] = body[k, i]
+            wb[i] = body[k, 3 + i]
+        out[0] = 0.0
+        out[1] = 0.0
+        truth_wing_power_accumulate(
+            int(sides[k]), phi, phidot, params[k, 5], vb, wb, r_nodes, weights, chords, const, out
+        )
+        acc[0] += wq[k] * out[0]
+        acc[1] += wq[k] * out[1]
+    return acc
+
+
 def flight_power(
     vehicle: Vehicle, result, n_elements: int | None = None, nodes_per_segment: int = 12
 ) -> FlightPower:
@@ -467,36 +529,13 @@ def flight_power(
     el = BladeElements.from_vehicle(vehicle, n_el)
     const = constants_array(vehicle)
     t_end = float(result.simulated_time)
+    sides, params, tt, wq = _flight_power_nodes(result.cycles, t_end, nodes_per_segment)
     ts = np.asarray(result.t, dtype=float)
     ys = np.asarray(result.states, dtype=float)
-    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
-    acc = np.zeros(2)
-    out = np.zeros(2)
-    vb = np.empty(3)
-    wb = np.empty(3)
-    for c in result.cycles:
-        if not c.omega > 0:
-            continue
-        cyc = StrokeCycle(c.omega, c.delta, c.offset, c.dA)
-        t0 = float(c.t_start)
-        params = segment_parameters(cyc)
-        params[:, 3] = t0
-        bounds = t0 + cyc.segment_bounds()
-        for seg in range(3):
-            a, b = bounds[seg], min(bounds[seg + 1], t_end)
-            if b <= a:
-                continue
-            tt = a + (b - a) * (x + 1) / 2
-            state = np.array([np.interp(tt, ts, ys[:, j]) for j in (3, 4, 5, 10, 11, 12)]).T
-            for k in range(tt.size):
-                phi, phidot = wing_kinematics(params[seg], tt[k])
-                vb[:] = state[k, :3]
-                wb[:] = state[k, 3:]
-                out[:] = 0.0
-                truth_wing_power_accumulate(
-                    c.side, phi, phidot, params[seg, 5], vb, wb, el.r, el.weight, el.chord, const, out
-                )
-                acc += (b - a) / 2 * wts[k] * out
+    body = np.empty((tt.size, 6))
+    for k, j in enumerate((3, 4, 5, 10, 11, 12)):  # body velocity and rates, linear in time
+        body[:, k] = np.interp(tt, ts, ys[:, j])
+    acc = _integrate_power_nodes(sides, params, tt, wq, body, el.r, el.weight, el.chord, const)
     T = t_end if t_end > 0 else math.nan
     return FlightPower(
         mean_power_W=float(acc[0] / T),
