@@ -587,18 +587,137 @@ def _progress_bar(total: int, quiet: bool):
 
 @app.command()
 @handle_errors
+def optimize(
+    spec_file: Annotated[Path, typer.Argument(metavar="OPTIMIZE.yaml", help="Optimisation YAML.")],
+    out: OutOpt = None,
+    workers: Annotated[
+        int,
+        typer.Option(
+            help="Processes each batch of designs is split over (1: this process; pays with flights)."
+        ),
+    ] = 1,
+    force: ForceOpt = False,
+    json_: JsonOpt = False,
+) -> None:
+    """The design that minimises or maximises a metric over bounded dotted parameters, subject
+    to constraints on other metrics (or the Pareto front of two); writes optimum.yaml (a
+    vehicle file), history.csv, summary.json and figures."""
+    import time
+
+    from .config import ConfigError, Problem, load_optimize, optimize_to_dict
+    from .optimize import optimize as solve
+    from .report.io import plan_output, run_folder, to_json
+    from .report.optimize import display_rows, pareto_rows, write_optimize_report
+    from .report.sweep_job import cpu_count
+
+    max_workers = 4 * cpu_count()
+    if not 1 <= workers <= max_workers:
+        raise ConfigError(
+            [Problem("--workers", "", f"must lie between 1 and {max_workers} (4 x the cores), got {workers}")]
+        )
+    spec = load_optimize(spec_file)
+    folder = plan_output(out, "optimize", spec.name, force=force)
+    inputs = {"optimize": str(spec_file), "workers": workers}
+    try:
+        with (
+            stop_on_signals() as stop,
+            run_folder(
+                folder,
+                "optimize",
+                optimize_to_dict(spec),
+                force=force,
+                seeds={"optimize": spec.seed},
+                inputs=inputs,
+            ) as manifest,
+            _count_progress("optimizing", "designs evaluated", json_) as bar,
+        ):
+
+            def update(n: int) -> None:  # after every batch: the place to honour a stop request
+                bar(n)
+                if stop:
+                    raise KeyboardInterrupt
+
+            t0 = time.time()
+            result = solve(spec, workers=workers, progress=update)
+            manifest.data["timings_s"]["optimize"] = time.time() - t0
+            names = write_optimize_report(folder, result)
+            manifest.data.update(
+                optimize_status=result.status, method=result.method, evaluations=result.evaluations
+            )
+            manifest.finish("complete" if result.feasible else result.status)
+    except KeyboardInterrupt:
+        _err(f"interrupted: the optimisation did not finish and wrote no results ({folder}/manifest.json)")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    if json_:
+        data = {**result.to_dict(), "name": spec.name, "method": result.method, "message": result.message}
+        if result.pareto is not None:
+            data["pareto"] = list(result.pareto.points)
+        typer.echo(to_json(data))
+    else:
+        from rich.table import Table
+
+        con = _console()
+        con.print(
+            f"{safe(spec.name)}: {result.status} ({result.method}, {result.evaluations} designs "
+            f"evaluated, {len(result.convergence)} iterations): {result.message}"
+        )
+        t = Table(title_justify="left")
+        for c in ("", "name", "value", "bounds", ""):
+            t.add_column(c)
+        for row in display_rows(result):
+            t.add_row(*row)
+        con.print(t)
+        if result.pareto is not None:
+            head, *body = pareto_rows(result)
+            t2 = Table(title="Pareto front (epsilon constraint)", title_justify="left")
+            for c in head:
+                t2.add_column(c)
+            for row in body:
+                t2.add_row(*row)
+            con.print(t2)
+        con.print(f"wrote {safe(folder)}/{', '.join(names)}")
+    if not result.feasible:
+        where = f"; the least-violating design is in {folder}/optimum.yaml" if "optimum.yaml" in names else ""
+        _err(f"error: {spec.name}: {result.status}: {result.message}{where}")
+        raise typer.Exit(EXIT_RUN_FAILED)
+    if result.status == "not_converged":
+        _err(f"warning: {spec.name}: {result.message}")
+
+
+@contextlib.contextmanager
+def _count_progress(label: str, unit: str, quiet: bool):
+    """A rich spinner with a running count and the elapsed time (on a terminal); yields the
+    update callback."""
+    from rich.console import Console
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        SpinnerColumn(),
+        TextColumn(label),
+        TextColumn("{task.completed} " + unit),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        disable=quiet or not sys.stderr.isatty(),
+        transient=True,
+    ) as prog:
+        task = prog.add_task(label, total=None)
+        yield lambda n: prog.update(task, completed=n)
+
+
+@app.command()
+@handle_errors
 def validate(
-    files: Annotated[list[Path], typer.Argument(help="Vehicle, mission or sweep YAML files.")],
+    files: Annotated[list[Path], typer.Argument(help="Vehicle, mission, sweep or optimisation YAML files.")],
     kind: Annotated[
-        str | None, typer.Option(help="vehicle | mission | sweep (default: from the keys).")
+        str | None, typer.Option(help="vehicle | mission | sweep | optimize (default: from the keys).")
     ] = None,
 ) -> None:
     """Check config files without running anything: every problem, with file, key and line;
     exit status 0 when all are valid, 2 when not."""
     from .config import validate_file
 
-    if kind not in (None, "vehicle", "mission", "sweep"):
-        _err(f"error: --kind: must be vehicle, mission or sweep; got {kind!r}")
+    if kind not in (None, "vehicle", "mission", "sweep", "optimize"):
+        _err(f"error: --kind: must be vehicle, mission, sweep or optimize; got {kind!r}")
         raise typer.Exit(EXIT_BAD_INPUT)
     bad = 0
     for f in files:
@@ -627,7 +746,7 @@ def main(
         typer.Option("--version", callback=version_callback, is_eager=True, help="Show the version."),
     ] = False,
 ) -> None:
-    """flapcli: derivatives, rank, sweep, fly."""
+    """flapcli: derivatives, rank, fly, sweep, optimize, validate."""
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -45,13 +45,15 @@ batch metrics plus :data:`flapcli.power.POWER_METRICS`. No I/O, no plotting.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from .spec import choice, custom, integer, nested, quantity, spec_list, text
 from .vehicle import Vehicle
 
 METHODS = ("auto", "slsqp", "differential_evolution")
@@ -126,9 +128,11 @@ class Objective:
 class Constraint:
     """``min <= metric <= max`` (metric units, SI); either bound may be None."""
 
-    metric: str
-    min: float | None = None
-    max: float | None = None
+    metric: str = text(doc="the metric bounded (a metric column, see below)")
+    min: float | None = quantity(
+        "number", None, doc="lower bound, a plain number in the metric's own unit (its name says which)"
+    )
+    max: float | None = quantity("number", None, doc="upper bound, a plain number in the metric's unit")
 
     def __post_init__(self):
         if self.min is None and self.max is None:
@@ -145,8 +149,11 @@ class Pareto:
     """Two objectives traded off by the epsilon-constraint method, ``points`` designs on the
     front (both anchors included)."""
 
-    objectives: tuple[Objective, Objective]
-    points: int = 9
+    objectives: tuple[Objective, Objective] = custom(
+        doc="the two objectives: the first is optimised, the second held at evenly spaced levels",
+        example="[{minimize: M1}, {maximize: M2}]",
+    )
+    points: int = integer(9, doc="designs on the front, both anchors included", ge=2, le=1000)
 
     def __post_init__(self):
         if len(self.objectives) != 2:
@@ -285,6 +292,160 @@ class SweepEvaluator:
                 raise ValueError(f"not a vehicle parameter: {', '.join(unknown)}")
         spec = SimpleNamespace(mission=self.mission)
         return evaluate_batch(self.base, list(enumerate(designs)), self.metrics, spec)
+
+
+# --------------------------------------------------------------------------- files
+def _problem_default(name: str):
+    return OptimizeProblem.__dataclass_fields__[name].default
+
+
+_ONE = "a quantity of the variable's kind"
+
+
+@dataclass(frozen=True)
+class VariableRange:
+    """How one variable is written in an optimisation file: its bounds, quantities of the
+    dotted path's kind (``wing.length: {low: 10 mm, high: 20 mm}``)."""
+
+    low: float = custom(doc="lower bound", example=_ONE)
+    high: float = custom(doc="upper bound (above low)", example=_ONE)
+
+
+@dataclass(frozen=True)
+class OptimizeSpec:
+    """An optimisation file: the base vehicle and the problem over its dotted parameters
+    (SI). :attr:`problem` is what :func:`optimize` solves."""
+
+    name: str = text(doc="label used in reports and in optimum.yaml (default: the file name)")
+    base: Vehicle = custom(
+        doc="the vehicle the variables modify: a vehicle file (relative to this file) or inline",
+        key="vehicle",
+        example="path or mapping",
+    )
+    variables: tuple[Variable, ...] = custom(
+        doc="dotted paths into the vehicle (as in sweeps), each with low and high in the path's unit",
+        example="mapping: path -> {low, high}",
+    )
+    objective: Objective | None = custom(
+        None,
+        doc="the metric to optimise; required unless pareto is given (then its first objective)",
+        example="{minimize: METRIC} or {maximize: METRIC}",
+    )
+    constraints: tuple[Constraint, ...] = spec_list(
+        Constraint, doc="min and/or max on metrics (one entry per metric)"
+    )
+    method: Literal["auto", "slsqp", "differential_evolution"] = choice(
+        _problem_default("method"),
+        doc="auto: slsqp when every metric involved is a smooth closed form, else differential_evolution",
+    )
+    seed: int = integer(
+        _problem_default("seed"),
+        doc="seeds the multi-start designs and the global method",
+        ge=0,
+        le=2**32 - 1,
+    )
+    starts: int = integer(
+        _problem_default("starts"),
+        doc="starts of the gradient method; 0: max(4, 2 x variables)",
+        ge=0,
+        le=1000,
+    )
+    max_iterations: int = integer(
+        _problem_default("max_iterations"),
+        doc="iterations per gradient start, generations of the global method",
+        ge=1,
+        le=100_000,
+    )
+    pareto: Pareto | None = nested(
+        Pareto, doc="trace the trade-off front between two objectives (epsilon constraint)", optional=True
+    )
+    mission: object | None = custom(
+        None,
+        doc="a mission flown with every design, for the fly_* metrics (a file, or inline)",
+        key="fly",
+        example="path or mapping",
+    )
+    description: str = text("", doc="free text, kept in the manifest")
+
+    @property
+    def metric_groups(self) -> tuple[str, ...]:
+        """The sweep metrics evaluated per design (``fly`` when a mission is given)."""
+        return ("derivatives", "rank", "power", *(("fly",) if self.mission is not None else ()))
+
+    @property
+    def problem(self) -> OptimizeProblem:
+        return OptimizeProblem(
+            variables=self.variables,
+            objective=self.objective,
+            constraints=self.constraints,
+            method=self.method,
+            seed=self.seed,
+            name=self.name,
+            starts=self.starts,
+            max_iterations=self.max_iterations,
+            pareto=self.pareto,
+        )
+
+    def evaluator(self) -> SweepEvaluator:
+        return SweepEvaluator(self.base, self.metric_groups, self.mission)
+
+    def check(self) -> list[tuple[str, str]]:
+        out = []
+        if self.objective is None and self.pareto is None:
+            out.append(("objective", "missing required key (or give a pareto front)"))
+        if (
+            self.objective is not None
+            and self.pareto is not None
+            and self.objective != self.pareto.objectives[0]
+        ):
+            out.append(
+                (
+                    "objective",
+                    "with pareto, the objective is the front's first objective; leave objective out",
+                )
+            )
+        seen = set()
+        for i, c in enumerate(self.constraints):
+            if c.metric in seen:
+                out.append(
+                    (
+                        f"constraints[{i}].metric",
+                        f"{c.metric} is constrained twice; give min and max in one entry",
+                    )
+                )
+            seen.add(c.metric)
+        return out
+
+
+#: Metric columns of a design's row that are not numbers (bookkeeping and names).
+_NON_NUMERIC = frozenset(
+    {"design_index", "design_id", "status", "reason", "traceback", "fly_status", "fly_reason"}
+)
+
+
+def metric_names(groups: Sequence[str] = ("derivatives", "rank", "power")) -> tuple[str, ...]:
+    """The numeric metric columns the sweep metrics ``groups`` give a design (what an
+    objective or a constraint may name). The names do not depend on the design: the closed
+    forms are probed on the paper vehicle; ``fly`` gives its fixed columns."""
+    return _metric_names(tuple(groups))
+
+
+@functools.cache
+def _metric_names(groups: tuple[str, ...]) -> tuple[str, ...]:
+    from .metrics import METRICS
+    from .sweep import evaluate_batch
+    from .vehicle import paper_vehicle
+
+    closed = tuple(g for g in groups if not METRICS[g].per_design)
+    row = evaluate_batch(paper_vehicle(), [(0, {})], closed)[0] if closed else {}
+    names = [
+        k
+        for k, v in row.items()
+        if k not in _NON_NUMERIC and isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
+    ]
+    for g in groups:
+        names += [c for c in METRICS[g].fixed_columns if c not in _NON_NUMERIC and c not in names]
+    return tuple(names)
 
 
 # --------------------------------------------------------------------------- result
@@ -529,6 +690,8 @@ class _Engine:
         self.set_constraints(problem.constraints)
         self._pool = None
         self.worst_f = 1.0
+        self.progress: Callable[[int], None] | None = None
+        self.evaluated = 0  # designs evaluated, the landscape's included (for progress reports)
 
     # ---- constraints as scaled inequality components g >= 0
     def set_constraints(self, constraints: Sequence[Constraint], scales: dict | None = None):
@@ -588,6 +751,9 @@ class _Engine:
                 row.setdefault("status", "ok")
                 self.cache[k] = row
                 self._record(k, d, row, purpose)
+            self.evaluated += len(new)
+            if self.progress is not None:
+                self.progress(self.evaluated)
         return [self.cache[k] for k in keys]
 
     def _valid(self, row: dict) -> bool:
@@ -1013,18 +1179,21 @@ def _strip(outcomes):
 
 
 def optimize(
-    problem: OptimizeProblem,
+    problem: OptimizeProblem | OptimizeSpec,
     base_vehicle: Vehicle | None = None,
     evaluate: Evaluate | None = None,
     workers: int = 1,
     smooth_metrics=None,
     landscape_points: int | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> OptimizeResult:
     """Solve an optimisation problem (see the module docstring).
 
     Parameters
     ----------
-    problem : OptimizeProblem
+    problem : OptimizeProblem or OptimizeSpec
+        The problem; an :class:`OptimizeSpec` (:func:`flapcli.config.load_optimize`) brings
+        its own base vehicle and evaluator (its mission, if any).
     base_vehicle : Vehicle, optional
         The vehicle the variables modify; required with the default evaluator.
     evaluate : callable, optional
@@ -1039,6 +1208,8 @@ def optimize(
     landscape_points : int, optional
         Grid points per axis of the result's :class:`Landscape` (0: none). Default 41, or 0
         when a flight metric is involved.
+    progress : callable, optional
+        Called with the number of designs evaluated so far after every new batch.
 
     Returns
     -------
@@ -1046,6 +1217,10 @@ def optimize(
         With ``pareto`` filled when the problem asks for a front (the main design is then the
         first objective's optimum).
     """
+    if isinstance(problem, OptimizeSpec):
+        base_vehicle = problem.base if base_vehicle is None else base_vehicle
+        evaluate = problem.evaluator() if evaluate is None else evaluate
+        problem = problem.problem
     if evaluate is None:
         if base_vehicle is None:
             raise ValueError("optimize needs a base vehicle or an evaluator")
@@ -1056,6 +1231,7 @@ def optimize(
     if landscape_points is None:
         landscape_points = 0 if any(m.startswith("fly_") for m in problem.metrics) else 41
     engine = _Engine(problem, evaluate, workers)
+    engine.progress = progress
     try:
         starts = _lhs(engine.D, problem.n_starts, problem.seed)
         engine.calibrate(starts)

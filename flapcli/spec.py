@@ -183,12 +183,14 @@ def choice(default=MISSING, *, doc: str, options: tuple = ()):
     return _field(FieldInfo("choice", doc, choices=tuple(options)), default)
 
 
-def nested(cls: type, *, doc: str, required: bool = False, key: str | None = None):
+def nested(cls: type, *, doc: str, required: bool = False, key: str | None = None, optional: bool = False):
     """A nested spec (a mapping in files); when absent, its own defaults apply (or the key is
-    required)."""
+    required, or with ``optional`` the field is None)."""
     info = FieldInfo("spec", doc, item=cls, key=key)
     if required:
         return _field(info)
+    if optional:
+        return _field(info, None)
     return _field(info, default_factory=cls)
 
 

@@ -7,7 +7,7 @@ converted once, here. Unknown keys are errors. All problems of a file are collec
 the file, the key path and the line, before anything runs.
 
 Modules: :mod:`.yamlio` (safe YAML), :mod:`.units` (bounded unit parser), :mod:`.reader`
-(spec reader and exporter), :mod:`.files` (vehicle, mission and sweep files), :mod:`.docs`
+(spec reader and exporter), :mod:`.files` (vehicle, mission, sweep and optimisation files), :mod:`.docs`
 (the key tables of ``docs/configuration.md``).
 """
 
@@ -15,13 +15,16 @@ from ..mission import Mission, Waypoint
 from .files import (
     detect_kind,
     load_mission,
+    load_optimize,
     load_sweep,
     load_vehicle,
     make_mission,
     make_vehicle,
     mission_to_dict,
+    optimize_to_dict,
     path_escapes,
     read_mission,
+    read_optimize,
     read_sweep,
     read_vehicle,
     resolve_relative,
@@ -43,16 +46,19 @@ __all__ = [
     "Waypoint",
     "detect_kind",
     "load_mission",
+    "load_optimize",
     "load_sweep",
     "load_vehicle",
     "load_yaml",
     "make_mission",
     "make_vehicle",
     "mission_to_dict",
+    "optimize_to_dict",
     "parse_quantity",
     "parse_yaml_text",
     "path_escapes",
     "read_mission",
+    "read_optimize",
     "read_sweep",
     "read_vehicle",
     "resolve_relative",

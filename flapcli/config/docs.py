@@ -9,6 +9,7 @@ import math
 from ..control.specs import CONTROLLER_SPECS
 from ..metrics import METRICS
 from ..mission import Mission
+from ..optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
 from ..spec import KINDS, spec_fields
 from ..sweep import ParameterRange, SweepSpec, sweepable_parameters
 from ..vehicle import Vehicle
@@ -132,6 +133,38 @@ def markdown() -> str:
     for name, m in METRICS.items():
         shown = "{fly: MISSION.yaml}" if name == "fly" else name
         out.append(f"| `{shown}` | {m.description} |")
+    out.append("")
+    out += _section(
+        "Optimize files",
+        "An optimisation file (`flapcli optimize`). `vehicle:` as in missions; `variables:` maps "
+        "dotted paths (the sweepable parameters above) to `{low, high}`; `objective:` is "
+        "`{minimize: METRIC}` or `{maximize: METRIC}` and a constraint bounds a METRIC, one of the "
+        "metric columns below; `pareto.objectives` lists two such objectives.",
+        OptimizeSpec,
+    )
+    out += _section(
+        "Optimisation variables",
+        "Each entry of `variables:`, in the unit kind of its path.",
+        VariableRange,
+        "variables.PATH.",
+    )
+    out += [
+        "## Metric columns",
+        "",
+        "The numeric columns a design gets (results.csv of a sweep; what an objective or a "
+        "constraint names). *smooth*: a closed form smooth in every parameter, so that `method: "
+        "auto` may use the gradient method; the `fly_*` columns need `fly:` (a mission flown per "
+        "design).",
+        "",
+        "| column | metric | smooth |",
+        "|---|---|---|",
+    ]
+    owner: dict[str, str] = {}
+    for name in METRICS:  # a column shared by two metrics belongs to the first
+        for c in metric_names((name,)):
+            owner.setdefault(c, name)
+    for c, name in owner.items():
+        out.append(f"| `{c}` | {name} | {'yes' if c in SMOOTH_METRICS else 'no'} |")
     return "\n".join(out) + "\n"
 
 

@@ -21,7 +21,7 @@ from ..vehicle import Vehicle
 from .reader import Reader, closest, spec_to_dict
 from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
 
-KINDS = ("vehicle", "mission", "sweep")
+KINDS = ("vehicle", "mission", "sweep", "optimize")
 
 
 # --------------------------------------------------------------------------- paths
@@ -311,28 +311,46 @@ def mission_to_dict(m: Mission) -> dict:
 
 
 # --------------------------------------------------------------------------- sweep
-def _read_parameters(r: Reader, value: Any, path: tuple):
-    from ..sweep import ParameterRange, ParameterSpec, sweepable_parameters
+def _parameter_kind(r: Reader, name, path: tuple) -> tuple[str, str] | None:
+    """(unit kind, stored unit) of a dotted path into the vehicle, or None with the problem
+    recorded (with a suggestion for a near miss)."""
+    from ..sweep import sweepable_parameters
 
     kinds = sweepable_parameters()
+    if name in kinds:
+        return kinds[name]
+    hint = closest(name, kinds)
+    r.error(
+        path,
+        "not a sweepable parameter"
+        + (f" (did you mean {hint!r}?)" if hint else f"; one of {', '.join(kinds)}"),
+    )
+    return None
+
+
+def _quantity_reader(kind: str, unit: str):
+    """A custom field reader for one quantity of ``kind`` (a parameter's bound, value ...)."""
+
+    def one(rd: Reader, v, p: tuple) -> float:
+        return rd.quantity(v, p, kind, unit)
+
+    return one
+
+
+def _read_parameters(r: Reader, value: Any, path: tuple):
+    from ..sweep import ParameterRange, ParameterSpec
+
     if not isinstance(value, dict) or not value:
         r.error(path, "expected a non-empty mapping of dotted paths")
         return ()
     out = []
     for name, spec in value.items():
         pp = path + (name,)
-        if name not in kinds:
-            hint = closest(name, kinds)
-            r.error(
-                pp,
-                "not a sweepable parameter"
-                + (f" (did you mean {hint!r}?)" if hint else f"; one of {', '.join(kinds)}"),
-            )
+        found = _parameter_kind(r, name, pp)
+        if found is None:
             continue
-        kind, unit = kinds[name]
-
-        def one(rd, v, p, kind=kind, unit=unit):
-            return rd.quantity(v, p, kind, unit)
+        kind, unit = found
+        one = _quantity_reader(kind, unit)
 
         def many(rd, v, p, kind=kind, unit=unit):
             if not isinstance(v, list) or not v:
@@ -492,10 +510,191 @@ def sweep_to_dict(s) -> dict:
     }
 
 
+# --------------------------------------------------------------------------- optimize
+SENSES = ("minimize", "maximize")
+
+
+def _read_objective(r: Reader, value: Any, path: tuple):
+    """``{minimize: METRIC}`` or ``{maximize: METRIC}`` as an :class:`~flapcli.optimize.Objective`."""
+    from ..optimize import Objective
+
+    if not isinstance(value, dict) or len(value) != 1:
+        r.error(path, "expected {minimize: METRIC} or {maximize: METRIC}")
+        return None
+    ((sense, metric),) = value.items()
+    if sense not in SENSES:
+        hint = closest(sense, SENSES)
+        r.error(
+            path + (sense,),
+            "expected minimize or maximize" + (f" (did you mean {hint!r}?)" if hint else ""),
+        )
+        return None
+    if not isinstance(metric, str) or not metric.strip():
+        r.error(path + (sense,), "expected a metric name")
+        return None
+    return Objective(metric, sense)
+
+
+def _read_objectives(r: Reader, value: Any, path: tuple):
+    if not isinstance(value, list) or len(value) != 2:
+        r.error(path, "expected a list of two objectives: [{minimize: M1}, {maximize: M2}]")
+        return None
+    objs = tuple(_read_objective(r, v, path + (i,)) for i, v in enumerate(value))
+    return None if None in objs else objs
+
+
+def _read_variables(r: Reader, value: Any, path: tuple):
+    """``path: {low, high}`` entries, each bound in the dotted path's unit kind."""
+    from ..optimize import Variable, VariableRange
+
+    if not isinstance(value, dict) or not value:
+        r.error(path, "expected a non-empty mapping of dotted paths to {low, high}")
+        return ()
+    out = []
+    for name, spec in value.items():
+        pp = path + (name,)
+        found = _parameter_kind(r, name, pp)
+        if found is None:
+            continue
+        one = _quantity_reader(*found)
+        n0 = len(r.problems)
+        rng = r.read(VariableRange, spec, pp, custom={"low": one, "high": one})
+        if rng is None or len(r.problems) > n0:
+            continue
+        if not rng.low < rng.high:
+            r.error(pp, f"need low < high (got {rng.low:g}, {rng.high:g} SI)")
+            continue
+        out.append(Variable(name, rng.low, rng.high))
+    return tuple(out)
+
+
+def _variable_bound_problems(r: Reader, spec) -> None:
+    """A bound that by itself makes the base vehicle inadmissible (a negative chord, a hinge
+    angle of 90 deg), reported at the bound: every design there would be rejected."""
+    from ..sweep import apply_parameters
+    from ..vehicle import vehicle_problems
+
+    for var in spec.variables:
+        for side in ("low", "high"):
+            value = getattr(var, side)
+            try:
+                probs = vehicle_problems(apply_parameters(spec.base, {var.path: value}))
+            except (TypeError, ValueError) as exc:
+                probs = [(var.path, str(exc))]
+            for key, msg in probs:
+                if key == var.path:
+                    r.error(("variables", var.path, side), f"{msg} (the vehicle at this bound is invalid)")
+
+
+def _check_metrics(r: Reader, spec) -> None:
+    """Every metric an objective or a constraint names is a numeric column of the metrics
+    evaluated (the fly_* ones need a mission)."""
+    from ..optimize import metric_names
+
+    known = metric_names(spec.metric_groups)
+    flown = metric_names((*spec.metric_groups, "fly"))
+    named: list[tuple[str, tuple]] = []
+    if spec.pareto is not None:
+        named += [
+            (o.metric, ("pareto", "objectives", i, o.sense)) for i, o in enumerate(spec.pareto.objectives)
+        ]
+    elif spec.objective is not None:
+        named.append((spec.objective.metric, ("objective", spec.objective.sense)))
+    named += [(c.metric, ("constraints", i, "metric")) for i, c in enumerate(spec.constraints)]
+    for metric, path in named:
+        if metric in known:
+            continue
+        if metric in flown:
+            r.error(
+                path, f"{metric} is a flight metric: it needs fly: MISSION.yaml (a mission flown per design)"
+            )
+            continue
+        hint = closest(metric, flown)
+        r.error(
+            path,
+            f"unknown metric {metric!r}"
+            + (f" (did you mean {hint!r}?)" if hint else "; the metric columns are in docs/configuration.md"),
+        )
+
+
+def read_optimize(r: Reader, doc: Document):
+    """Build a :class:`flapcli.optimize.OptimizeSpec`, recording every problem in ``r``."""
+    from ..optimize import OptimizeSpec
+
+    def vehicle(rd, value, p):
+        return _read_vehicle_ref(rd, doc, value, p)[0]
+
+    def fly(rd, value, p):
+        if isinstance(value, dict):  # inline, as optimize_to_dict writes it
+            mr = Reader(doc)
+            m = read_mission(mr, doc, data=value, path=p)
+            rd.problems.extend(mr.problems)
+            return m
+        return _read_fly_mission(rd, doc, value, p)
+
+    n0 = len(r.problems)
+    s = r.read(
+        OptimizeSpec,
+        doc.data,
+        (),
+        custom={
+            "vehicle": vehicle,
+            "variables": _read_variables,
+            "objective": _read_objective,
+            "objectives": _read_objectives,
+            "fly": fly,
+        },
+        defaults={"name": Path(doc.file).stem},
+    )
+    if s is None:
+        return None
+    _check_metrics(r, s)
+    _variable_bound_problems(r, s)
+    if len(r.problems) > n0:
+        return None
+    return s
+
+
+def load_optimize(path: str | os.PathLike):
+    """Load and validate an optimisation file (and the vehicle and mission it names).
+
+    Raises
+    ------
+    ConfigError
+        With every problem found (file, key, line).
+    """
+    doc = load_yaml(path)
+    kind = detect_kind(doc.data)
+    if kind != "optimize":
+        raise wrong_kind(doc.file, kind, "optimize")
+    r = Reader(doc)
+    s = read_optimize(r, doc)
+    r.raise_if_problems()
+    return s
+
+
+def optimize_to_dict(s) -> dict:
+    """The resolved optimisation in SI, as plain data: an optimisation file (vehicle and
+    mission inline) that reads back to the same problem."""
+    out = spec_to_dict(
+        s,
+        custom={
+            "vehicle": vehicle_to_dict,
+            "variables": lambda vs: {v.path: {"low": v.low, "high": v.high} for v in vs},
+            "objective": lambda o: {o.sense: o.metric},
+            "objectives": lambda os_: [{o.sense: o.metric} for o in os_],
+            "fly": mission_to_dict,
+        },
+    )
+    return out
+
+
 # --------------------------------------------------------------------------- kinds
 def detect_kind(data) -> str:
-    """vehicle | mission | sweep, from the top-level keys of a document."""
+    """vehicle | mission | sweep | optimize, from the top-level keys of a document."""
     if isinstance(data, dict):
+        if "variables" in data or "objective" in data or "pareto" in data:
+            return "optimize"
         if "parameters" in data or "design" in data:
             return "sweep"
         if "duration" in data or "waypoints" in data or "controller" in data:
@@ -503,7 +702,15 @@ def detect_kind(data) -> str:
     return "vehicle"
 
 
-_COMMAND_FOR = {"vehicle": "flapcli derivatives / rank", "mission": "flapcli fly", "sweep": "flapcli sweep"}
+_COMMAND_FOR = {
+    "vehicle": "flapcli derivatives / rank",
+    "mission": "flapcli fly",
+    "sweep": "flapcli sweep",
+    "optimize": "flapcli optimize",
+}
+
+
+_A_FILE = {"vehicle": "a vehicle", "mission": "a mission", "sweep": "a sweep", "optimize": "an optimisation"}
 
 
 def wrong_kind(file: str, kind: str, wanted: str) -> ConfigError:
@@ -513,7 +720,7 @@ def wrong_kind(file: str, kind: str, wanted: str) -> ConfigError:
             Problem(
                 file,
                 "",
-                f"this is a {kind} file; {_COMMAND_FOR[wanted]} needs a {wanted} file "
+                f"this is {_A_FILE[kind]} file; {_COMMAND_FOR[wanted]} needs {_A_FILE[wanted]} file "
                 f"({_COMMAND_FOR[kind]} takes this one)",
             )
         ]
@@ -533,6 +740,8 @@ def validate_file(path: str | os.PathLike, kind: str | None = None) -> tuple[str
             read_vehicle(r, doc.data, default_name=Path(path).stem)
         elif k == "mission":
             read_mission(r, doc)
+        elif k == "optimize":
+            read_optimize(r, doc)
         else:
             read_sweep(r, doc)
     except ConfigError as exc:

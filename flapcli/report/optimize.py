@@ -144,6 +144,62 @@ def pareto_table(result):
     return result.pareto.to_pandas()
 
 
+def _fmt_metric(name: str, value, digits: int = 6) -> str:
+    if value is None or not math.isfinite(float(value)):
+        return "-"
+    label, unit, factor = metric_display(name)
+    return f"{float(value) * factor:.{digits}g} {unit}".strip()
+
+
+def display_rows(result) -> list[tuple[str, str, str, str, str]]:
+    """The optimum in a designer's units, one row per objective, variable and constraint:
+    (kind, name, value, bounds, note), for the terminal summary of ``flapcli optimize``."""
+    p = result.problem
+    o = p.objective
+    rows = [("objective", o.metric, _fmt_metric(o.metric, result.objective_value), "", o.sense)]
+    for v in p.variables:
+        x = result.x.get(v.path)
+        _label, unit, factor = variable_display(v.path)
+        bounds = f"[{v.low * factor:.6g}, {v.high * factor:.6g}] {unit}".strip()
+        side = result.active_bounds.get(v.path)
+        value = _fmt_si(v.path, x) if x is not None else "-"
+        rows.append(("variable", v.path, value, bounds, f"at its {side} bound" if side else ""))
+    for c in result.constraints:
+        lo = f">= {_fmt_metric(c.metric, c.min)}" if c.min is not None else ""
+        hi = f"<= {_fmt_metric(c.metric, c.max)}" if c.max is not None else ""
+        note = "active" if c.active else ("VIOLATED" if c.violation > 0 else "inactive")
+        rows.append(
+            (
+                "constraint",
+                c.metric,
+                _fmt_metric(c.metric, c.value),
+                ", ".join(x for x in (lo, hi) if x),
+                note,
+            )
+        )
+    return rows
+
+
+def pareto_rows(result) -> list[list[str]]:
+    """The front in a designer's units: header, then one row per level (point, status, both
+    objectives, the variables, dominated)."""
+    o1, o2 = result.pareto.objectives
+    paths = [v.path for v in result.problem.variables]
+    out = [["point", "status", o1.metric, o2.metric, *paths, "dominated"]]
+    for pt in result.pareto.points:
+        out.append(
+            [
+                str(pt["point"]),
+                pt["status"],
+                _fmt_metric(o1.metric, pt.get(o1.metric), 5),
+                _fmt_metric(o2.metric, pt.get(o2.metric), 5),
+                *(_fmt_si(k, pt[k], 5) if k in pt else "-" for k in paths),
+                "yes" if pt.get("dominated") else "",
+            ]
+        )
+    return out
+
+
 def write_optimize_report(folder: Path, result, figures: bool = True) -> list[str]:
     """Write a result's files into ``folder`` (atomically, one by one); returns their names.
 

@@ -34,6 +34,7 @@ def test_corpus_is_large_and_covers_every_kind():
         "alias_bomb",
         "sweep",
         "mission",
+        "optimize",
     } <= cats
 
 
@@ -42,7 +43,9 @@ def _command_for(path: Path) -> list[str]:
         kind = detect_kind(load_yaml(path).data)
     except Exception:  # noqa: BLE001 - unreadable files go to the vehicle command
         kind = "vehicle"
-    return {"vehicle": ["derivatives"], "mission": ["fly"], "sweep": ["sweep"]}[kind]
+    return {"vehicle": ["derivatives"], "mission": ["fly"], "sweep": ["sweep"], "optimize": ["optimize"]}[
+        kind
+    ]
 
 
 @pytest.mark.parametrize("case", sorted(EXPECTED))

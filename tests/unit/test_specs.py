@@ -11,10 +11,12 @@ import yaml
 from flapcli.config import (
     ConfigError,
     load_mission,
+    load_optimize,
     load_sweep,
     make_mission,
     make_vehicle,
     mission_to_dict,
+    optimize_to_dict,
     spec_keys,
     validate_file,
     vehicle_to_dict,
@@ -22,6 +24,7 @@ from flapcli.config import (
 from flapcli.config.docs import markdown
 from flapcli.control.specs import CONTROLLER_SPECS, WingbeatSpec
 from flapcli.mission import Mission
+from flapcli.optimize import OptimizeSpec, Pareto, VariableRange
 from flapcli.sweep import ParameterRange, SweepSpec, auto_batch_size
 from flapcli.vehicle import Limits, Scaling, Vehicle, paper_vehicle
 
@@ -35,11 +38,15 @@ def test_configuration_doc_is_generated_from_the_specs():
     assert DOCS.read_text() == markdown(), "run: python -m flapcli.config.docs > docs/configuration.md"
 
 
-@pytest.mark.parametrize("cls", [Vehicle, Mission, SweepSpec, ParameterRange, *CONTROLLER_SPECS.values()])
+@pytest.mark.parametrize(
+    "cls",
+    [Vehicle, Mission, SweepSpec, ParameterRange, OptimizeSpec, VariableRange, *CONTROLLER_SPECS.values()],
+)
 def test_every_spec_key_is_documented(cls):
     text = DOCS.read_text()
     prefix = "controller." if cls in CONTROLLER_SPECS.values() else ""
     prefix = "parameters.PATH." if cls is ParameterRange else prefix
+    prefix = "variables.PATH." if cls is VariableRange else prefix
     for key in spec_keys(cls):
         assert f"`{prefix}{key}`" in text, key
 
@@ -224,3 +231,59 @@ def test_ci_runs_the_lint_gates_before_the_tests():
     i_mypy = next(i for i, ln in enumerate(lines) if ln.startswith("mypy"))
     i_test = next(i for i, ln in enumerate(lines) if ln.startswith("python -m pytest"))
     assert max(i_check, i_fmt, i_mypy) < i_test
+
+
+# --------------------------------------------------------------------------- optimisation files
+def _full_optimize(tmp_path: Path) -> Path:
+    """An optimisation file with every key set away from its default."""
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    (tmp_path / "hover.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 0.05 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+    )
+    f = tmp_path / "o.yaml"
+    f.write_text(
+        "name: every-key\ndescription: all of them\nvehicle: veh.yaml\n"
+        "variables:\n  wing.length: {low: 10 mm, high: 20 mm}\n  wing_root.z: {low: -0.5 mm, high: 0.5 mm}\n"
+        "  wing.alpha: {low: 30 deg, high: 60 deg}\n"
+        "constraints:\n  - {metric: hover_frequency_hz, min: 110, max: 140}\n"
+        "  - {metric: fly_max_position_error_m, max: 0.002}\n"
+        "method: differential_evolution\nseed: 7\nstarts: 3\nmax_iterations: 20\n"
+        "pareto: {objectives: [{minimize: hover_power_W}, {maximize: attainable_My_Nm}], points: 4}\n"
+        "fly: hover.yaml\n"
+    )
+    return f
+
+
+def test_optimize_every_key_is_read_and_round_trips(tmp_path):
+    f = _full_optimize(tmp_path)
+    assert validate_file(f) == ("optimize", [])
+    s = load_optimize(f)
+    assert [(v.path, v.low, v.high) for v in s.variables] == [
+        ("wing.length", 0.01, 0.02),
+        ("wing_root.z", -0.0005, 0.0005),
+        ("wing.alpha", pytest.approx(math.radians(30)), pytest.approx(math.radians(60))),
+    ]
+    assert s.constraints[0].min == 110 and s.constraints[0].max == 140 and s.constraints[1].min is None
+    assert (s.method, s.seed, s.starts, s.max_iterations) == ("differential_evolution", 7, 3, 20)
+    assert isinstance(s.pareto, Pareto) and s.pareto.points == 4
+    assert s.objective is None and s.problem.objective == s.pareto.objectives[0]
+    assert s.metric_groups[-1] == "fly" and s.mission.duration == 0.05
+    assert s.description == "all of them" and s.base.wing.length == 0.015
+    # SI data that reads back to the same spec (vehicle and mission inline)
+    g = tmp_path / "again.yaml"
+    g.write_text(yaml.safe_dump(optimize_to_dict(s), sort_keys=False))  # variables keep their order
+    again = load_optimize(g)
+    strip = {"vehicle_source": "", "vehicle_path_escapes": False}
+    assert replace(again, mission=replace(again.mission, **strip)) == replace(
+        s, mission=replace(s.mission, **strip)
+    )
+
+
+def test_optimize_defaults_are_the_problem_defaults(tmp_path):
+    """The file spec takes its defaults from the library's problem, not a copy of them."""
+    from flapcli.optimize import OptimizeProblem, Variable
+
+    s = load_optimize(CONFIGS / "min_power.yaml")
+    lib = OptimizeProblem(variables=(Variable("mass", 1e-5, 2e-5),), objective=s.objective)
+    assert (s.starts, s.max_iterations) == (lib.starts, lib.max_iterations)
+    assert s.problem.constraints == s.constraints and s.problem.name == "min-power"

@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+variables:
+  wing.length: {low: 10 mm, high: 20 mm}
+pareto: {objectives: [{minimize: hover_power_W}], points: 5}
