@@ -253,6 +253,9 @@ def convergence_figure(result):
 
     df = result.convergence_to_pandas()
     p = result.problem
+    front = result.pareto is not None
+    if front:  # the other phases optimise other objectives or levels: pareto.png shows them
+        df = df[df["phase"] == "anchor 1"]
     label, unit, factor = metric_display(p.objective.metric)
     has_cons = bool(p.constraints)
     n = 3 if has_cons else 2
@@ -287,9 +290,10 @@ def convergence_figure(result):
         ax.grid(alpha=0.3, which="major")
     axs[-1].xaxis.set_major_locator(MaxNLocator(integer=True))
     axs[-1].set_xlabel("iteration (gradient starts) / generation (global method); zeros drawn at 1e-16")
+    what = "the front's first anchor, " if front else ""
     axs[0].set_title(
-        f"Convergence of '{p.name}': {p.objective.sense} {label}\n({result.method}, "
-        f"{result.evaluations} evaluations, status {result.status})",
+        f"Convergence of '{p.name}': {p.objective.sense} {label}\n({what}{result.method}, "
+        f"{result.evaluations} evaluations{' in all' if front else ''}, status {result.status})",
         fontsize=10,
     )
     fig.tight_layout()
