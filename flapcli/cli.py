@@ -546,7 +546,25 @@ def sweep(
             continue
         t.add_row(r["metric"], f"{r['min']:.4g}", r["min_design"], f"{r['max']:.4g}", r["max_design"])
     con.print(t)
-    con.print(f"wrote {res.results}, summary.json, figures")
+    sens = summary.get("sensitivity")
+    if sens:
+        from .report.sensitivity import BAR_METRICS
+
+        con.print(
+            f"Sobol' total indices ST (N = {sens['samples']}, {sens['evaluations']} designs; "
+            "all of them, first order too, with 95 % intervals in sensitivity.csv):"
+        )
+        shown = [m for m in BAR_METRICS if m in sens["total_indices"]][:4]
+        for m in shown:
+            st = sorted(sens["total_indices"][m].items(), key=lambda kv: -kv[1])
+            con.print(f"  {m}: " + ", ".join(f"{p} {v:.2f}" for p, v in st))
+        if sens["undefined_metrics"]:
+            con.print(
+                f"  {len(sens['undefined_metrics'])} metric(s) undefined (not finite for some design): "
+                + ", ".join(sens["undefined_metrics"][:6])
+            )
+    extra = "".join(f", {f}" for f in sens["files"]) if sens else ""
+    con.print(f"wrote {res.results}, summary.json{extra}, figures")
 
 
 def _progress_bar(total: int, quiet: bool):

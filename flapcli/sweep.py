@@ -1,4 +1,4 @@
-"""Design studies: designs (grid, LHS, random), batched evaluation, executors, resume.
+"""Design studies: designs (grid, LHS, random, Sobol'), batched evaluation, executors, resume.
 
 Each design is a set of values (SI) for dotted paths into the vehicle (``wing.length``,
 ``mass``, ``wing_root.x``, ...). Its ``design_id`` is a stable hash of those values, so a
@@ -53,7 +53,7 @@ PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().item
 @dataclass(frozen=True)
 class ParameterSpec:
     """One swept parameter (SI): explicit ``values``, or a linear ``start/stop/num``, or
-    bounds ``low/high`` (uniform) or ``mean/std`` (normal) for lhs and random designs."""
+    bounds ``low/high`` (uniform) or ``mean/std`` (normal) for lhs, random and sobol designs."""
 
     path: str
     values: tuple | None = None
@@ -94,9 +94,13 @@ class ParameterRange:
     start: float | None = custom(None, doc="first grid value (with stop and num)", example=_ONE)
     stop: float | None = custom(None, doc="last grid value", example=_ONE)
     num: int | None = integer(None, doc="number of grid values from start to stop", ge=1, le=100_000)
-    low: float | None = custom(None, doc="lower bound of a uniform distribution (lhs, random)", example=_ONE)
+    low: float | None = custom(
+        None, doc="lower bound of a uniform distribution (lhs, random, sobol)", example=_ONE
+    )
     high: float | None = custom(None, doc="upper bound of a uniform distribution", example=_ONE)
-    distribution: Literal["uniform", "normal"] = choice("uniform", doc="distribution of lhs/random samples")
+    distribution: Literal["uniform", "normal"] = choice(
+        "uniform", doc="distribution of lhs, random and sobol samples"
+    )
     mean: float | None = custom(None, doc="mean of a normal distribution", example=_ONE)
     std: float | None = custom(None, doc="standard deviation of a normal distribution", example=_ONE)
 
@@ -115,9 +119,18 @@ class SweepSpec:
         doc="dotted paths into the vehicle, each with values, start/stop/num, low/high or mean/std",
         example="mapping: path -> range",
     )
-    design: Literal["grid", "lhs", "random"] = choice("grid", doc="full grid, Latin hypercube or random")
-    samples: int = integer(100, doc="number of designs of lhs and random designs", ge=1, le=10_000_000)
-    seed: int = integer(1, doc="seed of lhs and random designs", ge=0, le=2**32 - 1)
+    design: Literal["grid", "lhs", "random", "sobol"] = choice(
+        "grid",
+        doc="full grid, Latin hypercube, random, or Saltelli's design for Sobol' indices (sensitivity.csv)",
+    )
+    samples: int = integer(
+        100,
+        doc="designs of lhs and random; base sample N of sobol (N (D + 2) designs for D parameters; "
+        "a power of two)",
+        ge=1,
+        le=10_000_000,
+    )
+    seed: int = integer(1, doc="seed of lhs, random and sobol designs", ge=0, le=2**32 - 1)
     metrics: tuple[str, ...] = custom(
         ("derivatives", "rank", "power"),
         doc="what to compute per design: derivatives, rank, power, {fly: MISSION.yaml}",
@@ -150,6 +163,10 @@ def generate_designs(spec: SweepSpec) -> list[dict]:
         combos = itertools.product(*(p.grid() for p in spec.parameters))
         return [dict(zip(paths, map(float, c), strict=True)) for c in combos]
     n, d = spec.samples, len(spec.parameters)
+    if spec.design == "sobol":
+        from .sensitivity import sobol_designs
+
+        return sobol_designs(spec.parameters, n, spec.seed)
     if spec.design == "lhs":
         from scipy.stats import qmc
 

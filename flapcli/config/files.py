@@ -470,6 +470,22 @@ def read_sweep(r: Reader, doc: Document):
         n = math.prod(len(p.values) for p in s.parameters)
         if n > 10_000_000:
             r.error(("parameters",), f"the grid has {n} designs; the limit is 10,000,000")
+    if s.design == "sobol":
+        from ..sensitivity import sobol_evaluations
+
+        if len(s.parameters) < 2:
+            r.error(
+                ("parameters",),
+                "a sobol design needs at least two parameters (with one, it explains all of the "
+                "variance by itself: S1 = ST = 1)",
+            )
+        n = sobol_evaluations(s.samples, len(s.parameters))
+        if n > 10_000_000:
+            r.error(
+                ("samples",),
+                f"{s.samples} samples of {len(s.parameters)} parameters make {n} designs "
+                "(samples x (parameters + 2)); the limit is 10,000,000",
+            )
     if len(r.problems) > n0:
         return None
     return s

@@ -16,6 +16,9 @@ from .io import file_mode
 
 KEY_METRICS = [
     "hover_frequency_hz",
+    "hover_power_W",
+    "power_loading_N_per_W",
+    "reynolds_number",
     "condition_number_scaled_bias",
     "sv_bias_6",
     "attainable_My_Nm",
@@ -95,15 +98,17 @@ class ResultsCSV:
         data = Path(path).read_bytes()
         if data and not data.endswith(b"\n"):
             data = data[: data.rfind(b"\n") + 1]
-        return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""])
+        # design ids are hex: one that happens to be all digits must not become a number
+        return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""], dtype={"design_id": str})
 
     @staticmethod
-    def done_ids(path: Path, columns: list[str], expected: dict[int, str]) -> set[str]:
-        """The design ids already in ``path``, after checking every row can be trusted.
+    def done_designs(path: Path, columns: list[str], expected: dict[int, str]) -> set[int]:
+        """The design indices already in ``path``, after checking every row can be trusted.
 
         A row is trusted when the header is this sweep's, the row has every column, its
         ``design_index`` is a design of this sweep whose ``design_id`` it carries, its status is
-        one of ``ok``, ``invalid``, ``failed``, and no design appears twice. The last line may
+        one of ``ok``, ``invalid``, ``failed``, and no design (index) appears twice; two designs
+        may share an id (a Sobol' sample of discrete values repeats designs). The last line may
         be cut short by a kill; it is dropped.
 
         Raises
@@ -130,7 +135,7 @@ class ResultsCSV:
         if header != columns:
             raise OutputError(f"{path}:1: the header is not this sweep's columns; refusing to resume")
         i_index, i_id, i_status = (columns.index(c) for c in ("design_index", "design_id", "status"))
-        seen: set[str] = set()
+        seen: set[int] = set()
         for lineno, row in enumerate(reader, start=2):
             where = f"{path}:{lineno}"
             if len(row) != len(columns):
@@ -145,9 +150,9 @@ class ResultsCSV:
                 raise OutputError(f"{where}: design {index} is not this sweep's design {row[i_id]!r}"[:200])
             if row[i_status] not in ("ok", "invalid", "failed"):
                 raise OutputError(f"{where}: unknown status; refusing to resume")
-            if row[i_id] in seen:
+            if index in seen:
                 raise OutputError(f"{where}: design {index} appears twice; refusing to resume")
-            seen.add(row[i_id])
+            seen.add(index)
         return seen
 
     def finalize_sorted(self) -> None:

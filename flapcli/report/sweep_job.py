@@ -86,11 +86,13 @@ def run_sweep_job(
             clear_run(folder)
         designs = list(enumerate(generate_designs(spec)))
         cols = result_columns(spec)
-        done_ids: set = set()
+        done: set[int] = set()
         if resume and results.exists():
             expected = {i: design_id(d) for i, d in designs}
-            done_ids = ResultsCSV.done_ids(results, cols, expected)
-        pending = [(i, d) for i, d in designs if design_id(d) not in done_ids]
+            done = ResultsCSV.done_designs(results, cols, expected)
+        # by index: designs may repeat (a Sobol' sample of discrete values, a grid listing a
+        # value twice), so an id alone does not say which of them is done
+        pending = [(i, d) for i, d in designs if i not in done]
         manifest = Manifest(
             folder,
             "sweep",
@@ -152,14 +154,41 @@ def _run(spec, folder, results, cols, pending, manifest, workers, dask, progress
         "best_worst": summarize(df, metric_cols),
         "results": str(results),
     }
-    atomic_write_json(folder / "summary.json", summary)
     from .figures import close
 
+    if spec.design == "sobol":
+        summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder)
+    atomic_write_json(folder / "summary.json", summary)
     for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
         atomic_savefig(folder / f"{name}.png", fig)
         close(fig)
     manifest.finish("complete")
     return SweepOutcome("complete", folder, results, done[0], len(pending), summary)
+
+
+def _sensitivity(spec, df, metric_cols: list[str], folder: Path) -> dict:
+    """Sobol' indices of every numeric metric of a complete sobol sweep (rows in design
+    order): sensitivity.csv and its figures; what the summary says about them."""
+    from ..sensitivity import sobol_indices
+    from .sensitivity import write_sensitivity_report
+
+    cols = [c for c in metric_cols if df[c].notna().any()]  # an all-empty column is no metric
+    table = df.sort_values("design_index")[["design_index", *spec.paths, *cols]]
+    res = sobol_indices(list(spec.paths), table, spec.samples, spec.seed)
+    files = write_sensitivity_report(folder, res)
+    return {
+        "samples": res.samples,
+        "evaluations": res.evaluations,
+        "parameters": list(res.parameters),
+        "files": files,
+        "constant_metrics": list(res.constant_metrics),
+        "undefined_metrics": list(res.undefined_metrics),
+        "total_indices": {
+            m: {p: res.index(m, p)["ST"] for p in res.parameters}
+            for m in res.metrics
+            if m not in res.constant_metrics and m not in res.undefined_metrics
+        },
+    }
 
 
 def cpu_count() -> int:
