@@ -225,6 +225,9 @@ def derivatives(
     with _vehicle_run(vehicle, out, "derivatives", force, {"timing": timing}) as (veh, folder, manifest):
         t0 = time.time()
         res = control_derivatives(veh)
+        from .power import hover_power_report
+
+        power = hover_power_report(veh)
         stab = None
         if stability:
             from .stability import stability_derivatives
@@ -233,10 +236,10 @@ def derivatives(
         from .analysis import input_output_scales
 
         manifest.data["timings_s"]["compute"] = time.time() - t0
-        summary = write_derivatives(folder, res, timing, stab, input_output_scales(veh))
+        summary = write_derivatives(folder, res, timing, stab, input_output_scales(veh), power)
         manifest.finish("complete")
     if json_:
-        typer.echo(to_json(derivatives_summary(res, timing, stab)))
+        typer.echo(to_json(derivatives_summary(res, timing, stab, power)))
         return
     rank, sv = res.rank(timing)
     con = _console()
@@ -245,6 +248,13 @@ def derivatives(
         f"= {res.hover_frequency_hz:.2f} Hz;  IA = {res.IA:.4e} m^4, ycp = "
         f"{res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm, kL = {res.kL:.5e}, "
         f"kD = {res.kD:.5e}"
+    )
+    con.print(
+        f"hover power {power.hover_power_W * 1e3:.4f} mW (profile power of both wings; induced power "
+        f"not modelled), power loading {power.power_loading_N_per_W:.4f} N/W, "
+        f"{power.specific_power_W_per_kg:.2f} W/kg; Reynolds number {power.reynolds_number:.0f} "
+        f"(mean chord {power.mean_chord_m * 1e3:.3f} mm at {power.reference_speed_m_s:.2f} m/s, the "
+        "centre of pressure's mean flapping speed)"
     )
     from .aero.quasi_steady import WRENCH_NAMES
 
@@ -431,6 +441,16 @@ def fly(
         for k, v in res.controller_summary.items():
             if isinstance(v, float):
                 con.print(f"{k} = {v:.6g}")
+        if "mean_aero_power_W" in summary:
+            con.print(
+                f"mean aerodynamic power {summary['mean_aero_power_W'] * 1e3:.4g} mW, energy "
+                f"{summary['aero_energy_J'] * 1e3:.4g} mJ over {res.simulated_time:.3f} s (truth model"
+                + (
+                    f", after the fact: the flight flew {res.settings.model})"
+                    if "aero_power_note" in summary
+                    else ")"
+                )
+            )
         con.print(f"wrote {safe(folder)}/timeseries.csv, controls.csv, summary.json, figures")
     if res.status == "diverged":
         _err(f"error: flight diverged: {res.reason}; partial history written to {folder}")

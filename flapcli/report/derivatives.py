@@ -11,8 +11,10 @@ from ..averaging import INPUT_UNITS, INPUTS, PREV_INPUTS, DerivativesResult
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
-def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability=None) -> dict:
-    """The JSON object of ``flapcli derivatives --json``."""
+def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability=None, power=None) -> dict:
+    """The JSON object of ``flapcli derivatives --json``; ``power`` (a
+    :class:`flapcli.power.HoverPower`) adds the hover power, power loading, specific power and
+    Reynolds number."""
     rank, sv = res.rank(timing)
     rank_r, sv_r = res.rank("realizable")
     cf = {t: res.B_A1[t]["closed_form"] for t in res.B_A1}
@@ -50,6 +52,21 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
             "B_A2": "d(G)/d(eta_prev), N or N m per rad",
         },
     }
+    if power is not None:
+        out.update(
+            hover_power_W=power.hover_power_W,
+            power_loading_N_per_W=power.power_loading_N_per_W,
+            specific_power_W_per_kg=power.specific_power_W_per_kg,
+            reynolds_number=power.reynolds_number,
+            reynolds_mean_chord_m=power.mean_chord_m,
+            reynolds_speed_m_s=power.reference_speed_m_s,
+        )
+        out["units"].update(
+            hover_power_W="W: profile power of both wings at hover, closed form (induced power not modelled)",
+            power_loading_N_per_W="N/W: weight / hover power",
+            specific_power_W_per_kg="W/kg: hover power / mass",
+            reynolds_number="1: mean chord (area / span) at the centre of pressure, at ycp 2 omega0 / pi",
+        )
     if stability is not None:
         out["stability"] = stability.matrix
         out["stability_rows"] = list(WRENCH_NAMES)
@@ -57,16 +74,19 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
     return out
 
 
-def write_derivatives(folder: Path, res: DerivativesResult, timing: str, stability=None, scales=None) -> dict:
+def write_derivatives(
+    folder: Path, res: DerivativesResult, timing: str, stability=None, scales=None, power=None
+) -> dict:
     """Write derivatives.csv, summary.json, the B_A1/B_A2 figure (and stability.csv).
 
     ``scales`` is :func:`flapcli.analysis.input_output_scales` of the vehicle (the figure
-    colours entries by the share of their output's scale that the input's range produces)."""
+    colours entries by the share of their output's scale that the input's range produces);
+    ``power`` (:class:`flapcli.power.HoverPower`) adds its numbers to summary.json."""
     from .figures import close, control_matrix_heatmap
 
     other = "realizable" if timing == "paper" else "paper"
     atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
-    summary = derivatives_summary(res, timing, stability)
+    summary = derivatives_summary(res, timing, stability, power)
     atomic_write_json(folder / "summary.json", summary)
     if scales is not None:
         ranges, out_scales = scales

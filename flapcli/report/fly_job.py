@@ -55,7 +55,7 @@ def run_fly_job(
 ) -> FlightOutcome:
     """Design the controller, fly the mission and write its outputs into ``folder``."""
     from ..missions import build_controller, fly
-    from .flight import write_flight
+    from .flight import flight_power_summary, write_flight
 
     stop = stop if stop is not None else StopFlag()
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
@@ -71,7 +71,10 @@ def run_fly_job(
         stopped_in_flight = res.status == "interrupted"
         manifest.data["timings_s"]["flight_loop"] = res.wall_time
         manifest.data["timings_s"].update({f"flight_{k}": v for k, v in res.timings.items()})
-        summary = write_flight(folder, res, manifest.data["timings_s"])
+        t1 = time.perf_counter()
+        power = flight_power_summary(mission.vehicle, res)
+        manifest.data["timings_s"]["aero_power"] = time.perf_counter() - t1
+        summary = write_flight(folder, res, manifest.data["timings_s"], power)
         summary["out_dir"] = str(folder)
         late = bool(stop) and not stopped_in_flight
         if late:
