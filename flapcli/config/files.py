@@ -602,24 +602,37 @@ def _variable_bound_problems(r: Reader, spec) -> None:
                     r.error(("variables", var.path, side), f"{msg} (the vehicle at this bound is invalid)")
 
 
-def _check_metrics(r: Reader, spec) -> None:
+def _check_metrics(r: Reader, data) -> None:
     """Every metric an objective or a constraint names is a numeric column of the metrics
-    evaluated (the fly_* ones need a mission)."""
+    evaluated (the fly_* ones need a mission). Read off the document itself, so that a bad
+    name is reported beside every other problem of the file."""
     from ..optimize import metric_names
 
-    known = metric_names(spec.metric_groups)
-    flown = metric_names((*spec.metric_groups, "fly"))
-    named: list[tuple[str, tuple]] = []
-    if spec.pareto is not None:
-        named += [
-            (o.metric, ("pareto", "objectives", i, o.sense)) for i, o in enumerate(spec.pareto.objectives)
-        ]
-    elif spec.objective is not None:
-        named.append((spec.objective.metric, ("objective", spec.objective.sense)))
-    named += [(c.metric, ("constraints", i, "metric")) for i, c in enumerate(spec.constraints)]
+    if not isinstance(data, dict):
+        return
+    flies = data.get("fly") is not None
+    known = metric_names(("derivatives", "rank", "power", *(("fly",) if flies else ())))
+    flown = metric_names(("derivatives", "rank", "power", "fly"))
+    named: list[tuple[object, tuple]] = []
+
+    def objective(o, path):
+        if isinstance(o, dict) and len(o) == 1:
+            ((sense, metric),) = o.items()
+            if sense in SENSES:
+                named.append((metric, path + (sense,)))
+
+    objective(data.get("objective"), ("objective",))
+    pareto = data.get("pareto")
+    if isinstance(pareto, dict) and isinstance(pareto.get("objectives"), list):
+        for i, o in enumerate(pareto["objectives"]):
+            objective(o, ("pareto", "objectives", i))
+    if isinstance(data.get("constraints"), list):
+        for i, c in enumerate(data["constraints"]):
+            if isinstance(c, dict) and "metric" in c:
+                named.append((c["metric"], ("constraints", i, "metric")))
     for metric, path in named:
-        if metric in known:
-            continue
+        if not isinstance(metric, str) or metric in known:
+            continue  # not text: the reader says so
         if metric in flown:
             r.error(
                 path, f"{metric} is a flight metric: it needs fly: MISSION.yaml (a mission flown per design)"
@@ -662,9 +675,9 @@ def read_optimize(r: Reader, doc: Document):
         },
         defaults={"name": Path(doc.file).stem},
     )
+    _check_metrics(r, doc.data)
     if s is None:
         return None
-    _check_metrics(r, s)
     _variable_bound_problems(r, s)
     if len(r.problems) > n0:
         return None

@@ -121,3 +121,41 @@ def test_optimum_yaml_validates_and_hovers(tmp_path, paper):
     # the flight's mean aerodynamic power is the hover power within a fraction of a percent
     assert fp.mean_power_W == pytest.approx(r.objective_value, rel=5e-3)
     assert fp.energy_J == pytest.approx(fp.mean_power_W * 0.5, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_readme_sequence_the_optimum_flies_the_paper_mission(tmp_path):
+    """README 'Designing a vehicle': flapcli optimize writes optimum.yaml; a copy of the paper
+    mission with `vehicle: optimum.yaml` (the README's sed) validates and flies (here its
+    first leg, 3 s) at the optimum's 110 Hz, costing its hover power."""
+    import json
+    import re
+
+    import yaml
+    from typer.testing import CliRunner
+
+    from flapcli.cli import app
+
+    runner = CliRunner()
+    folder = tmp_path / "reports" / "min-power"
+    res = runner.invoke(app, ["optimize", str(CONFIGS / "min_power.yaml"), "--out", str(folder), "--json"])
+    assert res.exit_code == 0, res.output
+    opt = json.loads(res.stdout)
+    text = (CONFIGS / "paper_mission.yaml").read_text()
+    assert len(re.findall(r"^vehicle: ", text, flags=re.M)) == 1  # the one line the sed rewrites
+    (folder / "paper_mission.yaml").write_text(
+        re.sub(r"^vehicle: .*$", "vehicle: optimum.yaml", text, flags=re.M)
+    )
+    v = runner.invoke(app, ["validate", str(folder / "paper_mission.yaml")])
+    assert v.exit_code == 0 and "(mission)" in v.stdout
+    leg = yaml.safe_load((folder / "paper_mission.yaml").read_text())
+    leg.update(name="first-leg", duration="3 s", waypoints=leg["waypoints"][:2])
+    (folder / "leg.yaml").write_text(yaml.safe_dump(leg, sort_keys=False))
+    fly = runner.invoke(app, ["fly", str(folder / "leg.yaml"), "--out", str(folder / "fly"), "--json"])
+    assert fly.exit_code == 0, fly.output
+    s = json.loads(fly.stdout)
+    assert s["status"] == "ok" and s["simulated_time_s"] == 3.0
+    assert s["trim_frequency_hz"] == pytest.approx(110.0, rel=1e-3)
+    assert s["rms_position_error_m"] < 2e-3 and s["final_position_error_m"] < 3e-3
+    assert s["mean_aero_power_W"] == pytest.approx(opt["objective"]["value"], rel=1e-2)
+    assert s["aero_energy_J"] == pytest.approx(s["mean_aero_power_W"] * 3.0, rel=1e-12)

@@ -285,3 +285,26 @@ def test_workers_give_the_same_result(paper):
 
 def test_active_tolerance_is_stated():
     assert 0 < ACTIVE_TOL <= 1e-5
+
+
+def test_progress_counts_every_design_evaluated():
+    counted, seen = Counting(corner), []
+    r = optimize(
+        CORNER, evaluate=counted, smooth_metrics={"f", "s"}, landscape_points=5, progress=seen.append
+    )
+    assert seen == sorted(seen) and len(set(seen)) == len(seen)  # after every new batch, growing
+    assert seen[-1] == counted.designs  # every design the evaluator was asked for, landscape included
+    assert r.evaluations == counted.designs - r.landscape.evaluations
+
+
+def test_optimize_takes_an_optimisation_file_spec():
+    """An OptimizeSpec brings its vehicle and evaluator: the same result as the problem with both."""
+    from flapcli.config import load_optimize
+
+    from ..conftest import CONFIGS
+
+    spec = load_optimize(CONFIGS / "min_power.yaml")
+    a = optimize(spec, landscape_points=0)
+    b = optimize(spec.problem, spec.base, landscape_points=0)
+    assert a.to_dict() == b.to_dict() and a.status == "optimal"
+    assert a.vehicle.wing.chord == pytest.approx(6e-3)
