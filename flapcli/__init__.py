@@ -10,6 +10,7 @@ name, such as ``attitude_deg``)::
     ss = flapcli.hover_state_space(v)                           # (A, B, C, D, names) for scipy/control
     f = flapcli.missions(flapcli.load_mission("configs/hover.yaml")) # a 6-DOF flight: FlightResult
     df = flapcli.run_sweep(flapcli.load_sweep("configs/sweep_wing.yaml"))
+    o = flapcli.load_optimize("configs/min_power.yaml")          # then flapcli.optimize.optimize(o)
 
 Names are imported on first use, so ``import flapcli`` stays cheap. Floors import only
 downward::
@@ -51,6 +52,7 @@ _API = {
     "load_vehicle": "config",
     "load_mission": "config",
     "load_sweep": "config",
+    "load_optimize": "config",
     "make_vehicle": "config",
     "make_mission": "config",
     "ConfigError": "config",
@@ -73,6 +75,7 @@ _API = {
     "CycleRecord": "sim",
     # design studies
     "run_sweep": "sweep",
+    "OptimizeSpec": "optimize",
 }
 
 __all__ = ["__version__", *_API]

@@ -369,8 +369,9 @@ class OptimizeSpec:
 
     @property
     def metric_groups(self) -> tuple[str, ...]:
-        """The sweep metrics evaluated per design (``fly`` when a mission is given)."""
-        return ("derivatives", "rank", "power", *(("fly",) if self.mission is not None else ()))
+        """The sweep metrics evaluated per design: every closed-form one of the registry, and
+        ``fly`` when a mission is given."""
+        return closed_form_metrics() + (("fly",) if self.mission is not None else ())
 
     @property
     def problem(self) -> OptimizeProblem:
@@ -415,6 +416,13 @@ class OptimizeSpec:
                 )
             seen.add(c.metric)
         return out
+
+
+def closed_form_metrics() -> tuple[str, ...]:
+    """The registered sweep metrics that are evaluated as one batch (no flight)."""
+    from .metrics import METRICS
+
+    return tuple(name for name, m in METRICS.items() if not m.per_design)
 
 
 #: Metric columns of a design's row that are not numbers (bookkeeping and names).

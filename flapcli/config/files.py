@@ -606,13 +606,12 @@ def _check_metrics(r: Reader, data) -> None:
     """Every metric an objective or a constraint names is a numeric column of the metrics
     evaluated (the fly_* ones need a mission). Read off the document itself, so that a bad
     name is reported beside every other problem of the file."""
-    from ..optimize import metric_names
+    from ..optimize import closed_form_metrics, metric_names
 
     if not isinstance(data, dict):
         return
-    flies = data.get("fly") is not None
-    known = metric_names(("derivatives", "rank", "power", *(("fly",) if flies else ())))
-    flown = metric_names(("derivatives", "rank", "power", "fly"))
+    known = metric_names(closed_form_metrics() + (("fly",) if data.get("fly") is not None else ()))
+    flown = metric_names((*closed_form_metrics(), "fly"))
     named: list[tuple[object, tuple]] = []
 
     def objective(o, path):

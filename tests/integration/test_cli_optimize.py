@@ -199,3 +199,26 @@ def test_unreachable_chord_bound_is_refused_before_anything_runs(tmp_path):
     )
     res = _optimize(f, tmp_path / "o")
     assert res.exit_code == 2 and "variables.wing.chord.low" in res.stderr and "positive" in res.stderr
+
+
+def test_readme_quotes_this_output(min_power):
+    """README 'Designing a vehicle' quotes `flapcli optimize configs/min_power.yaml --json`."""
+    import re
+
+    from ..conftest import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    head = "`flapcli optimize configs/min_power.yaml --json`:"
+    block = re.search(r"```json\n(.*?)```", text[text.index(head) :], flags=re.S).group(1)
+    quoted, data = json.loads(block), json.loads(min_power[0].stdout)
+    assert set(quoted) == set(data)
+    assert quoted["objective"]["value"] == pytest.approx(data["objective"]["value"], rel=1e-12)
+    for path, value in data["variables"].items():
+        assert quoted["variables"][path] == pytest.approx(value, rel=1e-9)
+    for k in ("status", "active_bounds", "evaluations", "name", "method", "message"):
+        assert quoted[k] == data[k], k
+    assert quoted["constraints"].keys() == data["constraints"].keys()
+    # and the file the README shows is the shipped one
+    shipped = (CONFIGS / "min_power.yaml").read_text()
+    yaml_block = re.search(r"`configs/min_power.yaml`:\n\n```yaml\n(.*?)```", text, flags=re.S).group(1)
+    assert yaml_block in shipped
