@@ -222,3 +222,46 @@ def test_readme_quotes_this_output(min_power):
     shipped = (CONFIGS / "min_power.yaml").read_text()
     yaml_block = re.search(r"`configs/min_power.yaml`:\n\n```yaml\n(.*?)```", text, flags=re.S).group(1)
     assert yaml_block in shipped
+
+
+@pytest.mark.slow
+def test_flight_metrics_with_a_mission_flown_per_design(tmp_path):
+    (tmp_path / "hover.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 0.05 s\nwaypoints:\n  - {time: 0 s, position: [0 mm, 0 mm, 0 mm]}\n"
+        "controller: {type: wingbeat, allocation: hover}\nsimulation: {model: quasi_steady}\n"
+    )
+    f = _write(
+        tmp_path,
+        "variables:\n  mass: {low: 85 mg, high: 95 mg}\nobjective: {minimize: hover_power_W}\n"
+        "constraints:\n  - {metric: fly_max_position_error_m, max: 0.01}\n"
+        "max_iterations: 1\nfly: hover.yaml\n",
+    )
+    out = tmp_path / "o"
+    res = _optimize(f, out, "--json")
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["method"] == "differential_evolution"  # auto: a flight metric is not smooth
+    assert data["status"] in ("optimal", "not_converged")
+    assert 0 < data["constraints"]["fly_max_position_error_m"]["value"] < 0.01
+    assert data["variables"]["mass"] == pytest.approx(85e-6, rel=1e-6)  # the lightest hovers cheapest
+    history = pd.read_csv(out / "history.csv")
+    assert history["fly_max_position_error_m"].notna().all() and len(history) == data["evaluations"]
+    assert not (out / "landscape.png").exists()  # no landscape of flights
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["config_si"]["fly"]["duration"] == 0.05
+
+
+def test_interrupted_optimisation_exits_130_and_marks_the_folder_partial(tmp_path, monkeypatch):
+    import flapcli.optimize
+
+    def interrupted(*args, **kwargs):
+        kwargs["progress"](10)  # some designs evaluated, then Ctrl-C
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(flapcli.optimize, "optimize", interrupted)
+    out = tmp_path / "o"
+    res = _optimize(CONFIGS / "min_power.yaml", out)
+    assert res.exit_code == 130 and "interrupted" in res.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and man["partial"] is True
+    assert not (out / "optimum.yaml").exists()
