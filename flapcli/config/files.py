@@ -200,7 +200,7 @@ def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) 
         return None
     found = detect_kind(tdoc.data)
     if found != kind:
-        r.error(path, f"{target} is a {found} file, not a {kind}")
+        r.error(path, f"{target} is {_A_FILE[found]} file, not {_A_FILE[kind]} file")
         return None
     if not _looks_like(kind, tdoc.data):
         r.error(path, f"{target} is not a flapcli {kind} file (none of its keys)")
@@ -704,7 +704,7 @@ def load_optimize(path: str | os.PathLike):
 def optimize_to_dict(s) -> dict:
     """The resolved optimisation in SI, as plain data: an optimisation file (vehicle and
     mission inline) that reads back to the same problem."""
-    out = spec_to_dict(
+    return spec_to_dict(
         s,
         custom={
             "vehicle": vehicle_to_dict,
@@ -714,7 +714,6 @@ def optimize_to_dict(s) -> dict:
             "fly": mission_to_dict,
         },
     )
-    return out
 
 
 # --------------------------------------------------------------------------- kinds
