@@ -17,6 +17,12 @@ from ..errors import StopFlag
 from .io import run_folder
 
 
+def _stage(manifest, stage: str) -> None:
+    """Say in the manifest what the run is doing (a watcher sees the flight begin)."""
+    manifest.data["stage"] = stage
+    manifest.write()
+
+
 @dataclass
 class FlightOutcome:
     """How a flight job ended.
@@ -60,6 +66,7 @@ def run_fly_job(
     stop = stop if stop is not None else StopFlag()
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
         t0 = time.perf_counter()
+        _stage(manifest, "designing the controller")
         controller = build_controller(mission)
         manifest.data["timings_s"]["controller_design"] = time.perf_counter() - t0
         if stop:
@@ -67,7 +74,9 @@ def run_fly_job(
             return FlightOutcome(
                 "not_started", folder, None, {"status": "interrupted", "out_dir": str(folder)}
             )
+        _stage(manifest, "flying")
         res = fly(mission, progress=progress, controller=controller, should_stop=stop)
+        _stage(manifest, "writing")
         stopped_in_flight = res.status == "interrupted"
         manifest.data["timings_s"]["flight_loop"] = res.wall_time
         manifest.data["timings_s"].update({f"flight_{k}": v for k, v in res.timings.items()})

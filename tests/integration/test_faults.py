@@ -43,8 +43,8 @@ def _vehicle(tmp_path) -> Path:
 
 
 def _long_flight(tmp_path) -> Path:
-    """Ten minutes of open-loop trim on the averaged model: no controller design, so the loop
-    starts as soon as the run folder exists, and it runs for seconds (far longer than a poll)."""
+    """Ten minutes of open-loop trim on the averaged model: it flies for seconds once the
+    manifest says ``flying``, far longer than a poll."""
     _vehicle(tmp_path)
     m = tmp_path / "long.yaml"
     m.write_text(
@@ -57,6 +57,14 @@ def _manifest(out: Path) -> dict:
     return json.loads((out / "manifest.json").read_text())
 
 
+def _stage(out: Path) -> str | None:
+    """The stage the run's manifest announces (None before it exists)."""
+    try:
+        return _manifest(out).get("stage")
+    except (OSError, ValueError):  # not there yet
+        return None
+
+
 # --------------------------------------------------------------------------- flights
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -65,7 +73,7 @@ def test_signal_during_flight_keeps_partial_history(tmp_path, sig):
     proc = subprocess.Popen(
         [*PY, "fly", str(_long_flight(tmp_path)), "--out", str(out)], stderr=subprocess.PIPE, text=True
     )
-    _wait_for(lambda: (out / "manifest.json").exists(), what="the run folder")
+    _wait_for(lambda: _stage(out) == "flying", what="the flight to begin")
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
