@@ -1,0 +1,128 @@
+"""Benchmark: what a user waits for, whole commands in fresh processes.
+
+Prints, for ``flapcli fly configs/paper_mission.yaml`` (default outputs): the whole process's
+wall time and its split (start-up, controller design, flight loop, writing, figures, from the
+run's manifest), the loop's real-time factor and its ratio to the kernel limit (the compiled
+truth-model right-hand side alone, 4 calls per RK4 step, 48 steps per wingbeat); the start-up of
+``flapcli --help``, ``validate`` and ``derivatives``; and a 600 s hover's wall time and peak RSS
+(memory stays bounded: the history streams to disk).
+
+Run: ``python benchmarks/bench_cli.py [--long]`` (``--long`` adds the 600 s hover).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PY = [sys.executable, "-m", "flapcli"]
+ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+
+
+def run(args: list[str], cwd: Path = ROOT) -> tuple[float, int, str]:
+    """Wall time (s), peak RSS of the child (MB) and stdout of one command in a fresh process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    t0 = time.perf_counter()
+    out = subprocess.run([*PY, *args], cwd=cwd, capture_output=True, text=True, env=ENV)
+    wall = time.perf_counter() - t0
+    if out.returncode != 0:
+        raise SystemExit(f"{' '.join(args)} failed ({out.returncode}): {out.stderr[-500:]}")
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return wall, max(rss, before) // 1024, out.stdout
+
+
+def kernel_limit() -> float:
+    """Simulated seconds per wall second the RK4 kernel alone allows on the paper vehicle."""
+    import numpy as np
+
+    from flapcli.aero.quasi_steady import hover_frequency
+    from flapcli.dynamics import initial_state, kernel_args, rk4_interval
+    from flapcli.sim import warm_up
+    from flapcli.vehicle import paper_vehicle
+
+    warm_up()
+    v = paper_vehicle()
+    w0 = hover_frequency(v)
+    k = kernel_args(v, "truth", 12)
+    y = initial_state((0, 0, 0), (0.01, 0.02, 0.0), (1, 0, 0, 0), (0.1, 0.2, 0.3))
+    wings = np.array([[1.0, w0, 0.0, 0.0, 0.0, -1.0]] * 2)
+    n = 48 * 200
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        rk4_interval(
+            0.0, y.copy(), 2 * np.pi / w0 / 48, n, wings, k, np.zeros(6), np.empty((n, 13)), np.zeros(19)
+        )
+        best = min(best, time.perf_counter() - t0)
+    return (n / 48 * 2 * np.pi / w0) / best
+
+
+def fly_paper(tmp: Path) -> None:
+    out = tmp / "fly"
+    runs = []
+    for _i in range(3):
+        wall, rss, _ = run(["fly", "configs/paper_mission.yaml", "--json", "--out", str(out), "--force"])
+        man = json.loads((out / "manifest.json").read_text())
+        runs.append((wall, man["timings_s"], rss))
+    wall, t, rss = min(runs, key=lambda r: r[0])
+    loop = t.get("flight_loop", float("nan"))
+    known = sum(
+        t.get(k, 0.0) for k in ("controller_design", "flight_loop", "aero_power", "writing", "figures")
+    )
+    other = wall - known
+    print("flapcli fly configs/paper_mission.yaml (14 s of flight; best of 3 fresh processes):")
+    print(f"  whole process: {wall:.2f} s wall -> {14.0 / wall:.1f}x real time end to end (target >= 7x)")
+    print(
+        f"  split: start-up and the rest {other:.2f} s, controller design {t.get('controller_design', 0):.2f} s,"
+    )
+    print(
+        f"         flight loop {loop:.2f} s, power {t.get('aero_power', 0):.2f} s, writing {t.get('writing', 0):.2f} s,"
+    )
+    print(f"         figures {t.get('figures', 0):.2f} s; peak RSS {rss} MB")
+    limit = kernel_limit()
+    print(f"  flight loop: {14.0 / loop:.1f}x real time (target >= 20x); kernel limit {limit:.1f}x;")
+    print(f"               the loop runs at {14.0 / loop / limit:.0%} of the kernel limit")
+
+
+def startup(tmp: Path) -> None:
+    print("start-up (whole command, fresh process, best of 3):")
+    for name, args in (
+        ("flapcli --help", ["--help"]),
+        ("flapcli validate configs/paper_vehicle.yaml", ["validate", "configs/paper_vehicle.yaml"]),
+        ("flapcli derivatives", ["derivatives", "--json", "--out", str(tmp / "d"), "--force"]),
+    ):
+        best = min(run(args)[0] for _ in range(3))
+        print(f"  {name}: {best:.2f} s")
+
+
+def long_hover(tmp: Path) -> None:
+    m = tmp / "long_hover.yaml"
+    m.write_text(
+        f"vehicle: {ROOT / 'configs' / 'paper_vehicle.yaml'}\nduration: 600 s\n"
+        "waypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+    )
+    wall, rss, _ = run(["fly", str(m), "--json", "--out", str(tmp / "long"), "--force"])
+    size = sum(p.stat().st_size for p in (tmp / "long").iterdir()) / 1e6
+    print(
+        f"600 s hover: {wall:.1f} s wall ({600 / wall:.1f}x real time), peak RSS {rss} MB, outputs {size:.0f} MB"
+    )
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        startup(tmp)
+        fly_paper(tmp)
+        if "--long" in sys.argv:
+            long_hover(tmp)
+
+
+if __name__ == "__main__":
+    main()
