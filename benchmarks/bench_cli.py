@@ -77,15 +77,12 @@ def fly_paper(tmp: Path) -> None:
         t.get(k, 0.0) for k in ("controller_design", "flight_loop", "aero_power", "writing", "figures")
     )
     other = wall - known
+    g = {k: t.get(k, 0.0) for k in ("controller_design", "aero_power", "writing", "figures")}
     print("flapcli fly configs/paper_mission.yaml (14 s of flight; best of 3 fresh processes):")
     print(f"  whole process: {wall:.2f} s wall -> {14.0 / wall:.1f}x real time end to end (target >= 7x)")
-    print(
-        f"  split: start-up and the rest {other:.2f} s, controller design {t.get('controller_design', 0):.2f} s,"
-    )
-    print(
-        f"         flight loop {loop:.2f} s, power {t.get('aero_power', 0):.2f} s, writing {t.get('writing', 0):.2f} s,"
-    )
-    print(f"         figures {t.get('figures', 0):.2f} s; peak RSS {rss} MB")
+    print(f"  split: start-up and the rest {other:.2f} s, controller design {g['controller_design']:.2f} s,")
+    print(f"         flight loop {loop:.2f} s, power {g['aero_power']:.2f} s, writing {g['writing']:.2f} s,")
+    print(f"         figures {g['figures']:.2f} s; peak RSS {rss} MB")
     limit = kernel_limit()
     print(f"  flight loop: {14.0 / loop:.1f}x real time (target >= 20x); kernel limit {limit:.1f}x;")
     print(f"               the loop runs at {14.0 / loop / limit:.0%} of the kernel limit")
@@ -110,9 +107,8 @@ def long_hover(tmp: Path) -> None:
     )
     wall, rss, _ = run(["fly", str(m), "--json", "--out", str(tmp / "long"), "--force"])
     size = sum(p.stat().st_size for p in (tmp / "long").iterdir()) / 1e6
-    print(
-        f"600 s hover: {wall:.1f} s wall ({600 / wall:.1f}x real time), peak RSS {rss} MB, outputs {size:.0f} MB"
-    )
+    print(f"600 s hover: {wall:.1f} s wall ({600 / wall:.1f}x real time), peak RSS {rss} MB,", end=" ")
+    print(f"outputs {size:.0f} MB")
 
 
 def main() -> None:
