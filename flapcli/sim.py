@@ -72,7 +72,10 @@ class InitialConditions:
     """Initial state: inertial position (m), Z-Y-X Euler attitude (deg), inertial velocity
     (m/s), body rates (rad/s). ``on_orbit`` adds minus the cycle mean of the integrated
     periodic accelerations of the first wingbeat to velocity and rates (MODEL.md), so that a
-    trimmed hover starts on its periodic orbit instead of drifting."""
+    trimmed hover starts on its periodic orbit instead of drifting, and starts each wing at
+    the bias offset of its first command (as if it had been flapping so before: otherwise the
+    realizable timing makes the first cycle a bias change from zero, a one-wingbeat pitching
+    kick of about two thirds of the trim bias's moment)."""
 
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     attitude_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -84,8 +87,9 @@ class InitialConditions:
 class WingOscillator:
     """One wing's forcing function across cycles (realizable bias timing)."""
 
-    def __init__(self, side: int):
+    def __init__(self, side: int, on_orbit: bool = False):
         self.side = side
+        self.on_orbit = on_orbit  # the first cycle starts at its own bias offset (no transient)
         self.eta_last = 0.0
         self.cycle: StrokeCycle | None = None
         self.command: WingCommand | None = None
@@ -95,7 +99,7 @@ class WingOscillator:
         self.bounds = np.array([0.0, math.inf])
 
     def start(self, t: float, cmd: WingCommand) -> None:
-        offset = self.eta_last
+        offset = cmd.eta if (self.on_orbit and self.index < 0) else self.eta_last
         self.command = cmd
         self.t_start = t
         self.index += 1
@@ -263,18 +267,23 @@ def _wrench_series(ts, ys, params, param_index, model, r_nodes, weights, chords,
         out[i, :] = w
 
 
-def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.ndarray, np.ndarray]:
-    """Minus the cycle mean of the integrated periodic accelerations (body frame) over the
-    first right-wing cycle with the body held at its initial state."""
-    osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
+def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.ndarray, ...]:
+    """Offsets of the initial body velocity, rates, position and attitude (body frame) that
+    make their means over the first right-wing cycle equal the requested initial values, with
+    the body held at its initial state to integrate the periodic accelerations: minus the
+    cycle mean of their single and double integrals (a body that starts at attitude 0 at the
+    start of a cycle rocks about a mean attitude that is not 0)."""
+    osc = [WingOscillator(RIGHT, True), WingOscillator(LEFT, True)]
     for o, c in zip(osc, cmds, strict=True):
         o.start(0.0, c)
-    if osc[0].cycle is None:
-        return np.zeros(3), np.zeros(3)
+    if osc[0].cycle is None or model == MODEL_AVERAGED:
+        return np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     T = osc[0].cycle.period
     x, wq = np.polynomial.legendre.leggauss(24)
     acc_int = np.zeros(3)
     ang_int = np.zeros(3)
+    acc_int2 = np.zeros(3)
+    ang_int2 = np.zeros(3)
     w = np.empty(6)
     yrest = y0.copy()
     yrest[3:6] = 0.0
@@ -291,8 +300,6 @@ def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.nda
             while o.cycle is not None and o.segment < 2 and o.next_event <= mid:
                 o.advance()
         wings = np.stack([o.interval_params() for o in osc])
-        if model == MODEL_AVERAGED:
-            return np.zeros(3), np.zeros(3)
         for xi, wi in zip(x, wq, strict=True):
             tau = a + (b - a) * (xi + 1) / 2
             wrench_at(tau, yrest, wings, model, elements.r, elements.weight, elements.chord, const, fixed, w)
@@ -301,7 +308,24 @@ def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.nda
             weight = (b - a) / 2 * wi * (T - tau) / T
             acc_int += weight * acc
             ang_int += weight * alpha
-    return -acc_int, -ang_int
+            acc_int2 += 0.5 * (T - tau) * weight * acc
+            ang_int2 += 0.5 * (T - tau) * weight * alpha
+    dv, dw = -acc_int, -ang_int
+    return dv, dw, -0.5 * T * dv - acc_int2, -0.5 * T * dw - ang_int2
+
+
+def _quat_times(a, b):
+    """Quaternion product a b (scalar first)."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return np.array(
+        [
+            a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+        ]
+    )
 
 
 _COMPILE_TIME: list[float] = []
@@ -386,7 +410,7 @@ def simulate(
     q0 = quat_from_euler(*np.deg2rad(initial.attitude_deg))
     R0 = quat_to_matrix(q0)
     y = initial_state(initial.position, R0.T @ np.asarray(initial.velocity, float), q0, initial.rates)
-    osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
+    osc = [WingOscillator(RIGHT, initial.on_orbit), WingOscillator(LEFT, initial.on_orbit)]
     cum = np.zeros(19)  # running integral of state (13) and wrench (6)
     t = 0.0
     cycles: list[dict] = []
@@ -453,9 +477,12 @@ def simulate(
             start_cycle(o, 0.0)
             cmds0.append(o.command)
         if initial.on_orbit:
-            dv, dw = _orbit_correction(vehicle, elements, const, cmds0, y, model)
+            dv, dw, dx, dth = _orbit_correction(vehicle, elements, const, cmds0, y, model)
             y[3:6] += dv
             y[10:13] += dw
+            y[0:3] += quat_to_matrix(y[6:10]) @ dx
+            q = _quat_times(y[6:10], np.r_[1.0, 0.5 * dth])
+            y[6:10] = q / np.linalg.norm(q)
             y_chunks[0] = y[None, :].copy()
         n_intervals = 0
         while t < duration - 1e-12:
