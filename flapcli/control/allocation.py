@@ -29,6 +29,25 @@ PRIMARY = (0, 3, 4, 5)  # Fx, Mx, My, Mz
 SECONDARY = (1, 2)  # Fy, Fz
 
 
+def command_matrix(P: np.ndarray) -> np.ndarray:
+    """What the wingbeat controller's five commands ask of the inputs, as rows of an
+    :class:`Allocator` matrix: Fx, Fz, Mx, My through ``P`` with the two frequencies taken
+    together (their symmetric part), and in the Mz slot the differential frequency itself,
+    ``omega_R - omega_L`` (the Fy row is not commanded).
+
+    Why not the yaw moment ``P[5]``: a differential frequency desynchronises the wings, and
+    the wing phase difference it integrates into, not its direct moment, is the yaw actuator
+    after two wingbeats (and of the opposite sign). Allocating Mz would use the differential
+    frequency to cancel the direct yaw side effects of the other commands, a frequency
+    difference the phase then integrates into a large yaw moment; the controller commands the
+    differential frequency and its design model carries the phase."""
+    C = np.array(P, float)
+    sym = 0.5 * (C[:, 2] + C[:, 3])
+    C[:, 2], C[:, 3] = sym, sym
+    C[5] = [0.0, 0.0, 1.0, -1.0, 0.0, 0.0]
+    return C
+
+
 def persistent_matrix(B1: np.ndarray, B2: np.ndarray) -> np.ndarray:
     """Effectiveness of inputs held constant over many cycles: bias columns B_A1 + B_A2."""
     P = B1.copy()

@@ -1,31 +1,32 @@
 """The per-wingbeat controller: the paper's 5-DOF structure (Sec. VII, Fig. 5), redesigned.
 
 Errors of the cycle-averaged states give desired cycle-averaged forces and moments
-``[Fx, Fz, Mx, My, Mz]`` (no side-force command); the heading turns toward the next waypoint by
-rotating about body x; fore/aft and lateral translation use the attitude (tilting body x turns
-the lift). Allocation by the range-scaled pseudoinverse of the control effectiveness
-(:mod:`flapcli.control.allocation`); the trim frequency is added to the frequency increments.
+``[Fx, Fz, Mx, My]`` and a differential frequency (no side-force command); the heading turns
+toward the next waypoint by rotating about body x; fore/aft and lateral translation come from
+tilting the body (the lift turns with body x), the split cycle's direct fore/aft force being
+expensive in the design so that it only trims what the tilt leaves. Allocation by the
+range-scaled pseudoinverse of the control effectiveness (:mod:`flapcli.control.allocation`);
+the trim inputs are added.
 
-Gains: discrete-time LQR at the wingbeat period on the cycle-averaged linear hover model with
-the truth model's stability derivatives (:func:`flapcli.analysis.hover_model`), augmented with
-
-* integrals of the position errors (the truth model is not the design model), and
-* the phase difference between the wings, ``theta = int (omega_R - omega_L) dt``.
+Gains, reconstruction of the state at the start of a cycle and the loop's spectral radius:
+:mod:`flapcli.control.design`. The design model is the flown model (default: its stability
+derivatives and its wing-phase loads, :mod:`flapcli.identify`) or the simplified model alone
+(``design_model: quasi_steady`` or ``averaged``: no stability derivatives, no phase loads, the
+paper's robustness experiment).
 
 Why the phase: differential frequency (the yaw input) desynchronises the wings, and out of
 phase their drag no longer cancels; the body rolls at the wingbeat and this rectifies into a
-persistent yaw moment ``c_theta theta`` that the cycle averages do not contain (MODEL.md).
-Measured on the truth model (:func:`flapcli.identify.phase_yaw_derivative`), c_theta is about
-+8.6e-7 N m/rad for Table 2, against the direct effect b = dMz/d(omega_R - omega_L) =
--1.4e-8 N m s/rad: after two wingbeats the phase, not the frequency, is the yaw actuator, and
-of the opposite sign. A design without it (on the averaged model alone the phase is not even
-controllable: ``Izz r - b theta - S_rr phi_z - S_rv Y`` is conserved) is unstable on the truth
-model from round-off. So the design model carries ``theta' = nu`` and ``Mz = c_theta theta +
-b nu`` with the differential frequency ``nu`` as the fifth command; like the paper's B_A2 bias
-history, the phase is a history term of the yaw moment.
+persistent yaw moment (and side force) ``c_theta theta`` that the cycle averages do not contain.
+For Table 2, c_theta is about +8.7e-7 N m/rad against the direct effect dMz/d(omega_R -
+omega_L) = -1.4e-8 N m s/rad: after two wingbeats the phase, not the frequency, is the yaw
+actuator, and of the opposite sign. So the design model carries ``theta' = nu`` and the loads
+of theta, with the differential frequency ``nu`` as the fifth command (on a model without the
+phase loads the phase is not controllable and is left out).
 
-Feedback uses the state averaged over the asking wing's last cycle (sampled states would read
-the periodic hover orbit as an error), predicted half a cycle ahead with the discrete model.
+Reference (:meth:`WingbeatController.reference`): minimum-jerk position and heading
+(:mod:`flapcli.control.reference`) and the attitude that points the lift along what the
+commanded acceleration and the design model's aerodynamic drag at the commanded velocity need;
+the thrust, the moments of the commanded rotation and of the drag are fed forward.
 """
 
 from __future__ import annotations
@@ -34,10 +35,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import linalg
 
 from ..aero.quasi_steady import QuasiSteadyConstants
-from ..analysis import hover_model, stability_for_model
+from ..analysis import StabilityDerivatives
 from ..averaging import (
     OperatingPoint,
     control_matrices_closed,
@@ -45,29 +45,37 @@ from ..averaging import (
     total_average_closed,
 )
 from ..dynamics import quat_to_euler, rotation
-from .allocation import Allocator, persistent_matrix
+from . import design as lin
+from .allocation import Allocator, command_matrix, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
 from .reference import Trajectory
 
-COMMANDS = ("Fx", "Fz", "Mx", "My", "nu")  # nu = omega_R - omega_L (rad/s)
-COMMAND_ROWS = (0, 2, 3, 4, 5)
-N_X = 16  # 12 hover states + 3 position integrals + wing phase difference
+COMMANDS = lin.COMMANDS
+COMMAND_ROWS = lin.COMMAND_ROWS
+DESIGN_MODELS = ("flown", "quasi_steady", "averaged")
+INTEGRAL_LIMIT = 0.05  # m s: anti-windup bound of each position integral
+PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
 
-#: Bryson scales: largest acceptable state error and command (SI).
-DEFAULT_WEIGHTS = {
-    "position": 1.0e-3,
-    "velocity": 1.0e-2,
-    "heading": math.radians(3.0),
-    "tilt": math.radians(3.0),
-    "rate": 3.0,
-    "integral": 2.0e-3,
-    "phase": 0.3,
-    "Fx": 1.0e-4,
-    "Fz": 3.0e-5,
-    "Mx": 3.0e-8,
-    "My": 1.5e-8,
-    "nu": 2.0,
-}
+
+@dataclass(frozen=True)
+class AeroModel:
+    """What the linear design needs of an aerodynamic model: its stability derivatives (6x6),
+    the persistent loads of a wing phase difference, d(wrench)/d(theta) (6,), and optionally
+    the trim inputs and the persistent control effectiveness (6x6) identified on its periodic
+    orbit (:mod:`flapcli.identify`); without them, the closed forms' trim and effectiveness."""
+
+    name: str
+    stability: np.ndarray = field(default_factory=lambda: np.zeros((6, 6)))
+    phase_wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    trim: np.ndarray | None = None  # inputs that hold it on its periodic orbit (else closed forms)
+    effectiveness: np.ndarray | None = None  # persistent, on the orbit (else the closed forms')
+
+    @classmethod
+    def simplified(cls, name: str = "quasi_steady") -> AeroModel:
+        """The quasi-steady (or averaged) model: loads independent of body motion, so no
+        stability derivatives and no phase loads (each wing's cycle mean does not depend on
+        when the other wing flaps)."""
+        return cls(name)
 
 
 def _quat_mul(a, b):
@@ -92,158 +100,232 @@ def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
     return 2.0 * e[1:4]
 
 
-def discrete_lqr(A, B, Q, R, T):
-    """ZOH discretisation at period T and the discrete LQR gain (u = -K x)."""
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n] = A
-    M[:n, n:] = B
-    E = linalg.expm(M * T)
-    Ad, Bd = E[:n, :n], E[:n, n:]
-    P = linalg.solve_discrete_are(Ad, Bd, Q, R)
-    K = np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
-    return Ad, Bd, K
+def _tilt_quaternion(n: np.ndarray) -> np.ndarray:
+    """The rotation taking body x onto the unit vector ``n`` (heading frame) about an axis
+    normal to both."""
+    axis = np.array([0.0, -n[2], n[1]])
+    s = math.sqrt(axis @ axis)
+    if s < 1e-15:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    ang = math.atan2(s, n[0])
+    return np.r_[math.cos(0.5 * ang), math.sin(0.5 * ang) * axis / s]
+
+
+@dataclass(frozen=True)
+class HoverTrim:
+    """The hover operating point of a vehicle on the closed forms: omega0 (rad/s), the input
+    bounds as increments about omega0 (``[delta_R, delta_L, d_omega_R, d_omega_L, eta_R,
+    eta_L]``), the trim ``u`` that holds the actual vehicle (mean wrench [m g, 0, 0, 0, 0, 0]
+    with the bias held), and B_A1, B_A2 and the persistent effectiveness P (realizable
+    timing) about that trim."""
+
+    k: QuasiSteadyConstants
+    omega0: float
+    B1: np.ndarray
+    B2: np.ndarray
+    P: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    u: np.ndarray
+
+
+def hover_trim(vehicle) -> HoverTrim:
+    """Closed-form trim by Newton on the cycle averages (a wing root off the CG's z, for one,
+    needs a bias to cancel its persistent pitching moment: 0.72 deg per 0.1 mm for Table 2)."""
+    k = QuasiSteadyConstants.from_vehicle(vehicle)
+    omega0 = hover_frequency(vehicle, k)
+    B1, B2 = control_matrices_closed(k, OperatingPoint.hover(omega0), "realizable")
+    P = persistent_matrix(B1, B2)
+    lim = vehicle.limits
+    d_max = lim.delta_max_fraction * omega0
+    lo, hi = lim.omega_bounds(omega0)
+    lower = np.array([-d_max, -d_max, lo - omega0, lo - omega0, -lim.eta_max, -lim.eta_max])
+    upper = np.array([d_max, d_max, hi - omega0, hi - omega0, lim.eta_max, lim.eta_max])
+    u = np.zeros(6)
+    rows = [0, 2, 3, 4, 5]
+    scale = np.maximum(np.abs(lower), np.abs(upper))
+    Pinv = scale[:, None] * np.linalg.pinv(P[rows] * scale[None, :])
+    target = np.array([vehicle.weight, 0, 0, 0, 0, 0])
+    for _ in range(20):
+        op = OperatingPoint(omega0 + u[2], omega0 + u[3], u[0], u[1], u[4], u[5], u[4], u[5])
+        r = target - total_average_closed(k, op, "realizable")
+        if np.all(np.abs(r[rows]) <= 1e-12 * np.array([1, 1, 1e-2, 1e-2, 1e-2]) * target[0]):
+            break
+        u = np.clip(u + Pinv @ r[rows], lower, upper)
+    # the effectiveness about the trim, not about the untrimmed hover: a trim bias, for one,
+    # makes a differential bias yaw (|dMz/d(eta_R - eta_L)| = 2.2e-7 N m/rad at a 3.3 deg trim bias)
+    B1, B2 = control_matrices_closed(k, op, "realizable")
+    return HoverTrim(k, omega0, B1, B2, persistent_matrix(B1, B2), lower, upper, u)
 
 
 @dataclass
 class WingbeatController:
     """Per-wingbeat LQR + pseudoinverse allocation (see module docstring).
 
-    Built by :meth:`from_mission`; called by the simulator once per wing cycle.
+    Built by :meth:`from_mission`; called by the simulator once per wing cycle. ``weights``
+    overrides some of the vehicle-scaled Bryson scales (SI, :func:`~flapcli.control.design.
+    default_weights`); ``design_model`` is the model the gains are designed on and ``plant``
+    the model flown (used only to report the loop's spectral radius).
     """
 
     vehicle: object
     trajectory: Trajectory
     allocation: str = "hover"
-    weights: dict = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
+    weights: dict | None = None
     integral: bool = True
-    phase_wrench: np.ndarray | None = None  # d(wrench)/d(theta) (6,), flapcli.identify
-    model: str = "truth"  # the aerodynamic model flown: its stability derivatives design the loop
+    design_model: AeroModel = field(default_factory=AeroModel.simplified)
+    plant: AeroModel | None = None
+    tolerance: dict | None = None
+    design_choice: str = "flown"
 
     def __post_init__(self):
         v = self.vehicle
-        self.k = QuasiSteadyConstants.from_vehicle(v)
-        self.omega0 = hover_frequency(v, self.k)
+        hp = hover_trim(v)
+        self.k, self.omega0 = hp.k, hp.omega0
         self.T = 2 * math.pi / self.omega0
-        B1, B2 = control_matrices_closed(self.k, OperatingPoint.hover(self.omega0), "realizable")
-        self.B1_hover, self.B2_hover = B1, B2
-        lim = v.limits
-        d_max = lim.delta_max_fraction * self.omega0
-        lo, hi = lim.omega_bounds(self.omega0)
-        self.lower = np.array(
-            [-d_max, -d_max, lo - self.omega0, lo - self.omega0, -lim.eta_max, -lim.eta_max]
-        )
-        self.upper = np.array([d_max, d_max, hi - self.omega0, hi - self.omega0, lim.eta_max, lim.eta_max])
-        self.u_trim = self._solve_trim(persistent_matrix(B1, B2))
+        B1, B2 = hp.B1, hp.B2
+        self.B1_hover, self.B2_hover, self.P_hover = B1, B2, hp.P
+        self.lower, self.upper = hp.lower, hp.upper
+        self.u_trim_closed = hp.u
+        dm = self.design_model
+        self.u_trim = self.u_trim_closed if dm.trim is None else np.asarray(dm.trim, float)
+        # the effectiveness the design and the allocation use: identified on the orbit, or the
+        # closed forms; the one-wingbeat transient of a bias change (B_A2) from the closed forms
+        # the effectiveness the design and the allocation use: identified on the orbit, or the
+        # closed forms; the one-wingbeat transient of a bias change (B_A2) from the closed forms
+        P = hp.P if dm.effectiveness is None else np.asarray(dm.effectiveness, float)
+        B1 = B1 + (P - hp.P)
+        self.P_design = P
         self.allocator_hover = Allocator(
-            persistent_matrix(B1, B2), self.lower - self.u_trim, self.upper - self.u_trim
+            command_matrix(P), self.lower - self.u_trim, self.upper - self.u_trim
         )
-        # design model
-        stab = stability_for_model(v, self.model)
-        self.S = stab.matrix
-        self.inertia = v.inertia_diag
-        sel = np.zeros((6, 5))
-        for j, r in enumerate(COMMAND_ROWS):
-            sel[r, j] = 1.0
-        hm = hover_model(v, sel, stab, COMMANDS)
         self.b_yaw = B1[5, 2]  # dMz/d(omega_R - omega_L), N m s/rad
-        A = np.zeros((N_X, N_X))
-        B = np.zeros((N_X, 5))
-        A[:12, :12] = hm.A
-        B[:12] = hm.B
-        B[:12, 4] = hm.B[:12, 4] * self.b_yaw  # direct yaw moment of nu
-        pw = np.zeros(6) if self.phase_wrench is None else np.asarray(self.phase_wrench, float)
-        self.phase_yaw = float(pw[5])
-        A[:12, 15] = hover_model(v, pw[:, None], stab).B[:12, 0]  # rectified loads of the phase
-        B[15, 4] = 1.0  # theta' = nu
-        A[12:15, 0:3] = np.eye(3)
-        w = self.weights
-        qd = (
-            [w["position"]] * 3
-            + [w["velocity"]] * 3
-            + [w["heading"], w["tilt"], w["tilt"]]
-            + [w["rate"]] * 3
-            + [w["integral"]] * 3
-            + [w["phase"]]
-        )
-        Q = np.diag(1.0 / np.square(qd))
-        R = np.diag([1.0 / w[c] ** 2 for c in COMMANDS])
+        # the allocation as a linear map of the five commands [Fx, Fz, Mx, My, nu]
+        self.N = self.allocator_hover._P
+        auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
+        scaled = lin.default_weights(v, self.omega0, auth, dm.stability)
+        scaled.update({k: float(x) for k, x in (self.weights or {}).items()})
+        self.weights = scaled
+        self.S = np.asarray(dm.stability, float)
+        self.inertia = v.inertia_diag
+        self.phase_yaw = float(dm.phase_wrench[5])
+        A, B = lin.continuous_model(v, StabilityDerivatives(self.S), dm.phase_wrench)
         # on a model without the rectified yaw (c_theta ~ 0) the phase is not controllable
         with_phase = abs(self.phase_yaw) > 1e-3 * abs(self.b_yaw) * self.omega0
-        keep = list(range(12)) + (list(range(12, 15)) if self.integral else []) + ([15] if with_phase else [])
-        A, B, Q = A[np.ix_(keep, keep)], B[keep], Q[np.ix_(keep, keep)]
-        Ad, Bd, K = discrete_lqr(A, B, Q, R, self.T)
-        Ah, Bh, _ = discrete_lqr(A, B, Q, R, 0.5 * self.T)
-        ix = np.ix_(keep, keep)
-        self.Ah, self.Bh = np.eye(N_X), np.zeros((N_X, 5))
-        self.Ah[ix], self.Bh[keep] = Ah, Bh
-        self.Ad, self.Bd, self.K = np.eye(N_X), np.zeros((N_X, 5)), np.zeros((5, N_X))
-        self.Ad[ix], self.Bd[keep], self.K[:, keep] = Ad, Bd, K
-        cl = np.abs(np.linalg.eigvals(Ad - Bd @ K))  # the designed states only
-        self.closed_loop_radius = float(cl.max())
+        self.lin = lin.design(A, B, self.T, B1, B2, self.N, self.weights, self.integral, with_phase)
+        self.K = self.lin.K
+        self.designed_radius = self.lin.designed_radius
+        pm = self.plant or dm
+        Ap, Bp = lin.continuous_model(
+            v, StabilityDerivatives(np.asarray(pm.stability, float)), pm.phase_wrench
+        )
+        B1p = hp.B1 if pm.effectiveness is None else hp.B1 + (np.asarray(pm.effectiveness, float) - hp.P)
+        loop = lin.implemented_loop(lin.wingbeat(Ap, Bp, self.T), self.lin, B1p, B1, B2, self.N)
+        plant_phase = abs(float(pm.phase_wrench[5])) > 1e-3 * abs(self.b_yaw) * self.omega0
+        self.closed_loop_radius = lin.spectral_radius(loop, drop_phase=not (with_phase or plant_phase))
+        self.U, self.W = lin.input_maps(B1, B2)
         # running controller state
         self.integral_state = np.zeros(3)
         self.t_last = 0.0
-        self.w_prev = np.zeros(5)
+        self.phase_last = 0.0
+        self.v_prev = np.zeros(lin.N_V)  # plant input of the last cycle (feedback part)
+        self.du_prev = np.zeros(6)  # input increments of the last cycle (feedback part)
         self.wing_clock = {}  # side -> (t_start, index, omega)
         self.last = {}
         self.u = self.u_trim.copy()
-        self.log_times: list[float] = []
 
-    def _solve_trim(self, P: np.ndarray) -> np.ndarray:
-        """Inputs that hold the actual vehicle in hover on the averaged model: mean wrench
-        [m g, 0, 0, 0, 0, 0] with the bias held (Newton on the closed forms; a wing root off
-        the CG's z, for one, needs a bias to cancel its persistent pitching moment)."""
-        u = np.zeros(6)
-        rows = [0, 2, 3, 4, 5]
-        scale = np.maximum(np.abs(self.lower), np.abs(self.upper))
-        Pinv = scale[:, None] * np.linalg.pinv(P[rows] * scale[None, :])
-        target = np.array([self.vehicle.weight, 0, 0, 0, 0, 0])
-        for _ in range(20):
-            op = OperatingPoint(self.omega0 + u[2], self.omega0 + u[3], u[0], u[1], u[4], u[5], u[4], u[5])
-            r = target - total_average_closed(self.k, op, "realizable")
-            if np.all(np.abs(r[rows]) <= 1e-12 * np.array([1, 1, 1e-2, 1e-2, 1e-2]) * target[0]):
-                break
-            u = np.clip(u + Pinv @ r[rows], self.lower, self.upper)
-        return u
+    @property
+    def phase_wrench(self) -> np.ndarray:
+        return np.asarray(self.design_model.phase_wrench, float)
+
+    @property
+    def model(self) -> str:
+        return self.design_model.name
+
+    @property
+    def trim_frequency_hz(self) -> float:
+        """The trim solve's hover frequency (Hz): the mean of the two wings' trim frequencies."""
+        return float((self.omega0 + 0.5 * (self.u_trim[2] + self.u_trim[3])) / (2 * math.pi))
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_mission(cls, mission, phase_wrench=None) -> WingbeatController:
-        """Build from a mission spec; ``phase_wrench`` from :mod:`flapcli.identify`."""
+    def from_mission(cls, mission, design_model: AeroModel | None = None, plant: AeroModel | None = None):
+        """Build from a mission spec; the aerodynamic models from :mod:`flapcli.missions`
+        (``design_model`` designs the gains, ``plant`` is the model flown)."""
         spec = mission.controller
-        w = dict(DEFAULT_WEIGHTS)
-        w.update({k: float(v) for k, v in (spec.get("weights") or {}).items()})
         traj = Trajectory.from_waypoints(mission.waypoints, math.radians(mission.initial.attitude_deg[0]))
         fb = spec.get("feedback") or {}
-        pw = np.zeros(6) if phase_wrench is None else np.array(phase_wrench, float)
+        dm = design_model or AeroModel.simplified(mission.settings.model)
         if "phase_yaw" in spec:
+            pw = np.array(dm.phase_wrench, float)
             pw[5] = float(spec["phase_yaw"])
+            dm = AeroModel(dm.name, dm.stability, pw)
         return cls(
             mission.vehicle,
             traj,
             spec.get("allocation", "hover"),
-            w,
+            {k: float(x) for k, x in (spec.get("weights") or {}).items()},
             integral=bool(fb.get("integral", True)),
-            phase_wrench=pw,
-            model=mission.settings.model,
+            design_model=dm,
+            plant=plant,
+            tolerance=spec.get("tolerance"),
+            design_choice=spec.get("design_model", "flown"),
         )
 
     # ------------------------------------------------------------------ reference
-    def reference(self, t: float):
-        """Commanded position, velocity, acceleration (inertial) and attitude quaternion."""
+    def _attitude_command(self, t: float):
+        """The commanded flight at t on the design model: position, velocity, acceleration
+        (inertial), attitude quaternion, heading frame, the increment of the body-x force
+        (thrust) and the wing phase difference it needs.
+
+        The attitude points the lift along what the commanded acceleration needs plus the
+        design model's loads at the commanded velocity and heading rate (drag, and the rates'
+        and phase's loads); the phase is the one whose yaw moment cancels the design model's
+        yaw moment at that velocity and rate (a body-velocity yaw, the phase is the yaw
+        actuator). Tilting the body, not the split cycle, makes the horizontal force."""
         p, v, a = self.trajectory.state(t)
-        psi, _, _ = self.trajectory.heading(t)
-        g = self.vehicle.gravity
+        psi, psi_dot, psi_acc = self.trajectory.heading(t)
+        m, g = self.vehicle.mass, self.vehicle.gravity
         q_h = np.array([math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0])
         Rc = rotation(q_h)
-        a_h = Rc.T @ a
-        # tilts that turn the lift into the commanded horizontal acceleration
-        tilt_y = -a_h[2] / g  # dw/dt = -g phi_y
-        tilt_z = a_h[1] / g  # dv/dt = +g phi_z
-        q_tilt = np.array([1.0, 0.0, 0.5 * tilt_y, 0.5 * tilt_z])
-        q_cmd = _quat_mul(q_h, q_tilt / math.sqrt(q_tilt @ q_tilt))
-        return p, v, a, q_cmd, Rc
+        need = m * (Rc.T @ a)
+        need[0] += m * g
+        h, theta = need, 0.0
+        if np.any(v) or psi_dot or psi_acc:
+            v_h = Rc.T @ v
+            w_h = np.array([psi_dot, 0.0, 0.0])
+            Rt = np.eye(3)
+            c = self.design_model.phase_wrench
+            for _ in range(3):  # the loads in body axes depend on the tilt they ask for
+                x = np.r_[Rt.T @ v_h, w_h]
+                loads = self.S @ x + c * theta
+                # what the commanded thrust and moments make on the axes not commanded
+                cmd = np.array([np.linalg.norm(h) - m * g, 0.0, self.inertia[0] * psi_acc, 0.0, 0.0])
+                cmd[2:4] -= loads[3:5]
+                side = self.P_design @ (self.N @ cmd)
+                if self.lin.with_phase:
+                    th = -(loads[5] - c[5] * theta + side[5]) / c[5]
+                    theta = float(np.clip(th, -PHASE_REF_LIMIT, PHASE_REF_LIMIT))
+                h = need - Rt @ (self.S[:3] @ x + c[:3] * theta + np.r_[0.0, side[1], side[2] - cmd[1]])
+                Rt = rotation(_tilt_quaternion(h / np.linalg.norm(h)))
+        q_cmd = _quat_mul(q_h, _tilt_quaternion(h / np.linalg.norm(h)))
+        return p, v, a, q_cmd, Rc, float(np.linalg.norm(h) - m * g), theta
+
+    def reference(self, t: float):
+        """Commanded position, velocity, acceleration (inertial), attitude quaternion and the
+        heading frame (rotation about X)."""
+        return self._attitude_command(t)[:5]
+
+    def _angular_reference(self, t: float, h: float):
+        """Body rates (rad/s) and angular accelerations (rad/s^2) of the commanded attitude, by
+        central differences of step h."""
+        qs = [self._attitude_command(t + k * h)[3] for k in (-1, 0, 1)]
+
+        def rate(qa, qb):
+            return attitude_error(qb, qa) / h
+
+        w0, w1 = rate(qs[0], qs[1]), rate(qs[1], qs[2])
+        return 0.5 * (w0 + w1), (w1 - w0) / h
 
     # ------------------------------------------------------------------ control law
     def _phase_difference(self, t: float) -> float:
@@ -273,9 +355,16 @@ class WingbeatController:
             self._B_sched = persistent_matrix(B1, B2)
         dG = total_average_closed(self.k, op, "realizable")
         dG[0] -= self.vehicle.weight
-        alloc = Allocator(self._B_sched, self.lower - u, self.upper - u)
+        dG[5] = u[2] - u[3]  # the fifth command is the differential frequency
+        alloc = Allocator(command_matrix(self._B_sched), self.lower - u, self.upper - u)
         du, s1, s2 = alloc.allocate(wrench - dG)
         return np.minimum(np.maximum(u + du, self.lower), self.upper), s1, s2
+
+    def _hold(self, ctx: CycleContext, i: int) -> WingCommand:
+        u = self.u
+        cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
+        self.wing_clock[ctx.side] = (ctx.t, ctx.cycle_index, cmd.omega)
+        return cmd
 
     def command(self, ctx: CycleContext) -> WingCommand:
         t = ctx.t
@@ -285,65 +374,70 @@ class WingbeatController:
             # second (within half a cycle) takes its share of the first one's (computing again
             # at each wing's own start would hand each wing half of a different solution once
             # the wings desynchronise, and that alternation is unstable)
-            u = self.u
-            cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
-            self.wing_clock[ctx.side] = (t, ctx.cycle_index, cmd.omega)
-            return cmd
+            return self._hold(ctx, i)
         prev_clock = self.wing_clock.get(ctx.side)
         if prev_clock is not None:
             self.wing_clock[ctx.side] = (t, ctx.cycle_index, prev_clock[2])
         if ctx.mean_state is None:
             # first wingbeat: no cycle mean yet, and the instantaneous state carries the
             # periodic orbit (a sampled state would read it as an error): hold trim
-            self.last = {
-                "t": t,
-                "wrench": np.zeros(6),
-                "s1": 1.0,
-                "s2": 1.0,
-                "phase": 0.0,
-                "Mz_total": 0.0,
-                "side": ctx.side,
-            }
+            self.last = {"t": t, "wrench": np.zeros(6), "s1": 1.0, "s2": 1.0, "phase": 0.0}
+            self.last.update({"Mz_total": 0.0, "side": ctx.side, "saturated": 0.0})
             self.u = self.u_trim.copy()
             self.t_last = t
-            self.wing_clock[ctx.side] = (t, ctx.cycle_index, self.omega0)
-            u = self.u
-            return WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
-        x_meas = ctx.mean_state.copy()
-        t_meas = t - 0.5 * self.T
+            return self._hold(ctx, i)
+        x_meas = ctx.mean_state
+        t_meas = 0.5 * (self.t_last + t)  # the middle of the cycle the mean is over
         q = x_meas[6:10] / np.linalg.norm(x_meas[6:10])
-        p_c, v_c, a_c, q_c, Rc = self.reference(t_meas)
+        p_c, v_c, _, q_c, _, _, th_c = self._attitude_command(t_meas)
+        w_c, _ = self._angular_reference(t_meas, 0.25 * self.T)
+        Rc = self.reference(t)[4]
         R = rotation(q)
-        e = np.zeros(N_X)
-        e[0:3] = Rc.T @ (x_meas[0:3] - p_c)
-        e[3:6] = x_meas[3:6] - R.T @ v_c
-        e[6:9] = attitude_error(q, q_c)
-        _, psi_dot, _ = self.trajectory.heading(t_meas)
-        e[9:12] = x_meas[10:13]
-        e[9] -= psi_dot  # commanded heading rate (about body x at small tilt)
-        if self.integral and t > self.t_last:
-            self.integral_state += e[0:3] * (t - self.t_last)
-            np.clip(self.integral_state, -0.05, 0.05, out=self.integral_state)
-        self.t_last = t
-        e[12:15] = self.integral_state
+        # cycle means of the hover states' errors and of the phase
+        ybar = np.zeros(len(lin.MEAN_STATES))
+        ybar[0:3] = Rc.T @ (x_meas[0:3] - p_c)
+        ybar[3:6] = x_meas[3:6] - R.T @ v_c
+        ybar[6:9] = attitude_error(q, q_c)
+        ybar[9:12] = x_meas[10:13] - w_c
         phase = self._phase_difference(t)
-        e[15] = phase
-        # the cycle mean stands for the middle of the last cycle: predict it half a cycle ahead,
-        # to the start of the cycle the command is held for (where the ZOH design samples)
-        e = self.Ah @ e + self.Bh @ self.w_prev
-        w5 = -self.K @ e
-        self.w_prev = w5.copy()
-        # feedforward of the commanded vertical acceleration
-        _, _, a_n, _, _ = self.reference(t + 0.5 * self.T)
-        _, psi_dot_n, psi_acc_n = self.trajectory.heading(t + 0.5 * self.T)
-        wrench = np.zeros(6)
-        wrench[list(COMMAND_ROWS)] = w5
-        wrench[5] = self.b_yaw * w5[4]  # the allocation's Mz row yields omega_R - omega_L = nu
-        wrench[0] += self.vehicle.mass * a_n[0]
-        # heading feedforward: overcome the flapping counter-torque and accelerate the turn
-        wrench[3] += self.inertia[0] * psi_acc_n - self.S[3, 3] * psi_dot_n
+        ybar[12] = 0.5 * (phase + self.phase_last) - th_c
+        if self.integral and t > self.t_last:
+            # accumulated in the inertial frame, so that a heading turn does not carry one
+            # axis's integral onto another
+            self.integral_state += (x_meas[0:3] - p_c) * (t - self.t_last)
+            np.clip(self.integral_state, -INTEGRAL_LIMIT, INTEGRAL_LIMIT, out=self.integral_state)
+        self.t_last = t
+        self.phase_last = phase
+        # the hover states at the start of the cycle the command is held for, from their cycle
+        # means and the last cycle's input (the integrals and the phase are exact already)
+        y = self.lin.Rm @ ybar + self.lin.Rv @ self.v_prev
+        z = np.zeros(lin.N_Z + 2)
+        z[: lin.N_PHYS] = y[: lin.N_PHYS]
+        z[lin.I_INT] = Rc.T @ self.integral_state
+        z[lin.I_PHASE] = phase - self._attitude_command(t)[6]
+        z[lin.N_Z :] = self.du_prev[4:6]
+        w5 = -self.K @ z
+        # feedforward over the next cycle: thrust, and the moments of the commanded rotation
+        # and of the design model's loads at the commanded velocity, rates and phase
+        t_n = t + 0.5 * self.T
+        _, v_n, _, q_n, _, thrust, th_n = self._attitude_command(t_n)
+        w_n, wdot_n = self._angular_reference(t_n, 0.25 * self.T)
+        x_n = np.r_[rotation(q_n).T @ v_n, w_n]
+        ff = np.zeros(6)
+        ff[0] = thrust
+        ff[3:5] = (self.inertia * wdot_n - self.S[3:6] @ x_n - self.design_model.phase_wrench[3:6] * th_n)[:2]
+        wrench = ff.copy()  # [Fx, -, Fz, Mx, My, nu] (allocation.command_matrix)
+        wrench[list(COMMAND_ROWS)] += w5
         u, s1, s2 = self._allocate(wrench)
+        # the feedback part of what is applied (saturation included), for the next cycle's
+        # reconstruction and bias-delay state
+        du = u - (self.u_trim + self.allocator_hover._P @ ff[list(COMMAND_ROWS)])
+        self.v_prev = self.U @ du + self.W @ self.du_prev[4:6]
+        self.du_prev = du
         self.u = u
+        at_limit = np.any(u >= self.upper - 1e-9 * np.abs(self.upper)) or np.any(
+            u <= self.lower + 1e-9 * np.abs(self.lower)
+        )
         self.last = {
             "t": t,
             "wrench": wrench,
@@ -352,11 +446,9 @@ class WingbeatController:
             "phase": phase,
             "side": ctx.side,
             "Mz_total": self.b_yaw * w5[4] + self.phase_yaw * phase,
+            "saturated": float(s1 < 1.0 or s2 < 1.0 or at_limit),
         }
-        cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
-        # the wing clock uses the new frequency from now on
-        self.wing_clock[ctx.side] = (t, ctx.cycle_index, cmd.omega)
-        return cmd
+        return self._hold(ctx, i)
 
     def last_info(self, side: int) -> dict:
         if not self.last:
@@ -369,9 +461,11 @@ class WingbeatController:
             "Mx_des": w[3],
             "My_des": w[4],
             "Mz_des": self.last["Mz_total"],
-            "Mz_frequency": w[5],
+            "Mz_frequency": self.b_yaw * w[5],
+            "nu_des": w[5],
             "saturation_primary": self.last["s1"],
             "saturation_secondary": self.last["s2"],
+            "saturated": self.last["saturated"],
             "phase_difference_rad": self.last["phase"],
         }
 
@@ -402,13 +496,19 @@ class WingbeatController:
             tm = c["t_start"] + 0.5 * 2 * math.pi / c["omega"]
             att_err.append(np.linalg.norm(attitude_error(qm, self.reference(tm)[3])))
         first = [c["omega"] for c in res.cycles if c["t_start"] < 1.0]
-        return {
+        out = {
             "rms_position_error_m": float(np.sqrt(np.mean(err**2))),
             "max_position_error_m": float(err.max()),
             "final_position_error_m": float(np.linalg.norm(res.position[-1] - final_target)),
-            "trim_frequency_hz": float(np.mean(first) / (2 * math.pi)) if first else math.nan,
+            "trim_frequency_hz": self.trim_frequency_hz,
+            "mean_frequency_hz": float(np.mean(first) / (2 * math.pi)) if first else math.nan,
             "max_abs_bias_deg": float(max(abs(math.degrees(c["eta"])) for c in res.cycles)),
             "max_attitude_error_deg": float(math.degrees(max(att_err))) if att_err else math.nan,
             "allocation": self.allocation,
+            "design_model": self.design_choice,
             "closed_loop_spectral_radius": self.closed_loop_radius,
+            "designed_spectral_radius": self.designed_radius,
         }
+        if self.tolerance:
+            out["tolerance"] = dict(self.tolerance)
+        return out
