@@ -8,7 +8,12 @@ from .control.open_loop import OpenLoop
 
 def build_controller(mission):
     """The controller a mission asks for: open-loop trim by default, or the wingbeat
-    controller with the phase loads identified on the mission's own aerodynamic model."""
+    controller designed on ``controller.design_model``: ``flown`` (default) uses the flown
+    model's stability derivatives, the phase loads identified by flying it and the trim on its
+    periodic orbit;
+    ``quasi_steady`` and ``averaged`` the simplified model alone (no stability derivatives, no
+    phase loads), while the flown model is still identified to report the spectral radius of
+    the loop as it flies."""
     spec = mission.controller
     if spec["type"] == "open_loop":
         w0 = hover_frequency(mission.vehicle)
@@ -20,8 +25,12 @@ def build_controller(mission):
             eta_R=spec.get("eta_R", (0.0,)),
             eta_L=spec.get("eta_L", (0.0,)),
         )
-    from .control.wingbeat import WingbeatController
-    from .identify import phase_wrench_derivative
+    from .control.wingbeat import AeroModel, WingbeatController, hover_trim
+    from .identify import aero_model
 
-    pw = phase_wrench_derivative(mission.vehicle, settings=mission.settings)
-    return WingbeatController.from_mission(mission, phase_wrench=pw)
+    choice = spec.get("design_model", "flown")
+    hp = hover_trim(mission.vehicle)
+    trim = (hp.u, hp.P, hp.lower, hp.upper) if choice == "flown" else None
+    flown = aero_model(mission.vehicle, mission.settings, trim=trim)
+    design = flown if choice == "flown" else AeroModel.simplified(choice)
+    return WingbeatController.from_mission(mission, design_model=design, plant=flown)
