@@ -235,6 +235,32 @@ def orbit_effectiveness(
     return B
 
 
+def closed_loop_trim(controller, settings=None, time_scales: float = 4.0) -> np.ndarray | None:
+    """The trim refined in a closed-loop hover: ``controller``'s hover twin (position
+    integrals as fast as the position loop) flies ``time_scales`` position time scales from
+    the orbit, and the mean of the feedback's input increments over the last 40 % is added to
+    its trim. None if that flight did not finish or asks for more than half an input's range.
+
+    Why: the open-loop trim flights (:func:`orbit_trim`) are three wingbeats long, and on a
+    vehicle that rocks strongly (+-8 deg in pitch at 41 Hz) the rocking has not settled on its
+    periodic orbit by then (pitch damping of about 0.5 per wingbeat): the closed-loop hover
+    there needs 0.8 % less lift than they say, which climbed the vehicle 4.5 mm. For Table 2
+    the correction is 0.01 rad/s of frequency."""
+    st = settings or SimulationSettings()
+    twin = controller.hover_twin()
+    twin.record = []
+    res = simulate(twin.vehicle, twin, time_scales * twin.position_time_scale, InitialConditions(), st)
+    if res.status != "ok" or not twin.record:
+        return None
+    t = np.array([r[0] for r in twin.record])
+    du = np.array([r[1] for r in twin.record])
+    du = du[t >= 0.6 * t[-1]].mean(axis=0)
+    room = 0.5 * (twin.upper - twin.lower)
+    if np.any(np.abs(du) > 0.5 * room):
+        return None
+    return np.clip(twin.u_trim + du, twin.lower, twin.upper)
+
+
 def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     """What the controller design needs of the aerodynamic model ``settings.model``.
 

@@ -69,7 +69,8 @@ MEAN_STATES = list(range(N_PHYS)) + [I_PHASE]
 DESIGN_DEFAULTS = {
     "attitude_wingbeats": 4.0,  # shortest attitude time scale, in wingbeats
     "authority_fraction": 0.25,  # share of the moment authority an attitude-scale error may ask
-    "position_ratio": 3.0,  # tau_pos / tau_att
+    "position_ratio": 2.0,  # tau_pos / tau_att
+    "authority_position_ratio": 3.0,  # tau_pos / tau_att when the moment authority sets tau_att
     "integral_ratio": 5.0,  # tau_int / tau_pos
     "phase_wingbeats": 4.0,  # nu scale = phase scale / (this x T)
     "tilt_deg": 3.0,  # attitude scale (heading and tilt)
@@ -99,8 +100,10 @@ def default_weights(
       theta_s asks for the share f of what the input can still give (a 400 Hz vehicle needs
       about 10 wingbeats, a 40 Hz one has far more authority than it needs in 4);
     * moments ``M(tau)``, rates ``theta_s / tau``;
-    * position time scale ``tau_pos = r_pos max(tau_x, tau_y)`` (slower than the attitude it
-      moves through), position ``p_s = g theta_s tau_pos^2 / 4`` (the error a tilt of theta_s
+    * position time scale ``tau_pos = max(r_pos max(tau_x, tau_y), r_auth max(tau_auth))``
+      (slower than the attitude it moves through, r_pos = 2; and further from it, r_auth = 3,
+      where the moment authority sets the attitude's pace: the tilts the position loop asks
+      for spend that authority), position ``p_s = g theta_s tau_pos^2 / 4`` (the error a tilt of theta_s
       corrects in about tau_pos), velocity ``p_s / tau_pos``, integral ``p_s tau_int`` with
       ``tau_int = r_int tau_pos``; vertical force ``p_s (m / tau_pos^2 + c_x / tau_pos)``;
     * fore/aft force (split cycle) a fraction of the force the same tilt makes,
@@ -119,15 +122,16 @@ def default_weights(
     S = np.zeros((6, 6)) if stability is None else np.asarray(stability, float)
     cx, cy, cu = max(-S[3, 3], 0.0), max(-S[4, 4], 0.0), max(-S[0, 0], 0.0)
 
-    def tau(inertia, c, avail):
+    def tau_auth(inertia, c, avail):
         # M(tau) = f avail: inertia th x^2 + c th x - f avail = 0 for x = 1 / tau
         if avail <= 0:
             return math.inf
         x = (-c * th + math.sqrt((c * th) ** 2 + 4 * inertia * th * f * avail)) / (2 * inertia * th)
-        return max(d["attitude_wingbeats"] * T, 1.0 / x)
+        return 1.0 / x
 
-    t_x, t_y = tau(Ixx, cx, authority["Mx"]), tau(Iyy, cy, authority["My"])
-    t_pos = d["position_ratio"] * max(t_x, t_y)
+    a_x, a_y = tau_auth(Ixx, cx, authority["Mx"]), tau_auth(Iyy, cy, authority["My"])
+    t_x, t_y = max(d["attitude_wingbeats"] * T, a_x), max(d["attitude_wingbeats"] * T, a_y)
+    t_pos = max(d["position_ratio"] * max(t_x, t_y), d["authority_position_ratio"] * max(a_x, a_y))
     t_int = d["integral_ratio"] * t_pos
     p_s = 0.25 * g * th * t_pos**2
     return {

@@ -31,16 +31,23 @@ class Trajectory:
     Heading is the rotation about the vertical X that points body z (fore/aft, where the wings
     sweep) along the leg: ``psi = atan2(-dY, dZ)``, or the waypoint's ``heading``; a leg with
     no horizontal displacement keeps the previous heading. The heading turns by minimum jerk
-    over the first ``turn_fraction`` of each leg while the position moves.
+    over the first ``turn_fraction`` of each leg while the position moves, or longer if the
+    turn would need a heading rate above ``max_heading_rate`` (rad/s) or an angular
+    acceleration above ``max_heading_acc`` (rad/s^2) (a minimum-jerk turn of dpsi over T peaks
+    at 1.875 dpsi / T and 5.77 dpsi / T^2), but never longer than the leg.
     """
 
     times: np.ndarray
     points: np.ndarray
     headings: np.ndarray
     turn_fraction: float = 0.4
+    max_heading_rate: float = math.inf
+    max_heading_acc: float = math.inf
 
     @classmethod
-    def from_waypoints(cls, waypoints, initial_heading: float = 0.0, turn_fraction: float = 0.4):
+    def from_waypoints(
+        cls, waypoints, initial_heading: float = 0.0, turn_fraction: float = 0.4, max_heading_rate=math.inf
+    ):
         times = np.array([w.time for w in waypoints], float)
         pts = np.array([w.position for w in waypoints], float)
         heads = [initial_heading if waypoints[0].heading is None else waypoints[0].heading]
@@ -53,7 +60,7 @@ class Trajectory:
             else:
                 h = heads[-1]
             heads.append(heads[-1] + _wrap(h - heads[-1]))
-        return cls(times, pts, np.array(heads), turn_fraction)
+        return cls(times, pts, np.array(heads), turn_fraction, max_heading_rate)
 
     def _leg(self, t: float) -> int:
         from bisect import bisect_right
@@ -88,8 +95,11 @@ class Trajectory:
             return float(self.headings[0]), 0.0, 0.0
         if i >= len(self.times) - 1:
             return float(self.headings[-1]), 0.0, 0.0
-        T = (self.times[i + 1] - self.times[i]) * self.turn_fraction
-        s, ds, dds = _min_jerk((t - self.times[i]) / T)
         h0, h1 = self.headings[i], self.headings[i + 1]
         d = h1 - h0
+        leg = self.times[i + 1] - self.times[i]
+        T = leg * self.turn_fraction
+        T = max(T, 1.875 * abs(d) / self.max_heading_rate, math.sqrt(5.77 * abs(d) / self.max_heading_acc))
+        T = min(leg, T)
+        s, ds, dds = _min_jerk((t - self.times[i]) / T)
         return float(h0 + s * d), float(ds / T * d), float(dds / T**2 * d)

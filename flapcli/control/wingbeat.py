@@ -32,7 +32,7 @@ the thrust, the moments of the commanded rotation and of the drag are fed forwar
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -54,6 +54,7 @@ COMMANDS = lin.COMMANDS
 COMMAND_ROWS = lin.COMMAND_ROWS
 DESIGN_MODELS = ("flown", "quasi_steady", "averaged")
 INTEGRAL_LIMIT = 0.05  # m s: anti-windup bound of each position integral
+TURN_AUTHORITY = 0.3  # share of the rolling-moment authority a heading turn may use
 PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
 
 
@@ -180,6 +181,7 @@ class WingbeatController:
 
     def __post_init__(self):
         v = self.vehicle
+        self.inertia = v.inertia_diag
         hp = hover_trim(v)
         self.k, self.omega0 = hp.k, hp.omega0
         self.T = 2 * math.pi / self.omega0
@@ -204,10 +206,19 @@ class WingbeatController:
         self.N = self.allocator_hover._P
         auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
         scaled = lin.default_weights(v, self.omega0, auth, dm.stability)
-        scaled.update({k: float(x) for k, x in (self.weights or {}).items()})
+        # heading turns no faster than a share of the rolling-moment authority sustains against
+        # the flapping counter-torque (a 41 Hz vehicle with long wings needs 2.5 s for 90 deg)
+        m_turn = TURN_AUTHORITY * auth["Mx"]
+        damping = max(-float(dm.stability[3, 3]), 0.0)
+        self.trajectory = replace(
+            self.trajectory,
+            max_heading_rate=m_turn / damping if damping > 0 else math.inf,
+            max_heading_acc=m_turn / self.inertia[0] if m_turn > 0 else math.inf,
+        )
+        self.weight_overrides = {k: float(x) for k, x in (self.weights or {}).items()}
+        scaled.update(self.weight_overrides)
         self.weights = scaled
         self.S = np.asarray(dm.stability, float)
-        self.inertia = v.inertia_diag
         self.phase_yaw = float(dm.phase_wrench[5])
         A, B = lin.continuous_model(v, StabilityDerivatives(self.S), dm.phase_wrench)
         # on a model without the rectified yaw (c_theta ~ 0) the phase is not controllable
@@ -233,6 +244,7 @@ class WingbeatController:
         self.wing_clock = {}  # side -> (t_start, index, omega)
         self.last = {}
         self.u = self.u_trim.copy()
+        self.record: list | None = None  # (t, feedback input increments) per computation, if set
 
     @property
     def phase_wrench(self) -> np.ndarray:
@@ -259,7 +271,7 @@ class WingbeatController:
         if "phase_yaw" in spec:
             pw = np.array(dm.phase_wrench, float)
             pw[5] = float(spec["phase_yaw"])
-            dm = AeroModel(dm.name, dm.stability, pw)
+            dm = replace(dm, phase_wrench=pw)
         return cls(
             mission.vehicle,
             traj,
@@ -271,6 +283,23 @@ class WingbeatController:
             tolerance=spec.get("tolerance"),
             design_choice=spec.get("design_model", "flown"),
         )
+
+    def hover_twin(self, integral_ratio: float = 1.0) -> WingbeatController:
+        """The same controller holding a hover at the origin, with position integrals
+        ``integral_ratio`` times the position time scale (faster than the default, so that a
+        short flight settles: :func:`flapcli.identify.closed_loop_trim`)."""
+        hover = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros(1))
+        w = dict(self.weight_overrides)
+        t_pos = self.weights["position"] / self.weights["velocity"]
+        w.setdefault("integral", self.weights["position"] * integral_ratio * t_pos)
+        return WingbeatController(
+            self.vehicle, hover, self.allocation, w, self.integral, self.design_model, self.plant
+        )
+
+    @property
+    def position_time_scale(self) -> float:
+        """tau_pos (s) of the design (:func:`~flapcli.control.design.default_weights`)."""
+        return self.weights["position"] / self.weights["velocity"]
 
     # ------------------------------------------------------------------ reference
     def _attitude_command(self, t: float):
@@ -434,6 +463,8 @@ class WingbeatController:
         du = u - (self.u_trim + self.allocator_hover._P @ ff[list(COMMAND_ROWS)])
         self.v_prev = self.U @ du + self.W @ self.du_prev[4:6]
         self.du_prev = du
+        if self.record is not None:
+            self.record.append((t, du))
         self.u = u
         at_limit = np.any(u >= self.upper - 1e-9 * np.abs(self.upper)) or np.any(
             u <= self.lower + 1e-9 * np.abs(self.lower)
