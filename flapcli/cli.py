@@ -296,6 +296,7 @@ def fly(
     """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
     called once per wing cycle; writes time histories, per-cycle controls and figures."""
     from .config import load_mission, mission_to_dict
+    from .control.health import assess
     from .missions import build_controller
     from .report.flight import flight_summary, write_flight
     from .report.io import Manifest, plan_output, to_json
@@ -326,15 +327,20 @@ def fly(
     finally:
         signal.signal(signal.SIGTERM, old_term)
     extra = controller.summary(res) if hasattr(controller, "summary") else {}
+    extra.update(assess(res, extra))
+    status = extra["status"]
     summary = write_flight(folder, res, extra)
     manifest.data["timings_s"]["flight_loop"] = res.wall_time
-    manifest.finish("complete" if res.status == "ok" else res.status, partial=res.partial, reason=res.reason)
+    manifest.data["warnings"] = extra["warnings"]
+    manifest.finish("complete" if status == "ok" else status, partial=res.partial, reason=res.reason)
+    for w in extra["warnings"]:
+        _err(f"warning: {w}")
     if json_:
         typer.echo(to_json(flight_summary(res, extra)))
     else:
         con = _console()
         con.print(
-            f"[bold]{m.name}[/]: status {res.status}{' (' + res.reason + ')' if res.reason else ''}; "
+            f"[bold]{m.name}[/]: status {status}{' (' + res.reason + ')' if res.reason else ''}; "
             f"{res.simulated_time:.3f} s simulated in {res.wall_time:.2f} s "
             f"({summary['real_time_factor']:.1f}x real time), {summary['cycles']} wingbeats"
         )

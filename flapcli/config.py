@@ -587,7 +587,11 @@ WINGBEAT_KEYS = {
     "lqr",
     "integral",
     "feedback",
+    "design_model",
+    "tolerance",
 }
+DESIGN_MODELS = ("flown", "quasi_steady", "averaged")
+TOLERANCE_KEYS = {"position", "attitude"}
 WAYPOINT_KEYS = {"time", "position", "heading"}
 
 
@@ -773,6 +777,16 @@ def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Missi
         alloc = co.get("allocation", "hover")
         if alloc not in ("hover", "scheduled"):
             r.error(cp + ("allocation",), f"must be one of hover, scheduled; got {alloc!r}")
+        controller["design_model"] = r.choice(co, cp, "design_model", DESIGN_MODELS, "flown")
+        if "tolerance" in co:
+            tp = cp + ("tolerance",)
+            to = r.mapping(co["tolerance"], tp, TOLERANCE_KEYS)
+            tol = {}
+            if "position" in to:
+                tol["position"] = r.quantity(to, tp, "position", "length", positive=True)
+            if "attitude" in to:
+                tol["attitude"] = r.quantity(to, tp, "attitude", "angle", positive=True)
+            controller["tolerance"] = tol
         if not waypoints:
             r.error(path + ("waypoints",), "a wingbeat controller needs waypoints")
     else:

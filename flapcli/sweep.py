@@ -226,17 +226,24 @@ def _closed_form_metrics(vehicles: list[Vehicle], metrics) -> list[dict]:
 
 
 def _fly_metrics(vehicle: Vehicle, mission) -> dict:
+    from .control.health import assess
     from .missions import build_controller
     from .sim import simulate
 
     m = replace(mission, vehicle=vehicle)
     ctl = build_controller(m)
     res = simulate(m.vehicle, ctl, m.duration, m.initial, m.settings)
-    out = {"fly_status": res.status, "fly_reason": res.reason, "fly_simulated_time_s": res.simulated_time}
-    if hasattr(ctl, "summary"):
-        for k, v in ctl.summary(res).items():
-            if isinstance(v, (int, float)):
-                out[f"fly_{k}"] = v
+    summary = ctl.summary(res) if hasattr(ctl, "summary") else {}
+    summary.update(assess(res, summary))
+    out = {
+        "fly_status": summary["status"],
+        "fly_reason": res.reason,
+        "fly_simulated_time_s": res.simulated_time,
+    }
+    for k, v in summary.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[f"fly_{k}"] = v
+    out["fly_warnings"] = "; ".join(summary["warnings"])
     return out
 
 

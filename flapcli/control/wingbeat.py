@@ -48,6 +48,7 @@ from ..dynamics import quat_to_euler, rotation
 from . import design as lin
 from .allocation import Allocator, command_matrix, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
+from .health import DEFAULT_TOLERANCE
 from .reference import Trajectory
 
 COMMANDS = lin.COMMANDS
@@ -540,6 +541,5 @@ class WingbeatController:
             "closed_loop_spectral_radius": self.closed_loop_radius,
             "designed_spectral_radius": self.designed_radius,
         }
-        if self.tolerance:
-            out["tolerance"] = dict(self.tolerance)
+        out["tolerance"] = {**DEFAULT_TOLERANCE, **(self.tolerance or {})}  # SI: m, rad
         return out

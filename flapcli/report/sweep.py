@@ -20,6 +20,11 @@ FLY_COLUMNS = [
     "fly_trim_frequency_hz",
     "fly_max_abs_bias_deg",
     "fly_max_attitude_error_deg",
+    "fly_mean_frequency_hz",
+    "fly_limit_cycle_ratio",
+    "fly_saturated_fraction",
+    "fly_closed_loop_spectral_radius",
+    "fly_warnings",
 ]
 KEY_METRICS = [
     "hover_frequency_hz",
