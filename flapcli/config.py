@@ -239,8 +239,10 @@ def parse_quantity(value: Any, kind: str) -> float:
             out = float(q)
         else:
             qdim = str(q.dimensionality)
-            want = "dimensionless" if dim == "" else dim
-            if qdim != want:
+            # compare dimensionalities, not their strings (pint orders the factors its own way:
+            # '[mass] * [length] ** 2 / [time] ** 2' for a moment)
+            want = ureg.Quantity(1, si_unit).dimensionality if si_unit else ureg.dimensionless.dimensionality
+            if q.dimensionality != want:
                 raise ValueError(
                     f"{value!r} is not {_article(kind)} {kind.replace('_', ' ')} "
                     f"(its dimension is {qdim}; e.g. {example!r})"
@@ -589,6 +591,7 @@ WINGBEAT_KEYS = {
     "feedback",
     "design_model",
     "tolerance",
+    "phase_yaw",
 }
 DESIGN_MODELS = ("flown", "quasi_steady", "averaged")
 TOLERANCE_KEYS = {"position", "attitude"}
@@ -787,6 +790,8 @@ def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Missi
             if "attitude" in to:
                 tol["attitude"] = r.quantity(to, tp, "attitude", "angle", positive=True)
             controller["tolerance"] = tol
+        if "phase_yaw" in co:
+            controller["phase_yaw"] = r.quantity(co, cp, "phase_yaw", "moment")
         if not waypoints:
             r.error(path + ("waypoints",), "a wingbeat controller needs waypoints")
     else:
