@@ -314,6 +314,32 @@ def _orbit_correction(vehicle, elements, const, cmds, y0, model) -> tuple[np.nda
     return dv, dw, -0.5 * T * dv - acc_int2, -0.5 * T * dw - ang_int2
 
 
+class _Hold:
+    """A controller that repeats each wing's first command (the trial wingbeat of an on-orbit
+    start)."""
+
+    def __init__(self, cmds):
+        self.cmds = {RIGHT: cmds[0], LEFT: cmds[1]}
+
+    def command(self, ctx: CycleContext) -> WingCommand:
+        return self.cmds[ctx.side]
+
+
+def _shift_state(y, dv, dw, dx, dth) -> None:
+    """Add body-frame velocity, rate, position and small-rotation offsets to a state in place."""
+    y[3:6] += dv
+    y[10:13] += dw
+    y[0:3] += quat_to_matrix(y[6:10]) @ dx
+    q = _quat_times(y[6:10], np.r_[1.0, 0.5 * dth])
+    y[6:10] = q / np.linalg.norm(q)
+
+
+def _rotation_vector(q_ref, q) -> np.ndarray:
+    """Small rotation vector (body axes of q_ref) taking q_ref to q."""
+    e = _quat_times(np.r_[q_ref[0], -q_ref[1:4]], q)
+    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
+
+
 def _quat_times(a, b):
     """Quaternion product a b (scalar first)."""
     a0, a1, a2, a3 = a
@@ -388,6 +414,7 @@ def simulate(
     settings: SimulationSettings = SimulationSettings(),
     progress: Callable[[float], None] | None = None,
     observer: Callable[[CycleContext, WingCommand], dict | None] | None = None,
+    _state0: np.ndarray | None = None,
 ) -> FlightResult:
     """Fly ``vehicle`` for ``duration`` (s) under ``controller``.
 
@@ -476,13 +503,32 @@ def simulate(
         for o in osc:
             start_cycle(o, 0.0)
             cmds0.append(o.command)
-        if initial.on_orbit:
+        if _state0 is not None:
+            y[:] = _state0
+            y_chunks[0] = y[None, :].copy()
+        elif initial.on_orbit:
+            y_req = y.copy()
             dv, dw, dx, dth = _orbit_correction(vehicle, elements, const, cmds0, y, model)
-            y[3:6] += dv
-            y[10:13] += dw
-            y[0:3] += quat_to_matrix(y[6:10]) @ dx
-            q = _quat_times(y[6:10], np.r_[1.0, 0.5 * dth])
-            y[6:10] = q / np.linalg.norm(q)
+            _shift_state(y, dv, dw, dx, dth)
+            if model != MODEL_AVERAGED and cmds0[0].omega > 0:
+                # the correction holds the body fixed; a body that rocks strongly (+-8 deg in
+                # pitch at 41 Hz) and feels its own motion (truth model) is off by a few percent
+                # of that: one trial wingbeat measures the first-cycle means, and they are taken out
+                trial = simulate(
+                    vehicle, _Hold(cmds0), 1.05 * 2 * math.pi / cmds0[0].omega, settings=settings, _state0=y
+                )
+                first = next((c for c in trial.cycles if c["side"] == RIGHT and "mean_state" in c), None)
+                if first is not None and trial.status == "ok":
+                    ms = first["mean_state"]
+                    qm = ms[6:10] / np.linalg.norm(ms[6:10])
+                    R = quat_to_matrix(y[6:10])
+                    _shift_state(
+                        y,
+                        y_req[3:6] - ms[3:6],
+                        y_req[10:13] - ms[10:13],
+                        R.T @ (y_req[0:3] - ms[0:3]),
+                        -_rotation_vector(y_req[6:10], qm),
+                    )
             y_chunks[0] = y[None, :].copy()
         n_intervals = 0
         while t < duration - 1e-12:
