@@ -348,7 +348,8 @@ class WingbeatController:
 
     def _angular_reference(self, t: float, h: float):
         """Body rates (rad/s) and angular accelerations (rad/s^2) of the commanded attitude, by
-        central differences of step h."""
+        central differences of step h (half a wingbeat: the means over the cycle around t,
+        which a jump of the reference's jerk at a waypoint does not turn into a spike)."""
         qs = [self._attitude_command(t + k * h)[3] for k in (-1, 0, 1)]
 
         def rate(qa, qb):
@@ -420,7 +421,7 @@ class WingbeatController:
         t_meas = 0.5 * (self.t_last + t)  # the middle of the cycle the mean is over
         q = x_meas[6:10] / np.linalg.norm(x_meas[6:10])
         p_c, v_c, _, q_c, _, _, th_c = self._attitude_command(t_meas)
-        w_c, _ = self._angular_reference(t_meas, 0.25 * self.T)
+        w_c, _ = self._angular_reference(t_meas, 0.5 * self.T)
         Rc = self.reference(t)[4]
         R = rotation(q)
         # cycle means of the hover states' errors and of the phase
@@ -451,7 +452,7 @@ class WingbeatController:
         # and of the design model's loads at the commanded velocity, rates and phase
         t_n = t + 0.5 * self.T
         _, v_n, _, q_n, _, thrust, th_n = self._attitude_command(t_n)
-        w_n, wdot_n = self._angular_reference(t_n, 0.25 * self.T)
+        w_n, wdot_n = self._angular_reference(t_n, 0.5 * self.T)
         x_n = np.r_[rotation(q_n).T @ v_n, w_n]
         ff = np.zeros(6)
         ff[0] = thrust
