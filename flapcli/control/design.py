@@ -68,6 +68,7 @@ MEAN_STATES = list(range(N_PHYS)) + [I_PHASE]
 #: Dimensionless defaults of the weights (see :func:`default_weights`).
 DESIGN_DEFAULTS = {
     "attitude_wingbeats": 4.0,  # shortest attitude time scale, in wingbeats
+    "attitude_time": 0.045,  # and in seconds
     "authority_fraction": 0.25,  # share of the moment authority an attitude-scale error may ask
     "position_ratio": 2.0,  # tau_pos / tau_att
     "authority_position_ratio": 3.0,  # tau_pos / tau_att when the moment authority sets tau_att
@@ -94,11 +95,16 @@ def default_weights(
     * the moment that moves an axis by theta_s in a time tau, ``M(tau) = theta_s (I / tau^2 +
       c / tau)`` (inertia, and the flapping counter-torque, which dominates on a light vehicle
       with long wings: 270 1/s about x at 39 Hz);
-    * attitude time scales, per axis, ``tau = max(n_att T, tau_auth)`` with ``M(tau_auth) = f
-      M_avail``: a few wingbeats (the per-wingbeat loop, its one-cycle delays and the cycle
-      averaging need that) unless the actuator is too weak, in which case an attitude error of
-      theta_s asks for the share f of what the input can still give (a 400 Hz vehicle needs
-      about 10 wingbeats, a 40 Hz one has far more authority than it needs in 4);
+    * attitude time scales, per axis, ``tau = max(n_att T, t_att, tau_auth)`` with
+      ``M(tau_auth) = f M_avail``: a few wingbeats (the per-wingbeat loop, its one-cycle delays
+      and the cycle averaging need that; n_att = 4), at least t_att = 45 ms, and longer if the
+      actuator is too weak, in which case an attitude error of theta_s asks for the share f of
+      what the input can still give (a 400 Hz vehicle needs about 10 wingbeats, a 40 Hz one has
+      far more authority than it needs in 4). The 45 ms floor is empirical: on the light, small
+      corner of the design box (50 mg, 10 mm wings, 10 mm body, 229 Hz) attitude loops faster
+      than 28-35 ms made the differential split cycle alternate and the flight diverge within
+      0.3 s, although the linear loop has no alternating mode and gain margins of 2 on every
+      input: an effect outside the cycle-averaged model;
     * moments ``M(tau)``, rates ``theta_s / tau``;
     * position time scale ``tau_pos = max(r_pos max(tau_x, tau_y), r_auth max(tau_auth))``
       (slower than the attitude it moves through, r_pos = 2; and further from it, r_auth = 3,
@@ -130,7 +136,8 @@ def default_weights(
         return 1.0 / x
 
     a_x, a_y = tau_auth(Ixx, cx, authority["Mx"]), tau_auth(Iyy, cy, authority["My"])
-    t_x, t_y = max(d["attitude_wingbeats"] * T, a_x), max(d["attitude_wingbeats"] * T, a_y)
+    t_min = max(d["attitude_wingbeats"] * T, d["attitude_time"])
+    t_x, t_y = max(t_min, a_x), max(t_min, a_y)
     t_pos = max(d["position_ratio"] * max(t_x, t_y), d["authority_position_ratio"] * max(a_x, a_y))
     t_int = d["integral_ratio"] * t_pos
     p_s = 0.25 * g * th * t_pos**2
