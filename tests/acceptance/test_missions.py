@@ -57,8 +57,6 @@ def test_controller_on_the_quasi_steady_model_uses_its_own_derivatives():
     aerodynamics) the identified phase loads vanish and the attitude is held as on truth."""
     from dataclasses import replace
 
-    import numpy as np
-
     from flapcli.config import load_mission
     from flapcli.missions import build_controller
     from flapcli.sim import simulate

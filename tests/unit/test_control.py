@@ -86,3 +86,18 @@ def test_eq69_dead_beat_bias_alternates_in_the_realizable_timing():
         k[timing] = ev[np.argmax(np.abs(ev - 1.0))]  # the other eigenvalue is 1 (eta sum)
     assert k["realizable"].real < -1.5
     assert 0 < k["paper"].real < 0.5
+
+
+def test_heading_turn_stretched_to_the_rate_limit():
+    """A 90 deg turn over 40 % of a 3 s leg peaks at 1.875 x (pi/2) / 1.2 s = 2.45 rad/s; with a
+    1 rad/s limit it takes 1.875 x (pi/2) / 1 = 2.95 s, and never longer than the leg."""
+    fast = Trajectory.from_waypoints(WPS)
+    slow = Trajectory.from_waypoints(WPS, max_heading_rate=1.0)
+    ts = np.linspace(0, 3, 3001)
+    peak = max(abs(fast.heading(t)[1]) for t in ts)
+    assert peak == pytest.approx(1.875 * (math.pi / 2) / 1.2, rel=1e-4)
+    assert max(abs(slow.heading(t)[1]) for t in ts) == pytest.approx(1.0, rel=1e-4)
+    assert slow.heading(2.9)[0] != pytest.approx(-math.pi / 2, abs=1e-6)  # still turning
+    assert slow.heading(3.0)[0] == pytest.approx(-math.pi / 2)
+    crawl = Trajectory.from_waypoints(WPS, max_heading_rate=0.1)  # capped at the leg: 3 s
+    assert crawl.heading(3.0)[0] == pytest.approx(-math.pi / 2)

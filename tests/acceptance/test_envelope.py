@@ -1,0 +1,196 @@
+"""Acceptance: the flight envelope of the wingbeat controller (issue 10's "done when").
+
+Source of the targets: issue 10. Every vehicle of the design box (mass 50-150 mg, wing length
+10-20 mm, chord 3-6 mm, taper_start up to half the length, alpha 30-60 deg, wing root x
+0.5-3.5 mm and z within +-0.3 mm, body height 10-18 mm; hover frequencies 39-397 Hz) hovers for
+3 s within 2 mm and flies a two-leg mission (legs of about 30 mm in 3 s) within 5 mm, attitude
+error within 5 deg, limit_cycle_ratio at most 2e-3, status ok; the fast mission (legs of 0.5 m
+at about 0.5 m/s) within 10 mm, final 1 mm, 5 deg, |bias| < 10 deg; a flight that limit-cycles
+says degraded; the reported spectral radius predicts it.
+
+The fleet spans the box with its extremes: the two ends of the frequency range (39 Hz: the
+lightest vehicle with the largest wings; 397 Hz: the heaviest with the smallest, triangular
+wings), the corner that rocks most within a wingbeat (41 Hz, 10 mm body, alpha 60 deg: +-8 deg
+of pitch per wingbeat), the light small corner where fast attitude loops failed (229 Hz, 10 mm
+body), the heavy large-winged corner, Table 2 and the vehicle of issue 10 that diverged at
+80.6 Hz, plus two vehicles drawn uniformly in the box with a fixed seed.
+"""
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from flapcli.cli import app
+from flapcli.config import Waypoint, load_mission
+from flapcli.control.health import assess
+from flapcli.control.wingbeat import WingbeatController
+from flapcli.missions import build_controller
+from flapcli.sim import simulate
+from flapcli.vehicle import Body, Vehicle, Wing
+
+from ..conftest import CONFIGS
+
+runner = CliRunner()
+
+BOX = {  # name: (low, high)
+    "mass": (50e-6, 150e-6),
+    "length": (10e-3, 20e-3),
+    "chord": (3e-3, 6e-3),
+    "taper_fraction": (0.0, 0.5),
+    "alpha_deg": (30.0, 60.0),
+    "root_x": (0.5e-3, 3.5e-3),
+    "root_z": (-0.3e-3, 0.3e-3),
+    "height": (10e-3, 18e-3),
+}
+
+
+def box_vehicle(name, mass, length, chord, taper_fraction, alpha_deg, root_x, root_z, height):
+    """A vehicle of the design box (body width 8 mm and depth 3 mm as Table 2; roots at +-4 mm)."""
+    return Vehicle(
+        name=name,
+        mass=mass,
+        body=Body(height, 8e-3, 3e-3),
+        wing=Wing(chord, taper_fraction * length, length, math.radians(alpha_deg)),
+        wing_root=(root_x, 4e-3, root_z),
+    )
+
+
+FLEET = {
+    "table2_120Hz": (90e-6, 15e-3, 4e-3, 0.2, 45.0, 2e-3, 0.0, 14e-3),
+    "issue10_80Hz": (90e-6, 18e-3, 5e-3, 4 / 18, 45.0, 2e-3, 0.0, 14e-3),
+    "lightest_largest_39Hz": (50e-6, 20e-3, 6e-3, 0.5, 45.0, 3.5e-3, 0.3e-3, 18e-3),
+    "rocking_corner_41Hz": (50e-6, 20e-3, 6e-3, 0.5, 60.0, 0.5e-3, -0.3e-3, 10e-3),
+    "heavy_large_72Hz": (150e-6, 20e-3, 6e-3, 0.5, 30.0, 3.5e-3, -0.3e-3, 10e-3),
+    "light_small_229Hz": (50e-6, 10e-3, 3e-3, 0.0, 30.0, 0.5e-3, 0.3e-3, 10e-3),
+    "heaviest_smallest_397Hz": (150e-6, 10e-3, 3e-3, 0.0, 30.0, 3.5e-3, 0.3e-3, 18e-3),
+}
+_rng = np.random.default_rng(10)
+for _i in range(2):
+    FLEET[f"random_{_i}"] = tuple(float(_rng.uniform(*BOX[k])) for k in BOX)
+
+HOVER = (Waypoint(0.0, (0.0, 0.0, 0.0)),)
+TWO_LEGS = (  # 30 mm along +Y (the heading turns to face it), then 30 mm along +Z climbing 10 mm
+    Waypoint(0.0, (0.0, 0.0, 0.0)),
+    Waypoint(3.0, (0.0, 0.03, 0.0)),
+    Waypoint(6.0, (0.01, 0.03, 0.03)),
+)
+
+
+def _fly(ctl, m):
+    res = simulate(m.vehicle, ctl, m.duration, m.initial, m.settings)
+    s = ctl.summary(res)
+    s.update(assess(res, s))
+    return s
+
+
+def _check(s, max_error):
+    assert s["status"] == "ok", s["warnings"]
+    assert s["max_position_error_m"] <= max_error
+    assert s["max_attitude_error_deg"] <= 5.0
+    assert s["limit_cycle_ratio"] <= 2e-3
+    assert s["closed_loop_spectral_radius"] < 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(FLEET))
+def test_fleet_hovers_and_flies_two_legs(name):
+    """Hover 3 s within 2 mm, two legs of 30 mm in 3 s each within 5 mm (the controller is
+    designed once per vehicle: the identification flights are shared by both missions)."""
+    base = load_mission(CONFIGS / "hover.yaml")
+    v = box_vehicle(name, *FLEET[name])
+    hover = replace(base, vehicle=v, waypoints=HOVER, duration=3.0)
+    ctl = build_controller(hover)
+    h = _fly(ctl, hover)
+    _check(h, 2e-3)
+    legs = replace(hover, waypoints=TWO_LEGS, duration=6.5)
+    t = _fly(WingbeatController.from_mission(legs, design_model=ctl.design_model, plant=ctl.plant), legs)
+    _check(t, 5e-3)
+    assert t["final_position_error_m"] <= 5e-3
+
+
+def _fly_cli(tmp_path, path):
+    res = runner.invoke(app, ["fly", str(path), "--json", "--out", str(tmp_path / "out")])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout), res.stderr
+
+
+def _mission_file(tmp_path, base: str, **controller):
+    text = (
+        (CONFIGS / base)
+        .read_text()
+        .replace("vehicle: paper_vehicle.yaml", f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}")
+    )
+    extra = ", ".join(f"{k}: {v}" for k, v in controller.items())
+    text = text.replace(
+        "controller: {type: wingbeat, allocation: hover}",
+        f"controller: {{type: wingbeat, allocation: hover, {extra}}}",
+    )
+    f = tmp_path / f"m_{base}"
+    f.write_text(text)
+    return f
+
+
+@pytest.mark.slow
+def test_fast_mission(tmp_path):
+    """configs/fast_mission.yaml: the paper's legs 12.5 times longer, ~0.5 m at ~0.5 m/s."""
+    d, _ = _fly_cli(tmp_path, CONFIGS / "fast_mission.yaml")
+    assert d["status"] == "ok" and d["warnings"] == []
+    assert d["max_position_error_m"] <= 10e-3
+    assert d["final_position_error_m"] <= 1e-3
+    assert d["max_attitude_error_deg"] <= 5.0
+    assert d["max_abs_bias_deg"] < 10.0
+    assert d["trim_frequency_hz"] == pytest.approx(120.0, abs=1.0)
+
+
+@pytest.mark.slow
+def test_paper_mission_designed_on_the_quasi_steady_model(tmp_path):
+    """The paper's robustness experiment: gains, trim and allocation from the simplified model
+    alone, the truth model flown. It finishes (ok, or degraded with its causes) and holds the
+    position; the loop as implemented, evaluated against the truth model, has a spectral
+    radius above 1, and the flight's lateral-directional axes swing (28.7 deg of attitude
+    error, the wings up to 11 Hz apart): degraded."""
+    f = _mission_file(tmp_path, "paper_mission.yaml", design_model="quasi_steady")
+    d, err = _fly_cli(tmp_path, f)
+    assert d["design_model"] == "quasi_steady"
+    assert d["status"] in ("ok", "degraded")
+    if d["status"] == "degraded":
+        assert d["warnings"] and all(("warning: " + w) in err for w in d["warnings"])
+    assert d["max_position_error_m"] <= 5e-3  # the position is still held
+    # the radius of the loop as implemented (above 1) says that this flight is not healthy
+    assert (d["closed_loop_spectral_radius"] > 1.0) == (d["status"] == "degraded")
+
+
+@pytest.mark.slow
+def test_deliberately_wrong_gains_limit_cycle_and_say_degraded(tmp_path):
+    """A hover designed for a wing-phase yaw moment 4.4 times too small (phase_yaw 2e-7 N m/rad
+    against the identified 8.7e-7) leans on the phase too hard: the wings' frequencies swing
+    from one wingbeat to the next, the inputs sit at their limits, and the flight finishes
+    degraded (exit status 0) with one warning per cause."""
+    f = _mission_file(tmp_path, "hover.yaml", phase_yaw='"2e-7 N*m/rad"')
+    f.write_text(f.read_text().replace("duration: 4 s", "duration: 2 s"))
+    d, err = _fly_cli(tmp_path, f)
+    assert d["status"] == "degraded"
+    assert d["limit_cycle_ratio"] > 2e-3 and d["saturated_fraction"] > 0.05
+    assert any("limit cycle" in w for w in d["warnings"])
+    assert len(err.strip().splitlines()) == len(d["warnings"])
+    man = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    assert man["status"] == "degraded" and not man["partial"] and man["warnings"] == d["warnings"]
+
+
+@pytest.mark.slow
+def test_spectral_radius_predicts_the_flight():
+    """closed_loop_spectral_radius is the loop as implemented against the flown model: below 1
+    for the default design (the hover holds), above 1 for a design whose phase yaw has the
+    wrong sign (the hover runs away by tens of millimetres)."""
+    base = load_mission(CONFIGS / "hover.yaml")
+    base = replace(base, duration=2.0)
+    good = build_controller(base)
+    wrong = replace(base, controller={**base.controller, "phase_yaw": -8.7e-7})
+    bad = WingbeatController.from_mission(wrong, design_model=good.design_model, plant=good.plant)
+    g, b = _fly(good, base), _fly(bad, wrong)
+    assert good.closed_loop_radius < 1.0 and g["status"] == "ok" and g["max_position_error_m"] < 1e-3
+    assert bad.closed_loop_radius > 1.0 and b["status"] != "ok" and b["max_position_error_m"] > 10e-3
