@@ -194,3 +194,22 @@ def test_spectral_radius_predicts_the_flight():
     g, b = _fly(good, base), _fly(bad, wrong)
     assert good.closed_loop_radius < 1.0 and g["status"] == "ok" and g["max_position_error_m"] < 1e-3
     assert bad.closed_loop_radius > 1.0 and b["status"] != "ok" and b["max_position_error_m"] > 10e-3
+
+
+@pytest.mark.slow
+def test_sweep_of_the_hover_over_wing_length(tmp_path):
+    """configs/sweep_fly_wing.yaml: {fly: hover.yaml} over wing length 11-20 mm (hover 183 to
+    80 Hz); every row flies ok, and fly_status carries the flight's health."""
+    import pandas as pd
+
+    out = tmp_path / "sweep"
+    res = runner.invoke(
+        app, ["sweep", str(CONFIGS / "sweep_fly_wing.yaml"), "--workers", "2", "--out", str(out)]
+    )
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(out / "results.csv", keep_default_na=False, na_values=[""])
+    assert len(df) == 10 and set(df["status"]) == {"ok"}
+    assert set(df["fly_status"]) == {"ok"}
+    assert df["fly_max_position_error_m"].max() <= 2e-3
+    assert df["fly_limit_cycle_ratio"].max() <= 2e-3 and df["fly_saturated_fraction"].max() <= 0.05
+    assert df["fly_warnings"].isna().all()
