@@ -105,12 +105,13 @@ def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
 def _tilt_quaternion(n: np.ndarray) -> np.ndarray:
     """The rotation taking body x onto the unit vector ``n`` (heading frame) about an axis
     normal to both."""
-    axis = np.array([0.0, -n[2], n[1]])
-    s = math.sqrt(axis @ axis)
+    ay, az = -float(n[2]), float(n[1])
+    s = math.hypot(ay, az)
     if s < 1e-15:
         return np.array([1.0, 0.0, 0.0, 0.0])
-    ang = math.atan2(s, n[0])
-    return np.r_[math.cos(0.5 * ang), math.sin(0.5 * ang) * axis / s]
+    ang = math.atan2(s, float(n[0]))
+    k = math.sin(0.5 * ang) / s
+    return np.array([math.cos(0.5 * ang), 0.0, k * ay, k * az])
 
 
 @dataclass(frozen=True)
@@ -199,12 +200,14 @@ class WingbeatController:
         P = hp.P if dm.effectiveness is None else np.asarray(dm.effectiveness, float)
         B1 = B1 + (P - hp.P)
         self.P_design = P
+        self._side_map = None  # P @ N, set once the allocation is known
         self.allocator_hover = Allocator(
             command_matrix(P), self.lower - self.u_trim, self.upper - self.u_trim
         )
         self.b_yaw = B1[5, 2]  # dMz/d(omega_R - omega_L), N m s/rad
         # the allocation as a linear map of the five commands [Fx, Fz, Mx, My, nu]
         self.N = self.allocator_hover._P
+        self._side_map = P @ self.N  # the wrench the five commands make
         auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
         scaled = lin.default_weights(v, self.omega0, auth, dm.stability)
         # heading turns no faster than a share of the rolling-moment authority sustains against
@@ -323,21 +326,27 @@ class WingbeatController:
         h, theta = need, 0.0
         if np.any(v) or psi_dot or psi_acc:
             v_h = Rc.T @ v
-            w_h = np.array([psi_dot, 0.0, 0.0])
+            x = np.zeros(6)
+            x[3] = psi_dot
             Rt = np.eye(3)
             c = self.design_model.phase_wrench
+            S, PN = self.S, self._side_map
+            cmd = np.zeros(5)
+            side_force = np.zeros(3)
             for _ in range(3):  # the loads in body axes depend on the tilt they ask for
-                x = np.r_[Rt.T @ v_h, w_h]
-                loads = self.S @ x + c * theta
+                x[:3] = Rt.T @ v_h
+                loads = S @ x + c * theta
                 # what the commanded thrust and moments make on the axes not commanded
-                cmd = np.array([np.linalg.norm(h) - m * g, 0.0, self.inertia[0] * psi_acc, 0.0, 0.0])
-                cmd[2:4] -= loads[3:5]
-                side = self.P_design @ (self.N @ cmd)
+                cmd[0] = math.sqrt(h @ h) - m * g
+                cmd[2] = self.inertia[0] * psi_acc - loads[3]
+                cmd[3] = -loads[4]
+                side = PN @ cmd
                 if self.lin.with_phase:
                     th = -(loads[5] - c[5] * theta + side[5]) / c[5]
-                    theta = float(np.clip(th, -PHASE_REF_LIMIT, PHASE_REF_LIMIT))
-                h = need - Rt @ (self.S[:3] @ x + c[:3] * theta + np.r_[0.0, side[1], side[2] - cmd[1]])
-                Rt = rotation(_tilt_quaternion(h / np.linalg.norm(h)))
+                    theta = min(max(th, -PHASE_REF_LIMIT), PHASE_REF_LIMIT)
+                side_force[1], side_force[2] = side[1], side[2]
+                h = need - Rt @ (S[:3] @ x + c[:3] * theta + side_force)
+                Rt = rotation(_tilt_quaternion(h / math.sqrt(h @ h)))
         q_cmd = _quat_mul(q_h, _tilt_quaternion(h / np.linalg.norm(h)))
         return p, v, a, q_cmd, Rc, float(np.linalg.norm(h) - m * g), theta
 
@@ -346,17 +355,14 @@ class WingbeatController:
         heading frame (rotation about X)."""
         return self._attitude_command(t)[:5]
 
-    def _angular_reference(self, t: float, h: float):
-        """Body rates (rad/s) and angular accelerations (rad/s^2) of the commanded attitude, by
-        central differences of step h (half a wingbeat: the means over the cycle around t,
-        which a jump of the reference's jerk at a waypoint does not turn into a spike)."""
-        qs = [self._attitude_command(t + k * h)[3] for k in (-1, 0, 1)]
-
-        def rate(qa, qb):
-            return attitude_error(qb, qa) / h
-
-        w0, w1 = rate(qs[0], qs[1]), rate(qs[1], qs[2])
-        return 0.5 * (w0 + w1), (w1 - w0) / h
+    @staticmethod
+    def _rates(q0, q1, q2, h0: float, h1: float):
+        """Body rates (rad/s) at the middle point and angular acceleration (rad/s^2) of the
+        commanded attitudes q0, q1, q2 at t - h0, t, t + h1 (central differences over about a
+        wingbeat: the means over the cycle, which a jump of the reference's jerk at a waypoint
+        does not turn into a spike)."""
+        w0, w1 = attitude_error(q1, q0) / h0, attitude_error(q2, q1) / h1
+        return (h1 * w0 + h0 * w1) / (h0 + h1), 2.0 * (w1 - w0) / (h0 + h1)
 
     # ------------------------------------------------------------------ control law
     def _phase_difference(self, t: float) -> float:
@@ -420,9 +426,16 @@ class WingbeatController:
         x_meas = ctx.mean_state
         t_meas = 0.5 * (self.t_last + t)  # the middle of the cycle the mean is over
         q = x_meas[6:10] / np.linalg.norm(x_meas[6:10])
+        # the reference at five times: the middle of the last cycle (errors), now (heading,
+        # phase), the middle of the next cycle (feedforward) and one step either side for rates
+        h_m, t_n = t - t_meas, t + 0.5 * self.T
         p_c, v_c, _, q_c, _, _, th_c = self._attitude_command(t_meas)
-        w_c, _ = self._angular_reference(t_meas, 0.5 * self.T)
-        Rc = self.reference(t)[4]
+        q_before = self._attitude_command(t_meas - h_m)[3]
+        _, _, _, q_now, Rc, _, th_now = self._attitude_command(t)
+        _, v_n, _, q_n, _, thrust, th_n = self._attitude_command(t_n)
+        q_after = self._attitude_command(t_n + 0.5 * self.T)[3]
+        w_c, _ = self._rates(q_before, q_c, q_now, h_m, h_m)
+        w_n, wdot_n = self._rates(q_now, q_n, q_after, 0.5 * self.T, 0.5 * self.T)
         R = rotation(q)
         # cycle means of the hover states' errors and of the phase
         ybar = np.zeros(len(lin.MEAN_STATES))
@@ -445,14 +458,11 @@ class WingbeatController:
         z = np.zeros(lin.N_Z + 2)
         z[: lin.N_PHYS] = y[: lin.N_PHYS]
         z[lin.I_INT] = Rc.T @ self.integral_state
-        z[lin.I_PHASE] = phase - self._attitude_command(t)[6]
+        z[lin.I_PHASE] = phase - th_now
         z[lin.N_Z :] = self.du_prev[4:6]
         w5 = -self.K @ z
         # feedforward over the next cycle: thrust, and the moments of the commanded rotation
         # and of the design model's loads at the commanded velocity, rates and phase
-        t_n = t + 0.5 * self.T
-        _, v_n, _, q_n, _, thrust, th_n = self._attitude_command(t_n)
-        w_n, wdot_n = self._angular_reference(t_n, 0.5 * self.T)
         x_n = np.r_[rotation(q_n).T @ v_n, w_n]
         ff = np.zeros(6)
         ff[0] = thrust
@@ -506,9 +516,12 @@ class WingbeatController:
     def summary(self, res) -> dict:
         """Tracking metrics (and commanded time histories added to ``res.extra``)."""
         t = res.t
-        ref = [self.reference(ti) for ti in t]
-        pc = np.array([r[0] for r in ref])
-        qc = np.array([r[3] for r in ref])
+        pc = np.array([self.trajectory.state(ti)[0] for ti in t])
+        # the commanded attitude once per wingbeat (it is smooth within one), interpolated
+        grid = np.unique(np.r_[[c["t_start"] for c in res.cycles if c["side"] == RIGHT], t[-1]])
+        qg = np.array([self.reference(ti)[3] for ti in grid])
+        qc = np.stack([np.interp(t, grid, qg[:, j]) for j in range(4)], axis=1)
+        qc /= np.linalg.norm(qc, axis=1)[:, None]
         ec = np.rad2deg(quat_to_euler(qc))
         res.extra["timeseries"] = {
             "X_cmd": pc[:, 0],
