@@ -1,4 +1,6 @@
-"""Truth-model quantities that only a free flight reveals (used in controller design)."""
+"""What only a free flight reveals, for the controller design: the flown model's trim,
+stability derivatives, wing-phase loads and control effectiveness on its periodic orbit (short
+open-loop perturbation flights), and the trim refined in a closed-loop hover."""
 
 from __future__ import annotations
 

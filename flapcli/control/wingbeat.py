@@ -10,9 +10,10 @@ the trim inputs are added.
 
 Gains, reconstruction of the state at the start of a cycle and the loop's spectral radius:
 :mod:`flapcli.control.design`. The design model is the flown model (default: its stability
-derivatives and its wing-phase loads, :mod:`flapcli.identify`) or the simplified model alone
-(``design_model: quasi_steady`` or ``averaged``: no stability derivatives, no phase loads, the
-paper's robustness experiment).
+derivatives, wing-phase loads, effectiveness and trim identified on its periodic orbit,
+:mod:`flapcli.identify`) or the simplified model alone (``design_model: quasi_steady`` or
+``averaged``: closed forms, no stability derivatives, no phase loads: the paper's robustness
+experiment).
 
 Why the phase: differential frequency (the yaw input) desynchronises the wings, and out of
 phase their drag no longer cancels; the body rolls at the wingbeat and this rectifies into a
@@ -24,9 +25,10 @@ of theta, with the differential frequency ``nu`` as the fifth command (on a mode
 phase loads the phase is not controllable and is left out).
 
 Reference (:meth:`WingbeatController.reference`): minimum-jerk position and heading
-(:mod:`flapcli.control.reference`) and the attitude that points the lift along what the
-commanded acceleration and the design model's aerodynamic drag at the commanded velocity need;
-the thrust, the moments of the commanded rotation and of the drag are fed forward.
+(:mod:`flapcli.control.reference`; heading turns paced by the rolling-moment authority) and the
+attitude that points the lift along what the commanded acceleration and the design model's
+loads at the commanded velocity and rate need; the thrust, the moments of the commanded rotation
+and of those loads, and the side effects of the commanded inputs are fed forward.
 """
 
 from __future__ import annotations
@@ -53,7 +55,6 @@ from .reference import Trajectory
 
 COMMANDS = lin.COMMANDS
 COMMAND_ROWS = lin.COMMAND_ROWS
-DESIGN_MODELS = ("flown", "quasi_steady", "averaged")
 INTEGRAL_LIMIT = 0.05  # m s: anti-windup bound of each position integral
 TURN_AUTHORITY = 0.3  # share of the rolling-moment authority a heading turn may use
 PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
