@@ -56,7 +56,7 @@ from .reference import Trajectory
 COMMANDS = lin.COMMANDS
 COMMAND_ROWS = lin.COMMAND_ROWS
 INTEGRAL_LIMIT = 0.05  # m s: anti-windup bound of each position integral
-TURN_AUTHORITY = 0.3  # share of the rolling-moment authority a heading turn may use
+TURN_AUTHORITY = 0.2  # share of the rolling-moment authority a heading turn may use
 PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
 
 
@@ -212,7 +212,7 @@ class WingbeatController:
         auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
         scaled = lin.default_weights(v, self.omega0, auth, dm.stability)
         # heading turns no faster than a share of the rolling-moment authority sustains against
-        # the flapping counter-torque (a 41 Hz vehicle with long wings needs 2.5 s for 90 deg)
+        # the flapping counter-torque (a 41 Hz vehicle with long wings needs 2.9 s for 90 deg)
         m_turn = TURN_AUTHORITY * auth["Mx"]
         damping = max(-float(dm.stability[3, 3]), 0.0)
         self.trajectory = replace(
