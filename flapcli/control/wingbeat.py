@@ -188,20 +188,14 @@ class WingbeatController:
         hp = hover_trim(v)
         self.k, self.omega0 = hp.k, hp.omega0
         self.T = 2 * math.pi / self.omega0
-        B1, B2 = hp.B1, hp.B2
-        self.B1_hover, self.B2_hover, self.P_hover = B1, B2, hp.P
+        B2 = hp.B2
         self.lower, self.upper = hp.lower, hp.upper
-        self.u_trim_closed = hp.u
         dm = self.design_model
-        self.u_trim = self.u_trim_closed if dm.trim is None else np.asarray(dm.trim, float)
-        # the effectiveness the design and the allocation use: identified on the orbit, or the
-        # closed forms; the one-wingbeat transient of a bias change (B_A2) from the closed forms
+        self.u_trim = hp.u if dm.trim is None else np.asarray(dm.trim, float)
         # the effectiveness the design and the allocation use: identified on the orbit, or the
         # closed forms; the one-wingbeat transient of a bias change (B_A2) from the closed forms
         P = hp.P if dm.effectiveness is None else np.asarray(dm.effectiveness, float)
-        B1 = B1 + (P - hp.P)
-        self.P_design = P
-        self._side_map = None  # P @ N, set once the allocation is known
+        B1 = hp.B1 + (P - hp.P)
         self.allocator_hover = Allocator(
             command_matrix(P), self.lower - self.u_trim, self.upper - self.u_trim
         )
@@ -254,10 +248,6 @@ class WingbeatController:
     @property
     def phase_wrench(self) -> np.ndarray:
         return np.asarray(self.design_model.phase_wrench, float)
-
-    @property
-    def model(self) -> str:
-        return self.design_model.name
 
     @property
     def trim_frequency_hz(self) -> float:
