@@ -304,7 +304,6 @@ def fly(
 
     m = load_mission(mission)
     folder = plan_output(out, "fly", m.name, force=force)
-    controller = build_controller(m)
     manifest = Manifest(folder, "fly", mission_to_dict(m), inputs={"mission": str(mission)})
     if m.vehicle_path_escapes:
         manifest.data["notes"].append(
@@ -318,6 +317,9 @@ def fly(
 
     old_term = signal.signal(signal.SIGTERM, on_term)
     try:
+        # the controller design flies identification flights (0.3-2 s): inside the interrupt
+        # handling too
+        controller = build_controller(m)
         res = _fly_with_progress(m, controller, simulate, quiet=json_)
     except KeyboardInterrupt:
         # before the flight loop took over (it handles interrupts itself): nothing flown yet

@@ -17,6 +17,16 @@ from .dynamics import quat_to_matrix
 from .sim import InitialConditions, SimulationSettings, simulate
 from .vehicle import Vehicle
 
+
+def _fly(*args, **kwargs):
+    """simulate(), but an interrupt stops the identification instead of returning a partial
+    flight to fit."""
+    res = simulate(*args, **kwargs)
+    if res.status == "interrupted":
+        raise KeyboardInterrupt
+    return res
+
+
 TRIM_ROWS = (0, 2, 3, 4, 5)  # Fx, Fz, Mx, My, Mz: what the inputs hold (Fy only by the phase)
 
 
@@ -30,7 +40,7 @@ def orbit_residual(vehicle: Vehicle, u: np.ndarray, settings, stability=None, cy
     unstable vehicle moves during the ``cycles`` wingbeats flown)."""
     ctl, period = _trim_loop(vehicle, u)
     st = replace(settings, record_every=1)
-    res = simulate(vehicle, ctl, (cycles + 0.3) * period, InitialConditions(), st)
+    res = _fly(vehicle, ctl, (cycles + 0.3) * period, InitialConditions(), st)
     right = [c for c in res.cycles if c["side"] == 1]
     starts = [c["t_start"] for c in right][: cycles + 1]
     idx = [int(np.argmin(np.abs(res.t - ts))) for ts in starts]
@@ -121,7 +131,7 @@ class _OrbitFlights:
         if theta:  # the left wing held back by theta (its first cycle longer)
             left = (2 * math.pi * (w0 + x[3]) / (2 * math.pi + theta), w0 + x[3])
         ctl = OpenLoop((w0 + x[2],), left, (x[0],), (x[1],), (x[4],), (x[5],))
-        res = simulate(
+        res = _fly(
             self.vehicle, ctl, self.duration, InitialConditions(velocity=vel, rates=rates), self.settings
         )
         right = [c for c in res.cycles if c["side"] == 1]
@@ -251,7 +261,7 @@ def closed_loop_trim(controller, settings=None, time_scales: float = 4.0) -> np.
     st = settings or SimulationSettings()
     twin = controller.hover_twin()
     twin.record = []
-    res = simulate(twin.vehicle, twin, time_scales * twin.position_time_scale, InitialConditions(), st)
+    res = _fly(twin.vehicle, twin, time_scales * twin.position_time_scale, InitialConditions(), st)
     if res.status != "ok" or not twin.record:
         return None
     t = np.array([r[0] for r in twin.record])

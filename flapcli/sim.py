@@ -517,6 +517,8 @@ def simulate(
                 trial = simulate(
                     vehicle, _Hold(cmds0), 1.05 * 2 * math.pi / cmds0[0].omega, settings=settings, _state0=y
                 )
+                if trial.status == "interrupted":
+                    raise KeyboardInterrupt
                 first = next((c for c in trial.cycles if c["side"] == RIGHT and "mean_state" in c), None)
                 if first is not None and trial.status == "ok":
                     ms = first["mean_state"]

@@ -62,3 +62,23 @@ def test_sigkill_during_flight_leaves_a_partial_manifest_and_rerun_works(tmp_pat
     )
     assert res.returncode == 0, res.stderr
     assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
+
+
+def test_interrupt_during_controller_design_exits_130(tmp_path, monkeypatch):
+    """Ctrl-C while the controller's identification flights run stops the design (their
+    flights report 'interrupted' instead of handing a partial flight to a fit) and fly exits
+    130 with the folder marked partial."""
+    from types import SimpleNamespace
+
+    from typer.testing import CliRunner
+
+    import flapcli.identify
+    from flapcli.cli import app
+
+    monkeypatch.setattr(flapcli.identify, "simulate", lambda *a, **k: SimpleNamespace(status="interrupted"))
+    out = tmp_path / "f"
+    res = CliRunner().invoke(app, ["fly", str(CONFIGS / "hover_short.yaml"), "--out", str(out)])
+    assert res.exit_code == 130, res.output
+    assert "interrupted before the flight began" in res.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and man["partial"] is True
