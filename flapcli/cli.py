@@ -427,6 +427,8 @@ def fly(
         _err(f"interrupted before the flight began; nothing flown ({folder})")
         raise typer.Exit(EXIT_INTERRUPTED)
     res, summary = job.result, job.summary
+    for w in res.warnings:
+        _err(f"warning: {w}")
     if json_:
         typer.echo(to_json(summary))
     else:

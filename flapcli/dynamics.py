@@ -102,6 +102,20 @@ def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def quat_multiply(a, b) -> np.ndarray:
+    """Quaternion product a b (scalar first)."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return np.array(
+        [
+            a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+        ]
+    )
+
+
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix body -> inertial, shape (..., 3, 3)."""
     q = np.asarray(q, dtype=float)

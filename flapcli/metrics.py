@@ -196,6 +196,11 @@ FLY_COLUMNS = (
     "fly_trim_frequency_hz",
     "fly_max_abs_bias_deg",
     "fly_max_attitude_error_deg",
+    "fly_mean_frequency_hz",
+    "fly_limit_cycle_ratio",
+    "fly_saturated_fraction",
+    "fly_closed_loop_spectral_radius",
+    "fly_warnings",
 )
 
 
@@ -205,7 +210,12 @@ def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
     rows = []
     for vehicle in ctx.vehicles:
         res = fly(replace(spec.mission, vehicle=vehicle))
-        out = {"fly_status": res.status, "fly_reason": res.reason, "fly_simulated_time_s": res.simulated_time}
+        out = {
+            "fly_status": res.status,
+            "fly_reason": res.reason,
+            "fly_simulated_time_s": res.simulated_time,
+            "fly_warnings": "; ".join(res.warnings),
+        }
         for k, v in res.controller_summary.items():
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 out[f"fly_{k}"] = v

@@ -5,27 +5,18 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from .control.specs import controller_class
+from .control.health import assess
+from .control.specs import controller_builder
 from .mission import Mission
 from .sim import FlightResult, simulate
 
 
-def _phase_wrench(mission: Mission):
-    from .identify import phase_wrench_derivative
-
-    return phase_wrench_derivative(mission.vehicle, settings=mission.settings)
-
-
-#: Quantities a controller spec may ask for (``identify``), measured by flying.
-IDENTIFIERS: dict[str, Callable[[Mission], object]] = {"phase_wrench": _phase_wrench}
-
-
 def build_controller(mission: Mission):
-    """The controller a mission asks for (``controller.type``), built from its spec with the
-    quantities it needs identified on the mission's own aerodynamic model."""
+    """The controller a mission asks for (``controller.type``), built by its spec's builder:
+    the wingbeat controller is designed on ``controller.design_model``, with the flown model
+    identified by flying it on its periodic orbit (:func:`flapcli.identify.design_wingbeat`)."""
     spec = mission.controller
-    identified = {name: IDENTIFIERS[name](mission) for name in spec.identify}
-    return controller_class(spec).from_spec(spec, mission, identified)
+    return controller_builder(spec)(spec, mission)
 
 
 def fly(
@@ -50,8 +41,11 @@ def fly(
     Returns
     -------
     FlightResult
-        With ``controller_summary`` (tracking errors ...) and ``commanded`` filled in;
-        ``result.summary()`` gives everything ``flapcli fly --json`` prints.
+        With ``controller_summary`` (tracking errors ...) and ``commanded`` filled in, and the
+        flight assessed (:func:`flapcli.control.health.assess`): ``status`` ``degraded`` with
+        one ``warnings`` line per cause when it finished but limit-cycled, sat at a limit, or
+        tracked worse than the mission allows; ``result.summary()`` gives everything
+        ``flapcli fly --json`` prints.
 
     Examples
     --------
@@ -70,5 +64,9 @@ def fly(
         progress,
         should_stop,
     )
-    result.controller_summary = dict(controller.summary(result) or {})
+    summary = dict(controller.summary(result) or {})
+    health = assess(result, summary)
+    result.status = health.pop("status")
+    result.warnings = health.pop("warnings")
+    result.controller_summary = {**summary, **health}
     return result

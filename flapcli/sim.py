@@ -30,6 +30,7 @@ from .dynamics import (
     initial_state,
     kernel_args,
     quat_from_euler,
+    quat_multiply,
     quat_to_euler,
     quat_to_matrix,
     rk4_interval,
@@ -105,7 +106,8 @@ class FlightResult:
     cycles : list of CycleRecord
         One record per wing cycle, in the order they started.
     status : str
-        ``ok``, ``diverged`` or ``interrupted`` (a controller's assessment may add ``degraded``).
+        ``ok``, ``diverged`` or ``interrupted``; ``degraded`` once assessed
+        (:func:`flapcli.missions.fly`): finished, but with ``warnings``.
     reason : str
         Why the flight stopped early (empty when it did not).
     simulated_time, wall_time : float
@@ -119,6 +121,8 @@ class FlightResult:
         The controller's own summary (tracking errors ...), filled by :func:`flapcli.missions.fly`.
     timings : dict
         Seconds spent on kernel compilation (or cache load) and in the loop.
+    warnings : list of str
+        Why an assessed flight is ``degraded`` (one line per cause).
     """
 
     t: np.ndarray
@@ -134,6 +138,7 @@ class FlightResult:
     commanded: dict = field(default_factory=dict)
     controller_summary: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
     @property
     def partial(self) -> bool:
@@ -184,6 +189,7 @@ class FlightResult:
         out = {
             "status": self.status,
             "reason": self.reason,
+            "warnings": list(self.warnings),
             "partial": self.partial,
             "model": self.settings.model,
             "simulated_time_s": self.simulated_time,
@@ -265,8 +271,9 @@ class FlightResult:
 class WingOscillator:
     """One wing's forcing function across cycles (realizable bias timing)."""
 
-    def __init__(self, side: int):
+    def __init__(self, side: int, on_orbit: bool = False):
         self.side = side
+        self.on_orbit = on_orbit  # the first cycle starts at its own bias offset (no transient)
         self.eta_last = 0.0
         self.cycle: StrokeCycle | None = None
         self.command: WingCommand | None = None
@@ -277,8 +284,9 @@ class WingOscillator:
         self._params = np.zeros((1, 6))
 
     def start(self, t: float, cmd: WingCommand) -> None:
-        """Begin the next cycle at ``t`` (s) with ``cmd``: offset eta_(i-1), dA = eta_i - eta_(i-1)."""
-        offset = self.eta_last
+        """Begin the next cycle at ``t`` (s) with ``cmd``: offset eta_(i-1), dA = eta_i - eta_(i-1)
+        (on the orbit, the first cycle starts at its own bias, as if it had been flapping so)."""
+        offset = cmd.eta if (self.on_orbit and self.index < 0) else self.eta_last
         self.command = cmd
         self.t_start = t
         self.index += 1
@@ -387,22 +395,23 @@ def stop_reason(y: np.ndarray, t: float, settings: SimulationSettings) -> str | 
 
 
 # --------------------------------------------------------------------------- simulator
-def _orbit_correction(
-    vehicle: Vehicle, kargs: KernelArgs, cmds, y0: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Minus the cycle mean of the integrated periodic accelerations (body frame) over the
-    first right-wing cycle with the body held at its initial state."""
+def _orbit_correction(vehicle: Vehicle, kargs: KernelArgs, cmds, y0: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Offsets of the initial body velocity, rates, position and attitude (body frame) that make
+    their means over the first right-wing cycle equal the requested initial values, with the body
+    held at its initial state to integrate the periodic accelerations: minus the cycle mean of
+    their single and double integrals (a body that starts at attitude 0 at the start of a cycle
+    rocks about a mean attitude that is not 0)."""
+    zero = (np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
     if kargs.model == MODEL_AVERAGED:
-        return np.zeros(3), np.zeros(3)
-    osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
+        return zero
+    osc = [WingOscillator(RIGHT, True), WingOscillator(LEFT, True)]
     for o, c in zip(osc, cmds, strict=True):
         o.start(0.0, c)
     if osc[0].cycle is None:
-        return np.zeros(3), np.zeros(3)
+        return zero
     T = osc[0].cycle.period
     x, wq = np.polynomial.legendre.leggauss(24)
-    acc_int = np.zeros(3)
-    ang_int = np.zeros(3)
+    acc_int, ang_int, acc_int2, ang_int2 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     w = np.empty(6)
     yrest = y0.copy()
     yrest[3:6] = 0.0
@@ -422,9 +431,42 @@ def _orbit_correction(
             tau = a + (b - a) * (xi + 1) / 2
             wrench_at(tau, yrest, wings, kargs, fixed, w)
             weight = (b - a) / 2 * wi * (T - tau) / T
-            acc_int += weight * (w[:3] / vehicle.mass + g_body)
-            ang_int += weight * (w[3:] / inertia)
-    return -acc_int, -ang_int
+            acc, alpha = w[:3] / vehicle.mass + g_body, w[3:] / inertia
+            acc_int += weight * acc
+            ang_int += weight * alpha
+            acc_int2 += 0.5 * (T - tau) * weight * acc
+            ang_int2 += 0.5 * (T - tau) * weight * alpha
+    dv, dw = -acc_int, -ang_int
+    return dv, dw, -0.5 * T * dv - acc_int2, -0.5 * T * dw - ang_int2
+
+
+class _Hold:
+    """A controller that repeats each wing's first command (the trial wingbeat of an on-orbit
+    start)."""
+
+    def __init__(self, cmds):
+        self.cmds = {RIGHT: cmds[0], LEFT: cmds[1]}
+
+    def command(self, ctx: CycleContext) -> WingCommand:
+        return self.cmds[ctx.side]
+
+    def info(self, side: int) -> dict:
+        return {}
+
+
+def _shift_state(y: np.ndarray, dv, dw, dx, dth) -> None:
+    """Add body-frame velocity, rate, position and small-rotation offsets to a state in place."""
+    y[3:6] += dv
+    y[10:13] += dw
+    y[0:3] += quat_to_matrix(y[6:10]) @ dx
+    q = quat_multiply(y[6:10], np.r_[1.0, 0.5 * np.asarray(dth)])
+    y[6:10] = q / np.linalg.norm(q)
+
+
+def _rotation_vector(q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Small rotation vector (body axes of q_ref) taking q_ref to q."""
+    e = quat_multiply(np.r_[q_ref[0], -q_ref[1:4]], q)
+    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
 
 
 class Flight:
@@ -442,8 +484,10 @@ class Flight:
         settings: SimulationSettings,
         progress: Callable[[float], None] | None = None,
         should_stop: Callable[[], bool] | None = None,
+        state0: np.ndarray | None = None,
     ):
         self.vehicle = vehicle
+        self.state0 = state0
         self.should_stop = should_stop if should_stop is not None else (lambda: False)
         self.controller = controller
         self.duration = duration
@@ -457,7 +501,7 @@ class Flight:
         v_body = quat_to_matrix(q0).T @ np.asarray(initial.velocity, float)
         self.y = initial_state(initial.position, v_body, q0, initial.rates)
         self.t = 0.0
-        self.osc = [WingOscillator(RIGHT), WingOscillator(LEFT)]
+        self.osc = [WingOscillator(RIGHT, initial.on_orbit), WingOscillator(LEFT, initial.on_orbit)]
         self.cum = np.zeros(19)  # running integral of the state (13) and the wrench (6)
         self.cycles: list[CycleRecord] = []
         self.open: dict[int, tuple[CycleRecord, float, np.ndarray]] = {}  # side -> (rec, t0, cum0)
@@ -529,6 +573,41 @@ class Flight:
                 self.start_cycle(o)
         return None
 
+    def _start_on_orbit(self) -> None:
+        """Shift the initial state so that its means over the first wingbeat are the requested
+        ones: the body-held correction, then one trial wingbeat to measure what is left (a body
+        that rocks strongly, +-8 deg in pitch at 41 Hz, and feels its own motion on the truth
+        model is off by a few percent of that)."""
+        y_req = self.y.copy()
+        cmds = [o.command for o in self.osc]
+        _shift_state(self.y, *_orbit_correction(self.vehicle, self.kargs, cmds, self.y))
+        if self.kargs.model == MODEL_AVERAGED or not cmds[0].omega > 0:
+            return
+        trial = Flight(
+            self.vehicle,
+            _Hold(cmds),
+            1.05 * 2 * math.pi / cmds[0].omega,
+            self.initial,
+            self.settings,
+            should_stop=self.should_stop,
+            state0=self.y.copy(),
+        ).run()
+        if trial.status == "interrupted":
+            raise KeyboardInterrupt
+        first = next((c for c in trial.wing_cycles(RIGHT) if c.mean_state is not None), None)
+        if first is None or trial.status != "ok":
+            return
+        ms = first.mean_state
+        qm = ms[6:10] / np.linalg.norm(ms[6:10])
+        R = quat_to_matrix(self.y[6:10])
+        _shift_state(
+            self.y,
+            y_req[3:6] - ms[3:6],
+            y_req[10:13] - ms[10:13],
+            R.T @ (y_req[0:3] - ms[0:3]),
+            -_rotation_vector(y_req[6:10], qm),
+        )
+
     def run(self) -> FlightResult:
         """Fly to the end or to a stop rule; Ctrl-C ends the flight as ``interrupted``."""
         compile_time = warm_up()
@@ -537,10 +616,11 @@ class Flight:
         try:
             for o in self.osc:
                 self.start_cycle(o)
-            if self.initial.on_orbit:
-                dv, dw = _orbit_correction(self.vehicle, self.kargs, [o.command for o in self.osc], self.y)
-                self.y[3:6] += dv
-                self.y[10:13] += dw
+            if self.state0 is not None:
+                self.y[:] = self.state0
+                self.recorder.reset_start(self.y)
+            elif self.initial.on_orbit:
+                self._start_on_orbit()
                 self.recorder.reset_start(self.y)
             n = 0
             while self.t < self.duration - 1e-12:

@@ -25,6 +25,7 @@ viscosity         Pa s         ``1.81e-5 Pa*s``
 inertia           kg m^2       ``1.6e-9 kg*m^2``
 force             N            ``0.9 mN``
 moment            N m          ``12 uN*m``
+moment_per_angle  N m/rad      ``8.7e-7 N*m/rad`` (a moment per radian of a phase)
 number            (none)       a plain number
 ================  ===========  ======================================================
 
@@ -55,6 +56,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "inertia": ("kg m^2", "1.6e-9 kg*m^2"),
     "force": ("N", "0.9 mN"),
     "moment": ("N m", "12 uN*m"),
+    "moment_per_angle": ("N m/rad", "8.7e-7 N*m/rad"),
     "number": ("", "0.15"),
 }
 

@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from ..spec import SpecField, field_problems, spec_fields
+from ..spec import SpecField, spec_fields
 from .units import parse_quantity
 from .yamlio import ConfigError, Document, Problem, path_str
 
@@ -135,7 +135,8 @@ class Reader:
         except (TypeError, ValueError) as exc:  # a spec's own __post_init__ refused it
             self.error(path, str(exc))
             return None
-        for key, msg in field_problems(out, recursive=False):
+        check = getattr(out, "check", None)  # the bounds were checked field by field
+        for key, msg in check() if callable(check) else ():
             self.error(path + tuple(_split(key)), msg)
         return out if len(self.problems) == n0 else None
 
@@ -143,16 +144,25 @@ class Reader:
         info = f.info
         form = info.form
         if form == "quantity":
-            return self.quantity(value, path, info.kind, info.unit)
+            return self._bounded(self.quantity(value, path, info.kind, info.unit), path, info)
         if form == "vector":
-            return self._vector(value, path, info)
+            vec = self._vector(value, path, info)
+            if vec is not None:
+                names = info.keys or range(len(vec))
+                for k, x in zip(names, vec, strict=True):
+                    self._bounded(x, path + (k,), info)
+            return vec
         if form == "sequence":
             items = value if isinstance(value, list) else [value]
             if not items:
                 self.error(path, "empty list")
                 return None
             return tuple(
-                self.quantity(v, path + ((i,) if isinstance(value, list) else ()), info.kind, info.unit)
+                self._bounded(
+                    self.quantity(v, path + ((i,) if isinstance(value, list) else ()), info.kind, info.unit),
+                    path + ((i,) if isinstance(value, list) else ()),
+                    info,
+                )
                 for i, v in enumerate(items)
             )
         if form == "integer":
@@ -194,6 +204,13 @@ class Reader:
         except ValueError as exc:
             self.error(path, str(exc))
             return math.nan
+
+    def _bounded(self, x: float, path: tuple, info) -> float:
+        """``x`` after checking the field's declared bounds (a problem recorded if it breaks one)."""
+        msg = info.check(x) if isinstance(x, float) and not math.isnan(x) else None
+        if msg:
+            self.error(path, msg)
+        return x
 
     def integer(self, value: Any, path: tuple, lo=None, hi=None) -> int | None:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -276,6 +293,7 @@ DISPLAY_UNITS = {
     "inertia": ("kg*m^2", 1.0),
     "force": ("N", 1.0),
     "moment": ("N*m", 1.0),
+    "moment_per_angle": ("N*m/rad", 1.0),
     "number": ("", 1.0),
 }
 

@@ -86,6 +86,7 @@ KIND_DIMS: dict[str, tuple[tuple[_D, ...], str, str]] = {
     "force": (((1, 1, -2, 0, 0),), "N", "0.9 mN"),
     "moment": (((2, 1, -2, 0, 0),), "N m", "12 uN*m"),
     "power": (((2, 1, -3, 0, 0),), "W", "5 mW"),
+    "moment_per_angle": (((2, 1, -2, -1, 0), (2, 1, -2, 0, 0)), "N m/rad", "8.7e-7 N*m/rad"),
     "number": (((0, 0, 0, 0, 0),), "", "0.15"),
 }
 _NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?)\s*(.*?)\s*$", re.S)

@@ -25,7 +25,7 @@ class OpenLoopSpec:
     """
 
     controller: ClassVar[str] = "flapcli.control.open_loop:OpenLoop"
-    identify: ClassVar[tuple[str, ...]] = ()
+    builder: ClassVar[str] = ""  # from_spec alone
     type: Literal["open_loop"] = choice("open_loop", doc="fixed or scheduled commands (default trim)")
     omega: tuple[float, ...] | None = sequence("frequency", None, doc="wingbeat frequency, both wings", ge=0)
     omega_R: tuple[float, ...] | None = sequence("frequency", None, doc="right wing frequency", ge=0)
@@ -62,21 +62,37 @@ class OpenLoopSpec:
 
 @dataclass(frozen=True)
 class Weights:
-    """Bryson scales of the wingbeat controller's LQR: the largest acceptable error of each
-    state and the largest acceptable command, in SI (or with units)."""
+    """Bryson scales of the wingbeat controller's LQR (the largest acceptable error of each
+    state and the largest acceptable command). Unset, each is scaled to the vehicle (its
+    wingbeat period, inertia, weight and actuator authority; docs/model.md, Sec. 12), so that
+    the loop's dimensionless gains are the same whatever its size; set, it replaces that scale."""
 
-    position: float = quantity("length", 1.0e-3, doc="position error", gt=0)
-    velocity: float = quantity("velocity", 1.0e-2, doc="velocity error", gt=0)
-    heading: float = quantity("angle", math.radians(3.0), doc="heading error (about body x)", gt=0)
-    tilt: float = quantity("angle", math.radians(3.0), doc="tilt error (about body y and z)", gt=0)
-    rate: float = quantity("angular_rate", 3.0, doc="body rate error", gt=0)
-    integral: float = quantity("number", 2.0e-3, doc="integral of the position error (m s)", gt=0)
-    phase: float = quantity("angle", 0.3, doc="wing phase difference (rad of wingbeat phase)", gt=0)
-    Fx: float = quantity("force", 1.0e-4, doc="lift increment command", gt=0)
-    Fz: float = quantity("force", 3.0e-5, doc="fore/aft force command", gt=0)
-    Mx: float = quantity("moment", 3.0e-8, doc="rolling (heading) moment command", gt=0)
-    My: float = quantity("moment", 1.5e-8, doc="pitching moment command", gt=0)
-    nu: float = quantity("frequency", 2.0, doc="differential frequency omega_R - omega_L command", gt=0)
+    position: float | None = quantity("length", None, doc="position error", gt=0)
+    velocity: float | None = quantity("velocity", None, doc="velocity error", gt=0)
+    heading: float | None = quantity("angle", None, doc="heading error (about body x)", gt=0)
+    tilt: float | None = quantity("angle", None, doc="tilt error (about body y and z)", gt=0)
+    rate: float | None = quantity("angular_rate", None, doc="body rate error", gt=0)
+    integral: float | None = quantity("number", None, doc="integral of the position error (m s)", gt=0)
+    phase: float | None = quantity("angle", None, doc="wing phase difference (rad of wingbeat phase)", gt=0)
+    Fx: float | None = quantity("force", None, doc="lift increment command", gt=0)
+    Fz: float | None = quantity("force", None, doc="fore/aft force command (split cycle)", gt=0)
+    Mx: float | None = quantity("moment", None, doc="rolling (heading) moment command", gt=0)
+    My: float | None = quantity("moment", None, doc="pitching moment command", gt=0)
+    nu: float | None = quantity(
+        "frequency", None, doc="differential frequency omega_R - omega_L command", gt=0
+    )
+
+    def overrides(self) -> dict[str, float]:
+        """The scales set in the file (SI), by name."""
+        return {k: v for k, v in ((f, getattr(self, f)) for f in self.__dataclass_fields__) if v is not None}
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """What a mission allows before its flight is called ``degraded``."""
+
+    position: float = quantity("length", 10e-3, doc="largest position error", gt=0)
+    attitude: float = quantity("angle", math.radians(5.0), doc="largest attitude error", gt=0)
 
 
 @dataclass(frozen=True)
@@ -91,22 +107,42 @@ class WingbeatSpec:
     """The per-wingbeat LQR with pseudoinverse allocation (paper Sec. VII, redesigned)."""
 
     controller: ClassVar[str] = "flapcli.control.wingbeat:WingbeatController"
-    identify: ClassVar[tuple[str, ...]] = ("phase_wrench",)
+    #: builds it (a function of spec and mission at the flight floor: it identifies the flown
+    #: model by flying it on its periodic orbit)
+    builder: ClassVar[str] = "flapcli.identify:design_wingbeat"
     type: Literal["wingbeat"] = choice("wingbeat", doc="per-wingbeat LQR and allocation (needs waypoints)")
     allocation: Literal["hover", "scheduled"] = choice(
         "hover", doc="pseudoinverse of the hover matrices, or a Newton step at the current inputs"
     )
-    weights: Weights = nested(Weights, doc="Bryson scales of the LQR")
+    design_model: Literal["flown", "quasi_steady", "averaged"] = choice(
+        "flown",
+        doc="model the gains, trim and allocation are designed on: the model flown (identified on its "
+        "orbit), or the simplified model alone (the paper's robustness experiment)",
+    )
+    weights: Weights = nested(Weights, doc="Bryson scales of the LQR (default: scaled to the vehicle)")
     feedback: Feedback = nested(Feedback, doc="feedback options")
+    tolerance: Tolerance = nested(Tolerance, doc="tracking errors beyond which the flight is degraded")
     phase_yaw: float | None = quantity(
-        "number", None, doc="override of the identified yaw moment per rad of wing phase difference (N m/rad)"
+        "moment_per_angle", None, doc="override of the identified yaw moment per rad of wing phase difference"
     )
 
 
 CONTROLLER_SPECS: dict[str, type] = {"open_loop": OpenLoopSpec, "wingbeat": WingbeatSpec}
 
 
+def _load(ref: str):
+    module, _, name = ref.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
 def controller_class(spec) -> type:
     """The class implementing a controller spec (imported on first use)."""
-    module, _, name = spec.controller.partition(":")
-    return getattr(importlib.import_module(module), name)
+    return _load(spec.controller)
+
+
+def controller_builder(spec):
+    """``build(spec, mission) -> controller``: the spec's builder, or its class's ``from_spec``."""
+    if spec.builder:
+        return _load(spec.builder)
+    cls = controller_class(spec)
+    return lambda spec, mission: cls.from_spec(spec, mission)

@@ -67,7 +67,11 @@ def run_fly_job(
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
         t0 = time.perf_counter()
         _stage(manifest, "designing the controller")
-        controller = build_controller(mission)
+        try:
+            controller = build_controller(mission)
+        except KeyboardInterrupt:  # a second Ctrl-C, or the identification flights were stopped
+            stop.set(stop.signal or 2)
+            controller = None
         manifest.data["timings_s"]["controller_design"] = time.perf_counter() - t0
         if stop:
             manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
@@ -91,5 +95,6 @@ def run_fly_job(
                 "a stop request arrived while the outputs were written; they were completed"
             )
         status = {"ok": "complete"}.get(res.status, res.status)
+        manifest.data["warnings"] = list(res.warnings)
         manifest.finish(status, partial=res.partial, reason=res.reason)
         return FlightOutcome(res.status, folder, res, summary, late)

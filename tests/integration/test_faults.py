@@ -333,3 +333,20 @@ def test_run_files_are_readable_by_colleagues(tmp_path):
     for p in out.iterdir():
         if not p.name.startswith("."):
             assert p.stat().st_mode & 0o777 == 0o644, p.name
+
+
+def test_interrupt_during_controller_design_exits_130(tmp_path, monkeypatch):
+    """Ctrl-C while the controller's identification flights run stops the design (their
+    flights report 'interrupted' instead of handing a partial flight to a fit) and fly exits
+    130 with the folder marked partial."""
+    from types import SimpleNamespace
+
+    import flapcli.identify
+
+    monkeypatch.setattr(flapcli.identify, "simulate", lambda *a, **k: SimpleNamespace(status="interrupted"))
+    out = tmp_path / "f"
+    res = runner.invoke(app, ["fly", str(CONFIGS / "hover_short.yaml"), "--out", str(out)])
+    assert res.exit_code == 130, res.output
+    assert "interrupted before the flight began" in res.stderr
+    man = _manifest(out)
+    assert man["status"] == "interrupted" and man["partial"] is True
