@@ -136,9 +136,15 @@ def load_yaml(path: str | os.PathLike) -> Document:
 
 def parse_yaml_text(text: str, file: str = "<string>", path: Path | None = None) -> Document:
     """Parse YAML text with the same rules as :func:`load_yaml`."""
-    loader = yaml.SafeLoader(text)
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)  # checks every character: a control character fails here
         node = loader.get_single_node()
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        code = exc.character if isinstance(exc.character, int) else ord(exc.character)
+        msg = f"invalid YAML: character #x{code:04x} is not allowed (a control character)"
+        raise ConfigError([Problem(file, "", msg, line)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         msg = f"invalid YAML: {exc.problem}" + (f" ({exc.context})" if exc.context else "")
@@ -151,7 +157,8 @@ def parse_yaml_text(text: str, file: str = "<string>", path: Path | None = None)
             [Problem(file, "", f"invalid YAML: nested more than {MAX_DEPTH} levels deep")]
         ) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     if node is None:
         raise ConfigError([Problem(file, "", "file holds no YAML document")])
     lines: dict = {}
