@@ -62,10 +62,13 @@ def _fail(file: str, path: tuple, message: str, node) -> ConfigError:
     return ConfigError([Problem(file, path_str(path), message, node.start_mark.line + 1)])
 
 
-def _convert(node, loader, path, lines, budget, file, depth=0) -> Any:
+def _convert(node, loader, path, lines, budget, file, depth=0, above=()) -> Any:
     budget[0] += 1
     if budget[0] > MAX_EXPANDED_NODES:
         raise _fail(file, (), f"document expands to more than {MAX_EXPANDED_NODES} nodes (alias bomb?)", node)
+    if any(node is a for a in above):
+        raise _fail(file, path, "recursive alias (an anchor used inside itself)", node)
+    above = (*above, node)
     if depth > MAX_DEPTH:
         raise _fail(file, path, f"nested more than {MAX_DEPTH} levels deep", node)
     lines.setdefault(path, node.start_mark.line + 1)
@@ -76,22 +79,23 @@ def _convert(node, loader, path, lines, budget, file, depth=0) -> Any:
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
                 raise _fail(file, path, "mapping keys must be plain scalars", key_node)
+            if key_node.tag == "tag:yaml.org,2002:merge":  # before the tag check, which refuses it too
+                raise _fail(file, path, "merge keys '<<' are not supported", key_node)
             if key_node.tag not in ALLOWED_TAGS:
                 raise _fail(
                     file, path, f"YAML tag {key_node.tag!r} is not allowed (plain data only)", key_node
                 )
             key = loader.construct_object(key_node)
-            if key == "<<" or key_node.tag == "tag:yaml.org,2002:merge":
-                raise _fail(file, path, "merge keys '<<' are not supported", key_node)
             key = str(key)
             if key in out:
                 raise _fail(file, path + (key,), "duplicate key", key_node)
             lines[path + (key,)] = key_node.start_mark.line + 1
-            out[key] = _convert(value_node, loader, path + (key,), lines, budget, file, depth + 1)
+            out[key] = _convert(value_node, loader, path + (key,), lines, budget, file, depth + 1, above)
         return out
     if isinstance(node, yaml.SequenceNode):
         return [
-            _convert(n, loader, path + (i,), lines, budget, file, depth + 1) for i, n in enumerate(node.value)
+            _convert(n, loader, path + (i,), lines, budget, file, depth + 1, above)
+            for i, n in enumerate(node.value)
         ]
     if node.tag == "tag:yaml.org,2002:str" and node.style is None and _EXP_FLOAT.match(node.value):
         return float(node.value)  # YAML 1.1 reads 1e-3 as text; YAML 1.2 and every user read a number
