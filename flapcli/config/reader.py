@@ -170,6 +170,8 @@ class Reader:
         if form == "choice":
             if not isinstance(value, str) or value not in info.choices:
                 shown = repr(value) if isinstance(value, (str, int, float)) else _type_name(value)
+                if isinstance(value, str) and len(value) > 60:
+                    shown = f"{value[:40]!r}... ({len(value)} characters)"
                 self.error(path, f"must be one of {', '.join(map(str, info.choices))}; got {shown}")
                 return None
             return value

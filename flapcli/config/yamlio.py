@@ -40,11 +40,25 @@ class ConfigError(Exception):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
+MAX_KEY_SHOWN = 60  # a longer key is cut short in messages
+
+
+def _key_text(key) -> str:
+    """A key as a message shows it: cut short when long, invisible characters escaped (a BOM or a
+    zero-width space in a key would otherwise print as the key it spoils)."""
+    key = str(key)
+    if len(key) > MAX_KEY_SHOWN:
+        key = f"{key[:40]}...({len(key)} characters)"
+    if not key.isprintable():
+        key = "".join(c if c.isprintable() else ascii(c)[1:-1] for c in key)
+    return key
+
+
 def path_str(path: tuple) -> str:
     """``("wing", "chord")`` -> ``wing.chord``; ``("waypoints", 2, "time")`` -> ``waypoints[2].time``."""
     out = ""
     for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+        out += f"[{p}]" if isinstance(p, int) else (f".{_key_text(p)}" if out else _key_text(p))
     return out
 
 
