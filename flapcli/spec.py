@@ -126,14 +126,15 @@ class FieldInfo:
             return f"must be positive, got {value:g}{unit}"
         if self.ge == 0 and not value >= 0:
             return f"must not be negative, got {value:g}{unit}"
+        got = f", got {value:g}{unit}"
         if self.gt is not None and not value > self.gt:
-            return f"must be greater than {self.gt:g}{unit}"
+            return f"must be greater than {self.gt:g}{unit}{got}"
         if self.ge is not None and not value >= self.ge:
-            return f"must be at least {self.ge:g}{unit}"
+            return f"must be at least {self.ge:g}{unit}{got}"
         if self.lt is not None and not value < self.lt:
-            return f"must be below {self.lt:g}{unit}"
+            return f"must be below {self.lt:g}{unit}{got}"
         if self.le is not None and not value <= self.le:
-            return f"must be at most {self.le:g}{unit}"
+            return f"must be at most {self.le:g}{unit}{got}"
         return None
 
 

@@ -88,7 +88,9 @@ KIND_DIMS: dict[str, tuple[tuple[_D, ...], str, str]] = {
     "power": (((2, 1, -3, 0, 0),), "W", "5 mW"),
     "number": (((0, 0, 0, 0, 0),), "", "0.15"),
 }
-_NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?)\s*(.*?)\s*$", re.S)
+# the whole string is at most MAX_UNIT_STRING characters, so a long exponent costs nothing and
+# overflows to inf ("not finite") instead of leaving digits for the unit parser
+_NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(.*?)\s*$", re.S)
 _TOKEN = re.compile(r"\s*(?:(\*\*|\^)\s*([+-]?\d{1,2})|([*/·()])|([A-Za-zµμ°_]+)|(\S))")
 
 
