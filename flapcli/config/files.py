@@ -217,7 +217,7 @@ def _read_controller(r: Reader, value: Any, path: tuple, has_waypoints: bool):
         r.error(path, "expected a mapping")
         return None
     ctype = value.get("type", default)
-    if ctype not in CONTROLLER_SPECS:
+    if not isinstance(ctype, str) or ctype not in CONTROLLER_SPECS:  # a list is not even hashable
         r.error(path + ("type",), f"must be one of {', '.join(CONTROLLER_SPECS)}; got {ctype!r}"[:160])
         return None
     return r.read(CONTROLLER_SPECS[ctype], {"type": ctype, **value}, path)
