@@ -200,7 +200,8 @@ def parse_quantity(value: Any, kind: str, unit: str = "") -> float:
     if unit:
         example = {"deg": "30 deg"}.get(unit, example)
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        got = repr(value) if isinstance(value, bool) else type(value).__name__
+        names = {dict: "a mapping", list: "a list", type(None): "nothing (an empty value)"}
+        got = repr(value) if isinstance(value, bool) else names.get(type(value), type(value).__name__)
         raise ValueError(f"expected {_article(label)} {label} (e.g. {example!r}), got {got}")
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**300:
         raise ValueError(f"{str(value)[:20]}... is not a finite number")
