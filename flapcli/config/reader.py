@@ -202,7 +202,8 @@ class Reader:
             self.error(path, f"expected a whole number, got {value!r}"[:120])
             return None
         if (lo is not None and value < lo) or (hi is not None and value > hi):
-            self.error(path, f"must be between {lo:g} and {hi:g}, got {value}"[:120])
+            got = str(value) if abs(value) < 10**30 else f"a {len(str(abs(value)))}-digit number"
+            self.error(path, f"must be between {lo:g} and {hi:g}, got {got}")
             return None
         return value
 
