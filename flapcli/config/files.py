@@ -184,7 +184,8 @@ def _looks_like(kind: str, data) -> bool:
     from ..sweep import SweepSpec
 
     cls = {"vehicle": Vehicle, "mission": Mission, "sweep": SweepSpec}[kind]
-    return isinstance(data, dict) and any(k in data for k in (f.key for f in spec_fields(cls)))
+    keys = {f.key for f in spec_fields(cls)} - {"name", "description"}  # any tool's file has these
+    return isinstance(data, dict) and any(k in data for k in keys)
 
 
 def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) -> Document | None:
@@ -199,7 +200,8 @@ def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) 
             )
         return None
     found = detect_kind(tdoc.data)
-    if found != kind:
+    # detect_kind calls anything that is not another kind a vehicle: that needs a vehicle's key
+    if found != kind and (found != "vehicle" or _looks_like(found, tdoc.data)):
         r.error(path, f"{target} is {_A_FILE[found]} file, not {_A_FILE[kind]} file")
         return None
     if not _looks_like(kind, tdoc.data):
