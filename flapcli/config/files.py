@@ -18,7 +18,7 @@ from ..control.specs import CONTROLLER_SPECS
 from ..mission import Mission
 from ..spec import spec_fields
 from ..vehicle import Vehicle
-from .reader import Reader, closest, spec_to_dict
+from .reader import Reader, _type_name, closest, spec_to_dict
 from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
 
 KINDS = ("vehicle", "mission", "sweep", "optimize")
@@ -439,9 +439,12 @@ def read_sweep(r: Reader, doc: Document):
             elif isinstance(m, str) and m in METRICS and m != "fly":
                 names.append(m)
             else:
-                shown = repr(m) if isinstance(m, (str, int, float)) else type(m).__name__
+                if isinstance(m, dict):
+                    shown = f": a mapping with keys {', '.join(map(str, m))}" if m else ": an empty mapping"
+                else:
+                    shown = f" {m!r}" if isinstance(m, (str, int, float)) else f": {_type_name(m)}"
                 choices = ", ".join(x for x in METRICS if x != "fly")
-                rd.error(p + (i,), f"unknown metric {shown} ({choices}, or {{fly: MISSION.yaml}})"[:200])
+                rd.error(p + (i,), f"unknown metric{shown} ({choices}, or {{fly: MISSION.yaml}})"[:200])
         return tuple(dict.fromkeys(names))
 
     def fly(rd, value, p):
