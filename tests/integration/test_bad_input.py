@@ -17,9 +17,15 @@ runner = CliRunner()
 
 
 def test_corpus_is_large_and_covers_every_kind():
-    assert len(EXPECTED) >= 40
+    assert len(EXPECTED) >= 120
+    assert sorted(EXPECTED) == sorted(str(p.relative_to(CORPUS)) for p in CORPUS.glob("*/*.yaml"))
     cats = {k.split("/")[0] for k in EXPECTED}
     assert {
+        "yaml_construct",
+        "units",
+        "controller",
+        "limits",
+        "references",
         "yaml_syntax",
         "duplicate_keys",
         "wrong_types",
@@ -60,12 +66,27 @@ def test_bad_input(case, tmp_path):
         assert ln.startswith("error: " + str(f.parent)) or "referenced by" in ln or "no_such" in ln
     for sub in EXPECTED[case]:
         assert sub in res.stderr, (sub, res.stderr)
-    # the command that would run it refuses too, writing nothing
+    _only_problem_lines(res.stderr, summary=True)
+    # the command that would run it refuses too, with the same lines, writing nothing
     out = tmp_path / "out"
     res2 = runner.invoke(app, [*_command_for(f), str(f), "--out", str(out)])
     assert res2.exit_code == 2, res2.output
     assert "Traceback" not in res2.output
+    assert res2.stdout == ""
+    _only_problem_lines(res2.stderr)
+    assert [ln for ln in res2.stderr.splitlines() if ln.startswith("error: ")] == errors
     assert not out.exists()
+    assert "SECRET" not in res.output + res2.output  # a referenced file's contents are not echoed
+
+
+def _only_problem_lines(stderr: str, summary: bool = False) -> None:
+    """Every line is an error (or a note on a file read from elsewhere); validate adds its tally."""
+    lines = stderr.splitlines()
+    if summary:
+        assert lines and lines[-1] == "1 of 1 file(s) invalid", stderr
+        lines = lines[:-1]
+    for ln in lines:
+        assert ln.startswith(("error: ", "note: ")) and len(ln) < 600, ln
 
 
 def test_fifty_megabyte_file_is_refused_unread(tmp_path):

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.05 s
+controller: {type: open_loop, omega: 1e7 Hz}

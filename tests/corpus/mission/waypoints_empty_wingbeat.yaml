@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.05 s
+waypoints: []
+controller: {type: wingbeat}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.05 s
+waypoints: {time: 0 s, position: [0, 0, 0]}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+duration: 600 s
+simulation: {steps_per_cycle: 4000}

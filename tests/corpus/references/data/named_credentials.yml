@@ -1,0 +1,2 @@
+name: production-SECRET-VALUE
+password: hunter2-SECRET-VALUE

@@ -1,0 +1,2 @@
+vehicle: data/credentials.yml
+parameters: {mass: {values: [80 mg, 90 mg]}}

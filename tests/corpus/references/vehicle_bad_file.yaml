@@ -1,0 +1,2 @@
+vehicle: ../limits/inertia_triangle.yaml
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: /dev/zero
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: ""
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: /etc/passwd
+duration: 0.05 s

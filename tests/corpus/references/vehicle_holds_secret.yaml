@@ -1,0 +1,2 @@
+vehicle: data/credentials.yml
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: data
+duration: 0.05 s

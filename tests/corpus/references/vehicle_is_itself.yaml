@@ -1,0 +1,2 @@
+vehicle: vehicle_is_itself.yaml
+duration: 0.05 s

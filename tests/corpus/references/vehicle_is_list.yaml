@@ -1,0 +1,2 @@
+vehicle: [../vehicle_ok.yaml]
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: 5
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: ../sweep/zero_samples.yaml
+duration: 0.05 s

@@ -1,0 +1,2 @@
+vehicle: data/named_credentials.yml
+duration: 0.05 s

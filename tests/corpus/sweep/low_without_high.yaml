@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+design: lhs
+parameters: {mass: {low: 80 mg}}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+design: random
+parameters: {mass: {distribution: normal, mean: 90 mg}}

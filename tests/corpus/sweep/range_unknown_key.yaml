@@ -1,0 +1,2 @@
+vehicle: ../vehicle_ok.yaml
+parameters: {mass: {values: [80 mg], step: 1 mg}}

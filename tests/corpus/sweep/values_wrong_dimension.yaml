@@ -1,0 +1,2 @@
+vehicle: ../vehicle_ok.yaml
+parameters: {wing.chord: {values: [1 kg, 2 kg]}}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.05 s
+initial: {rates: [10 Hz, 0, 0]}

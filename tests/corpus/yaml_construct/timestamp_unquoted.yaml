@@ -1,0 +1,2 @@
+vehicle: ../vehicle_ok.yaml
+duration: 2001-12-14
