@@ -82,7 +82,7 @@ def write_derivatives(
     ``scales`` is :func:`flapcli.analysis.input_output_scales` of the vehicle (the figure
     colours entries by the share of their output's scale that the input's range produces);
     ``power`` (:class:`flapcli.power.HoverPower`) adds its numbers to summary.json."""
-    from .figures import close, control_matrix_heatmap
+    from .figures import close, control_matrix_heatmap, user_text
 
     other = "realizable" if timing == "paper" else "paper"
     atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
@@ -100,7 +100,7 @@ def write_derivatives(
                 for n, B, ins in panels
             ],
             out_scales,
-            f"{res.vehicle_name}: control derivatives at hover "
+            f"{user_text(res.vehicle_name)}: control derivatives at hover "
             f"(omega0 = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
         )
         atomic_savefig(folder / "B_A1.png", fig)

@@ -141,7 +141,7 @@ def reports_root() -> Path:
 
 
 def _slug(text: str) -> str:
-    keep = "".join(c if c.isalnum() or c in "-_." else "-" for c in text)
+    keep = "".join(c if c.isalnum() or c in "-_." else "-" for c in text[:60])  # a file name is <= 255 bytes
     return keep.strip("-") or "run"
 
 

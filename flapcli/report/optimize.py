@@ -249,7 +249,7 @@ def convergence_figure(result):
     against iteration, one line per start (or per generation of the global method)."""
     from matplotlib.ticker import MaxNLocator
 
-    from .figures import plt
+    from .figures import plt, user_text
 
     df = result.convergence_to_pandas()
     p = result.problem
@@ -292,7 +292,7 @@ def convergence_figure(result):
     axs[-1].set_xlabel("iteration (gradient starts) / generation (global method); zeros drawn at 1e-16")
     what = "the front's first anchor, " if front else ""
     axs[0].set_title(
-        f"Convergence of '{p.name}': {p.objective.sense} {label}\n({what}{result.method}, "
+        f"Convergence of '{user_text(p.name)}': {p.objective.sense} {label}\n({what}{result.method}, "
         f"{result.evaluations} evaluations{' in all' if front else ''}, status {result.status})",
         fontsize=10,
     )
@@ -307,7 +307,7 @@ def _constraint_levels(c):
 def landscape_figure(result):
     """The objective over the two most influential variables (the others at the optimum),
     with each constraint's boundary, the infeasible region shaded and the design marked."""
-    from .figures import plt
+    from .figures import plt, user_text
 
     L = result.landscape
     p = result.problem
@@ -397,9 +397,9 @@ def landscape_figure(result):
         ax.legend([h for h, _ in handles], [t for _, t in handles], fontsize=8, loc="best", framealpha=0.9)
         ax.set_xlabel(axis_label(xl, xu))
         ax.set_ylabel(axis_label(yl, yu))
-    title = f"'{p.name}': {olabel} over the two most influential variables"
+    title = f"'{user_text(p.name)}': {olabel} over the two most influential variables"
     if L.y_path is None:
-        title = f"'{p.name}': {olabel} along {L.x_path}"
+        title = f"'{user_text(p.name)}': {olabel} along {L.x_path}"
     if fixed:
         title += f"\n(others fixed at the optimum: {fixed})"
     ax.set_title(title, fontsize=10)
@@ -409,7 +409,7 @@ def landscape_figure(result):
 
 def pareto_figure(result):
     """The trade-off front: objective 1 against objective 2, dominated points hollow."""
-    from .figures import plt
+    from .figures import plt, user_text
 
     o1, o2 = result.pareto.objectives
     df = result.pareto.to_pandas()
@@ -448,7 +448,7 @@ def pareto_figure(result):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(
-        f"'{result.problem.name}': trade-off of {l1} against {l2}\n"
+        f"'{user_text(result.problem.name)}': trade-off of {l1} against {l2}\n"
         f"(epsilon-constraint method, {len(df)} levels)",
         fontsize=10,
     )

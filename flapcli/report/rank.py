@@ -13,7 +13,7 @@ def singular_value_figure(res):
     """Scaled singular values per scheme with the rank tolerance and what each scheme cannot
     produce; beside them, the attainable wrench about hover against the weight."""
     from ..aero.quasi_steady import WRENCH_NAMES
-    from .figures import plt
+    from .figures import plt, user_text
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1, 1.15]})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -51,7 +51,8 @@ def singular_value_figure(res):
     bx.set_title("attainable wrench, pseudoinverse allocation (the smaller of + and -)", fontsize=9)
     bx.grid(alpha=0.3, axis="y")
     bx.legend(fontsize=8)
-    fig.suptitle(f"{res.vehicle_name}: what each actuation scheme can control ({res.timing} timing)")
+    name = user_text(res.vehicle_name)
+    fig.suptitle(f"{name}: what each actuation scheme can control ({res.timing} timing)")
     fig.tight_layout()
     return fig
 
