@@ -32,13 +32,20 @@ def default_vehicle_path() -> Path:
 
 
 EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 70
-_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+# control characters (newlines too: every message is one line) and the bidirectional overrides
+# that make a terminal show text in another order than it is written
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def _escape(m: re.Match) -> str:
+    c = ord(m.group())
+    return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
 
 
 def safe(text: object) -> str:
     """Text a terminal shows as it is: control characters (escape sequences included) become
     visible escapes. Consoles print with markup off, so brackets in names stay brackets."""
-    return _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", str(text))
+    return _CONTROL.sub(_escape, str(text))
 
 
 def _err(msg: str) -> None:
