@@ -1,0 +1,2 @@
+vehicle: ~/vehicle.yaml
+duration: 0.05 s
