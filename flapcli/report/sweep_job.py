@@ -76,7 +76,10 @@ def run_sweep_job(
     stop = stop if stop is not None else StopFlag()
     spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
     results = folder / "results.csv"
-    with RunLock(folder):
+    from ..sweep import connect_dask
+
+    client = connect_dask(dask) if dask else None  # before the folder: no scheduler, nothing written
+    with contextlib.closing(client) if client else contextlib.nullcontext(), RunLock(folder):
         old = read_manifest(folder)
         if resume and old is not None and old.get("sweep_hash") not in (None, spec_hash):
             raise SweepMismatch(
@@ -107,13 +110,15 @@ def run_sweep_job(
         )
         manifest.start()
         try:
-            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop)
+            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client)
         except BaseException as exc:
             manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
             raise
 
 
-def _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop) -> SweepOutcome:
+def _run(
+    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client
+) -> SweepOutcome:
     csvw = ResultsCSV(results, cols)
     t0 = time.time()
     done = [0]
@@ -129,7 +134,7 @@ def _run(spec, folder, results, cols, pending, manifest, workers, dask, progress
             pending,
             csvw.append_text,
             workers=workers,
-            dask_address=dask,
+            dask_client=client,
             progress=count,
             columns=cols,
             should_stop=stop,
