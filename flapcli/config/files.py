@@ -36,7 +36,7 @@ def path_escapes(base_file: Path, target: Path) -> bool:
     try:
         target.resolve().relative_to(base_file.resolve().parent)
         return False
-    except (ValueError, OSError):
+    except (ValueError, OSError, RuntimeError):  # RuntimeError: a symlink loop (Python < 3.13)
         return True
 
 
