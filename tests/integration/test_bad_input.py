@@ -3,6 +3,10 @@ traceback, and nothing written; plus generated cases (50 MB file, symlink escape
 
 import json
 import os
+import random
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -124,3 +128,127 @@ def test_vehicle_path_escaping_the_mission_folder_is_allowed_and_reported(tmp_pa
         man = json.loads((out / "manifest.json").read_text())
         assert man["inputs"]["vehicle_path_escapes"] is True
         assert any("outside" in n for n in man["notes"])
+
+
+# --------------------------------------------------------------------------- generated cases
+# Inputs too large, too odd or too machine-specific for files in the corpus (huge strings, FIFOs,
+# symlink loops, unreadable files): each is made here and goes through validate and the command.
+_VEHICLE = (CORPUS / "vehicle_ok.yaml").read_text()
+
+
+def _refused(tmp_path, f: Path, *subs: str, command: str = "derivatives") -> str:
+    """validate and the command both exit 2 with error lines holding ``subs``, writing nothing."""
+    res = runner.invoke(app, ["validate", str(f)])
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output
+    _only_problem_lines(res.stderr, summary=True)
+    for sub in subs:
+        assert sub in res.stderr, (sub, res.stderr[:2000])
+    out = tmp_path / "out"
+    res2 = runner.invoke(app, [command, str(f), "--out", str(out)])
+    assert res2.exit_code == 2, res2.output[:2000]
+    assert "Traceback" not in res2.output
+    _only_problem_lines(res2.stderr)
+    assert not out.exists()
+    return res.stderr
+
+
+def _subprocess(args: list[str], timeout: float = 60):
+    """flapcli in a child process (for inputs that could hang: a hang fails the test, not CI)."""
+    return subprocess.run(
+        [sys.executable, "-m", "flapcli.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def test_unit_string_of_200k_characters_is_refused_fast(tmp_path):
+    f = tmp_path / "v.yaml"
+    f.write_text(_VEHICLE.replace("mass: 90 mg", 'mass: "90 ' + "m*" * 100_000 + 'g"'))
+    t0 = time.time()
+    _refused(tmp_path, f, "mass", "at most 80 characters")
+    assert time.time() - t0 < 20
+
+
+def test_key_of_100k_characters_is_cut_short_in_its_one_line(tmp_path):
+    f = tmp_path / "v.yaml"
+    f.write_text(_VEHICLE + "? " + "k" * 100_000 + "\n: 1\n")
+    err = _refused(tmp_path, f, "unknown key", "(100000 characters)")
+    assert max(len(ln) for ln in err.splitlines()) < 300
+
+
+def test_choice_value_of_100k_characters_is_cut_short(tmp_path):
+    f = tmp_path / "m.yaml"
+    f.write_text(
+        f"vehicle: {CORPUS / 'vehicle_ok.yaml'}\nduration: 0.05 s\nsimulation: {{model: {'x' * 100_000}}}\n"
+    )
+    err = _refused(tmp_path, f, "simulation.model", "(100000 characters)", command="fly")
+    assert max(len(ln) for ln in err.splitlines()) < 300
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "x: " + "[" * 100_000 + "]" * 100_000,
+        "x:\n  " + "- " * 3000 + "1\n",
+    ],
+    ids=["flow", "block"],
+)
+def test_thousands_of_nesting_levels(tmp_path, text):
+    f = tmp_path / "deep.yaml"
+    f.write_text(_VEHICLE + text)
+    _refused(tmp_path, f, "nested more than 40 levels")
+
+
+def test_nesting_beyond_a_megabyte_is_refused_unread(tmp_path):
+    f = tmp_path / "deep.yaml"
+    f.write_text("x: " + "[" * 600_000 + "]" * 600_000)
+    _refused(tmp_path, f, "limited to 1000000 bytes")
+
+
+def test_hundreds_of_thousands_of_nodes_hit_the_expansion_budget(tmp_path):
+    f = tmp_path / "wide.yaml"
+    f.write_text(_VEHICLE + "x: [" + ",".join(["1"] * 300_000) + "]\n")
+    _refused(tmp_path, f, "more than 200000 nodes")
+
+
+def test_random_binary_is_refused(tmp_path):
+    f = tmp_path / "junk.yaml"
+    f.write_bytes(bytes(random.Random(12).randrange(256) for _ in range(65_536)))
+    _refused(tmp_path, f, "not UTF-8 text")
+
+
+@pytest.mark.parametrize("kind", ["fifo", "symlink_loop", "too_long", "unreadable"])
+def test_vehicle_paths_the_os_refuses(tmp_path, kind):
+    """The vehicle of a mission is a FIFO (never opened: no hang), a symlink loop, a name longer
+    than the OS allows, or a file without read permission: one line, exit 2, nothing written."""
+    target = {"fifo": "pipe.yaml", "symlink_loop": "loop.yaml", "too_long": "a" * 5000 + ".yaml"}.get(
+        kind, "secret.yaml"
+    )
+    expected = {
+        "fifo": "not a regular file",
+        "symlink_loop": "file not found",
+        "too_long": "File name too long",
+        "unreadable": "Permission denied",
+    }[kind]
+    if kind == "fifo":
+        os.mkfifo(tmp_path / target)
+    elif kind == "symlink_loop":
+        os.symlink(tmp_path / "loop2.yaml", tmp_path / target)
+        os.symlink(tmp_path / target, tmp_path / "loop2.yaml")
+    elif kind == "unreadable":
+        if os.geteuid() == 0:
+            pytest.skip("root reads any file")
+        (tmp_path / target).write_text(_VEHICLE)
+        (tmp_path / target).chmod(0)
+    m = tmp_path / "m.yaml"
+    m.write_text(f"vehicle: {target}\nduration: 0.05 s\n")
+    out = tmp_path / "out"
+    for args in (["validate", str(m)], ["fly", str(m), "--out", str(out)]):
+        res = _subprocess(args)
+        assert res.returncode == 2, res.stderr
+        assert "Traceback" not in res.stderr and res.stdout.count("\n") == 0
+        assert expected in res.stderr and "referenced by" in res.stderr, res.stderr[:500]
+    assert not out.exists()
+    if kind == "fifo":  # the file itself, too
+        res = _subprocess(["derivatives", str(tmp_path / target), "--out", str(out)])
+        assert res.returncode == 2 and "not a regular file" in res.stderr
+        assert not out.exists()
