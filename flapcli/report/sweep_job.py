@@ -87,6 +87,8 @@ def run_sweep_job(
             )
         if force and old is not None and not resume:
             clear_run(folder)
+            # a killed run's manifest lists no files, and rows are appended: start results.csv anew
+            results.unlink(missing_ok=True)
         designs = list(enumerate(generate_designs(spec)))
         cols = result_columns(spec)
         done: set[int] = set()

@@ -188,3 +188,28 @@ def test_out_holding_another_commands_run(files):
     res = runner.invoke(app, ["fly", str(files / "m.yaml"), "--out", str(run)])
     _one_line(res, "use --force")
     assert _snapshot(files) == before
+
+
+def test_force_after_a_killed_sweep_starts_results_csv_anew(files):
+    """A sweep killed midway leaves a manifest listing no files; --force once kept its
+    results.csv and appended the new rows to it (every design twice), or with a stale header
+    crashed (exit 70)."""
+    import json
+
+    out = files / "sweep"
+    assert (
+        runner.invoke(app, ["sweep", str(files / "s.yaml"), "--out", str(out), "--workers", "1"]).exit_code
+        == 0
+    )
+    man = json.loads((out / "manifest.json").read_text())
+    man.update(files=[], status="running", partial=True)  # as a SIGKILL leaves it
+    (out / "manifest.json").write_text(json.dumps(man))
+    for stale in ("", "garbage\n"):
+        if stale:
+            (out / "results.csv").write_text(stale)
+        res = runner.invoke(
+            app, ["sweep", str(files / "s.yaml"), "--out", str(out), "--workers", "1", "--force"]
+        )
+        assert res.exit_code == 0, res.output
+        rows = (out / "results.csv").read_text().splitlines()
+        assert len(rows) == 3 and rows[0].startswith("design_index,"), rows
