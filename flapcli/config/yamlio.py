@@ -115,8 +115,10 @@ def _convert(node, loader, path, lines, budget, file, depth=0, above=()) -> Any:
         return float(node.value)  # YAML 1.1 reads 1e-3 as text; YAML 1.2 and every user read a number
     try:
         return loader.construct_object(node)
-    except (yaml.YAMLError, ValueError, OverflowError) as exc:
-        raise _fail(file, path, f"cannot read the value ({type(exc).__name__})", node) from None
+    except (yaml.YAMLError, ValueError, OverflowError, KeyError, TypeError):  # KeyError: !!bool maybe
+        shown = repr(node.value) if len(str(node.value)) <= 40 else "the value"
+        tag = node.tag.rsplit(":", 1)[-1]
+        raise _fail(file, path, f"cannot read {shown} as a YAML {tag}", node) from None
 
 
 def load_yaml(path: str | os.PathLike) -> Document:
