@@ -99,7 +99,7 @@ def _convert(node, loader, path, lines, budget, file, depth=0, above=()) -> Any:
                 raise _fail(
                     file, path, f"YAML tag {key_node.tag!r} is not allowed (plain data only)", key_node
                 )
-            key = loader.construct_object(key_node)
+            key = _construct(key_node, loader, path, file)
             key = str(key)
             if key in out:
                 raise _fail(file, path + (key,), "duplicate key", key_node)
@@ -113,6 +113,11 @@ def _convert(node, loader, path, lines, budget, file, depth=0, above=()) -> Any:
         ]
     if node.tag == "tag:yaml.org,2002:str" and node.style is None and _EXP_FLOAT.match(node.value):
         return float(node.value)  # YAML 1.1 reads 1e-3 as text; YAML 1.2 and every user read a number
+    return _construct(node, loader, path, file)
+
+
+def _construct(node, loader, path, file) -> Any:
+    """A scalar (value or key) as Python data, or a problem naming what could not be read."""
     try:
         return loader.construct_object(node)
     except (yaml.YAMLError, ValueError, OverflowError, KeyError, TypeError):  # KeyError: !!bool maybe
