@@ -15,6 +15,7 @@ import itertools
 import json
 import math
 import os
+import threading
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -471,10 +472,29 @@ def connect_dask(address: str):
         from dask.distributed import Client
     except ImportError:
         raise OutputError("--dask: dask.distributed is not installed (pip install flapcli[dask])") from None
-    try:
-        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
-    except (OSError, TimeoutError, ValueError) as exc:
+    # Client's timeout bounds the TCP connect, not the handshake: a server that accepts and then
+    # answers something else (an HTTP server) kept Client() waiting forever. Bound it all.
+    made: dict = {}
+
+    def make() -> None:
+        try:
+            made["client"] = Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread below
+            made["error"] = exc
+
+    t = threading.Thread(target=make, daemon=True, name="flapcli-dask-connect")
+    t.start()
+    t.join(DASK_CONNECT_TIMEOUT_S + 3.0)
+    if t.is_alive():
+        raise OutputError(
+            f"--dask: no Dask scheduler answered at {address} within {DASK_CONNECT_TIMEOUT_S + 3.0:g} s"
+        )
+    exc = made.get("error")
+    if isinstance(exc, (OSError, TimeoutError, ValueError)):
         raise OutputError(f"--dask: cannot reach a scheduler at {address} ({type(exc).__name__})") from None
+    if exc is not None:
+        raise exc
+    return made["client"]
 
 
 def execute_sweep(

@@ -213,3 +213,31 @@ def test_force_after_a_killed_sweep_starts_results_csv_anew(files):
         assert res.exit_code == 0, res.output
         rows = (out / "results.csv").read_text().splitlines()
         assert len(rows) == 3 and rows[0].startswith("design_index,"), rows
+
+
+def test_dask_address_of_a_server_that_is_not_dask_fails_in_seconds(files):
+    """An HTTP server accepts the connection and answers something else: Client() once waited
+    for the handshake forever (a hang); now one line within the connect bound, nothing written."""
+    import http.server
+    import threading
+
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
+    server.daemon_threads = True  # a handler stuck on Dask's bytes must not block shutdown
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        t0 = time.time()
+        address = f"tcp://127.0.0.1:{server.server_address[1]}"
+        res = runner.invoke(
+            app, ["sweep", str(files / "s.yaml"), "--dask", address, "--out", str(files / "o")]
+        )
+        elapsed = time.time() - t0
+    finally:
+        server.shutdown()
+        server.server_close()
+    _one_line(res, "--dask", address)
+    assert not (files / "o").exists()
+    assert elapsed < 60, elapsed  # the bound is 8 s; a hang fails here instead of blocking CI
