@@ -1,3 +1,0 @@
-vehicle: ../vehicle_ok.yaml
-design: sobol
-parameters: {mass: {values: [80 mg, 90 mg]}}

@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+design: sobol
+samples: 5000000
+parameters: {mass: {low: 80 mg, high: 100 mg}, wing.chord: {low: 3 mm, high: 5 mm}}
