@@ -133,7 +133,10 @@ class Reader:
         try:
             out = cls(**kwargs)
         except (TypeError, ValueError) as exc:  # a spec's own __post_init__ refused it
-            self.error(path, str(exc))
+            msg = str(exc)
+            if path and msg.startswith(f"{path[-1]}: "):  # "pareto: ..." at the key pareto
+                msg = msg[len(f"{path[-1]}: ") :]
+            self.error(path, msg)
             return None
         for key, msg in field_problems(out, recursive=False):
             self.error(path + tuple(_split(key)), msg)
