@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+variables: {wing.length: {low: 10 mm}}
+objective: {minimize: hover_power_W}

@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+variables: {}
+objective: {minimize: hover_power_W}

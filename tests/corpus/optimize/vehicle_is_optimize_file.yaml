@@ -1,0 +1,3 @@
+vehicle: unknown_method.yaml
+variables: {wing.length: {low: 10 mm, high: 20 mm}}
+objective: {minimize: hover_power_W}

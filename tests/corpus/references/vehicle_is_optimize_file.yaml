@@ -1,0 +1,2 @@
+vehicle: ../optimize/unknown_method.yaml
+duration: 0.05 s
