@@ -22,6 +22,10 @@ def files(tmp_path):
     (tmp_path / "s.yaml").write_text(
         "vehicle: v.yaml\nparameters: {mass: {values: [80 mg, 90 mg]}}\nmetrics: [derivatives]\n"
     )
+    (tmp_path / "o.yaml").write_text(
+        "vehicle: v.yaml\nvariables: {wing.length: {low: 10 mm, high: 20 mm}}\n"
+        "objective: {minimize: hover_power_W}\n"
+    )
     return tmp_path
 
 
@@ -44,13 +48,13 @@ def _one_line(res, *subs: str) -> str:
     return lines[0]
 
 
+@pytest.mark.parametrize("command", ["sweep", "optimize"])
 @pytest.mark.parametrize("workers", ["0", "-1", "99999999999999999999", "10000"])
-def test_workers_out_of_range_are_refused_at_once(files, workers):
+def test_workers_out_of_range_are_refused_at_once(files, command, workers):
     before = _snapshot(files)
     t0 = time.time()
-    res = runner.invoke(
-        app, ["sweep", str(files / "s.yaml"), "--workers", workers, "--out", str(files / "o")]
-    )
+    f = files / ("s.yaml" if command == "sweep" else "o.yaml")
+    res = runner.invoke(app, [command, str(f), "--workers", workers, "--out", str(files / "o")])
     _one_line(res, "--workers", "must lie between 1 and")
     assert time.time() - t0 < 10  # refused before any process is started
     assert _snapshot(files) == before
@@ -110,12 +114,17 @@ def test_resume_needs_out(files):
         ("rank", "s.yaml", "vehicle", "sweep"),
         ("sweep", "m.yaml", "sweep", "fly"),
         ("fly", "s.yaml", "mission", "sweep"),
+        ("optimize", "v.yaml", "optimisation", "derivatives / rank"),
+        ("optimize", "m.yaml", "optimisation", "fly"),
+        ("derivatives", "o.yaml", "vehicle", "optimize"),
+        ("fly", "o.yaml", "mission", "optimize"),
     ],
 )
 def test_a_file_of_another_kind_says_which_command_takes_it(files, command, given, wanted, takes):
     res = runner.invoke(app, [command, str(files / given), "--out", str(files / "o")])
-    line = _one_line(res, given, f"needs a {wanted} file", f"flapcli {takes} takes this one")
-    assert "this is a " in line
+    article = "an" if wanted[0] in "aeiou" else "a"
+    line = _one_line(res, given, f"needs {article} {wanted} file", f"flapcli {takes} takes this one")
+    assert "this is a" in line
     assert not (files / "o").exists()
 
 
@@ -180,7 +189,11 @@ def test_out_holding_another_commands_run(files):
     run = files / "flight"
     res = runner.invoke(app, ["fly", str(files / "m.yaml"), "--out", str(run)])
     assert res.exit_code == 0, res.output
-    for command, extra in ((("sweep", "s.yaml"), ("--resume",)), (("sweep", "s.yaml"), ("--force",))):
+    for command, extra in (
+        (("sweep", "s.yaml"), ("--resume",)),
+        (("sweep", "s.yaml"), ("--force",)),
+        (("optimize", "o.yaml"), ("--force",)),
+    ):
         _refused_out(files, run, "holds a 'flapcli fly' run", command=command, extra=extra)
     res = runner.invoke(app, ["derivatives", str(files / "v.yaml"), "--out", str(run), "--force"])
     _one_line(res, "holds a 'flapcli fly' run")
