@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -293,12 +294,21 @@ def _yaml_value(x: float, kind: str, unit: str) -> str:
     return f"{x * f:.12g} {u}"
 
 
+# what a YAML comment cannot hold: control characters (refused by the reader) and line breaks
+_NOT_IN_COMMENT = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029\ufeff\ufffe\uffff]")
+
+
+def _comment(text: str) -> str:
+    """Text for a comment line, with what a comment cannot hold escaped (names are user text)."""
+    return _NOT_IN_COMMENT.sub(lambda m: ascii(m.group())[1:-1], text)
+
+
 def spec_to_yaml(obj: Any, header: str | None = None, indent: str = "") -> str:
     """A spec as the YAML text of its file, every quantity with its unit (12 significant
     digits), which the reader turns back into the same spec to 1e-11 relative."""
     import json
 
-    lines = [f"# {ln}" if ln else "#" for ln in (header or "").splitlines()] if header else []
+    lines = [f"# {_comment(ln)}" if ln else "#" for ln in (header or "").splitlines()] if header else []
     for f in spec_fields(type(obj)):
         val = getattr(obj, f.name)
         info = f.info

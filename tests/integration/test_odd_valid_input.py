@@ -178,3 +178,22 @@ def test_rank_of_a_4_megametre_chord_fails_in_one_line(tmp_path):
     errors = [ln for ln in res.stderr.splitlines() if ln.startswith("error: ")]
     assert len(errors) == 1 and "SVD did not converge" in errors[0]
     assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
+
+
+def test_names_in_an_optimisation(tmp_path):
+    """An optimisation's name is in its figures' titles (mathtext once) and in optimum.yaml."""
+    name = NAMES["mathtext"][0] + " " + NAMES["ansi"][0]
+    v = _vehicle(tmp_path, "veh")
+    o = tmp_path / "o.yaml"
+    o.write_text(
+        f"name: {json.dumps(name)}\nvehicle: {v.name}\n"
+        "variables: {wing.length: {low: 10 mm, high: 20 mm}}\n"
+        "objective: {minimize: hover_power_W}\nmax_iterations: 5\n"
+    )
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["optimize", str(o), "--out", str(out)])
+    _clean(res)
+    assert res.stdout.startswith(f"{NAMES['mathtext'][1]} {NAMES['ansi'][1]}: ")
+    assert (out / "convergence.png").exists()
+    res = runner.invoke(app, ["validate", str(out / "optimum.yaml")])
+    assert res.exit_code == 0, res.output
