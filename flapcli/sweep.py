@@ -257,6 +257,19 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
             else:  # top-level fields and the wing root: the vehicle's own checks
                 v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
                 probs[i] += [f"{k}: {m}" for k, m in v.check()]
+    # the check a vehicle file gets that needs the hover frequency: it lies inside the frequency
+    # limits, which only explicit omega_min / omega_max (the base's or swept) can break
+    lim = base.limits
+    if {"limits.omega_min", "limits.omega_max"} & set(columns) or np.isfinite(
+        [lim.omega_min, lim.omega_max]
+    ).any():
+        from .config.files import vehicle_hover_problems
+
+        lists = {p: c.tolist() for p, c in columns.items()}
+        for i in range(n):
+            if not probs[i]:
+                v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
+                probs[i] += [f"{k}: {m}" for k, m in vehicle_hover_problems(v)]
     return probs
 
 

@@ -178,3 +178,14 @@ def test_killed_sweep_resumes_to_the_same_rows(tmp_path, sig):
     assert res_csv.read_bytes() == (full / "results.csv").read_bytes()
     man = json.loads((cut / "manifest.json").read_text())
     assert man["status"] == "complete" and man["designs_skipped_on_resume"] == len(partial)
+
+
+def test_designs_whose_hover_frequency_leaves_their_frequency_limits_are_invalid(tmp_path):
+    """A vehicle file with limits.omega_min above its hover frequency is refused at load; the same
+    vehicle made by a sweep was evaluated as ok. The paper vehicle hovers at 120 Hz."""
+    f = _write(tmp_path, "parameters: {limits.omega_min: {values: [50 Hz, 100 Hz, 130 Hz]}}\n")
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(tmp_path / "o"), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(tmp_path / "o" / "results.csv")
+    assert list(df["status"]) == ["ok", "ok", "invalid"]
+    assert "hover frequency 120 Hz must lie inside the frequency limits" in df["reason"].iloc[2]
