@@ -15,6 +15,7 @@ import itertools
 import json
 import math
 import os
+import threading
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -256,6 +257,19 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
             else:  # top-level fields and the wing root: the vehicle's own checks
                 v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
                 probs[i] += [f"{k}: {m}" for k, m in v.check()]
+    # the check a vehicle file gets that needs the hover frequency: it lies inside the frequency
+    # limits, which only explicit omega_min / omega_max (the base's or swept) can break
+    lim = base.limits
+    if {"limits.omega_min", "limits.omega_max"} & set(columns) or np.isfinite(
+        [lim.omega_min, lim.omega_max]
+    ).any():
+        from .config.files import vehicle_hover_problems
+
+        lists = {p: c.tolist() for p, c in columns.items()}
+        for i in range(n):
+            if not probs[i]:
+                v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
+                probs[i] += [f"{k}: {m}" for k, m in vehicle_hover_problems(v)]
     return probs
 
 
@@ -471,10 +485,29 @@ def connect_dask(address: str):
         from dask.distributed import Client
     except ImportError:
         raise OutputError("--dask: dask.distributed is not installed (pip install flapcli[dask])") from None
-    try:
-        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
-    except (OSError, TimeoutError, ValueError) as exc:
+    # Client's timeout bounds the TCP connect, not the handshake: a server that accepts and then
+    # answers something else (an HTTP server) kept Client() waiting forever. Bound it all.
+    made: dict = {}
+
+    def make() -> None:
+        try:
+            made["client"] = Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread below
+            made["error"] = exc
+
+    t = threading.Thread(target=make, daemon=True, name="flapcli-dask-connect")
+    t.start()
+    t.join(DASK_CONNECT_TIMEOUT_S + 3.0)
+    if t.is_alive():
+        raise OutputError(
+            f"--dask: no Dask scheduler answered at {address} within {DASK_CONNECT_TIMEOUT_S + 3.0:g} s"
+        )
+    exc = made.get("error")
+    if isinstance(exc, (OSError, TimeoutError, ValueError)):
         raise OutputError(f"--dask: cannot reach a scheduler at {address} ({type(exc).__name__})") from None
+    if exc is not None:
+        raise exc
+    return made["client"]
 
 
 def execute_sweep(

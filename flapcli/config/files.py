@@ -18,7 +18,7 @@ from ..control.specs import CONTROLLER_SPECS
 from ..mission import Mission
 from ..spec import spec_fields
 from ..vehicle import Vehicle
-from .reader import Reader, closest, spec_to_dict
+from .reader import Reader, _type_name, closest, spec_to_dict
 from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
 
 KINDS = ("vehicle", "mission", "sweep", "optimize")
@@ -36,7 +36,7 @@ def path_escapes(base_file: Path, target: Path) -> bool:
     try:
         target.resolve().relative_to(base_file.resolve().parent)
         return False
-    except (ValueError, OSError):
+    except (ValueError, OSError, RuntimeError):  # RuntimeError: a symlink loop (Python < 3.13)
         return True
 
 
@@ -184,7 +184,8 @@ def _looks_like(kind: str, data) -> bool:
     from ..sweep import SweepSpec
 
     cls = {"vehicle": Vehicle, "mission": Mission, "sweep": SweepSpec}[kind]
-    return isinstance(data, dict) and any(k in data for k in (f.key for f in spec_fields(cls)))
+    keys = {f.key for f in spec_fields(cls)} - {"name", "description"}  # any tool's file has these
+    return isinstance(data, dict) and any(k in data for k in keys)
 
 
 def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) -> Document | None:
@@ -199,7 +200,8 @@ def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) 
             )
         return None
     found = detect_kind(tdoc.data)
-    if found != kind:
+    # detect_kind calls anything that is not another kind a vehicle: that needs a vehicle's key
+    if found != kind and (found != "vehicle" or _looks_like(found, tdoc.data)):
         r.error(path, f"{target} is {_A_FILE[found]} file, not {_A_FILE[kind]} file")
         return None
     if not _looks_like(kind, tdoc.data):
@@ -217,7 +219,7 @@ def _read_controller(r: Reader, value: Any, path: tuple, has_waypoints: bool):
         r.error(path, "expected a mapping")
         return None
     ctype = value.get("type", default)
-    if ctype not in CONTROLLER_SPECS:
+    if not isinstance(ctype, str) or ctype not in CONTROLLER_SPECS:  # a list is not even hashable
         r.error(path + ("type",), f"must be one of {', '.join(CONTROLLER_SPECS)}; got {ctype!r}"[:160])
         return None
     return r.read(CONTROLLER_SPECS[ctype], {"type": ctype, **value}, path)
@@ -437,9 +439,12 @@ def read_sweep(r: Reader, doc: Document):
             elif isinstance(m, str) and m in METRICS and m != "fly":
                 names.append(m)
             else:
-                shown = repr(m) if isinstance(m, (str, int, float)) else type(m).__name__
+                if isinstance(m, dict):
+                    shown = f": a mapping with keys {', '.join(map(str, m))}" if m else ": an empty mapping"
+                else:
+                    shown = f" {m!r}" if isinstance(m, (str, int, float)) else f": {_type_name(m)}"
                 choices = ", ".join(x for x in METRICS if x != "fly")
-                rd.error(p + (i,), f"unknown metric {shown} ({choices}, or {{fly: MISSION.yaml}})"[:200])
+                rd.error(p + (i,), f"unknown metric{shown} ({choices}, or {{fly: MISSION.yaml}})"[:200])
         return tuple(dict.fromkeys(names))
 
     def fly(rd, value, p):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -133,7 +134,10 @@ class Reader:
         try:
             out = cls(**kwargs)
         except (TypeError, ValueError) as exc:  # a spec's own __post_init__ refused it
-            self.error(path, str(exc))
+            msg = str(exc)
+            if path and msg.startswith(f"{path[-1]}: "):  # "pareto: ..." at the key pareto
+                msg = msg[len(f"{path[-1]}: ") :]
+            self.error(path, msg)
             return None
         check = getattr(out, "check", None)  # the bounds were checked field by field
         for key, msg in check() if callable(check) else ():
@@ -180,6 +184,8 @@ class Reader:
         if form == "choice":
             if not isinstance(value, str) or value not in info.choices:
                 shown = repr(value) if isinstance(value, (str, int, float)) else _type_name(value)
+                if isinstance(value, str) and len(value) > 60:
+                    shown = f"{value[:40]!r}... ({len(value)} characters)"
                 self.error(path, f"must be one of {', '.join(map(str, info.choices))}; got {shown}")
                 return None
             return value
@@ -217,7 +223,8 @@ class Reader:
             self.error(path, f"expected a whole number, got {value!r}"[:120])
             return None
         if (lo is not None and value < lo) or (hi is not None and value > hi):
-            self.error(path, f"must be between {lo:g} and {hi:g}, got {value}"[:120])
+            got = str(value) if abs(value) < 10**30 else f"a {len(str(abs(value)))}-digit number"
+            self.error(path, f"must be between {lo:g} and {hi:g}, got {got}")
             return None
         return value
 
@@ -305,12 +312,21 @@ def _yaml_value(x: float, kind: str, unit: str) -> str:
     return f"{x * f:.12g} {u}"
 
 
+# what a YAML comment cannot hold: control characters (refused by the reader) and line breaks
+_NOT_IN_COMMENT = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029\ufeff\ufffe\uffff]")
+
+
+def _comment(text: str) -> str:
+    """Text for a comment line, with what a comment cannot hold escaped (names are user text)."""
+    return _NOT_IN_COMMENT.sub(lambda m: ascii(m.group())[1:-1], text)
+
+
 def spec_to_yaml(obj: Any, header: str | None = None, indent: str = "") -> str:
     """A spec as the YAML text of its file, every quantity with its unit (12 significant
     digits), which the reader turns back into the same spec to 1e-11 relative."""
     import json
 
-    lines = [f"# {ln}" if ln else "#" for ln in (header or "").splitlines()] if header else []
+    lines = [f"# {_comment(ln)}" if ln else "#" for ln in (header or "").splitlines()] if header else []
     for f in spec_fields(type(obj)):
         val = getattr(obj, f.name)
         info = f.info

@@ -89,7 +89,9 @@ KIND_DIMS: dict[str, tuple[tuple[_D, ...], str, str]] = {
     "moment_per_angle": (((2, 1, -2, -1, 0), (2, 1, -2, 0, 0)), "N m/rad", "8.7e-7 N*m/rad"),
     "number": (((0, 0, 0, 0, 0),), "", "0.15"),
 }
-_NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?)\s*(.*?)\s*$", re.S)
+# the whole string is at most MAX_UNIT_STRING characters, so a long exponent costs nothing and
+# overflows to inf ("not finite") instead of leaving digits for the unit parser
+_NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(.*?)\s*$", re.S)
 _TOKEN = re.compile(r"\s*(?:(\*\*|\^)\s*([+-]?\d{1,2})|([*/·()])|([A-Za-zµμ°_]+)|(\S))")
 
 
@@ -199,7 +201,8 @@ def parse_quantity(value: Any, kind: str, unit: str = "") -> float:
     if unit:
         example = {"deg": "30 deg"}.get(unit, example)
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        got = repr(value) if isinstance(value, bool) else type(value).__name__
+        names = {dict: "a mapping", list: "a list", type(None): "nothing (an empty value)"}
+        got = repr(value) if isinstance(value, bool) else names.get(type(value), type(value).__name__)
         raise ValueError(f"expected {_article(label)} {label} (e.g. {example!r}), got {got}")
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**300:
         raise ValueError(f"{str(value)[:20]}... is not a finite number")

@@ -76,7 +76,10 @@ def run_sweep_job(
     stop = stop if stop is not None else StopFlag()
     spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
     results = folder / "results.csv"
-    with RunLock(folder):
+    from ..sweep import connect_dask
+
+    client = connect_dask(dask) if dask else None  # before the folder: no scheduler, nothing written
+    with contextlib.closing(client) if client else contextlib.nullcontext(), RunLock(folder):
         old = read_manifest(folder)
         if resume and old is not None and old.get("sweep_hash") not in (None, spec_hash):
             raise SweepMismatch(
@@ -84,6 +87,8 @@ def run_sweep_job(
             )
         if force and old is not None and not resume:
             clear_run(folder)
+            # a killed run's manifest lists no files, and rows are appended: start results.csv anew
+            results.unlink(missing_ok=True)
         designs = list(enumerate(generate_designs(spec)))
         cols = result_columns(spec)
         done: set[int] = set()
@@ -107,13 +112,15 @@ def run_sweep_job(
         )
         manifest.start()
         try:
-            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop)
+            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client)
         except BaseException as exc:
             manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
             raise
 
 
-def _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop) -> SweepOutcome:
+def _run(
+    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client
+) -> SweepOutcome:
     csvw = ResultsCSV(results, cols)
     t0 = time.time()
     done = [0]
@@ -129,7 +136,7 @@ def _run(spec, folder, results, cols, pending, manifest, workers, dask, progress
             pending,
             csvw.append_text,
             workers=workers,
-            dask_address=dask,
+            dask_client=client,
             progress=count,
             columns=cols,
             should_stop=stop,
