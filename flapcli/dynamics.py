@@ -210,6 +210,32 @@ def rigid_body_rhs(y, wrench, mass, gravity, inertia, dy):
 
 
 @njit(cache=True)
+def _rk4_step(t, y, h, wings, k, fixed_wrench, K, W, tmp, means):
+    """One RK4 step of ``h`` from ``t``, ``y`` updated in place (quaternion renormalised);
+    ``W[0]`` holds the wrench at (t, y) on return. ``means`` (19,) accumulates the time integral
+    of the state (13, trapezoid) and of the wrench (6, RK4 weights)."""
+    c = (0.0, 0.5, 0.5, 1.0)  # stage times, and the weights of the previous stage's slope
+    b = (1.0, 2.0, 2.0, 1.0)  # stage weights (over 6)
+    for st in range(4):
+        for j in range(13):
+            tmp[j] = y[j] if st == 0 else y[j] + c[st] * h * K[st - 1, j]
+        wrench_at(t + c[st] * h, tmp, wings, k, fixed_wrench, W[st])
+        rigid_body_rhs(tmp, W[st], k.mass, k.gravity, k.inertia, K[st])
+    for j in range(13):
+        yn = y[j]
+        for st in range(4):
+            yn += h / 6.0 * b[st] * K[st, j]
+        means[j] += 0.5 * h * (y[j] + yn)  # trapezoid: cycle means for feedback
+        y[j] = yn
+    for j in range(6):
+        for st in range(4):
+            means[13 + j] += h / 6.0 * b[st] * W[st, j]
+    nq = math.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
+    for j in range(6, 10):
+        y[j] /= nq
+
+
+@njit(cache=True)
 def rk4_interval(t0, y, h, n, wings, k, fixed_wrench, states, means):
     """Advance ``y`` in place by ``n`` RK4 steps of ``h`` from ``t0``; the wing parameters are
     fixed over the interval (no stroke event inside it). ``k`` is a :class:`KernelArgs`.
@@ -220,28 +246,119 @@ def rk4_interval(t0, y, h, n, wings, k, fixed_wrench, states, means):
     K = np.empty((4, 13))  # stage derivatives
     W = np.empty((4, 6))  # stage wrenches
     tmp = np.empty(13)
-    c = (0.0, 0.5, 0.5, 1.0)  # stage times, and the weights of the previous stage's slope
-    b = (1.0, 2.0, 2.0, 1.0)  # stage weights (over 6)
     t = t0
     for i in range(n):
-        for st in range(4):
-            for j in range(13):
-                tmp[j] = y[j] if st == 0 else y[j] + c[st] * h * K[st - 1, j]
-            wrench_at(t + c[st] * h, tmp, wings, k, fixed_wrench, W[st])
-            rigid_body_rhs(tmp, W[st], k.mass, k.gravity, k.inertia, K[st])
-        for j in range(13):
-            yn = y[j]
-            for st in range(4):
-                yn += h / 6.0 * b[st] * K[st, j]
-            means[j] += 0.5 * h * (y[j] + yn)  # trapezoid: cycle means for feedback
-            y[j] = yn
-        for j in range(6):
-            for st in range(4):
-                means[13 + j] += h / 6.0 * b[st] * W[st, j]
-        nq = math.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
-        for j in range(6, 10):
-            y[j] /= nq
+        _rk4_step(t, y, h, wings, k, fixed_wrench, K, W, tmp, means)
         for j in range(13):
             states[i, j] = y[j]
         t = t0 + (i + 1) * h
+    return t
+
+
+#: Why :func:`fly_events` returned.
+EV_DONE, EV_CYCLE, EV_FULL, EV_NONFINITE, EV_TILT, EV_GROUND, EV_SPEED = 0, 1, 2, 3, 4, 5, 6
+
+
+@njit(cache=True)
+def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits, every, counter, rec, cum):
+    """Integrate from ``t`` through the stroke events of both wings until one of them ends its
+    cycle (it needs a command), the flight ends, a stop rule fires, or the record buffer fills.
+
+    Between events, ``ceil(dt / h_nom)`` equal RK4 steps. Wing ``w`` flies segment ``seg[w]``
+    of its cycle with the parameters ``seg_params[w, seg[w]]`` (``[A, Omega, phase0, t_start,
+    offset, stroke_sign]``) until ``bounds[w, seg[w] + 1]`` (absolute times; a stopped wing has
+    ``inf``); its cycle ends when ``seg[w]`` reaches 3. ``fixed`` (2, 6): each wing's held cycle
+    average (averaged model). ``limits``: [largest tilt (rad), ground X (m, nan: none), largest
+    speed (m/s)]. Every ``every``-th step (``counter[0]`` counts them across calls) the state
+    is recorded in ``rec`` (rows: time, state (13), wing angles (2), wrench (6)); ``counter[1]``
+    is the number of rows filled. ``cum`` (19,) accumulates the integrals of state and wrench.
+
+    Returns
+    -------
+    t : float
+        Time reached (s).
+    code : int
+        ``EV_*``: why it returned.
+    """
+    K = np.empty((4, 13))
+    W = np.empty((4, 6))
+    tmp = np.empty(13)
+    wings = np.empty((2, 6))
+    fx = np.empty(6)
+    cap = rec.shape[0]
+    pending = -1  # row waiting for the wrench at its state (the next step's first stage)
+    cos_tilt = math.cos(limits[0])
+    while True:
+        t_next = min(bounds[0, seg[0] + 1], bounds[1, seg[1] + 1], duration)
+        n = max(1, int(math.floor((t_next - t) / h_nom + 0.5)))  # steps of h_nom on average
+        if counter[1] + n // every + 2 > cap:
+            return t, EV_FULL
+        h = (t_next - t) / n
+        for w in range(2):
+            for j in range(6):
+                wings[w, j] = seg_params[w, seg[w], j]
+        for j in range(6):
+            fx[j] = fixed[0, j] + fixed[1, j]
+        for i in range(n):
+            _rk4_step(t, y, h, wings, k, fx, K, W, tmp, cum)
+            if pending >= 0:
+                for j in range(6):
+                    rec[pending, 16 + j] = W[0, j]
+                pending = -1
+            t = t_next if i == n - 1 else t + h
+            counter[0] += 1
+            if counter[0] % every == 0:
+                r = counter[1]
+                rec[r, 0] = t
+                for j in range(13):
+                    rec[r, 1 + j] = y[j]
+                for w in range(2):
+                    phi, _ = wing_kinematics(wings[w], t)
+                    rec[r, 14 + w] = phi
+                pending = r
+                counter[1] += 1
+        # the wrench of the last recorded state, if no step followed it
+        if pending >= 0:
+            wrench_at(t, y, wings, k, fx, W[0])
+            for j in range(6):
+                rec[pending, 16 + j] = W[0, j]
+            pending = -1
+        # stop rules (the last state is recorded whenever the flight ends)
+        s = 0.0
+        for j in range(13):
+            s += y[j]
+        code = -1
+        if not math.isfinite(s):
+            code = EV_NONFINITE
+        elif 1.0 - 2.0 * (y[8] * y[8] + y[9] * y[9]) < cos_tilt:  # body x against inertial X
+            code = EV_TILT
+        elif not math.isnan(limits[1]) and y[0] < limits[1]:
+            code = EV_GROUND
+        elif y[3] * y[3] + y[4] * y[4] + y[5] * y[5] > limits[2] * limits[2]:
+            code = EV_SPEED
+        elif t >= duration - 1e-12:
+            code = EV_DONE
+        if code >= 0:
+            if counter[0] % every != 0:
+                r = counter[1]
+                rec[r, 0] = t
+                for j in range(13):
+                    rec[r, 1 + j] = y[j]
+                for w in range(2):
+                    phi, _ = wing_kinematics(wings[w], t)
+                    rec[r, 14 + w] = phi
+                wrench_at(t, y, wings, k, fx, W[0])
+                for j in range(6):
+                    rec[r, 16 + j] = W[0, j]
+                counter[1] += 1
+            return t, code
+        ended = False
+        for w in range(2):
+            if bounds[w, seg[w] + 1] <= t:
+                seg[w] += 1
+                if seg[w] >= 3:
+                    ended = True
+        if ended:
+            return t, EV_CYCLE
+
     return t

@@ -3,9 +3,10 @@
 Three pieces, kept apart: the simulator (:class:`Flight`, run by :func:`simulate`), its
 result (:class:`FlightResult`, with :class:`CycleRecord` per wing cycle), and the exporters
 (:mod:`flapcli.report.flight`). The loop is event driven: every stroke event of either wing
-(upstroke end, mid-downstroke, cycle end) ends an interval of equal RK4 steps (the compiled
-:func:`flapcli.dynamics.rk4_interval`); at a wing's cycle end the controller is asked for that
-wing's next command, then the stop rules are checked.
+(upstroke end, mid-downstroke, cycle end) ends an interval of equal RK4 steps. The compiled
+:func:`flapcli.dynamics.fly_events` runs through the events, records the history and checks the
+stop rules; it comes back to Python only when a wing ends its cycle (the controller is asked
+for that wing's next command), its buffer is full, or the flight stops.
 """
 
 from __future__ import annotations
@@ -16,24 +17,25 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from .aero.models import AERO_MODELS
 from .aero.quasi_steady import QuasiSteadyConstants, hover_frequency
 from .averaging import cycle_average_closed
 from .control.base import LEFT, RIGHT, Controller, CycleContext, WingCommand
 from .dynamics import (
+    EV_CYCLE,
+    EV_DONE,
+    EV_FULL,
     MODEL_AVERAGED,
-    N_STATE,
     KernelArgs,
     StateIndex,
+    fly_events,
     initial_state,
     kernel_args,
     quat_from_euler,
     quat_multiply,
     quat_to_euler,
     quat_to_matrix,
-    rk4_interval,
     wrench_at,
 )
 from .kinematics import StrokeCycle
@@ -327,54 +329,52 @@ class WingOscillator:
 
 # --------------------------------------------------------------------------- recorder
 class Recorder:
-    """Keeps every ``every``-th RK4 step (and each interval's last) with the index of the wing
-    parameters in force, so that wing angles and loads can be rebuilt after the flight."""
+    """The time history of a flight, filled by the compiled loop in chunks: rows of time, state
+    (13), wing angles (2) and wrench (6). Each chunk goes to ``sink`` when one is given (the
+    report layer streams it to disk, so that a long flight's memory stays bounded); the
+    recorder itself keeps every row, or, with a sink, every ``keep_every``-th (what figures
+    need)."""
 
-    def __init__(self, every: int, y0: np.ndarray):
-        self.every = every
-        self.t_chunks = [np.array([0.0])]
-        self.y_chunks = [y0[None, :].copy()]
-        self.pidx_chunks = [np.array([0])]
-        self.params: list[np.ndarray] = []
-        self.fixed: list[np.ndarray] = []
+    WIDTH = 22
+    CHUNK = 8192
 
-    def reset_start(self, y0: np.ndarray) -> None:
-        """Replace the recorded initial state (after the on-orbit correction)."""
-        self.y_chunks[0] = y0[None, :].copy()
+    def __init__(self, sink: Callable[[np.ndarray], None] | None = None, keep_every: int = 1):
+        self.sink = sink
+        self.keep_every = max(1, int(keep_every))
+        self.buffer = np.empty((self.CHUNK, self.WIDTH))
+        self.counter = np.zeros(2, dtype=np.int64)  # steps taken, rows filled
+        self.kept: list[np.ndarray] = []
+        self._row = 0  # rows seen so far (for the decimation of what is kept)
 
-    def interval(self, wings: np.ndarray, fixed: np.ndarray, ts: np.ndarray, states: np.ndarray) -> None:
-        """Record one integration interval: its wing parameters and the decimated states."""
-        self.params.append(wings.copy())
-        self.fixed.append(fixed.copy())
-        keep = slice(self.every - 1, None, self.every)
-        sel_t, sel_y = ts[keep], states[keep]
-        if sel_t.size == 0 or sel_t[-1] != ts[-1]:
-            sel_t = np.append(sel_t, ts[-1])
-            sel_y = np.vstack([sel_y, states[-1:]])
-        self.t_chunks.append(sel_t)
-        self.y_chunks.append(sel_y)
-        self.pidx_chunks.append(np.full(sel_t.size, len(self.params) - 1))
+    def row(self, t: float, y: np.ndarray, phi: np.ndarray, wrench: np.ndarray) -> None:
+        """Record one row now (the initial state)."""
+        r = self.counter[1]
+        self.buffer[r] = np.r_[t, y, phi, wrench]
+        self.counter[1] += 1
 
-    def histories(self, kargs: KernelArgs, fallback_wings: np.ndarray):
-        """(t, states, wing_phi, wrench) of everything recorded."""
-        ts = np.concatenate(self.t_chunks)
-        ys = np.vstack(self.y_chunks)
-        pidx = np.concatenate(self.pidx_chunks).astype(np.int64)
-        params = np.stack(self.params) if self.params else fallback_wings[None]
-        fixed = np.stack(self.fixed) if self.fixed else np.zeros((1, 6))
-        wrench = np.zeros((ts.size, 6))
-        _wrench_series(ts, ys, params, pidx, kargs, fixed, wrench)
-        arg = params[pidx, :, 1] * (ts[:, None] - params[pidx, :, 3]) + params[pidx, :, 2]
-        wing_phi = params[pidx, :, 0] * np.cos(arg) + params[pidx, :, 4]
-        return ts, ys, wing_phi, wrench
+    def replace_first(self, y: np.ndarray, wrench: np.ndarray) -> None:
+        """Replace the state of the row just recorded (after the on-orbit correction)."""
+        self.buffer[self.counter[1] - 1, 1:14] = y
+        self.buffer[self.counter[1] - 1, 16:22] = wrench
 
+    def flush(self) -> None:
+        """Hand the filled rows to the sink and keep what is to be kept."""
+        n = int(self.counter[1])
+        if n == 0:
+            return
+        chunk = self.buffer[:n].copy()
+        self.counter[1] = 0
+        if self.sink is not None:
+            self.sink(chunk)
+        idx = np.arange(self._row, self._row + n)
+        self.kept.append(chunk[idx % self.keep_every == 0] if self.keep_every > 1 else chunk)
+        self._row += n
 
-@njit(cache=True)
-def _wrench_series(ts, ys, params, param_index, kargs, fixed, out):
-    w = np.empty(6)
-    for i in range(ts.shape[0]):
-        wrench_at(ts[i], ys[i], params[param_index[i]], kargs, fixed[param_index[i]], w)
-        out[i, :] = w
+    def histories(self):
+        """(t, states, wing_phi, wrench) of the rows kept."""
+        self.flush()
+        rows = np.vstack(self.kept) if self.kept else np.empty((0, self.WIDTH))
+        return rows[:, 0].copy(), rows[:, 1:14].copy(), rows[:, 14:16].copy(), rows[:, 16:22].copy()
 
 
 # --------------------------------------------------------------------------- stop rules
@@ -485,6 +485,8 @@ class Flight:
         progress: Callable[[float], None] | None = None,
         should_stop: Callable[[], bool] | None = None,
         state0: np.ndarray | None = None,
+        sink: Callable[[np.ndarray], None] | None = None,
+        keep_every: int = 1,
     ):
         self.vehicle = vehicle
         self.state0 = state0
@@ -505,7 +507,11 @@ class Flight:
         self.cum = np.zeros(19)  # running integral of the state (13) and the wrench (6)
         self.cycles: list[CycleRecord] = []
         self.open: dict[int, tuple[CycleRecord, float, np.ndarray]] = {}  # side -> (rec, t0, cum0)
-        self.recorder = Recorder(settings.record_every, self.y)
+        self.recorder = Recorder(sink, keep_every)
+        self.seg_params = np.zeros((2, 3, 6))  # the compiled loop's copy of the wings' cycles
+        self.bounds = np.full((2, 4), math.inf)
+        self.seg = np.zeros(2, dtype=np.int64)
+        self.fixed = np.zeros((2, 6))
 
     # ------------------------------------------------------------------ steps
     def start_cycle(self, o: WingOscillator) -> None:
@@ -540,38 +546,73 @@ class Flight:
         self.cycles.append(rec)
         self.open[o.side] = (rec, t, self.cum.copy())
 
-    def _fixed_wrench(self) -> np.ndarray:
-        """The held cycle averages of the averaged model (zero for the others)."""
-        fixed = np.zeros(6)
-        if self.kargs.model == MODEL_AVERAGED:
-            for o in self.osc:
-                if o.cycle is not None:
-                    fixed += cycle_average_closed(self.k, o.side, o.cycle)
-        return fixed
+    def _load(self, o: WingOscillator) -> None:
+        """Copy a wing's cycle into the arrays of the compiled loop."""
+        w = 0 if o.side == RIGHT else 1
+        self.seg_params[w] = 0.0
+        self.seg_params[w, : o._params.shape[0]] = o._params
+        self.bounds[w] = math.inf
+        self.bounds[w, : len(o.bounds)] = o.bounds
+        self.seg[w] = 0
+        self.fixed[w] = 0.0
+        if self.kargs.model == MODEL_AVERAGED and o.cycle is not None:
+            self.fixed[w] = cycle_average_closed(self.k, o.side, o.cycle)
 
-    def step(self) -> str | None:
-        """Integrate to the next stroke event (or the end); start the cycles that end there.
-        Returns a stop reason, or None."""
-        t_next = min(min(o.next_event for o in self.osc), self.duration)
-        n = max(1, math.ceil((t_next - self.t) / self.h_nom - 1e-9))
-        h = (t_next - self.t) / n
-        wings = np.stack([o.interval_params() for o in self.osc])
-        fixed = self._fixed_wrench()
-        states = np.empty((n, N_STATE))
-        means = np.zeros(19)
-        rk4_interval(self.t, self.y, h, n, wings, self.kargs, fixed, states, means)
-        self.cum += means
-        ts = self.t + h * np.arange(1, n + 1)
-        ts[-1] = t_next
-        self.t = t_next
-        self.recorder.interval(wings, fixed, ts, states)
-        reason = stop_reason(self.y, self.t, self.settings)
-        if reason or self.t >= self.duration - 1e-12:
-            return reason
-        for o in self.osc:
-            if o.next_event <= self.t and o.advance():
-                self.start_cycle(o)
-        return None
+    def _record_now(self) -> None:
+        """Record the current state as a row (the wrench computed for it)."""
+        wings = np.stack([self.seg_params[w, self.seg[w]] for w in range(2)])
+        wr = np.empty(6)
+        wrench_at(self.t, self.y, wings, self.kargs, self.fixed[0] + self.fixed[1], wr)
+        phi = wings[:, 0] * np.cos(wings[:, 1] * (self.t - wings[:, 3]) + wings[:, 2]) + wings[:, 4]
+        self.recorder.row(self.t, self.y, phi, wr)
+
+    def _loop(self) -> tuple[str, str]:
+        """The compiled event loop, and what happens at its stops: wing cycles (the controller),
+        full buffers, stop rules, stop requests. Returns (status, reason)."""
+        s = self.settings
+        limits = np.array(
+            [
+                math.radians(s.max_tilt_deg),
+                math.nan if s.ground_altitude is None else s.ground_altitude,
+                s.max_speed,
+            ]
+        )
+        rec, n_cycles = self.recorder, 0
+        while self.t < self.duration - 1e-12:
+            t, code = fly_events(
+                self.t,
+                self.y,
+                self.duration,
+                self.h_nom,
+                self.seg_params,
+                self.bounds,
+                self.seg,
+                self.fixed,
+                self.kargs,
+                limits,
+                s.record_every,
+                rec.counter,
+                rec.buffer,
+                self.cum,
+            )
+            self.t = t
+            if code == EV_FULL:
+                rec.flush()
+                continue
+            if code != EV_DONE and code != EV_CYCLE:
+                return "diverged", stop_reason(self.y, t, s) or f"non-finite state at t = {t:.4f} s"
+            if code == EV_DONE:
+                break
+            for w, o in enumerate(self.osc):
+                if self.seg[w] >= 3:
+                    self.start_cycle(o)
+                    self._load(o)
+            if self.should_stop():
+                return "interrupted", f"interrupted at t = {self.t:.4f} s"
+            n_cycles += 1
+            if self.progress is not None and n_cycles % 32 == 0:
+                self.progress(self.t)
+        return "ok", ""
 
     def _start_on_orbit(self) -> None:
         """Shift the initial state so that its means over the first wingbeat are the requested
@@ -616,24 +657,13 @@ class Flight:
         try:
             for o in self.osc:
                 self.start_cycle(o)
+                self._load(o)
             if self.state0 is not None:
                 self.y[:] = self.state0
-                self.recorder.reset_start(self.y)
             elif self.initial.on_orbit:
                 self._start_on_orbit()
-                self.recorder.reset_start(self.y)
-            n = 0
-            while self.t < self.duration - 1e-12:
-                stop = self.step()
-                if stop:
-                    status, reason = "diverged", stop
-                    break
-                if self.should_stop():
-                    status, reason = "interrupted", f"interrupted at t = {self.t:.4f} s"
-                    break
-                n += 1
-                if self.progress is not None and n % 64 == 0:
-                    self.progress(self.t)
+            self._record_now()
+            status, reason = self._loop()
         except KeyboardInterrupt:
             status, reason = "interrupted", f"interrupted at t = {self.t:.4f} s"
         except FloatingPointError as exc:
@@ -643,8 +673,7 @@ class Flight:
             for rec, _, _ in self.open.values():
                 if rec.t_start + rec.period <= self.t + 1e-9:
                     rec.complete = True
-        fallback = np.stack([o.interval_params() for o in self.osc])
-        t, states, wing_phi, wrench = self.recorder.histories(self.kargs, fallback)
+        t, states, wing_phi, wrench = self.recorder.histories()
         if self.progress is not None:
             self.progress(self.t)
         return FlightResult(
@@ -674,12 +703,16 @@ def warm_up() -> float:
 
     v = paper_vehicle()
     y = initial_state((0, 0, 0), (0, 0, 0), (1, 0, 0, 0), (0, 0, 0))
-    wings = np.array([[1.0, 700.0, 0.0, 0.0, 0.0, -1.0]] * 2)
+    params = np.array([[[1.0, 700.0, 0.0, 0.0, 0.0, -1.0]] * 3] * 2)
+    bounds = np.array([[0.0, 1e-3, 2e-3, 3e-3]] * 2)
+    limits = np.array([math.pi, math.nan, 100.0])
     for model in AERO_MODELS:
         k = kernel_args(v, model, 4)
-        rk4_interval(0.0, y.copy(), 1e-5, 1, wings, k, np.zeros(6), np.empty((1, 13)), np.zeros(19))
-    w = np.zeros((1, 6))
-    _wrench_series(np.zeros(1), y[None, :], wings[None], np.zeros(1, dtype=np.int64), k, np.zeros((1, 6)), w)
+        fly_events(
+            0.0, y.copy(), 2e-5, 1e-5, params, bounds, np.zeros(2, dtype=np.int64), np.zeros((2, 6)), k,
+            limits, 1, np.zeros(2, dtype=np.int64), np.empty((64, 22)), np.zeros(19),
+        )  # fmt: skip
+        wrench_at(0.0, y, params[:, 0], k, np.zeros(6), np.empty(6))
     dt = time.perf_counter() - t0
     _COMPILE_TIME.append(dt)
     return dt

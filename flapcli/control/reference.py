@@ -7,17 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-def _min_jerk(tau: float) -> tuple[float, float, float]:
-    """s, ds/dtau, d2s/dtau2 of 10 t^3 - 15 t^4 + 6 t^5 on [0, 1] (held outside)."""
-    if tau <= 0:
-        return 0.0, 0.0, 0.0
-    if tau >= 1:
-        return 1.0, 0.0, 0.0
-    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
-    ds = 30 * tau**2 * (1 - tau) ** 2
-    dds = 60 * tau * (1 - tau) * (1 - 2 * tau)
-    return s, ds, dds
+from .refkernel import trajectory_heading, trajectory_state, trajectory_states
 
 
 def _wrap(a: float) -> float:
@@ -62,44 +52,25 @@ class Trajectory:
             heads.append(heads[-1] + _wrap(h - heads[-1]))
         return cls(times, pts, np.array(heads), turn_fraction, max_heading_rate)
 
-    def _leg(self, t: float) -> int:
-        from bisect import bisect_right
-
-        i = bisect_right(self._times_list, t) - 1
-        return min(max(i, 0), len(self._times_list) - 1)
-
-    @property
-    def _times_list(self) -> list:
-        try:
-            return self.__dict__["_tl"]
-        except KeyError:
-            tl = [float(x) for x in self.times]
-            object.__setattr__(self, "_tl", tl)
-            return tl
-
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Commanded position (m), velocity (m/s), acceleration (m/s^2) at t (s)."""
-        i = self._leg(t)
-        if i >= len(self.times) - 1 or t < self.times[0]:
-            p = self.points[min(i, len(self.points) - 1)] if t >= self.times[0] else self.points[0]
-            return p.copy(), np.zeros(3), np.zeros(3)
-        T = self.times[i + 1] - self.times[i]
-        s, ds, dds = _min_jerk((t - self.times[i]) / T)
-        d = self.points[i + 1] - self.points[i]
-        return self.points[i] + s * d, ds / T * d, dds / T**2 * d
+        out = np.empty((3, 3))
+        trajectory_state(float(t), self.times, self.points, out)
+        return out[0], out[1], out[2]
+
+    def positions(self, ts: np.ndarray) -> np.ndarray:
+        """Commanded positions (m), (n, 3), at the times ``ts`` (s)."""
+        out = np.empty((len(ts), 3))
+        trajectory_states(np.asarray(ts, float), self.times, self.points, out)
+        return out
 
     def heading(self, t: float) -> tuple[float, float, float]:
         """Commanded heading (rad), its rate (rad/s) and acceleration (rad/s^2)."""
-        i = self._leg(t)
-        if t < self.times[0]:
-            return float(self.headings[0]), 0.0, 0.0
-        if i >= len(self.times) - 1:
-            return float(self.headings[-1]), 0.0, 0.0
-        h0, h1 = self.headings[i], self.headings[i + 1]
-        d = h1 - h0
-        leg = self.times[i + 1] - self.times[i]
-        T = leg * self.turn_fraction
-        T = max(T, 1.875 * abs(d) / self.max_heading_rate, math.sqrt(5.77 * abs(d) / self.max_heading_acc))
-        T = min(leg, T)
-        s, ds, dds = _min_jerk((t - self.times[i]) / T)
-        return float(h0 + s * d), float(ds / T * d), float(dds / T**2 * d)
+        return trajectory_heading(
+            float(t),
+            self.times,
+            self.headings,
+            self.turn_fraction,
+            self.max_heading_rate,
+            self.max_heading_acc,
+        )

@@ -52,6 +52,7 @@ from .allocation import Allocator, command_matrix, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
 from .health import DEFAULT_TOLERANCE
 from .reference import Trajectory
+from .refkernel import attitude_command, attitude_commands, attitude_rates
 
 COMMANDS = lin.COMMANDS
 COMMAND_ROWS = lin.COMMAND_ROWS
@@ -88,18 +89,6 @@ def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
     if e[0] < 0:
         e = -e
     return 2.0 * e[1:4]
-
-
-def _tilt_quaternion(n: np.ndarray) -> np.ndarray:
-    """The rotation taking body x onto the unit vector ``n`` (heading frame) about an axis
-    normal to both."""
-    ay, az = -float(n[2]), float(n[1])
-    s = math.hypot(ay, az)
-    if s < 1e-15:
-        return np.array([1.0, 0.0, 0.0, 0.0])
-    ang = math.atan2(s, float(n[0]))
-    k = math.sin(0.5 * ang) / s
-    return np.array([math.cos(0.5 * ang), 0.0, k * ay, k * az])
 
 
 @dataclass(frozen=True)
@@ -210,6 +199,10 @@ class WingbeatController:
         # on a model without the rectified yaw (c_theta ~ 0) the phase is not controllable
         with_phase = abs(self.phase_yaw) > 1e-3 * abs(self.b_yaw) * self.omega0
         self.lin = lin.design(A, B, self.T, B1, B2, self.N, self.weights, self.integral, with_phase)
+        tr = self.trajectory
+        self._turn = np.array([tr.turn_fraction, tr.max_heading_rate, tr.max_heading_acc])
+        self._ref_out = np.empty(19)
+        self._rates_out = (np.empty(3), np.empty(3), np.empty(3), np.empty(3))
         self.K = self.lin.K
         self.designed_radius = self.lin.designed_radius
         pm = self.plant or dm
@@ -295,53 +288,55 @@ class WingbeatController:
         and phase's loads); the phase is the one whose yaw moment cancels the design model's
         yaw moment at that velocity and rate (a body-velocity yaw, the phase is the yaw
         actuator). Tilting the body, not the split cycle, makes the horizontal force."""
-        p, v, a = self.trajectory.state(t)
-        psi, psi_dot, psi_acc = self.trajectory.heading(t)
-        m, g = self.vehicle.mass, self.vehicle.gravity
-        q_h = np.array([math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0])
-        Rc = rotation(q_h)
-        need = m * (Rc.T @ a)
-        need[0] += m * g
-        h, theta = need, 0.0
-        if np.any(v) or psi_dot or psi_acc:
-            v_h = Rc.T @ v
-            x = np.zeros(6)
-            x[3] = psi_dot
-            Rt = np.eye(3)
-            c = self.design_model.phase_wrench
-            S, PN = self.S, self._side_map
-            cmd = np.zeros(5)
-            side_force = np.zeros(3)
-            for _ in range(3):  # the loads in body axes depend on the tilt they ask for
-                x[:3] = Rt.T @ v_h
-                loads = S @ x + c * theta
-                # what the commanded thrust and moments make on the axes not commanded
-                cmd[0] = math.sqrt(h @ h) - m * g
-                cmd[2] = self.inertia[0] * psi_acc - loads[3]
-                cmd[3] = -loads[4]
-                side = PN @ cmd
-                if self.lin.with_phase:
-                    th = -(loads[5] - c[5] * theta + side[5]) / c[5]
-                    theta = min(max(th, -PHASE_REF_LIMIT), PHASE_REF_LIMIT)
-                side_force[1], side_force[2] = side[1], side[2]
-                h = need - Rt @ (S[:3] @ x + c[:3] * theta + side_force)
-                Rt = rotation(_tilt_quaternion(h / math.sqrt(h @ h)))
-        q_cmd = quat_multiply(q_h, _tilt_quaternion(h / np.linalg.norm(h)))
-        return p, v, a, q_cmd, Rc, float(np.linalg.norm(h) - m * g), theta
+        out = self._ref_out
+        tr = self.trajectory
+        attitude_command(
+            t,
+            tr.times,
+            tr.points,
+            tr.headings,
+            self._turn,
+            self.vehicle.mass,
+            self.vehicle.gravity,
+            self.S,
+            self.design_model.phase_wrench,
+            self._side_map,
+            float(self.inertia[0]),
+            self.lin.with_phase,
+            PHASE_REF_LIMIT,
+            out,
+        )
+        psi = out[13]
+        Rc = rotation(np.array([math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0]))
+        return out[0:3].copy(), out[3:6].copy(), out[6:9].copy(), out[9:13].copy(), Rc, out[14], out[15]
+
+    def _reference_at(self, *ts: float) -> np.ndarray:
+        """:func:`~flapcli.control.refkernel.attitude_command` rows (19 numbers each) at the
+        times ``ts`` (s), in one compiled call."""
+        tr = self.trajectory
+        out = np.empty((len(ts), 19))
+        attitude_commands(
+            np.array(ts),
+            tr.times,
+            tr.points,
+            tr.headings,
+            self._turn,
+            self.vehicle.mass,
+            self.vehicle.gravity,
+            self.S,
+            self.design_model.phase_wrench,
+            self._side_map,
+            float(self.inertia[0]),
+            self.lin.with_phase,
+            PHASE_REF_LIMIT,
+            out,
+        )
+        return out
 
     def reference(self, t: float):
         """Commanded position, velocity, acceleration (inertial), attitude quaternion and the
         heading frame (rotation about X)."""
         return self._attitude_command(t)[:5]
-
-    @staticmethod
-    def _rates(q0, q1, q2, h0: float, h1: float):
-        """Body rates (rad/s) at the middle point and angular acceleration (rad/s^2) of the
-        commanded attitudes q0, q1, q2 at t - h0, t, t + h1 (central differences over about a
-        wingbeat: the means over the cycle, which a jump of the reference's jerk at a waypoint
-        does not turn into a spike)."""
-        w0, w1 = attitude_error(q1, q0) / h0, attitude_error(q2, q1) / h1
-        return (h1 * w0 + h0 * w1) / (h0 + h1), 2.0 * (w1 - w0) / (h0 + h1)
 
     # ------------------------------------------------------------------ control law
     def _phase_difference(self, t: float) -> float:
@@ -408,13 +403,15 @@ class WingbeatController:
         # the reference at five times: the middle of the last cycle (errors), now (heading,
         # phase), the middle of the next cycle (feedforward) and one step either side for rates
         h_m, t_n = t - t_meas, t + 0.5 * self.T
-        p_c, v_c, _, q_c, _, _, th_c = self._attitude_command(t_meas)
-        q_before = self._attitude_command(t_meas - h_m)[3]
-        _, _, _, q_now, Rc, _, th_now = self._attitude_command(t)
-        _, v_n, _, q_n, _, thrust, th_n = self._attitude_command(t_n)
-        q_after = self._attitude_command(t_n + 0.5 * self.T)[3]
-        w_c, _ = self._rates(q_before, q_c, q_now, h_m, h_m)
-        w_n, wdot_n = self._rates(q_now, q_n, q_after, 0.5 * self.T, 0.5 * self.T)
+        ref = self._reference_at(t_meas - h_m, t_meas, t, t_n, t_n + 0.5 * self.T)
+        p_c, v_c, q_c, th_c = ref[1, 0:3], ref[1, 3:6], ref[1, 9:13], ref[1, 15]
+        q_now, th_now = ref[2, 9:13], ref[2, 15]
+        v_n, q_n, thrust, th_n = ref[3, 3:6], ref[3, 9:13], ref[3, 14], ref[3, 15]
+        psi = ref[2, 13]
+        Rc = rotation((math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0))
+        w_c, w_n, wdot_n, scratch = self._rates_out
+        attitude_rates(ref[0, 9:13], q_c, q_now, h_m, h_m, w_c, scratch)
+        attitude_rates(q_now, q_n, ref[4, 9:13], 0.5 * self.T, 0.5 * self.T, w_n, wdot_n)
         R = rotation(q)
         # cycle means of the hover states' errors and of the phase
         ybar = np.zeros(len(lin.MEAN_STATES))
@@ -442,7 +439,7 @@ class WingbeatController:
         w5 = -self.K @ z
         # feedforward over the next cycle: thrust, and the moments of the commanded rotation
         # and of the design model's loads at the commanded velocity, rates and phase
-        x_n = np.r_[rotation(q_n).T @ v_n, w_n]
+        x_n = np.concatenate((rotation(q_n).T @ v_n, w_n))
         ff = np.zeros(6)
         ff[0] = thrust
         ff[3:5] = (self.inertia * wdot_n - self.S[3:6] @ x_n - self.design_model.phase_wrench[3:6] * th_n)[:2]
@@ -496,7 +493,7 @@ class WingbeatController:
     def summary(self, res) -> dict:
         """Tracking metrics (and the commanded time histories, set on ``res.commanded``)."""
         t = res.t
-        pc = np.array([self.trajectory.state(ti)[0] for ti in t])
+        pc = self.trajectory.positions(t)
         # the commanded attitude once per wingbeat (it is smooth within one), interpolated
         grid = np.unique(np.r_[[c.t_start for c in res.cycles if c.side == RIGHT], t[-1]])
         qg = np.array([self.reference(ti)[3] for ti in grid])
