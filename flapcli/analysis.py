@@ -17,9 +17,10 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from scipy import linalg
 
+from . import linalg
 from .aero.quasi_steady import WRENCH_NAMES
+from .geometry import gauss_legendre
 from .schemes import SCHEMES, HoverBatch, output_scales_batch, vehicle_values
 from .stability import (  # noqa: F401 - re-exported: the hover model's derivatives
     STABILITY_COLUMNS,
@@ -243,7 +244,7 @@ def controllability(
     # normalise the Krylov blocks column-wise so one scale does not swamp the rank test
     Cn = C / np.maximum(np.linalg.norm(C, axis=0), 1e-300)
     rank, _ = numerical_rank(Cn, rtol)
-    xg, wg = np.polynomial.legendre.leggauss(8)
+    xg, wg = gauss_legendre(8)
     panels = 16
     W = np.zeros((n, n))
     BBt = Bs @ Bs.T

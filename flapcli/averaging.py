@@ -32,10 +32,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import special
 
 from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS, QuasiSteadyConstants, hover_frequency, wing_wrench
+from .geometry import gauss_legendre
 from .kinematics import StrokeCycle, cycle_from_bias
+from .linalg import bessel_j, struve_h
 from .vehicle import Vehicle
 
 INPUTS = ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "eta_R", "eta_L")
@@ -76,8 +77,8 @@ def _wrench_basis(k: QuasiSteadyConstants, side: int, s: float) -> np.ndarray:
     )
 
 
-_J1_1 = float(special.j1(1.0))
-_H1_1 = float(special.struve(1, 1.0))
+_J1_1 = bessel_j(1, 1.0)
+_H1_1 = struve_h(1, 1.0)
 
 
 def _phase_integrals(A: float) -> tuple[np.ndarray, np.ndarray]:
@@ -91,11 +92,11 @@ def _phase_integrals(A: float) -> tuple[np.ndarray, np.ndarray]:
         [
             [np.pi / 2, np.pi * j1, 0.0],
             [np.pi / 4, np.pi * j1 / 2, -np.pi * h1 / 2],
-            [np.pi * A**2 / 4, np.pi * A * special.j1(A) / 2, np.pi * A * special.struve(1, A) / 2],
+            [np.pi * A**2 / 4, np.pi * A * bessel_j(1, A) / 2, np.pi * A * struve_h(1, A) / 2],
         ]
     )
     d_ints = np.zeros((3, 3))
-    d_ints[2] = [np.pi * A / 2, np.pi * A * special.j0(A) / 2, np.pi * A * special.struve(0, A) / 2]
+    d_ints[2] = [np.pi * A / 2, np.pi * A * bessel_j(0, A) / 2, np.pi * A * struve_h(0, A) / 2]
     return ints, d_ints
 
 
@@ -164,7 +165,7 @@ def cycle_average_numerical(
     The integrand is analytic inside each segment of the forcing function, so the quadrature
     converges spectrally; 40 nodes per segment reach round-off for admissible cycles.
     """
-    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
+    x, wts = gauss_legendre(nodes_per_segment)
     bounds = cycle.segment_bounds()
     total = np.zeros(6)
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):

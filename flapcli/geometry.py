@@ -6,6 +6,7 @@ the tip r = R. Moments are about the wing root.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,10 +98,24 @@ def span_nodes(
     for lo, hi, n in ((0.0, wing.taper_start, n_in), (wing.taper_start, wing.length, n_out)):
         if hi - lo <= 0 or n <= 0:
             continue
-        x, w = np.polynomial.legendre.leggauss(n)
+        x, w = gauss_legendre(n)
         nodes.append(lo + (hi - lo) * (x + 1) / 2)
         weights.append(w * (hi - lo) / 2)
     return np.concatenate(nodes), np.concatenate(weights)
+
+
+@functools.lru_cache(maxsize=64)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.flags.writeable = False
+    w.flags.writeable = False
+    return x, w
+
+
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (n points), computed once per n (numpy's
+    ``leggauss`` solves an eigenproblem every call); read-only arrays."""
+    return _gauss_legendre(int(n))
 
 
 def spar_direction(phi: np.ndarray | float, side: int) -> np.ndarray:

@@ -15,7 +15,7 @@ import numpy as np
 
 from .aero.models import AERO_MODELS
 from .aero.quasi_steady import WRENCH_NAMES, hover_frequency
-from .dynamics import kernel_args, wrench_at
+from .geometry import gauss_legendre
 from .kinematics import StrokeCycle
 from .vehicle import Vehicle
 
@@ -44,10 +44,12 @@ def model_cycle_average(
     cycle, no bias. Each wing is averaged over its own cycle (a phase lag between the wings
     leaves the per-wing means unchanged)."""
     omega = omega or hover_frequency(vehicle)
+    from .dynamics import kernel_args, wrench_at  # numba: only where a model is evaluated
+
     kargs = kernel_args(vehicle, model, n_elements)
     cyc = StrokeCycle(omega)
     b = cyc.segment_bounds()
-    x, wq = np.polynomial.legendre.leggauss(nodes_per_segment)
+    x, wq = gauss_legendre(nodes_per_segment)
     y = np.zeros(13)
     y[3:6] = v_body
     y[6] = 1.0

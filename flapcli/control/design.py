@@ -51,8 +51,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
+from .. import linalg
 from ..analysis import StabilityDerivatives, hover_model
 
 N_PHYS = 12  # hover states
