@@ -53,8 +53,23 @@ class KernelArgs(NamedTuple):
     inertia: np.ndarray
 
 
+_KERNEL_ARGS: dict = {}
+
+
 def kernel_args(vehicle, model: str = "truth", blade_elements: int = 12) -> KernelArgs:
-    """:class:`KernelArgs` of a vehicle flown with ``model`` and ``blade_elements`` per wing."""
+    """:class:`KernelArgs` of a vehicle flown with ``model`` and ``blade_elements`` per wing
+    (built once per vehicle and setting: a controller's design flies dozens of short flights;
+    the kernels only read them)."""
+    key = (vehicle, model, int(blade_elements))
+    args = _KERNEL_ARGS.get(key)
+    if args is None:
+        if len(_KERNEL_ARGS) > 256:
+            _KERNEL_ARGS.clear()
+        args = _KERNEL_ARGS[key] = _kernel_args(vehicle, model, int(blade_elements))
+    return args
+
+
+def _kernel_args(vehicle, model: str, blade_elements: int) -> KernelArgs:
     el = BladeElements.from_vehicle(vehicle, blade_elements)
     return KernelArgs(
         AERO_MODELS[model].code,
@@ -156,8 +171,9 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
 @njit(cache=True)
 def wrench_at(t, y, wings, k, fixed_wrench, out):
     """Body-frame aerodynamic wrench (6,) of both wings at (t, y) into ``out``; ``k`` is a
-    :class:`KernelArgs`."""
-    for i in range(6):
+    :class:`KernelArgs`. An ``out`` of 8 entries also receives, on the truth model, both wings'
+    flapping power and power into the air (W; zero on the other models)."""
+    for i in range(out.shape[0]):
         out[i] = 0.0
     if k.model == MODEL_AVERAGED:
         for i in range(6):
@@ -212,8 +228,9 @@ def rigid_body_rhs(y, wrench, mass, gravity, inertia, dy):
 @njit(cache=True)
 def _rk4_step(t, y, h, wings, k, fixed_wrench, K, W, tmp, means):
     """One RK4 step of ``h`` from ``t``, ``y`` updated in place (quaternion renormalised);
-    ``W[0]`` holds the wrench at (t, y) on return. ``means`` (19,) accumulates the time integral
-    of the state (13, trapezoid) and of the wrench (6, RK4 weights)."""
+    ``W[0]`` holds the wrench at (t, y) on return. ``means`` (13 + m,) accumulates the time
+    integral of the state (13, trapezoid) and of the m entries of the stage outputs ``W``
+    (4, m): the wrench, and the power when m = 8 (RK4 weights)."""
     c = (0.0, 0.5, 0.5, 1.0)  # stage times, and the weights of the previous stage's slope
     b = (1.0, 2.0, 2.0, 1.0)  # stage weights (over 6)
     for st in range(4):
@@ -227,7 +244,7 @@ def _rk4_step(t, y, h, wings, k, fixed_wrench, K, W, tmp, means):
             yn += h / 6.0 * b[st] * K[st, j]
         means[j] += 0.5 * h * (y[j] + yn)  # trapezoid: cycle means for feedback
         y[j] = yn
-    for j in range(6):
+    for j in range(W.shape[1]):
         for st in range(4):
             means[13 + j] += h / 6.0 * b[st] * W[st, j]
     nq = math.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
@@ -241,10 +258,11 @@ def rk4_interval(t0, y, h, n, wings, k, fixed_wrench, states, means):
     fixed over the interval (no stroke event inside it). ``k`` is a :class:`KernelArgs`.
 
     ``states`` (n, 13) receives the state after each step; ``means`` (19,) accumulates the
-    time integral of the state (13, trapezoid) and of the wrench (6, RK4 weights).
+    time integral of the state (13, trapezoid) and of the wrench (6, RK4 weights); a ``means``
+    of 21 entries also that of the power (2, see :func:`wrench_at`).
     """
     K = np.empty((4, 13))  # stage derivatives
-    W = np.empty((4, 6))  # stage wrenches
+    W = np.empty((4, means.shape[0] - 13))  # stage wrenches (and power)
     tmp = np.empty(13)
     t = t0
     for i in range(n):
@@ -271,7 +289,8 @@ def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits,
     average (averaged model). ``limits``: [largest tilt (rad), ground X (m, nan: none), largest
     speed (m/s)]. Every ``every``-th step (``counter[0]`` counts them across calls) the state
     is recorded in ``rec`` (rows: time, state (13), wing angles (2), wrench (6)); ``counter[1]``
-    is the number of rows filled. ``cum`` (19,) accumulates the integrals of state and wrench.
+    is the number of rows filled. ``cum`` (21,) accumulates the integrals of state, wrench and
+    power (flapping, into the air; truth model only).
 
     Returns
     -------
@@ -281,7 +300,7 @@ def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits,
         ``EV_*``: why it returned.
     """
     K = np.empty((4, 13))
-    W = np.empty((4, 6))
+    W = np.empty((4, cum.shape[0] - 13))
     tmp = np.empty(13)
     wings = np.empty((2, 6))
     fx = np.empty(6)

@@ -24,6 +24,8 @@ def fly(
     progress: Callable[[float], None] | None = None,
     controller=None,
     should_stop: Callable[[], bool] | None = None,
+    sink: Callable | None = None,
+    keep_every: int = 1,
 ) -> FlightResult:
     """Fly a mission: build its controller, simulate, and attach the controller's summary.
 
@@ -37,6 +39,11 @@ def fly(
         A controller already built for this mission (default: :func:`build_controller`).
     should_stop : callable, optional
         Polled as the flight goes; true ends it as ``interrupted``.
+    sink : callable, optional
+        Receives the recorded rows in chunks as the flight goes (a long flight streams them
+        to disk: :class:`flapcli.sim.Recorder`).
+    keep_every : int
+        With a sink, the result keeps every n-th recorded row (and the last).
 
     Returns
     -------
@@ -63,6 +70,8 @@ def fly(
         mission.settings,
         progress,
         should_stop,
+        sink=sink,
+        keep_every=keep_every,
     )
     summary = dict(controller.summary(result) or {})
     health = assess(result, summary)

@@ -53,14 +53,12 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from numba import njit
 
 from .aero.coefficients import drag_coefficient, lift_coefficient
-from .aero.kernels import constants_array, truth_wing_power_accumulate, wing_kinematics
 from .aero.quasi_steady import QuasiSteadyConstants, wing_wrench
 from .aero.truth import BladeElements
 from .averaging import SIDES, OperatingPoint, hover_frequency
-from .geometry import planform_moments
+from .geometry import gauss_legendre, planform_moments
 from .kinematics import StrokeCycle, cycle_from_bias
 from .vehicle import Vehicle
 
@@ -150,7 +148,7 @@ def cycle_power_quadrature(
     quadrature converges spectrally; 40 nodes per segment reach round-off.
     """
     k = QuasiSteadyConstants.from_vehicle(vehicle)
-    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
+    x, wts = gauss_legendre(nodes_per_segment)
     bounds = cycle.segment_bounds()
     total = 0.0
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
@@ -200,13 +198,15 @@ def cycle_power_truth(
     from 3 points per piece (the integrand c(r) r^3 is of degree 4), so at rest the blade
     elements add no error; the time quadrature is spectral inside each segment.
     """
+    from .aero.kernels import constants_array, truth_wing_power_accumulate, wing_kinematics
+
     el = BladeElements.from_vehicle(vehicle, n_elements)
     const = constants_array(vehicle)
     vb = np.asarray(v_body, dtype=float)
     wb = np.asarray(w_body, dtype=float)
     params = segment_parameters(cycle)
     bounds = cycle.segment_bounds()
-    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
+    x, wts = gauss_legendre(nodes_per_segment)
     acc = np.zeros(2)
     for seg in range(3):
         a, b = bounds[seg], bounds[seg + 1]
@@ -448,7 +448,7 @@ def _flight_power_nodes(cycles, t_end: float, nodes_per_segment: int):
     cycle's start), node time and quadrature weight, one row per node, in cycle, segment and
     node order."""
     cyc = [c for c in cycles if c.omega > 0]
-    x, wts = np.polynomial.legendre.leggauss(nodes_per_segment)
+    x, wts = gauss_legendre(nodes_per_segment)
     if not cyc:
         return np.zeros(0), np.zeros((0, 6)), np.zeros(0), np.zeros(0)
     w = np.array([c.omega for c in cyc], dtype=float)
@@ -481,28 +481,6 @@ def _flight_power_nodes(cycles, t_end: float, nodes_per_segment: int):
     return side_n[rows], par_n[rows], tt[rows], wq[rows]
 
 
-@njit(cache=True)
-def _integrate_power_nodes(sides, params, tt, wq, body, r_nodes, weights, chords, const):
-    """Sum over the nodes of weight times the truth-model power (flapping, into the air)."""
-    acc = np.zeros(2)
-    out = np.zeros(2)
-    vb = np.empty(3)
-    wb = np.empty(3)
-    for k in range(tt.shape[0]):
-        phi, phidot = wing_kinematics(params[k], tt[k])
-        for i in range(3):
-            vb[i] = body[k, i]
-            wb[i] = body[k, 3 + i]
-        out[0] = 0.0
-        out[1] = 0.0
-        truth_wing_power_accumulate(
-            int(sides[k]), phi, phidot, params[k, 5], vb, wb, r_nodes, weights, chords, const, out
-        )
-        acc[0] += wq[k] * out[0]
-        acc[1] += wq[k] * out[1]
-    return acc
-
-
 def flight_power(
     vehicle: Vehicle, result, n_elements: int | None = None, nodes_per_segment: int = 12
 ) -> FlightPower:
@@ -525,6 +503,8 @@ def flight_power(
     nodes_per_segment : int
         Gauss points in time per stroke segment.
     """
+    from .aero.kernels import constants_array, integrate_power_nodes
+
     n_el = int(n_elements or result.settings.blade_elements)
     el = BladeElements.from_vehicle(vehicle, n_el)
     const = constants_array(vehicle)
@@ -535,7 +515,7 @@ def flight_power(
     body = np.empty((tt.size, 6))
     for k, j in enumerate((3, 4, 5, 10, 11, 12)):  # body velocity and rates, linear in time
         body[:, k] = np.interp(tt, ts, ys[:, j])
-    acc = _integrate_power_nodes(sides, params, tt, wq, body, el.r, el.weight, el.chord, const)
+    acc = integrate_power_nodes(sides, params, tt, wq, body, el.r, el.weight, el.chord, const)
     T = t_end if t_end > 0 else math.nan
     return FlightPower(
         mean_power_W=float(acc[0] / T),

@@ -11,6 +11,7 @@ for that wing's next command), its buffer is full, or the flight stops.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable
@@ -27,6 +28,7 @@ from .dynamics import (
     EV_DONE,
     EV_FULL,
     MODEL_AVERAGED,
+    MODEL_TRUTH,
     KernelArgs,
     StateIndex,
     fly_events,
@@ -38,6 +40,7 @@ from .dynamics import (
     quat_to_matrix,
     wrench_at,
 )
+from .geometry import gauss_legendre
 from .kinematics import StrokeCycle
 from .mission import InitialConditions, SimulationSettings  # noqa: F401 - re-exported
 from .vehicle import Vehicle
@@ -68,6 +71,9 @@ class CycleRecord:
         State averaged over the cycle.
     mean_wrench : ndarray (6,) or None
         Aerodynamic wrench averaged over the cycle (N, N m).
+    mean_power : ndarray (2,) or None
+        Both wings' flapping power and power into the air averaged over the cycle (W); None
+        unless the flight flies the truth model.
     controller : dict
         What the controller reported for this cycle (plain floats).
     """
@@ -83,6 +89,7 @@ class CycleRecord:
     complete: bool = False
     mean_state: np.ndarray | None = None
     mean_wrench: np.ndarray | None = None
+    mean_power: np.ndarray | None = None
     controller: dict = field(default_factory=dict)
 
     @property
@@ -125,6 +132,16 @@ class FlightResult:
         Seconds spent on kernel compilation (or cache load) and in the loop.
     warnings : list of str
         Why an assessed flight is ``degraded`` (one line per cause).
+    aero_energy : ndarray (2,) or None
+        Energy (J) the flapping supplied to the air over the flight, and the energy the air
+        received (drag work), integrated by the loop at its RK4 stages; None unless the flight
+        flew the truth model (:func:`flapcli.power.flight_power` computes it after the fact).
+    tracking : dict
+        What the controller's history observer measured over every recorded row (position
+        errors; see :meth:`flapcli.control.wingbeat.WingbeatController.history_observer`).
+    rows_recorded : int
+        Rows the loop recorded; the history keeps all of them, or every ``keep_every``-th
+        when they were streamed to a sink (:class:`Recorder`).
     """
 
     t: np.ndarray
@@ -141,6 +158,9 @@ class FlightResult:
     controller_summary: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    aero_energy: np.ndarray | None = None
+    tracking: dict = field(default_factory=dict)
+    rows_recorded: int = 0
 
     @property
     def partial(self) -> bool:
@@ -206,46 +226,28 @@ class FlightResult:
         out.update(self.controller_summary)
         return out
 
+    def history_columns(self) -> dict[str, np.ndarray]:
+        """The time history as named columns (:func:`history_columns`), the commanded
+        histories after them; what ``timeseries.csv`` holds."""
+        return {**history_columns(self.t, self.states, self.wing_phi, self.wrench), **self.commanded}
+
     def to_pandas(self):
-        """Time history: time, X, Y, Z, inertial and body velocities, roll, pitch, yaw (deg),
-        body rates, wing angles (deg), forces and moments, commanded histories."""
+        """Time history (:meth:`history_columns`) as a DataFrame."""
         import pandas as pd
 
-        e = np.rad2deg(self.euler)
-        vi = self.velocity_inertial()
-        cols = {
-            "time": self.t,
-            "X": self.states[:, 0],
-            "Y": self.states[:, 1],
-            "Z": self.states[:, 2],
-            "VX": vi[:, 0],
-            "VY": vi[:, 1],
-            "VZ": vi[:, 2],
-            "u": self.states[:, 3],
-            "v": self.states[:, 4],
-            "w": self.states[:, 5],
-            "roll_deg": e[:, 0],
-            "pitch_deg": e[:, 1],
-            "yaw_deg": e[:, 2],
-            "p": self.states[:, 10],
-            "q": self.states[:, 11],
-            "r": self.states[:, 12],
-            "phi_R_deg": np.rad2deg(self.wing_phi[:, 0]),
-            "phi_L_deg": np.rad2deg(self.wing_phi[:, 1]),
-            "Fx": self.wrench[:, 0],
-            "Fy": self.wrench[:, 1],
-            "Fz": self.wrench[:, 2],
-            "Mx": self.wrench[:, 3],
-            "My": self.wrench[:, 4],
-            "Mz": self.wrench[:, 5],
-        }
-        cols.update(self.commanded)
-        return pd.DataFrame(cols)
+        return pd.DataFrame(self.history_columns())
 
     def controls_to_pandas(self):
-        """One row per wingbeat (pairs the i-th cycles of the two wings)."""
+        """One row per wingbeat (:meth:`controls_records`) as a DataFrame."""
         import pandas as pd
 
+        return pd.DataFrame(self.controls_records())
+
+    def controls_records(self) -> list[dict]:
+        """One row per wingbeat (pairs the i-th cycles of the two wings): start times (s),
+        frequencies (rad/s and Hz), split cycles (rad/s), biases (deg), completeness, the mean
+        aerodynamic power of both wings over the right wing's cycle (W; truth model), and what
+        the controller reported; what ``controls.csv`` holds."""
         left = {c.index: c for c in self.cycles if c.side == LEFT}
         rows = []
         for c in (c for c in self.cycles if c.side == RIGHT):
@@ -263,10 +265,41 @@ class FlightResult:
                 "frequency_R_hz": c.omega / (2 * math.pi),
                 "frequency_L_hz": lc.omega / (2 * math.pi) if lc else math.nan,
                 "complete": c.complete,
+                "aero_power_W": float(c.mean_power[0]) if c.mean_power is not None else math.nan,
             }
             row.update(c.controller)
             rows.append(row)
-        return pd.DataFrame(rows)
+        return rows
+
+
+#: The columns of a time history, in order (SI; angles in deg where the name says so): time
+#: (s); inertial position X, Y, Z (m); inertial and body velocities (m/s); Z-Y-X Euler angles;
+#: body rates p, q, r (rad/s); stroke angles of the right and left wings; body-frame
+#: aerodynamic forces (N) and moments (N m). Commanded histories follow in closed-loop flights.
+HISTORY_COLUMNS = (
+    "time", "X", "Y", "Z", "VX", "VY", "VZ", "u", "v", "w", "roll_deg", "pitch_deg", "yaw_deg",
+    "p", "q", "r", "phi_R_deg", "phi_L_deg", "Fx", "Fy", "Fz", "Mx", "My", "Mz",
+)  # fmt: skip
+
+
+def history_columns(t, states, wing_phi, wrench) -> dict[str, np.ndarray]:
+    """Named columns (:data:`HISTORY_COLUMNS`) of recorded rows: times (n,) in s, states
+    (n, 13), stroke angles (n, 2) in rad, wrenches (n, 6)."""
+    e = np.rad2deg(quat_to_euler(states[:, 6:10]))
+    vi = np.einsum("nij,nj->ni", quat_to_matrix(states[:, 6:10]), states[:, 3:6])
+    phi = np.rad2deg(wing_phi)
+    cols = (
+        t, states[:, 0], states[:, 1], states[:, 2], vi[:, 0], vi[:, 1], vi[:, 2],
+        states[:, 3], states[:, 4], states[:, 5], e[:, 0], e[:, 1], e[:, 2],
+        states[:, 10], states[:, 11], states[:, 12], phi[:, 0], phi[:, 1],
+        wrench[:, 0], wrench[:, 1], wrench[:, 2], wrench[:, 3], wrench[:, 4], wrench[:, 5],
+    )  # fmt: skip
+    return dict(zip(HISTORY_COLUMNS, cols, strict=True))
+
+
+def rows_to_columns(rows: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`history_columns` of rows as the flight loop records them (:class:`Recorder`)."""
+    return history_columns(rows[:, 0], rows[:, 1:14], rows[:, 14:16], rows[:, 16:22])
 
 
 # --------------------------------------------------------------------------- oscillators
@@ -330,21 +363,29 @@ class WingOscillator:
 # --------------------------------------------------------------------------- recorder
 class Recorder:
     """The time history of a flight, filled by the compiled loop in chunks: rows of time, state
-    (13), wing angles (2) and wrench (6). Each chunk goes to ``sink`` when one is given (the
-    report layer streams it to disk, so that a long flight's memory stays bounded); the
-    recorder itself keeps every row, or, with a sink, every ``keep_every``-th (what figures
-    need)."""
+    (13), wing angles (2) and wrench (6). Each chunk goes to ``observer`` and to ``sink`` when
+    they are given (the report layer streams the chunks to disk, so that a long flight's
+    memory stays bounded); the recorder itself keeps every ``keep_every``-th row (1: all), and
+    always the last."""
 
     WIDTH = 22
     CHUNK = 8192
 
-    def __init__(self, sink: Callable[[np.ndarray], None] | None = None, keep_every: int = 1):
+    def __init__(
+        self,
+        sink: Callable[[np.ndarray], None] | None = None,
+        keep_every: int = 1,
+        observer: Callable[[np.ndarray], None] | None = None,
+    ):
         self.sink = sink
+        self.observer = observer
         self.keep_every = max(1, int(keep_every))
         self.buffer = np.empty((self.CHUNK, self.WIDTH))
         self.counter = np.zeros(2, dtype=np.int64)  # steps taken, rows filled
         self.kept: list[np.ndarray] = []
-        self._row = 0  # rows seen so far (for the decimation of what is kept)
+        self.rows_recorded = 0  # rows handed on so far (for the decimation of what is kept)
+        self.sink_time = 0.0  # seconds spent in the sink
+        self._last: np.ndarray | None = None  # the last row, if not kept
 
     def row(self, t: float, y: np.ndarray, phi: np.ndarray, wrench: np.ndarray) -> None:
         """Record one row now (the initial state)."""
@@ -364,16 +405,26 @@ class Recorder:
             return
         chunk = self.buffer[:n].copy()
         self.counter[1] = 0
+        if self.observer is not None:
+            self.observer(chunk)
         if self.sink is not None:
+            t0 = time.perf_counter()
             self.sink(chunk)
-        idx = np.arange(self._row, self._row + n)
-        self.kept.append(chunk[idx % self.keep_every == 0] if self.keep_every > 1 else chunk)
-        self._row += n
+            self.sink_time += time.perf_counter() - t0
+        if self.keep_every > 1:
+            idx = np.arange(self.rows_recorded, self.rows_recorded + n)
+            keep = idx % self.keep_every == 0
+            self.kept.append(chunk[keep])
+            self._last = None if keep[-1] else chunk[-1:]
+        else:
+            self.kept.append(chunk)
+        self.rows_recorded += n
 
     def histories(self):
-        """(t, states, wing_phi, wrench) of the rows kept."""
+        """(t, states, wing_phi, wrench) of the rows kept (the last row always among them)."""
         self.flush()
-        rows = np.vstack(self.kept) if self.kept else np.empty((0, self.WIDTH))
+        kept = self.kept + ([self._last] if self._last is not None else [])
+        rows = np.vstack(kept) if kept else np.empty((0, self.WIDTH))
         return rows[:, 0].copy(), rows[:, 1:14].copy(), rows[:, 14:16].copy(), rows[:, 16:22].copy()
 
 
@@ -410,7 +461,7 @@ def _orbit_correction(vehicle: Vehicle, kargs: KernelArgs, cmds, y0: np.ndarray)
     if osc[0].cycle is None:
         return zero
     T = osc[0].cycle.period
-    x, wq = np.polynomial.legendre.leggauss(24)
+    x, wq = gauss_legendre(24)
     acc_int, ang_int, acc_int2, ang_int2 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     w = np.empty(6)
     yrest = y0.copy()
@@ -489,6 +540,8 @@ class Flight:
         keep_every: int = 1,
     ):
         self.vehicle = vehicle
+        make_observer = getattr(controller, "history_observer", None)
+        self.observer = make_observer() if make_observer is not None else None
         self.state0 = state0
         self.should_stop = should_stop if should_stop is not None else (lambda: False)
         self.controller = controller
@@ -504,10 +557,10 @@ class Flight:
         self.y = initial_state(initial.position, v_body, q0, initial.rates)
         self.t = 0.0
         self.osc = [WingOscillator(RIGHT, initial.on_orbit), WingOscillator(LEFT, initial.on_orbit)]
-        self.cum = np.zeros(19)  # running integral of the state (13) and the wrench (6)
+        self.cum = np.zeros(21)  # running integral of the state (13), wrench (6) and power (2)
         self.cycles: list[CycleRecord] = []
         self.open: dict[int, tuple[CycleRecord, float, np.ndarray]] = {}  # side -> (rec, t0, cum0)
-        self.recorder = Recorder(sink, keep_every)
+        self.recorder = Recorder(sink, keep_every, self.observer)
         self.seg_params = np.zeros((2, 3, 6))  # the compiled loop's copy of the wings' cycles
         self.bounds = np.full((2, 4), math.inf)
         self.seg = np.zeros(2, dtype=np.int64)
@@ -522,8 +575,10 @@ class Flight:
             prev, t0, cum0 = self.open[o.side]
             if t > t0:
                 m = (self.cum - cum0) / (t - t0)
-                mean_state, mean_wrench = m[:13].copy(), m[13:].copy()
+                mean_state, mean_wrench = m[:13].copy(), m[13:19].copy()
                 prev.mean_state, prev.mean_wrench = mean_state, mean_wrench
+                if self.kargs.model == MODEL_TRUTH:
+                    prev.mean_power = m[19:21].copy()
             prev.complete = True
         ctx = CycleContext(t, o.side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
         cmd = self.controller.command(ctx)
@@ -653,6 +708,10 @@ class Flight:
         """Fly to the end or to a stop rule; Ctrl-C ends the flight as ``interrupted``."""
         compile_time = warm_up()
         status, reason = "ok", ""
+        # the loop allocates a few small objects per wingbeat and frees them at once: the
+        # cyclic collector only costs time here (8 % of the paper mission's loop)
+        collect = gc.isenabled()
+        gc.disable()
         wall0 = time.perf_counter()
         try:
             for o in self.osc:
@@ -668,11 +727,19 @@ class Flight:
             status, reason = "interrupted", f"interrupted at t = {self.t:.4f} s"
         except FloatingPointError as exc:
             status, reason = "diverged", f"{exc} at t = {self.t:.4f} s"
+        finally:
+            if collect:
+                gc.enable()
         wall = time.perf_counter() - wall0
-        if status == "ok":
-            for rec, _, _ in self.open.values():
+        if status == "ok":  # cycles that end with the flight are complete, with their means
+            for rec, t0, cum0 in self.open.values():
                 if rec.t_start + rec.period <= self.t + 1e-9:
                     rec.complete = True
+                    if self.t > t0:
+                        m = (self.cum - cum0) / (self.t - t0)
+                        rec.mean_state, rec.mean_wrench = m[:13].copy(), m[13:19].copy()
+                        if self.kargs.model == MODEL_TRUTH:
+                            rec.mean_power = m[19:21].copy()
         t, states, wing_phi, wrench = self.recorder.histories()
         if self.progress is not None:
             self.progress(self.t)
@@ -688,6 +755,9 @@ class Flight:
             wall_time=wall,
             settings=self.settings,
             timings={"compile_s": compile_time, "loop_s": wall},
+            aero_energy=self.cum[19:21].copy() if self.kargs.model == MODEL_TRUTH else None,
+            tracking=self.observer.result() if self.observer is not None else {},
+            rows_recorded=self.recorder.rows_recorded,
         )
 
 
@@ -710,7 +780,7 @@ def warm_up() -> float:
         k = kernel_args(v, model, 4)
         fly_events(
             0.0, y.copy(), 2e-5, 1e-5, params, bounds, np.zeros(2, dtype=np.int64), np.zeros((2, 6)), k,
-            limits, 1, np.zeros(2, dtype=np.int64), np.empty((64, 22)), np.zeros(19),
+            limits, 1, np.zeros(2, dtype=np.int64), np.empty((64, 22)), np.zeros(21),
         )  # fmt: skip
         wrench_at(0.0, y, params[:, 0], k, np.zeros(6), np.empty(6))
     dt = time.perf_counter() - t0
@@ -726,6 +796,8 @@ def simulate(
     settings: SimulationSettings | None = None,
     progress: Callable[[float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    sink: Callable[[np.ndarray], None] | None = None,
+    keep_every: int = 1,
 ) -> FlightResult:
     """Fly ``vehicle`` for ``duration`` (s) under ``controller`` (see :class:`Flight`).
 
@@ -751,6 +823,10 @@ def simulate(
     should_stop : callable, optional
         Polled after every stroke-event interval; when it returns true the flight ends as
         ``interrupted`` (what Ctrl-C does in the command line).
+    sink : callable, optional
+        Receives the recorded rows in chunks as the flight goes (:class:`Recorder`).
+    keep_every : int
+        With a sink, the result keeps every n-th recorded row (and the last).
 
     Returns
     -------
@@ -764,4 +840,6 @@ def simulate(
         settings or SimulationSettings(),
         progress,
         should_stop,
+        sink=sink,
+        keep_every=keep_every,
     ).run()

@@ -23,6 +23,7 @@ from typing import Literal
 
 import numpy as np
 
+from .procs import die_with_parent
 from .spec import choice, custom, integer, spec_fields, text
 from .vehicle import Vehicle
 
@@ -436,36 +437,6 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
     return len(batch), format_columns(evaluate_columns(base, batch, metrics, spec), columns, len(batch))
 
 
-def _worker_init(parent: int) -> None:
-    """In each local worker: die with the parent process ``parent`` (Linux PR_SET_PDEATHSIG,
-    else a watchdog thread), and leave Ctrl-C to the parent, which stops the sweep cleanly."""
-    import signal
-    import threading
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if os.getppid() != parent:  # orphaned while starting up
-        os._exit(1)
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        if libc.prctl(1, signal.SIGTERM, 0, 0, 0) == 0:  # PR_SET_PDEATHSIG
-            if os.getppid() != parent:  # the parent died before prctl took effect
-                os._exit(1)
-            return
-    except (OSError, AttributeError):
-        pass
-
-    def watch() -> None:
-        import time
-
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
 DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
 
 
@@ -575,7 +546,7 @@ def execute_sweep(
 
     ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
     ex = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+        max_workers=workers, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
     )
     finished = False
     try:

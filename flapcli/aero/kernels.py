@@ -43,7 +43,9 @@ def add_load(out, px, py, pz, fx, fy, fz):
 
 @njit(cache=True, fastmath=FASTMATH)
 def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords, const, out):
-    """Add the truth-model wrench of one wing to ``out`` (6,). See flapcli.aero.truth.
+    """Add the truth-model wrench of one wing to ``out`` (6,) (N, N m); when ``out`` has 8
+    entries, also the wing's aerodynamic power (W): ``out[6]`` the flapping power, ``out[7]``
+    the power into the air (see :func:`truth_wing_power_accumulate`). See flapcli.aero.truth.
 
     Written for speed, equal to the numpy reference to round-off (tested): the chord c and the
     plate normal n span the plane normal to the spar, so each element's relative wind (with its
@@ -51,6 +53,10 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
     components are linear in the element's span r and half-chord, so per element only two dot
     products remain, and the moments follow from five sums:
     ``M = root x F + e x (sum r f_c c + sum r f_n n) - (sum (c/2) f_n) (c x n)``.
+    The flapping velocity of an element is ``r phidot t`` with ``t . c = s cos(alpha)`` and
+    ``t . n = -s sin(alpha)``, so the flapping power is
+    ``-phidot s (cos(alpha) sum r f_c - sin(alpha) sum r f_n)``; the power into the air is
+    ``sum (f_c W_c + f_n W_n)`` (the load has no spanwise part).
     """
     rho, a = const[0], const[1]
     dx, hw, dz = const[6], const[7], const[8]
@@ -88,6 +94,7 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
     rc_ = 0.0  # sum r f_c
     rn_ = 0.0  # sum r f_n
     hn_ = 0.0  # sum (c/2) f_n
+    pa_ = 0.0  # sum f . W (power into the air)
     for j in range(r_nodes.shape[0]):
         r = r_nodes[j]
         chord = chords[j]
@@ -122,8 +129,12 @@ def truth_wing_accumulate(side, phi, phidot, s, vb, wb, r_nodes, weights, chords
         rc_ += r * fc
         rn_ += r * fn
         hn_ += half * fn
+        pa_ += fc * Wc + fn * Wn
     if sc_ == 0.0 and sn_ == 0.0:
         return
+    if out.shape[0] >= 8:
+        out[6] -= phidot * s * (ca * rc_ - sa * rn_)
+        out[7] += pa_
     fx = sc_ * cx + sn_ * nx
     fy = sc_ * cy + sn_ * ny
     fz = sc_ * cz + sn_ * nz
@@ -215,6 +226,28 @@ def quasi_steady_wing_accumulate(side, phi, phidot, s, const, out):
     py = side * hw + ycp * ey + xcp * ca * s * ty
     pz = dz + ycp * ez + xcp * ca * s * tz
     add_load(out, px, py, pz, fx, fy, fz)
+
+
+@njit(cache=True)
+def integrate_power_nodes(sides, params, tt, wq, body, r_nodes, weights, chords, const):
+    """Sum over the nodes of weight times the truth-model power (flapping, into the air)."""
+    acc = np.zeros(2)
+    out = np.zeros(2)
+    vb = np.empty(3)
+    wb = np.empty(3)
+    for k in range(tt.shape[0]):
+        phi, phidot = wing_kinematics(params[k], tt[k])
+        for i in range(3):
+            vb[i] = body[k, i]
+            wb[i] = body[k, 3 + i]
+        out[0] = 0.0
+        out[1] = 0.0
+        truth_wing_power_accumulate(
+            int(sides[k]), phi, phidot, params[k, 5], vb, wb, r_nodes, weights, chords, const, out
+        )
+        acc[0] += wq[k] * out[0]
+        acc[1] += wq[k] * out[1]
+    return acc
 
 
 def constants_array(vehicle) -> np.ndarray:

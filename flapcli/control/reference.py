@@ -74,3 +74,37 @@ class Trajectory:
             self.max_heading_rate,
             self.max_heading_acc,
         )
+
+
+class TrackingObserver:
+    """Running position-error statistics of a flight against a :class:`Trajectory`, fed with
+    the rows the flight loop records (:class:`flapcli.sim.Recorder`: time, then the state).
+
+    Attributes
+    ----------
+    rows : int
+        Rows seen.
+    sum_sq : float
+        Sum of the squared position errors (m^2).
+    max : float
+        Largest position error (m).
+    """
+
+    def __init__(self, trajectory: Trajectory):
+        self.trajectory = trajectory
+        self.rows = 0
+        self.sum_sq = 0.0
+        self.max = 0.0
+
+    def __call__(self, rows: np.ndarray) -> None:
+        """Take a chunk of recorded rows (n, >= 4): time (s) and position (m) first."""
+        if rows.shape[0] == 0:
+            return
+        err = np.linalg.norm(rows[:, 1:4] - self.trajectory.positions(rows[:, 0]), axis=1)
+        self.rows += err.size
+        self.sum_sq += float(err @ err)
+        self.max = max(self.max, float(err.max()))
+
+    def result(self) -> dict:
+        """``rows``, ``sum_sq`` (m^2) and ``max`` (m)."""
+        return {"rows": self.rows, "sum_sq": self.sum_sq, "max": self.max}

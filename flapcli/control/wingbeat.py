@@ -51,7 +51,7 @@ from . import design as lin
 from .allocation import Allocator, command_matrix, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
 from .health import DEFAULT_TOLERANCE
-from .reference import Trajectory
+from .reference import TrackingObserver, Trajectory
 from .refkernel import attitude_command, attitude_commands, attitude_rates
 
 COMMANDS = lin.COMMANDS
@@ -313,10 +313,14 @@ class WingbeatController:
     def _reference_at(self, *ts: float) -> np.ndarray:
         """:func:`~flapcli.control.refkernel.attitude_command` rows (19 numbers each) at the
         times ``ts`` (s), in one compiled call."""
+        return self._references(np.array(ts, dtype=float))
+
+    def _references(self, ts: np.ndarray) -> np.ndarray:
+        """:meth:`_reference_at` for an array of times (s)."""
         tr = self.trajectory
         out = np.empty((len(ts), 19))
         attitude_commands(
-            np.array(ts),
+            ts,
             tr.times,
             tr.points,
             tr.headings,
@@ -490,25 +494,39 @@ class WingbeatController:
         }
 
     # ------------------------------------------------------------------ reporting
-    def summary(self, res) -> dict:
-        """Tracking metrics (and the commanded time histories, set on ``res.commanded``)."""
-        t = res.t
-        pc = self.trajectory.positions(t)
-        # the commanded attitude once per wingbeat (it is smooth within one), interpolated
-        grid = np.unique(np.r_[[c.t_start for c in res.cycles if c.side == RIGHT], t[-1]])
-        qg = np.array([self.reference(ti)[3] for ti in grid])
-        qc = np.stack([np.interp(t, grid, qg[:, j]) for j in range(4)], axis=1)
-        qc /= np.linalg.norm(qc, axis=1)[:, None]
-        ec = np.rad2deg(quat_to_euler(qc))
-        res.commanded = {
-            "X_cmd": pc[:, 0],
-            "Y_cmd": pc[:, 1],
-            "Z_cmd": pc[:, 2],
+    def commanded(self, ts: np.ndarray) -> dict[str, np.ndarray]:
+        """The commanded flight at the times ``ts`` (s): position ``X_cmd``, ``Y_cmd``,
+        ``Z_cmd`` (m) and attitude ``roll_cmd_deg``, ``pitch_cmd_deg``, ``yaw_cmd_deg`` (Z-Y-X
+        Euler angles, deg), each evaluated at its own time (one compiled call)."""
+        ts = np.ascontiguousarray(ts, dtype=float)
+        ref = self._references(ts)
+        ec = np.rad2deg(quat_to_euler(ref[:, 9:13]))
+        return {
+            "X_cmd": ref[:, 0].copy(),
+            "Y_cmd": ref[:, 1].copy(),
+            "Z_cmd": ref[:, 2].copy(),
             "roll_cmd_deg": ec[:, 0],
             "pitch_cmd_deg": ec[:, 1],
             "yaw_cmd_deg": ec[:, 2],
         }
-        err = np.linalg.norm(res.position - pc, axis=1)
+
+    def history_observer(self) -> TrackingObserver:
+        """A fresh observer of a flight's recorded rows (the flight loop hands it every chunk),
+        so that the tracking errors cover every recorded state even when the flight keeps only
+        some of them in memory."""
+        return TrackingObserver(self.trajectory)
+
+    def summary(self, res) -> dict:
+        """Tracking metrics (and the commanded time histories, set on ``res.commanded``): the
+        position errors over every recorded state (``res.tracking`` when the loop observed
+        them, else the kept history), the attitude error of the cycle means."""
+        t = res.t
+        res.commanded = self.commanded(t)
+        tr = res.tracking
+        if not tr or not tr.get("rows"):
+            pc = np.stack([res.commanded[k] for k in ("X_cmd", "Y_cmd", "Z_cmd")], axis=1)
+            err = np.linalg.norm(res.position - pc, axis=1)
+            tr = {"rows": err.size, "sum_sq": float(err @ err), "max": float(err.max())}
         final_target = self.trajectory.points[-1]
         att_err = []
         for c in res.cycles:
@@ -520,8 +538,8 @@ class WingbeatController:
             att_err.append(np.linalg.norm(attitude_error(qm, self.reference(tm)[3])))
         first = [c.omega for c in res.cycles if c.t_start < 1.0]
         out = {
-            "rms_position_error_m": float(np.sqrt(np.mean(err**2))),
-            "max_position_error_m": float(err.max()),
+            "rms_position_error_m": math.sqrt(tr["sum_sq"] / tr["rows"]),
+            "max_position_error_m": tr["max"],
             "final_position_error_m": float(np.linalg.norm(res.position[-1] - final_target)),
             "trim_frequency_hz": self.trim_frequency_hz,
             "mean_frequency_hz": float(np.mean(first) / (2 * math.pi)) if first else math.nan,

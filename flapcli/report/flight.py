@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .io import atomic_savefig, atomic_write_csv, atomic_write_json
+from .io import atomic_savefig, atomic_write_json, atomic_write_records
+from .tables import TABLE_FORMATS, TableWriter, records_to_columns, write_table
 
 
 def flight_summary(res, power: dict | None = None) -> dict:
@@ -17,20 +18,30 @@ def flight_summary(res, power: dict | None = None) -> dict:
 
 
 def flight_power_summary(vehicle, res) -> dict:
-    """The flight's mean aerodynamic power and energy by the truth model, after the fact
-    (:func:`flapcli.power.flight_power`): ``mean_aero_power_W`` (what the flapping supplies on
-    average), ``aero_energy_J``, ``mean_aero_power_into_air_W`` and ``aero_power_model``; a
-    note says so when the flight flew another model."""
-    from ..power import flight_power
-
+    """The flight's mean aerodynamic power and energy by the truth model:
+    ``mean_aero_power_W`` (what the flapping supplies on average), ``aero_energy_J``,
+    ``mean_aero_power_into_air_W``, ``aero_power_model`` and ``aero_power_integration``. A
+    truth-model flight integrated them in its loop (:attr:`FlightResult.aero_energy`); for a
+    flight on another model they are computed after the fact along the flown strokes and body
+    motion (:func:`flapcli.power.flight_power`), and a note says so."""
     if not res.simulated_time > 0 or not res.cycles:
         return {}
-    fp = flight_power(vehicle, res)
+    T = float(res.simulated_time)
+    if res.aero_energy is not None:
+        energy, air = (float(e) for e in res.aero_energy)
+        how = "in the flight loop, at its RK4 stages"
+    else:
+        from ..power import flight_power
+
+        fp = flight_power(vehicle, res)
+        energy, air = fp.energy_J, fp.mean_air_power_W * T
+        how = "after the flight, Gauss quadrature along the recorded strokes and body motion"
     out = {
-        "mean_aero_power_W": fp.mean_power_W,
-        "aero_energy_J": fp.energy_J,
-        "mean_aero_power_into_air_W": fp.mean_air_power_W,
+        "mean_aero_power_W": energy / T,
+        "aero_energy_J": energy,
+        "mean_aero_power_into_air_W": air / T,
         "aero_power_model": "truth",
+        "aero_power_integration": how,
     }
     if res.settings.model != "truth":
         out["aero_power_note"] = (
@@ -40,24 +51,89 @@ def flight_power_summary(vehicle, res) -> dict:
     return out
 
 
-def write_flight(folder: Path, res, timings: dict | None = None, power: dict | None = None) -> dict:
-    """timeseries.csv, controls.csv, summary.json and figures; returns the summary.
-    ``timings`` (a dict) receives the seconds spent writing the tables and drawing figures;
-    ``power`` (:func:`flight_power_summary`) joins the summary."""
-    import time
+def write_flight_tables(folder: Path, res, table_format: str = "csv", history: bool = True) -> None:
+    """``timeseries`` and ``controls`` tables (CSV or Parquet) of a flight; ``history`` False
+    when the time history was already streamed to its file as the flight went
+    (:func:`history_sink`)."""
+    suffix = TABLE_FORMATS[table_format]
+    if history:
+        write_table(folder / f"timeseries{suffix}", res.history_columns(), table_format)
+    records = res.controls_records()
+    if table_format == "csv":
+        atomic_write_records(folder / "controls.csv", records)
+    else:
+        write_table(folder / "controls.parquet", records_to_columns(records), table_format)
 
-    t0 = time.perf_counter()
-    atomic_write_csv(folder / "timeseries.csv", res.to_pandas())
-    atomic_write_csv(folder / "controls.csv", res.controls_to_pandas())
-    summary = flight_summary(res, power)
-    atomic_write_json(folder / "summary.json", summary)
-    t1 = time.perf_counter()
+
+def history_sink(path: Path, table_format: str, controller=None):
+    """A :class:`TableWriter` for ``timeseries``, and the sink that writes the flight loop's
+    recorded rows into it (the commanded flight beside them, when ``controller`` has
+    ``commanded``), chunk by chunk as the flight goes."""
+    from ..sim import rows_to_columns
+
+    writer = TableWriter(path, table_format, partial=True)
+    commanded = getattr(controller, "commanded", None)
+
+    def sink(rows) -> None:
+        cols = rows_to_columns(rows)
+        if commanded is not None:
+            cols.update(commanded(rows[:, 0]))
+        writer.write(cols)
+
+    return writer, sink
+
+
+def draw_flight_figures(folder: Path, res, mission=None, formats: tuple[str, ...] = ("png",)) -> list[str]:
+    """Draw the flight's figures into ``folder``; returns their names."""
     from .figures import close
     from .flight_figures import flight_figures
 
+    names = []
     for name, fig in flight_figures(res):
         atomic_savefig(folder / f"{name}.png", fig)
         close(fig)
+        names.append(name)
+    return names
+
+
+def write_flight(
+    folder: Path,
+    res,
+    timings: dict | None = None,
+    power: dict | None = None,
+    mission=None,
+    formats: tuple[str, ...] = ("png",),
+    table_format: str = "csv",
+    history: bool = True,
+    figures=None,
+) -> dict:
+    """Tables (:func:`write_flight_tables`), summary.json and figures; returns the summary.
+
+    ``timings`` (a dict) receives the seconds spent writing the tables (``writing``) and on
+    the figures (``figures``: drawing them, or waiting for ``figures``, a started
+    :class:`~flapcli.report.figure_worker.FigureWorker` that draws them in parallel with the
+    tables); ``power`` (:func:`flight_power_summary`) joins the summary; ``mission`` gives the
+    figures their name and waypoints; ``formats`` the figure formats.
+    """
+    import time
+
+    t0 = time.perf_counter()
+    drawing = figures is not None and figures.submit(folder, res, mission, formats)
+    try:
+        write_flight_tables(folder, res, table_format, history)
+        summary = flight_summary(res, power)
+        atomic_write_json(folder / "summary.json", summary)
+    except BaseException:
+        if drawing:
+            figures.cancel()
+        raise
+    t1 = time.perf_counter()
+    if drawing:
+        report = figures.wait()
+        if timings is not None:
+            timings["figures_drawing"] = report.get("seconds")
+    else:
+        draw_flight_figures(folder, res, mission, formats)
     if timings is not None:
         timings.update(writing=t1 - t0, figures=time.perf_counter() - t1)
     return summary

@@ -8,6 +8,7 @@ outcome says it arrived). The manifest is closed on every path.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -15,6 +16,7 @@ from pathlib import Path
 
 from ..errors import StopFlag
 from .io import run_folder
+from .tables import TABLE_FORMATS
 
 
 def _stage(manifest, stage: str) -> None:
@@ -48,6 +50,21 @@ class FlightOutcome:
     stop_while_writing: bool = False
 
 
+#: A flight expected to record more rows than this streams its history to disk as it goes
+#: and keeps about :data:`KEEP_ROWS` of them in memory (for the summary's figures).
+STREAM_ROWS = 65536
+KEEP_ROWS = 40000
+
+
+def expected_rows(mission) -> int:
+    """Rows a mission's flight records (its duration at the hover wingbeat)."""
+    from ..averaging import hover_frequency
+
+    s = mission.settings
+    wingbeats = mission.duration * hover_frequency(mission.vehicle) / (2 * math.pi)
+    return int(wingbeats * s.steps_per_cycle / s.record_every) + 2
+
+
 def run_fly_job(
     mission,
     resolved: dict,
@@ -58,36 +75,88 @@ def run_fly_job(
     stop: StopFlag | None = None,
     progress: Callable[[float], None] | None = None,
     notes: list[str] | None = None,
+    formats: tuple[str, ...] = ("png",),
+    table_format: str = "csv",
+    figures_in_parallel: bool = True,
 ) -> FlightOutcome:
-    """Design the controller, fly the mission and write its outputs into ``folder``."""
+    """Design the controller, fly the mission and write its outputs into ``folder``.
+
+    The figures are drawn by a child process started first (it loads the plotting stack while
+    the controller is designed and the mission flown) in parallel with the tables, unless
+    ``figures_in_parallel`` is False. A flight that records more than :data:`STREAM_ROWS`
+    rows streams its history to ``timeseries`` as it goes and keeps about :data:`KEEP_ROWS`
+    rows in memory.
+    """
     from ..missions import build_controller, fly
-    from .flight import flight_power_summary, write_flight
+    from .figure_worker import FigureWorker
+    from .flight import flight_power_summary, history_sink, write_flight
 
     stop = stop if stop is not None else StopFlag()
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
         t0 = time.perf_counter()
-        _stage(manifest, "designing the controller")
+        worker = FigureWorker() if figures_in_parallel and formats else None
+        writer = None
         try:
-            controller = build_controller(mission)
-        except KeyboardInterrupt:  # a second Ctrl-C, or the identification flights were stopped
-            stop.set(stop.signal or 2)
-            controller = None
-        manifest.data["timings_s"]["controller_design"] = time.perf_counter() - t0
-        if stop:
-            manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
-            return FlightOutcome(
-                "not_started", folder, None, {"status": "interrupted", "out_dir": str(folder)}
+            _stage(manifest, "designing the controller")
+            try:
+                controller = build_controller(mission)
+            except KeyboardInterrupt:  # a second Ctrl-C, or the identification flights were stopped
+                stop.set(stop.signal or 2)
+                controller = None
+            manifest.data["timings_s"]["controller_design"] = time.perf_counter() - t0
+            if stop:
+                manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
+                return FlightOutcome(
+                    "not_started", folder, None, {"status": "interrupted", "out_dir": str(folder)}
+                )
+            rows = expected_rows(mission)
+            sink, keep_every = None, 1
+            if rows > STREAM_ROWS:
+                suffix = TABLE_FORMATS[table_format]
+                writer, sink = history_sink(folder / f"timeseries{suffix}", table_format, controller)
+                keep_every = max(1, math.ceil(rows / KEEP_ROWS))
+                manifest.data["history"] = {
+                    "streamed": True,
+                    "rows_expected": rows,
+                    "kept_every": keep_every,
+                }
+            _stage(manifest, "flying")
+            res = fly(
+                mission,
+                progress=progress,
+                controller=controller,
+                should_stop=stop,
+                sink=sink,
+                keep_every=keep_every,
             )
-        _stage(manifest, "flying")
-        res = fly(mission, progress=progress, controller=controller, should_stop=stop)
-        _stage(manifest, "writing")
-        stopped_in_flight = res.status == "interrupted"
-        manifest.data["timings_s"]["flight_loop"] = res.wall_time
-        manifest.data["timings_s"].update({f"flight_{k}": v for k, v in res.timings.items()})
-        t1 = time.perf_counter()
-        power = flight_power_summary(mission.vehicle, res)
-        manifest.data["timings_s"]["aero_power"] = time.perf_counter() - t1
-        summary = write_flight(folder, res, manifest.data["timings_s"], power)
+            _stage(manifest, "writing")
+            stopped_in_flight = res.status == "interrupted"
+            manifest.data["timings_s"]["flight_loop"] = res.wall_time
+            manifest.data["timings_s"].update({f"flight_{k}": v for k, v in res.timings.items()})
+            t1 = time.perf_counter()
+            power = flight_power_summary(mission.vehicle, res)
+            manifest.data["timings_s"]["aero_power"] = time.perf_counter() - t1
+            if writer is not None:
+                writer.commit()
+                manifest.data["history"]["rows_written"] = writer.rows
+            summary = write_flight(
+                folder,
+                res,
+                manifest.data["timings_s"],
+                power,
+                mission,
+                formats,
+                table_format,
+                history=writer is None,
+                figures=worker,
+            )
+        except BaseException:
+            if writer is not None:  # keep the streamed history as timeseries.*.partial
+                writer.abort(keep=True)
+            raise
+        finally:
+            if worker is not None:
+                worker.cancel()
         summary["out_dir"] = str(folder)
         late = bool(stop) and not stopped_in_flight
         if late:

@@ -226,7 +226,7 @@ def clear_run(folder: Path) -> list[str]:
     folder = Path(folder)
     man = read_manifest(folder) or {}
     names = set(man.get("files", [])) | {"manifest.json"}
-    names |= {p.name for p in folder.glob(".*.tmp")}
+    names |= {p.name for p in folder.glob(".*.tmp")} | {p.name for p in folder.glob("*.partial")}
     removed = []
     for name in sorted(names):
         p = folder / name

@@ -2,7 +2,9 @@
 
 import json
 
+import numpy as np
 import pandas as pd
+import pytest
 from typer.testing import CliRunner
 
 from flapcli.cli import app
@@ -101,3 +103,91 @@ def test_bad_mission_exit_2_nothing_written(tmp_path):
         assert key in err
     assert len(err.strip().splitlines()) >= 3  # every problem, one line each
     assert not out.exists()
+
+
+def _fly(args, out):
+    res = runner.invoke(app, ["fly", *args, "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)
+
+
+def test_streamed_history_is_the_file_kept_in_memory_writes(tmp_path, monkeypatch):
+    """A long flight streams its history to disk as it goes (memory bounded) and keeps only
+    every n-th row in memory: the file is byte for byte the one a flight that keeps
+    everything writes, the summary is the same (the tracking errors cover every row), and
+    the manifest says the history was streamed."""
+    import flapcli.report.fly_job as fly_job
+
+    mission = str(CONFIGS / "hover_short.yaml")
+    whole = _fly([mission], tmp_path / "whole")
+    monkeypatch.setattr(fly_job, "STREAM_ROWS", 100)
+    monkeypatch.setattr(fly_job, "KEEP_ROWS", 50)
+    streamed = _fly([mission], tmp_path / "streamed")
+    a = (tmp_path / "whole" / "timeseries.csv").read_bytes()
+    assert a == (tmp_path / "streamed" / "timeseries.csv").read_bytes()
+    assert len(a.splitlines()) - 1 > 8 * 50  # the test streams several chunks' worth
+    for k in ("max_position_error_m", "final_position_error_m", "mean_aero_power_W", "cycles"):
+        assert streamed[k] == whole[k], k
+    assert abs(streamed["rms_position_error_m"] / whole["rms_position_error_m"] - 1) < 1e-12
+    man = json.loads((tmp_path / "streamed" / "manifest.json").read_text())
+    h = man["history"]
+    assert h["streamed"] is True and h["kept_every"] > 1
+    assert h["rows_written"] == len(a.splitlines()) - 1
+    assert "history" not in json.loads((tmp_path / "whole" / "manifest.json").read_text())
+    for name in ("position.png", "controls.png"):
+        assert (tmp_path / "streamed" / name).stat().st_size > 0
+
+
+def test_parquet_tables_hold_the_csv_numbers(tmp_path):
+    pytest.importorskip("pyarrow")
+    from flapcli.averaging import hover_frequency
+    from flapcli.control.open_loop import OpenLoop
+    from flapcli.report.flight import write_flight_tables
+    from flapcli.sim import SimulationSettings, simulate
+    from flapcli.vehicle import paper_vehicle
+
+    v = paper_vehicle()
+    w0 = hover_frequency(v)
+    res = simulate(v, OpenLoop((w0,), (w0,)), 0.05, settings=SimulationSettings(model="quasi_steady"))
+    write_flight_tables(tmp_path, res, "csv")
+    write_flight_tables(tmp_path, res, "parquet")
+    for name in ("timeseries", "controls"):
+        c = pd.read_csv(tmp_path / f"{name}.csv")
+        p = pd.read_parquet(tmp_path / f"{name}.parquet")
+        assert list(c.columns) == list(p.columns)
+        num = [k for k in c.columns if c[k].dtype.kind == "f"]
+        np.testing.assert_allclose(c[num].to_numpy(), p[num].to_numpy(), rtol=6e-10)  # CSV: 10 digits
+
+
+def test_figures_are_drawn_in_process_when_the_worker_cannot_start(tmp_path, monkeypatch):
+    import flapcli.report.figure_worker as fw
+
+    def no_child(*a, **k):
+        raise OSError("no more processes")
+
+    monkeypatch.setattr(fw.subprocess, "Popen", no_child)
+    out = tmp_path / "f"
+    _fly([str(CONFIGS / "open_loop_hover.yaml")], out)
+    man = json.loads((out / "manifest.json").read_text())
+    assert "figures_drawing" not in man["timings_s"]  # drawn here, not by the child
+    for name in ("position", "attitude", "controls", "wing_forces"):
+        assert (out / f"{name}.png").stat().st_size > 0
+
+
+def test_a_failing_figure_worker_is_reported_and_keeps_the_tables(tmp_path, monkeypatch):
+    """The child breaks (here: it is handed something it cannot draw): exit 1, one line, the
+    tables and summary written, the manifest failed."""
+    import flapcli.report.figure_worker as fw
+
+    real = fw.FigureWorker.submit
+
+    def broken(self, folder, res, mission, formats):
+        return real(self, folder, None, mission, formats)
+
+    monkeypatch.setattr(fw.FigureWorker, "submit", broken)
+    out = tmp_path / "f"
+    res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
+    assert res.exit_code == 1, res.output
+    assert "drawing the flight's figures failed" in res.stderr and "Traceback" not in res.output
+    assert (out / "timeseries.csv").exists() and (out / "summary.json").exists()
+    assert json.loads((out / "manifest.json").read_text())["status"] == "failed"

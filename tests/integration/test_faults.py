@@ -7,6 +7,7 @@ are still busy by a margin of seconds when the event is seen (polled every 20 ms
 """
 
 import errno
+import io
 import json
 import os
 import signal
@@ -102,22 +103,44 @@ def test_sigkill_during_flight_leaves_a_partial_manifest_and_rerun_works(tmp_pat
     assert _manifest(out)["status"] == "complete"
 
 
+@pytest.mark.slow
+def test_sigkill_of_a_streaming_flight_keeps_its_history_as_partial(tmp_path):
+    """A long flight streams its history to timeseries.csv.partial as it flies; killed, the
+    rows written are there under that name (whole lines up to the last chunk), the manifest
+    says running and partial, and a rerun with --force clears them."""
+    out = tmp_path / "f"
+    m = _long_flight(tmp_path)
+    proc = subprocess.Popen([*PY, "fly", str(m), "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    part = out / "timeseries.csv.partial"
+    _wait_for(lambda: part.exists() and part.stat().st_size > 1_000_000, what="the history to stream")
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert _manifest(out)["partial"] is True and not (out / "timeseries.csv").exists()
+    text = part.read_text()
+    rows = pd.read_csv(io.StringIO(text[: text.rindex("\n") + 1]))
+    assert len(rows) > 1000 and rows["time"].is_monotonic_increasing
+    m.write_text(m.read_text().replace("600 s", "0.05 s"))
+    res = subprocess.run([*PY, "fly", str(m), "--out", str(out), "--force"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert not part.exists() and (out / "timeseries.csv").exists()
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_while_a_finished_flight_is_written_completes_the_writing(tmp_path, monkeypatch, sig):
     """The signal is delivered from inside the first file write: the writing goes on, every
     output is complete, the manifest is closed, and the exit status says it was interrupted."""
     import flapcli.report.flight as flight_report
 
-    real = flight_report.atomic_write_csv
+    real = flight_report.write_table
     sent = []
 
-    def write_and_signal(path, df):
+    def write_and_signal(path, columns, fmt="csv"):
         if not sent:
             sent.append(path.name)
             os.kill(os.getpid(), sig)
-        real(path, df)
+        real(path, columns, fmt)
 
-    monkeypatch.setattr(flight_report, "atomic_write_csv", write_and_signal)
+    monkeypatch.setattr(flight_report, "write_table", write_and_signal)
     out = tmp_path / "f"
     res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
     assert sent == ["timeseries.csv"]
@@ -136,10 +159,10 @@ def test_a_failure_while_writing_closes_the_manifest(tmp_path, monkeypatch):
     import flapcli.report.flight as flight_report
     from flapcli.errors import OutputError
 
-    def full(path, df):
+    def full(path, columns, fmt="csv"):
         raise OutputError(f"{path}: cannot write (No space left on device)")
 
-    monkeypatch.setattr(flight_report, "atomic_write_csv", full)
+    monkeypatch.setattr(flight_report, "write_table", full)
     out = tmp_path / "f"
     res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
     assert res.exit_code == 2 and "No space left" in res.stderr and "Traceback" not in res.output

@@ -148,3 +148,44 @@ def test_averaged_model_matches_closed_form_mean(paper):
     fx = sum(cycle_average_closed(k, s, StrokeCycle(w))[0] for s in (1, -1))
     a = fx / paper.mass - paper.gravity
     assert res.position[-1, 0] == pytest.approx(0.5 * a * T**2, rel=1e-9)
+
+
+@pytest.mark.parametrize("record_every", [1, 4])
+def test_loop_power_equals_power_after_the_fact(paper, record_every):
+    """The energy the loop integrates at its RK4 stages against the after-the-fact route
+    (Gauss quadrature per stroke segment, body motion interpolated linearly between recorded
+    states), on a flight with a moving, rolling body and changing biases and frequencies. The
+    routes share the aerodynamic law but not the code or the quadrature; they differ by the
+    interpolation of the body's motion, which moves the power by a few percent of itself at
+    most, so their difference stays far below 1e-3 (measured 6e-6 recording every step, 4e-5
+    every 4th). The cycle means of a hover wingbeat equal
+    the hover power (4.8095 mW, Table 2) to the accuracy of the body's rocking."""
+    from flapcli import power
+
+    w0 = hover_frequency(paper)
+    etas = tuple(np.deg2rad([0, 3, -2, 5, 5, -4, 1, 0]))
+    res = simulate(
+        paper,
+        OpenLoop((w0, 1.02 * w0), (0.98 * w0, w0), eta_R=etas, eta_L=etas[::-1]),
+        8 * 2 * math.pi / w0,
+        InitialConditions(velocity=(0.1, 0.05, -0.03), rates=(3.0, -2.0, 1.0)),
+        SimulationSettings(record_every=record_every),
+    )
+    assert res.status == "ok" and res.aero_energy is not None
+    after = power.flight_power(paper, res)
+    assert res.aero_energy[0] == pytest.approx(after.energy_J, rel=1e-3)
+    assert res.aero_energy[1] == pytest.approx(after.mean_air_power_W * res.simulated_time, rel=1e-3)
+    # the flapping spends what the air takes plus the work on the body: the two differ
+    assert res.aero_energy[0] != pytest.approx(res.aero_energy[1], rel=1e-6)
+    hover = simulate(paper, OpenLoop((w0,), (w0,)), 4 * 2 * math.pi / w0)
+    means = [c.mean_power for c in hover.wing_cycles(1)]
+    assert len(means) >= 3
+    for m in means:
+        assert m[0] == pytest.approx(power.hover_power(paper), rel=2e-3)  # measured 7e-4
+
+
+def test_other_models_leave_power_to_the_after_the_fact_route(paper):
+    w0 = hover_frequency(paper)
+    res = simulate(paper, OpenLoop((w0,), (w0,)), 0.05, settings=SimulationSettings(model="quasi_steady"))
+    assert res.aero_energy is None
+    assert all(c.mean_power is None for c in res.cycles)

@@ -177,6 +177,34 @@ def test_power_kernel_equals_numpy_reference(vb, wb, phi, phidot, side, s):
         assert out[0] - out[1] == pytest.approx(F @ vb, rel=1e-9, abs=1e-15)
 
 
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(
+    vb=st.lists(st.floats(-2, 2), min_size=3, max_size=3),
+    wb=st.lists(st.floats(-200, 200), min_size=3, max_size=3),
+    phi=st.floats(-1.3, 1.3),
+    phidot=st.floats(-1500, 1500),
+    side=st.sampled_from([1, -1]),
+    s=st.sampled_from([1.0, -1.0]),
+)
+def test_wrench_kernel_power_equals_element_by_element_reference(vb, wb, phi, phidot, side, s):
+    """The flight loop's power (the wrench kernel with 8 outputs: the power from the sums it
+    already forms) against the element-by-element numpy reference; its wrench unchanged."""
+    from flapcli.aero.kernels import truth_wing_accumulate
+    from flapcli.vehicle import paper_vehicle
+
+    v = paper_vehicle()
+    el = BladeElements.from_vehicle(v, 8)
+    vb, wb = np.array(vb, float), np.array(wb, float)
+    args = (side, phi, phidot, s, vb, wb, el.r, el.weight, el.chord, constants_array(v))
+    out8, out6 = np.zeros(8), np.zeros(6)
+    truth_wing_accumulate(*args, out8)
+    truth_wing_accumulate(*args, out6)
+    np.testing.assert_array_equal(out8[:6], out6)
+    ref = _numpy_power(v, el, side, phi, phidot, s, vb, wb)
+    scale = max(abs(ref[0]), abs(ref[1]), 1e-12)
+    np.testing.assert_allclose(out8[6:], ref, rtol=1e-9, atol=1e-12 * scale)
+
+
 def test_body_at_rest_flapping_and_air_power_equal(paper):
     f, a = power.cycle_power_truth(paper, 1, StrokeCycle(hover_frequency(paper)))
     assert f == pytest.approx(a, rel=1e-14)

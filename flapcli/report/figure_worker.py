@@ -1,0 +1,131 @@
+"""Flight figures drawn in a child process, in parallel with the flight and its tables.
+
+:class:`FigureWorker` starts ``python -m flapcli.report.figure_worker`` early (it imports
+matplotlib while the parent designs the controller and flies), hands it the flight through
+its standard input when the flight is over, and waits for it after the tables are written.
+The child ignores Ctrl-C and dies with its parent; it writes each figure atomically, and says
+on its standard output which it wrote. When the child cannot be started, or breaks, the
+figures are drawn in the parent (:func:`flapcli.report.flight.draw_flight_figures`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from ..errors import RunError
+
+
+class FigureWorker:
+    """A child process that draws a flight's figures (see the module's docstring)."""
+
+    def __init__(self) -> None:
+        self.proc: subprocess.Popen | None = None
+        self.finished = False
+        self._feeder: threading.Thread | None = None
+        self.started = time.perf_counter()
+        root = str(Path(__file__).resolve().parents[2])  # where this flapcli package lives
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+        env.setdefault("MPLBACKEND", "Agg")
+        try:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "flapcli.report.figure_worker", str(os.getpid())],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                env=env,
+            )
+        except OSError:
+            self.proc = None
+
+    @property
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def submit(self, folder: Path, res, mission, formats: tuple[str, ...]) -> bool:
+        """Hand the flight to the child; False when it is not there to take it."""
+        if not self.alive:
+            return False
+        try:
+            data = pickle.dumps((str(folder), res, mission, tuple(formats)), protocol=5)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            self.cancel()
+            return False
+        stdin = self.proc.stdin
+        self.proc.stdin = None  # communicate() must not touch it again
+
+        def feed() -> None:  # the child may still be importing: do not wait for it here
+            try:
+                stdin.write(data)
+                stdin.close()
+            except OSError:  # the child died; wait() reports it
+                pass
+
+        self._feeder = threading.Thread(target=feed, daemon=True)
+        self._feeder.start()
+        return True
+
+    def wait(self) -> dict:
+        """Wait for the child; returns what it reports (``figures``: names written, ``seconds``
+        of drawing).
+
+        Raises
+        ------
+        RunError
+            When the child failed, with its last line of error output.
+        """
+        out, err = self.proc.communicate()
+        self.finished = True
+        if self._feeder is not None:
+            self._feeder.join()
+        if self.proc.returncode != 0:
+            lines = err.decode(errors="replace").strip().splitlines()
+            raise RunError(f"drawing the flight's figures failed: {lines[-1] if lines else 'no output'}")
+        return json.loads(out.decode() or "{}")
+
+    def cancel(self) -> None:
+        """Stop the child (nothing it has not renamed into place is left behind)."""
+        if self.proc is None or self.finished:
+            return
+        self.finished = True
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        try:
+            self.proc.communicate(timeout=10)
+        except (subprocess.TimeoutExpired, OSError, ValueError):
+            self.proc.kill()
+            self.proc.wait()
+
+
+def main(argv: list[str]) -> int:
+    """The child: import the plotting stack, read the flight from stdin, draw, report."""
+    from ..procs import die_with_parent
+
+    die_with_parent(int(argv[0]))
+    from . import flight_figures  # noqa: F401 - the plotting stack, loaded while the parent flies
+    from .flight import draw_flight_figures
+
+    data = sys.stdin.buffer.read()
+    if not data:
+        return 0  # the parent drew nothing (or died)
+    folder, res, mission, formats = pickle.loads(data)
+    t0 = time.perf_counter()
+    names = draw_flight_figures(Path(folder), res, mission, formats)
+    sys.stdout.write(json.dumps({"figures": names, "seconds": time.perf_counter() - t0}))
+    return 0
+
+
+if __name__ == "__main__":
+    from ..errors import OutputError
+
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except OutputError as exc:
+        sys.stderr.write(f"{exc}\n")
+        sys.exit(2)
