@@ -1,18 +1,27 @@
-"""Benchmark: designs per second of a sweep with metrics [derivatives, rank], 1 and 2 workers.
+"""Benchmark: designs per second of ``flapcli sweep`` with metrics [derivatives, rank], as a
+user runs it (whole commands, fresh processes, results.csv written).
 
-Closed forms only (no per-design quadrature). Measures the whole evaluation path of
-``flapcli sweep``: design generation is excluded, batched evaluation, CSV formatting in the
-workers and the appends in the parent are included. Run: ``python benchmarks/bench_sweep.py``.
+For 1 and 2 local workers, and on a local Dask cluster of 2 single-threaded workers when
+dask is installed: the wall time of a 40,000-design grid and of a 4,000-design grid; the
+marginal rate is ``36,000 / (t_40k - t_4k)`` (start-up, design generation and the figures of
+the summary cancel), the overall rate ``40,000 / t_40k``. Beside them, the machine's own
+parallel ceiling: the speed-up of 2 processes over 1 on pure CPU work with no communication
+(a VM's vCPUs may share a physical core).
+
+Run: ``python benchmarks/bench_sweep.py`` (about a minute).
 """
 
+from __future__ import annotations
+
 import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from flapcli.report.sweep import ResultsCSV
-from flapcli.sweep import ParameterSpec, SweepSpec, evaluate_batch, generate_designs, run_sweep
-from flapcli.vehicle import paper_vehicle
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
 
 
 def _spin(n: int) -> int:
@@ -23,8 +32,7 @@ def _spin(n: int) -> int:
 
 
 def machine_ceiling(n: int = 8_000_000) -> float:
-    """Throughput speed-up of 2 processes over 1 on pure CPU work with no communication: what
-    the machine itself allows (a VM's vCPUs may share a physical core)."""
+    """Throughput speed-up of 2 processes over 1 on pure CPU work, no communication."""
     import multiprocessing as mp
 
     t0 = time.perf_counter()
@@ -37,38 +45,69 @@ def machine_ceiling(n: int = 8_000_000) -> float:
     return 2 * t1 / t2
 
 
-def main(n: int = 60000) -> None:
-    spec = SweepSpec(
-        "bench",
-        paper_vehicle(),
-        (
-            ParameterSpec("wing.length", low=10e-3, high=20e-3),
-            ParameterSpec("wing.chord", low=3e-3, high=5e-3),
-            ParameterSpec("mass", low=80e-6, high=100e-6),
-        ),
-        design="lhs",
-        samples=n,
-        seed=1,
-        batch_size=1000,
+def sweep_file(folder: Path, n_length: int, n_chord: int) -> Path:
+    f = folder / f"grid_{n_length * n_chord}.yaml"
+    f.write_text(
+        f"name: bench\nvehicle: {ROOT / 'configs' / 'paper_vehicle.yaml'}\ndesign: grid\n"
+        "parameters:\n"
+        f"  wing.length: {{start: 10 mm, stop: 20 mm, num: {n_length}}}\n"
+        f"  wing.chord: {{start: 3 mm, stop: 6 mm, num: {n_chord}}}\n"
+        "metrics: [derivatives, rank]\n"
     )
-    designs = list(enumerate(generate_designs(spec)))
-    probe = evaluate_batch(spec.base, [(0, {})], spec.metrics)[0]
-    cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
-    cols += [k for k in probe if k not in cols]
-    rates = {}
-    for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as d:
-            csvw = ResultsCSV(Path(d) / "results.csv", cols)
-            t0 = time.perf_counter()
-            run_sweep(spec, designs, csvw.append_text, workers=workers, columns=cols)
-            dt = time.perf_counter() - t0
-        rates[workers] = n / dt
-        print(f"{workers} worker(s): {n} designs in {dt:.2f} s -> {rates[workers]:.0f} designs/s")
+    return f
+
+
+def run(args: list[str]) -> float:
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "flapcli", *args], capture_output=True, text=True, env=ENV, cwd=ROOT
+    )
+    if out.returncode != 0:
+        raise SystemExit(f"flapcli {' '.join(args)} failed ({out.returncode}): {out.stderr[-800:]}")
+    return time.perf_counter() - t0
+
+
+def measure(tmp: Path, label: str, extra: list[str]) -> float:
+    big, small = sweep_file(tmp, 200, 200), sweep_file(tmp, 40, 100)
+    t_big = min(
+        run(["sweep", str(big), "--out", str(tmp / "big"), "--force", "--json", *extra]) for _ in range(2)
+    )
+    t_small = min(
+        run(["sweep", str(small), "--out", str(tmp / "s"), "--force", "--json", *extra]) for _ in range(2)
+    )
+    rows = sum(1 for _ in open(tmp / "big" / "results.csv")) - 1
+    assert rows == 40000, rows
+    marginal = 36000 / (t_big - t_small)
     print(
-        f"speed-up 1 -> 2 workers: {rates[2] / rates[1]:.2f}x "
-        f"(targets: >= 2000 designs/s with 2 workers, >= 1.7x); cpu_count={os.cpu_count()}"
+        f"  {label:28s} 40k grid {t_big:5.2f} s ({40000 / t_big:6.0f} designs/s overall), "
+        f"4k grid {t_small:4.2f} s -> marginal {marginal:6.0f} designs/s"
     )
-    print(f"machine ceiling (2 processes of pure CPU work, no communication): {machine_ceiling():.2f}x")
+    return marginal
+
+
+def main() -> None:
+    print("flapcli sweep, metrics [derivatives, rank], results.csv included (best of 2 fresh processes):")
+    rates = {}
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        rates[1] = measure(tmp, "--workers 1", ["--workers", "1"])
+        rates[2] = measure(tmp, "--workers 2", ["--workers", "2"])
+        try:
+            from dask.distributed import LocalCluster
+        except ImportError:
+            print("  (dask not installed: no Dask run)")
+        else:
+            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+                rates["dask"] = measure(tmp, "Dask, 2 workers x 1 thread", ["--dask", c.scheduler_address])
+    print(
+        f"  target: >= 10000 designs/s marginal with --workers 1: {'met' if rates[1] >= 10000 else 'NOT met'}"
+    )
+    print(f"  speed-up 1 -> 2 workers: {rates[2] / rates[1]:.2f}x", end="")
+    if "dask" in rates:
+        print(f"; Dask 2 workers over 1 local worker: {rates['dask'] / rates[1]:.2f}x", end="")
+    print(
+        f"; machine ceiling (2 processes of pure CPU work): {machine_ceiling():.2f}x; cpu_count={os.cpu_count()}"
+    )
 
 
 if __name__ == "__main__":

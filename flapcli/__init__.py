@@ -27,12 +27,9 @@ downward::
 from __future__ import annotations
 
 import importlib
-from importlib import metadata
 
-try:
-    __version__ = metadata.version("flapcli")
-except metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
+#: The package version (pyproject.toml reads it from here: one place to change it).
+__version__ = "0.1.0"
 
 #: public name -> module that defines it
 _API = {

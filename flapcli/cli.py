@@ -115,7 +115,7 @@ def handle_errors(fn):
                 raise typer.Exit(EXIT_INTERRUPTED) from None
             except OSError as exc:
                 where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-                _err(f"error: {where}{exc.strerror or exc}")
+                _err(f"error: {where}{exc.strerror or str(exc) or type(exc).__name__}")
                 raise typer.Exit(EXIT_BAD_INPUT) from None
             except (ArithmeticError, ValueError) as exc:
                 import numpy as np

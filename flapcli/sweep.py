@@ -527,7 +527,10 @@ def execute_sweep(
                 if stop():
                     client.cancel(list(remaining))
                     return False
-                done, _ = wait(list(remaining), timeout=0.25, return_when="FIRST_COMPLETED")
+                try:
+                    done, _ = wait(list(remaining), timeout=0.25, return_when="FIRST_COMPLETED")
+                except TimeoutError:  # dask's wait raises where concurrent.futures' returns
+                    continue
                 for fut in done:
                     remaining.discard(fut)
                     handle(fut.result())

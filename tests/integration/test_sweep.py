@@ -136,6 +136,35 @@ def test_dask_local_cluster_equals_local_run(tmp_path):
     pd.testing.assert_frame_equal(a, b)
 
 
+def _slow_batch(*args):
+    """A batch that takes longer than the sweep's 0.25 s poll of its Dask futures."""
+    import flapcli.sweep as sw
+
+    time.sleep(0.6)
+    return sw._real_evaluate_batch_csv(*args)
+
+
+def test_dask_batches_slower_than_the_poll_are_waited_for(tmp_path, monkeypatch):
+    """dask.distributed.wait raises TimeoutError where concurrent.futures.wait returns: a sweep
+    whose batches take longer than the poll interval used to fail with an empty 'error: '."""
+    distributed = pytest.importorskip("dask.distributed")
+    import flapcli.sweep as sw
+
+    monkeypatch.setattr(sw, "_real_evaluate_batch_csv", sw.evaluate_batch_csv, raising=False)
+    monkeypatch.setattr(sw, "evaluate_batch_csv", _slow_batch)
+    f = _write(
+        tmp_path, "design: grid\nbatch_size: 4\nparameters:\n  mass: {values: [80 mg, 85 mg, 90 mg]}\n"
+    )
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as c:
+        res = runner.invoke(
+            app, ["sweep", str(f), "--out", str(tmp_path / "d"), "--dask", c.scheduler_address]
+        )
+    assert res.exit_code == 0, res.output
+    assert len(_rows(tmp_path / "d" / "results.csv")) == 3
+
+
 def _sweep_cmd(f, out, *extra):
     return [sys.executable, "-m", "flapcli.cli", "sweep", str(f), "--out", str(out), "--workers", "1", *extra]
 
