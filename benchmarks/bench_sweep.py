@@ -105,9 +105,8 @@ def main() -> None:
     print(f"  speed-up 1 -> 2 workers: {rates[2] / rates[1]:.2f}x", end="")
     if "dask" in rates:
         print(f"; Dask 2 workers over 1 local worker: {rates['dask'] / rates[1]:.2f}x", end="")
-    print(
-        f"; machine ceiling (2 processes of pure CPU work): {machine_ceiling():.2f}x; cpu_count={os.cpu_count()}"
-    )
+    ceiling = machine_ceiling()
+    print(f"; machine ceiling (2 processes of pure CPU work): {ceiling:.2f}x; cpu_count={os.cpu_count()}")
 
 
 if __name__ == "__main__":

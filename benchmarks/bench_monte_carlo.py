@@ -1,0 +1,61 @@
+"""Benchmark: ``flapcli sweep configs/monte_carlo.yaml`` (16 designs, each flown for 2 s on the
+truth model with its own controller) with 1 and 2 local workers: whole commands in fresh
+processes, with the machine's own parallel ceiling beside the speed-up (issue 11 asks >= 1.6x
+on a 2-core machine; a machine whose two vCPUs share a core cannot give it).
+
+Run: ``python benchmarks/bench_monte_carlo.py`` (about a minute).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from bench_sweep import machine_ceiling
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+
+
+def run(workers: int, out: Path) -> float:
+    args = [
+        "sweep",
+        "configs/monte_carlo.yaml",
+        "--workers",
+        str(workers),
+        "--out",
+        str(out),
+        "--force",
+        "--json",
+    ]
+    t0 = time.perf_counter()
+    res = subprocess.run(
+        [sys.executable, "-m", "flapcli", *args], capture_output=True, text=True, env=ENV, cwd=ROOT
+    )
+    wall = time.perf_counter() - t0
+    if res.returncode != 0:
+        raise SystemExit(f"sweep failed ({res.returncode}): {res.stderr[-800:]}")
+    s = json.loads(res.stdout)
+    assert s["status_counts"].get("ok", 0) == 16, s["status_counts"]
+    return wall
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as d:
+        walls = {w: min(run(w, Path(d) / f"w{w}") for _ in range(2)) for w in (1, 2)}
+    print("flapcli sweep configs/monte_carlo.yaml (16 designs flown; best of 2 fresh processes):")
+    for w, t in walls.items():
+        print(f"  --workers {w}: {t:.1f} s ({16 / t:.2f} designs/s, {t / 16:.2f} s per design)")
+    print(
+        f"  speed-up 1 -> 2 workers: {walls[1] / walls[2]:.2f}x (target >= 1.6x); machine ceiling "
+        f"(2 processes of pure CPU work): {machine_ceiling():.2f}x; cpu_count={os.cpu_count()}"
+    )
+
+
+if __name__ == "__main__":
+    main()
