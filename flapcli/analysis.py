@@ -476,12 +476,35 @@ def rank_analysis(
     y_scale = output_scales(vehicle)
     x_scale = state_scales(vehicle)
     reps = {name: _scheme_report(vehicle, all_s[name], stab, rtol, y_scale, x_scale) for name in schemes}
-    modes = hover_model(vehicle, np.zeros((6, 1)), stab).eigenvalues
-    return RankResult(vehicle.name, rtol, reps, modes, stab, timing, explain(reps, modes), y_scale)
+    hm = hover_model(vehicle, np.zeros((6, 1)), stab)
+    modes = hm.eigenvalues
+    motions = mode_motions(hm.A, x_scale)
+    return RankResult(vehicle.name, rtol, reps, modes, stab, timing, explain(reps, modes, motions), y_scale)
 
 
-def explain(reps: dict, modes: np.ndarray) -> list[str]:
-    """Plain-language reading of the numbers."""
+#: The hover states that move together in each kind of mode (indices of :data:`STATE_NAMES`):
+#: body x is vertical, z fore/aft (where the wings sweep), y lateral.
+MOTIONS = {
+    "fore/aft translation and pitch (dMy/dw)": (2, 5, 7, 10),
+    "lateral translation and rotation about body z (dMz/dv)": (1, 4, 8, 11),
+    "vertical translation and rotation about body x": (0, 3, 6, 9),
+}
+
+
+def mode_motions(A: np.ndarray, x_scale: np.ndarray) -> dict[complex, str]:
+    """For each eigenvalue of ``A`` (12 hover states), the motion (:data:`MOTIONS`) that holds
+    most of its eigenvector, the states scaled by ``x_scale``."""
+    lam, vec = np.linalg.eig(A)
+    out = {}
+    for k, z in enumerate(lam):
+        share = np.abs(vec[:, k] / x_scale) ** 2
+        out[complex(z)] = max(MOTIONS, key=lambda m: share[list(MOTIONS[m])].sum())
+    return out
+
+
+def explain(reps: dict, modes: np.ndarray, motions: dict | None = None) -> list[str]:
+    """Plain-language reading of the numbers; ``motions`` (:func:`mode_motions`) names what
+    each unstable mode moves."""
     lines = []
     for name, rep in reps.items():
         miss = ", ".join(rep.uncontrollable_directions) or "none"
@@ -492,10 +515,11 @@ def explain(reps: dict, modes: np.ndarray) -> list[str]:
     unstable = [z for z in modes if z.real > 1e-9]
     if unstable:
         fastest = max(z.real for z in unstable)
+        what = sorted({(motions or {}).get(complex(z), "") for z in unstable} - {""})
         lines.append(
             f"Open-loop hover has {len(unstable)} unstable mode(s); the fastest doubles "
-            f"in {math.log(2) / fastest * 1e3:.0f} ms (pendulum-like coupling of fore/aft "
-            "and lateral velocity into attitude through dMy/dw and dMz/dv)."
+            f"in {math.log(2) / fastest * 1e3:.0f} ms"
+            + (f" (pendulum-like: {'; '.join(what)})." if what else ".")
         )
     if "bias" in reps and reps["bias"].persistent:
         p = reps["bias"].persistent

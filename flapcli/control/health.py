@@ -32,7 +32,7 @@ DEFAULT_TOLERANCE = {"position": Tolerance().position, "attitude": Tolerance().a
 
 def limit_cycle_ratio(cycles: list) -> float:
     """mean |omega_i - omega_(i-1)| / mean omega over the second half of each wing's
-    complete cycles, the larger of the two wings (0 with fewer than four cycles)."""
+    complete cycles, the larger of the two wings (0 with fewer than three complete cycles)."""
     out = 0.0
     for side in (1, -1):
         om = np.array([c.omega for c in cycles if c.side == side and c.complete])

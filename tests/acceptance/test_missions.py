@@ -54,7 +54,9 @@ def test_box_mission_and_hover(tmp_path):
 @pytest.mark.slow
 def test_controller_on_the_quasi_steady_model_uses_its_own_derivatives():
     """The design model follows the model flown: on the quasi-steady plant (no body-motion
-    aerodynamics) the identified phase loads vanish and the attitude is held as on truth."""
+    aerodynamics) the phase loads are zero (not identified there: the quasi-steady loads do
+    not depend on the wings' phase; identified anyway they are ~8e-12 N m/rad) and the
+    attitude is held as on truth."""
     from dataclasses import replace
 
     from flapcli.config import load_mission
@@ -64,7 +66,7 @@ def test_controller_on_the_quasi_steady_model_uses_its_own_derivatives():
     m = load_mission(CONFIGS / "paper_mission.yaml")
     m = replace(m, settings=replace(m.settings, model="quasi_steady"))
     c = build_controller(m)
-    # truth model: dFy/dtheta ~ 5.4e-6 N/rad, dMz/dtheta ~ 8.6e-7 N m/rad; here below 1 % of that
+    # truth model: dFy/dtheta ~ 5.4e-6 N/rad, dMz/dtheta ~ 8.6e-7 N m/rad; here none
     assert abs(c.phase_wrench[1]) < 5.4e-8 and abs(c.phase_wrench[5]) < 8.6e-9
     r = simulate(m.vehicle, c, m.duration, m.initial, m.settings)
     s = c.summary(r)

@@ -85,7 +85,7 @@ def test_advancing_the_sampled_phase_makes_the_alternating_yaw_mode():
     prediction did, feeds T/2 times the last command back into the phase. With a phase loop
     gain K_theta T beyond about 1.1 that makes an eigenvalue beyond -1; the reconstruction from
     the phase's cycle mean has none. Tolerance: the radius is compared with 1 by 5 %."""
-    d, hp, A, B, N, T = _paper_design(weights={"nu": 6.0})  # a fast phase loop
+    d, hp, A, B, N, T = _paper_design(weights={"nu": 6.0})  # ~ the default scale (6.002)
     k_theta_T = d.K[4, lin.I_PHASE] * T
     assert k_theta_T > 1.1
     plant = lin.wingbeat(A, B, T)
