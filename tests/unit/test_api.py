@@ -39,11 +39,15 @@ def test_python_dash_m_runs_the_cli():
     assert out.returncode == 0 and out.stdout.strip() == f"flapcli {flapcli.__version__}"
 
 
-def test_version_comes_from_the_package_metadata():
+def test_version_has_one_source():
+    """The version is written once, in flapcli/__init__.py; the package metadata reads it."""
+    import tomllib
     from importlib.metadata import version
 
     assert flapcli.__version__ == version("flapcli")
-    assert "__version__ =" not in (ROOT / "flapcli" / "__init__.py").read_text().split("try:")[0]
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "version" not in project["project"] and "version" in project["project"]["dynamic"]
+    assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "flapcli.__version__"}
 
 
 def test_state_space_goes_into_scipy_signal():
