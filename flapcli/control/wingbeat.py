@@ -497,9 +497,18 @@ class WingbeatController:
         """Tracking metrics (and the commanded time histories, set on ``res.commanded``)."""
         t = res.t
         pc = np.array([self.trajectory.state(ti)[0] for ti in t])
-        # the commanded attitude once per wingbeat (it is smooth within one), interpolated
-        grid = np.unique(np.r_[[c.t_start for c in res.cycles if c.side == RIGHT], t[-1]])
+        # the commanded attitude at the start and the middle of every wingbeat (it is smooth
+        # within one), interpolated; the middles are where the attitude error is measured, so
+        # the commanded history there is the reference itself (a figure of the cycle means
+        # against it agrees with max_attitude_error_deg)
+        mids = {
+            id(c): c.t_start + 0.5 * c.period for c in res.cycles if c.side == RIGHT and c.mean_state is not None
+        }
+        starts = [c.t_start for c in res.cycles if c.side == RIGHT]
+        grid = np.unique(np.r_[starts, list(mids.values()), t[-1]])
+        grid = grid[grid <= t[-1]]
         qg = np.array([self.reference(ti)[3] for ti in grid])
+        q_at = dict(zip(grid.tolist(), qg, strict=True))
         qc = np.stack([np.interp(t, grid, qg[:, j]) for j in range(4)], axis=1)
         qc /= np.linalg.norm(qc, axis=1)[:, None]
         ec = np.rad2deg(quat_to_euler(qc))
@@ -519,8 +528,9 @@ class WingbeatController:
                 continue
             ms = c.mean_state
             qm = ms[6:10] / np.linalg.norm(ms[6:10])
-            tm = c.t_start + 0.5 * c.period
-            att_err.append(np.linalg.norm(attitude_error(qm, self.reference(tm)[3])))
+            tm = mids[id(c)]
+            q_ref = q_at[tm] if tm in q_at else self.reference(tm)[3]
+            att_err.append(np.linalg.norm(attitude_error(qm, q_ref)))
         first = [c.omega for c in res.cycles if c.t_start < 1.0]
         out = {
             "rms_position_error_m": float(np.sqrt(np.mean(err**2))),

@@ -11,6 +11,8 @@ def flight_summary(res, power: dict | None = None) -> dict:
     """The JSON object of ``flapcli fly --json`` (:meth:`FlightResult.summary`), with the
     flight's aerodynamic power (:func:`flight_power_summary`) when given."""
     out = res.summary()
+    # "cycles_left" reads as "cycles remaining": the same number under a name that says which wing
+    out["cycles_right_wing"], out["cycles_left_wing"] = out["cycles"], out["cycles_left"]
     if power:
         out.update(power)
     return out
@@ -40,10 +42,18 @@ def flight_power_summary(vehicle, res) -> dict:
     return out
 
 
-def write_flight(folder: Path, res, timings: dict | None = None, power: dict | None = None) -> dict:
+def write_flight(
+    folder: Path,
+    res,
+    timings: dict | None = None,
+    power: dict | None = None,
+    mission=None,
+    formats: tuple[str, ...] = ("png",),
+) -> dict:
     """timeseries.csv, controls.csv, summary.json and figures; returns the summary.
     ``timings`` (a dict) receives the seconds spent writing the tables and drawing figures;
-    ``power`` (:func:`flight_power_summary`) joins the summary."""
+    ``power`` (:func:`flight_power_summary`) joins the summary; ``mission`` gives the figures
+    their name, waypoints, limits and the loads' close-up; ``formats`` the figure formats."""
     import time
 
     t0 = time.perf_counter()
@@ -55,8 +65,8 @@ def write_flight(folder: Path, res, timings: dict | None = None, power: dict | N
     from .figures import close
     from .flight_figures import flight_figures
 
-    for name, fig in flight_figures(res):
-        atomic_savefig(folder / f"{name}.png", fig)
+    for name, fig in flight_figures(res, mission):
+        atomic_savefig(folder / f"{name}.png", fig, formats)
         close(fig)
     if timings is not None:
         timings.update(writing=t1 - t0, figures=time.perf_counter() - t1)

@@ -1,104 +1,440 @@
-"""Figures of a flight: position, attitude, wing motion, instantaneous forces, controls."""
+"""Figures of a flight, like the paper's Figs. 6-11: trajectory, position, attitude, controls,
+and the loads within a wingbeat.
+
+Every figure is drawn from :class:`flapcli.flightdata.FlightData` (computed by
+:func:`flapcli.flightdata.flight_data`); nothing here computes physics. Each figure's title names
+the mission and the flight's status; an open-loop flight gets the same five figures (without
+commanded traces). Quantities that vary by less than a floor (round-off) are drawn as the flat
+line they are, in a window of that floor, never with an offset notation over the axis.
+"""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .figures import plt
+from ..flightdata import ANGLE_NAMES, FlightData, flight_data
+from .figures import plt, user_text
+
+#: Display floors: a panel whose data vary by less than this is drawn flat (round-off).
+FLOORS = {
+    "mm": 1e-3,
+    "deg": 1e-3,
+    "Hz": 1e-3,
+    "rad/s": 1e-3,
+    "rad": 1e-3,
+    "mN": 1e-4,
+    "µN m": 1e-4,
+}
+#: Smallest half-width (mm) of a trajectory view: a hover is a point, not a blob of round-off.
+MIN_VIEW_HALF_MM = 1.0
+C_FLOWN, C_CMD, C_RIGHT, C_LEFT, C_LIMIT, C_SAT = "C0", "k", "C0", "C1", "C3", "C3"
 
 
-def flight_figures(res):
-    """Yield (name, figure) pairs for a FlightResult (drawing only)."""
-    t = res.t
-    cmd = res.commanded
-    fig, axs = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
-    for i, (ax, lab) in enumerate(zip(axs, ("X (up)", "Y", "Z"), strict=True)):
-        ax.plot(t, res.position[:, i] * 1e3, label="flown")
-        key = ("X_cmd", "Y_cmd", "Z_cmd")[i]
-        if key in cmd:
-            ax.plot(t, np.asarray(cmd[key]) * 1e3, "--", label="commanded")
-        ax.set_ylabel(f"{lab} [mm]")
-        ax.grid(alpha=0.3)
-    axs[0].legend(loc="best")
-    axs[-1].set_xlabel("time [s]")
-    fig.suptitle(f"Position ({res.status})")
-    yield "position", fig
+# --------------------------------------------------------------------------- axis helpers
+def _extent(*arrays) -> tuple[float, float]:
+    parts = [np.ravel(np.asarray(a, float)) for a in arrays if a is not None and np.size(a)]
+    vals = np.concatenate(parts) if parts else np.zeros(0)
+    vals = vals[np.isfinite(vals)]
+    return (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
 
-    e = np.rad2deg(res.euler)
-    fig, axs = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
-    for i, (ax, lab) in enumerate(zip(axs, ("roll (about x)", "pitch", "yaw"), strict=True)):
-        ax.plot(t, e[:, i], label="flown")
-        key = ("roll_cmd_deg", "pitch_cmd_deg", "yaw_cmd_deg")[i]
-        if key in cmd:
-            ax.plot(t, cmd[key], "--", label="commanded")
-        ax.set_ylabel(f"{lab} [deg]")
-        ax.grid(alpha=0.3)
-    axs[0].legend(loc="best")
-    axs[-1].set_xlabel("time [s]")
-    fig.suptitle("Attitude (Z-Y-X Euler)")
-    yield "attitude", fig
 
-    # wing motion and instantaneous forces, zoomed on the first few cycles
-    ctl = res.controls_to_pandas()
-    n_zoom = 4
-    if len(ctl) > n_zoom:
-        t_end = float(ctl["t_start"].iloc[n_zoom])
+def no_offset(ax) -> None:
+    """Plain tick labels: no offset ('1e-7 + 120') or multiplier ('1e-5') text over an axis."""
+    for axis in (ax.xaxis, ax.yaxis):
+        fmt = axis.get_major_formatter()
+        if hasattr(fmt, "set_useOffset"):
+            fmt.set_useOffset(False)
+            fmt.set_scientific(False)
+
+
+def fit_y(ax, lo: float, hi: float, floor: float) -> bool:
+    """y-limits about [lo, hi] with margins; when the data vary by less than ``floor`` (or
+    1e-6 of their size) a window of that width about their middle, where they show as the flat
+    line they are. Returns whether the data were flat."""
+    mid = 0.5 * (lo + hi)
+    width = max(floor, 1e-6 * abs(mid))
+    flat = not hi - lo >= width
+    if flat:
+        ax.set_ylim(mid - width / 2, mid + width / 2)
     else:
-        t_end = t[-1]
-    z = t <= t_end
-    fig, axs = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
-    axs[0].plot(t[z] * 1e3, np.rad2deg(res.wing_phi[z, 0]), label="right")
-    axs[0].plot(t[z] * 1e3, np.rad2deg(res.wing_phi[z, 1]), "--", label="left")
-    axs[0].set_ylabel("stroke angle [deg]")
-    axs[0].legend()
-    for j, lab in enumerate(("Fx", "Fy", "Fz")):
-        axs[1].plot(t[z] * 1e3, res.wrench[z, j] * 1e3, label=lab)
-    axs[1].set_ylabel("force [mN]")
-    axs[1].legend()
-    for j, lab in enumerate(("Mx", "My", "Mz")):
-        axs[2].plot(t[z] * 1e3, res.wrench[z, 3 + j] * 1e6, label=lab)
-    axs[2].set_ylabel("moment [uN m]")
-    axs[2].legend()
-    axs[2].set_xlabel("time [ms]")
-    for ax in axs:
-        ax.grid(alpha=0.3)
-    fig.suptitle(f"Wing motion and instantaneous loads, first {n_zoom} wingbeats")
-    yield "wing_forces", fig
+        m = 0.06 * (hi - lo)
+        ax.set_ylim(lo - m, hi + m)
+    no_offset(ax)
+    return flat
 
-    if len(ctl):
-        fig, axs = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
-        axs[0].plot(ctl["t_start"], ctl["omega_R"] / (2 * math.pi), label="right")
-        axs[0].plot(ctl["t_start"], ctl["omega_L"] / (2 * math.pi), "--", label="left")
-        axs[0].set_ylabel("wingbeat frequency [Hz]")
-        axs[0].legend()
-        axs[1].plot(ctl["t_start"], ctl["delta_R"], label="right")
-        axs[1].plot(ctl["t_start"], ctl["delta_L"], "--", label="left")
-        axs[1].set_ylabel("split cycle delta [rad/s]")
-        axs[2].plot(ctl["t_start"], ctl["eta_R"], label="right")
-        axs[2].plot(ctl["t_start"], ctl["eta_L"], "--", label="left")
-        axs[2].set_ylabel("bias eta [deg]")
-        axs[2].set_xlabel("time [s]")
-        for ax in axs:
-            ax.grid(alpha=0.3)
-        fig.suptitle("Per-wingbeat controls (Figs. 9-11)")
-        yield "controls", fig
 
-    if "X_cmd" in cmd:
-        fig = plt.figure(figsize=(7, 6))
-        ax = fig.add_subplot(projection="3d")
-        ax.plot(res.position[:, 2] * 1e3, res.position[:, 1] * 1e3, res.position[:, 0] * 1e3, label="flown")
-        ax.plot(
-            np.asarray(cmd["Z_cmd"]) * 1e3,
-            np.asarray(cmd["Y_cmd"]) * 1e3,
-            np.asarray(cmd["X_cmd"]) * 1e3,
-            "--",
-            label="commanded",
+def limit_lines(
+    ax, lo: float | None, hi: float | None, data: tuple[float, float], unit: str, what: str
+) -> None:
+    """The limits of an input as horizontal lines. They are kept in view when the data use at
+    least a quarter of the room up to them, or come close to one (within a fifth of the range
+    between them, or half of a symmetric limit); otherwise the view stays on the data and a note
+    over the panel names the limits and how much of them the data use."""
+    ymin, ymax = ax.get_ylim()
+    vals = [v for v in (lo, hi) if v is not None]
+    d_lo, d_hi = data
+    full_lo, full_hi = min([d_lo, *vals]), max([d_hi, *vals])
+    for v in vals:
+        ax.axhline(v, color=C_LIMIT, ls="-.", lw=1.1, gid="limit")
+    symmetric = lo is not None and hi is not None and np.isclose(lo, -hi)
+    if symmetric:
+        near = max(abs(d_lo), abs(d_hi)) >= 0.5 * hi
+    else:
+        near = any(abs(d - v) <= 0.2 * (full_hi - full_lo) for v in vals for d in (d_lo, d_hi))
+    if near or (d_hi - d_lo) >= 0.25 * (full_hi - full_lo):
+        m = 0.06 * (full_hi - full_lo)
+        ax.set_ylim(min(ymin, full_lo - m), max(ymax, full_hi + m))
+        ax.plot([], [], color=C_LIMIT, ls="-.", lw=1.1, label="limit")
+        return
+    ax.set_ylim(ymin, ymax)
+    if symmetric:
+        peak = max(abs(d_lo), abs(d_hi))
+        text = (
+            f"limits ±{hi:.3g} {unit} (off scale; largest |{what}| {peak:.3g} {unit}, "
+            f"{100 * peak / hi:.2g} % of it)"
         )
-        ax.set_xlabel("Z [mm]")
-        ax.set_ylabel("Y [mm]")
-        ax.set_zlabel("X (up) [mm]")
-        ax.legend()
-        fig.suptitle("Trajectory (Fig. 6)")
-        yield "trajectory", fig
+    else:
+        text = f"limits {lo:.4g} and {hi:.4g} {unit} (off scale)"
+    ax.set_title(text, loc="right", fontsize=7, color=C_LIMIT, pad=3, gid="limit-note")
+
+
+def _spans(mask: np.ndarray, edges: np.ndarray) -> list[tuple[float, float]]:
+    """Runs of consecutive true cycles as (start, end) times."""
+    out = []
+    i, n = 0, len(mask)
+    while i < n:
+        if mask[i]:
+            j = i
+            while j + 1 < n and mask[j + 1]:
+                j += 1
+            out.append((float(edges[i]), float(edges[j + 1])))
+            i = j + 1
+        else:
+            i += 1
+    return out
+
+
+def _title(fig, d: FlightData, what: str) -> None:
+    text = f"{user_text(d.title, 120)}: {what}"
+    if d.warnings:  # the cause of a degraded status, each in its first words
+        text += "\n" + user_text("warnings: " + "; ".join(str(w).split(":")[0] for w in d.warnings), 140)
+    fig.suptitle(text, fontsize=11)
+
+
+def _waypoint_labels(ax, xs, ys, fontsize=8, same_scale=False) -> None:
+    """Number the waypoints; waypoints that coincide in this view share one label ("0, 5")."""
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    span = max(np.ptp(xs), np.ptp(ys), 1e-9) if same_scale else None
+    tx = 1e-3 * (span or max(np.ptp(xs), 1e-9))
+    ty = 1e-3 * (span or max(np.ptp(ys), 1e-9))
+    done = np.zeros(len(xs), bool)
+    for i in range(len(xs)):
+        if done[i]:
+            continue
+        same = (np.abs(xs - xs[i]) <= tx) & (np.abs(ys - ys[i]) <= ty) & ~done
+        done |= same
+        text = ", ".join(str(k) for k in np.flatnonzero(same))
+        ax.annotate(text, (xs[i], ys[i]), xytext=(4, 4), textcoords="offset points", fontsize=fontsize,
+                    color="0.15", gid="waypoint-label")  # fmt: skip
+
+
+# --------------------------------------------------------------------------- figures
+def trajectory_figure(d: FlightData):
+    """Top, side and front views with equal axes: commanded (dashed) and flown, the waypoints
+    numbered in order, start and end marked (Fig. 6)."""
+    views = (
+        ("top view (from +X, looking down)", 1, 2, "Y [mm]", "Z [mm]"),
+        ("side view (from +Y)", 2, 0, "Z [mm]", "X (up) [mm]"),
+        ("front view (from -Z)", 1, 0, "Y [mm]", "X (up) [mm]"),
+    )
+    p = d.position * 1e3
+    c = d.position_cmd * 1e3 if d.position_cmd is not None else None
+    w = d.waypoints * 1e3 if d.waypoints is not None else None
+    fig, axs = plt.subplots(1, 3, figsize=(13.5, 5.0))
+    for ax, (name, i, j, xl, yl) in zip(axs, views, strict=True):
+        if c is not None:
+            ax.plot(c[:, i], c[:, j], "--", color=C_CMD, lw=1.2, label="commanded")
+        ax.plot(p[:, i], p[:, j], "-", color=C_FLOWN, lw=1.4, label="flown", alpha=0.85)
+        if w is not None:
+            ax.plot(
+                w[:, i], w[:, j], "o", mfc="w", mec="k", ms=6, label="waypoints (in order)", gid="waypoint"
+            )
+            _waypoint_labels(ax, w[:, i], w[:, j], same_scale=True)
+        ax.plot(p[0, i], p[0, j], "o", color="C2", ms=11, alpha=0.8, label="start", gid="start", zorder=5)
+        ax.plot(p[-1, i], p[-1, j], "x", color="C3", ms=9, mew=2.2, label="end", gid="end", zorder=6)
+        xs = [p[:, i]] + ([c[:, i]] if c is not None else []) + ([w[:, i]] if w is not None else [])
+        ys = [p[:, j]] + ([c[:, j]] if c is not None else []) + ([w[:, j]] if w is not None else [])
+        (x0, x1), (y0, y1) = _extent(*xs), _extent(*ys)
+        half = max(0.5 * (x1 - x0), 0.5 * (y1 - y0), MIN_VIEW_HALF_MM) * 1.12
+        xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        ax.set_xlim(xm - half, xm + half)
+        ax.set_ylim(ym - half, ym + half)
+        ax.set_aspect("equal", adjustable="box")
+        no_offset(ax)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(name, fontsize=9)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=7, loc="best")
+    err = d.position_error
+    note = (
+        f"largest tracking error {1e3 * float(np.max(np.linalg.norm(err, axis=1))):.3g} mm (position.png)"
+        if err is not None and len(err)
+        else "open loop: no commanded path"
+    )
+    fig.text(0.5, 0.01, f"inertial frame, X up; {note}", ha="center", fontsize=8, color="0.3")
+    _title(fig, d, "trajectory")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def position_figure(d: FlightData):
+    """X, Y, Z against time: within the wingbeat (light), the cycle means, the commanded
+    position (dashed) and the waypoints at their times; the tracking error in mm: the cycle
+    means' per axis and the largest instantaneous one (Fig. 7). In open loop, the drift from
+    the start."""
+    fig, axs = plt.subplots(
+        4, 1, sharex=True, figsize=(8.5, 9.0), gridspec_kw={"height_ratios": [1, 1, 1, 1.2]}
+    )
+    t, cm = d.t, d.cycle_means
+    names = ("X (up)", "Y", "Z")
+    for k, ax in enumerate(axs[:3]):
+        y = d.position[:, k] * 1e3
+        ax.plot(t, y, color="0.65", lw=0.5, alpha=0.8, label="within the wingbeat")
+        arrays = [y]
+        if len(cm.t_mid):
+            ax.plot(cm.t_mid, cm.position[:, k] * 1e3, color=C_FLOWN, lw=1.5, label="flown, cycle mean")
+        if d.position_cmd is not None:
+            yc = d.position_cmd[:, k] * 1e3
+            ax.plot(t, yc, "--", color=C_CMD, lw=1.0, label="commanded")
+            arrays.append(yc)
+        if d.waypoints is not None:
+            wy = d.waypoints[:, k] * 1e3
+            ax.plot(d.waypoint_times, wy, "o", mfc="w", mec="k", ms=5, label="waypoints", gid="waypoint")
+            _waypoint_labels(ax, d.waypoint_times, wy, fontsize=7)
+            arrays.append(wy)
+        fit_y(ax, *_extent(*arrays), FLOORS["mm"])
+        ax.set_ylabel(f"{names[k]} [mm]")
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=7, loc="best", ncol=2)
+    ax = axs[3]
+    err, cerr = d.position_error, cm.position_error
+    if err is not None:
+        inst = np.linalg.norm(err, axis=1) * 1e3
+        ax.plot(
+            t,
+            inst,
+            color="0.65",
+            lw=0.5,
+            alpha=0.8,
+            label=f"|error| within the wingbeat (largest {inst.max():.3g} mm)",
+        )
+        arrays = [inst]
+        if cerr is not None and len(cerr):
+            for k, (n, col) in enumerate(zip(names, ("C0", "C1", "C2"), strict=True)):
+                ax.plot(cm.t_mid, cerr[:, k] * 1e3, color=col, lw=1.3, label=f"{n.split()[0]}, cycle mean")
+            arrays.append(cerr * 1e3)
+        ax.set_ylabel("tracking error [mm]\n(flown - commanded)", fontsize=9)
+    else:
+        e = (d.position - d.position[:1]) * 1e3
+        for k, (n, col) in enumerate(zip(names, ("C0", "C1", "C2"), strict=True)):
+            ax.plot(t, e[:, k], color=col, lw=1.0, label=n.split()[0])
+        arrays = [e]
+        ax.set_ylabel("drift from the start [mm]\n(open loop: no command)", fontsize=9)
+    fit_y(ax, *_extent(*arrays), FLOORS["mm"])
+    ax.legend(fontsize=7, loc="best", ncol=2)
+    ax.grid(alpha=0.3)
+    ax.set_xlabel("time [s]")
+    _title(fig, d, "position (inertial frame, X up)")
+    fig.tight_layout()
+    return fig
+
+
+def attitude_figure(d: FlightData):
+    """Heading and tilts, unwrapped: within the wingbeat (light), the cycle means and the
+    commanded attitude; the attitude error of the cycle means about each body axis (Fig. 8)."""
+    fig, axs = plt.subplots(
+        4, 1, sharex=True, figsize=(8.5, 9.5), gridspec_kw={"height_ratios": [1, 1, 1, 1.2]}
+    )
+    cm = d.cycle_means
+    for k, ax in enumerate(axs[:3]):
+        inst = d.euler_deg[:, k]
+        ax.plot(d.t, inst, color="0.65", lw=0.5, alpha=0.8, label="within the wingbeat")
+        arrays = [inst]
+        if len(cm.t_mid):
+            ax.plot(cm.t_mid, cm.euler_deg[:, k], color=C_FLOWN, lw=1.5, label="flown, cycle mean")
+            arrays.append(cm.euler_deg[:, k])
+        if d.euler_cmd_deg is not None:
+            ax.plot(d.t, d.euler_cmd_deg[:, k], "--", color=C_CMD, lw=1.1, label="commanded")
+            arrays.append(d.euler_cmd_deg[:, k])
+        fit_y(ax, *_extent(*arrays), FLOORS["deg"])
+        ax.set_ylabel(f"{ANGLE_NAMES[k]}\n[deg]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=7, loc="best", ncol=3)
+    ax = axs[3]
+    err = cm.attitude_error_deg
+    if err is not None and len(err):
+        for k, (n, col) in enumerate(zip(("about x", "about y", "about z"), ("C0", "C1", "C2"), strict=True)):
+            ax.plot(cm.t_mid, err[:, k], color=col, lw=1.0, label=n)
+        norm = np.linalg.norm(err, axis=1)
+        ax.plot(cm.t_mid, norm, color="k", lw=0.9, alpha=0.7, label=f"|error| (largest {norm.max():.3g} deg)")
+        fit_y(ax, *_extent(err, norm), FLOORS["deg"])
+        ax.legend(fontsize=7, loc="best", ncol=4)
+        ax.set_ylabel("attitude error of the\ncycle means [deg]", fontsize=8)
+    else:
+        fit_y(ax, 0.0, 0.0, FLOORS["deg"])
+        ax.text(0.5, 0.5, "open loop: no commanded attitude", transform=ax.transAxes, ha="center",
+                va="center", fontsize=9, color="0.3")  # fmt: skip
+        ax.set_ylabel("attitude error [deg]", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_xlabel("time [s]")
+    _title(fig, d, "attitude (Z-Y-X Euler angles, unwrapped; body x up)")
+    fig.tight_layout()
+    return fig
+
+
+def controls_figure(d: FlightData):
+    """Per-wingbeat commands as held steps, per wing: frequency, split cycle, bias, the
+    differential frequency and the wing phase difference, with the limits and the wingbeats
+    whose inputs were at a limit shaded (Figs. 9-11)."""
+    cs, lim = d.controls, d.limits
+    R, L = cs.right, cs.left
+    fig, axs = plt.subplots(5, 1, sharex=True, figsize=(8.5, 11.0))
+    panels = (
+        ("wingbeat frequency [Hz]", R.frequency_hz, L.frequency_hz, "Hz", "frequency"),
+        ("split cycle δ [rad/s]", R.delta_rad_s, L.delta_rad_s, "rad/s", "δ"),
+        ("bias η [deg]", R.eta_deg, L.eta_deg, "deg", "η"),
+    )
+    for k, (ylabel, vr, vl, unit, what) in enumerate(panels):
+        ax = axs[k]
+        if len(vr):
+            ax.stairs(vr, R.edges, baseline=None, color=C_RIGHT, lw=1.2, label="right wing")
+        if len(vl):
+            ax.stairs(vl, L.edges, baseline=None, color=C_LEFT, lw=1.2, ls="--", label="left wing")
+        ext = _extent(vr, vl)
+        fit_y(ax, *ext, FLOORS[unit])
+        if lim is not None:
+            if k == 0:
+                limit_lines(ax, *lim.frequency_hz, ext, unit, what)
+            elif k == 1:
+                limit_lines(ax, -lim.delta_rad_s, lim.delta_rad_s, ext, unit, what)
+            else:
+                limit_lines(ax, -lim.eta_deg, lim.eta_deg, ext, unit, what)
+        ax.set_ylabel(ylabel, fontsize=9)
+    ax = axs[3]
+    edges = R.edges
+    if len(cs.differential_hz):
+        ax.stairs(cs.differential_hz, edges, baseline=None, color="C4", lw=1.2)
+    fit_y(ax, *_extent(cs.differential_hz), FLOORS["Hz"])
+    ax.set_ylabel("differential frequency\nf_R - f_L [Hz]", fontsize=9)
+    ax = axs[4]
+    if len(cs.phase_difference_rad):
+        ax.plot(edges[:-1], cs.phase_difference_rad, ".-", color="C5", ms=2, lw=0.8)
+    fit_y(ax, *_extent(cs.phase_difference_rad), FLOORS["rad"])
+    ax.set_ylabel("wing phase difference\nright - left [rad]", fontsize=9)
+    ax.set_xlabel("time [s] (each step is one wingbeat, held from its start)")
+    spans = _spans(cs.saturated, edges) if len(cs.saturated) else []
+    n_sat = int(np.sum(cs.saturated)) if len(cs.saturated) else 0
+    t_sat = edges[:-1][cs.saturated] if n_sat else np.zeros(0)
+    for ax in axs:
+        for a, b in spans:
+            ax.axvspan(a, b, color=C_SAT, alpha=0.18, lw=0, gid="saturated")
+        if n_sat:  # a tick at the top of the panel per wingbeat at a limit (a span may be too thin)
+            ax.plot(t_sat, np.full(n_sat, 0.97), "|", color=C_SAT, ms=7, mew=1.2,
+                    transform=ax.get_xaxis_transform(), gid="saturated-tick")  # fmt: skip
+        ax.grid(alpha=0.3)
+    if n_sat:
+        axs[0].axvspan(
+            np.nan, np.nan, color=C_SAT, alpha=0.18, lw=0, label=f"inputs at a limit ({n_sat} wingbeats)"
+        )
+    else:
+        src = {"controller": "", "limits": "", "none": " (no limits known)"}[cs.saturation_source]
+        axs[0].plot([], [], " ", label=f"no wingbeat at a limit{src}")
+    axs[0].legend(fontsize=7, loc="best", ncol=2)
+    _title(fig, d, "per-wingbeat controls")
+    fig.tight_layout()
+    return fig
+
+
+def wing_forces_figure(d: FlightData):
+    """Left: stroke angles and the body-frame loads within the first wingbeats, at a
+    resolution that shows the waveform. Right: the loads' means over every wingbeat of the
+    flight (the lift against the weight)."""
+    ld = d.loads
+    fig, axs = plt.subplots(3, 2, figsize=(13.0, 8.5), gridspec_kw={"width_ratios": [1.25, 1]})
+    tm = ld.t * 1e3
+    style = "-" if ld.dense else ".-"
+    ax = axs[0, 0]
+    ax.plot(tm, np.rad2deg(ld.phi[:, 0]), style, color=C_RIGHT, lw=1.2, ms=3, label="right")
+    ax.plot(tm, np.rad2deg(ld.phi[:, 1]), "--", color=C_LEFT, lw=1.2, label="left")
+    ax.set_ylabel("stroke angle φ [deg]")
+    ax.legend(fontsize=7)
+    for row, (rng, unit, scale, names) in enumerate(
+        ((slice(0, 3), "mN", 1e3, ("Fx", "Fy", "Fz")), (slice(3, 6), "µN m", 1e6, ("Mx", "My", "Mz"))),
+        start=1,
+    ):
+        ax = axs[row, 0]
+        vals = ld.wrench[:, rng] * scale
+        for k, n in enumerate(names):
+            ax.plot(tm, vals[:, k], style, lw=1.1, ms=3, label=n)
+        fit_y(ax, *_extent(vals), FLOORS[unit])
+        ax.set_ylabel(f"{'force' if row == 1 else 'moment'} [{unit}]")
+        ax.legend(fontsize=7, ncol=3)
+    axs[2, 0].set_xlabel("time [ms]")
+    how = (
+        f"{ld.samples_per_cycle} points per wingbeat along the flight"
+        if ld.dense
+        else f"the recorded samples ({ld.recorded_per_cycle:.0f} per wingbeat)"
+    )
+    axs[0, 0].set_title(f"within the first {ld.cycles} wingbeats ({d.model} model; {how})", fontsize=9)
+    for ax in axs[:, 0]:
+        ax.grid(alpha=0.3)
+        no_offset(ax)
+    # cycle means over the flight
+    t, mw = d.mean_wrench_t, d.mean_wrench
+    ax = axs[0, 1]
+    if len(t):
+        ax.plot(t, mw[:, 0] * 1e3, color="C0", lw=1.2, label="Fx (lift)")
+    arrays = [mw[:, 0] * 1e3]
+    if d.weight_N is not None:
+        ax.axhline(d.weight_N * 1e3, color="k", ls=":", lw=1, label=f"weight {d.weight_N * 1e3:.4g} mN")
+        arrays.append(np.array([d.weight_N * 1e3]))
+    fit_y(ax, *_extent(*arrays), FLOORS["mN"])
+    ax.set_ylabel("cycle-mean Fx [mN]")
+    ax.legend(fontsize=7)
+    ax.set_title("means over each wingbeat (right wing's cycles)", fontsize=9)
+    for row, (cols, unit, scale, names) in enumerate(
+        (((1, 2), "mN", 1e3, ("Fy", "Fz")), ((3, 4, 5), "µN m", 1e6, ("Mx", "My", "Mz"))), start=1
+    ):
+        ax = axs[row, 1]
+        vals = mw[:, list(cols)] * scale
+        for k, n in enumerate(names):
+            ax.plot(t, vals[:, k], lw=1.1, label=n, color=f"C{cols[k] % 3}")
+        fit_y(ax, *_extent(vals), FLOORS[unit])
+        ax.set_ylabel(f"cycle-mean {'force' if row == 1 else 'moment'} [{unit}]")
+        ax.legend(fontsize=7, ncol=3)
+    axs[2, 1].set_xlabel("time [s]")
+    for ax in axs[:, 1]:
+        ax.grid(alpha=0.3)
+        no_offset(ax)
+    _title(fig, d, "aerodynamic loads in the body frame (x up, y toward the right wing, z fore/aft)")
+    fig.tight_layout()
+    return fig
+
+
+FIGURES = (
+    ("trajectory", trajectory_figure),
+    ("position", position_figure),
+    ("attitude", attitude_figure),
+    ("controls", controls_figure),
+    ("wing_forces", wing_forces_figure),
+)
+
+
+def flight_figures(data, mission=None):
+    """Yield (name, figure) for a flight: the same five for every flight. ``data`` is a
+    :class:`~flapcli.flightdata.FlightData`, or a FlightResult (with its ``mission`` for the
+    name, waypoints, limits and the loads' close-up)."""
+    d = data if isinstance(data, FlightData) else flight_data(data, mission)
+    for name, make in FIGURES:
+        yield name, make(d)

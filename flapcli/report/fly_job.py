@@ -58,6 +58,7 @@ def run_fly_job(
     stop: StopFlag | None = None,
     progress: Callable[[float], None] | None = None,
     notes: list[str] | None = None,
+    formats: tuple[str, ...] = ("png",),
 ) -> FlightOutcome:
     """Design the controller, fly the mission and write its outputs into ``folder``."""
     from ..missions import build_controller, fly
@@ -87,7 +88,7 @@ def run_fly_job(
         t1 = time.perf_counter()
         power = flight_power_summary(mission.vehicle, res)
         manifest.data["timings_s"]["aero_power"] = time.perf_counter() - t1
-        summary = write_flight(folder, res, manifest.data["timings_s"], power)
+        summary = write_flight(folder, res, manifest.data["timings_s"], power, mission, formats)
         summary["out_dir"] = str(folder)
         late = bool(stop) and not stopped_in_flight
         if late:

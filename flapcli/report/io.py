@@ -126,13 +126,39 @@ def atomic_write_records(path: Path, rows: list[dict], columns: list[str] | None
     atomic_write_text(path, buf.getvalue())
 
 
-def atomic_savefig(path: Path, fig) -> None:
-    """Save a matplotlib figure atomically (PNG)."""
+#: Figure formats every command can write (``--format png,pdf,svg``).
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
+def parse_formats(text: str | None) -> tuple[str, ...]:
+    """``"png,pdf"`` -> ``("png", "pdf")`` (``png`` when empty).
+
+    Raises
+    ------
+    ValueError
+        Naming the first format that is not one of :data:`FIGURE_FORMATS`.
+    """
+    parts = [p.strip().lower().lstrip(".") for p in (text or "png").split(",") if p.strip()]
+    for p in parts:
+        if p not in FIGURE_FORMATS:
+            raise ValueError(f"{p[:20]!r} is not a figure format; use {', '.join(FIGURE_FORMATS)} (comma-separated)")
+    return tuple(dict.fromkeys(parts)) or ("png",)
+
+
+def atomic_savefig(path: Path, fig, formats: tuple[str, ...] | None = None, dpi: int = 120) -> list[str]:
+    """Save a matplotlib figure atomically, once per format (``path`` with its suffix replaced:
+    ``B_A1.png`` -> ``B_A1.pdf``; default: PNG). Returns the names written."""
     import io
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
-    atomic_write_bytes(path, buf.getvalue())
+    path = Path(path)
+    names = []
+    for fmt in formats or ("png",):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight")
+        target = path.with_suffix(f".{fmt}")
+        atomic_write_bytes(target, buf.getvalue())
+        names.append(target.name)
+    return names
 
 
 def reports_root() -> Path:

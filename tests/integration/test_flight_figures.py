@@ -1,0 +1,264 @@
+"""The flight figures say what they promise: equal axes, waypoints, unwrapped angles, errors in
+mm, limit lines, saturated wingbeats, loads at a resolution that shows the waveform, and no
+round-off drawn as data."""
+
+import math
+
+import matplotlib
+import numpy as np
+import pytest
+
+from flapcli.config import make_mission
+from flapcli.flightdata import ControlLimits, flight_data, recompute_loads, unwrap_deg
+from flapcli.kinematics import StrokeCycle
+from flapcli.missions import fly
+from flapcli.report.figures import close
+from flapcli.report.flight_figures import (
+    FIGURES,
+    FLOORS,
+    MIN_VIEW_HALF_MM,
+    attitude_figure,
+    controls_figure,
+    flight_figures,
+    position_figure,
+    trajectory_figure,
+    wing_forces_figure,
+)
+
+from ..conftest import CONFIGS
+
+matplotlib.use("Agg")
+
+# legs toward +Y, -Z and -Y: the heading goes -90, -180 and on to -270 deg (the Euler roll
+# jumps from -180 to +180 on the way)
+TURNING = {
+    "name": "turning",
+    "vehicle": "paper_vehicle.yaml",
+    "duration": "2.4 s",
+    "waypoints": [
+        {"time": "0 s", "position": ["0 mm", "0 mm", "0 mm"]},
+        {"time": "0.7 s", "position": ["0 mm", "8 mm", "0 mm"]},
+        {"time": "1.4 s", "position": ["0 mm", "8 mm", "-8 mm"]},
+        {"time": "2.1 s", "position": ["2 mm", "0 mm", "-8 mm"]},
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def turning():
+    m = make_mission(TURNING, base=CONFIGS)
+    res = fly(m)
+    assert res.status == "ok"
+    return m, res, flight_data(res, m)
+
+
+@pytest.fixture(scope="module")
+def open_loop():
+    m = make_mission(
+        {
+            "name": "ol",
+            "vehicle": "paper_vehicle.yaml",
+            "duration": "0.1 s",
+            "controller": {"type": "open_loop"},
+        },
+        base=CONFIGS,
+    )
+    res = fly(m)
+    return m, res, flight_data(res, m)
+
+
+@pytest.fixture(scope="module")
+def at_bias_limit():
+    """Open loop with the bias on its limit (eta_max, 10 deg): every wingbeat is at a limit."""
+    m = make_mission(
+        {
+            "name": "at-limit",
+            "vehicle": "paper_vehicle.yaml",
+            "duration": "0.03 s",
+            "controller": {"type": "open_loop", "eta": "10 deg"},
+            "simulation": {"max_tilt_deg": 89},
+        },
+        base=CONFIGS,
+    )
+    res = fly(m)
+    return m, res, flight_data(res, m)
+
+
+@pytest.fixture(scope="module")
+def diverging():
+    m = make_mission(
+        {
+            "name": "diverging",
+            "vehicle": "paper_vehicle.yaml",
+            "duration": "1 s",
+            "controller": {"type": "open_loop", "eta": "8 deg"},
+            "simulation": {"max_tilt_deg": 20},
+        },
+        base=CONFIGS,
+    )
+    res = fly(m)
+    return m, res, flight_data(res, m)
+
+
+def _drawn(fig):
+    fig.canvas.draw()
+    return fig
+
+
+def _assert_honest_axes(fig):
+    """No axis narrower than 1e-9 of its values (round-off drawn as data), no offset text."""
+    _drawn(fig)
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        for lo, hi in (ax.get_xlim(), ax.get_ylim()):
+            assert hi - lo >= 1e-9 * max(abs(lo), abs(hi)), (ax.get_ylabel(), lo, hi)
+        for axis in (ax.xaxis, ax.yaxis):
+            assert axis.get_offset_text().get_text() == "", ax.get_ylabel()
+
+
+def test_unwrap_deg():
+    a = np.array([170.0, 179.0, -179.0, -170.0])
+    assert np.allclose(unwrap_deg(a), [170, 179, 181, 190])
+    assert np.max(np.abs(np.diff(unwrap_deg(np.linspace(0, 4000, 500) % 360 - 180)))) < 180
+
+
+def test_every_flight_gets_the_same_five_figures(turning, open_loop, at_bias_limit, diverging):
+    names = [n for n, _ in FIGURES]
+    assert names == ["trajectory", "position", "attitude", "controls", "wing_forces"]
+    for m, res, d in (turning, open_loop, at_bias_limit, diverging):
+        got = []
+        for name, fig in flight_figures(d):
+            got.append(name)
+            _assert_honest_axes(fig)
+            assert fig._suptitle.get_text().startswith(f"{m.name} ({res.status}")  # mission and status
+            close(fig)
+        assert got == names
+    assert diverging[1].status == "diverged"  # a partial flight gets all five too
+
+
+def test_trajectory_equal_axes_waypoints_start_end(turning):
+    m, res, d = turning
+    fig = _drawn(trajectory_figure(d))
+    views = ((1, 2), (2, 0), (1, 0))  # (horizontal, vertical) coordinate of each panel
+    w = np.array([wp.position for wp in m.waypoints]) * 1e3
+    for ax, (i, j) in zip(fig.axes, views, strict=True):
+        assert ax.get_aspect() == 1.0
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        assert math.isclose(x1 - x0, y1 - y0, rel_tol=1e-9)  # the same mm per unit on both axes
+        (wl,) = [ln for ln in ax.get_lines() if ln.get_gid() == "waypoint"]
+        assert np.allclose(wl.get_xdata(), w[:, i]) and np.allclose(wl.get_ydata(), w[:, j])
+        labels = [t.get_text() for t in ax.texts if t.get_gid() == "waypoint-label"]
+        assert sorted(int(k) for lab in labels for k in lab.split(", ")) == [0, 1, 2, 3]
+        gids = {ln.get_gid() for ln in ax.get_lines()}
+        assert {"start", "end"} <= gids
+        labels_ = [ln.get_label() for ln in ax.get_lines()]
+        assert "commanded" in labels_ and "flown" in labels_
+    close(fig)
+
+
+def test_a_hover_is_a_point_not_a_blob_of_round_off(open_loop):
+    _, _, d = open_loop
+    fig = _drawn(trajectory_figure(d))
+    ax = fig.axes[0]  # top view: Y and Z stay at 0 to round-off
+    assert ax.get_xlim()[1] - ax.get_xlim()[0] >= 2 * MIN_VIEW_HALF_MM
+    close(fig)
+    fig = _drawn(position_figure(d))
+    lo, hi = fig.axes[1].get_ylim()  # Y [mm]: flat, in a window of the floor
+    assert hi - lo >= FLOORS["mm"] * 0.999
+    assert np.ptp(d.position[:, 1] * 1e3) < 1e-6  # (it is round-off)
+    close(fig)
+
+
+def test_position_has_a_tracking_error_panel_in_mm(turning):
+    _, res, d = turning
+    fig = _drawn(position_figure(d))
+    assert len(fig.axes) == 4
+    ax = fig.axes[3]
+    assert "tracking error [mm]" in ax.get_ylabel()
+    inst = [ln for ln in ax.get_lines() if ln.get_label().startswith("|error|")][0]
+    # the largest error drawn is the one the summary reports, in mm
+    assert math.isclose(
+        np.max(inst.get_ydata()), res.controller_summary["max_position_error_m"] * 1e3, rel_tol=1e-9
+    )
+    lo, hi = ax.get_ylim()
+    assert hi - lo < 2.0  # the 0.3 mm error is not drawn on the 8 mm scale of the legs
+    close(fig)
+
+
+def test_attitude_unwrapped_cycle_means_body_axes_and_error(turning):
+    _, res, d = turning
+    raw = np.asarray(res.commanded["roll_cmd_deg"])
+    assert np.max(np.abs(np.diff(raw))) > 300  # the Euler roll itself jumps through +-180
+    fig = _drawn(attitude_figure(d))
+    heading = fig.axes[0]
+    for ln in heading.get_lines():
+        y = np.asarray(ln.get_ydata(), float)
+        if y.size > 1:
+            assert np.max(np.abs(np.diff(y))) < 180, ln.get_label()
+    assert np.min(d.euler_cmd_deg[:, 0]) < -260  # on to -270 deg, not back to +90
+    for ax, axis in zip(fig.axes[:3], "xyz", strict=True):
+        assert f"about body {axis}" in ax.get_ylabel()
+        assert "flown, cycle mean" in [ln.get_label() for ln in ax.get_lines()]
+    err = fig.axes[3]
+    assert "attitude error" in err.get_ylabel()
+    (norm,) = [ln for ln in err.get_lines() if ln.get_label().startswith("|error|")]
+    assert math.isclose(
+        np.max(norm.get_ydata()), res.controller_summary["max_attitude_error_deg"], abs_tol=1e-3
+    )
+    close(fig)
+
+
+def test_controls_held_steps_limits_and_extra_panels(turning):
+    m, _, d = turning
+    lim = ControlLimits.of_vehicle(m.vehicle)
+    fig = _drawn(controls_figure(d))
+    axs = fig.axes
+    assert len(axs) == 5
+    assert "[Hz]" in axs[0].get_ylabel() and "[deg]" in axs[2].get_ylabel()
+    assert "differential frequency" in axs[3].get_ylabel() and "phase difference" in axs[4].get_ylabel()
+    expected = [lim.frequency_hz, (-lim.delta_rad_s, lim.delta_rad_s), (-lim.eta_deg, lim.eta_deg)]
+    for ax, (lo, hi) in zip(axs[:3], expected, strict=True):
+        steps = [p for p in ax.patches if isinstance(p, matplotlib.patches.StepPatch)]
+        assert len(steps) == 2  # held values, per wing, not interpolated lines
+        limits = sorted(ln.get_ydata()[0] for ln in ax.get_lines() if ln.get_gid() == "limit")
+        assert np.allclose(limits, [lo, hi])
+        y0, y1 = ax.get_ylim()
+        in_view = y0 <= lo and hi <= y1
+        assert in_view or "off scale" in ax.get_title(loc="right")
+    close(fig)
+
+
+def test_saturated_wingbeats_are_marked(at_bias_limit):
+    _, _, d = at_bias_limit
+    assert d.controls.saturated.all()
+    fig = _drawn(controls_figure(d))
+    for ax in fig.axes:
+        assert any(ln.get_gid() == "saturated-tick" for ln in ax.get_lines())
+    assert any("inputs at a limit" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    bias = fig.axes[2]  # at its limit: the limit lines are in view
+    y0, y1 = bias.get_ylim()
+    assert y0 <= -10 and y1 >= 10
+    close(fig)
+
+
+def test_wing_forces_show_the_waveform_in_the_body_frame(turning):
+    m, res, d = turning
+    ld = d.loads
+    assert ld.dense and ld.samples_per_cycle >= 100 and ld.samples_per_cycle >= 5 * ld.recorded_per_cycle
+    # the close-up is the flight's own loads: equal to the recorded ones at the recorded times
+    # (away from the stroke events, where the two wings' segments are split differently)
+    bounds = np.concatenate(
+        [c.t_start + StrokeCycle(c.omega, c.delta, c.offset, c.dA).segment_bounds() for c in res.cycles]
+    )
+    t = res.t[(res.t > 0) & (res.t < ld.t[-1])]
+    t = t[np.min(np.abs(t[:, None] - bounds[None, :]), axis=1) > 1e-6]
+    _, w = recompute_loads(res, m.vehicle, t)
+    rec = res.wrench[np.searchsorted(res.t, t)]
+    scale = np.r_[[np.abs(rec[:, :3]).max()] * 3, [np.abs(rec[:, 3:]).max()] * 3]
+    assert np.max(np.abs(w - rec) / scale) < 1e-9
+    fig = _drawn(wing_forces_figure(d))
+    assert "body frame" in fig._suptitle.get_text()
+    inst = [ln for ln in fig.axes[2].get_lines() if ln.get_label() == "Fx"][0]
+    assert len(inst.get_xdata()) >= 100 * ld.cycles
+    close(fig)
