@@ -97,6 +97,28 @@ def numerical_rank(M: np.ndarray, rtol: float = DEFAULT_RTOL) -> tuple[int, np.n
     return int(np.sum(sv > rtol * sv[0])), sv
 
 
+def condition_numbers(
+    B: np.ndarray, input_ranges: np.ndarray, output_scales: np.ndarray
+) -> tuple[float, float]:
+    """The condition number of a control-effectiveness matrix as flapcli reports it: (scaled, SI).
+
+    *Scaled* (the one to compare): the largest over the smallest singular value of ``B`` with
+    each input over its admissible range and each output over its scale (weight for forces,
+    weight x body height for moments; :func:`input_output_scales`), the matrix of
+    :func:`numerical_rank` in ``flapcli rank``. *SI*: the same of ``B`` in SI units, which
+    depends on the units chosen (rad/s against rad, N against N m). ``inf`` when the smallest
+    singular value is 0. ``flapcli derivatives`` and ``flapcli rank`` both show both, labelled.
+    """
+    B = np.asarray(B, float)
+    Bs = B / np.asarray(output_scales, float)[:, None] * np.asarray(input_ranges, float)[None, :]
+
+    def cond(M):
+        sv = np.linalg.svd(M, compute_uv=False)
+        return float(sv[0] / sv[-1]) if sv.size and sv[-1] > 0 else math.inf
+
+    return cond(Bs), cond(B)
+
+
 def name_directions(null_basis: np.ndarray, names=WRENCH_NAMES, tol: float = 1e-6) -> list[str]:
     """Name the directions spanned by ``null_basis`` (6, k): lone axes first ("Fy"), then each
     remaining combination by its two largest parts ("My independently of Fz")."""
@@ -425,13 +447,14 @@ def _scheme_report(vehicle, sch: Scheme, stab, rtol, y_scale, x_scale) -> Scheme
     directions = name_directions(null)
     model = hover_model(vehicle, sch.B, stab, sch.inputs)
     ctrb = controllability(model.A, model.B, x_scale, sch.input_ranges, rtol=rtol)
+    cond_scaled, cond_si = condition_numbers(sch.B, sch.input_ranges, y_scale)
     rep = SchemeReport(
         scheme=sch,
         rank=rank_s,
         singular_values=sv,
         singular_values_scaled=sv_s,
-        condition_number=float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf,
-        condition_number_scaled=float(sv_s[0] / sv_s[-1]) if sv_s[-1] > 0 else math.inf,
+        condition_number=cond_si,
+        condition_number_scaled=cond_scaled,
         uncontrollable_directions=directions,
         hover=ctrb,
         attainable=attainable_wrench(sch.B, sch.input_bounds),

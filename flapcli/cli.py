@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import math
 import os
 import re
 import signal
@@ -17,11 +18,39 @@ import typer
 from . import __version__
 
 app = typer.Typer(
-    add_completion=False,
+    add_completion=True,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
-    help="Design studies of flapping-wing MAVs controlled by biased split-cycle wingbeats.",
+    # plain help: paragraphs re-wrapped to the terminal, metavars instead of Python types
+    rich_markup_mode=None,
+    help="Design studies of flapping-wing micro air vehicles controlled by biased split-cycle "
+    "wingbeats (Oppenheimer, Doman & Sigthorsson, JGCD 2011). Every command writes a report "
+    "folder (under reports/ unless --out DIR); flapcli COMMAND --help says what it takes and "
+    "writes.",
+    epilog="Examples:\n\n\b\n  flapcli derivatives\n  flapcli fly configs/paper_mission.yaml\n"
+    "  flapcli sweep configs/sweep_wing.yaml\n  flapcli validate configs/*.yaml\n\n"
+    "Shell completion: flapcli --install-completion (or --show-completion to see the script).",
 )
+
+
+def _argument_types_from_metavars() -> None:
+    """typer prints a Python type after every positional argument ('MISSION.yaml <path>'); an
+    argument with a metavar (MISSION.yaml, FILE.yaml) says what it takes already."""
+    from typer import core
+
+    cls = getattr(core, "TyperArgument", None)
+    shown = getattr(cls, "display_type_rich", None)
+    if cls is None or shown is None or getattr(shown, "_flapcli", False):
+        return
+
+    def display_type_rich(self, ctx):
+        return None if self.metavar else shown(self, ctx)
+
+    display_type_rich._flapcli = True  # type: ignore[attr-defined]
+    cls.display_type_rich = display_type_rich
+
+
+_argument_types_from_metavars()
 
 EXIT_RUN_FAILED, EXIT_BAD_INPUT = 1, 2
 
@@ -157,22 +186,36 @@ def stop_on_signals():
 
 
 def _console():
+    """The terminal's console: its width on a terminal or when ``COLUMNS`` says it, else 150
+    (piped output is not wrapped at 80). Markup off: brackets in names stay brackets."""
     from rich.console import Console
 
-    return Console(highlight=False, markup=False, width=None if sys.stdout.isatty() else 150)
+    width = None if sys.stdout.isatty() or os.environ.get("COLUMNS", "").isdigit() else 150
+    return Console(highlight=False, markup=False, width=width)
 
 
-def _print_matrix_table(title: str, B, rows, cols) -> None:
+def _table(title: str | None = None, **kw):
+    """A compact table (no borders, so that 80 columns hold every number in full); its title is
+    printed as a line of its own, wrapped to the terminal, not to the table."""
     from rich.table import Table
 
-    from .report.derivatives import format_matrix
+    if title:
+        _console().print(title)
+    return Table(box=None, pad_edge=False, header_style="bold", **kw)
 
-    t = Table(title=title, title_justify="left")
-    t.add_column("")
-    for c in cols:
-        t.add_column(c, justify="right")
-    for r in format_matrix(B, rows, cols):
-        t.add_row(*r)
+
+def _print_matrix_table(title: str, B, rows, cols, row_units, col_units, round_off: float = 1e-9) -> None:
+    """A matrix with engineering-notation entries; units in the headers: each row's output unit,
+    each column's input unit (an entry is d(row)/d(column), its SI prefix in the cell)."""
+    from .report.derivatives import format_matrix
+    from .report.fmt import INPUT_LABELS
+
+    t = _table(title)
+    t.add_column("", no_wrap=True)
+    for c, u in zip(cols, col_units, strict=True):
+        t.add_column(f"{INPUT_LABELS.get(c, c)}\nper {u}", justify="right", no_wrap=True)
+    for r, u, cells in zip(rows, row_units, format_matrix(B, rows, cols, round_off=round_off), strict=True):
+        t.add_row(f"{r} [{u}]", *cells[1:])
     _console().print(t)
 
 
@@ -193,40 +236,87 @@ def _vehicle_run(vehicle: Path | None, out: Path | None, command: str, force: bo
         yield veh, folder, manifest
 
 
-OutOpt = Annotated[
-    Path | None, typer.Option("--out", help="Output folder (default: a new folder under reports/).")
+def _formats(text: str) -> tuple[str, ...]:
+    """``--format`` as a tuple of figure formats (one error line for a bad one)."""
+    from .config import ConfigError, Problem
+    from .report.io import parse_formats
+
+    try:
+        return parse_formats(text)
+    except ValueError as exc:
+        raise ConfigError([Problem("--format", "", str(exc))]) from None
+
+
+VehicleArg = Annotated[
+    Path | None,
+    typer.Argument(metavar="VEHICLE.yaml", help="Vehicle file (default: the paper's Table 2 vehicle)."),
 ]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object to stdout.")]
-ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an --out folder that holds another run.")]
+OutOpt = Annotated[
+    Path | None,
+    typer.Option("--out", metavar="DIR", help="Output folder (default: a new folder under reports/)."),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object to stdout (SI units).")]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Overwrite an --out folder that holds this command's earlier run.")
+]
+FormatOpt = Annotated[
+    str,
+    typer.Option(
+        "--format", metavar="png,pdf,svg", help="Figure formats, comma-separated (each figure once in each)."
+    ),
+]
+TimingOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="realizable|paper",
+        help="Bias timing: realizable (Sec. II, what the simulator flies) or paper (Sec. VI, the "
+        "printed derivatives).",
+    ),
+]
 
 
-@app.command()
+def _example(*lines: str) -> str:
+    """An epilog of example command lines, kept as they are (click's \\b: no re-wrapping)."""
+    return "Examples:\n\n\b\n" + "\n".join(f"  {x}" for x in lines)
+
+
+@app.command(
+    short_help="Control derivatives B_A1, B_A2 at hover, two ways.",
+    epilog=_example(
+        "flapcli derivatives",
+        "flapcli derivatives configs/paper_vehicle.yaml --stability --json",
+    ),
+)
 @handle_errors
 def derivatives(
-    vehicle: Annotated[
-        Path | None, typer.Argument(help="Vehicle YAML (default: the paper's Table 2 vehicle).")
-    ] = None,
+    vehicle: VehicleArg = None,
     out: OutOpt = None,
     json_: JsonOpt = False,
-    timing: Annotated[
-        str,
-        typer.Option(help="Bias timing of the B_A1/B_A2 shown: paper (Sec. VI) or realizable (Sec. II)."),
-    ] = "paper",
+    timing: TimingOpt = "realizable",
     stability: Annotated[
         bool,
         typer.Option("--stability", help="Also the truth model's stability derivatives at hover."),
     ] = False,
     force: ForceOpt = False,
+    format_: FormatOpt = "png",
 ) -> None:
-    """Cycle-averaged control derivatives at hover: B_A1 and B_A2, closed form beside
-    numerical averaging, with the hover frequency."""
-    from .averaging import INPUTS, PREV_INPUTS, TIMINGS, control_derivatives
+    """Control derivatives B_A1, B_A2 at hover, two ways.
+
+    Cycle-averaged control derivatives at hover: B_A1 and B_A2 in closed form beside numerical
+    averaging, the hover frequency, hover power, power loading and Reynolds number, the rank
+    and the condition numbers of B_A1 (scaled, as flapcli rank computes it, and SI). Writes
+    derivatives.csv (both timings), summary.json, B_A1.png and, with --stability,
+    stability.csv.
+    """
+    from .averaging import INPUT_UNITS, INPUTS, PREV_INPUTS, TIMINGS, control_derivatives
     from .config import ConfigError, Problem
-    from .report.derivatives import derivatives_summary, write_derivatives
+    from .report.derivatives import condition_numbers_of, derivatives_summary, write_derivatives
     from .report.io import to_json
 
     if timing not in TIMINGS:
-        raise ConfigError([Problem("--timing", "", f"must be one of {', '.join(TIMINGS)}; got {timing!r}")])
+        choices = " or ".join(sorted(TIMINGS, reverse=True))
+        raise ConfigError([Problem("--timing", "", f"must be {choices}; got {timing!r}")])
+    formats = _formats(format_)
     import time
 
     with _vehicle_run(vehicle, out, "derivatives", force, {"timing": timing}) as (veh, folder, manifest):
@@ -242,20 +332,22 @@ def derivatives(
             stab = stability_derivatives(veh)
         from .analysis import input_output_scales
 
+        scales = input_output_scales(veh)
         manifest.data["timings_s"]["compute"] = time.time() - t0
-        summary = write_derivatives(folder, res, timing, stab, input_output_scales(veh), power)
+        write_derivatives(folder, res, timing, stab, scales, power, formats)
         manifest.finish("complete")
     if json_:
-        typer.echo(to_json(derivatives_summary(res, timing, stab, power)))
+        typer.echo(to_json(derivatives_summary(res, timing, stab, power, scales)))
         return
     rank, sv = res.rank(timing)
+    cond_scaled, cond_si = condition_numbers_of(res, timing, scales)
+    other = "paper" if timing == "realizable" else "realizable"
     con = _console()
     con.print(
-        f"{safe(veh.name)}: hover frequency omega0 = {res.omega0:.2f} rad/s "
-        f"= {res.hover_frequency_hz:.2f} Hz;  IA = {res.IA:.4e} m^4, ycp = "
-        f"{res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm, kL = {res.kL:.5e}, "
-        f"kD = {res.kD:.5e}"
+        f"{safe(veh.name)}: hover frequency {res.hover_frequency_hz:.2f} Hz (omega0 = {res.omega0:.2f} rad/s)"
     )
+    con.print(f"planform: IA = {res.IA:.4e} m^4, ycp = {res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm")
+    con.print(f"lift and drag constants kL = {res.kL:.5e}, kD = {res.kD:.5e} N s^2/rad^2")
     con.print(
         f"hover power {power.hover_power_W * 1e3:.4f} mW (profile power of both wings; induced power "
         f"not modelled), power loading {power.power_loading_N_per_W:.4f} N/W, "
@@ -263,65 +355,96 @@ def derivatives(
         f"(mean chord {power.mean_chord_m * 1e3:.3f} mm at {power.reference_speed_m_s:.2f} m/s, the "
         "centre of pressure's mean flapping speed)"
     )
-    from .aero.quasi_steady import WRENCH_NAMES
+    from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS
+    from .report.fmt import PREFIX_LEGEND
 
     _print_matrix_table(
-        f"B_A1, {timing} timing (closed form; N or N m per rad/s or rad)",
+        f"B_A1 = dG/du, {timing} timing (closed form)",
         res.B_A1[timing]["closed_form"],
         WRENCH_NAMES,
         INPUTS,
+        WRENCH_UNITS,
+        [INPUT_UNITS[i] for i in INPUTS],
     )
     _print_matrix_table(
         f"B_A2 = dG/d(eta_prev), {timing} timing",
         res.B_A2[timing]["closed_form"],
         WRENCH_NAMES,
         PREV_INPUTS,
+        WRENCH_UNITS,
+        [INPUT_UNITS[i] for i in PREV_INPUTS],
     )
     con.print(
-        f"rank B_A1 = {rank} (singular values above {res.rank_rtol:g} x largest; "
-        f"condition number {sv[0] / sv[-1]:.3g})"
+        f"entries d(row)/d(column) with an SI prefix ({PREFIX_LEGEND}); δ split cycle, "
+        "Δω frequency change, η bias; 10 digits in derivatives.csv and summary.json"
+    )
+    con.print(
+        f"rank B_A1 = {rank} (singular values above {res.rank_rtol:g} x largest); condition number "
+        f"{cond_scaled:.3g} scaled (inputs over their admissible ranges, outputs over the weight and "
+        f"weight x body height: as flapcli rank), {cond_si:.3g} in SI units"
     )
     con.print(
         f"closed form vs numerical averaging: max relative difference "
-        f"{summary['max_rel_diff']:.2e} ({timing}), "
-        f"{summary['max_rel_diff_realizable']:.2e} (realizable)"
+        f"{res.max_rel_diff(timing):.2e} ({timing} timing), {res.max_rel_diff(other):.2e} ({other} timing)"
     )
     if timing == "paper":
         con.print(
             "timing: paper (Sec. VI: offset = eta, dA = eta - eta_prev; reproduces the "
-            "printed derivatives). The simulator flies --timing realizable."
+            "printed derivatives). The simulator flies --timing realizable, the default."
         )
     else:
         con.print(
-            "timing: realizable (Sec. II: offset = eta_prev, dA = eta - eta_prev; the "
-            "wing position is continuous)."
+            "timing: realizable (Sec. II: offset = eta_prev, dA = eta - eta_prev; the wing "
+            "position is continuous; what the simulator flies). --timing paper for the printed ones."
         )
     if stab is not None:
         _print_matrix_table(
-            "Stability derivatives (truth model, hover)", stab.matrix, WRENCH_NAMES, stab.columns
+            "Stability derivatives at hover (truth model)",
+            stab.matrix,
+            WRENCH_NAMES,
+            stab.columns,
+            WRENCH_UNITS,
+            ["m/s" if c in "uvw" else "rad/s" for c in stab.columns],
+            round_off=1e-7,
         )
-    con.print(f"wrote {folder}/derivatives.csv, summary.json, B_A1.png")
+        con.print(
+            "~0: below 1e-7 of the row's largest entry (round-off of the central differences; "
+            "the values are in stability.csv and summary.json)"
+        )
+    con.print(f"wrote {safe(folder)}/derivatives.csv, summary.json, B_A1.png, columns.json")
 
 
-@app.command()
+SCHEME_CHOICES = "bias|sccpfm|bobweight|all"
+
+
+@app.command(
+    short_help="What each actuation scheme can control at hover.",
+    epilog=_example("flapcli rank", "flapcli rank configs/paper_vehicle.yaml --scheme bias --json"),
+)
 @handle_errors
 def rank(
-    vehicle: Annotated[
-        Path | None, typer.Argument(help="Vehicle YAML (default: the paper's Table 2 vehicle).")
-    ] = None,
-    scheme: Annotated[str, typer.Option(help="bias | sccpfm | bobweight | all")] = "all",
+    vehicle: VehicleArg = None,
+    scheme: Annotated[str, typer.Option(metavar=SCHEME_CHOICES, help="Actuation scheme(s).")] = "all",
     out: OutOpt = None,
     json_: JsonOpt = False,
-    timing: Annotated[
-        str, typer.Option(help="Bias timing of B_A1: realizable (flown) or paper.")
-    ] = "realizable",
+    timing: TimingOpt = "realizable",
     rtol: Annotated[
-        float, typer.Option(help="Rank tolerance relative to the largest singular value (scaled matrices).")
+        float,
+        typer.Option(
+            metavar="FRACTION",
+            help="Rank tolerance relative to the largest singular value (scaled matrices).",
+        ),
     ] = 1e-8,
     force: ForceOpt = False,
+    format_: FormatOpt = "png",
 ) -> None:
-    """What the actuation scheme can control: ranks, singular values, missing wrench
-    directions, hover modes, controllability and attainable forces and moments."""
+    """What each actuation scheme can control at hover.
+
+    Ranks, singular values and condition numbers (scaled and SI, the definition flapcli
+    derivatives shows too), the wrench directions a scheme cannot produce, the open-loop hover
+    modes, controllability and the attainable forces and moments. Writes rank.csv,
+    summary.json and singular_values.png.
+    """
     from .analysis import SCHEMES, rank_analysis
     from .config import ConfigError, Problem
     from .report.io import to_json
@@ -332,90 +455,163 @@ def rank(
             [Problem("--scheme", "", f"must be one of {', '.join(SCHEMES)}, all; got {scheme!r}")]
         )
     if timing not in ("paper", "realizable"):
-        raise ConfigError([Problem("--timing", "", f"must be paper or realizable; got {timing!r}")])
+        raise ConfigError([Problem("--timing", "", f"must be realizable or paper; got {timing!r}")])
     if not 0 < rtol < 1:
         raise ConfigError([Problem("--rtol", "", f"must lie in (0, 1); got {rtol}")])
+    formats = _formats(format_)
     inputs = {"scheme": scheme, "timing": timing, "rtol": rtol}
     with _vehicle_run(vehicle, out, "rank", force, inputs) as (veh, folder, manifest):
         schemes = tuple(SCHEMES) if scheme == "all" else (scheme,)
         res = rank_analysis(veh, schemes, rtol=rtol, timing=timing)
-        summary = write_rank(folder, res)
+        summary = write_rank(folder, res, formats)
         manifest.finish("complete")
     if json_:
         typer.echo(to_json(summary))
         return
-    from rich.table import Table
+    from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS
+    from .report.fmt import INPUT_LABELS, eng_prefix
 
     con = _console()
-    t = Table(
-        title=f"{safe(veh.name)}: control effectiveness at hover ({timing} timing; rank tol "
-        f"{rtol:g} x largest scaled singular value)",
-        title_justify="left",
+    t = _table(
+        f"{safe(veh.name)}: control effectiveness at hover ({timing} timing; rank: scaled singular "
+        f"values above {rtol:g} x largest)"
     )
-    for c in (
-        "scheme",
-        "inputs",
-        "rank",
-        "cond (SI)",
-        "cond (scaled)",
-        "cannot produce",
-        "hover ctrb rank",
-        "Gramian min eig",
-    ):
-        t.add_column(c)
+    for c in ("scheme", "inputs", "rank", "cond (scaled)", "cond (SI)", "ctrb rank", "Gramian min"):
+        t.add_column(c, no_wrap=True, justify="left" if c == "scheme" else "right")
     for name, rep in res.schemes.items():
         t.add_row(
             name,
             str(len(rep.scheme.inputs)),
-            str(rep.rank),
-            f"{rep.condition_number:.3g}",
+            f"{rep.rank}/6",
             f"{rep.condition_number_scaled:.3g}",
-            ", ".join(rep.uncontrollable_directions) or "-",
+            f"{rep.condition_number:.3g}",
             f"{rep.hover['rank']}/12",
             f"{rep.hover['gramian_min_eig']:.3g}",
         )
     con.print(t)
-    t2 = Table(
-        title="Attainable wrench increments about hover (pseudoinverse allocation; first input to saturate)",
-        title_justify="left",
+    for name, rep in res.schemes.items():
+        missing = ", ".join(rep.uncontrollable_directions)
+        con.print(f"  {name} cannot produce: {missing}" if missing else f"  {name} produces every axis")
+    con.print(
+        "cond: largest / smallest singular value, scaled (inputs over their admissible ranges, "
+        "outputs over the weight and weight x body height; as flapcli derivatives) and in SI units "
+        "(depends on the units); ctrb rank: Kalman rank of the 12-state hover model; Gramian min: "
+        "smallest eigenvalue of its scaled 0.5 s controllability Gramian"
     )
-    t2.add_column("axis")
+    t2 = _table("Attainable wrench increments about hover (pseudoinverse allocation)")
+    t2.add_column("axis", no_wrap=True)
     for name in res.schemes:
-        t2.add_column(name)
-    from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS
-
+        t2.add_column(name, justify="right", no_wrap=True)
     for i, ax in enumerate(WRENCH_NAMES):
         cells = []
         for rep in res.schemes.values():
             a = rep.to_dict()["attainable"][2 * i]
-            cells.append(
-                f"{a['max_pinv']:.3g} {WRENCH_UNITS[i]} ({a['saturates_first']})"
-                if a["max_pinv"] > 0
-                else "-"
-            )
-        t2.add_row(ax, *cells)
+            first = INPUT_LABELS.get(a["saturates_first"], a["saturates_first"])
+            cells.append(f"{eng_prefix(a['max_pinv'], 4)} ({first})" if a["max_pinv"] > 0 else "-")
+        t2.add_row(f"{ax} [{WRENCH_UNITS[i]}]", *cells)
     con.print(t2)
+    con.print(
+        "(in brackets: the first input to saturate; δ split cycle, Δω frequency change, η bias, "
+        "_R/_L the wing, z_cg the bobweight; SI prefixes µ 1e-6, n 1e-9, m 1e-3)"
+    )
     modes = ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in res.hover_modes)
     con.print(f"open-loop hover modes (1/s): {modes}")
     for line in res.explanation:
         con.print(f"- {line}")
-    con.print(f"wrote {folder}/rank.csv, summary.json, singular_values.png")
+    con.print(f"wrote {safe(folder)}/rank.csv, summary.json, singular_values.png, columns.json")
 
 
-@app.command()
+def _fly_lines(res, summary: dict) -> list[str]:
+    """The flight in a designer's units (mm, deg, Hz): what ``--json`` gives in SI."""
+    cs = res.controller_summary
+    lines = [
+        f"status {res.status}{' (' + safe(res.reason) + ')' if res.reason else ''}; "
+        f"{res.simulated_time:.3f} s simulated in {res.wall_time:.2f} s "
+        f"({summary['real_time_factor'] or 0:.1f}x real time), {summary['cycles']} wingbeats"
+    ]
+    p = summary["final_position_m"]
+    a = [round(float(x), 2) + 0.0 for x in summary["final_attitude_deg"]]  # no "-0.00"
+    lines.append(
+        f"final position X, Y, Z = {p[0] * 1e3:.3f}, {p[1] * 1e3:.3f}, {p[2] * 1e3:.3f} mm; "
+        f"attitude (roll = heading, pitch, yaw) = {a[0]:.2f}, {a[1]:.2f}, {a[2]:.2f} deg"
+    )
+    shown = {"tolerance", "allocation", "design_model"}
+    if "max_position_error_m" in cs:
+        tol = cs.get("tolerance") or {}
+        tol_text = ""
+        if tol:
+            tol_text = f" (tolerance {tol['position'] * 1e3:.3g} mm, {math.degrees(tol['attitude']):.3g} deg)"
+        lines.append(
+            f"tracking: position error rms {cs['rms_position_error_m'] * 1e3:.3g} mm, largest "
+            f"{cs['max_position_error_m'] * 1e3:.3g} mm, final {cs['final_position_error_m'] * 1e3:.3g} "
+            f"mm; attitude error up to {cs['max_attitude_error_deg']:.3g} deg{tol_text}"
+        )
+        shown |= {"rms_position_error_m", "max_position_error_m", "final_position_error_m"}
+        shown |= {"max_attitude_error_deg"}
+    parts = []
+    if "trim_frequency_hz" in cs:
+        parts.append(f"trim {cs['trim_frequency_hz']:.2f} Hz")
+    if "mean_frequency_hz" in cs:
+        parts.append(f"mean {cs['mean_frequency_hz']:.2f} Hz over the first second")
+    parts.append(f"|bias| up to {summary['max_abs_bias_deg']:.3g} deg")
+    if "saturated_fraction" in cs:
+        parts.append(f"inputs at a limit in {100 * cs['saturated_fraction']:.3g} % of the wingbeats")
+    if "limit_cycle_ratio" in cs:
+        parts.append(f"limit-cycle ratio {cs['limit_cycle_ratio']:.2g}")
+    lines.append("wingbeats: " + ", ".join(parts))
+    shown |= {"trim_frequency_hz", "mean_frequency_hz", "max_abs_bias_deg", "saturated_fraction"}
+    shown |= {"limit_cycle_ratio"}
+    if "closed_loop_spectral_radius" in cs:
+        lines.append(
+            f"controller: {cs.get('design_model', '?')} design model, {cs.get('allocation', '?')} "
+            f"allocation; spectral radius of the loop as flown {cs['closed_loop_spectral_radius']:.4g} "
+            f"(designed {cs.get('designed_spectral_radius', math.nan):.4g})"
+        )
+        shown |= {"closed_loop_spectral_radius", "designed_spectral_radius"}
+    rest = [f"{k} = {v:.6g}" for k, v in cs.items() if k not in shown and isinstance(v, float)]
+    if rest:  # a controller's own numbers, as it names them (SI)
+        lines.append("also: " + ", ".join(rest))
+    if "mean_aero_power_W" in summary:
+        lines.append(
+            f"mean aerodynamic power {summary['mean_aero_power_W'] * 1e3:.4g} mW, energy "
+            f"{summary['aero_energy_J'] * 1e3:.4g} mJ over {res.simulated_time:.3f} s (truth model"
+            + (
+                f", after the fact: the flight flew {res.settings.model})"
+                if "aero_power_note" in summary
+                else ")"
+            )
+        )
+    return lines
+
+
+@app.command(
+    short_help="Fly a mission: 6-DOF truth model, per-wingbeat control.",
+    epilog=_example(
+        "flapcli fly configs/paper_mission.yaml",
+        "flapcli fly configs/hover_short.yaml --json --format png,pdf",
+    ),
+)
 @handle_errors
 def fly(
-    mission: Annotated[Path, typer.Argument(metavar="MISSION.yaml", help="Mission YAML.")],
+    mission: Annotated[Path, typer.Argument(metavar="MISSION.yaml", help="Mission file.")],
     out: OutOpt = None,
     json_: JsonOpt = False,
     force: ForceOpt = False,
+    format_: FormatOpt = "png",
 ) -> None:
-    """6-DOF flight with the blade-element truth model, wingbeat oscillators and a controller
-    called once per wing cycle; writes time histories, per-cycle controls and figures."""
+    """Fly a mission: 6-DOF truth model, per-wingbeat control.
+
+    A 6-DOF flight with the blade-element truth model, wing oscillators and a controller called
+    once per wing cycle (the per-wingbeat controller designed for the vehicle, or open loop).
+    Prints the flight in mm, deg and Hz (--json: SI, with out_dir). Writes timeseries.csv,
+    controls.csv, summary.json and the figures trajectory, position, attitude, controls and
+    wing_forces.
+    """
     from .config import load_mission, mission_to_dict
     from .report.fly_job import run_fly_job
     from .report.io import plan_output, to_json
 
+    formats = _formats(format_)
     m = load_mission(mission)
     folder = plan_output(out, "fly", m.name, force=force)
     inputs = {
@@ -428,7 +624,15 @@ def fly(
         notes.append(f"vehicle file {m.vehicle_source} lies outside the mission's folder ('..' or a symlink)")
     with stop_on_signals() as stop, _flight_progress(m.duration, quiet=json_) as progress:
         job = run_fly_job(
-            m, mission_to_dict(m), inputs, folder, force=force, stop=stop, progress=progress, notes=notes
+            m,
+            mission_to_dict(m),
+            inputs,
+            folder,
+            force=force,
+            stop=stop,
+            progress=progress,
+            notes=notes,
+            formats=formats,
         )
     if job.status == "not_started":
         _err(f"interrupted before the flight began; nothing flown ({folder})")
@@ -440,27 +644,14 @@ def fly(
         typer.echo(to_json(summary))
     else:
         con = _console()
+        lines = _fly_lines(res, summary)
+        con.print(f"{safe(m.name)}: {lines[0]}")
+        for line in lines[1:]:
+            con.print(line)
         con.print(
-            f"{safe(m.name)}: status {res.status}{' (' + safe(res.reason) + ')' if res.reason else ''}; "
-            f"{res.simulated_time:.3f} s simulated in {res.wall_time:.2f} s "
-            f"({summary['real_time_factor'] or 0:.1f}x real time), {summary['cycles']} wingbeats"
+            f"wrote {safe(folder)}/timeseries.csv, controls.csv, summary.json, columns.json, "
+            "trajectory, position, attitude, controls, wing_forces figures"
         )
-        p = summary["final_position_m"]
-        con.print(f"final position X, Y, Z = {p[0] * 1e3:.3f}, {p[1] * 1e3:.3f}, {p[2] * 1e3:.3f} mm")
-        for k, v in res.controller_summary.items():
-            if isinstance(v, float):
-                con.print(f"{k} = {v:.6g}")
-        if "mean_aero_power_W" in summary:
-            con.print(
-                f"mean aerodynamic power {summary['mean_aero_power_W'] * 1e3:.4g} mW, energy "
-                f"{summary['aero_energy_J'] * 1e3:.4g} mJ over {res.simulated_time:.3f} s (truth model"
-                + (
-                    f", after the fact: the flight flew {res.settings.model})"
-                    if "aero_power_note" in summary
-                    else ")"
-                )
-            )
-        con.print(f"wrote {safe(folder)}/timeseries.csv, controls.csv, summary.json, figures")
     if res.status == "diverged":
         _err(f"error: flight diverged: {res.reason}; partial history written to {folder}")
         raise typer.Exit(EXIT_RUN_FAILED)
@@ -491,24 +682,40 @@ def _flight_progress(total: float, quiet: bool):
         yield lambda t: prog.update(task, completed=t)
 
 
-@app.command()
+@app.command(
+    short_help="Metrics over a grid or sample of designs, in parallel.",
+    epilog=_example(
+        "flapcli sweep configs/sweep_wing.yaml",
+        "flapcli sweep configs/monte_carlo.yaml --workers 2 --out reports/mc",
+        "flapcli sweep configs/monte_carlo.yaml --resume --out reports/mc",
+    ),
+)
 @handle_errors
 def sweep(
-    spec_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="Sweep YAML.")],
+    spec_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="Sweep file.")],
     out: OutOpt = None,
-    workers: Annotated[int | None, typer.Option(help="Local worker processes (default: all cores).")] = None,
+    workers: Annotated[
+        int | None, typer.Option(metavar="N", help="Local worker processes (default: all cores).")
+    ] = None,
     dask: Annotated[
         str | None,
-        typer.Option("--dask", help="Address of a Dask scheduler (tcp://host:8786) to run on instead."),
+        typer.Option("--dask", metavar="tcp://HOST:PORT", help="A Dask scheduler to run on instead."),
     ] = None,
     resume: Annotated[
         bool, typer.Option("--resume", help="Skip the designs already in --out's results.csv.")
     ] = False,
     force: ForceOpt = False,
     json_: JsonOpt = False,
+    format_: FormatOpt = "png",
 ) -> None:
-    """The same metrics over a grid or sample of vehicle geometries, in parallel; every
-    finished design is appended to results.csv as it completes."""
+    """Metrics over a grid or sample of designs, in parallel.
+
+    The sweep file's metrics for every design of a grid or a sample (lhs, random, sobol), in
+    parallel; each finished design is appended to results.csv as it completes. Then figures
+    chosen for the study (the sweep's own metrics, or its plots: list, in the units the file
+    used), a table of each metric's smallest and largest design, named by its parameter values,
+    and for lhs and random samples statistics.csv (mean, sigma, percentiles, correlations).
+    """
     from .config import ConfigError, Problem, load_sweep, sweep_to_dict
     from .report.io import plan_output, to_json
     from .report.sweep_job import SweepMismatch, cpu_count, run_sweep_job
@@ -530,6 +737,7 @@ def sweep(
         raise ConfigError(
             [Problem("--dask", "", f"{dask[:80]!r} is not a scheduler address (tcp://host:port)")]
         )
+    formats = _formats(format_)
     spec = load_sweep(spec_file)
     folder = plan_output(out, "sweep", spec.name, force=force, resume=resume)
     try:
@@ -545,6 +753,7 @@ def sweep(
                 force=force,
                 progress=lambda total: _progress_bar(total, json_),
                 stop=stop,
+                formats=formats,
             )
     except SweepMismatch as exc:
         raise ConfigError([Problem(str(spec_file), "", str(exc))]) from None
@@ -632,23 +841,35 @@ def _progress_bar(total: int, quiet: bool):
     return bar()
 
 
-@app.command()
+@app.command(
+    short_help="The best design within bounds, under constraints.",
+    epilog=_example(
+        "flapcli optimize configs/min_power.yaml",
+        "flapcli optimize configs/pareto_power_pitch.yaml --json --format png,svg",
+    ),
+)
 @handle_errors
 def optimize(
-    spec_file: Annotated[Path, typer.Argument(metavar="OPTIMIZE.yaml", help="Optimisation YAML.")],
+    spec_file: Annotated[Path, typer.Argument(metavar="OPTIMIZE.yaml", help="Optimisation file.")],
     out: OutOpt = None,
     workers: Annotated[
         int,
         typer.Option(
-            help="Processes each batch of designs is split over (1: this process; pays with flights)."
+            metavar="N",
+            help="Processes each batch of designs is split over (1: this process; pays with flights).",
         ),
     ] = 1,
     force: ForceOpt = False,
     json_: JsonOpt = False,
+    format_: FormatOpt = "png",
 ) -> None:
-    """The design that minimises or maximises a metric over bounded dotted parameters, subject
-    to constraints on other metrics (or the Pareto front of two); writes optimum.yaml (a
-    vehicle file), history.csv, summary.json and figures."""
+    """The best design within bounds, under constraints.
+
+    The design that minimises or maximises a metric over bounded dotted parameters, subject to
+    constraints on other metrics, or the Pareto front of two. Writes optimum.yaml (a vehicle
+    file), history.csv, convergence.csv, summary.json and the convergence, landscape and pareto
+    figures.
+    """
     import time
 
     from .config import ConfigError, Problem, load_optimize, optimize_to_dict
@@ -662,6 +883,7 @@ def optimize(
         raise ConfigError(
             [Problem("--workers", "", f"must lie between 1 and {max_workers} (4 x the cores), got {workers}")]
         )
+    formats = _formats(format_)
     spec = load_optimize(spec_file)
     folder = plan_output(out, "optimize", spec.name, force=force)
     inputs = {"optimize": str(spec_file), "workers": workers}
@@ -687,7 +909,7 @@ def optimize(
             t0 = time.time()
             result = solve(spec, workers=workers, progress=update)
             manifest.data["timings_s"]["optimize"] = time.time() - t0
-            names = write_optimize_report(folder, result)
+            names = write_optimize_report(folder, result, formats=formats)
             manifest.data.update(
                 optimize_status=result.status, method=result.method, evaluations=result.evaluations
             )
@@ -751,16 +973,28 @@ def _count_progress(label: str, unit: str, quiet: bool):
         yield lambda n: prog.update(task, completed=n)
 
 
-@app.command()
+@app.command(
+    short_help="Check files without running anything.",
+    epilog=_example("flapcli validate configs/*.yaml", "flapcli validate my_wing.yaml --kind vehicle"),
+)
 @handle_errors
 def validate(
-    files: Annotated[list[Path], typer.Argument(help="Vehicle, mission, sweep or optimisation YAML files.")],
+    files: Annotated[
+        list[Path],
+        typer.Argument(metavar="FILE.yaml", help="Vehicle, mission, sweep or optimisation files."),
+    ],
     kind: Annotated[
-        str | None, typer.Option(help="vehicle | mission | sweep | optimize (default: from the keys).")
+        str | None,
+        typer.Option(
+            metavar="vehicle|mission|sweep|optimize", help="The files' kind (default: from the keys)."
+        ),
     ] = None,
 ) -> None:
-    """Check config files without running anything: every problem, with file, key and line;
-    exit status 0 when all are valid, 2 when not."""
+    """Check files without running anything.
+
+    Checks vehicle, mission, sweep and optimisation files: every problem, one line each, with
+    file, key and line. Exit status 0 when all are valid, 2 when not.
+    """
     from .config import validate_file
 
     if kind not in (None, "vehicle", "mission", "sweep", "optimize"):
@@ -793,7 +1027,7 @@ def main(
         typer.Option("--version", callback=version_callback, is_eager=True, help="Show the version."),
     ] = False,
 ) -> None:
-    """flapcli: derivatives, rank, fly, sweep, optimize, validate."""
+    """Design studies of flapping-wing MAVs with biased split-cycle wingbeats."""
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -502,7 +502,9 @@ class WingbeatController:
         # the commanded history there is the reference itself (a figure of the cycle means
         # against it agrees with max_attitude_error_deg)
         mids = {
-            id(c): c.t_start + 0.5 * c.period for c in res.cycles if c.side == RIGHT and c.mean_state is not None
+            id(c): c.t_start + 0.5 * c.period
+            for c in res.cycles
+            if c.side == RIGHT and c.mean_state is not None
         }
         starts = [c.t_start for c in res.cycles if c.side == RIGHT]
         grid = np.unique(np.r_[starts, list(mids.values()), t[-1]])

@@ -11,10 +11,23 @@ from ..averaging import INPUT_UNITS, INPUTS, PREV_INPUTS, DerivativesResult
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
-def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability=None, power=None) -> dict:
+def condition_numbers_of(res: DerivativesResult, timing: str, scales) -> tuple[float, float]:
+    """(scaled, SI) condition numbers of B_A1 in ``timing`` (:func:`flapcli.analysis.condition_numbers`,
+    the definition ``flapcli rank`` uses); ``scales`` is :func:`flapcli.analysis.input_output_scales`."""
+    from ..analysis import condition_numbers
+
+    ranges, out_scales = scales
+    rng = np.array([ranges[i] for i in INPUTS])
+    return condition_numbers(res.B_A1[timing]["closed_form"], rng, out_scales)
+
+
+def derivatives_summary(
+    res: DerivativesResult, timing: str = "realizable", stability=None, power=None, scales=None
+) -> dict:
     """The JSON object of ``flapcli derivatives --json``; ``power`` (a
     :class:`flapcli.power.HoverPower`) adds the hover power, power loading, specific power and
-    Reynolds number."""
+    Reynolds number; ``scales`` (:func:`flapcli.analysis.input_output_scales`) the scaled
+    condition number."""
     rank, sv = res.rank(timing)
     rank_r, sv_r = res.rank("realizable")
     cf = {t: res.B_A1[t]["closed_form"] for t in res.B_A1}
@@ -28,6 +41,8 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
         "ycp_m": res.ycp,
         "kL": res.kL,
         "kD": res.kD,
+        "kL_N_s2": res.kL,
+        "kD_N_s2": res.kD,
         "rank": rank,
         "rank_rtol": res.rank_rtol,
         "singular_values": sv,
@@ -50,8 +65,15 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
         "units": {
             "B_A1 columns": "N or N m per rad/s (delta, d_omega), per rad (eta)",
             "B_A2": "d(G)/d(eta_prev), N or N m per rad",
+            "kL, kD": "N s^2/rad^2: lift kL phidot^2, drag kD phidot^2 (also kL_N_s2, kD_N_s2)",
+            "condition_number": "1: of B_A1 in SI units (depends on the units)",
+            "condition_number_scaled": "1: of B_A1, inputs over their admissible ranges, outputs over "
+            "weight and weight x body height (as flapcli rank)",
+            "stability": "rows Fx..Mz (N, N m) per column u, v, w (m/s) or p, q, r (rad/s)",
         },
     }
+    if scales is not None:
+        out["condition_number_scaled"] = condition_numbers_of(res, timing, scales)[0]
     if power is not None:
         out.update(
             hover_power_W=power.hover_power_W,
@@ -74,19 +96,36 @@ def derivatives_summary(res: DerivativesResult, timing: str = "paper", stability
     return out
 
 
+def stability_records(stability) -> list[dict]:
+    """stability.csv: one row per output, the derivatives by u, v, w, p, q, r, and the units of
+    the row's entries (``unit_uvw`` per m/s, ``unit_pqr`` per rad/s)."""
+    rows = stability.records()
+    for r in rows:
+        u = "N" if r["output"].startswith("F") else "N m"
+        r["unit_uvw"], r["unit_pqr"] = f"{u}/(m/s)", f"{u}/(rad/s)"
+    return rows
+
+
 def write_derivatives(
-    folder: Path, res: DerivativesResult, timing: str, stability=None, scales=None, power=None
+    folder: Path,
+    res: DerivativesResult,
+    timing: str,
+    stability=None,
+    scales=None,
+    power=None,
+    formats: tuple[str, ...] = ("png",),
 ) -> dict:
     """Write derivatives.csv, summary.json, the B_A1/B_A2 figure (and stability.csv).
 
     ``scales`` is :func:`flapcli.analysis.input_output_scales` of the vehicle (the figure
     colours entries by the share of their output's scale that the input's range produces);
-    ``power`` (:class:`flapcli.power.HoverPower`) adds its numbers to summary.json."""
+    ``power`` (:class:`flapcli.power.HoverPower`) adds its numbers to summary.json; ``formats``
+    the figure's formats."""
     from .figures import close, control_matrix_heatmap, user_text
 
     other = "realizable" if timing == "paper" else "paper"
     atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
-    summary = derivatives_summary(res, timing, stability, power)
+    summary = derivatives_summary(res, timing, stability, power, scales)
     atomic_write_json(folder / "summary.json", summary)
     if scales is not None:
         ranges, out_scales = scales
@@ -103,12 +142,22 @@ def write_derivatives(
             f"{user_text(res.vehicle_name)}: control derivatives at hover "
             f"(omega0 = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
         )
-        atomic_savefig(folder / "B_A1.png", fig)
+        atomic_savefig(folder / "B_A1.png", fig, formats)
         close(fig)
     if stability is not None:
-        atomic_write_records(folder / "stability.csv", stability.records())
+        atomic_write_records(folder / "stability.csv", stability_records(stability))
     return summary
 
 
-def format_matrix(B: np.ndarray, rows, cols) -> list[list[str]]:
-    return [[r] + [f"{v: .4e}" if v != 0 else "0" for v in B[i]] for i, r in enumerate(rows)]
+def format_matrix(B: np.ndarray, rows, cols, digits: int = 5, round_off: float = 0.0) -> list[list[str]]:
+    """Rows of a matrix for the terminal: the row name, then each entry in engineering notation
+    (an SI prefix on the entry, ``1.1705 µ``; the unit is in the table's headers). Entries
+    below ``round_off`` times their row's largest are shown as ``~0``."""
+    from .fmt import eng_prefix
+
+    out = []
+    for i, r in enumerate(rows):
+        big = float(np.max(np.abs(B[i]))) if B.shape[1] else 0.0
+        cells = ["~0" if v != 0 and abs(v) < round_off * big else eng_prefix(float(v), digits) for v in B[i]]
+        out.append([r, *cells])
+    return out

@@ -37,6 +37,26 @@ def eng(x: float, digits: int = 4, unit: str = "") -> str:
     return f"{s}e{e}" if e else s
 
 
+def eng_prefix(x: float, digits: int = 5) -> str:
+    """``x`` with ``digits`` significant digits and an SI prefix, for a table whose headers
+    carry the unit: ``1.1705e-6`` -> ``'1.1705 µ'``, ``-4.8631e-7`` -> ``'-486.31 n'``,
+    ``0`` -> ``'0'``, ``12.5`` -> ``'12.5'``."""
+    if x == 0:
+        return "0"
+    if not math.isfinite(x):
+        return str(x)
+    e = max(-18, min(9, 3 * math.floor(math.log10(abs(x)) / 3)))
+    s = f"{x / 10.0**e:.{digits}g}"
+    if abs(float(s)) >= 1000 and e < 9:  # rounding carried into the next prefix
+        e += 3
+        s = f"{x / 10.0**e:.{digits}g}"
+    return f"{s} {_PREFIXES[e]}".rstrip()
+
+
+#: What the SI prefixes of :func:`eng_prefix` mean (a table's legend).
+PREFIX_LEGEND = "SI prefixes: k 1e3, m 1e-3, µ 1e-6, n 1e-9, p 1e-12, f 1e-15"
+
+
 def unit_of_entry(row_unit: str, col_unit: str) -> str:
     """Unit of d(output)/d(input): ``N`` over ``rad/s`` -> ``N s/rad``; over ``rad`` -> ``N/rad``."""
     if col_unit == "rad/s":

@@ -141,7 +141,9 @@ def parse_formats(text: str | None) -> tuple[str, ...]:
     parts = [p.strip().lower().lstrip(".") for p in (text or "png").split(",") if p.strip()]
     for p in parts:
         if p not in FIGURE_FORMATS:
-            raise ValueError(f"{p[:20]!r} is not a figure format; use {', '.join(FIGURE_FORMATS)} (comma-separated)")
+            raise ValueError(
+                f"{p[:20]!r} is not a figure format; use {', '.join(FIGURE_FORMATS)} (comma-separated)"
+            )
     return tuple(dict.fromkeys(parts)) or ("png",)
 
 

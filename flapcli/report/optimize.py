@@ -200,7 +200,9 @@ def pareto_rows(result) -> list[list[str]]:
     return out
 
 
-def write_optimize_report(folder: Path, result, figures: bool = True) -> list[str]:
+def write_optimize_report(
+    folder: Path, result, figures: bool = True, formats: tuple[str, ...] = ("png",)
+) -> list[str]:
     """Write a result's files into ``folder`` (atomically, one by one); returns their names.
 
     ``optimum.yaml`` (when the result has a vehicle), ``history.csv`` (every evaluation),
@@ -225,9 +227,8 @@ def write_optimize_report(folder: Path, result, figures: bool = True) -> list[st
         from .figures import close
 
         for name, fig in optimize_figures(result):
-            atomic_savefig(folder / f"{name}.png", fig)
+            names += atomic_savefig(folder / f"{name}.png", fig, formats)
             close(fig)
-            names.append(f"{name}.png")
     return names
 
 

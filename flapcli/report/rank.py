@@ -57,13 +57,13 @@ def singular_value_figure(res):
     return fig
 
 
-def write_rank(folder: Path, res) -> dict:
+def write_rank(folder: Path, res, formats: tuple[str, ...] = ("png",)) -> dict:
     from .figures import close
 
     atomic_write_records(folder / "rank.csv", res.records())
     summary = res.to_dict()
     atomic_write_json(folder / "summary.json", summary)
     fig = singular_value_figure(res)
-    atomic_savefig(folder / "singular_values.png", fig)
+    atomic_savefig(folder / "singular_values.png", fig, formats)
     close(fig)
     return summary

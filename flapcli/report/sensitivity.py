@@ -116,7 +116,9 @@ def sobol_heatmap(result):
     return fig
 
 
-def write_sensitivity_report(folder: Path, result, figures: bool = True) -> list[str]:
+def write_sensitivity_report(
+    folder: Path, result, figures: bool = True, formats: tuple[str, ...] = ("png",)
+) -> list[str]:
     """``sensitivity.csv`` and the figures ``sensitivity_bars.png``, ``sensitivity_total.png``
     into ``folder``; returns the names written."""
     folder = Path(folder)
@@ -130,7 +132,6 @@ def write_sensitivity_report(folder: Path, result, figures: bool = True) -> list
             fig = make(result)
             if fig is None:
                 continue
-            atomic_savefig(folder / f"{name}.png", fig)
+            names += atomic_savefig(folder / f"{name}.png", fig, formats)
             close(fig)
-            names.append(f"{name}.png")
     return names

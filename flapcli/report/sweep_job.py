@@ -63,6 +63,7 @@ def run_sweep_job(
     force: bool = False,
     progress: Callable[[int], contextlib.AbstractContextManager] | None = None,
     stop: StopFlag | None = None,
+    formats: tuple[str, ...] = ("png",),
 ) -> SweepOutcome:
     """Run (or resume) a sweep into ``folder`` (chosen by :func:`flapcli.report.io.plan_output`).
 
@@ -112,14 +113,16 @@ def run_sweep_job(
         )
         manifest.start()
         try:
-            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client)
+            return _run(
+                spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats
+            )
         except BaseException as exc:
             manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
             raise
 
 
 def _run(
-    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client
+    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats=("png",)
 ) -> SweepOutcome:
     csvw = ResultsCSV(results, cols)
     t0 = time.time()
@@ -164,16 +167,16 @@ def _run(
     from .figures import close
 
     if spec.design == "sobol":
-        summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder)
+        summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder, formats)
     atomic_write_json(folder / "summary.json", summary)
     for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
-        atomic_savefig(folder / f"{name}.png", fig)
+        atomic_savefig(folder / f"{name}.png", fig, formats)
         close(fig)
     manifest.finish("complete")
     return SweepOutcome("complete", folder, results, done[0], len(pending), summary)
 
 
-def _sensitivity(spec, df, metric_cols: list[str], folder: Path) -> dict:
+def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",)) -> dict:
     """Sobol' indices of every numeric metric of a complete sobol sweep (rows in design
     order): sensitivity.csv and its figures; what the summary says about them."""
     from ..sensitivity import sobol_indices
@@ -182,7 +185,7 @@ def _sensitivity(spec, df, metric_cols: list[str], folder: Path) -> dict:
     cols = [c for c in metric_cols if df[c].notna().any()]  # an all-empty column is no metric
     table = df.sort_values("design_index")[["design_index", *spec.paths, *cols]]
     res = sobol_indices(list(spec.paths), table, spec.samples, spec.seed)
-    files = write_sensitivity_report(folder, res)
+    files = write_sensitivity_report(folder, res, formats=formats)
     return {
         "samples": res.samples,
         "evaluations": res.evaluations,
