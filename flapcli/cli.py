@@ -767,7 +767,7 @@ def sweep(
     if json_:
         typer.echo(to_json(summary))
         return
-    from rich.table import Table
+    from .report.sweep import extremes_rows, parameter_display, statistics_rows
 
     con = _console()
     tally = ", ".join(f"{v} {k}" for k, v in summary["status_counts"].items())
@@ -776,14 +776,34 @@ def sweep(
         f"evaluated in {summary['elapsed_s']:.2f} s "
         f"({summary['designs_per_second'] or 0:.0f} designs/s)"
     )
-    t = Table(title="best and worst designs per metric (status ok)", title_justify="left")
-    for c in ("metric", "min", "design", "max", "design"):
-        t.add_column(c)
-    for r in summary["best_worst"]:
-        if r["metric"].startswith(("sv_", "saturates")):
-            continue
-        t.add_row(r["metric"], f"{r['min']:.4g}", r["min_design"], f"{r['max']:.4g}", r["max_design"])
+    plotted = summary["plotted_metrics"]
+    order = ", ".join(
+        f"{p.path}" + (f" [{parameter_display(p)[1]}]" if parameter_display(p)[1] else "")
+        for p in spec.parameters
+    )
+    if "statistics" in summary:
+        import pandas as pd
+
+        stats = pd.DataFrame(summary["statistics"])
+        t = _table(f"statistics over the {summary['status_counts'].get('ok', 0)} designs with status ok")
+        for c in ("metric", "mean", "sigma", "5 %", "50 %", "95 %"):
+            t.add_column(c, justify="left" if c == "metric" else "right", no_wrap=c != "metric")
+        for row in statistics_rows(spec, stats, plotted):
+            t.add_row(*row)
+        con.print(t)
+        con.print("(every metric, with its correlation with each parameter, in statistics.csv)")
+    t = _table(f"smallest and largest value of each metric (status ok); designs as {safe(order)}")
+    for c in ("metric", "min", "at", "max", "at"):
+        t.add_column(c, justify="right" if c in ("min", "max") else "left", no_wrap=c in ("min", "max"))
+    for row in extremes_rows(spec, summary, plotted):
+        t.add_row(*row)
     con.print(t)
+    if summary["constant_metrics"]:
+        con.print(
+            "constant over the designs (not drawn): "
+            + ", ".join(summary["constant_metrics"])
+            + "; every metric's extremes are in summary.json (best_worst)"
+        )
     sens = summary.get("sensitivity")
     if sens:
         from .report.sensitivity import BAR_METRICS

@@ -95,6 +95,8 @@ class Metric:
     fixed_columns : tuple
         Columns known without evaluating (per-design metrics); others are probed on the base
         design.
+    key_columns : tuple
+        The columns a sweep draws by default (its ``plots:`` picks others).
     """
 
     name: str
@@ -103,6 +105,7 @@ class Metric:
     smooth: bool = True
     per_design: bool = False
     fixed_columns: tuple = field(default=())
+    key_columns: tuple = field(default=())
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -229,18 +232,28 @@ METRICS: dict[str, Metric] = {
     for m in (
         Metric(
             "derivatives",
-            "hover frequency, planform, control derivatives and the condition number of B_A1",
+            "hover frequency, planform, control derivatives and the condition number of B_A1 (SI)",
             _derivatives,
+            key_columns=("hover_frequency_hz", "dMy_deta_persistent", "dFx_domega", "dMx_ddelta"),
         ),
         Metric(
             "rank",
             "ranks, scaled singular values and condition numbers of each actuation scheme; attainable wrench",
             _rank,
+            key_columns=(
+                "rank_bias",
+                "condition_number_scaled_bias",
+                "sv_bias_6",
+                "condition_number_scaled_sccpfm",
+                "attainable_My_Nm",
+                "attainable_Fy_N",
+            ),
         ),
         Metric(
             "power",
             "hover profile power of both wings, power loading, specific power, Reynolds number",
             _power,
+            key_columns=("hover_power_W", "power_loading_N_per_W", "reynolds_number"),
         ),
         Metric(
             "fly",
@@ -249,6 +262,13 @@ METRICS: dict[str, Metric] = {
             smooth=False,
             per_design=True,
             fixed_columns=FLY_COLUMNS,
+            key_columns=(
+                "fly_max_position_error_m",
+                "fly_final_position_error_m",
+                "fly_max_attitude_error_deg",
+                "fly_limit_cycle_ratio",
+                "fly_saturated_fraction",
+            ),
         ),
     )
 }

@@ -54,7 +54,9 @@ PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().item
 @dataclass(frozen=True)
 class ParameterSpec:
     """One swept parameter (SI): explicit ``values``, or a linear ``start/stop/num``, or
-    bounds ``low/high`` (uniform) or ``mean/std`` (normal) for lhs, random and sobol designs."""
+    bounds ``low/high`` (uniform) or ``mean/std`` (normal) for lhs, random and sobol designs.
+    ``unit`` is the unit the file wrote it in (``mm``, ``deg``; None for bare SI numbers): what
+    figures and tables show it in (it changes no value, nor the design ids)."""
 
     path: str
     values: tuple | None = None
@@ -63,6 +65,7 @@ class ParameterSpec:
     distribution: str = "uniform"
     mean: float | None = None
     std: float | None = None
+    unit: str | None = None
 
     def grid(self) -> tuple:
         if self.values is not None:
@@ -144,6 +147,12 @@ class SweepSpec:
         example="path",
     )
     batch_size: int = integer(0, doc="designs per task; 0 chooses automatically", ge=0, le=100_000)
+    plots: tuple[str, ...] | None = custom(
+        None,
+        doc="metric columns to draw (default: the key columns of the sweep's metrics; a metric "
+        "constant over the designs is left out)",
+        example="list of metric columns",
+    )
     description: str = text("", doc="free text, kept in the manifest")
 
     @property
@@ -631,8 +640,10 @@ def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None
     return pd.DataFrame(sorted(rows, key=lambda r: r["design_index"]))
 
 
-def summarize(df, metrics_cols: list[str]) -> list[dict]:
-    """Best and worst design per numeric metric (among status ok) of a results table."""
+def summarize(df, metrics_cols: list[str], params: list[str] | None = None) -> list[dict]:
+    """The smallest and the largest value of each numeric metric (among status ok) of a results
+    table, with the design that has it: its id and, given ``params``, its parameter values (SI).
+    (Smallest and largest, not best and worst: which is better depends on the metric.)"""
     ok = df[df["status"] == "ok"]
     out = []
     for c in metrics_cols:
@@ -640,13 +651,71 @@ def summarize(df, metrics_cols: list[str]) -> list[dict]:
         if col.empty:
             continue
         i, j = col.idxmin(), col.idxmax()
-        out.append(
-            {
-                "metric": c,
-                "min": float(col[i]),
-                "min_design": str(ok.at[i, "design_id"]),
-                "max": float(col[j]),
-                "max_design": str(ok.at[j, "design_id"]),
-            }
-        )
+        row = {
+            "metric": c,
+            "min": float(col[i]),
+            "min_design": str(ok.at[i, "design_id"]),
+            "max": float(col[j]),
+            "max_design": str(ok.at[j, "design_id"]),
+        }
+        if params:
+            row["min_parameters"] = {p: float(ok.at[i, p]) for p in params}
+            row["max_parameters"] = {p: float(ok.at[j, p]) for p in params}
+        out.append(row)
     return out
+
+
+def is_constant(values, rtol: float = 1e-9) -> bool:
+    """Whether finite ``values`` vary by no more than ``rtol`` of their size (a metric constant
+    to round-off, 1e-17 say, is constant: there is nothing to draw or correlate)."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return True
+    return bool(np.ptp(v) <= rtol * max(float(np.max(np.abs(v))), 1e-300))
+
+
+#: Columns of ``statistics.csv`` before the correlations (``corr_<path>``, one per parameter).
+STATISTICS_COLUMNS = ("quantity", "kind", "n", "mean", "std", "min", "p5", "p50", "p95", "max")
+
+
+def sample_statistics(df, params: list[str], metrics: list[str]):
+    """Statistics of a sampled sweep (lhs, random: the designs are a sample of the parameters'
+    distributions), over the designs with status ok, in SI: for each parameter and each metric
+    its count, mean, standard deviation (n - 1), extremes and 5/50/95 percentiles, and its
+    Pearson correlation with every parameter (``corr_<path>``; empty for a constant quantity).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per quantity, the columns :data:`STATISTICS_COLUMNS` then ``corr_<path>``.
+    """
+    import pandas as pd
+
+    ok = df[df["status"] == "ok"]
+    P = {p: ok[p].to_numpy(float) for p in params}
+    rows = []
+    for kind, names in (("parameter", params), ("metric", metrics)):
+        for q in names:
+            v = pd.to_numeric(ok[q], errors="coerce").to_numpy(float)
+            fin = np.isfinite(v)
+            x = v[fin]
+            row: dict = {"quantity": q, "kind": kind, "n": int(x.size)}
+            if x.size:
+                p5, p50, p95 = np.percentile(x, [5, 50, 95])
+                row.update(
+                    mean=float(np.mean(x)),
+                    std=float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
+                    min=float(np.min(x)),
+                    p5=float(p5),
+                    p50=float(p50),
+                    p95=float(p95),
+                    max=float(np.max(x)),
+                )
+            for p in params:
+                a, b = v[fin], P[p][fin]
+                ok_corr = x.size > 2 and not is_constant(a) and not is_constant(b)
+                row[f"corr_{p}"] = float(np.corrcoef(a, b)[0, 1]) if ok_corr else math.nan
+            rows.append(row)
+    cols = [*STATISTICS_COLUMNS, *(f"corr_{p}" for p in params)]
+    return pd.DataFrame(rows).reindex(columns=cols)

@@ -396,9 +396,49 @@ def _read_parameters(r: Reader, value: Any, path: tuple):
                 rng.distribution,
                 rng.mean,
                 rng.std,
+                _written_unit(spec),
             )
         )
     return tuple(out)
+
+
+def _written_unit(spec) -> str | None:
+    """The unit a parameter's range is written in (its first quantity with a unit)."""
+    from .units import unit_expression
+
+    if not isinstance(spec, dict):
+        return None
+    for key in ("values", "start", "stop", "low", "high", "mean", "std"):
+        vals = spec.get(key)
+        for v in vals if isinstance(vals, list) else [vals]:
+            u = unit_expression(v)
+            if u:
+                return u
+    return None
+
+
+def _read_plots(r: Reader, value: Any, path: tuple, metrics: tuple) -> tuple | None:
+    """``plots:`` a list of metric columns of the sweep's metrics."""
+    from ..optimize import metric_names
+
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
+        r.error(path, "expected a non-empty list of metric columns")
+        return None
+    known = metric_names(metrics)
+    out = []
+    for i, name in enumerate(value):
+        if name in known:
+            out.append(name)
+            continue
+        hint = closest(name, known)
+        r.error(
+            path + (i,),
+            f"{name[:80]!r} is not a metric column of this sweep's metrics ({', '.join(metrics)})"
+            + (f"; did you mean {hint!r}?" if hint else ""),
+        )
+    return tuple(dict.fromkeys(out))
 
 
 def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
@@ -456,7 +496,13 @@ def read_sweep(r: Reader, doc: Document):
         SweepSpec,
         doc.data,
         (),
-        custom={"vehicle": vehicle, "parameters": _read_parameters, "metrics": metrics, "fly": fly},
+        custom={
+            "vehicle": vehicle,
+            "parameters": _read_parameters,
+            "metrics": metrics,
+            "fly": fly,
+            "plots": lambda rd, value, p: value,  # checked below, against the metrics
+        },
         defaults={"name": Path(doc.file).stem},
     )
     if s is None:
@@ -464,7 +510,8 @@ def read_sweep(r: Reader, doc: Document):
     metrics_ = s.metrics
     if found.get("mission") is not None and "fly" not in metrics_:
         metrics_ = (*metrics_, "fly")
-    s = replace(s, metrics=metrics_, mission=found.get("mission"))
+    plots = _read_plots(r, s.plots, ("plots",), metrics_) if s.plots is not None else None
+    s = replace(s, metrics=metrics_, mission=found.get("mission"), plots=plots)
     for p in s.parameters:
         pp = ("parameters", p.path)
         if s.design == "grid" and p.values is None:
@@ -525,7 +572,9 @@ def sweep_to_dict(s) -> dict:
         "samples": s.samples,
         "seed": s.seed,
         "metrics": list(s.metrics),
-        "parameters": [asdict(p) for p in s.parameters],
+        # the unit a parameter was written in, and the plots, change no result: kept out of
+        # the resolved config (and so of the hash --resume checks)
+        "parameters": [{k: v for k, v in asdict(p).items() if k != "unit"} for p in s.parameters],
         "batch_size": s.batch_size,
         "mission": mission_to_dict(s.mission) if s.mission is not None else None,
     }

@@ -184,6 +184,15 @@ def _article(word: str) -> str:
     return "an" if word[:1] in "aeiou" else "a"
 
 
+def unit_expression(value: Any) -> str | None:
+    """The unit a file wrote a quantity in (``"4 mm"`` -> ``"mm"``), None for a bare number or
+    anything that does not read as a quantity."""
+    if not isinstance(value, str) or len(value) > MAX_UNIT_STRING:
+        return None
+    m = _NUMBER.match(value.strip())
+    return (m.group(2) or None) if m else None
+
+
 def parse_quantity(value: Any, kind: str, unit: str = "") -> float:
     """Convert a file value to a float in SI (or in ``unit``, e.g. ``deg``, when given).
 

@@ -64,6 +64,25 @@ def metric_display(name: str) -> tuple[str, str, float]:
     lengths, else the bare name."""
     if name in METRIC_DISPLAY:
         return METRIC_DISPLAY[name]
+    for scheme_prefix, text in (
+        ("condition_number_scaled_", "scaled condition number"),
+        ("rank_", "rank"),
+    ):
+        if name.startswith(scheme_prefix):
+            return f"{text}, {name[len(scheme_prefix) :]}", "", 1.0
+    if name.startswith("sv_"):
+        _, scheme, i = name.split("_", 2)
+        return f"scaled singular value {i}, {scheme}", "", 1.0
+    fly = {
+        "fly_limit_cycle_ratio": ("limit-cycle ratio", "", 1.0),
+        "fly_saturated_fraction": ("wingbeats at a limit", "%", 100.0),
+        "fly_closed_loop_spectral_radius": ("closed-loop spectral radius", "", 1.0),
+        "fly_simulated_time_s": ("time flown", "s", 1.0),
+    }
+    if name in fly:
+        return fly[name]
+    if name.startswith("fly_") and name.endswith("_hz"):
+        return name[4:-3].replace("_", " ").replace("hz", "").strip(), "Hz", 1.0
     if name.startswith("attainable_"):
         axis = name.split("_")[1]
         if name.endswith("_Nm"):
@@ -73,7 +92,7 @@ def metric_display(name: str) -> tuple[str, str, float]:
     if name.startswith("fly_") and name.endswith("_m"):
         return name[4:-2].replace("_", " "), "mm", 1e3
     if name.endswith("_deg"):
-        return name[:-4].replace("_", " "), "deg", 1.0
+        return name[:-4].removeprefix("fly_").replace("_", " "), "deg", 1.0
     return name, "", 1.0
 
 

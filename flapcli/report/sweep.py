@@ -14,20 +14,6 @@ from ..errors import OutputError
 from ..sweep import format_rows
 from .io import file_mode
 
-KEY_METRICS = [
-    "hover_frequency_hz",
-    "hover_power_W",
-    "power_loading_N_per_W",
-    "reynolds_number",
-    "condition_number_scaled_bias",
-    "sv_bias_6",
-    "attainable_My_Nm",
-    "attainable_Fy_N",
-    "condition_number_scaled_sccpfm",
-    "fly_max_position_error_m",
-    "fly_final_position_error_m",
-]
-
 
 class ResultsCSV:
     """``results.csv``: header once, then each finished batch appended in one write + fsync.
@@ -167,46 +153,352 @@ class ResultsCSV:
         atomic_write_bytes(self.path, b"\n".join([header, *body]) + b"\n")
 
 
-def sweep_figures(df, params: list[str], grid: bool):
-    """Yield (name, figure): metrics against the swept parameters (drawing only)."""
-    from .figures import plt
+# --------------------------------------------------------------------------- display
+def parameter_display(p) -> tuple[str, str, float]:
+    """(label, unit, factor from SI) of a swept parameter: the unit its sweep file wrote it in
+    (``mm``, ``deg``, ``mg``, ``Hz``), or a designer's unit for its kind when the file gave bare
+    SI numbers."""
+    from ..config.units import parse_quantity
+    from ..sweep import sweepable_parameters
+    from .optimize import variable_display
+
+    kind, stored = sweepable_parameters().get(p.path, ("number", ""))
+    if p.unit:
+        try:
+            return p.path, p.unit, 1.0 / parse_quantity(f"1 {p.unit}", kind, stored)
+        except (ValueError, ZeroDivisionError):
+            pass
+    return variable_display(p.path)
+
+
+def plotted_metrics(spec, df) -> tuple[list[str], list[str]]:
+    """(the metric columns a sweep's figures draw, those left out as constant): the sweep's
+    ``plots:`` or the key columns of its metrics, among the columns with a value; a column
+    constant to 1e-9 of its size over the designs with status ok is not drawn."""
+    from ..metrics import METRICS
+    from ..sweep import is_constant
 
     ok = df[df["status"] == "ok"]
-    metrics = [m for m in KEY_METRICS if m in ok.columns and ok[m].notna().any()]
+    wanted = list(spec.plots or [c for m in spec.metrics for c in METRICS[m].key_columns])
+    drawn, constant = [], []
+    for c in dict.fromkeys(wanted):
+        if c not in ok.columns or ok[c].dtype.kind not in "fiu":
+            continue
+        v = ok[c].replace([np.inf, -np.inf], np.nan).dropna()
+        if v.empty:
+            continue
+        (constant if is_constant(v) else drawn).append(c)
+    return drawn, constant
+
+
+def _label(name: str) -> tuple[str, str, float]:
+    from .optimize import metric_display
+
+    return metric_display(name)
+
+
+def _axis(label: str, unit: str) -> str:
+    return f"{label} [{unit}]" if unit else label
+
+
+def _plain(ax) -> None:
+    """No offset notation ('1e-7 + 120'); a metric of 1e-10 keeps its multiplier."""
+    for axis in (ax.xaxis, ax.yaxis):
+        fmt = axis.get_major_formatter()
+        if hasattr(fmt, "set_useOffset"):
+            fmt.set_useOffset(False)
+
+
+def _title(spec, what: str) -> str:
+    from .figures import user_text
+
+    return f"{user_text(spec.name)} ({spec.design}, {_n_designs(spec)}): {what}"
+
+
+def _n_designs(spec) -> str:
+    from ..sweep import generate_designs
+
+    try:
+        return f"{len(generate_designs(spec))} designs"
+    except (ValueError, MemoryError):  # pragma: no cover - a design the reader let through
+        return "designs"
+
+
+# --------------------------------------------------------------------------- figures
+def sweep_figures(df, spec, stats=None):
+    """Yield (name, figure) for a finished sweep (drawing only; ``stats`` is
+    :func:`flapcli.sweep.sample_statistics` of a sampled sweep). Parameters are drawn in the
+    units the sweep file used, metrics in a designer's units, only the metrics
+    :func:`plotted_metrics` chooses: a sampled sweep (lhs, random) gets histograms with mean,
+    sigma and percentiles, the correlation of every metric with every parameter and each metric
+    against its most correlated parameter; a grid of one parameter line plots, of two a heat map
+    per metric, of more the main effects; a sobol sweep each metric against each parameter."""
+    ok = df[df["status"] == "ok"]
+    metrics, _ = plotted_metrics(spec, df)
+    params = list(spec.parameters)
     if ok.empty or not metrics:
         return
-    if len(params) == 1:
-        p = params[0]
-        fig, axs = plt.subplots(len(metrics), 1, figsize=(7, 2.2 * len(metrics)), sharex=True)
-        axs = np.atleast_1d(axs)
-        s = ok.sort_values(p)
-        for ax, m in zip(axs, metrics, strict=True):
-            ax.plot(s[p], s[m], "o-" if grid else "o", ms=3)
-            ax.set_ylabel(m, fontsize=8)
-            ax.grid(alpha=0.3)
-        axs[-1].set_xlabel(f"{p} [SI]")
-        yield "metrics_vs_" + p.replace(".", "_"), fig
-    elif len(params) == 2 and grid:
-        a, b = params
+    if spec.design in ("lhs", "random") and stats is not None:
+        yield "histograms", histogram_figure(spec, ok, metrics, stats)
+        yield "correlations", correlation_figure(spec, metrics, stats)
+        yield "scatter", strongest_scatter_figure(spec, ok, metrics, stats)
+    elif spec.design == "grid" and len(params) == 1:
+        yield "metrics_vs_" + params[0].path.replace(".", "_"), line_figure(spec, ok, metrics)
+    elif spec.design == "grid" and len(params) == 2:
         for m in metrics:
-            piv = ok.pivot_table(index=b, columns=a, values=m)
-            fig, ax = plt.subplots(figsize=(6, 4.5))
-            im = ax.pcolormesh(piv.columns.values, piv.index.values, piv.values, shading="nearest")
-            fig.colorbar(im, ax=ax, label=m)
-            ax.set_xlabel(f"{a} [SI]")
-            ax.set_ylabel(f"{b} [SI]")
-            ax.set_title(m)
-            yield f"heatmap_{m}", fig
+            yield f"heatmap_{m}", heatmap_figure(spec, ok, m)
+    elif spec.design == "grid":
+        yield "main_effects", main_effects_figure(spec, ok, metrics)
     else:
-        fig, axs = plt.subplots(
-            len(metrics), len(params), figsize=(2.6 * len(params), 2.2 * len(metrics)), squeeze=False
+        yield "scatter", scatter_grid_figure(spec, ok, metrics)
+
+
+def line_figure(spec, ok, metrics):
+    from .figures import plt
+
+    p = spec.parameters[0]
+    pl, pu, pf = parameter_display(p)
+    n = len(metrics)
+    fig, axs = plt.subplots(
+        n, 1, figsize=(7.5, 1.9 * n + 0.9), sharex=True, squeeze=False, layout="constrained"
+    )
+    s = ok.sort_values(p.path)
+    for ax, m in zip(axs[:, 0], metrics, strict=True):
+        ml, mu, mf = _label(m)
+        ax.plot(s[p.path] * pf, s[m] * mf, "o-", ms=3.5, lw=1.2)
+        ax.set_ylabel(_axis(ml, mu), fontsize=8)
+        ax.grid(alpha=0.3)
+        _plain(ax)
+    axs[-1, 0].set_xlabel(_axis(pl, pu))
+    fig.suptitle(_title(spec, f"metrics against {pl}"), fontsize=10)
+    return fig
+
+
+def heatmap_figure(spec, ok, m):
+    from .figures import plt
+
+    a, b = spec.parameters
+    al, au, af = parameter_display(a)
+    bl, bu, bf = parameter_display(b)
+    ml, mu, mf = _label(m)
+    piv = ok.pivot_table(index=b.path, columns=a.path, values=m)
+    fig, ax = plt.subplots(figsize=(6.8, 5.0), layout="constrained")
+    X, Y, Z = piv.columns.values * af, piv.index.values * bf, piv.values * mf
+    im = ax.pcolormesh(X, Y, Z, shading="nearest")
+    if min(Z.shape) >= 3 and np.isfinite(Z).sum() >= 9:
+        cs = ax.contour(X, Y, np.ma.masked_invalid(Z), levels=6, colors="w", linewidths=0.6, alpha=0.8)
+        ax.clabel(cs, fontsize=7, fmt="%.4g")
+    cb = fig.colorbar(im, ax=ax, label=_axis(ml, mu))
+    cb.formatter.set_useOffset(False)
+    cb.update_ticks()
+    ax.set_xlabel(_axis(al, au))
+    ax.set_ylabel(_axis(bl, bu))
+    _plain(ax)
+    ax.set_title(_title(spec, f"{ml} ({m})"), fontsize=9)
+    return fig
+
+
+def main_effects_figure(spec, ok, metrics):
+    """Each metric's mean over the other parameters against each parameter's grid values."""
+    from .figures import plt
+
+    params = list(spec.parameters)
+    fig, axs = plt.subplots(
+        len(metrics),
+        len(params),
+        figsize=(2.9 * len(params) + 0.8, 2.0 * len(metrics) + 0.9),
+        squeeze=False,
+        layout="constrained",
+    )
+    for i, m in enumerate(metrics):
+        ml, mu, mf = _label(m)
+        for j, p in enumerate(params):
+            pl, pu, pf = parameter_display(p)
+            g = ok.groupby(p.path)[m].mean()
+            ax = axs[i, j]
+            ax.plot(g.index.values * pf, g.values * mf, "o-", ms=3, lw=1.1)
+            ax.grid(alpha=0.3)
+            _plain(ax)
+            if i == len(metrics) - 1:
+                ax.set_xlabel(_axis(pl, pu), fontsize=8)
+            if j == 0:
+                ax.set_ylabel(_axis(ml, mu), fontsize=7)
+    fig.suptitle(_title(spec, "main effects (mean over the other parameters)"), fontsize=10)
+    return fig
+
+
+def scatter_grid_figure(spec, ok, metrics):
+    """Each metric against each parameter, every design a dot (sobol samples)."""
+    from .figures import plt
+
+    params = list(spec.parameters)
+    fig, axs = plt.subplots(
+        len(metrics),
+        len(params),
+        figsize=(2.9 * len(params) + 0.8, 2.0 * len(metrics) + 0.9),
+        squeeze=False,
+        layout="constrained",
+    )
+    for i, m in enumerate(metrics):
+        ml, mu, mf = _label(m)
+        for j, p in enumerate(params):
+            pl, pu, pf = parameter_display(p)
+            ax = axs[i, j]
+            ax.plot(ok[p.path] * pf, ok[m] * mf, "o", ms=2.5, alpha=0.35, mew=0)
+            ax.grid(alpha=0.3)
+            _plain(ax)
+            if i == len(metrics) - 1:
+                ax.set_xlabel(_axis(pl, pu), fontsize=8)
+            if j == 0:
+                ax.set_ylabel(_axis(ml, mu), fontsize=7)
+    fig.suptitle(_title(spec, "every design, each metric against each parameter"), fontsize=10)
+    return fig
+
+
+def _stat(stats, q: str) -> dict:
+    return stats[stats["quantity"] == q].iloc[0].to_dict()
+
+
+def histogram_figure(spec, ok, metrics, stats):
+    """One histogram per metric, with its mean, mean -/+ sigma and 5/50/95 percentiles."""
+    from .figures import plt
+
+    n = len(metrics)
+    ncol = 2 if n > 1 else 1
+    nrow = -(-n // ncol)
+    fig, axs = plt.subplots(
+        nrow, ncol, figsize=(6.2 * ncol, 2.9 * nrow + 0.8), squeeze=False, layout="constrained"
+    )
+    for k, m in enumerate(metrics):
+        ax = axs[k // ncol, k % ncol]
+        ml, mu, mf = _label(m)
+        v = ok[m].replace([np.inf, -np.inf], np.nan).dropna().to_numpy(float) * mf
+        st = _stat(stats, m)
+        bins = int(np.clip(2 * np.sqrt(v.size), 5, 40))
+        ax.hist(v, bins=bins, color="C0", alpha=0.55, edgecolor="w")
+        mean, sd = st["mean"] * mf, st["std"] * mf
+        ax.axvline(mean, color="k", lw=1.6, label="mean")
+        if np.isfinite(sd):
+            for x in (mean - sd, mean + sd):
+                ax.axvline(x, color="k", ls="--", lw=1)
+            ax.plot([], [], "k--", lw=1, label="mean -/+ σ")
+        for q, ls in (("p5", ":"), ("p50", "-."), ("p95", ":")):
+            ax.axvline(st[q] * mf, color="C3", ls=ls, lw=1.2)
+        ax.plot([], [], color="C3", ls=":", label="5 and 95 %")
+        ax.plot([], [], color="C3", ls="-.", label="median")
+        u = f" {mu}" if mu else ""
+        ax.set_title(
+            f"{ml}: mean {mean:.4g}{u}, σ {sd:.3g}{u}\n5 / 50 / 95 %: {st['p5'] * mf:.4g} / "
+            f"{st['p50'] * mf:.4g} / {st['p95'] * mf:.4g}{u}",
+            fontsize=8,
         )
-        for i, m in enumerate(metrics):
-            for j, p in enumerate(params):
-                axs[i, j].plot(ok[p], ok[m], ".", ms=2)
-                if i == len(metrics) - 1:
-                    axs[i, j].set_xlabel(p, fontsize=8)
-                if j == 0:
-                    axs[i, j].set_ylabel(m, fontsize=7)
-        fig.tight_layout()
-        yield "scatter_matrix", fig
+        ax.set_xlabel(_axis(ml, mu), fontsize=8)
+        ax.set_ylabel("designs")
+        ax.grid(alpha=0.3)
+        _plain(ax)
+        if k == 0:
+            ax.legend(fontsize=7)
+    for k in range(n, nrow * ncol):
+        axs[k // ncol, k % ncol].set_visible(False)
+    fig.suptitle(_title(spec, f"distribution of the metrics ({len(ok)} designs with status ok)"), fontsize=10)
+    return fig
+
+
+def correlation_figure(spec, metrics, stats):
+    """Pearson correlation of every drawn metric (rows) with every parameter (columns)."""
+    from .figures import plt
+
+    params = [p.path for p in spec.parameters]
+    M = np.array([[_stat(stats, m)[f"corr_{p}"] for p in params] for m in metrics], float)
+    fig, ax = plt.subplots(figsize=(1.5 * len(params) + 4.6, 0.42 * len(metrics) + 2.0), layout="constrained")
+    im = ax.imshow(M, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
+    ax.set_xticks(range(len(params)), [_axis(*parameter_display(p)[:2]) for p in spec.parameters], fontsize=8)
+    ax.set_yticks(range(len(metrics)), [_label(m)[0] for m in metrics], fontsize=8)
+    for i in range(M.shape[0]):
+        for j in range(M.shape[1]):
+            txt = "-" if not np.isfinite(M[i, j]) else f"{M[i, j]:+.2f}"
+            ax.text(j, i, txt, ha="center", va="center", fontsize=8, color="w" if abs(M[i, j]) > 0.6 else "k")
+    fig.colorbar(im, ax=ax, label="Pearson correlation")
+    ax.set_title(_title(spec, "correlation of each metric with each parameter"), fontsize=9)
+    return fig
+
+
+def strongest_scatter_figure(spec, ok, metrics, stats):
+    """Each metric against the parameter it correlates with most, with the least-squares line."""
+    from .figures import plt
+
+    params = list(spec.parameters)
+    n = len(metrics)
+    ncol = 3 if n > 2 else n
+    nrow = -(-n // ncol)
+    fig, axs = plt.subplots(
+        nrow, ncol, figsize=(4.3 * ncol, 3.2 * nrow + 0.7), squeeze=False, layout="constrained"
+    )
+    for k, m in enumerate(metrics):
+        ax = axs[k // ncol, k % ncol]
+        st = _stat(stats, m)
+        r = np.array([st[f"corr_{p.path}"] for p in params], float)
+        j = int(np.nanargmax(np.abs(np.nan_to_num(r, nan=0.0))))
+        p = params[j]
+        pl, pu, pf = parameter_display(p)
+        ml, mu, mf = _label(m)
+        x, y = ok[p.path].to_numpy(float) * pf, ok[m].to_numpy(float) * mf
+        fin = np.isfinite(x) & np.isfinite(y)
+        ax.plot(x[fin], y[fin], "o", ms=4, alpha=0.6, mew=0)
+        if fin.sum() > 2 and np.isfinite(r[j]):
+            c = np.polyfit(x[fin], y[fin], 1)
+            xs = np.linspace(x[fin].min(), x[fin].max(), 2)
+            ax.plot(xs, np.polyval(c, xs), "k-", lw=1, label=f"least squares, r = {r[j]:+.2f}")
+            ax.legend(fontsize=7)
+        ax.set_xlabel(_axis(pl, pu), fontsize=8)
+        ax.set_ylabel(_axis(ml, mu), fontsize=8)
+        ax.grid(alpha=0.3)
+        _plain(ax)
+    for k in range(n, nrow * ncol):
+        axs[k // ncol, k % ncol].set_visible(False)
+    fig.suptitle(_title(spec, "each metric against the parameter it correlates with most"), fontsize=10)
+    return fig
+
+
+# --------------------------------------------------------------------------- terminal
+def design_text(spec, params_si: dict) -> str:
+    """A design named by its parameter values in the file's units: ``'12 mm, 3.2 mm'`` (the
+    order of ``spec.parameters``)."""
+    parts = []
+    for p in spec.parameters:
+        _, u, f = parameter_display(p)
+        v = params_si.get(p.path)
+        parts.append("-" if v is None else f"{v * f:.3g} {u}".strip())
+    return ", ".join(parts)
+
+
+def extremes_rows(spec, summary: dict, metrics: list[str]) -> list[tuple[str, str, str, str, str]]:
+    """(metric [unit], smallest, its design, largest, its design) of the drawn metrics, in
+    display units, designs named by their parameter values."""
+    rows = []
+    by_metric = {r["metric"]: r for r in summary["best_worst"]}
+    for m in metrics:
+        r = by_metric.get(m)
+        if r is None:
+            continue
+        ml, mu, mf = _label(m)
+        rows.append(
+            (
+                _axis(ml, mu),
+                f"{r['min'] * mf:.4g}",
+                design_text(spec, r.get("min_parameters") or {}),
+                f"{r['max'] * mf:.4g}",
+                design_text(spec, r.get("max_parameters") or {}),
+            )
+        )
+    return rows
+
+
+def statistics_rows(spec, stats, metrics: list[str]) -> list[tuple[str, ...]]:
+    """(metric [unit], mean, sigma, 5 %, 50 %, 95 %) of the drawn metrics, in display units."""
+    rows = []
+    for m in metrics:
+        st = _stat(stats, m)
+        ml, mu, mf = _label(m)
+        rows.append((_axis(ml, mu), *(f"{st[k] * mf:.4g}" for k in ("mean", "std", "p5", "p50", "p95"))))
+    return rows

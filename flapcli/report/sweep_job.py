@@ -16,8 +16,17 @@ from pathlib import Path
 
 from ..errors import StopFlag
 from ..sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
-from .io import Manifest, RunLock, atomic_savefig, atomic_write_json, clear_run, read_manifest, to_json
-from .sweep import ResultsCSV, sweep_figures
+from .io import (
+    Manifest,
+    RunLock,
+    atomic_savefig,
+    atomic_write_csv,
+    atomic_write_json,
+    clear_run,
+    read_manifest,
+    to_json,
+)
+from .sweep import ResultsCSV, plotted_metrics, sweep_figures
 
 
 class SweepMismatch(Exception):
@@ -154,6 +163,13 @@ def _run(
     df = ResultsCSV.read(results)
     fixed = ("design_index", "design_id", *spec.paths, "status", "reason")
     metric_cols = [c for c in cols if c not in fixed and df[c].dtype.kind in "fi"]
+    plotted, constant = plotted_metrics(spec, df)
+    stats = None
+    if spec.design in ("lhs", "random"):
+        from ..sweep import sample_statistics
+
+        stats = sample_statistics(df, list(spec.paths), [c for c in metric_cols if df[c].notna().any()])
+        atomic_write_csv(folder / "statistics.csv", stats)
     summary = {
         "designs": len(df),
         "status_counts": df["status"].value_counts().to_dict(),
@@ -161,15 +177,19 @@ def _run(
         "designs_per_second": done[0] / elapsed if elapsed > 0 else None,
         "workers": workers if not dask else None,
         "dask": dask,
-        "best_worst": summarize(df, metric_cols),
+        "best_worst": summarize(df, metric_cols, list(spec.paths)),
+        "plotted_metrics": plotted,
+        "constant_metrics": constant,
         "results": str(results),
     }
+    if stats is not None:
+        summary["statistics"] = stats.to_dict(orient="records")
     from .figures import close
 
     if spec.design == "sobol":
         summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder, formats)
     atomic_write_json(folder / "summary.json", summary)
-    for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
+    for name, fig in sweep_figures(df, spec, stats):
         atomic_savefig(folder / f"{name}.png", fig, formats)
         close(fig)
     manifest.finish("complete")
