@@ -5,8 +5,6 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-# titles hold user text (vehicle names): "$\\foo$" is a name, not mathtext that fails to parse
-matplotlib.rcParams["text.parse_math"] = False
 import re  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
@@ -18,11 +16,15 @@ from .fmt import INPUT_LABELS, eng  # noqa: E402
 
 def user_text(text: object, limit: int = 80) -> str:
     """User text (a name) for a figure: cut short (laying out a 100k-character title takes
-    minutes) and control characters (no glyph in any font) as visible escapes."""
+    minutes), control characters (no glyph in any font) as visible escapes, and every ``$``
+    escaped: ``"$\\foo$"`` is a name, not mathtext that fails to parse. (Mathtext stays on for
+    flapcli's own text: a log axis labels its ticks ``10^{-3}`` in mathtext, and with it off
+    drew them as ``$\\mathdefault{10^{-3}}$``.)"""
     text = str(text)
     if len(text) > limit:
         text = text[: limit - 3] + "..."
-    return re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: f"\\x{ord(m.group()):02x}", text)
+    text = re.sub(r"[\x00-\x1f\x7f-\x9f]", lambda m: f"\\x{ord(m.group()):02x}", text)
+    return text.replace("$", r"\$")
 
 
 def control_matrix_heatmap(
