@@ -440,10 +440,14 @@ class Manifest:
         self.data["partial"] = partial
         self.data["finished"] = datetime.now(timezone.utc).isoformat()
         self.data["timings_s"]["total"] = time.time() - self.t0
+        self.data.update(extra)
+        from .columns import write_columns
+
+        # the unit and meaning of every column and key of the folder's files (this one's too)
+        write_columns(self.folder, self.data["command"], self.data)
         self.data["files"] = sorted(
             p.name for p in self.folder.iterdir() if p.is_file() and not p.name.startswith(".")
         )
-        self.data.update(extra)
         self.write()
 
     def close_quietly(self, status: str, reason: str) -> None:
