@@ -10,3 +10,5 @@ parameters:
   wing_root.x: {distribution: normal, mean: 2 mm, std: 0.2 mm}
   wing_root.z: {distribution: normal, mean: 0 mm, std: 0.1 mm}
 metrics: [derivatives, rank, {fly: hover_short.yaml}]
+plots: [hover_frequency_hz, dMy_deta_persistent, condition_number_scaled_bias, attainable_My_Nm,
+        fly_max_position_error_m, fly_max_attitude_error_deg]   # the figures' metrics (default: each metric's key columns)

@@ -13,3 +13,4 @@ parameters:
   wing.alpha: {low: 35 deg, high: 55 deg}
   mass: {distribution: normal, mean: 90 mg, std: 5 mg}
 metrics: [derivatives, rank, power]
+plots: [hover_power_W, hover_frequency_hz, reynolds_number]   # the metrics of scatter.png

@@ -367,7 +367,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         *_DESIGN[2:],
         ("max_violation", "1", "largest constraint violation, relative to its bound"),
         ("feasible", "bool", "no constraint violated beyond the tolerance"),
-        *METRIC_COLUMNS,
+        ("{metric}", "{metric}", "the problem's metric columns (units: results.csv)"),
     ),
     ("optimize", "convergence.csv"): (
         ("phase", "text", "what was being optimised"),
@@ -384,7 +384,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("message", "text", "the optimiser's message"),
         ("dominated", "bool", "another point is better in both objectives"),
         ("{path}", "{path}", "variable"),
-        *METRIC_COLUMNS,
+        ("{metric}", "{metric}", "the objectives' values (units: results.csv)"),
     ),
     ("optimize", "summary.json"): (
         ("status", "text", "optimal, not_converged or infeasible"),
