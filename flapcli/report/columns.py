@@ -132,6 +132,7 @@ _FLY_SUMMARY = (
     ("aero_energy_J", "J", "work of the flapping over the flight"),
     ("mean_aero_power_into_air_W", "W", "mean power delivered to the air"),
     ("aero_power_model", "text", "model of the power figures (truth)"),
+    ("aero_power_integration", "text", "how the power was integrated (in the loop, or after the flight)"),
     ("aero_power_note", "text", "when the flight flew another model"),
     ("out_dir", "text", "the report folder (flapcli fly --json only)"),
 )
@@ -308,6 +309,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("delta_{side}", "rad/s", "commanded split-cycle parameter"),
         ("eta_{side}", "deg", "commanded bias (degrees, although the name does not say it)"),
         ("complete", "bool", "the right wing's cycle ran to its end"),
+        ("aero_power_W", "W", "both wings' flapping power, mean over the cycle (truth model; else empty)"),
         ("{force}_des", "N", "desired cycle-mean force the controller allocated (Fy: not commanded, 0)"),
         ("{moment}_des", "N m", "desired cycle-mean moment (Mz: that of the frequency and the phase)"),
         ("Mz_frequency", "N m", "yawing moment of the commanded differential frequency"),
@@ -505,7 +507,10 @@ def metric_unit(name: str) -> tuple[str, str] | None:
 
 def describe(command: str, file: str, key: str) -> dict | None:
     """{"unit", "meaning"} of a column or flattened JSON key of ``file`` written by
-    ``command``, None when the registry does not know it."""
+    ``command``, None when the registry does not know it. A Parquet table has the columns of
+    its CSV twin (``timeseries.parquet`` those of ``timeseries.csv``)."""
+    if file.endswith(".parquet"):
+        file = file[: -len(".parquet")] + ".csv"
     for cmd in (command, "*"):
         for pattern, unit, meaning in FILES.get((cmd, file), ()):
             m = _regex(pattern).match(key)
@@ -549,8 +554,15 @@ def csv_columns(path: Path) -> list[str]:
         return next(csv.reader(fh), [])
 
 
+def parquet_columns(path: Path) -> list[str]:
+    """The columns of a Parquet table (its schema; pyarrow, the ``parquet`` extra)."""
+    import pyarrow.parquet as pq
+
+    return list(pq.read_schema(path).names)
+
+
 def folder_columns(folder: Path, manifest: dict | None = None) -> dict[str, list[str]]:
-    """Every CSV file's columns and every JSON file's flattened keys in a run folder
+    """Every table's columns (CSV, Parquet) and every JSON file's flattened keys in a run folder
     (``manifest``: the manifest's data, when it is being written)."""
     folder = Path(folder)
     out: dict[str, list[str]] = {}
@@ -559,6 +571,11 @@ def folder_columns(folder: Path, manifest: dict | None = None) -> dict[str, list
             continue
         if p.suffix == ".csv":
             out[p.name] = csv_columns(p)
+        elif p.suffix == ".parquet":
+            try:
+                out[p.name] = parquet_columns(p)
+            except (ImportError, OSError, ValueError):
+                continue
         elif p.suffix == ".json" and p.name != "manifest.json":
             try:
                 out[p.name] = json_keys(json.loads(p.read_text(encoding="utf-8")))
