@@ -142,3 +142,41 @@ def test_sample_statistics_of_a_constant_quantity_has_no_correlation():
     st = sample_statistics(df, ["p"], ["c", "y"])
     assert np.isnan(st.loc[st["quantity"] == "c", "corr_p"].iloc[0])
     assert st.loc[st["quantity"] == "y", "corr_p"].iloc[0] > 0.99
+
+
+def _honest(fig):
+    fig.canvas.draw()
+    for ax in fig.axes:
+        for lo, hi in (ax.get_xlim(), ax.get_ylim()):
+            assert hi - lo >= 1e-9 * max(abs(lo), abs(hi))
+        for axis in (ax.xaxis, ax.yaxis):
+            assert "+" not in axis.get_offset_text().get_text()  # no offset; a 1e-10 multiplier may stay
+
+
+def test_main_effects_and_sobol_scatter_in_file_units(tmp_path):
+    f, out, _ = _sweep(
+        tmp_path,
+        "parameters:\n  wing.length: {values: [12 mm, 15 mm]}\n  wing.chord: {values: [3 mm, 4 mm]}\n"
+        "  mass: {values: [80 mg, 100 mg]}\nmetrics: [power]\nplots: [hover_power_W]\n",
+    )
+    _, _, figs = _figs(f, out)
+    fig = figs["main_effects"]
+    assert [a.get_xlabel() for a in fig.axes] == ["wing.length [mm]", "wing.chord [mm]", "mass [mg]"]
+    assert fig.axes[0].get_ylabel() == "hover power [mW]"
+    assert np.allclose(sorted(fig.axes[2].get_lines()[0].get_xdata()), [80, 100])
+    _honest(fig)
+    close(fig)
+    f, out, _ = _sweep(
+        tmp_path,
+        "design: sobol\nsamples: 8\nparameters:\n  wing.length: {low: 14 mm, high: 16 mm}\n"
+        "  wing.alpha: {low: 40 deg, high: 50 deg}\nmetrics: [power]\nplots: [hover_power_W]\n",
+        "sobol",
+    )
+    _, _, figs = _figs(f, out)
+    fig = figs["scatter"]
+    assert [a.get_xlabel() for a in fig.axes] == ["wing.length [mm]", "wing.alpha [deg]"]
+    x = fig.axes[1].get_lines()[0].get_xdata()
+    assert 40 <= x.min() and x.max() <= 50  # degrees
+    _honest(fig)
+    for fig in figs.values():
+        close(fig)
