@@ -7,11 +7,28 @@ from pathlib import Path
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 from .tables import TABLE_FORMATS, TableWriter, records_to_columns, write_table
 
+#: the figures every flight draws (:data:`flapcli.report.flight_figures.FIGURES`, named here
+#: so that listing them imports no matplotlib)
+FLIGHT_FIGURE_NAMES = ("trajectory", "position", "attitude", "controls", "wing_forces")
+
+
+def flight_output_names(table_format: str = "csv", formats: tuple[str, ...] = ("png",)) -> str:
+    """The files a flight's folder receives, as one line (``timeseries.csv, controls.csv, ...``)."""
+    suffix = TABLE_FORMATS[table_format]
+    figs = ", ".join(FLIGHT_FIGURE_NAMES)
+    kinds = "/".join(formats)
+    return (
+        f"timeseries{suffix}, controls{suffix}, summary.json, columns.json, manifest.json and the "
+        f"figures {figs} ({kinds})"
+    )
+
 
 def flight_summary(res, power: dict | None = None) -> dict:
     """The JSON object of ``flapcli fly --json`` (:meth:`FlightResult.summary`), with the
     flight's aerodynamic power (:func:`flight_power_summary`) when given."""
     out = res.summary()
+    # "cycles_left" reads as "cycles remaining": the same number under a name that says which wing
+    out["cycles_right_wing"], out["cycles_left_wing"] = out["cycles"], out["cycles_left"]
     if power:
         out.update(power)
     return out
@@ -89,8 +106,8 @@ def draw_flight_figures(folder: Path, res, mission=None, formats: tuple[str, ...
     from .flight_figures import flight_figures
 
     names = []
-    for name, fig in flight_figures(res):
-        atomic_savefig(folder / f"{name}.png", fig)
+    for name, fig in flight_figures(res, mission):
+        atomic_savefig(folder / f"{name}.png", fig, formats)
         close(fig)
         names.append(name)
     return names

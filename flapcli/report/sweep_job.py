@@ -16,8 +16,17 @@ from pathlib import Path
 
 from ..errors import StopFlag
 from ..sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
-from .io import Manifest, RunLock, atomic_savefig, atomic_write_json, clear_run, read_manifest, to_json
-from .sweep import ResultsCSV, sweep_figures
+from .io import (
+    Manifest,
+    RunLock,
+    atomic_savefig,
+    atomic_write_csv,
+    atomic_write_json,
+    clear_run,
+    read_manifest,
+    to_json,
+)
+from .sweep import ResultsCSV, plotted_metrics, sweep_figures
 
 
 class SweepMismatch(Exception):
@@ -63,6 +72,7 @@ def run_sweep_job(
     force: bool = False,
     progress: Callable[[int], contextlib.AbstractContextManager] | None = None,
     stop: StopFlag | None = None,
+    formats: tuple[str, ...] = ("png",),
 ) -> SweepOutcome:
     """Run (or resume) a sweep into ``folder`` (chosen by :func:`flapcli.report.io.plan_output`).
 
@@ -112,14 +122,16 @@ def run_sweep_job(
         )
         manifest.start()
         try:
-            return _run(spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client)
+            return _run(
+                spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats
+            )
         except BaseException as exc:
             manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
             raise
 
 
 def _run(
-    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client
+    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats=("png",)
 ) -> SweepOutcome:
     csvw = ResultsCSV(results, cols)
     t0 = time.time()
@@ -151,6 +163,13 @@ def _run(
     df = ResultsCSV.read(results)
     fixed = ("design_index", "design_id", *spec.paths, "status", "reason")
     metric_cols = [c for c in cols if c not in fixed and df[c].dtype.kind in "fi"]
+    plotted, constant = plotted_metrics(spec, df)
+    stats = None
+    if spec.design in ("lhs", "random"):
+        from ..sweep import sample_statistics
+
+        stats = sample_statistics(df, list(spec.paths), [c for c in metric_cols if df[c].notna().any()])
+        atomic_write_csv(folder / "statistics.csv", stats)
     summary = {
         "designs": len(df),
         "status_counts": df["status"].value_counts().to_dict(),
@@ -158,22 +177,26 @@ def _run(
         "designs_per_second": done[0] / elapsed if elapsed > 0 else None,
         "workers": workers if not dask else None,
         "dask": dask,
-        "best_worst": summarize(df, metric_cols),
+        "best_worst": summarize(df, metric_cols, list(spec.paths)),
+        "plotted_metrics": plotted,
+        "constant_metrics": constant,
         "results": str(results),
     }
+    if stats is not None:
+        summary["statistics"] = stats.to_dict(orient="records")
     from .figures import close
 
     if spec.design == "sobol":
-        summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder)
+        summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder, formats)
     atomic_write_json(folder / "summary.json", summary)
-    for name, fig in sweep_figures(df, list(spec.paths), spec.design == "grid"):
-        atomic_savefig(folder / f"{name}.png", fig)
+    for name, fig in sweep_figures(df, spec, stats):
+        atomic_savefig(folder / f"{name}.png", fig, formats)
         close(fig)
     manifest.finish("complete")
     return SweepOutcome("complete", folder, results, done[0], len(pending), summary)
 
 
-def _sensitivity(spec, df, metric_cols: list[str], folder: Path) -> dict:
+def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",)) -> dict:
     """Sobol' indices of every numeric metric of a complete sobol sweep (rows in design
     order): sensitivity.csv and its figures; what the summary says about them."""
     from ..sensitivity import sobol_indices
@@ -182,7 +205,7 @@ def _sensitivity(spec, df, metric_cols: list[str], folder: Path) -> dict:
     cols = [c for c in metric_cols if df[c].notna().any()]  # an all-empty column is no metric
     table = df.sort_values("design_index")[["design_index", *spec.paths, *cols]]
     res = sobol_indices(list(spec.paths), table, spec.samples, spec.seed)
-    files = write_sensitivity_report(folder, res)
+    files = write_sensitivity_report(folder, res, formats=formats)
     return {
         "samples": res.samples,
         "evaluations": res.evaluations,

@@ -191,3 +191,40 @@ def test_a_failing_figure_worker_is_reported_and_keeps_the_tables(tmp_path, monk
     assert "drawing the flight's figures failed" in res.stderr and "Traceback" not in res.output
     assert (out / "timeseries.csv").exists() and (out / "summary.json").exists()
     assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
+
+
+def test_format_parquet_writes_parquet_tables_and_png_figures(tmp_path):
+    pytest.importorskip("pyarrow")
+    out = tmp_path / "f"
+    data = _fly([str(CONFIGS / "open_loop_hover.yaml"), "--format", "parquet,svg"], out)
+    assert data["status"] == "ok"
+    names = {p.name for p in out.iterdir()}
+    assert {"timeseries.parquet", "controls.parquet", "trajectory.svg", "wing_forces.svg"} <= names
+    assert not {"timeseries.csv", "controls.csv", "trajectory.png"} & names
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    assert ts["time"].iloc[-1] == pytest.approx(data["simulated_time_s"], abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    "fmt, says", [("csv,parquet", "one table format"), ("png,xlsx", "'xlsx'"), ("json", "'json'")]
+)
+def test_bad_format_exit_2_nothing_written(tmp_path, fmt, says):
+    out = tmp_path / "f"
+    res = runner.invoke(
+        app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out), "--format", fmt]
+    )
+    assert res.exit_code == 2 and says in res.stderr and "--format" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_format_parquet_without_pyarrow_exit_2(tmp_path, monkeypatch):
+    import flapcli.report.tables as tables
+
+    monkeypatch.setattr(tables, "parquet_available", lambda: False)
+    out = tmp_path / "f"
+    res = runner.invoke(
+        app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out), "--format", "parquet"]
+    )
+    assert res.exit_code == 2 and "pip install 'flapcli[parquet]'" in res.stderr
+    assert not out.exists()

@@ -41,8 +41,9 @@ def test_python_dash_m_runs_the_cli():
 
 def test_version_has_one_source():
     """The version is written once, in flapcli/__init__.py; the package metadata reads it."""
-    import tomllib
     from importlib.metadata import version
+
+    import tomllib
 
     assert flapcli.__version__ == version("flapcli")
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
