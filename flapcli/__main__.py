@@ -1,5 +1,5 @@
 """``python -m flapcli``: the command line."""
 
-from .cli import app
+from .cli import run
 
-app(prog_name="flapcli")
+run()

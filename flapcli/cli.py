@@ -249,7 +249,8 @@ def _formats(text: str) -> tuple[str, ...]:
 
 def _fly_formats(text: str) -> tuple[tuple[str, ...], str]:
     """``fly --format`` as (figure formats, table format): ``csv`` or ``parquet`` choose the
-    tables' format (default CSV), ``png``, ``pdf``, ``svg`` the figures' (default PNG)."""
+    tables' format (default CSV), ``png``, ``pdf``, ``svg`` the figures' (default PNG), ``none``
+    no figures."""
     from .config import ConfigError, Problem
     from .report.tables import TABLE_FORMATS, parquet_available
 
@@ -262,15 +263,15 @@ def _fly_formats(text: str) -> tuple[tuple[str, ...], str]:
     from .report.io import FIGURE_FORMATS
 
     for p in parts:
-        if p not in TABLE_FORMATS and p not in FIGURE_FORMATS:
-            raise ConfigError(
-                [
-                    Problem(
-                        "--format", "", f"{p[:20]!r}: use csv or parquet and png, pdf, svg (comma-separated)"
-                    )
-                ]
-            )
-    figures = tuple(dict.fromkeys(p for p in parts if p not in TABLE_FORMATS)) or ("png",)
+        if p not in TABLE_FORMATS and p not in FIGURE_FORMATS and p != "none":
+            msg = f"{p[:20]!r}: use csv or parquet and png, pdf, svg or none (comma-separated)"
+            raise ConfigError([Problem("--format", "", msg)])
+    figures = tuple(dict.fromkeys(p for p in parts if p in FIGURE_FORMATS))
+    if "none" in parts:
+        if figures:
+            raise ConfigError([Problem("--format", "", "'none' (no figures) with a figure format")])
+        return (), (tables[0] if tables else "csv")
+    figures = figures or ("png",)
     return figures, (tables[0] if tables else "csv")
 
 
@@ -629,7 +630,7 @@ def fly(
         typer.Option(
             "--format",
             metavar="csv|parquet,png,pdf,svg",
-            help="Table format (csv or parquet) and figure formats, comma-separated.",
+            help="Table format (csv or parquet) and figure formats (or none), comma-separated.",
         ),
     ] = "csv,png",
 ) -> None:
@@ -642,11 +643,13 @@ def fly(
     position, attitude, controls and wing_forces.
     """
     from .config import load_mission, mission_to_dict
+    from .procs import start_numba_without_scipy
     from .report.fly_job import run_fly_job
     from .report.io import plan_output, to_json
 
     formats, table_format = _fly_formats(format_)
     m = load_mission(mission)
+    start_numba_without_scipy()
     folder = plan_output(out, "fly", m.name, force=force)
     inputs = {
         "mission": str(mission),
@@ -1084,5 +1087,45 @@ def main(
     """Design studies of flapping-wing MAVs with biased split-cycle wingbeats."""
 
 
+def run() -> None:
+    """The ``flapcli`` console script (and ``python -m flapcli``): :data:`app`, then a quick exit.
+
+    A process that loaded numba spends 0.2-0.4 s tearing the interpreter down after the work is
+    done (LLVM and thousands of module objects). Every output is written atomically and closed
+    by then, so once the standard streams are flushed the process leaves at once, unless a
+    thread is still working or a Dask client may need its shutdown hooks.
+    """
+    try:
+        app(prog_name="flapcli")
+        code: int = 0
+    except SystemExit as exc:
+        if exc.code is None or isinstance(exc.code, int):
+            code = exc.code or 0
+        else:
+            sys.stderr.write(f"{exc.code}\n")
+            code = 1
+    _leave(code)
+
+
+def _leave(code: int) -> None:
+    import threading
+
+    busy = any(
+        t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()
+    )
+    if "numba" not in sys.modules or "distributed" in sys.modules or busy:
+        sys.exit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed or broken pipe: let the interpreter say so
+        sys.exit(code)
+    if "logging" in sys.modules:
+        import logging
+
+        logging.shutdown()
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    app()
+    run()

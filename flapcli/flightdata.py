@@ -12,12 +12,11 @@ the commanded angles' branch.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .control.base import LEFT, RIGHT, WingCommand
-from .dynamics import quat_from_euler, quat_multiply, quat_to_euler
 
 #: Angle names by body axis (docs/model.md Sec. 2): what each Euler angle does at hover.
 ANGLE_NAMES = (
@@ -47,6 +46,8 @@ def _same_branch(a: np.ndarray, ref: np.ndarray) -> np.ndarray:
 def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
     """Small rotation vector (rad, body axes) taking the commanded attitude ``q_cmd`` to ``q``
     (the wingbeat controller's definition)."""
+    from .dynamics import quat_multiply
+
     e = quat_multiply(np.r_[q_cmd[0], -q_cmd[1:4]], q)
     return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
 
@@ -160,11 +161,36 @@ class FlightData:
     mean_wrench_t: np.ndarray
     mean_wrench: np.ndarray
     weight_N: float | None
+    #: flown minus commanded position (m), (n, 3), and its norm (m), (n,); None in open loop
+    position_error: np.ndarray | None = None
+    position_error_norm: np.ndarray | None = None
+    #: samples of the flight behind ``t`` (``len(t)`` unless :meth:`decimated`)
+    samples: int = 0
 
-    @property
-    def position_error(self) -> np.ndarray | None:
-        """Flown minus commanded position (m), (n, 3)."""
-        return None if self.position_cmd is None else self.position - self.position_cmd
+    def decimated(self, buckets: int = 1500) -> FlightData:
+        """The same data with the time histories reduced to their envelope over ``buckets``
+        equal spans of samples (:func:`envelope`): at most ``2 buckets + 2`` points each, every
+        extreme kept (the largest tracking error among them), the first and last sample exact.
+        Per-wingbeat data (cycle means, commands, loads) are kept whole. What figures draw:
+        a line of 30,000 points on 1,000 pixels is the same picture, drawn 10x slower."""
+        if len(self.t) <= 2 * buckets + 2:
+            return self
+        idx = bucket_edges(len(self.t), buckets)
+
+        def env(a):
+            return None if a is None else envelope(a, idx)
+
+        t = envelope_times(self.t, idx)
+        return replace(
+            self,
+            t=t,
+            position=env(self.position),
+            position_cmd=env(self.position_cmd),
+            euler_deg=env(self.euler_deg),
+            euler_cmd_deg=env(self.euler_cmd_deg),
+            position_error=env(self.position_error),
+            position_error_norm=env(self.position_error_norm),
+        )
 
     @property
     def title(self) -> str:
@@ -173,6 +199,43 @@ class FlightData:
         if self.reason:
             s += f": {self.reason}"
         return s + ")"
+
+
+# --------------------------------------------------------------------------- decimation
+def bucket_edges(n: int, buckets: int) -> np.ndarray:
+    """Sample indices splitting ``n`` samples into ``buckets`` spans of (nearly) equal count:
+    ``buckets + 1`` increasing edges from 0 to ``n``."""
+    return np.unique(np.linspace(0, n, buckets + 1).astype(int))
+
+
+def envelope_times(t: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The times of :func:`envelope`'s points: the first sample, each span's first and last
+    sample time, the last sample."""
+    first, last = edges[:-1], edges[1:] - 1
+    return np.concatenate([t[:1], np.stack([t[first], t[last]], 1).ravel(), t[-1:]])
+
+
+def envelope(y: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Min/max decimation of ``y`` (n,) or (n, k) along axis 0: per span between ``edges``, the
+    span's two extremes in the order they occur (per column), framed by the exact first and
+    last samples. Drawn against :func:`envelope_times`, a signal that oscillates many times per
+    span keeps its band, its peaks and its end points."""
+    y = np.asarray(y, float)
+    flat = y.ndim == 1
+    y2 = y[:, None] if flat else y
+    width = int(np.max(np.diff(edges)))
+    # the spans as rows of one width, padded with the span's own first sample (argmin and
+    # argmax return the first occurrence, so a pad never displaces a real extreme)
+    rows = edges[:-1, None] + np.arange(width)[None, :]
+    rows = np.where(rows < edges[1:, None], rows, edges[:-1, None])
+    block = y2[rows]  # (spans, width, k)
+    i_lo = np.argmin(block, axis=1)[:, None, :]
+    i_hi = np.argmax(block, axis=1)[:, None, :]
+    first = np.take_along_axis(block, np.minimum(i_lo, i_hi), axis=1)[:, 0, :]
+    second = np.take_along_axis(block, np.maximum(i_lo, i_hi), axis=1)[:, 0, :]
+    pairs = np.stack([first, second], 1).reshape(-1, y2.shape[1])
+    out = np.concatenate([y2[:1], pairs, y2[-1:]])
+    return out[:, 0] if flat else out
 
 
 # --------------------------------------------------------------------------- pieces
@@ -196,6 +259,8 @@ def _cycle_means(
         return CycleMeans(t_mid, z, None if pos_cmd is None else z, z, zc, zc)
     ms = np.array([c.mean_state for c in cyc])
     q = ms[:, 6:10] / np.linalg.norm(ms[:, 6:10], axis=1)[:, None]
+    from .dynamics import quat_from_euler, quat_to_euler  # (numba: not where figures are drawn)
+
     e = unwrap_deg(np.rad2deg(quat_to_euler(q)))
     ref_inst = np.stack([np.interp(t_mid[:1], res.t, euler_deg[:, j]) for j in range(3)], axis=1)
     e = _same_branch(e, ref_inst)
@@ -304,8 +369,7 @@ def _wing_schedule(cycles: list, side: int):
     return out
 
 
-def _wing_params_at(schedule, tau: float) -> np.ndarray:
-    starts = [b[0] for b, _ in schedule]
+def _wing_params_at(schedule, starts: np.ndarray, tau: float) -> np.ndarray:
     k = int(np.clip(np.searchsorted(starts, tau, side="right") - 1, 0, len(schedule) - 1))
     bounds, segs = schedule[k]
     if len(segs) == 1:
@@ -322,13 +386,19 @@ def recompute_loads(res, vehicle, times: np.ndarray) -> tuple[np.ndarray, np.nda
     from .dynamics import kernel_args, wrench_at
 
     kargs = kernel_args(vehicle, res.settings.model, res.settings.blade_elements)
-    sched = {side: _wing_schedule([c for c in res.cycles if c.side == side], side) for side in (RIGHT, LEFT)}
+    t_last = float(np.max(times)) if len(times) else 0.0
+    # the cycles that began by the last time asked for (a close-up needs the first few)
+    sched = {
+        side: _wing_schedule([c for c in res.cycles if c.side == side and c.t_start <= t_last], side)
+        for side in (RIGHT, LEFT)
+    }
+    starts = {side: np.array([b[0] for b, _ in sched[side]]) for side in (RIGHT, LEFT)}
     phi = np.zeros((len(times), 2))
     wr = np.zeros((len(times), 6))
     w = np.empty(6)
     fixed = np.zeros(6)
     for n, tau in enumerate(times):
-        wings = np.stack([_wing_params_at(sched[RIGHT], tau), _wing_params_at(sched[LEFT], tau)])
+        wings = np.stack([_wing_params_at(sched[s], starts[s], tau) for s in (RIGHT, LEFT)])
         y = _interp_state(res, float(tau))
         wrench_at(float(tau), y, wings, kargs, fixed, w)
         wr[n] = w
@@ -384,6 +454,7 @@ def flight_data(res, mission=None, zoom_cycles: int = 3, samples_per_cycle: int 
     limits = ControlLimits.of_vehicle(vehicle) if vehicle is not None else None
     wps = tuple(getattr(mission, "waypoints", ()) or ())
     means = [c for c in res.wing_cycles(RIGHT) if c.mean_wrench is not None]
+    err = None if pos_cmd is None else res.position - pos_cmd
     return FlightData(
         name=str(getattr(mission, "name", "") or "flight"),
         status=res.status,
@@ -405,4 +476,7 @@ def flight_data(res, mission=None, zoom_cycles: int = 3, samples_per_cycle: int 
         mean_wrench_t=np.array([c.t_start + 0.5 * c.period for c in means]),
         mean_wrench=np.array([c.mean_wrench for c in means]) if means else np.zeros((0, 6)),
         weight_N=float(vehicle.weight) if vehicle is not None else None,
+        position_error=err,
+        position_error_norm=None if err is None else np.linalg.norm(err, axis=1),
+        samples=len(res.t),
     )

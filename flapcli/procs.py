@@ -33,3 +33,36 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, daemon=True).start()
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the OS tells it, else all)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def start_numba_without_scipy() -> None:
+    """Initialise numba's CPU target now without importing ``scipy.linalg`` (0.15 s).
+
+    numba imports ``scipy.linalg.cython_blas`` while it sets up its CPU target, only to learn
+    whether ``np.dot`` and friends can call BLAS in compiled code; flapcli's kernels call none.
+    For a command line process that will run compiled kernels (``fly``), the import is blocked
+    for that moment (numba then implements such calls without BLAS) and unblocked after, so a
+    later ``import scipy.linalg`` works as ever. Not for library use: a notebook may compile
+    its own ``np.dot``.
+    """
+    import sys
+
+    key = "scipy.linalg.cython_blas"
+    if "numba.np.arraymath" in sys.modules or key in sys.modules:
+        return  # already set up, or scipy.linalg is loaded anyway
+    from numba.core.registry import cpu_target
+
+    sys.modules[key] = None  # type: ignore[assignment]  # "import" now raises ImportError
+    try:
+        cpu_target.target_context.refresh()
+    finally:
+        if sys.modules.get(key, 0) is None:
+            del sys.modules[key]

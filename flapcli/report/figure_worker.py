@@ -23,9 +23,11 @@ from ..errors import RunError
 
 
 class FigureWorker:
-    """A child process that draws a flight's figures (see the module's docstring)."""
+    """A child process that draws a flight's figures (see the module's docstring): those named
+    in ``names`` (default: all)."""
 
-    def __init__(self) -> None:
+    def __init__(self, names: tuple[str, ...] | None = None) -> None:
+        self.names = tuple(names) if names else None
         self.proc: subprocess.Popen | None = None
         self.finished = False
         self._feeder: threading.Thread | None = None
@@ -35,7 +37,13 @@ class FigureWorker:
         env.setdefault("MPLBACKEND", "Agg")
         try:
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "flapcli.report.figure_worker", str(os.getpid())],
+                [
+                    sys.executable,
+                    "-m",
+                    "flapcli.report.figure_worker",
+                    str(os.getpid()),
+                    ",".join(self.names or ()),
+                ],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE,
@@ -103,11 +111,62 @@ class FigureWorker:
             self.proc.wait()
 
 
+class FigurePool:
+    """Several :class:`FigureWorker` children, each drawing its share of the figures (``groups``
+    of names), used like one worker: when any cannot take the flight, none does (the parent then
+    draws them all)."""
+
+    def __init__(self, groups: tuple[tuple[str, ...], ...]) -> None:
+        self.workers = [FigureWorker(g) for g in groups]
+
+    @property
+    def alive(self) -> bool:
+        return all(w.alive for w in self.workers)
+
+    def submit(self, folder: Path, res, mission, formats: tuple[str, ...]) -> bool:
+        if not self.alive:
+            self.cancel()
+            return False
+        for w in self.workers:
+            if not w.submit(folder, res, mission, formats):
+                self.cancel()
+                return False
+        return True
+
+    def wait(self) -> dict:
+        """Wait for every child: the names they wrote and the longest ``seconds`` of drawing.
+
+        Raises
+        ------
+        RunError
+            When a child failed (the others are stopped).
+        """
+        reports = []
+        try:
+            for w in self.workers:
+                reports.append(w.wait())
+        except RunError:
+            self.cancel()
+            raise
+        return {
+            "figures": [n for r in reports for n in r.get("figures", [])],
+            "seconds": max((r.get("seconds") or 0.0 for r in reports), default=0.0),
+        }
+
+    def cancel(self) -> None:
+        for w in self.workers:
+            w.cancel()
+
+
 def main(argv: list[str]) -> int:
     """The child: import the plotting stack, read the flight from stdin, draw, report."""
     from ..procs import die_with_parent
 
     die_with_parent(int(argv[0]))
+    try:  # take only what the parent leaves: its controller design and flight come first
+        os.nice(10)
+    except (AttributeError, OSError):
+        pass
     from . import flight_figures  # noqa: F401 - the plotting stack, loaded while the parent flies
     from .flight import draw_flight_figures
 
@@ -116,7 +175,8 @@ def main(argv: list[str]) -> int:
         return 0  # the parent drew nothing (or died)
     folder, res, mission, formats = pickle.loads(data)
     t0 = time.perf_counter()
-    names = draw_flight_figures(Path(folder), res, mission, formats)
+    only = tuple(n for n in (argv[1] if len(argv) > 1 else "").split(",") if n) or None
+    names = draw_flight_figures(Path(folder), res, mission, formats, only)
     sys.stdout.write(json.dumps({"figures": names, "seconds": time.perf_counter() - t0}))
     return 0
 

@@ -14,6 +14,24 @@ from ..aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS  # noqa: E402
 from .fmt import INPUT_LABELS, eng  # noqa: E402
 
 
+def lay_out(fig, rect=(0, 0, 1, 1)) -> None:
+    """``fig.tight_layout(rect=rect)``, cheaper: the data (lines, markers, patches, legends),
+    which are drawn inside their axes, are left out of the measurement of what sticks out of
+    them (ticks, labels, titles), and no layout engine is left on the figure, so that saving it
+    draws it once instead of twice."""
+    from matplotlib.collections import Collection
+    from matplotlib.layout_engine import TightLayoutEngine
+    from matplotlib.legend import Legend
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    for ax in fig.axes:
+        for a in ax.get_children():
+            if isinstance(a, (Line2D, Collection, Legend)) or (isinstance(a, Patch) and a is not ax.patch):
+                a.set_in_layout(False)
+    TightLayoutEngine(rect=rect).execute(fig)
+
+
 def user_text(text: object, limit: int = 80) -> str:
     """User text (a name) for a figure: cut short (laying out a 100k-character title takes
     minutes), control characters (no glyph in any font) as visible escapes, and every ``$``

@@ -10,17 +10,31 @@ from .tables import TABLE_FORMATS, TableWriter, records_to_columns, write_table
 #: the figures every flight draws (:data:`flapcli.report.flight_figures.FIGURES`, named here
 #: so that listing them imports no matplotlib)
 FLIGHT_FIGURE_NAMES = ("trajectory", "position", "attitude", "controls", "wing_forces")
+#: relative cost of drawing each (measured on the paper mission), to share them out
+_FIGURE_COST = {"trajectory": 0.38, "position": 0.36, "attitude": 0.33, "controls": 0.5, "wing_forces": 0.5}
+
+
+def figure_groups(n: int) -> tuple[tuple[str, ...], ...]:
+    """The flight figures shared out into ``n`` groups (1 to 5) of nearly equal drawing cost,
+    each in the order the figures are listed (largest cost first into the cheapest group)."""
+    n = max(1, min(int(n), len(FLIGHT_FIGURE_NAMES)))
+    groups: list[list[str]] = [[] for _ in range(n)]
+    load = [0.0] * n
+    for name in sorted(FLIGHT_FIGURE_NAMES, key=lambda k: -_FIGURE_COST[k]):
+        i = load.index(min(load))
+        groups[i].append(name)
+        load[i] += _FIGURE_COST[name]
+    order = {k: i for i, k in enumerate(FLIGHT_FIGURE_NAMES)}
+    return tuple(tuple(sorted(g, key=order.__getitem__)) for g in groups)
 
 
 def flight_output_names(table_format: str = "csv", formats: tuple[str, ...] = ("png",)) -> str:
     """The files a flight's folder receives, as one line (``timeseries.csv, controls.csv, ...``)."""
     suffix = TABLE_FORMATS[table_format]
-    figs = ", ".join(FLIGHT_FIGURE_NAMES)
-    kinds = "/".join(formats)
-    return (
-        f"timeseries{suffix}, controls{suffix}, summary.json, columns.json, manifest.json and the "
-        f"figures {figs} ({kinds})"
-    )
+    files = f"timeseries{suffix}, controls{suffix}, summary.json, columns.json, manifest.json"
+    if not formats:
+        return files + " (no figures)"
+    return f"{files} and the figures {', '.join(FLIGHT_FIGURE_NAMES)} ({'/'.join(formats)})"
 
 
 def flight_summary(res, power: dict | None = None) -> dict:
@@ -100,17 +114,32 @@ def history_sink(path: Path, table_format: str, controller=None):
     return writer, sink
 
 
-def draw_flight_figures(folder: Path, res, mission=None, formats: tuple[str, ...] = ("png",)) -> list[str]:
-    """Draw the flight's figures into ``folder``; returns their names."""
+def figure_data(res, mission=None):
+    """What the flight figures draw (:func:`flapcli.flightdata.flight_data`), its time histories
+    reduced to their envelope (:meth:`~flapcli.flightdata.FlightData.decimated`)."""
+    from ..flightdata import flight_data
+
+    return flight_data(res, mission).decimated()
+
+
+def draw_flight_figures(
+    folder: Path,
+    data,
+    mission=None,
+    formats: tuple[str, ...] = ("png",),
+    names: tuple[str, ...] | None = None,
+) -> list[str]:
+    """Draw the flight's figures (those in ``names``; default: all) into ``folder`` from
+    ``data`` (:func:`figure_data`, or a FlightResult with its mission); returns their names."""
     from .figures import close
     from .flight_figures import flight_figures
 
-    names = []
-    for name, fig in flight_figures(res, mission):
-        atomic_savefig(folder / f"{name}.png", fig, formats)
+    drawn = []
+    for name, fig in flight_figures(data, mission, names):
+        atomic_savefig(folder / f"{name}.png", fig, formats, tight=False)
         close(fig)
-        names.append(name)
-    return names
+        drawn.append(name)
+    return drawn
 
 
 def write_flight(
@@ -135,7 +164,10 @@ def write_flight(
     import time
 
     t0 = time.perf_counter()
-    drawing = figures is not None and figures.submit(folder, res, mission, formats)
+    data = figure_data(res, mission) if formats else None
+    if timings is not None:
+        timings["figure_data"] = time.perf_counter() - t0
+    drawing = figures is not None and figures.submit(folder, data, None, formats)
     try:
         write_flight_tables(folder, res, table_format, history)
         summary = flight_summary(res, power)
@@ -149,8 +181,8 @@ def write_flight(
         report = figures.wait()
         if timings is not None:
             timings["figures_drawing"] = report.get("seconds")
-    else:
-        draw_flight_figures(folder, res, mission, formats)
+    elif formats:
+        draw_flight_figures(folder, data, None, formats)
     if timings is not None:
         timings.update(writing=t1 - t0, figures=time.perf_counter() - t1)
     return summary

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..flightdata import ANGLE_NAMES, FlightData, flight_data
-from .figures import plt, user_text
+from .figures import lay_out, plt, user_text
 
 #: Display floors: a panel whose data vary by less than this is drawn flat (round-off).
 FLOORS = {
@@ -114,6 +114,13 @@ def _spans(mask: np.ndarray, edges: np.ndarray) -> list[tuple[float, float]]:
     return out
 
 
+def held_steps(ax, values: np.ndarray, edges: np.ndarray, **style):
+    """Values held from ``edges[i]`` to ``edges[i + 1]`` as one step line (a Line2D drawn
+    ``steps-post``, gid ``held``: much cheaper to lay out than a StepPatch of 2,000 steps)."""
+    y = np.r_[values, values[-1:]]
+    return ax.plot(edges, y, drawstyle="steps-post", gid="held", **style)
+
+
 def _title(fig, d: FlightData, what: str) -> None:
     text = f"{user_text(d.title, 120)}: {what}"
     if d.warnings:  # the cause of a degraded status, each in its first words
@@ -176,15 +183,15 @@ def trajectory_figure(d: FlightData):
         ax.set_title(name, fontsize=9)
         ax.grid(alpha=0.3)
     axs[0].legend(fontsize=7, loc="best")
-    err = d.position_error
+    err = d.position_error_norm
     note = (
-        f"largest tracking error {1e3 * float(np.max(np.linalg.norm(err, axis=1))):.3g} mm (position.png)"
+        f"largest tracking error {1e3 * float(np.max(err)):.3g} mm (position.png)"
         if err is not None and len(err)
         else "open loop: no commanded path"
     )
     fig.text(0.5, 0.01, f"inertial frame, X up; {note}", ha="center", fontsize=8, color="0.3")
     _title(fig, d, "trajectory")
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    lay_out(fig, rect=(0, 0.05, 1, 1))
     return fig
 
 
@@ -218,9 +225,9 @@ def position_figure(d: FlightData):
         ax.grid(alpha=0.3)
     axs[0].legend(fontsize=7, loc="best", ncol=2)
     ax = axs[3]
-    err, cerr = d.position_error, cm.position_error
+    err, cerr = d.position_error_norm, cm.position_error
     if err is not None:
-        inst = np.linalg.norm(err, axis=1) * 1e3
+        inst = err * 1e3
         ax.plot(
             t,
             inst,
@@ -246,7 +253,7 @@ def position_figure(d: FlightData):
     ax.grid(alpha=0.3)
     ax.set_xlabel("time [s]")
     _title(fig, d, "position (inertial frame, X up)")
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
@@ -289,7 +296,7 @@ def attitude_figure(d: FlightData):
     ax.grid(alpha=0.3)
     ax.set_xlabel("time [s]")
     _title(fig, d, "attitude (Z-Y-X Euler angles, unwrapped; body x up)")
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
@@ -308,9 +315,9 @@ def controls_figure(d: FlightData):
     for k, (ylabel, vr, vl, unit, what) in enumerate(panels):
         ax = axs[k]
         if len(vr):
-            ax.stairs(vr, R.edges, baseline=None, color=C_RIGHT, lw=1.2, label="right wing")
+            held_steps(ax, vr, R.edges, color=C_RIGHT, lw=1.2, label="right wing")
         if len(vl):
-            ax.stairs(vl, L.edges, baseline=None, color=C_LEFT, lw=1.2, ls="--", label="left wing")
+            held_steps(ax, vl, L.edges, color=C_LEFT, lw=1.2, ls="--", label="left wing")
         ext = _extent(vr, vl)
         fit_y(ax, *ext, FLOORS[unit])
         if lim is not None:
@@ -324,7 +331,7 @@ def controls_figure(d: FlightData):
     ax = axs[3]
     edges = R.edges
     if len(cs.differential_hz):
-        ax.stairs(cs.differential_hz, edges, baseline=None, color="C4", lw=1.2)
+        held_steps(ax, cs.differential_hz, edges, color="C4", lw=1.2)
     fit_y(ax, *_extent(cs.differential_hz), FLOORS["Hz"])
     ax.set_ylabel("differential frequency\nf_R - f_L [Hz]", fontsize=9)
     ax = axs[4]
@@ -352,7 +359,7 @@ def controls_figure(d: FlightData):
         axs[0].plot([], [], " ", label=f"no wingbeat at a limit{src}")
     axs[0].legend(fontsize=7, loc="best", ncol=2)
     _title(fig, d, "per-wingbeat controls")
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
@@ -418,7 +425,7 @@ def wing_forces_figure(d: FlightData):
         ax.grid(alpha=0.3)
         no_offset(ax)
     _title(fig, d, "aerodynamic loads in the body frame (x up, y toward the right wing, z fore/aft)")
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
@@ -431,10 +438,11 @@ FIGURES = (
 )
 
 
-def flight_figures(data, mission=None):
-    """Yield (name, figure) for a flight: the same five for every flight. ``data`` is a
-    :class:`~flapcli.flightdata.FlightData`, or a FlightResult (with its ``mission`` for the
-    name, waypoints, limits and the loads' close-up)."""
+def flight_figures(data, mission=None, names: tuple[str, ...] | None = None):
+    """Yield (name, figure) for a flight: the same five for every flight (or those in
+    ``names``). ``data`` is a :class:`~flapcli.flightdata.FlightData`, or a FlightResult (with
+    its ``mission`` for the name, waypoints, limits and the loads' close-up)."""
     d = data if isinstance(data, FlightData) else flight_data(data, mission)
     for name, make in FIGURES:
-        yield name, make(d)
+        if names is None or name in names:
+            yield name, make(d)

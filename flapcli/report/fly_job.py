@@ -88,13 +88,15 @@ def run_fly_job(
     rows in memory.
     """
     from ..missions import build_controller, fly
-    from .figure_worker import FigureWorker
-    from .flight import flight_power_summary, history_sink, write_flight
+    from ..procs import usable_cpus
+    from .figure_worker import FigurePool
+    from .flight import figure_groups, flight_power_summary, history_sink, write_flight
 
     stop = stop if stop is not None else StopFlag()
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
         t0 = time.perf_counter()
-        worker = FigureWorker() if figures_in_parallel and formats else None
+        # one child per core (the parent writes the tables meanwhile, then waits)
+        worker = FigurePool(figure_groups(usable_cpus())) if figures_in_parallel and formats else None
         writer = None
         try:
             _stage(manifest, "designing the controller")

@@ -147,16 +147,20 @@ def parse_formats(text: str | None) -> tuple[str, ...]:
     return tuple(dict.fromkeys(parts)) or ("png",)
 
 
-def atomic_savefig(path: Path, fig, formats: tuple[str, ...] | None = None, dpi: int = 120) -> list[str]:
+def atomic_savefig(
+    path: Path, fig, formats: tuple[str, ...] | None = None, dpi: int = 120, tight: bool = True
+) -> list[str]:
     """Save a matplotlib figure atomically, once per format (``path`` with its suffix replaced:
-    ``B_A1.png`` -> ``B_A1.pdf``; default: PNG). Returns the names written."""
+    ``B_A1.png`` -> ``B_A1.pdf``; default: PNG). Returns the names written. ``tight`` crops
+    the page to what is drawn (one more layout pass); a figure laid out by ``tight_layout``
+    already fits its page and is saved as it is."""
     import io
 
     path = Path(path)
     names = []
     for fmt in formats or ("png",):
         buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight")
+        fig.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight" if tight else None)
         target = path.with_suffix(f".{fmt}")
         atomic_write_bytes(target, buf.getvalue())
         names.append(target.name)

@@ -228,3 +228,17 @@ def test_format_parquet_without_pyarrow_exit_2(tmp_path, monkeypatch):
     )
     assert res.exit_code == 2 and "pip install 'flapcli[parquet]'" in res.stderr
     assert not out.exists()
+
+
+def test_format_none_writes_the_tables_and_no_figures(tmp_path):
+    out = tmp_path / "f"
+    data = _fly([str(CONFIGS / "open_loop_hover.yaml"), "--format", "csv,none"], out)
+    assert data["status"] == "ok"
+    names = {p.name for p in out.iterdir()}
+    assert {"timeseries.csv", "controls.csv", "summary.json", "manifest.json"} <= names
+    assert not [n for n in names if n.endswith((".png", ".pdf", ".svg"))]
+    res = runner.invoke(
+        app,
+        ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(tmp_path / "g"), "--format", "none,png"],
+    )
+    assert res.exit_code == 2 and "'none'" in res.stderr and not (tmp_path / "g").exists()

@@ -222,8 +222,9 @@ def test_controls_held_steps_limits_and_extra_panels(turning):
     assert "differential frequency" in axs[3].get_ylabel() and "phase difference" in axs[4].get_ylabel()
     expected = [lim.frequency_hz, (-lim.delta_rad_s, lim.delta_rad_s), (-lim.eta_deg, lim.eta_deg)]
     for ax, (lo, hi) in zip(axs[:3], expected, strict=True):
-        steps = [p for p in ax.patches if isinstance(p, matplotlib.patches.StepPatch)]
+        steps = [ln for ln in ax.get_lines() if ln.get_gid() == "held"]
         assert len(steps) == 2  # held values, per wing, not interpolated lines
+        assert all(ln.get_drawstyle() == "steps-post" for ln in steps)
         limits = sorted(ln.get_ydata()[0] for ln in ax.get_lines() if ln.get_gid() == "limit")
         assert np.allclose(limits, [lo, hi])
         y0, y1 = ax.get_ylim()
@@ -265,3 +266,20 @@ def test_wing_forces_show_the_waveform_in_the_body_frame(turning):
     inst = [ln for ln in fig.axes[2].get_lines() if ln.get_label() == "Fx"][0]
     assert len(inst.get_xdata()) >= 100 * ld.cycles
     close(fig)
+
+
+def test_decimated_data_keep_the_largest_error_and_the_end_points(turning):
+    """What the CLI draws (FlightData.decimated): far fewer points, the same extremes."""
+    _, res, d = turning
+    small = d.decimated(buckets=40)
+    assert len(small.t) == 82 < len(d.t)
+    assert small.t[0] == d.t[0] and small.t[-1] == d.t[-1]
+    assert np.array_equal(small.position[[0, -1]], d.position[[0, -1]])
+    assert np.max(small.position_error_norm) == np.max(d.position_error_norm)
+    assert math.isclose(
+        np.max(small.position_error_norm), res.controller_summary["max_position_error_m"], rel_tol=1e-9
+    )
+    for k in range(3):
+        assert small.euler_deg[:, k].max() == d.euler_deg[:, k].max()
+    assert small.cycle_means is d.cycle_means and small.controls is d.controls  # per wingbeat: whole
+    assert d.decimated(buckets=len(d.t)) is d  # nothing to gain: the same data

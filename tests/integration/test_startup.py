@@ -19,6 +19,8 @@ def report():
     names = sorted(m for m in sys.modules if m.startswith("scipy."))
     sys.stderr.write("SCIPY " + json.dumps(names) + "\\n")
 atexit.register(report)
+import flapcli.cli
+flapcli.cli._leave = sys.exit  # the console script's quick exit would skip the report
 sys.argv = ["flapcli", *sys.argv[1:]]
 runpy.run_module("flapcli", run_name="__main__")
 """
@@ -49,12 +51,53 @@ def test_commands_import_only_what_they_use(tmp_path, args, allowed):
 
 
 def test_fly_leaves_the_plotting_and_tables_stack_to_its_figure_worker(tmp_path):
-    """The flight's process runs numba (which loads scipy's BLAS for itself) but neither
-    pandas nor matplotlib (the figures are drawn by a child process) nor the scipy modules
-    flapcli used to call (special functions, optimisation, statistics)."""
+    """The flight's process runs numba but neither pandas nor matplotlib (the figures are drawn
+    by child processes) nor scipy's modules (numba would load scipy.linalg's BLAS for itself;
+    fly's kernels call none, and the controller's linear algebra is flapcli.linalg). numba
+    imports the bare ``scipy`` package (13 ms) to read its version."""
     mods, scipy = _modules(
         ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(tmp_path / "f")], tmp_path
     )
-    assert mods & HEAVY <= {"numba", "llvmlite", "scipy"}
-    assert not [m for m in scipy if m.startswith(("scipy.special", "scipy.optimize", "scipy.stats"))]
+    assert mods & HEAVY <= {"numba", "llvmlite", "scipy"}, mods & HEAVY
+    assert not [m for m in scipy if m.startswith(("scipy.linalg", "scipy.special", "scipy.optimize"))], scipy
     assert (tmp_path / "f" / "position.png").exists()
+
+
+def test_numba_started_without_scipy_leaves_scipy_importable():
+    """The block on scipy.linalg's BLAS lasts only while numba sets up: flapcli's kernels run,
+    scipy.linalg imports and works after it."""
+    code = (
+        "import sys\n"
+        "from flapcli.procs import start_numba_without_scipy\n"
+        "start_numba_without_scipy()\n"
+        "assert 'scipy.linalg' not in sys.modules\n"
+        "from flapcli.sim import warm_up; warm_up()\n"
+        "import numpy as np, scipy.linalg\n"
+        "assert abs(scipy.linalg.det(np.eye(3) * 2.0) - 8.0) < 1e-12\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+@pytest.mark.parametrize(
+    "args, code",
+    [
+        (["fly", str(CONFIGS / "open_loop_hover.yaml"), "--json", "--format", "csv,none"], 0),
+        (["fly", str(CONFIGS / "open_loop_hover.yaml"), "--json", "--format", "xlsx"], 2),
+    ],
+)
+def test_console_script_exits_with_the_commands_status_and_flushed_output(tmp_path, args, code):
+    """``python -m flapcli`` leaves through the quick exit: the status is the command's and
+    everything printed arrives (the JSON object whole)."""
+    out = subprocess.run(
+        [sys.executable, "-m", "flapcli", *args, "--out", str(tmp_path / "f")],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert out.returncode == code, out.stderr
+    if code == 0:
+        assert json.loads(out.stdout)["status"] == "ok"
+    else:
+        assert out.stderr.startswith("error: --format") and not (tmp_path / "f").exists()
