@@ -1,11 +1,11 @@
 """Benchmark: what a user waits for, whole commands in fresh processes.
 
 Prints, for ``flapcli fly configs/paper_mission.yaml`` (default outputs): the whole process's
-wall time and its split (start-up, controller design, flight loop, writing, figures, from the
-run's manifest), the loop's real-time factor and its ratio to the kernel limit (the compiled
-truth-model right-hand side alone, 4 calls per RK4 step, 48 steps per wingbeat); the start-up of
-``flapcli --help``, ``validate`` and ``derivatives``; and a 600 s hover's wall time and peak RSS
-(memory stays bounded: the history streams to disk).
+wall time and its split (start-up and exit, controller design, flight loop, writing, figures,
+from the run's manifest), the same without figures, the loop's real-time factor and its ratio
+to the kernel limit (the compiled truth-model right-hand side alone, 4 calls per RK4 step, 48
+steps per wingbeat); the start-up of ``flapcli --help``, ``validate`` and ``derivatives``; and
+a 600 s hover's wall time and peak RSS (memory stays bounded: the history streams to disk).
 
 Run: ``python benchmarks/bench_cli.py [--long]`` (``--long`` adds the 600 s hover).
 """
@@ -64,25 +64,36 @@ def kernel_limit() -> float:
     return (n / 48 * 2 * np.pi / w0) / best
 
 
-def fly_paper(tmp: Path) -> None:
+def _fly_runs(tmp: Path, extra: list[str], n: int = 3):
     out = tmp / "fly"
     runs = []
-    for _i in range(3):
-        wall, rss, _ = run(["fly", "configs/paper_mission.yaml", "--json", "--out", str(out), "--force"])
+    for _i in range(n):
+        args = ["fly", "configs/paper_mission.yaml", "--json", "--out", str(out), "--force", *extra]
+        wall, rss, _ = run(args)
         man = json.loads((out / "manifest.json").read_text())
         runs.append((wall, man["timings_s"], rss))
-    wall, t, rss = min(runs, key=lambda r: r[0])
+    return min(runs, key=lambda r: r[0]), sorted(r[0] for r in runs)
+
+
+def fly_paper(tmp: Path) -> None:
+    (wall, t, rss), walls = _fly_runs(tmp, [])
     loop = t.get("flight_loop", float("nan"))
-    known = sum(
-        t.get(k, 0.0) for k in ("controller_design", "flight_loop", "aero_power", "writing", "figures")
-    )
-    other = wall - known
-    g = {k: t.get(k, 0.0) for k in ("controller_design", "aero_power", "writing", "figures")}
+    inside = t.get("total", float("nan"))
+    g = {
+        k: t.get(k, 0.0)
+        for k in ("controller_design", "figure_data", "writing", "figures", "figures_drawing")
+    }
     print("flapcli fly configs/paper_mission.yaml (14 s of flight; best of 3 fresh processes):")
     print(f"  whole process: {wall:.2f} s wall -> {14.0 / wall:.1f}x real time end to end (target >= 7x)")
-    print(f"  split: start-up and the rest {other:.2f} s, controller design {g['controller_design']:.2f} s,")
-    print(f"         flight loop {loop:.2f} s, power {g['aero_power']:.2f} s, writing {g['writing']:.2f} s,")
-    print(f"         figures {g['figures']:.2f} s; peak RSS {rss} MB")
+    print(f"                 (the 3 runs: {', '.join(f'{w:.2f}' for w in walls)} s)")
+    print(f"  split: start-up and exit {wall - inside:.2f} s (imports, mission, numba's set-up)")
+    print(f"         controller design {g['controller_design']:.2f} s, flight loop {loop:.2f} s")
+    tables = g["writing"] - g["figure_data"]
+    print(f"         tables and summary {tables:.2f} s, figure data {g['figure_data']:.2f} s")
+    print(f"         waiting for the figures {g['figures']:.2f} s (each child drew for up to")
+    print(f"         {g['figures_drawing']:.2f} s, in parallel with the tables); peak RSS {rss} MB")
+    (wall_nf, t_nf, _), _ = _fly_runs(tmp, ["--format", "csv,none"])
+    print(f"  without figures (--format csv,none): {wall_nf:.2f} s wall -> {14.0 / wall_nf:.1f}x real time")
     limit = kernel_limit()
     print(f"  flight loop: {14.0 / loop:.1f}x real time (target >= 20x); kernel limit {limit:.1f}x;")
     print(f"               the loop runs at {14.0 / loop / limit:.0%} of the kernel limit")

@@ -247,6 +247,24 @@ def _formats(text: str) -> tuple[str, ...]:
         raise ConfigError([Problem("--format", "", str(exc))]) from None
 
 
+FIGURE_PROCESSES_ENV = "FLAPCLI_FIGURE_PROCESSES"
+
+
+def _figure_processes() -> int | None:
+    """``$FLAPCLI_FIGURE_PROCESSES``: child processes drawing a flight's figures (0 to 5; 0:
+    drawn by flapcli itself, after the tables), or None (unset: one per usable CPU)."""
+    from .config import ConfigError, Problem
+
+    text = os.environ.get(FIGURE_PROCESSES_ENV, "").strip()
+    if not text:
+        return None
+    if not (text.isdigit() and int(text) <= 5):
+        raise ConfigError(
+            [Problem(FIGURE_PROCESSES_ENV, "", f"{text[:20]!r} is not a whole number from 0 to 5")]
+        )
+    return int(text)
+
+
 def _fly_formats(text: str) -> tuple[tuple[str, ...], str]:
     """``fly --format`` as (figure formats, table format): ``csv`` or ``parquet`` choose the
     tables' format (default CSV), ``png``, ``pdf``, ``svg`` the figures' (default PNG), ``none``
@@ -648,6 +666,7 @@ def fly(
     from .report.io import plan_output, to_json
 
     formats, table_format = _fly_formats(format_)
+    figure_processes = _figure_processes()
     m = load_mission(mission)
     start_numba_without_scipy()
     folder = plan_output(out, "fly", m.name, force=force)
@@ -671,6 +690,7 @@ def fly(
             notes=notes,
             formats=formats,
             table_format=table_format,
+            figure_processes=figure_processes,
         )
     if job.status == "not_started":
         _err(f"interrupted before the flight began; nothing flown ({folder})")

@@ -25,6 +25,9 @@ def paper():
 def _reports_in_tmp(tmp_path, monkeypatch):
     """Runs without --out write under a temporary reports root, never the repo's."""
     monkeypatch.setenv("FLAPCLI_REPORTS", str(tmp_path / "reports"))
+    # flights draw their figures in the test's process (pytest has matplotlib loaded; a child
+    # per CPU would load it again for every flight); the tests of the children unset this
+    monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", "0")
 
 
 def make_vehicle(chord, taper_frac, length, alpha_deg, dx=2e-3, hw=4e-3, dz=0.0, mass=90e-6):

@@ -78,12 +78,14 @@ def run_fly_job(
     formats: tuple[str, ...] = ("png",),
     table_format: str = "csv",
     figures_in_parallel: bool = True,
+    figure_processes: int | None = None,
 ) -> FlightOutcome:
     """Design the controller, fly the mission and write its outputs into ``folder``.
 
-    The figures are drawn by a child process started first (it loads the plotting stack while
-    the controller is designed and the mission flown) in parallel with the tables, unless
-    ``figures_in_parallel`` is False. A flight that records more than :data:`STREAM_ROWS`
+    The figures are drawn by ``figure_processes`` child processes (default: one per usable
+    CPU, at most five; 0, or ``figures_in_parallel`` False: in this process) started first
+    (they load the plotting stack while the controller is designed and the mission flown), in
+    parallel with the tables. A flight that records more than :data:`STREAM_ROWS`
     rows streams its history to ``timeseries`` as it goes and keeps about :data:`KEEP_ROWS`
     rows in memory.
     """
@@ -96,7 +98,8 @@ def run_fly_job(
     with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
         t0 = time.perf_counter()
         # one child per core (the parent writes the tables meanwhile, then waits)
-        worker = FigurePool(figure_groups(usable_cpus())) if figures_in_parallel and formats else None
+        n = usable_cpus() if figure_processes is None else figure_processes
+        worker = FigurePool(figure_groups(n)) if figures_in_parallel and formats and n > 0 else None
         writer = None
         try:
             _stage(manifest, "designing the controller")

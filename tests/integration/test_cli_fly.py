@@ -162,6 +162,8 @@ def test_parquet_tables_hold_the_csv_numbers(tmp_path):
 def test_figures_are_drawn_in_process_when_the_worker_cannot_start(tmp_path, monkeypatch):
     import flapcli.report.figure_worker as fw
 
+    monkeypatch.delenv("FLAPCLI_FIGURE_PROCESSES")
+
     def no_child(*a, **k):
         raise OSError("no more processes")
 
@@ -179,6 +181,7 @@ def test_a_failing_figure_worker_is_reported_and_keeps_the_tables(tmp_path, monk
     tables and summary written, the manifest failed."""
     import flapcli.report.figure_worker as fw
 
+    monkeypatch.delenv("FLAPCLI_FIGURE_PROCESSES")
     real = fw.FigureWorker.submit
 
     def broken(self, folder, res, mission, formats):
@@ -242,3 +245,36 @@ def test_format_none_writes_the_tables_and_no_figures(tmp_path):
         ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(tmp_path / "g"), "--format", "none,png"],
     )
     assert res.exit_code == 2 and "'none'" in res.stderr and not (tmp_path / "g").exists()
+
+
+@pytest.mark.parametrize("n", ["1", "2"])
+def test_figure_children_share_the_figures_out(tmp_path, monkeypatch, n):
+    """FLAPCLI_FIGURE_PROCESSES children draw the five figures between them, in parallel with
+    the tables; each figure is written once."""
+    monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", n)
+    out = tmp_path / "f"
+    _fly([str(CONFIGS / "open_loop_hover.yaml")], out)
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["timings_s"]["figures_drawing"] > 0  # drawn by the children
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == sorted(
+        f"{k}.png" for k in ("trajectory", "position", "attitude", "controls", "wing_forces")
+    )
+
+
+def test_figure_groups_cover_every_figure_once():
+    from flapcli.report.flight import FLIGHT_FIGURE_NAMES, figure_groups
+
+    for n in range(1, 7):
+        groups = figure_groups(n)
+        assert len(groups) == min(n, 5) and all(groups)
+        assert sorted(x for g in groups for x in g) == sorted(FLIGHT_FIGURE_NAMES)
+
+
+@pytest.mark.parametrize("value", ["-1", "6", "two", "1.5"])
+def test_bad_figure_processes_exit_2_nothing_written(tmp_path, monkeypatch, value):
+    monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", value)
+    out = tmp_path / "f"
+    res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
+    assert res.exit_code == 2 and "FLAPCLI_FIGURE_PROCESSES" in res.stderr, res.output
+    assert not out.exists()

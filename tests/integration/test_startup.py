@@ -3,6 +3,7 @@ fresh interpreter per command: the heavy libraries a command leaves alone must n
 ``sys.modules`` when it exits."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -27,7 +28,10 @@ runpy.run_module("flapcli", run_name="__main__")
 
 
 def _modules(args, cwd):
-    out = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True, cwd=cwd)
+    env = {k: v for k, v in os.environ.items() if k != "FLAPCLI_FIGURE_PROCESSES"}  # the default
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE, *args], capture_output=True, text=True, cwd=cwd, env=env
+    )
     assert out.returncode == 0, out.stderr
     lines = {
         ln.split(" ", 1)[0]: json.loads(ln.split(" ", 1)[1]) for ln in out.stderr.splitlines() if " [" in ln
