@@ -47,7 +47,12 @@ from .vehicle import Vehicle
 
 
 # --------------------------------------------------------------------------- records
-@dataclass
+def _plain(v):
+    """A numpy scalar as the Python number it holds; anything else as it is."""
+    return v.item() if isinstance(v, np.generic) else v
+
+
+@dataclass(slots=True)
 class CycleRecord:
     """One wing cycle: the command held over it, and the means measured over it (SI, rad).
 
@@ -596,7 +601,8 @@ class Flight:
             eta=cmd.eta,
             offset=o.cycle.offset if o.cycle else 0.0,
             dA=o.cycle.dA if o.cycle else 0.0,
-            controller=dict(self.controller.info(o.side) or {}),
+            # plain floats: a numpy scalar costs 32 bytes and a wingbeat a dozen of them
+            controller={k: _plain(v) for k, v in (self.controller.info(o.side) or {}).items()},
         )
         self.cycles.append(rec)
         self.open[o.side] = (rec, t, self.cum.copy())
