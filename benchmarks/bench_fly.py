@@ -1,7 +1,8 @@
-"""Benchmark: real-time factor of a 2 s truth-model hover at the default fidelity, one core.
+"""Benchmark: real-time factor of the flight loop at the default fidelity, one core.
 
 Prints the one-time compilation (or cache load) separately, the cost of one right-hand side
-(both wings, truth model) in microseconds, and simulated seconds per wall second.
+(both wings, truth model) in microseconds, and simulated seconds per wall second of a 2 s
+open-loop hover and of the paper mission's closed loop (14 s).
 Run: ``python benchmarks/bench_fly.py``.
 """
 
@@ -44,8 +45,29 @@ def main() -> None:
     print(f"one-time compilation / cache load: {compile_s:.2f} s")
     print(f"right-hand side (both wings): {rhs_us:.2f} us")
     print(
-        f"2 s hover: wall {best:.3f} s -> real-time factor {2.0 / best:.1f}x "
-        f"(simulated seconds per wall second; target >= 10x), status {res.status}"
+        f"2 s open-loop hover: wall {best:.3f} s -> real-time factor {2.0 / best:.1f}x "
+        f"(simulated seconds per wall second), status {res.status}"
+    )
+    paper_mission()
+
+
+def paper_mission() -> None:
+    """The paper mission's flight loop, closed loop (the controller called every wingbeat),
+    best of 3 in this process (the controller designed once, outside the timing)."""
+    from pathlib import Path
+
+    from flapcli.config import load_mission
+    from flapcli.missions import build_controller, fly
+
+    m = load_mission(Path(__file__).resolve().parents[1] / "configs" / "paper_mission.yaml")
+    best, res = math.inf, None
+    for _ in range(3):
+        res = fly(m, controller=build_controller(m))
+        best = min(best, res.wall_time)
+    err = res.controller_summary["max_position_error_m"] * 1e3
+    print(
+        f"paper mission ({m.duration:.0f} s, closed loop): loop {best:.3f} s -> "
+        f"{m.duration / best:.1f}x real time (target >= 20x); max position error {err:.4f} mm"
     )
 
 

@@ -76,9 +76,7 @@ class ParameterSpec:
     def from_unit(self, u: np.ndarray) -> np.ndarray:
         """Map uniform samples on (0, 1) to this parameter (SI)."""
         if self.distribution == "normal":
-            from scipy.stats import norm
-
-            return self.mean + self.std * norm.ppf(np.clip(u, 1e-12, 1 - 1e-12))
+            return self.mean + self.std * normal_ppf(np.clip(u, 1e-12, 1 - 1e-12))
         if self.low is not None:
             return self.low + (self.high - self.low) * u
         vals = np.asarray(self.grid(), float)
@@ -167,6 +165,30 @@ def design_id(params: dict) -> str:
     return hashlib.sha1(key.encode()).hexdigest()[:12]
 
 
+def latin_hypercube(n: int, d: int, seed: int | None) -> np.ndarray:
+    """``n`` Latin hypercube samples on (0, 1)^d: each column takes one value in each of the
+    ``n`` equal strata, in a random order, at a random point of the stratum. The same numbers as
+    ``scipy.stats.qmc.LatinHypercube(d, seed=np.random.default_rng(seed)).random(n)`` (the
+    scrambled design, tested), without importing scipy.stats (0.7 s)."""
+    # scipy draws from a child of the seed's generator (SeedSequence.spawn), so do we
+    rng = np.random.Generator(np.random.PCG64(np.random.default_rng(seed).bit_generator.seed_seq.spawn(1)[0]))
+    jitter = rng.uniform(size=(n, d))
+    perms = np.tile(np.arange(1, n + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(perms[i, :])
+    return (perms.T - jitter) / n
+
+
+def normal_ppf(u: np.ndarray) -> np.ndarray:
+    """The standard normal distribution's quantile function at ``u`` in (0, 1) (Wichura's
+    AS241 through :class:`statistics.NormalDist`, to round-off)."""
+    from statistics import NormalDist
+
+    inv = NormalDist().inv_cdf
+    u = np.asarray(u, float)
+    return np.fromiter((inv(x) for x in u.ravel()), float, u.size).reshape(u.shape)
+
+
 def generate_designs(spec: SweepSpec) -> list[dict]:
     """The designs of a sweep, in a fixed order (the same seed gives the same designs)."""
     paths = spec.paths
@@ -179,9 +201,7 @@ def generate_designs(spec: SweepSpec) -> list[dict]:
 
         return sobol_designs(spec.parameters, n, spec.seed)
     if spec.design == "lhs":
-        from scipy.stats import qmc
-
-        u = qmc.LatinHypercube(d=d, seed=np.random.default_rng(spec.seed)).random(n)
+        u = latin_hypercube(n, d, spec.seed)
     elif spec.design == "random":
         u = np.random.default_rng(spec.seed).random((n, d))
     else:

@@ -156,7 +156,17 @@ def atomic_savefig(
     already fits its page and is saved as it is."""
     import io
 
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
     path = Path(path)
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        # a figure with a layout engine fits its page: lay it out once, here, and drop the
+        # engine, so that savefig draws it once instead of twice (and cropping adds nothing)
+        if not isinstance(engine, PlaceHolderLayoutEngine):
+            engine.execute(fig)
+        fig.set_layout_engine(None)
+        tight = False
     names = []
     for fmt in formats or ("png",):
         buf = io.BytesIO()

@@ -130,10 +130,29 @@ def run_sweep_job(
             raise
 
 
+def _preload_reporting() -> None:
+    """Import what the summary and figures need (pandas, matplotlib: 0.6 s) in a background
+    thread while the workers fly, which leaves the parent idle. Only where the workers are
+    spawned, not forked (a fork while a thread holds the import lock could deadlock a child)."""
+    import threading
+
+    def load() -> None:
+        try:
+            import pandas  # noqa: F401
+
+            from . import figures  # noqa: F401 - matplotlib
+        except Exception:  # noqa: BLE001 - only a head start; the real import reports errors
+            pass
+
+    threading.Thread(target=load, name="flapcli-preload", daemon=True).start()
+
+
 def _run(
     spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats=("png",)
 ) -> SweepOutcome:
     csvw = ResultsCSV(results, cols)
+    if "fly" in spec.metrics and not dask:
+        _preload_reporting()
     t0 = time.time()
     done = [0]
     bar = progress(len(pending)) if progress else contextlib.nullcontext(lambda n: None)
