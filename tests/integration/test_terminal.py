@@ -123,9 +123,14 @@ def test_help_wraps_cleanly_with_metavars_and_an_example(command):
         assert w in text, w
 
 
-def test_shell_completion_script_and_protocol():
+def test_shell_completion_script_and_protocol(monkeypatch):
+    import typer.completion
+
+    # typer takes the shell from the process tree (shellingham), which a test run in the
+    # background does not have: say it is bash
+    monkeypatch.setattr(typer.completion, "_get_shell_name", lambda: "bash")
     res = runner.invoke(app, ["--show-completion", "bash"], prog_name="flapcli")
-    assert res.exit_code == 0
+    assert res.exit_code == 0, (res.output, repr(res.exception))
     assert "complete -o default -F _flapcli_completion flapcli" in res.stdout
     env = {**os.environ, "_FLAPCLI_COMPLETE": "complete_bash", "COMP_WORDS": "flapcli fl", "COMP_CWORD": "1"}
     out = subprocess.run(
