@@ -27,11 +27,7 @@ def eng(x: float, digits: int = 4, unit: str = "") -> str:
         return "0" + (f" {unit}" if unit else "")
     if not math.isfinite(x):
         return str(x)
-    e = max(-18, min(9, 3 * math.floor(math.log10(abs(x)) / 3)))
-    s = f"{x / 10.0**e:.{digits}g}"
-    if abs(float(s)) >= 1000 and e < 9:  # rounding carried into the next prefix
-        e += 3
-        s = f"{x / 10.0**e:.{digits}g}"
+    s, e = _mantissa(x, digits)
     if unit:
         return f"{s} {_PREFIXES[e]}{unit}".rstrip()
     return f"{s}e{e}" if e else s
@@ -45,12 +41,19 @@ def eng_prefix(x: float, digits: int = 5) -> str:
         return "0"
     if not math.isfinite(x):
         return str(x)
+    s, e = _mantissa(x, digits)
+    return f"{s} {_PREFIXES[e]}".rstrip()
+
+
+def _mantissa(x: float, digits: int) -> tuple[str, int]:
+    """``x`` (finite, nonzero) as a mantissa of ``digits`` significant digits and the
+    engineering exponent (a multiple of 3, -18 to 9) it goes with."""
     e = max(-18, min(9, 3 * math.floor(math.log10(abs(x)) / 3)))
     s = f"{x / 10.0**e:.{digits}g}"
     if abs(float(s)) >= 1000 and e < 9:  # rounding carried into the next prefix
         e += 3
         s = f"{x / 10.0**e:.{digits}g}"
-    return f"{s} {_PREFIXES[e]}".rstrip()
+    return s, e
 
 
 #: What the SI prefixes of :func:`eng_prefix` mean (a table's legend).

@@ -298,8 +298,9 @@ def heatmap_figure(spec, ok, m):
     return fig
 
 
-def main_effects_figure(spec, ok, metrics):
-    """Each metric's mean over the other parameters against each parameter's grid values."""
+def _metric_by_parameter(spec, metrics, draw, what: str):
+    """A grid of panels, a row per metric and a column per parameter (display units), each
+    drawn by ``draw(ax, parameter, metric, parameter factor, metric factor)``."""
     from .figures import plt
 
     params = list(spec.parameters)
@@ -314,45 +315,35 @@ def main_effects_figure(spec, ok, metrics):
         ml, mu, mf = _label(m)
         for j, p in enumerate(params):
             pl, pu, pf = parameter_display(p)
-            g = ok.groupby(p.path)[m].mean()
             ax = axs[i, j]
-            ax.plot(g.index.values * pf, g.values * mf, "o-", ms=3, lw=1.1)
+            draw(ax, p, m, pf, mf)
             ax.grid(alpha=0.3)
             _plain(ax)
             if i == len(metrics) - 1:
                 ax.set_xlabel(_axis(pl, pu), fontsize=8)
             if j == 0:
                 ax.set_ylabel(_axis(ml, mu), fontsize=7)
-    fig.suptitle(_title(spec, "main effects (mean over the other parameters)"), fontsize=10)
+    fig.suptitle(_title(spec, what), fontsize=10)
     return fig
+
+
+def main_effects_figure(spec, ok, metrics):
+    """Each metric's mean over the other parameters against each parameter's grid values."""
+
+    def draw(ax, p, m, pf, mf):
+        g = ok.groupby(p.path)[m].mean()
+        ax.plot(g.index.values * pf, g.values * mf, "o-", ms=3, lw=1.1)
+
+    return _metric_by_parameter(spec, metrics, draw, "main effects (mean over the other parameters)")
 
 
 def scatter_grid_figure(spec, ok, metrics):
     """Each metric against each parameter, every design a dot (sobol samples)."""
-    from .figures import plt
 
-    params = list(spec.parameters)
-    fig, axs = plt.subplots(
-        len(metrics),
-        len(params),
-        figsize=(2.9 * len(params) + 0.8, 2.0 * len(metrics) + 0.9),
-        squeeze=False,
-        layout="constrained",
-    )
-    for i, m in enumerate(metrics):
-        ml, mu, mf = _label(m)
-        for j, p in enumerate(params):
-            pl, pu, pf = parameter_display(p)
-            ax = axs[i, j]
-            ax.plot(ok[p.path] * pf, ok[m] * mf, "o", ms=2.5, alpha=0.35, mew=0)
-            ax.grid(alpha=0.3)
-            _plain(ax)
-            if i == len(metrics) - 1:
-                ax.set_xlabel(_axis(pl, pu), fontsize=8)
-            if j == 0:
-                ax.set_ylabel(_axis(ml, mu), fontsize=7)
-    fig.suptitle(_title(spec, "every design, each metric against each parameter"), fontsize=10)
-    return fig
+    def draw(ax, p, m, pf, mf):
+        ax.plot(ok[p.path] * pf, ok[m] * mf, "o", ms=2.5, alpha=0.35, mew=0)
+
+    return _metric_by_parameter(spec, metrics, draw, "every design, each metric against each parameter")
 
 
 def _stat(stats, q: str) -> dict:
