@@ -97,7 +97,7 @@ def main() -> None:
         except ImportError:
             print("  (dask not installed: no Dask run)")
         else:
-            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as c:
                 rates["dask"] = measure(tmp, "Dask, 2 workers x 1 thread", ["--dask", c.scheduler_address])
     print(
         f"  target: >= 10000 designs/s marginal with --workers 1: {'met' if rates[1] >= 10000 else 'NOT met'}"

@@ -4,8 +4,9 @@
 matplotlib while the parent designs the controller and flies), hands it the flight through
 its standard input when the flight is over, and waits for it after the tables are written.
 The child ignores Ctrl-C and dies with its parent; it writes each figure atomically, and says
-on its standard output which it wrote. When the child cannot be started, or breaks, the
-figures are drawn in the parent (:func:`flapcli.report.flight.draw_flight_figures`).
+on its standard output which it wrote. :class:`FigurePool` shares the figures out among
+several such children (one per CPU). When a child cannot be started, the figures are drawn in
+the parent (:func:`flapcli.report.flight.draw_flight_figures`).
 """
 
 from __future__ import annotations

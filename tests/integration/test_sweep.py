@@ -126,7 +126,7 @@ def test_dask_local_cluster_equals_local_run(tmp_path):
         == 0
     )
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0"
     ) as cluster:
         res = runner.invoke(
             app, ["sweep", str(f), "--out", str(tmp_path / "dask"), "--dask", cluster.scheduler_address]
@@ -156,7 +156,7 @@ def test_dask_batches_slower_than_the_poll_are_waited_for(tmp_path, monkeypatch)
         tmp_path, "design: grid\nbatch_size: 4\nparameters:\n  mass: {values: [80 mg, 85 mg, 90 mg]}\n"
     )
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
     ) as c:
         res = runner.invoke(
             app, ["sweep", str(f), "--out", str(tmp_path / "d"), "--dask", c.scheduler_address]
