@@ -77,7 +77,12 @@ def safe(text: object) -> str:
     return _CONTROL.sub(_escape, str(text))
 
 
+_WARNINGS_PRINTED = [0]  # how many "warning:" lines this command printed
+
+
 def _err(msg: str) -> None:
+    if msg.startswith("warning:"):
+        _WARNINGS_PRINTED[0] += 1
     typer.echo(safe(msg), err=True)
 
 
@@ -122,6 +127,7 @@ def handle_errors(fn):
         from .config import ConfigError
         from .errors import OutputError, RunError
 
+        _WARNINGS_PRINTED[0] = 0
         with warnings.catch_warnings():
             warnings.simplefilter("always", UserWarning)
             warnings.showwarning = _show_warning
@@ -150,9 +156,10 @@ def handle_errors(fn):
                 import numpy as np
 
                 if isinstance(exc, (np.linalg.LinAlgError, ArithmeticError)):
+                    see = " (see the warnings above)" if _WARNINGS_PRINTED[0] else ""
                     _err(
                         f"error: the computation failed ({_first_line(exc)}); the vehicle's "
-                        "numbers may lie far outside the model's range (see the warnings above)"
+                        f"numbers may lie far outside the model's range{see}"
                     )
                     raise typer.Exit(EXIT_RUN_FAILED) from None
                 _err(f"error: internal error ({_first_line(exc)}); traceback in {_crash_log(exc)}")

@@ -178,6 +178,25 @@ def test_rank_of_a_4_megametre_chord_fails_in_one_line(tmp_path):
     errors = [ln for ln in res.stderr.splitlines() if ln.startswith("error: ")]
     assert len(errors) == 1 and "SVD did not converge" in errors[0]
     assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
+    # the error points at the warnings only when there are some (a 4 Mm chord gets them)
+    warned = any(ln.startswith("warning: ") for ln in res.stderr.splitlines())
+    assert ("see the warnings above" in errors[0]) == warned
+
+
+def test_a_failed_computation_without_warnings_does_not_point_at_any(tmp_path, monkeypatch):
+    import numpy as np
+
+    import flapcli.analysis
+
+    def broken(*a, **k):
+        raise np.linalg.LinAlgError("SVD did not converge")
+
+    monkeypatch.setattr(flapcli.analysis, "rank_analysis", broken)
+    res = runner.invoke(app, ["rank", "--out", str(tmp_path / "out")])
+    assert res.exit_code == 1, res.output
+    assert not [ln for ln in res.stderr.splitlines() if ln.startswith("warning: ")]
+    (error,) = [ln for ln in res.stderr.splitlines() if ln.startswith("error: ")]
+    assert "SVD did not converge" in error and "warnings above" not in error
 
 
 def test_names_in_an_optimisation(tmp_path):
