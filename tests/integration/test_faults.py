@@ -91,16 +91,20 @@ def test_sigkill_during_flight_leaves_a_partial_manifest_and_rerun_works(tmp_pat
     out = tmp_path / "f"
     m = _long_flight(tmp_path)
     proc = subprocess.Popen([*PY, "fly", str(m), "--out", str(out)], stderr=subprocess.PIPE, text=True)
-    _wait_for(lambda: (out / "manifest.json").exists(), what="the run folder")
+    # killed while it flies (the manifest is not being rewritten then: a kill in the middle of
+    # an atomic write leaves its temporary file, which the rerun below removes)
+    _wait_for(lambda: _stage(out) == "flying", what="the flight to begin")
     proc.kill()
     proc.communicate(timeout=60)
     man = _manifest(out)
     assert man["status"] == "running" and man["partial"] is True  # never finished
     assert not list(out.glob(".*.tmp"))
+    (out / ".manifest.json.cut.tmp").write_text('{"status": "runn')  # as a kill mid-write leaves
     m.write_text(m.read_text().replace("600 s", "0.05 s"))
     res = subprocess.run([*PY, "fly", str(m), "--out", str(out), "--force"], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert _manifest(out)["status"] == "complete"
+    assert not list(out.glob(".*.tmp"))
 
 
 @pytest.mark.slow
@@ -243,11 +247,17 @@ def test_two_concurrent_resumes_one_runs_the_other_is_refused(tmp_path):
         [*PY, "sweep", str(f), "--out", str(out), "--workers", "1"], stderr=subprocess.PIPE
     )
     _wait_for(lambda: (out / "manifest.json").exists(), what="the first run's folder")
-    second = subprocess.run(
-        [*PY, "sweep", str(f), "--out", str(out), "--workers", "1", "--resume"],
-        capture_output=True,
-        text=True,
-    )
+    # hold the first run (it keeps its lock) until the second has tried, however slow the
+    # machine: without this a first run that finished early would let the second through
+    first.send_signal(signal.SIGSTOP)
+    try:
+        second = subprocess.run(
+            [*PY, "sweep", str(f), "--out", str(out), "--workers", "1", "--resume"],
+            capture_output=True,
+            text=True,
+        )
+    finally:
+        first.send_signal(signal.SIGCONT)
     assert second.returncode == 2 and "another flapcli run" in second.stderr
     first.communicate(timeout=300)
     assert first.returncode == 0
