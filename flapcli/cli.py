@@ -1108,7 +1108,7 @@ def version_callback(value: bool):
 def main(
     version: Annotated[
         bool,
-        typer.Option("--version", callback=version_callback, is_eager=True, help="Show the version."),
+        typer.Option("--version", "-V", callback=version_callback, is_eager=True, help="Show the version."),
     ] = False,
 ) -> None:
     """Design studies of flapping-wing MAVs with biased split-cycle wingbeats."""

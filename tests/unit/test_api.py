@@ -34,8 +34,9 @@ def test_importing_flapcli_is_cheap():
     assert out.stdout.strip() == "[]"
 
 
-def test_python_dash_m_runs_the_cli():
-    out = subprocess.run([sys.executable, "-m", "flapcli", "--version"], capture_output=True, text=True)
+@pytest.mark.parametrize("flag", ["--version", "-V"])
+def test_python_dash_m_runs_the_cli(flag):
+    out = subprocess.run([sys.executable, "-m", "flapcli", flag], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.strip() == f"flapcli {flapcli.__version__}"
 
 
