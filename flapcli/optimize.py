@@ -66,6 +66,10 @@ FEASIBILITY_TOL = 1e-6
 ACTIVE_TOL = 1e-6
 #: Central-difference step in the scaled variables.
 FD_STEP = 1e-6
+#: Starts whose scaled objectives lie within this of the best reached the same optimum: the
+#: first of them in start order is reported (SLSQP stops at ftol 1e-15 of the scaled
+#: objective, so equal optima agree far closer; distinct local optima differ far more).
+OBJECTIVE_TIE_TOL = 1e-9
 
 #: Metrics that are smooth (analytic) functions of every sweepable parameter: closed forms
 #: in the planform, mass, gravity, density, hinge angle and root position.
@@ -1039,6 +1043,16 @@ def _lhs(D: int, n: int, seed: int) -> np.ndarray:
     return qmc.LatinHypercube(d=D, seed=np.random.default_rng(seed)).random(n)
 
 
+def _first_best(engine: _Engine, outcomes: list) -> dict:
+    """The first outcome (in start order) whose scaled objective is within
+    :data:`OBJECTIVE_TIE_TOL` of the best: starts that reached the same optimum differ only in
+    the last bits of their sums, which the machine and the library versions decide, so the
+    reported start (and its design, equal to the others' within the tolerance) must not."""
+    f = [engine.state(o["u"])["f"] for o in outcomes]
+    f_best = min(f)
+    return next(o for o, fk in zip(outcomes, f) if fk <= f_best + OBJECTIVE_TIE_TOL)
+
+
 def _solve(engine: _Engine, method: str, seed: int, max_iterations: int, n_starts: int, extra_starts=()):
     """One optimisation on the engine's current objective and constraints: the outcomes of
     every start and the chosen design (u, status, message)."""
@@ -1068,14 +1082,11 @@ def _solve(engine: _Engine, method: str, seed: int, max_iterations: int, n_start
                 "no design satisfies the constraints; reporting the least-violating design",
             )
 
-    def best_by(o):
-        return engine.state(o["u"])["f"]
-
     conv = [o for o in feasible if o["success"]]
     if conv:
-        best = min(conv, key=best_by)
+        best = _first_best(engine, conv)
         return outcomes, best["u"], "optimal", f"{best['start']}: {best['message']}"
-    best = min(feasible, key=best_by)
+    best = _first_best(engine, feasible)
     return (
         outcomes,
         best["u"],

@@ -212,12 +212,23 @@ def test_readme_quotes_this_output(min_power):
     block = re.search(r"```json\n(.*?)```", text[text.index(head) :], flags=re.S).group(1)
     quoted, data = json.loads(block), json.loads(min_power[0].stdout)
     assert set(quoted) == set(data)
-    assert quoted["objective"]["value"] == pytest.approx(data["objective"]["value"], rel=1e-12)
+    # What the problem decides, to the optimiser's accuracy: SLSQP stops at ftol 1e-15 of the
+    # scaled objective, so the optimum's value agrees to ~1e-12 and an interior variable to
+    # ~sqrt(1e-15) ~ 3e-8 (the chord sits on its bound exactly); 1e-9 and 1e-6 leave room.
+    assert quoted["objective"]["value"] == pytest.approx(data["objective"]["value"], rel=1e-9)
+    assert quoted["variables"].keys() == data["variables"].keys()
     for path, value in data["variables"].items():
-        assert quoted["variables"][path] == pytest.approx(value, rel=1e-9)
-    for k in ("status", "active_bounds", "evaluations", "name", "method", "message"):
+        assert quoted["variables"][path] == pytest.approx(value, rel=1e-6)
+    for k in ("status", "active_bounds", "name", "method"):
         assert quoted[k] == data[k], k
     assert quoted["constraints"].keys() == data["constraints"].keys()
+    for name, c in data["constraints"].items():
+        assert quoted["constraints"][name]["active"] == c["active"], name
+        assert quoted["constraints"][name]["value"] == pytest.approx(c["value"], rel=1e-6), name
+    # Not compared: the evaluation count and the start the message names, which the machine
+    # and the library versions decide (the README says "for example"); only their form.
+    assert isinstance(data["evaluations"], int) and data["evaluations"] > 0
+    assert re.fullmatch(r"start \d+: .+", data["message"]), data["message"]
     # and the file the README shows is the shipped one
     shipped = (CONFIGS / "min_power.yaml").read_text()
     yaml_block = re.search(r"`configs/min_power.yaml`:\n\n```yaml\n(.*?)```", text, flags=re.S).group(1)

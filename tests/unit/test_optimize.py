@@ -308,3 +308,41 @@ def test_optimize_takes_an_optimisation_file_spec():
     b = optimize(spec.problem, spec.base, landscape_points=0)
     assert a.to_dict() == b.to_dict() and a.status == "optimal"
     assert a.vehicle.wing.chord == pytest.approx(6e-3)
+
+
+class _Scaled:
+    """An engine stub whose scaled objective at a design is read from the outcome."""
+
+    def state(self, u):
+        return {"f": float(u[0])}
+
+
+@pytest.mark.parametrize(
+    "fs, first",
+    [
+        ([1.0 + 3e-12, 1.0, 1.0 + 2e-12, 1.5], 0),  # last-bit differences: the lowest start
+        ([1.2, 1.0 + 1e-12, 1.0], 1),
+        ([1.0 + 1e-6, 1.0], 1),  # a real difference (1e-6 of the scale) is not a tie
+        ([2.0], 0),
+    ],
+)
+def test_ties_between_starts_go_to_the_lowest_start(fs, first):
+    from flapcli.optimize import OBJECTIVE_TIE_TOL, _first_best
+
+    assert 1e-12 < OBJECTIVE_TIE_TOL < 1e-6
+    outcomes = [{"u": np.array([f]), "k": k} for k, f in enumerate(fs)]
+    assert _first_best(_Scaled(), outcomes)["k"] == first
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 7])
+def test_reported_start_is_the_first_that_reached_the_optimum(seed):
+    """Every start of the convex corner problem converges to (1, 0.4); the result names the
+    first converged start, whichever the last bits of the sums make lowest."""
+    from dataclasses import replace
+
+    r = _solve(replace(CORNER, seed=seed), corner)
+    conv = [o for o in r.starts if o.get("phase") == "start" and o["success"] and o["feasible"]]
+    best = min(o["objective"] for o in conv)
+    # scaled objective tie tolerance 1e-9; the objective here is O(1), so 1e-9 absolute is it
+    first = next(o for o in conv if o["objective"] <= best + 1e-9)
+    assert r.message.startswith(f"{first['start']}:"), (r.message, [o["start"] for o in conv])
