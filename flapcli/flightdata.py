@@ -3,7 +3,7 @@ mission): the analysis layer between the simulator and the figures, which plot t
 and compute nothing.
 
 Everything here is SI except where a name says otherwise (``_deg``, ``_hz``). Angles are the
-Z-Y-X Euler angles of docs/model.md Sec. 2 (roll about body x, vertical at hover: the heading;
+Z-Y-X Euler angles of docs/theory/model.md Sec. 2 (roll about body x, vertical at hover: the heading;
 pitch, about body y: the fore/aft tilt; yaw, about body z: the sideways tilt), unwrapped (a
 heading that turns through 180 deg goes on to 270 deg instead of jumping to -90 deg) and put on
 the commanded angles' branch.
@@ -18,7 +18,7 @@ import numpy as np
 
 from .control.base import LEFT, RIGHT, WingCommand
 
-#: Angle names by body axis (docs/model.md Sec. 2): what each Euler angle does at hover.
+#: Angle names by body axis (docs/theory/model.md Sec. 2): what each Euler angle does at hover.
 ANGLE_NAMES = (
     "heading (roll, about body x)",
     "fore/aft tilt (pitch, about body y)",

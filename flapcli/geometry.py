@@ -1,7 +1,7 @@
 """Planform integrals, span quadrature and wing frames (SI).
 
-Planform (docs/model.md, Sec. 3): chord c constant from the root to r = b, then tapering linearly to zero at
-the tip r = R. Moments are about the wing root.
+Planform (docs/theory/model.md, Sec. 3): chord c constant from the root to r = b, then tapering
+linearly to zero at the tip r = R. Moments are about the wing root.
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def planform_moments(chord, taper_start, length) -> dict[str, np.ndarray]:
 
 
 def planform(wing: Wing) -> Planform:
-    """Closed-form planform integrals of a wing (docs/model.md, Sec. 3)."""
+    """Closed-form planform integrals of a wing (docs/theory/model.md, Sec. 3)."""
     m = {k: float(v) for k, v in planform_moments(wing.chord, wing.taper_start, wing.length).items()}
     return Planform(
         IA=m["IA"], I3=m["I3"], ycp=m["I3"] / m["IA"], xcp=-0.5 * m["I2c2"] / m["IA"], area=m["area"]

@@ -15,7 +15,7 @@ down 1     [pi/(w-d), pi(3w-2d)/...)  w + sigma               [pi, 3pi/2) 1
 down 2     [..., 2 pi / w)            w + sigma               [3pi/2, 2pi) 1 + dA
 =========  =========================  ======================  =========  =======
 
-with sigma = d w / (w - 2 d) and xi = -2 pi d / (w - 2 d) (docs/model.md restores the minus signs
+with sigma = d w / (w - 2 d) and xi = -2 pi d / (w - 2 d) (docs/theory/model.md restores the minus signs
 the transcription lost). Bias timing, realizable (Sec. II): in cycle i the offset is
 eta_(i-1) and dA_i = eta_i - eta_(i-1), which makes the wing end cycle i exactly where cycle
 i+1 starts, whatever the bias sequence.

@@ -4,7 +4,7 @@ Every input flapcli reads (vehicle, limits, mission, waypoints, controllers, sim
 settings, sweeps) is a frozen dataclass whose fields are declared with the helpers below. The
 metadata is the one source of truth for the file reader (:mod:`flapcli.config`), for
 ``flapcli validate``, for the ``*_to_dict`` exporters and for the key tables of
-``docs/configuration.md``. This module sits on the bottom floor: it parses nothing and touches
+``docs/reference/configuration.md``. This module sits on the bottom floor: it parses nothing and touches
 no files.
 
 Unit kinds (SI unit inside flapcli):

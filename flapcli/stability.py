@@ -111,7 +111,7 @@ def stability_derivatives(
     Steps: ``dv`` m/s for velocities, ``dw`` rad/s for rates. The truth model is not smooth at
     rest (the lift direction jumps where the relative wind crosses the plate normal near stroke
     reversal), which leaves an O(step) error; at these steps it is below 1e-5 relative, and the
-    cross terms that vanish by symmetry stay below 1e-5 of their row (docs/model.md).
+    cross terms that vanish by symmetry stay below 1e-5 of their row (docs/theory/model.md).
 
     Examples
     --------

@@ -1,6 +1,6 @@
 """Vehicle parameters as frozen SI dataclasses (the bottom floor: no I/O, no units parsing).
 
-Frames (docs/model.md, Sec. 2): body x up at hover (lift along +x), y toward the right wing, z fore/aft
+Frames (docs/theory/model.md, Sec. 2): body x up at hover (lift along +x), y toward the right wing, z fore/aft
 (the direction the wings sweep). The right wing root is at ``wing_root``; the left root is
 its mirror image in y.
 """

@@ -8,7 +8,7 @@ direction of flapping: unit chord (trailing to leading edge) ``sin(a) x + cos(a)
 ``v_hat = s t`` with s the stroke direction (-1 upstroke, +1 downstroke; it flips at stroke
 reversal). Angle of attack: the smallest angle between the relative wind and the chord line
 (0..90 deg). Drag acts along the relative wind; lift perpendicular to it, along the part of the
-plate normal (taken on the side the wind blows toward) perpendicular to the wind (docs/model.md's
+plate normal (taken on the side the wind blows toward) perpendicular to the wind (docs/theory/model.md's
 rule for the four quadrants of Fig. 4). Each element's load acts at mid-chord
 ``p = root + r e - (c/2)(sin(a) x + cos(a) v_hat)``; moments about the CG.
 

@@ -8,7 +8,7 @@ the file, the key path and the line, before anything runs.
 
 Modules: :mod:`.yamlio` (safe YAML), :mod:`.units` (bounded unit parser), :mod:`.reader`
 (spec reader and exporter), :mod:`.files` (vehicle, mission, sweep and optimisation files), :mod:`.docs`
-(the key tables of ``docs/configuration.md``).
+(the key tables of ``docs/reference/configuration.md``).
 """
 
 from ..mission import Mission, Waypoint

@@ -1,6 +1,6 @@
-"""The key tables of ``docs/configuration.md``, generated from the specs (so that a key cannot
+"""The key tables of ``docs/reference/configuration.md``, generated from the specs (so that a key cannot
 be documented, accepted or read in one place only). Regenerate with
-``python -m flapcli.config.docs > docs/configuration.md``; a test checks the file is current."""
+``python -m flapcli.config.docs > docs/reference/configuration.md``; a test checks the file is current."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from ..vehicle import Vehicle
 
 HEADER = """# Configuration files: every key
 
-Generated from the input specs (`python -m flapcli.config.docs > docs/configuration.md`); a
+Generated from the input specs (`python -m flapcli.config.docs > docs/reference/configuration.md`); a
 test keeps this file in step with the code. Quantities are bare numbers in SI (or in the unit
 a key's name spells, such as `_deg`), or strings with a unit: `"90 mg"`, `"4 mm"`,
 `"45 deg"`, `"120 Hz"` (a wingbeat frequency in Hz is converted to rad/s by 2 pi). A unit is
@@ -96,7 +96,7 @@ def _section(title: str, intro: str, cls: type, prefix: str = "") -> list[str]:
 
 
 def markdown() -> str:
-    """The whole of ``docs/configuration.md``."""
+    """The whole of ``docs/reference/configuration.md``."""
     out = [HEADER]
     out += _section(
         "Vehicle files",

@@ -695,7 +695,11 @@ def _check_metrics(r: Reader, data) -> None:
         r.error(
             path,
             f"unknown metric {metric!r}"
-            + (f" (did you mean {hint!r}?)" if hint else "; the metric columns are in docs/configuration.md"),
+            + (
+                f" (did you mean {hint!r}?)"
+                if hint
+                else "; the metric columns are in docs/reference/configuration.md"
+            ),
         )
 
 

@@ -4,7 +4,7 @@ Inputs ``u = [delta_R, delta_L, d_omega_R, d_omega_L, eta_R, eta_L]`` (rad/s, ra
 
 The paper's Eq. 69 solves ``B_A1 u = G_des - B_A2 (-eta_prev)`` every wingbeat: a dead-beat
 cancellation of the previous bias. In the realizable timing (what an oscillator flies) that
-makes the bias obey eta_i = k eta_(i-1) with k < -1: it alternates and grows (docs/model.md,
+makes the bias obey eta_i = k eta_(i-1) with k < -1: it alternates and grows (docs/theory/model.md,
 Sec. 12, gives k; tests/unit/test_control.py checks it). flapcli
 instead allocates through the bias's *persistent* effectiveness (the pitching moment a bias
 held cycle after cycle gives, B_A1 + B_A2 on the bias columns) and leaves the one-wingbeat

@@ -64,7 +64,7 @@ class OpenLoopSpec:
 class Weights:
     """Bryson scales of the wingbeat controller's LQR (the largest acceptable error of each
     state and the largest acceptable command). Unset, each is scaled to the vehicle (its
-    wingbeat period, inertia, weight and actuator authority; docs/model.md, Sec. 12), so that
+    wingbeat period, inertia, weight and actuator authority; docs/theory/model.md, Sec. 12), so that
     the loop's dimensionless gains are the same whatever its size; set, it replaces that scale."""
 
     position: float | None = quantity("length", None, doc="position error", gt=0)

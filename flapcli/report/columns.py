@@ -2,7 +2,7 @@
 
 Each run folder gets a ``columns.json`` sidecar (written by :func:`write_columns` when the
 manifest is closed) with the unit and meaning of every column of its CSV files and every key of
-its JSON files, looked up here; README's file-columns section is generated from the same
+its JSON files, looked up here; docs/reference/outputs.md is generated from the same
 registry (:func:`markdown`), and a test compares both with what the writers write.
 
 Patterns name families of columns with placeholders: ``{scheme}`` (sccpfm, bobweight, bias),
@@ -177,7 +177,7 @@ _MANIFEST = (
     ("argv", "text", "the command line"),
     ("cwd", "text", "the working folder"),
     ("inputs.*", "text", "the files and options given (paths, option values)"),
-    ("config_si.*", "SI", "the resolved configuration in SI (keys as in docs/configuration.md)"),
+    ("config_si.*", "SI", "the resolved configuration in SI (keys as in docs/reference/configuration.md)"),
     ("config_units", "text", "what config_si's units are"),
     ("seeds.*", "count", "random seeds"),
     ("versions.*", "text", "library versions"),
@@ -434,7 +434,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
     ),
 }
 
-#: Files whose columns are documented here, per command (README's section follows this order).
+#: Files whose columns are documented here, per command (docs/reference/outputs.md follows this order).
 COMMAND_FILES = {
     "derivatives": ("derivatives.csv", "stability.csv", "summary.json"),
     "rank": ("rank.csv", "summary.json"),
@@ -594,7 +594,7 @@ def sidecar(command: str, columns: dict[str, list[str]]) -> dict:
     return {
         "about": "unit and meaning of every column and JSON key of this folder's files; nested JSON "
         "keys joined with '.', list items with '[]'; units SI unless the name says otherwise; "
-        "'1' dimensionless, 'count' a whole number (README: 'Output files')",
+        "'1' dimensionless, 'count' a whole number (docs/reference/outputs.md)",
         "command": command,
         "files": files,
     }
@@ -607,10 +607,10 @@ def write_columns(folder: Path, command: str, manifest: dict | None = None) -> N
     atomic_write_json(Path(folder) / "columns.json", sidecar(command, folder_columns(folder, manifest)))
 
 
-# --------------------------------------------------------------------------- README
+# --------------------------------------------------------------------------- docs
 def markdown() -> str:
-    """README's section of output files: per command and file, each column (pattern), its unit
-    and meaning."""
+    """The tables of output files: per command and file, each column (pattern), its unit and
+    meaning."""
     lines = [
         "Every run folder also holds `columns.json`: the unit and meaning of each column and JSON "
         "key of its files, from the same registry (`flapcli/report/columns.py`) as this list. "
@@ -635,19 +635,18 @@ def markdown() -> str:
     return "\n".join(lines)
 
 
-def update_readme(path: Path) -> None:
-    """Replace README's section between ``<!-- columns: start -->`` and ``<!-- columns: end -->``
-    with :func:`markdown`."""
-    text = Path(path).read_text(encoding="utf-8")
-    start, end = "<!-- columns: start -->\n", "<!-- columns: end -->"
-    a, b = text.index(start) + len(start), text.index(end)
-    Path(path).write_text(text[:a] + markdown().strip() + "\n" + text[b:], encoding="utf-8")
+OUTPUTS_HEADER = """# Output files: every column
+
+Generated from the column registry (`python -m flapcli.report.columns > docs/reference/outputs.md`);
+a test keeps this file in step with the code.
+
+"""
+
+
+def page() -> str:
+    """The whole of ``docs/reference/outputs.md``: :data:`OUTPUTS_HEADER`, then :func:`markdown`."""
+    return OUTPUTS_HEADER + markdown().strip() + "\n"
 
 
 if __name__ == "__main__":  # pragma: no cover
-    import sys
-
-    if sys.argv[1:]:
-        update_readme(Path(sys.argv[1]))  # python -m flapcli.report.columns README.md
-    else:
-        print(markdown())
+    print(page(), end="")  # python -m flapcli.report.columns > docs/reference/outputs.md

@@ -1,6 +1,6 @@
 """Acceptance against published and checked numbers.
 
-Source: docs/model.md (the project's reconstruction of the paper), Sec. 10 "Stability
+Source: docs/theory/model.md (the project's reconstruction of the paper), Sec. 10 "Stability
 derivatives at hover" (12 Gauss points per planform piece, 400-point time quadrature, central
 differences; converged to 4 digits) and its reference numbers for the Table 2 vehicle of
 Oppenheimer, Doman & Sigthorsson, JGCD 2011.
@@ -11,7 +11,7 @@ import pytest
 
 from flapcli.analysis import stability_derivatives
 
-# (row, column, value): docs/model.md's nonzero stability derivatives
+# (row, column, value): docs/theory/model.md's nonzero stability derivatives
 REFERENCE = [
     ("Fx", "u", -1.9508e-4),
     ("Fy", "v", -1.0166e-4),
@@ -33,7 +33,7 @@ def test_stability_derivatives_table2(paper):
     seen = np.zeros_like(S, dtype=bool)
     for r, c, val in REFERENCE:
         i, j = ROWS.index(r), COLS.index(c)
-        # docs/model.md prints 4-5 digits: agreement to 5e-4 relative
+        # docs/theory/model.md prints 4-5 digits: agreement to 5e-4 relative
         assert S[i, j] == pytest.approx(val, rel=5e-4), (r, c)
         seen[i, j] = True
     # "all others zero to round-off": below 1e-4 of the row's largest entry
@@ -42,7 +42,7 @@ def test_stability_derivatives_table2(paper):
 
 
 def test_roll_damping_per_inertia(paper):
-    """docs/model.md: roll about x is damped at 89 1/s; dMy/dw / Iyy = +38 1/(m s)."""
+    """docs/theory/model.md: roll about x is damped at 89 1/s; dMy/dw / Iyy = +38 1/(m s)."""
     S = stability_derivatives(paper).matrix
     I = paper.inertia_diag
     assert -S[3, 3] / I[0] == pytest.approx(89, abs=1)

@@ -1,9 +1,8 @@
 """Units in every name or in the one registry: every column and JSON key each command writes
 has its unit and meaning in flapcli.report.columns, its folder's columns.json says them, and
-README's file-columns section is generated from the same registry."""
+docs/reference/outputs.md is generated from the same registry."""
 
 import json
-import re
 
 import pytest
 from typer.testing import CliRunner
@@ -16,7 +15,7 @@ from flapcli.report.columns import (
     csv_columns,
     describe,
     json_keys,
-    markdown,
+    page,
 )
 
 from ..conftest import CONFIGS, ROOT
@@ -129,8 +128,9 @@ def test_an_unknown_column_is_marked_not_documented():
     assert describe("sweep", "results.csv", "sv_nope_1") is None
 
 
-def test_readme_lists_the_columns_of_every_file():
-    text = (ROOT / "README.md").read_text()
-    m = re.search(r"<!-- columns: start -->\n(.*?)<!-- columns: end -->", text, re.S)
-    assert m, "README has no generated columns section"
-    assert m.group(1).strip() == markdown().strip(), "regenerate: python -m flapcli.report.columns"
+def test_the_outputs_page_is_generated_from_the_registry():
+    committed = (ROOT / "docs" / "reference" / "outputs.md").read_text()
+    assert committed == page(), "regenerate: python -m flapcli.report.columns > docs/reference/outputs.md"
+    for cmd, files in COMMAND_FILES.items():  # every documented file has its table on the page
+        for f in files:
+            assert f"`{f}`**" in committed, (cmd, f)

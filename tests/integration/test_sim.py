@@ -31,7 +31,7 @@ def test_euler_roundtrip():
 
 
 def test_roll_rate_is_damped_by_flapping_counter_torque(paper):
-    """docs/model.md: dMx/dp = -4.8643e-8 N m s, roll damped at 89 1/s for the box inertia."""
+    """docs/theory/model.md: dMx/dp = -4.8643e-8 N m s, roll damped at 89 1/s for the box inertia."""
     w0 = hover_frequency(paper)
     p0 = 5.0
     res = simulate(
@@ -71,7 +71,7 @@ def test_wing_position_continuous_with_changing_bias(paper):
 
 def test_desynchronised_wings_keep_their_own_periods(paper):
     w0 = hover_frequency(paper)
-    wr, wl = w0 + 5.0, w0 - 5.0  # docs/model.md: +-5 rad/s
+    wr, wl = w0 + 5.0, w0 - 5.0  # docs/theory/model.md: +-5 rad/s
     dur = 0.1
     res = simulate(paper, OpenLoop((wr,), (wl,)), dur, settings=SimulationSettings(record_every=1))
     for side, w in ((1, wr), (-1, wl)):
@@ -111,7 +111,7 @@ def test_on_orbit_start_removes_the_spurious_drift(paper):
     for flag in (False, True):
         res = simulate(paper, OpenLoop((w0,), (w0,)), dur, InitialConditions(on_orbit=flag))
         drift[flag] = np.linalg.norm(res.position[-1])
-    assert drift[False] > 5e-3  # docs/model.md: about 11 mm in 30 wingbeats from rest
+    assert drift[False] > 5e-3  # docs/theory/model.md: about 11 mm in 30 wingbeats from rest
     assert drift[True] < 0.2 * drift[False]
 
 

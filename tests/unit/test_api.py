@@ -58,7 +58,7 @@ def test_state_space_goes_into_scipy_signal():
     ss = flapcli.hover_state_space(flapcli.paper_vehicle(), "sccpfm")
     sys_ = scipy.signal.StateSpace(*ss[:4])
     assert sys_.A.shape == (12, 12) and len(ss.inputs) == 4 and ss.states[6] == "phi_x"
-    # the open-loop hover has the unstable fore/aft-pitch pair (docs/model.md)
+    # the open-loop hover has the unstable fore/aft-pitch pair (docs/theory/model.md)
     assert np.max(np.linalg.eigvals(ss.A).real) > 1.0
 
 

@@ -75,7 +75,7 @@ def test_closed_form_derivatives_equal_numerical_anywhere(g, frac, eta, prev, dw
         assert np.all(np.abs(c - n) <= 1e-6 * row)
 
 
-# docs/model.md, "Reference matrix for the Table 2 vehicle" (numerical averaging, paper timing)
+# docs/theory/model.md, "Reference matrix for the Table 2 vehicle" (numerical averaging, paper timing)
 B_A1_REF = np.array(
     [
         [0, 0, 1.170518e-06, 1.170518e-06, 2.207250e-04, 2.207250e-04],
@@ -103,7 +103,7 @@ def _row_rel(a, b):
 
 
 def test_reference_matrices_table2(paper):
-    """Acceptance: docs/model.md reference B_A1/B_A2 (7 printed digits -> 5e-7 of the entry)."""
+    """Acceptance: docs/theory/model.md reference B_A1/B_A2 (7 printed digits -> 5e-7 of the entry)."""
     res = control_derivatives(paper)
     assert res.omega0 == pytest.approx(754.28, abs=0.005)
     assert res.hover_frequency_hz == pytest.approx(120.05, abs=0.005)
@@ -119,7 +119,7 @@ def test_reference_matrices_table2(paper):
 
 
 def test_realizable_timing_moves_persistent_pitch_to_eta_prev(paper):
-    """docs/model.md: realizable dMy/deta = 1.21903e-6, dMy/deta_prev = +2.28214e-6 per wing;
+    """docs/theory/model.md: realizable dMy/deta = 1.21903e-6, dMy/deta_prev = +2.28214e-6 per wing;
     their sum, the persistent part omega0^2 ycp kL J1(1) = 3.50117e-6, is timing-invariant;
     condition numbers 3.9e4 (paper) and 9.1e4 (realizable)."""
     res = control_derivatives(paper, numerical=False)
@@ -146,7 +146,7 @@ def test_hover_lift_equals_weight(paper):
 
 
 def test_constant_bias_gives_persistent_pitch_only(paper):
-    """docs/model.md: a constant 3 deg bias on both wings -> My = 3.66e-7 N m and nothing else."""
+    """docs/theory/model.md: a constant 3 deg bias on both wings -> My = 3.66e-7 N m and nothing else."""
     k = QuasiSteadyConstants.from_vehicle(paper)
     w0 = hover_frequency(paper, k)
     eta = np.deg2rad(3.0)

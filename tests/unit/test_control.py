@@ -72,10 +72,10 @@ def test_saturation_keeps_altitude_and_attitude_first():
 
 
 def test_eq69_dead_beat_bias_alternates_in_the_realizable_timing():
-    """docs/model.md: with Eq. 69's cancellation of the previous bias, eta_i ~ k eta_(i-1) with
+    """docs/theory/model.md: with Eq. 69's cancellation of the previous bias, eta_i ~ k eta_(i-1) with
     k ~ -1.87 (realizable; alternating and growing) against +0.26 (paper timing): the pitch
     row alone (-1.8721, +0.2583). With the 5-DOF pseudoinverse of the closed forms: k = -2.10
-    and +0.24 (docs/model.md, section 12, lists both)."""
+    and +0.24 (docs/theory/model.md, section 12, lists both)."""
     r = control_derivatives(paper_vehicle(), numerical=False)
     rows = [0, 2, 3, 4, 5]
     k = {}

@@ -1,4 +1,4 @@
-"""Planform integrals against adaptive quadrature, and docs/model.md's Table 2 numbers."""
+"""Planform integrals against adaptive quadrature, and docs/theory/model.md's Table 2 numbers."""
 
 import numpy as np
 import pytest
@@ -30,7 +30,7 @@ def test_planform_matches_quadrature(c, frac, R):
 
 
 def test_table2_planform(paper):
-    # docs/model.md: IA = 1.4040e-9 m^4, ycp = 9.0115 mm, xcp = -0.99487 mm
+    # docs/theory/model.md: IA = 1.4040e-9 m^4, ycp = 9.0115 mm, xcp = -0.99487 mm
     pf = planform(paper.wing)
     assert pf.IA == pytest.approx(1.4040e-9, rel=1e-4)
     assert pf.ycp == pytest.approx(9.0115e-3, rel=1e-4)

@@ -56,7 +56,7 @@ def test_realizable_timing_is_continuous_across_cycles(etas, fracs):
 
 
 def test_paper_timing_jumps_by_second_difference():
-    # docs/model.md: the paper timing jumps by eta_(i+1) - 2 eta_i + eta_(i-1) at boundaries
+    # docs/theory/model.md: the paper timing jumps by eta_(i+1) - 2 eta_i + eta_(i-1) at boundaries
     e0, e1, e2 = 0.0, 0.05, 0.02
     a = cycle_from_bias(OMEGA0, 0.0, e1, e0, "paper")
     b = cycle_from_bias(OMEGA0, 0.0, e2, e1, "paper")

@@ -30,12 +30,14 @@ from flapcli.vehicle import Limits, Scaling, Vehicle, paper_vehicle
 
 from ..conftest import CONFIGS, ROOT
 
-DOCS = ROOT / "docs" / "configuration.md"
+DOCS = ROOT / "docs" / "reference" / "configuration.md"
 
 
 def test_configuration_doc_is_generated_from_the_specs():
     """A key documented but not accepted (or the reverse) cannot happen: the tables are the specs."""
-    assert DOCS.read_text() == markdown(), "run: python -m flapcli.config.docs > docs/configuration.md"
+    assert DOCS.read_text() == markdown(), (
+        "run: python -m flapcli.config.docs > docs/reference/configuration.md"
+    )
 
 
 @pytest.mark.parametrize(
@@ -219,7 +221,7 @@ def test_sweep_batch_size_defaults_to_automatic():
 
 
 def test_no_document_users_lack_is_cited():
-    for p in [ROOT / "README.md", *(ROOT / "flapcli").rglob("*.py"), *(ROOT / "docs").glob("*.md")]:
+    for p in [ROOT / "README.md", *(ROOT / "flapcli").rglob("*.py"), *(ROOT / "docs").rglob("*.md")]:
         assert "MODEL.md" not in p.read_text(), p
 
 
