@@ -58,6 +58,13 @@ COMMANDS = lin.COMMANDS
 COMMAND_ROWS = lin.COMMAND_ROWS
 INTEGRAL_LIMIT = 0.05  # m s: anti-windup bound of each position integral
 TURN_AUTHORITY = 0.2  # share of the rolling-moment authority a heading turn may use
+# designs on the simplified model (design_model quasi_steady or averaged), which has no flapping
+# counter-torque: the largest heading rate, as a multiple of the body-rate error scale of the
+# design (1.16 rad/s for Table 2), the heading integral's time, as a multiple of the attitude
+# time scale (45 ms for Table 2), and its anti-windup bound (rad of heading error times that time)
+QS_TURN_RATE = 1.0
+QS_HEADING_INTEGRAL = 0.5
+HEADING_INTEGRAL_LIMIT = 0.5
 PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
 
 
@@ -181,18 +188,27 @@ class WingbeatController:
         self._side_map = P @ self.N  # the wrench the five commands make
         auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
         scaled = lin.default_weights(v, self.omega0, auth, dm.stability)
+        self.weight_overrides = {k: float(x) for k, x in (self.weights or {}).items()}
+        scaled.update(self.weight_overrides)
+        self.weights = scaled
         # heading turns no faster than a share of the rolling-moment authority sustains against
         # the flapping counter-torque (a 41 Hz vehicle with long wings needs 2.9 s for 90 deg)
         m_turn = TURN_AUTHORITY * auth["Mx"]
         damping = max(-float(dm.stability[3, 3]), 0.0)
+        max_rate = m_turn / damping if damping > 0 else math.inf
+        self.heading_integral_time = math.inf
+        if self.design_choice != "flown":
+            # designed on the simplified model, which has no flapping counter-torque: turns no
+            # faster than the body-rate error the design accepts, and integral action on the
+            # heading against the load it does not know (docs/guides/controller-design-models.md)
+            max_rate = min(max_rate, QS_TURN_RATE * self.weights["rate"])
+            tau_att = self.weights["tilt"] / self.weights["rate"]
+            self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
         self.trajectory = replace(
             self.trajectory,
-            max_heading_rate=m_turn / damping if damping > 0 else math.inf,
+            max_heading_rate=max_rate,
             max_heading_acc=m_turn / self.inertia[0] if m_turn > 0 else math.inf,
         )
-        self.weight_overrides = {k: float(x) for k, x in (self.weights or {}).items()}
-        scaled.update(self.weight_overrides)
-        self.weights = scaled
         self.S = np.asarray(dm.stability, float)
         self.phase_yaw = float(dm.phase_wrench[5])
         A, B = lin.continuous_model(v, StabilityDerivatives(self.S), dm.phase_wrench)
@@ -216,6 +232,7 @@ class WingbeatController:
         self.U, self.W = lin.input_maps(B1, B2)
         # running controller state
         self.integral_state = np.zeros(3)
+        self.heading_state = 0.0  # integral of the heading error (rad s), simplified designs
         self.t_last = 0.0
         self.phase_last = 0.0
         self.v_prev = np.zeros(lin.N_V)  # plant input of the last cycle (feedback part)
@@ -441,6 +458,12 @@ class WingbeatController:
         z[lin.I_PHASE] = phase - th_now
         z[lin.N_Z :] = self.du_prev[4:6]
         w5 = -self.K @ z
+        if math.isfinite(self.heading_integral_time):
+            # the heading error's cycle mean times the cycle's length (t - t_meas is half of it)
+            self.heading_state += ybar[6] * 2.0 * (t - t_meas)
+            lim = HEADING_INTEGRAL_LIMIT * self.heading_integral_time
+            self.heading_state = min(max(self.heading_state, -lim), lim)
+            w5[2] -= self.K[2, 6] * self.heading_state / self.heading_integral_time
         # feedforward over the next cycle: thrust, and the moments of the commanded rotation
         # and of the design model's loads at the commanded velocity, rates and phase
         x_n = np.concatenate((rotation(q_n).T @ v_n, w_n))
