@@ -153,8 +153,8 @@ def test_paper_mission_designed_on_the_quasi_steady_model(tmp_path):
     """The paper's robustness experiment: gains, trim and allocation from the simplified model
     alone, the truth model flown. It finishes (ok, or degraded with its causes) and holds the
     position; the loop as implemented, evaluated against the truth model, has a spectral
-    radius above 1, and the flight's lateral-directional axes swing (28.7 deg of attitude
-    error, the wings up to 11 Hz apart): degraded."""
+    radius above 1 (an unstable yaw / wing-phase mode: 9.3 deg of attitude error at the
+    start-up, then the wings in antiphase; docs/guides/controller-design-models.md): degraded."""
     f = _mission_file(tmp_path, "paper_mission.yaml", design_model="quasi_steady")
     d, err = _fly_cli(tmp_path, f)
     assert d["design_model"] == "quasi_steady"

@@ -1,0 +1,132 @@
+"""The numbers of docs/guides/controller-design-models.md (run by
+tests/acceptance/test_design_models.py; ``python docs/guides/controller_design_models.py``
+prints them).
+
+Linear part: the wingbeat controller designed on the simplified model (``design_model:
+quasi_steady``; ``averaged`` has the same closed forms) against the flown truth model
+identified on its periodic orbit, as the loop is implemented (one map per wingbeat). The
+identified numbers are used here only to *judge* the simplified design, never inside it.
+Flight part: the paper mission's first seconds with each design.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from flapcli.analysis import StabilityDerivatives
+from flapcli.config import load_mission
+from flapcli.control import design as lin
+from flapcli.control.health import assess
+from flapcli.control.wingbeat import AeroModel, WingbeatController, attitude_error, hover_trim
+from flapcli.identify import aero_model
+from flapcli.missions import build_controller
+from flapcli.sim import simulate
+
+ROOT = Path(__file__).resolve().parents[2]
+STATES = "X Y Z u v w heading tilt_y tilt_z p q r int_X int_Y int_Z phase".split()
+
+
+def _loop(ctl: WingbeatController, plant: AeroModel) -> np.ndarray:
+    """The implemented loop of ``ctl`` (its design) flying ``plant``."""
+    hp = hover_trim(ctl.vehicle)
+    Ap, Bp = lin.continuous_model(
+        ctl.vehicle, StabilityDerivatives(np.asarray(plant.stability)), plant.phase_wrench
+    )
+    B1p = hp.B1 + (np.asarray(plant.effectiveness) - hp.P)
+    return lin.implemented_loop(lin.wingbeat(Ap, Bp, ctl.T), ctl.lin, B1p, hp.B1, hp.B2, ctl.N)
+
+
+def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") -> dict:
+    """Spectral radii and the unstable mode of the simplified design on the flown model."""
+    m = load_mission(mission_path)
+    hp = hover_trim(m.vehicle)
+    flown = aero_model(m.vehicle, m.settings, trim=(hp.u, hp.P, hp.lower, hp.upper))
+    spec = m.controller
+
+    def ctl_with(phase_yaw):
+        dm = AeroModel.simplified(spec.design_model)
+        if phase_yaw:
+            pw = np.zeros(6)
+            pw[5] = phase_yaw
+            dm = replace(dm, phase_wrench=pw)
+        return WingbeatController.from_spec(spec, m, design_model=dm, plant=flown)
+
+    qs = ctl_with(0.0)
+    L = _loop(qs, flown)
+    ev, V = np.linalg.eig(L)
+    j = int(np.argmax(np.abs(ev)))
+    mode = np.abs(V[:16, j])
+    mode /= mode.max()
+    c = float(flown.phase_wrench[5])
+    b = float(qs.b_yaw)
+    # no yaw control at all: the differential-frequency command's row of the gain zeroed
+    no_yaw = replace(qs.lin, K=qs.lin.K * np.array([1, 1, 1, 1, 0])[:, None])
+    blind = ctl_with(0.0)
+    blind.lin = no_yaw
+    radius_given = {f"{s:g}": ctl_with(s * c).closed_loop_radius for s in (0.2, 0.5, 1.0, 2.0, 5.0)}
+    T = qs.T
+    # the differential bias: a one-wingbeat yaw moment per change (B_A1 and B_A2 cancel when
+    # held), so the most angular impulse it can give is set by its range
+    impulse_per_rad = abs(hp.B1[5, 4] - hp.B1[5, 5]) * 0.5 * T  # N m s per rad of eta_R - eta_L
+    eta_max = m.vehicle.limits.eta_max
+    return {
+        "spectral_radius_quasi_steady": qs.closed_loop_radius,
+        "designed_spectral_radius": qs.designed_radius,
+        "unstable_mode": {STATES[i]: float(mode[i]) for i in range(16) if mode[i] > 0.05},
+        "spectral_radius_without_yaw_control": lin.spectral_radius(_loop(blind, flown)),
+        "spectral_radius_given_phase_yaw": radius_given,
+        "phase_yaw_identified_Nm_per_rad": c,
+        "frequency_yaw_Nms_per_rad": b,
+        "rhp_zero_rad_s": -c / b,
+        "dMz_dp_identified": float(flown.stability[5, 3]),
+        "turn_yaw_impulse_Nms_per_90deg": abs(float(flown.stability[5, 3])) * math.pi / 2,
+        "differential_bias_impulse_from_zero_Nms": impulse_per_rad * 2 * eta_max,
+        "heading_rate_limit_rad_s": qs.trajectory.max_heading_rate,
+        "heading_integral_time_s": qs.heading_integral_time,
+    }
+
+
+def flight(mission_path, duration=None) -> dict:
+    """Fly a mission (optionally cut to ``duration`` s): the summary's numbers, the attitude
+    error after the first second and the largest wing phase difference after the first 0.5 s."""
+    m = load_mission(mission_path)
+    if duration is not None:
+        m = replace(m, duration=duration)
+    ctl = build_controller(m)
+    res = simulate(m.vehicle, ctl, m.duration, m.initial, m.settings)
+    s = ctl.summary(res)
+    s.update(assess(res, s))
+    rows = []
+    for cy in res.cycles:
+        if cy.side != 1 or cy.mean_state is None:
+            continue
+        q = cy.mean_state[6:10] / np.linalg.norm(cy.mean_state[6:10])
+        tm = cy.t_start + 0.5 * cy.period
+        err = math.degrees(float(np.linalg.norm(attitude_error(q, ctl.reference(tm)[3]))))
+        ph = cy.controller.get("phase_difference_rad", 0.0)
+        rows.append((tm, err, abs((ph + math.pi) % (2 * math.pi) - math.pi)))
+    a = np.array(rows)
+    late = a[:, 0] > 1.0
+    return {
+        "status": s["status"],
+        "max_position_error_m": s["max_position_error_m"],
+        "final_position_error_m": s["final_position_error_m"],
+        "max_attitude_error_deg": s["max_attitude_error_deg"],
+        "attitude_error_after_1s_deg": float(a[late, 1].max()),
+        "max_phase_difference_after_0.5s_rad": float(a[a[:, 0] > 0.5, 2].max()),
+        "closed_loop_spectral_radius": s["closed_loop_spectral_radius"],
+    }
+
+
+if __name__ == "__main__":
+    dur = float(sys.argv[1]) if len(sys.argv) > 1 else None
+    out = {"linear": linear()}
+    for name in ("paper_mission", "paper_mission_quasi_steady", "paper_mission_averaged"):
+        out[name] = flight(ROOT / "configs" / f"{name}.yaml", dur)
+    print(json.dumps(out, indent=1))
