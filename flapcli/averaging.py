@@ -62,6 +62,7 @@ def _wrench_basis(k: QuasiSteadyConstants, side: int, s: float) -> np.ndarray:
     ``s`` is the sign of phidot (-1 upstroke, +1 downstroke). From p x F with
     K = kL xcp cos(a) + kD (dx + xcp sin(a)).
     """
+    k = k.of(side)
     dx, hw, dz = k.root
     K = k.kL * k.xcp * np.cos(k.alpha) + k.kD * (dx + k.xcp * np.sin(k.alpha))
     kL, kD, ycp = k.kL, k.kD, k.ycp
@@ -424,23 +425,31 @@ def _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side: int, s: float) -> np
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
-def hover_matrices_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0, timing="realizable"):
+def hover_matrices_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0, timing="realizable", left=None):
     """B_A1 (N, 6, 6) and B_A2 (N, 6, 2) at hover for arrays of designs (closed form).
 
     At hover (delta = 0, offset = 0, dA = 0) the phase integrals are constants, so the
     derivatives are the per-design basis coefficients times fixed vectors; this is the same
     algebra as :func:`cycle_partials_closed`, vectorised over designs (tested equal).
+
+    The arguments are the right wing's (the root in the mirrored form ``(dx, hw, dz)``, see
+    :class:`~flapcli.aero.quasi_steady.QuasiSteadyConstants`); ``left`` gives the left wing's
+    ``(kL, kD, ycp, xcp, alpha, dx, hw, dz)`` when it differs (None: the mirror image).
     """
-    arrs = [np.atleast_1d(np.asarray(a, float)) for a in (kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0)]
-    kL, kD, ycp, xcp, alpha, dx, hw, dz, w = np.broadcast_arrays(*arrs)
+    right = (kL, kD, ycp, xcp, alpha, dx, hw, dz)
+    wings = {1: right, -1: right if left is None else tuple(left)}
+    arrs = [np.atleast_1d(np.asarray(a, float)) for a in (*wings[1], *wings[-1], omega0)]
+    *per, w = np.broadcast_arrays(*arrs)
+    consts = {1: per[:8], -1: per[8:]}
     ints, d_ints = _phase_integrals(1.0)
     d_rot = np.zeros_like(ints)
     d_rot[:, 1] = -ints[:, 2]
     d_rot[:, 2] = ints[:, 1]
     out = {}
     for side in SIDES:
-        bu = _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side, -1.0)
-        bd = _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side, +1.0)
+        cL, cD, cy, cx, ca, rx, rh, rz = consts[side]
+        bu = _basis_batch(cL, cD, cy, cx, ca, rx, rh, rz, side, -1.0)
+        bd = _basis_batch(cL, cD, cy, cx, ca, rx, rh, rz, side, +1.0)
         q_up = bu @ ints[0]
         q_dn = bd @ (ints[1] + ints[2])
         ww = w[:, None]

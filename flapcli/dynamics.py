@@ -15,9 +15,9 @@ import numpy as np
 from numba import njit
 
 from .aero.kernels import (
-    constants_array,
     quasi_steady_wing_accumulate,
     truth_wing_accumulate,
+    wing_constants,
     wing_kinematics,
 )
 from .aero.models import AERO_MODELS
@@ -33,10 +33,11 @@ class KernelArgs(NamedTuple):
 
     model : int
         Kernel code of the aerodynamic model (:data:`flapcli.aero.models.AERO_MODELS`).
-    r_nodes, weights, chords : ndarray
-        Blade elements of one wing: span (m), quadrature weight (m), chord (m).
-    const : ndarray
-        Vehicle constants of the aerodynamic kernels (:data:`flapcli.aero.kernels.CONST_FIELDS`).
+    r_nodes, weights, chords : ndarray (2, n)
+        Blade elements of each wing (row 0 right, 1 left): span (m), quadrature weight (m),
+        chord (m).
+    const : ndarray (2, 9)
+        Each wing's constants of the aerodynamic kernels (:data:`flapcli.aero.kernels.CONST_FIELDS`).
     mass, gravity : float
         kg, m/s^2.
     inertia : ndarray (3,)
@@ -70,13 +71,13 @@ def kernel_args(vehicle, model: str = "truth", blade_elements: int = 12) -> Kern
 
 
 def _kernel_args(vehicle, model: str, blade_elements: int) -> KernelArgs:
-    el = BladeElements.from_vehicle(vehicle, blade_elements)
+    els = [BladeElements.from_vehicle(vehicle, blade_elements, side) for side in (1, -1)]
     return KernelArgs(
         AERO_MODELS[model].code,
-        el.r.astype(np.float64),
-        el.weight.astype(np.float64),
-        el.chord.astype(np.float64),
-        constants_array(vehicle),
+        np.ascontiguousarray(np.stack([el.r for el in els]), dtype=np.float64),
+        np.ascontiguousarray(np.stack([el.weight for el in els]), dtype=np.float64),
+        np.ascontiguousarray(np.stack([el.chord for el in els]), dtype=np.float64),
+        wing_constants(vehicle),
         float(vehicle.mass),
         float(vehicle.gravity),
         vehicle.inertia_diag.astype(np.float64),
@@ -186,10 +187,20 @@ def wrench_at(t, y, wings, k, fixed_wrench, out):
         phi, phidot = wing_kinematics(wings[j], t)
         if k.model == MODEL_TRUTH:
             truth_wing_accumulate(
-                side, phi, phidot, wings[j, 5], vb, wb, k.r_nodes, k.weights, k.chords, k.const, out
+                side,
+                phi,
+                phidot,
+                wings[j, 5],
+                vb,
+                wb,
+                k.r_nodes[j],
+                k.weights[j],
+                k.chords[j],
+                k.const[j],
+                out,
             )
         else:
-            quasi_steady_wing_accumulate(side, phi, phidot, wings[j, 5], k.const, out)
+            quasi_steady_wing_accumulate(side, phi, phidot, wings[j, 5], k.const[j], out)
 
 
 @njit(cache=True)

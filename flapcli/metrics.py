@@ -46,6 +46,15 @@ class BatchContext:
     def value(self, path: str) -> np.ndarray:
         if path in self.columns:
             return self.columns[path]
+        head, _, tail = path.partition(".")
+        # a left-wing key the base does not set follows the right wing's (swept or not)
+        if head == "wing_left" and (
+            self.base.wing_left is None or math.isnan(getattr(self.base.wing_left, tail))
+        ):
+            return self.value(f"wing.{tail}")
+        if head == "wing_root_left" and self.base.wing_root_left is None:
+            mirror = self.value(f"wing_root.{tail}")
+            return -mirror if tail == "y" else mirror
         from .schemes import vehicle_values
 
         return np.broadcast_to(vehicle_values([self.base])(path), (self.n,))
@@ -185,6 +194,9 @@ def _power(ctx: BatchContext, spec) -> dict[str, Any]:
         v("gravity"),
         v("air_density"),
         v("air_viscosity"),
+        left=tuple(v(f"wing_left.{k}") for k in ("chord", "taper_start", "length", "alpha"))
+        if ctx.base.wing_left is not None or any(p.startswith("wing_left.") for p in ctx.columns)
+        else None,
     )
 
 

@@ -83,9 +83,10 @@ POWER_METRIC_UNITS = {
 
 
 # --------------------------------------------------------------------------- planform moments
-def third_moment(vehicle: Vehicle) -> float:
-    """Third moment of the planform, I3 = integral c(r) r^3 dr (m^5), about the wing root."""
-    w = vehicle.wing
+def third_moment(vehicle: Vehicle, side: int = 1) -> float:
+    """Third moment of the planform, I3 = integral c(r) r^3 dr (m^5), about the wing root
+    (the right wing's, or the left's with ``side`` -1)."""
+    w = vehicle.wing_of(side)
     return float(planform_moments(w.chord, w.taper_start, w.length)["I3"])
 
 
@@ -103,21 +104,27 @@ def hover_power(vehicle: Vehicle, omega: float | None = None) -> float:
         any other frequency the wings still cost this power, but lift no longer equals weight.
     """
     w = hover_frequency(vehicle) if omega is None else float(omega)
-    cd = float(drag_coefficient(vehicle.wing.alpha))
-    return float(vehicle.air_density * cd * third_moment(vehicle) * w**3 * MEAN_ABS_SIN_CUBED)
+    if vehicle.wing_left is None:
+        cd = float(drag_coefficient(vehicle.wing.alpha))
+        return float(vehicle.air_density * cd * third_moment(vehicle) * w**3 * MEAN_ABS_SIN_CUBED)
+    # two different wings: half of that expression each
+    per = [float(drag_coefficient(vehicle.wing_of(s).alpha)) * third_moment(vehicle, s) for s in SIDES]
+    return float(vehicle.air_density * 0.5 * sum(per) * w**3 * MEAN_ABS_SIN_CUBED)
 
 
-def cycle_power_closed(vehicle: Vehicle, cycle: StrokeCycle) -> float:
-    """Profile power (W) of one wing averaged over one cycle of the forcing function.
+def cycle_power_closed(vehicle: Vehicle, cycle: StrokeCycle, side: int = 1) -> float:
+    """Profile power (W) of one wing (``side`` +1 right, -1 left) averaged over one cycle of
+    the forcing function.
 
     Closed form, valid for any admissible cycle (split cycle ``delta``, bias ``offset`` and
-    amplitude term ``dA``); see the module docstring. Both wings are mirror images, so the
-    side does not matter.
+    amplitude term ``dA``); see the module docstring. The root's position does not enter, so
+    mirror-image wings cost the same.
     """
     w, d = cycle.omega, cycle.delta
     s = cycle.sigma
     A = 1.0 + cycle.dA
-    c = 0.5 * vehicle.air_density * float(drag_coefficient(vehicle.wing.alpha)) * third_moment(vehicle)
+    alpha = vehicle.wing_of(side).alpha
+    c = 0.5 * vehicle.air_density * float(drag_coefficient(alpha)) * third_moment(vehicle, side)
     return float(w / (2 * np.pi) * c * (4 / 3 * (w - d) ** 2 + 2 / 3 * (w + s) ** 2 * (1 + A**3)))
 
 
@@ -200,8 +207,8 @@ def cycle_power_truth(
     """
     from .aero.kernels import constants_array, truth_wing_power_accumulate, wing_kinematics
 
-    el = BladeElements.from_vehicle(vehicle, n_elements)
-    const = constants_array(vehicle)
+    el = BladeElements.from_vehicle(vehicle, n_elements, side)
+    const = constants_array(vehicle, side)
     vb = np.asarray(v_body, dtype=float)
     wb = np.asarray(w_body, dtype=float)
     params = segment_parameters(cycle)
@@ -259,7 +266,7 @@ def wingbeat_power(
         omega, delta, eta, eta_prev = op.wing(side)
         cyc = cycle_from_bias(omega, delta, eta, eta_prev, timing)
         if route == "closed_form":
-            total += cycle_power_closed(vehicle, cyc)
+            total += cycle_power_closed(vehicle, cyc, side)
         elif route == "quadrature":
             total += cycle_power_quadrature(vehicle, side, cyc, **numerics)
         else:
@@ -366,12 +373,14 @@ def hover_power_report(vehicle: Vehicle, check: bool = False) -> HoverPower:
 
 # --------------------------------------------------------------------------- batches
 def power_metrics_batch(
-    chord, taper_start, length, alpha, mass, gravity, air_density, air_viscosity
+    chord, taper_start, length, alpha, mass, gravity, air_density, air_viscosity, left=None
 ) -> dict[str, np.ndarray]:
     """:data:`POWER_METRICS` for arrays of designs at once (closed forms, broadcast).
 
     Parameters are SI arrays (or scalars): chord, taper start and span (m), hinge angle
-    (rad), mass (kg), gravity (m/s^2), air density (kg/m^3), air viscosity (Pa s).
+    (rad), mass (kg), gravity (m/s^2), air density (kg/m^3), air viscosity (Pa s); ``left``
+    the left wing's (chord, taper_start, length, alpha) when it differs (None: the mirror
+    image). The Reynolds number is the right wing's.
 
     Returns
     -------
@@ -388,8 +397,16 @@ def power_metrics_batch(
     R = np.broadcast_to(np.asarray(length, dtype=float), alpha.shape)
     weight = mass * g
     kL = 0.5 * rho * lift_coefficient(alpha) * IA
-    w0 = np.sqrt(weight / kL)
-    p = rho * drag_coefficient(alpha) * I3 * w0**3 * MEAN_ABS_SIN_CUBED
+    if left is None:
+        w0 = np.sqrt(weight / kL)
+        p = rho * drag_coefficient(alpha) * I3 * w0**3 * MEAN_ABS_SIN_CUBED
+    else:  # each wing half the symmetric expression, both at omega0 of the mean kL
+        ml = planform_moments(*left[:3])
+        al = np.broadcast_to(np.asarray(left[3], dtype=float), alpha.shape)
+        kL_l = 0.5 * rho * lift_coefficient(al) * np.broadcast_to(ml["IA"], alpha.shape)
+        w0 = np.sqrt(2 * weight / (kL + kL_l))
+        cd_i3 = drag_coefficient(alpha) * I3 + drag_coefficient(al) * np.broadcast_to(ml["I3"], alpha.shape)
+        p = rho * 0.5 * cd_i3 * w0**3 * MEAN_ABS_SIN_CUBED
     re = (I3 / IA) * MEAN_ABS_SIN * w0 * (area / R) * rho / mu
     return {
         "hover_power_W": p,
@@ -506,8 +523,6 @@ def flight_power(
     from .aero.kernels import constants_array, integrate_power_nodes
 
     n_el = int(n_elements or result.settings.blade_elements)
-    el = BladeElements.from_vehicle(vehicle, n_el)
-    const = constants_array(vehicle)
     t_end = float(result.simulated_time)
     sides, params, tt, wq = _flight_power_nodes(result.cycles, t_end, nodes_per_segment)
     ts = np.asarray(result.t, dtype=float)
@@ -515,7 +530,27 @@ def flight_power(
     body = np.empty((tt.size, 6))
     for k, j in enumerate((3, 4, 5, 10, 11, 12)):  # body velocity and rates, linear in time
         body[:, k] = np.interp(tt, ts, ys[:, j])
-    acc = integrate_power_nodes(sides, params, tt, wq, body, el.r, el.weight, el.chord, const)
+    if vehicle.symmetric:
+        el = BladeElements.from_vehicle(vehicle, n_el)
+        acc = integrate_power_nodes(
+            sides, params, tt, wq, body, el.r, el.weight, el.chord, constants_array(vehicle)
+        )
+    else:  # each wing with its own planform and constants
+        acc = np.zeros(2)
+        for side in SIDES:
+            el = BladeElements.from_vehicle(vehicle, n_el, side)
+            on = sides == side
+            acc += integrate_power_nodes(
+                sides[on],
+                params[on],
+                tt[on],
+                wq[on],
+                body[on],
+                el.r,
+                el.weight,
+                el.chord,
+                constants_array(vehicle, side),
+            )
     T = t_end if t_end > 0 else math.nan
     return FlightPower(
         mean_power_W=float(acc[0] / T),

@@ -19,25 +19,42 @@ from .geometry import planform_moments
 from .vehicle import Vehicle
 
 
+def vehicle_value(v: Vehicle, path: str) -> float:
+    """The value (SI) of a dotted path of a vehicle, as a sweep sees it: ``wing_left.*`` the
+    left wing's (the right one's where it is not overridden), ``wing_root_left.*`` the left root
+    in its own coordinates (the mirror of ``wing_root`` by default), ``cg.*`` zero by default."""
+    head, _, tail = path.partition(".")
+    if head == "wing_left":
+        return float(getattr(v.wing_of(-1), tail))
+    if head == "wing_root_left":
+        if v.wing_root_left is None:
+            return float(v.wing_root["xyz".index(tail)] * (-1.0 if tail == "y" else 1.0))
+        return float(v.wing_root_left["xyz".index(tail)])
+    if head == "cg":
+        return 0.0 if v.cg is None else float(v.cg["xyz".index(tail)])
+    if head == "wing_root":
+        return float(v.wing_root["xyz".index(tail)])
+    if tail:
+        return float(getattr(getattr(v, head), tail))
+    return float(getattr(v, head))
+
+
 def vehicle_values(vehicles: list[Vehicle]) -> Callable[[str], np.ndarray]:
-    """``value(path)`` over a list of vehicles: the (N,) array of a dotted path's values."""
+    """``value(path)`` over a list of vehicles: the (N,) array of a dotted path's values
+    (:func:`vehicle_value`)."""
 
     def value(path: str) -> np.ndarray:
-        head, _, tail = path.partition(".")
-        if head == "wing_root":
-            return np.array([v.wing_root["xyz".index(tail)] for v in vehicles], dtype=float)
-        if tail:
-            return np.array([getattr(getattr(v, head), tail) for v in vehicles], dtype=float)
-        return np.array([getattr(v, head) for v in vehicles], dtype=float)
+        return np.array([vehicle_value(v, path) for v in vehicles], dtype=float)
 
     return value
 
 
-def quasi_steady_batch(value: Callable[[str], np.ndarray]) -> dict[str, np.ndarray]:
+def quasi_steady_batch(value: Callable[[str], np.ndarray], wing: str = "wing") -> dict[str, np.ndarray]:
     """kL, kD (N s^2/rad^2), ycp, xcp (m), IA (m^4), I3 (m^5), area (m^2) of the simplified
-    model over a batch (as :class:`flapcli.aero.quasi_steady.QuasiSteadyConstants`)."""
-    m = planform_moments(value("wing.chord"), value("wing.taper_start"), value("wing.length"))
-    alpha, rho = value("wing.alpha"), value("air_density")
+    model over a batch (as :class:`flapcli.aero.quasi_steady.QuasiSteadyConstants`), of the
+    right wing (``wing``) or of the left (``wing_left``)."""
+    m = planform_moments(value(f"{wing}.chord"), value(f"{wing}.taper_start"), value(f"{wing}.length"))
+    alpha, rho = value(f"{wing}.alpha"), value("air_density")
     q = 0.5 * rho * m["IA"]
     return {
         "kL": q * lift_coefficient(alpha),
@@ -97,11 +114,25 @@ class HoverBatch:
         """From ``value(path)``: the (N,) values of a vehicle's dotted path (``wing.chord``,
         ``limits.eta_max`` ...) over the batch."""
         k = quasi_steady_batch(value)
+        kl = quasi_steady_batch(value, "wing_left")
         weight = value("mass") * value("gravity")
-        w0 = np.sqrt(weight / k["kL"])
-        root = (value("wing_root.x"), value("wing_root.y"), value("wing_root.z"))
+        w0 = np.sqrt(2 * weight / (k["kL"] + kl["kL"]))  # sqrt(m g / kL) for mirror-image wings
+        cg = [value(f"cg.{a}") for a in "xyz"]
+        rx, ry, rz = (value(f"wing_root.{a}") - c for a, c in zip("xyz", cg, strict=True))
+        lx, ly, lz = (value(f"wing_root_left.{a}") - c for a, c in zip("xyz", cg, strict=True))
         B1, B2 = hover_matrices_batch(
-            k["kL"], k["kD"], k["ycp"], k["xcp"], value("wing.alpha"), *root, w0, timing
+            k["kL"],
+            k["kD"],
+            k["ycp"],
+            k["xcp"],
+            value("wing.alpha"),
+            rx,
+            ry,
+            rz,
+            w0,
+            timing,
+            # the mirrored form: the left root lies at (dx, -hw, dz)
+            left=(kl["kL"], kl["kD"], kl["ycp"], kl["xcp"], value("wing_left.alpha"), lx, -ly, lz),
         )
         frac = value("limits.omega_range_fraction")
         lo = np.where(np.isfinite(value("limits.omega_min")), value("limits.omega_min"), w0 * (1 - frac))

@@ -30,7 +30,8 @@ from .vehicle import Vehicle
 
 def sweepable_parameters() -> dict[str, tuple[str, str]]:
     """Dotted paths into the vehicle that a sweep may vary: path -> (unit kind, stored unit),
-    read off the vehicle's specs (every scalar quantity, and each component of ``wing_root``)."""
+    read off the vehicle's specs (every scalar quantity, and each component of the vectors
+    written as mappings: ``wing_root``, ``wing_root_left``, ``cg``)."""
     out: dict[str, tuple[str, str]] = {}
 
     def walk(cls, prefix):
@@ -211,18 +212,37 @@ def generate_designs(spec: SweepSpec) -> list[dict]:
 
 
 def apply_parameters(base: Vehicle, params: dict) -> Vehicle:
-    """The base vehicle with dotted-path values replaced (SI)."""
+    """The base vehicle with dotted-path values replaced (SI).
+
+    A left-wing key (``wing_left.*``, ``wing_root_left.*``) of a base without one starts from
+    the mirror of the right wing as it is after the other paths (so that a sweep of
+    ``wing.chord`` and ``wing_left.length`` keeps the left chord equal to the swept right one);
+    ``cg.*`` starts from the box centre.
+    """
+    from .vehicle import WingOverride
+
     v = base
-    for path, val in params.items():
+    left_last = sorted(params, key=lambda p: p.startswith(("wing_left.", "wing_root_left.")))
+    for path in left_last:
+        val = float(params[path])
         head, _, tail = path.partition(".")
         if not tail:
-            v = replace(v, **{head: float(val)})
-        elif head == "wing_root":
-            root = list(v.wing_root)
-            root["xyz".index(tail)] = float(val)
-            v = replace(v, wing_root=tuple(root))
+            v = replace(v, **{head: val})
+        elif head in ("wing_root", "wing_root_left", "cg"):
+            cur = getattr(v, head)
+            if cur is None:
+                cur = (
+                    (v.wing_root[0], -v.wing_root[1], v.wing_root[2])
+                    if head == "wing_root_left"
+                    else (0.0,) * 3
+                )
+            vec = list(cur)
+            vec["xyz".index(tail)] = val
+            v = replace(v, **{head: tuple(vec)})
+        elif head == "wing_left":
+            v = replace(v, wing_left=replace(v.wing_left or WingOverride(), **{tail: val}))
         else:
-            v = replace(v, **{head: replace(getattr(v, head), **{tail: float(val)})})
+            v = replace(v, **{head: replace(getattr(v, head), **{tail: val})})
     return v
 
 
@@ -275,7 +295,10 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
             msg = info.check(float(col[i])) if np.isfinite(col[i]) else f"must be finite, got {col[i]!r}"
             probs[i].append(f"{path}: {msg}")
         head, _, tail = path.partition(".")
-        groups.setdefault(head if tail and head != "wing_root" else "", {})[path] = col
+        # a nested spec with its own checks (wing, limits) is checked alone; the vector keys
+        # (wing_root, cg, ...) and the specs checked by the vehicle (body, wing_left) with it
+        own = tail and callable(getattr(getattr(base, head, None), "check", None))
+        groups.setdefault(head if own else "", {})[path] = col
     for head, cols in groups.items():
         lists = {p: c.tolist() for p, c in cols.items()}
         for i in range(n):
@@ -284,6 +307,9 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
             if head:  # a nested spec (wing, limits, ...): its own cross-field checks
                 obj = replace(getattr(base, head), **{p.partition(".")[2]: v[i] for p, v in lists.items()})
                 probs[i] += [f"{head}.{k}: {m}" if k else f"{head}: {m}" for k, m in obj.check()]
+                if head == "wing" and base.wing_left is not None:  # the left wing takes the rest
+                    v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
+                    probs[i] += [f"{k}: {m}" for k, m in v.check() if k.startswith("wing_left.")]
             else:  # top-level fields and the wing root: the vehicle's own checks
                 v = apply_parameters(base, {p: vals[i] for p, vals in lists.items()})
                 probs[i] += [f"{k}: {m}" for k, m in v.check()]

@@ -1,13 +1,19 @@
 """Vehicle parameters as frozen SI dataclasses (the bottom floor: no I/O, no units parsing).
 
 Frames (docs/theory/model.md, Sec. 2): body x up at hover (lift along +x), y toward the right wing, z fore/aft
-(the direction the wings sweep). The right wing root is at ``wing_root``; the left root is
-its mirror image in y.
+(the direction the wings sweep). The body frame's origin is the centre of mass (CG).
+
+The right wing root is at ``wing_root`` from the body box's centre; the left root is its mirror
+image in y unless ``wing_root_left`` gives it. The left wing is the right one unless
+``wing_left`` overrides some of its keys. ``cg`` offsets the centre of mass from the box's
+centre, so that the roots, from the CG, move by ``-cg``. Without those three keys the vehicle
+is mirror-symmetric, as it always was.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import math
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -58,8 +64,29 @@ class Wing:
 
 
 @dataclass(frozen=True)
+class WingOverride:
+    """The keys of the left wing that differ from the right one (``wing_left``); a key left out
+    (nan) is the right wing's."""
+
+    chord: float = quantity("length", math.nan, doc="left chord c (default: the right wing's)", gt=0)
+    taper_start: float = quantity(
+        "length", math.nan, doc="left taper start b (default: the right wing's)", ge=0
+    )
+    length: float = quantity("length", math.nan, doc="left span R (default: the right wing's)", gt=0)
+    alpha: float = quantity(
+        "angle", math.nan, doc="left hinge angle, in (0, 90) deg (default: the right wing's)"
+    )
+
+    def over(self, wing: Wing) -> Wing:
+        """``wing`` with the keys given here replaced."""
+        given = {f.name: getattr(self, f.name) for f in fields(self) if not math.isnan(getattr(self, f.name))}
+        return replace(wing, **given) if given else wing
+
+
+@dataclass(frozen=True)
 class Body:
-    """Fuselage box extents (m) along body x (height), y (width), z (depth); CG at its centre."""
+    """Fuselage box extents (m) along body x (height), y (width), z (depth); the CG at its
+    centre unless the vehicle's ``cg`` offsets it."""
 
     height: float = quantity("length", doc="box extent along body x (up at hover)", gt=0)
     width: float = quantity("length", doc="box extent along body y (toward the right wing)", gt=0)
@@ -154,9 +181,17 @@ class Vehicle:
     body : Body
         Box extents (m), used for the default inertia and output scaling.
     wing : Wing
-        Planform and hinge angle.
+        Planform and hinge angle of the right wing (and of the left, unless ``wing_left``).
     wing_root : tuple of float
-        Right wing root (m) from the CG, body frame ``(dx, w/2, dz)``.
+        Right wing root (m) from the box centre, body frame ``(dx, w/2, dz)``.
+    wing_left : WingOverride or None
+        The left wing's keys that differ from ``wing``; None: the mirror of the right wing.
+    wing_root_left : tuple of float or None
+        Left wing root (m) from the box centre, its own coordinates (y negative); None: the
+        mirror of ``wing_root`` in y.
+    cg : tuple of float or None
+        Centre of mass (m) from the box centre; None: at the centre. The body frame's origin is
+        the CG, so the roots from the CG are ``wing_root - cg`` (and the left's).
     air_density : float
         Air density (kg/m^3).
     gravity : float
@@ -175,11 +210,30 @@ class Vehicle:
     mass: float = quantity("mass", doc="mass; wing mass neglected", gt=0)
     body: Body = nested(Body, doc="fuselage box, CG at its centre", required=True)
     wing: Wing = nested(
-        Wing, doc="planform and hinge of the right wing (the left is its mirror)", required=True
+        Wing,
+        doc="planform and hinge of the right wing (the left is its mirror unless wing_left)",
+        required=True,
     )
     wing_root: tuple[float, float, float] = vector(
         "length",
-        doc="right wing root from the CG, body axes (the left is mirrored in y)",
+        doc="right wing root from the box centre (the CG unless cg), body axes; the left is mirrored in y",
+        keys=("x", "y", "z"),
+    )
+    wing_left: WingOverride | None = nested(
+        WingOverride,
+        doc="left-wing keys that differ from wing (any of chord, taper_start, length, alpha)",
+        optional=True,
+    )
+    wing_root_left: tuple[float, float, float] | None = vector(
+        "length",
+        None,
+        doc="left wing root from the box centre in its own coordinates, y < 0 (default: wing_root mirrored)",
+        keys=("x", "y", "z"),
+    )
+    cg: tuple[float, float, float] | None = vector(
+        "length",
+        None,
+        doc="centre of mass from the box centre, inside the box (default: at the centre)",
         keys=("x", "y", "z"),
     )
     air_density: float = quantity("density", AIR_DENSITY_SEA_LEVEL, doc="air density", gt=0)
@@ -196,6 +250,30 @@ class Vehicle:
         out = []
         if np.isfinite(self.wing_root[1]) and not self.wing_root[1] > 0:
             out.append(("wing_root.y", "the right wing root must lie at positive y (half the body width)"))
+        if self.wing_root_left is not None and np.isfinite(self.wing_root_left[1]):
+            if not self.wing_root_left[1] < 0:
+                out.append(
+                    (
+                        "wing_root_left.y",
+                        "is the left root's own coordinate and must be negative (the mirror of "
+                        f"wing_root.y = {self.wing_root[1] * 1e3:g} mm is {-self.wing_root[1] * 1e3:g} mm); "
+                        f"got {self.wing_root_left[1] * 1e3:g} mm",
+                    )
+                )
+        if self.wing_left is not None:
+            right = self.wing.check()
+            out += [(f"wing_left.{k}", m) for k, m in self.wing_of(-1).check() if (k, m) not in right]
+        if self.cg is not None:
+            box = (self.body.height, self.body.width, self.body.depth)
+            for axis, c, size, name in zip("xyz", self.cg, box, ("height", "width", "depth"), strict=True):
+                if np.isfinite(c) and np.isfinite(size) and not abs(c) < size / 2:
+                    out.append(
+                        (
+                            f"cg.{axis}",
+                            f"the centre of mass must lie inside the body box (|cg.{axis}| below half "
+                            f"the body {name}, {size * 1e3 / 2:g} mm); got {c * 1e3:g} mm",
+                        )
+                    )
         if self.inertia is not None and all(np.isfinite(self.inertia)) and min(self.inertia) > 0:
             i = sorted(self.inertia)
             if i[2] > (i[0] + i[1]) * (1 + 1e-9):
@@ -227,10 +305,33 @@ class Vehicle:
         m = self.mass
         return np.array([m * (w**2 + d**2), m * (h**2 + d**2), m * (h**2 + w**2)]) / 12.0
 
+    def wing_of(self, side: int) -> Wing:
+        """The right (+1) or left (-1) wing: ``wing``, with the left's ``wing_left`` keys."""
+        if side == 1 or self.wing_left is None:
+            return self.wing
+        return self.wing_left.over(self.wing)
+
     def root(self, side: int) -> np.ndarray:
-        """Wing root position (m) from the CG; ``side`` +1 right, -1 left."""
+        """Wing root position (m) from the CG, body frame; ``side`` +1 right, -1 left."""
         dx, hw, dz = self.wing_root
-        return np.array([dx, side * hw, dz], dtype=float)
+        if side == 1:
+            r = np.array([dx, hw, dz], dtype=float)
+        elif self.wing_root_left is not None:
+            r = np.array(self.wing_root_left, dtype=float)
+        else:
+            r = np.array([dx, -hw, dz], dtype=float)
+        return r - np.asarray(self.cg, dtype=float) if self.cg is not None else r
+
+    def root_mirrored(self, side: int) -> tuple[float, float, float]:
+        """The root from the CG in the mirrored form ``(dx, hw, dz)`` that the wing formulas use:
+        the root is at ``(dx, side * hw, dz)``."""
+        r = self.root(side)
+        return float(r[0]), float(side * r[1]), float(r[2])
+
+    @property
+    def symmetric(self) -> bool:
+        """Whether the left wing is the mirror image of the right one about the CG."""
+        return self.wing_of(-1) == self.wing and self.root_mirrored(-1) == self.root_mirrored(1)
 
     def replace(self, **changes) -> Vehicle:
         """A copy with some fields changed (dataclasses.replace)."""

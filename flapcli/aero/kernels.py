@@ -5,7 +5,9 @@ Wing parameters for one integration interval, per wing (row of a (2, 6) array):
 ``phi = A cos(Omega (t - t_start) + phase0) + offset``,
 ``phidot = -A Omega sin(Omega (t - t_start) + phase0)``.
 
-Vehicle constants (1-D array, see :data:`CONST_FIELDS`).
+Vehicle constants of one wing (1-D array, see :data:`CONST_FIELDS`; the root in the mirrored
+form: the wing on ``side`` has its root at ``(dx, side * hw, dz)`` from the CG). The flight
+kernel holds one row per wing (right, left), so that the wings of an asymmetric vehicle differ.
 """
 
 from __future__ import annotations
@@ -250,12 +252,16 @@ def integrate_power_nodes(sides, params, tt, wq, body, r_nodes, weights, chords,
     return acc
 
 
-def constants_array(vehicle) -> np.ndarray:
-    """Vehicle constants for the kernels, in the order of :data:`CONST_FIELDS`."""
+def constants_array(vehicle, side: int = 1) -> np.ndarray:
+    """Constants of one wing (+1 right, -1 left) for the kernels, in the order of
+    :data:`CONST_FIELDS`."""
     from .quasi_steady import QuasiSteadyConstants
 
-    k = QuasiSteadyConstants.from_vehicle(vehicle)
-    dx, hw, dz = vehicle.wing_root
-    return np.array(
-        [vehicle.air_density, vehicle.wing.alpha, k.kL, k.kD, k.ycp, k.xcp, dx, hw, dz], dtype=np.float64
-    )
+    k = QuasiSteadyConstants.of_wing(vehicle, side)
+    dx, hw, dz = k.root
+    return np.array([vehicle.air_density, k.alpha, k.kL, k.kD, k.ycp, k.xcp, dx, hw, dz], dtype=np.float64)
+
+
+def wing_constants(vehicle) -> np.ndarray:
+    """Both wings' constants (2, 9): row 0 the right wing, row 1 the left."""
+    return np.stack([constants_array(vehicle, 1), constants_array(vehicle, -1)])

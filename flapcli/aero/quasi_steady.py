@@ -7,7 +7,7 @@ Per wing: lift ``kL phidot^2`` along +x, drag ``kD phidot^2`` opposite the wing 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -32,9 +32,13 @@ class QuasiSteadyConstants:
     alpha : float
         Hinge angle (rad).
     root : tuple of float
-        Right wing root (m) from the CG; the left is mirrored in y.
+        Wing root (m) from the CG in the mirrored form ``(dx, hw, dz)``: the root of the wing on
+        ``side`` is at ``(dx, side * hw, dz)``.
     IA : float
         Planform second moment (m^4).
+    left : QuasiSteadyConstants or None
+        The left wing's constants when they differ from these (an asymmetric vehicle); None:
+        the left wing is the mirror image of the right. :meth:`of` picks a wing's constants.
     """
 
     kL: float
@@ -44,11 +48,20 @@ class QuasiSteadyConstants:
     alpha: float
     root: tuple[float, float, float]
     IA: float
+    left: QuasiSteadyConstants | None = None
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> QuasiSteadyConstants:
-        pf = planform(vehicle.wing)
-        a = vehicle.wing.alpha
+        right = cls.of_wing(vehicle, 1)
+        left = cls.of_wing(vehicle, -1)
+        return right if left == right else replace(right, left=left)
+
+    @classmethod
+    def of_wing(cls, vehicle: Vehicle, side: int) -> QuasiSteadyConstants:
+        """The constants of one wing (+1 right, -1 left), with no ``left``."""
+        wing = vehicle.wing_of(side)
+        pf = planform(wing)
+        a = wing.alpha
         q = 0.5 * vehicle.air_density * pf.IA
         return cls(
             kL=float(q * lift_coefficient(a)),
@@ -56,13 +69,22 @@ class QuasiSteadyConstants:
             ycp=pf.ycp,
             xcp=pf.xcp,
             alpha=a,
-            root=(float(vehicle.wing_root[0]), float(vehicle.wing_root[1]), float(vehicle.wing_root[2])),
+            root=vehicle.root_mirrored(side),
             IA=pf.IA,
         )
 
+    def of(self, side: int) -> QuasiSteadyConstants:
+        """The constants of the right (+1) or left (-1) wing."""
+        return self.left if side == -1 and self.left is not None else self
+
+    @property
+    def kL_mean(self) -> float:
+        """Mean of the two wings' lift constants (N s^2/rad^2): what sets the hover frequency."""
+        return 0.5 * (self.kL + self.of(-1).kL)
+
     def root_of(self, side: int) -> np.ndarray:
-        """Root position (m) of the right (+1) or left (-1) wing."""
-        dx, hw, dz = self.root
+        """Root position (m) from the CG of the right (+1) or left (-1) wing."""
+        dx, hw, dz = self.of(side).root
         return np.array([dx, side * hw, dz])
 
 
@@ -70,10 +92,14 @@ def hover_frequency(vehicle: Vehicle, k: QuasiSteadyConstants | None = None) -> 
     """Hover frequency omega0 = sqrt(m g / kL) (rad/s): both wings' mean lift equals weight.
 
     With phidot = -omega sin(theta) over a symmetric stroke of unit amplitude the cycle mean of
-    phidot^2 is omega^2 / 2 per wing, so two wings lift kL omega^2 on average.
+    phidot^2 is omega^2 / 2 per wing, so two wings lift kL omega^2 on average. Two different
+    wings at one frequency lift (kL_R + kL_L) omega^2 / 2: omega0 = sqrt(2 m g / (kL_R + kL_L))
+    (the trim then gives each wing its own increment).
     """
     k = k or QuasiSteadyConstants.from_vehicle(vehicle)
-    return float(np.sqrt(vehicle.weight / k.kL))
+    if k.left is None:
+        return float(np.sqrt(vehicle.weight / k.kL))
+    return float(np.sqrt(vehicle.weight / k.kL_mean))
 
 
 def wing_wrench(k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.ndarray) -> np.ndarray:
@@ -91,6 +117,8 @@ def wing_wrench(k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.
     -------
     ndarray, shape (..., 6)
     """
+    root = k.root_of(side)
+    k = k.of(side)
     phi = np.asarray(phi, dtype=float)
     phidot = np.asarray(phidot, dtype=float)
     q = phidot**2
@@ -99,5 +127,5 @@ def wing_wrench(k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.
     v_hat = s * stroke_tangent(phi, side)
     x_hat = np.array([1.0, 0.0, 0.0])
     force = q[..., None] * (k.kL * x_hat - k.kD * v_hat)
-    p = k.root_of(side) + k.ycp * spar + k.xcp * (np.sin(k.alpha) * x_hat + np.cos(k.alpha) * v_hat)
+    p = root + k.ycp * spar + k.xcp * (np.sin(k.alpha) * x_hat + np.cos(k.alpha) * v_hat)
     return np.concatenate([force, np.cross(p, force)], axis=-1)

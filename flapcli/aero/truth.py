@@ -36,11 +36,13 @@ class BladeElements:
     chord: np.ndarray
 
     @classmethod
-    def from_vehicle(cls, vehicle: Vehicle, n_elements: int) -> BladeElements:
-        """``n_elements`` Gauss points per wing, split evenly over the two straight pieces of
-        the planform (the outer piece takes the odd one; all of them if taper_start = 0)."""
-        r, w = span_nodes(vehicle.wing, n_elements // 2, n_elements - n_elements // 2)
-        return cls(r=r, weight=w, chord=chord_at(vehicle.wing, r))
+    def from_vehicle(cls, vehicle: Vehicle, n_elements: int, side: int = 1) -> BladeElements:
+        """``n_elements`` Gauss points on the wing of ``side`` (+1 right, -1 left), split evenly
+        over the two straight pieces of the planform (the outer piece takes the odd one; all of
+        them if taper_start = 0)."""
+        wing = vehicle.wing_of(side)
+        r, w = span_nodes(wing, n_elements // 2, n_elements - n_elements // 2)
+        return cls(r=r, weight=w, chord=chord_at(wing, r))
 
 
 def truth_wing_wrench(
@@ -57,6 +59,8 @@ def truth_wing_wrench(
 
     Parameters
     ----------
+    elements : BladeElements
+        The span quadrature of that wing (:meth:`BladeElements.from_vehicle` with ``side``).
     side : int
         +1 right, -1 left.
     phi, phidot : float
@@ -66,7 +70,7 @@ def truth_wing_wrench(
     v_body, w_body : array_like (3,)
         Body translational velocity (m/s) and rotational velocity (rad/s), body frame.
     """
-    a = vehicle.wing.alpha
+    a = vehicle.wing_of(side).alpha
     e = spar_direction(phi, side)
     t = stroke_tangent(phi, side)
     x_hat = np.array([1.0, 0.0, 0.0])

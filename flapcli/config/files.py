@@ -72,10 +72,11 @@ def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
     out = []
     if not 1e-6 <= v.mass <= 1.0:
         out.append(("mass", f"{v.mass:g} kg is outside 1 mg - 1 kg (a unit slip?)"))
-    for k in ("chord", "length"):
-        x = getattr(v.wing, k)
-        if not 1e-3 <= x <= 1.0:
-            out.append((f"wing.{k}", f"{x:g} m is outside 1 mm - 1 m (a unit slip?)"))
+    for key, wing in (("wing", v.wing), ("wing_left", v.wing_left)):
+        for k in ("chord", "length"):
+            x = getattr(wing, k) if wing is not None else math.nan
+            if not math.isnan(x) and not 1e-3 <= x <= 1.0:
+                out.append((f"{key}.{k}", f"{x:g} m is outside 1 mm - 1 m (a unit slip?)"))
     f0 = hover_frequency(v) / (2 * math.pi)
     if math.isfinite(f0) and not 10.0 <= f0 <= 2000.0:
         out.append(
