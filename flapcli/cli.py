@@ -386,11 +386,14 @@ def derivatives(
         from .analysis import input_output_scales
 
         scales = input_output_scales(veh)
+        from .control.wingbeat import hover_trim
+
+        trim = hover_trim(veh)
         manifest.data["timings_s"]["compute"] = time.time() - t0
-        write_derivatives(folder, res, timing, stab, scales, power, formats)
+        write_derivatives(folder, res, timing, stab, scales, power, formats, veh, trim)
         manifest.finish("complete")
     if json_:
-        typer.echo(to_json(derivatives_summary(res, timing, stab, power, scales)))
+        typer.echo(to_json(derivatives_summary(res, timing, stab, power, scales, veh, trim)))
         return
     rank, sv = res.rank(timing)
     cond_scaled, cond_si = condition_numbers_of(res, timing, scales)
@@ -401,6 +404,25 @@ def derivatives(
     )
     con.print(f"planform: IA = {res.IA:.4e} m^4, ycp = {res.ycp * 1e3:.4f} mm, xcp = {res.xcp * 1e3:.5f} mm")
     con.print(f"lift and drag constants kL = {res.kL:.5e}, kD = {res.kD:.5e} N s^2/rad^2")
+    if not veh.symmetric:
+        from .aero.quasi_steady import QuasiSteadyConstants
+
+        kl = QuasiSteadyConstants.of_wing(veh, -1)
+        r_l, r_r = veh.root(-1) * 1e3, veh.root(1) * 1e3
+        con.print(
+            "asymmetric vehicle: the numbers above are the right wing's; the left wing has "
+            f"IA = {kl.IA:.4e} m^4, ycp = {kl.ycp * 1e3:.4f} mm, xcp = {kl.xcp * 1e3:.5f} mm, "
+            f"kL = {kl.kL:.5e}, kD = {kl.kD:.5e} N s^2/rad^2; roots from the CG: right "
+            f"[{r_r[0]:.4g}, {r_r[1]:.4g}, {r_r[2]:.4g}] mm, "
+            f"left [{r_l[0]:.4g}, {r_l[1]:.4g}, {r_l[2]:.4g}] mm"
+        )
+    u = [0.0 if abs(x) < 1e-12 * trim.omega0 else float(x) for x in trim.u]  # round-off of the solve
+    con.print(
+        "trim (closed form, mean lift = weight, no mean moment): "
+        f"Δω_R = {u[2]:+.4g}, Δω_L = {u[3]:+.4g} rad/s (right {(trim.omega0 + u[2]) / (2 * math.pi):.3f} Hz, "
+        f"left {(trim.omega0 + u[3]) / (2 * math.pi):.3f} Hz), δ_R = {u[0]:+.3g}, δ_L = {u[1]:+.3g} rad/s, "
+        f"η_R = {math.degrees(u[4]):+.4g}, η_L = {math.degrees(u[5]):+.4g} deg"
+    )
     con.print(
         f"hover power {power.hover_power_W * 1e3:.4f} mW (profile power of both wings; induced power "
         f"not modelled), power loading {power.power_loading_N_per_W:.4f} N/W, "

@@ -22,12 +22,19 @@ def condition_numbers_of(res: DerivativesResult, timing: str, scales) -> tuple[f
 
 
 def derivatives_summary(
-    res: DerivativesResult, timing: str = "realizable", stability=None, power=None, scales=None
+    res: DerivativesResult,
+    timing: str = "realizable",
+    stability=None,
+    power=None,
+    scales=None,
+    vehicle=None,
+    trim=None,
 ) -> dict:
     """The JSON object of ``flapcli derivatives --json``; ``power`` (a
     :class:`flapcli.power.HoverPower`) adds the hover power, power loading, specific power and
     Reynolds number; ``scales`` (:func:`flapcli.analysis.input_output_scales`) the scaled
-    condition number."""
+    condition number; ``vehicle`` the left wing's constants and the cg; ``trim`` (a
+    :class:`flapcli.control.wingbeat.HoverTrim`) the closed-form hover trim, per wing."""
     rank, sv = res.rank(timing)
     rank_r, sv_r = res.rank("realizable")
     cf = {t: res.B_A1[t]["closed_form"] for t in res.B_A1}
@@ -74,6 +81,24 @@ def derivatives_summary(
     }
     if scales is not None:
         out["condition_number_scaled"] = condition_numbers_of(res, timing, scales)[0]
+    if vehicle is not None:
+        from ..aero.quasi_steady import QuasiSteadyConstants
+
+        kl = QuasiSteadyConstants.of_wing(vehicle, -1)
+        out["symmetric"] = vehicle.symmetric
+        out["cg_m"] = list(vehicle.cg) if vehicle.cg is not None else [0.0, 0.0, 0.0]
+        out["left_wing"] = {"IA_m4": kl.IA, "xcp_m": kl.xcp, "ycp_m": kl.ycp, "kL": kl.kL, "kD": kl.kD}
+    if trim is not None:
+        u = trim.u
+        t = {name: float(x) for name, x in zip(INPUTS, u, strict=True)}
+        t.update(
+            frequency_R_hz=(trim.omega0 + u[2]) / (2 * np.pi),
+            frequency_L_hz=(trim.omega0 + u[3]) / (2 * np.pi),
+            eta_R_deg=float(np.rad2deg(u[4])),
+            eta_L_deg=float(np.rad2deg(u[5])),
+        )
+        out["trim"] = t
+        out["units"]["trim"] = "closed-form hover trim: delta, d_omega in rad/s about omega0, eta in rad"
     if power is not None:
         out.update(
             hover_power_W=power.hover_power_W,
@@ -114,6 +139,8 @@ def write_derivatives(
     scales=None,
     power=None,
     formats: tuple[str, ...] = ("png",),
+    vehicle=None,
+    trim=None,
 ) -> dict:
     """Write derivatives.csv, summary.json, the B_A1/B_A2 figure (and stability.csv).
 
@@ -125,7 +152,7 @@ def write_derivatives(
 
     other = "realizable" if timing == "paper" else "paper"
     atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
-    summary = derivatives_summary(res, timing, stability, power, scales)
+    summary = derivatives_summary(res, timing, stability, power, scales, vehicle, trim)
     atomic_write_json(folder / "summary.json", summary)
     if scales is not None:
         ranges, out_scales = scales
