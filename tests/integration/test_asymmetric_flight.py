@@ -1,0 +1,47 @@
+"""Asymmetric vehicles in flight (issue 19 item 2): the truth model with each wing's own
+planform and root, and the per-wingbeat controller trimmed with differential inputs."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from flapcli.aero.quasi_steady import hover_frequency
+from flapcli.config import load_mission
+from flapcli.control.open_loop import OpenLoop
+from flapcli.missions import fly
+from flapcli.sim import InitialConditions, simulate
+from flapcli.vehicle import WingOverride
+
+from ..conftest import CONFIGS
+
+KICK = InitialConditions(attitude_deg=(0.4, 0.3, -0.5), rates=(0.5, -0.3, 0.4))  # asymmetric
+
+
+def test_left_wing_spelled_out_as_the_mirror_flies_the_same(paper):
+    """A truth-model flight (open loop, asymmetric kick) of the vehicle with wing_left equal to
+    wing, the mirrored left root and cg 0 is the symmetric vehicle's, bit for bit: the kernels
+    get the same numbers per wing."""
+    w = paper.wing
+    m = paper.replace(
+        wing_left=WingOverride(chord=w.chord, taper_start=w.taper_start, length=w.length, alpha=w.alpha),
+        wing_root_left=(paper.wing_root[0], -paper.wing_root[1], paper.wing_root[2]),
+        cg=(0.0, 0.0, 0.0),
+    )
+    w0 = hover_frequency(paper)
+    dur = 4 * 2 * math.pi / w0
+    a = simulate(paper, OpenLoop((w0 + 3.0,), (w0 - 2.0,), (5.0,), (-4.0,), (0.02,), (-0.01,)), dur, KICK)
+    b = simulate(m, OpenLoop((w0 + 3.0,), (w0 - 2.0,), (5.0,), (-4.0,), (0.02,), (-0.01,)), dur, KICK)
+    np.testing.assert_array_equal(a.states, b.states)
+
+
+def test_cg_offset_along_z_hovers_on_the_truth_model(paper):
+    """CG 0.2 mm along body z: the trim holds the pitching moment (-cg.z m g) with a bias of
+    1.45 deg per wing, and the per-wingbeat controller holds the kicked hover."""
+    mission = load_mission(CONFIGS / "hover_short.yaml")
+    v = paper.replace(name="cg-z", cg=(0.0, 0.0, 0.2e-3))
+    res = fly(replace(mission, vehicle=v, duration=0.5, initial=KICK))
+    s = res.summary()
+    assert s["status"] == "ok", s["warnings"]
+    assert s["max_position_error_m"] < 1e-3  # the mission allows 10 mm
+    assert s["max_attitude_error_deg"] < 1.0  # the kick itself is 0.7 deg
