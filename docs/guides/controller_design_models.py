@@ -69,6 +69,23 @@ def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") ->
     no_yaw = replace(qs.lin, K=qs.lin.K * np.array([1, 1, 1, 1, 0])[:, None])
     blind = ctl_with(0.0)
     blind.lin = no_yaw
+    # slower or faster yaw loops: the differential frequency's Bryson scale times f (a smaller
+    # scale makes it dearer, the loop slower)
+    nu_scale = {}
+    for f in (0.03, 0.3, 3.0):
+        w = dict(spec.weights.overrides(), nu=qs.weights["nu"] * f)
+        slow = WingbeatController(
+            m.vehicle, qs.trajectory, spec.allocation, w, design_model=qs.design_model, plant=flown
+        )
+        nu_scale[f"{f:g}"] = slow.closed_loop_radius
+    # a phase-lock term on the differential frequency, nu -= k theta (k in 1/s)
+    lock = {}
+    for k in (20.0, 60.0, 120.0):
+        K = qs.lin.K.copy()
+        K[4, lin.I_PHASE] = k
+        locked = ctl_with(0.0)
+        locked.lin = replace(qs.lin, K=K)
+        lock[f"{k:g}"] = lin.spectral_radius(_loop(locked, flown))
     radius_given = {f"{s:g}": ctl_with(s * c).closed_loop_radius for s in (0.2, 0.5, 1.0, 2.0, 5.0)}
     T = qs.T
     # the differential bias: a one-wingbeat yaw moment per change (B_A1 and B_A2 cancel when
@@ -81,6 +98,8 @@ def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") ->
         "unstable_mode": {STATES[i]: float(mode[i]) for i in range(16) if mode[i] > 0.05},
         "spectral_radius_without_yaw_control": lin.spectral_radius(_loop(blind, flown)),
         "spectral_radius_given_phase_yaw": radius_given,
+        "spectral_radius_nu_scale_times": nu_scale,
+        "spectral_radius_phase_lock_gain_per_s": lock,
         "phase_yaw_identified_Nm_per_rad": c,
         "frequency_yaw_Nms_per_rad": b,
         "rhp_zero_rad_s": -c / b,

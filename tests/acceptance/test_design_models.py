@@ -39,6 +39,10 @@ def test_the_simplified_design_leaves_an_unstable_yaw_and_phase_mode(linear):
     assert mode["r"] == pytest.approx(1.0) and mode["phase"] > 0.2  # normalised eigenvector
     assert linear["spectral_radius_given_phase_yaw"]["1"] < 1.0
     assert linear["spectral_radius_given_phase_yaw"]["0.2"] > 1.0
+    # slower yaw loops (the differential frequency 33 times dearer) and a phase-lock term on
+    # the differential frequency do not remove it (the growth goes with the loop gain's root)
+    assert min(linear["spectral_radius_nu_scale_times"].values()) > 1.1
+    assert min(linear["spectral_radius_phase_lock_gain_per_s"].values()) > 1.1
     # leaving the yaw axis alone does not help: the flown model's lateral hover is unstable
     assert linear["spectral_radius_without_yaw_control"] > 1.0
     # the phase's moment and the differential frequency's direct one have opposite signs: a
