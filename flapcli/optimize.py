@@ -1050,7 +1050,7 @@ def _first_best(engine: _Engine, outcomes: list) -> dict:
     reported start (and its design, equal to the others' within the tolerance) must not."""
     f = [engine.state(o["u"])["f"] for o in outcomes]
     f_best = min(f)
-    return next(o for o, fk in zip(outcomes, f) if fk <= f_best + OBJECTIVE_TIE_TOL)
+    return next(o for o, fk in zip(outcomes, f, strict=True) if fk <= f_best + OBJECTIVE_TIE_TOL)
 
 
 def _solve(engine: _Engine, method: str, seed: int, max_iterations: int, n_starts: int, extra_starts=()):
