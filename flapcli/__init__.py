@@ -20,7 +20,7 @@ downward::
     averaging, schemes                        (cycle averages, control derivatives, actuation schemes)
     dynamics, stability, control/, analysis   (6-DOF kernels, stability derivatives, controllers, rank)
     mission, sim, identify, missions           (flight inputs, flight loop, identification, missions)
-    metrics, sweep                            (sweep metrics, design studies)
+    study/                                    (sweep metrics, design studies, sensitivity, optimisation)
     config/, report/, cli                     (files, outputs, commands)
 """
 
@@ -44,8 +44,8 @@ _API = {
     "Waypoint": "mission",
     "InitialConditions": "mission",
     "SimulationSettings": "mission",
-    "SweepSpec": "sweep",
-    "ParameterSpec": "sweep",
+    "SweepSpec": "study.sweep",
+    "ParameterSpec": "study.sweep",
     "load_vehicle": "config",
     "load_mission": "config",
     "load_sweep": "config",
@@ -71,8 +71,8 @@ _API = {
     "FlightResult": "sim",
     "CycleRecord": "sim",
     # design studies
-    "run_sweep": "sweep",
-    "OptimizeSpec": "optimize",
+    "run_sweep": "study.sweep",
+    "OptimizeSpec": "study.optimize",
 }
 
 __all__ = ["__version__", *_API]

@@ -979,10 +979,10 @@ def optimize(
     import time
 
     from .config import ConfigError, Problem, load_optimize, optimize_to_dict
-    from .optimize import optimize as solve
     from .report.io import plan_output, run_folder, to_json
     from .report.optimize import display_rows, pareto_rows, write_optimize_report
     from .report.sweep_job import cpu_count
+    from .study.optimize import optimize as solve
 
     max_workers = 4 * cpu_count()
     if not 1 <= workers <= max_workers:

@@ -7,11 +7,11 @@ from __future__ import annotations
 import math
 
 from ..control.specs import CONTROLLER_SPECS
-from ..metrics import METRICS
 from ..mission import Mission
-from ..optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
 from ..spec import KINDS, spec_fields
-from ..sweep import ParameterRange, SweepSpec, sweepable_parameters
+from ..study.metrics import METRICS
+from ..study.optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
+from ..study.sweep import ParameterRange, SweepSpec, sweepable_parameters
 from ..vehicle import Vehicle
 
 HEADER = """# Configuration files: every key

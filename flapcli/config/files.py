@@ -182,7 +182,7 @@ def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
 
 def _looks_like(kind: str, data) -> bool:
     """Whether a mapping has at least one key of a flapcli file of ``kind``."""
-    from ..sweep import SweepSpec
+    from ..study.sweep import SweepSpec
 
     cls = {"vehicle": Vehicle, "mission": Mission, "sweep": SweepSpec}[kind]
     keys = {f.key for f in spec_fields(cls)} - {"name", "description"}  # any tool's file has these
@@ -317,7 +317,7 @@ def mission_to_dict(m: Mission) -> dict:
 def _parameter_kind(r: Reader, name, path: tuple) -> tuple[str, str] | None:
     """(unit kind, stored unit) of a dotted path into the vehicle, or None with the problem
     recorded (with a suggestion for a near miss)."""
-    from ..sweep import sweepable_parameters
+    from ..study.sweep import sweepable_parameters
 
     kinds = sweepable_parameters()
     if name in kinds:
@@ -341,7 +341,7 @@ def _quantity_reader(kind: str, unit: str):
 
 
 def _read_parameters(r: Reader, value: Any, path: tuple):
-    from ..sweep import ParameterRange, ParameterSpec
+    from ..study.sweep import ParameterRange, ParameterSpec
 
     if not isinstance(value, dict) or not value:
         r.error(path, "expected a non-empty mapping of dotted paths")
@@ -420,7 +420,7 @@ def _written_unit(spec) -> str | None:
 
 def _read_plots(r: Reader, value: Any, path: tuple, metrics: tuple) -> tuple | None:
     """``plots:`` a list of metric columns of the sweep's metrics."""
-    from ..optimize import metric_names
+    from ..study.optimize import metric_names
 
     if value is None:
         return None
@@ -459,9 +459,9 @@ def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
 
 
 def read_sweep(r: Reader, doc: Document):
-    """Build a :class:`flapcli.sweep.SweepSpec`, recording every problem in ``r``."""
-    from ..metrics import METRICS
-    from ..sweep import SweepSpec
+    """Build a :class:`flapcli.study.sweep.SweepSpec`, recording every problem in ``r``."""
+    from ..study.metrics import METRICS
+    from ..study.sweep import SweepSpec
 
     found: dict[str, Any] = {}
 
@@ -524,7 +524,7 @@ def read_sweep(r: Reader, doc: Document):
         if n > 10_000_000:
             r.error(("parameters",), f"the grid has {n} designs; the limit is 10,000,000")
     if s.design == "sobol":
-        from ..sensitivity import sobol_evaluations
+        from ..study.sensitivity import sobol_evaluations
 
         if len(s.parameters) < 2:
             r.error(
@@ -586,8 +586,8 @@ SENSES = ("minimize", "maximize")
 
 
 def _read_objective(r: Reader, value: Any, path: tuple):
-    """``{minimize: METRIC}`` or ``{maximize: METRIC}`` as an :class:`~flapcli.optimize.Objective`."""
-    from ..optimize import Objective
+    """``{minimize: METRIC}`` or ``{maximize: METRIC}`` as an :class:`~flapcli.study.optimize.Objective`."""
+    from ..study.optimize import Objective
 
     if not isinstance(value, dict) or len(value) != 1:
         r.error(path, "expected {minimize: METRIC} or {maximize: METRIC}")
@@ -616,7 +616,7 @@ def _read_objectives(r: Reader, value: Any, path: tuple):
 
 def _read_variables(r: Reader, value: Any, path: tuple):
     """``path: {low, high}`` entries, each bound in the dotted path's unit kind."""
-    from ..optimize import Variable, VariableRange
+    from ..study.optimize import Variable, VariableRange
 
     if not isinstance(value, dict) or not value:
         r.error(path, "expected a non-empty mapping of dotted paths to {low, high}")
@@ -642,7 +642,7 @@ def _read_variables(r: Reader, value: Any, path: tuple):
 def _variable_bound_problems(r: Reader, spec) -> None:
     """A bound that by itself makes the base vehicle inadmissible (a negative chord, a hinge
     angle of 90 deg), reported at the bound: every design there would be rejected."""
-    from ..sweep import apply_parameters
+    from ..study.sweep import apply_parameters
     from ..vehicle import vehicle_problems
 
     for var in spec.variables:
@@ -661,7 +661,7 @@ def _check_metrics(r: Reader, data) -> None:
     """Every metric an objective or a constraint names is a numeric column of the metrics
     evaluated (the fly_* ones need a mission). Read off the document itself, so that a bad
     name is reported beside every other problem of the file."""
-    from ..optimize import closed_form_metrics, metric_names
+    from ..study.optimize import closed_form_metrics, metric_names
 
     if not isinstance(data, dict):
         return
@@ -705,8 +705,8 @@ def _check_metrics(r: Reader, data) -> None:
 
 
 def read_optimize(r: Reader, doc: Document):
-    """Build a :class:`flapcli.optimize.OptimizeSpec`, recording every problem in ``r``."""
-    from ..optimize import OptimizeSpec
+    """Build a :class:`flapcli.study.optimize.OptimizeSpec`, recording every problem in ``r``."""
+    from ..study.optimize import OptimizeSpec
 
     def vehicle(rd, value, p):
         return _read_vehicle_ref(rd, doc, value, p)[0]

@@ -469,7 +469,7 @@ UNDOCUMENTED = "(not documented in flapcli.report.columns)"
 def _placeholders() -> dict[str, str]:
     from ..aero.quasi_steady import WRENCH_NAMES
     from ..schemes import SCHEMES
-    from ..sweep import sweepable_parameters
+    from ..study.sweep import sweepable_parameters
 
     paths = sorted(sweepable_parameters(), key=len, reverse=True)
     return {
@@ -508,7 +508,7 @@ def _regex(pattern: str) -> re.Pattern:
 
 def _kind_unit(path: str) -> str:
     from ..spec import KINDS
-    from ..sweep import sweepable_parameters
+    from ..study.sweep import sweepable_parameters
 
     kind, unit = sweepable_parameters().get(path, ("number", ""))
     return unit or KINDS[kind][0] or "1"

@@ -1,7 +1,7 @@
 """Optimisation outputs: optimum.yaml (a vehicle file), history.csv, summary.json,
 pareto.csv, and figures (convergence, objective landscape, Pareto front).
 
-Figures draw result objects only; every number shown was computed by :mod:`flapcli.optimize`.
+Figures draw result objects only; every number shown was computed by :mod:`flapcli.study.optimize`.
 Axes use the units a designer thinks in (mm, mg, deg, Hz, mW), see :func:`metric_display`.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 from .io import atomic_savefig, atomic_write_csv, atomic_write_json, atomic_write_text
 
 # --------------------------------------------------------------------------- display units
-#: Dotted-path kinds (as flapcli.sweep.PARAMETER_KINDS) -> (unit, factor from SI).
+#: Dotted-path kinds (as flapcli.study.sweep.PARAMETER_KINDS) -> (unit, factor from SI).
 KIND_DISPLAY = {
     "length": ("mm", 1e3),
     "mass": ("mg", 1e6),
@@ -53,7 +53,7 @@ METRIC_DISPLAY = {
 
 def variable_display(path: str) -> tuple[str, str, float]:
     """(label, unit, factor from SI) of a dotted path."""
-    from ..sweep import PARAMETER_KINDS
+    from ..study.sweep import PARAMETER_KINDS
 
     unit, factor = KIND_DISPLAY.get(PARAMETER_KINDS.get(path, ""), ("", 1.0))
     return path, unit, factor
@@ -301,7 +301,7 @@ def convergence_figure(result):
     if legend:
         axs[0].legend(fontsize=7, ncol=2)
     if has_cons:
-        from ..optimize import FEASIBILITY_TOL
+        from ..study.optimize import FEASIBILITY_TOL
 
         axs[2].axhline(FEASIBILITY_TOL, color="k", ls="--", lw=1, label="feasibility tolerance")
         axs[2].set_ylabel("largest constraint violation\n(relative to its bound)")

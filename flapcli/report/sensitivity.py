@@ -1,7 +1,7 @@
 """Sensitivity outputs: sensitivity.csv (one row per metric and parameter) and figures (bar
 charts of first-order and total Sobol' indices, a heat map of the total indices).
 
-Figures draw :class:`flapcli.sensitivity.SobolResult` objects only.
+Figures draw :class:`flapcli.study.sensitivity.SobolResult` objects only.
 """
 
 from __future__ import annotations

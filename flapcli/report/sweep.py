@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OutputError
-from ..sweep import format_rows
+from ..study.sweep import format_rows
 from .io import file_mode
 
 
@@ -159,7 +159,7 @@ def parameter_display(p) -> tuple[str, str, float]:
     (``mm``, ``deg``, ``mg``, ``Hz``), or a designer's unit for its kind when the file gave bare
     SI numbers."""
     from ..config.units import parse_quantity
-    from ..sweep import sweepable_parameters
+    from ..study.sweep import sweepable_parameters
     from .optimize import variable_display
 
     kind, stored = sweepable_parameters().get(p.path, ("number", ""))
@@ -175,8 +175,8 @@ def plotted_metrics(spec, df) -> tuple[list[str], list[str]]:
     """(the metric columns a sweep's figures draw, those left out as constant): the sweep's
     ``plots:`` or the key columns of its metrics, among the columns with a value; a column
     constant to 1e-9 of its size over the designs with status ok is not drawn."""
-    from ..metrics import METRICS
-    from ..sweep import is_constant
+    from ..study.metrics import METRICS
+    from ..study.sweep import is_constant
 
     ok = df[df["status"] == "ok"]
     wanted = list(spec.plots or [c for m in spec.metrics for c in METRICS[m].key_columns])
@@ -216,7 +216,7 @@ def _title(spec, what: str) -> str:
 
 
 def _n_designs(spec) -> str:
-    from ..sweep import generate_designs
+    from ..study.sweep import generate_designs
 
     try:
         return f"{len(generate_designs(spec))} designs"
@@ -227,7 +227,7 @@ def _n_designs(spec) -> str:
 # --------------------------------------------------------------------------- figures
 def sweep_figures(df, spec, stats=None):
     """Yield (name, figure) for a finished sweep (drawing only; ``stats`` is
-    :func:`flapcli.sweep.sample_statistics` of a sampled sweep). Parameters are drawn in the
+    :func:`flapcli.study.sweep.sample_statistics` of a sampled sweep). Parameters are drawn in the
     units the sweep file used, metrics in a designer's units, only the metrics
     :func:`plotted_metrics` chooses: a sampled sweep (lhs, random) gets histograms with mean,
     sigma and percentiles, the correlation of every metric with every parameter and each metric

@@ -1,7 +1,7 @@
 """A sweep as a job on disk: resume bookkeeping, the manifest, results.csv, summary, figures.
 
-The CLI hands a loaded :class:`flapcli.sweep.SweepSpec` and an output folder to
-:func:`run_sweep_job`; evaluation itself is :func:`flapcli.sweep.execute_sweep`.
+The CLI hands a loaded :class:`flapcli.study.sweep.SweepSpec` and an output folder to
+:func:`run_sweep_job`; evaluation itself is :func:`flapcli.study.sweep.execute_sweep`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import StopFlag
-from ..sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
+from ..study.sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
 from .io import (
     Manifest,
     RunLock,
@@ -48,7 +48,7 @@ class SweepOutcome:
 def result_columns(spec) -> list[str]:
     """The fixed columns of results.csv: the metrics' own fixed columns, or those of the base
     design (closed forms, evaluated once to find them)."""
-    from ..metrics import METRICS
+    from ..study.metrics import METRICS
 
     cols = ["design_index", "design_id", *spec.paths, "status", "reason"]
     probed = tuple(m for m in spec.metrics if not METRICS[m].fixed_columns)
@@ -86,7 +86,7 @@ def run_sweep_job(
     stop = stop if stop is not None else StopFlag()
     spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
     results = folder / "results.csv"
-    from ..sweep import connect_dask
+    from ..study.sweep import connect_dask
 
     client = connect_dask(dask) if dask else None  # before the folder: no scheduler, nothing written
     with contextlib.closing(client) if client else contextlib.nullcontext(), RunLock(folder):
@@ -185,7 +185,7 @@ def _run(
     plotted, constant = plotted_metrics(spec, df)
     stats = None
     if spec.design in ("lhs", "random"):
-        from ..sweep import sample_statistics
+        from ..study.sweep import sample_statistics
 
         stats = sample_statistics(df, list(spec.paths), [c for c in metric_cols if df[c].notna().any()])
         atomic_write_csv(folder / "statistics.csv", stats)
@@ -218,7 +218,7 @@ def _run(
 def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",)) -> dict:
     """Sobol' indices of every numeric metric of a complete sobol sweep (rows in design
     order): sensitivity.csv and its figures; what the summary says about them."""
-    from ..sensitivity import sobol_indices
+    from ..study.sensitivity import sobol_indices
     from .sensitivity import write_sensitivity_report
 
     cols = [c for c in metric_cols if df[c].notna().any()]  # an all-empty column is no metric

@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 
 from flapcli import power
 from flapcli.averaging import hover_frequency
-from flapcli.optimize import Constraint, Objective, OptimizeProblem, SweepEvaluator, Variable, optimize
+from flapcli.study.optimize import Constraint, Objective, OptimizeProblem, SweepEvaluator, Variable, optimize
 
 from ..conftest import CONFIGS
 

@@ -263,13 +263,13 @@ def test_flight_metrics_with_a_mission_flown_per_design(tmp_path):
 
 
 def test_interrupted_optimisation_exits_130_and_marks_the_folder_partial(tmp_path, monkeypatch):
-    import flapcli.optimize
+    import flapcli.study.optimize
 
     def interrupted(*args, **kwargs):
         kwargs["progress"](10)  # some designs evaluated, then Ctrl-C
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(flapcli.optimize, "optimize", interrupted)
+    monkeypatch.setattr(flapcli.study.optimize, "optimize", interrupted)
     out = tmp_path / "o"
     res = _optimize(CONFIGS / "min_power.yaml", out)
     assert res.exit_code == 130 and "interrupted" in res.stderr

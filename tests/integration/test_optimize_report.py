@@ -8,11 +8,11 @@ import pandas as pd
 import pytest
 
 from flapcli.config import load_vehicle
-from flapcli.optimize import Constraint, Objective, OptimizeProblem, Pareto, Variable, optimize
 from flapcli.report.optimize import vehicle_yaml, write_optimize_report
 from flapcli.report.sensitivity import write_sensitivity_report
-from flapcli.sensitivity import SOBOL_COLUMNS, sobol_analysis
-from flapcli.sweep import ParameterSpec
+from flapcli.study.optimize import Constraint, Objective, OptimizeProblem, Pareto, Variable, optimize
+from flapcli.study.sensitivity import SOBOL_COLUMNS, sobol_analysis
+from flapcli.study.sweep import ParameterSpec
 from flapcli.vehicle import Limits, Scaling
 
 VARS = (Variable("wing.length", 10e-3, 20e-3), Variable("wing.chord", 3e-3, 6e-3))
@@ -148,7 +148,7 @@ def test_vehicle_yaml_round_trip_of_every_field(tmp_path, paper):
 
 
 def test_sensitivity_csv_and_figures(tmp_path, paper):
-    from flapcli.optimize import SweepEvaluator
+    from flapcli.study.optimize import SweepEvaluator
 
     params = [
         ParameterSpec("wing.length", low=12e-3, high=18e-3),

@@ -12,7 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from flapcli.cli import app
-from flapcli.sweep import ParameterSpec, SweepSpec, generate_designs
+from flapcli.study.sweep import ParameterSpec, SweepSpec, generate_designs
 from flapcli.vehicle import paper_vehicle
 
 from ..conftest import CONFIGS
@@ -96,8 +96,8 @@ def test_grid_sweep_physics_invalid_rows_and_outputs(tmp_path):
 def test_failed_evaluation_becomes_a_row(monkeypatch):
     from dataclasses import replace
 
-    import flapcli.metrics as mt
-    import flapcli.sweep as sw
+    import flapcli.study.metrics as mt
+    import flapcli.study.sweep as sw
 
     real = mt.METRICS["derivatives"]
 
@@ -138,7 +138,7 @@ def test_dask_local_cluster_equals_local_run(tmp_path):
 
 def _slow_batch(*args):
     """A batch that takes longer than the sweep's 0.25 s poll of its Dask futures."""
-    import flapcli.sweep as sw
+    import flapcli.study.sweep as sw
 
     time.sleep(0.6)
     return sw._real_evaluate_batch_csv(*args)
@@ -148,7 +148,7 @@ def test_dask_batches_slower_than_the_poll_are_waited_for(tmp_path, monkeypatch)
     """dask.distributed.wait raises TimeoutError where concurrent.futures.wait returns: a sweep
     whose batches take longer than the poll interval used to fail with an empty 'error: '."""
     distributed = pytest.importorskip("dask.distributed")
-    import flapcli.sweep as sw
+    import flapcli.study.sweep as sw
 
     monkeypatch.setattr(sw, "_real_evaluate_batch_csv", sw.evaluate_batch_csv, raising=False)
     monkeypatch.setattr(sw, "evaluate_batch_csv", _slow_batch)

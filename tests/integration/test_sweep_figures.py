@@ -14,7 +14,7 @@ import flapcli
 from flapcli.cli import app
 from flapcli.report.figures import close
 from flapcli.report.sweep import ResultsCSV, plotted_metrics, sweep_figures
-from flapcli.sweep import STATISTICS_COLUMNS, sample_statistics
+from flapcli.study.sweep import STATISTICS_COLUMNS, sample_statistics
 
 from ..conftest import CONFIGS
 

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from flapcli.optimize import (
+from flapcli.report.io import to_json
+from flapcli.study.optimize import (
     ACTIVE_TOL,
     SMOOTH_METRICS,
     Constraint,
@@ -18,7 +19,6 @@ from flapcli.optimize import (
     choose_method,
     optimize,
 )
-from flapcli.report.io import to_json
 
 METHODS = ("slsqp", "differential_evolution")
 
@@ -327,7 +327,7 @@ class _Scaled:
     ],
 )
 def test_ties_between_starts_go_to_the_lowest_start(fs, first):
-    from flapcli.optimize import OBJECTIVE_TIE_TOL, _first_best
+    from flapcli.study.optimize import OBJECTIVE_TIE_TOL, _first_best
 
     assert 1e-12 < OBJECTIVE_TIE_TOL < 1e-6
     outcomes = [{"u": np.array([f]), "k": k} for k, f in enumerate(fs)]

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from flapcli.sensitivity import (
+from flapcli.study.sensitivity import (
     SOBOL_COLUMNS,
     sobol_analysis,
     sobol_designs,
@@ -15,7 +15,7 @@ from flapcli.sensitivity import (
     sobol_indices,
     sobol_unit_samples,
 )
-from flapcli.sweep import ParameterSpec
+from flapcli.study.sweep import ParameterSpec
 
 A, B = 7.0, 0.1
 ISHIGAMI = [ParameterSpec(f"x{i}", low=-math.pi, high=math.pi) for i in (1, 2, 3)]
@@ -122,7 +122,7 @@ def test_wrong_number_of_rows_is_an_error():
 
 
 def test_a_parameter_a_metric_ignores_has_total_index_zero(paper):
-    from flapcli.optimize import SweepEvaluator
+    from flapcli.study.optimize import SweepEvaluator
 
     params = [
         ParameterSpec("wing.length", low=12e-3, high=18e-3),

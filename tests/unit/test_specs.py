@@ -24,8 +24,8 @@ from flapcli.config import (
 from flapcli.config.docs import markdown
 from flapcli.control.specs import CONTROLLER_SPECS, WingbeatSpec
 from flapcli.mission import Mission
-from flapcli.optimize import OptimizeSpec, Pareto, VariableRange
-from flapcli.sweep import ParameterRange, SweepSpec, auto_batch_size
+from flapcli.study.optimize import OptimizeSpec, Pareto, VariableRange
+from flapcli.study.sweep import ParameterRange, SweepSpec, auto_batch_size
 from flapcli.vehicle import Limits, Scaling, Vehicle, paper_vehicle
 
 from ..conftest import CONFIGS, ROOT
@@ -283,7 +283,7 @@ def test_optimize_every_key_is_read_and_round_trips(tmp_path):
 
 def test_optimize_defaults_are_the_problem_defaults(tmp_path):
     """The file spec takes its defaults from the library's problem, not a copy of them."""
-    from flapcli.optimize import OptimizeProblem, Variable
+    from flapcli.study.optimize import OptimizeProblem, Variable
 
     s = load_optimize(CONFIGS / "min_power.yaml")
     lib = OptimizeProblem(variables=(Variable("mass", 1e-5, 2e-5),), objective=s.objective)

@@ -2,7 +2,7 @@
 
 Sampling and analysis are SALib's (Saltelli's scheme on a scrambled Sobol' sequence, Jansen's
 total-index estimator, bootstrap confidence intervals). Parameters are the sweep's
-:class:`flapcli.sweep.ParameterSpec`: uniform on ``low/high``, normal with ``mean/std``, or
+:class:`flapcli.study.sweep.ParameterSpec`: uniform on ``low/high``, normal with ``mean/std``, or
 equally likely ``values``. SALib samples the unit hypercube and each column is mapped through
 the parameter's own inverse distribution (:meth:`ParameterSpec.from_unit`, the same mapping as
 the sweep's LHS and random designs); Sobol' indices are defined by the input distributions, so

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .vehicle import Vehicle
+from ..vehicle import Vehicle
 
 
 class BatchContext:
@@ -36,7 +36,7 @@ class BatchContext:
 
     @classmethod
     def from_vehicles(cls, vehicles: list[Vehicle]) -> BatchContext:
-        from .schemes import vehicle_values
+        from ..schemes import vehicle_values
         from .sweep import sweepable_parameters
 
         value = vehicle_values(vehicles)
@@ -55,7 +55,7 @@ class BatchContext:
         if head == "wing_root_left" and self.base.wing_root_left is None:
             mirror = self.value(f"wing_root.{tail}")
             return -mirror if tail == "y" else mirror
-        from .schemes import vehicle_values
+        from ..schemes import vehicle_values
 
         return np.broadcast_to(vehicle_values([self.base])(path), (self.n,))
 
@@ -71,14 +71,14 @@ class BatchContext:
     @cached_property
     def hover(self):
         """:class:`flapcli.schemes.HoverBatch` in the realizable timing (the one flown)."""
-        from .schemes import HoverBatch
+        from ..schemes import HoverBatch
 
         return HoverBatch.from_values(self.value, "realizable")
 
     @cached_property
     def constants(self) -> dict[str, np.ndarray]:
         """kL, kD, ycp, xcp, IA, I3, area of the simplified model per design."""
-        from .schemes import quasi_steady_batch
+        from ..schemes import quasi_steady_batch
 
         return quasi_steady_batch(self.value)
 
@@ -147,9 +147,9 @@ def _derivatives(ctx: BatchContext, spec) -> dict[str, Any]:
 
 
 def _rank(ctx: BatchContext, spec) -> dict[str, Any]:
-    from .aero.quasi_steady import WRENCH_NAMES
-    from .analysis import DEFAULT_RTOL
-    from .schemes import SCHEMES, output_scales_batch
+    from ..aero.quasi_steady import WRENCH_NAMES
+    from ..analysis import DEFAULT_RTOL
+    from ..schemes import SCHEMES, output_scales_batch
 
     cols = _hover_columns(ctx)
     n = ctx.n
@@ -182,7 +182,7 @@ def _rank(ctx: BatchContext, spec) -> dict[str, Any]:
 
 
 def _power(ctx: BatchContext, spec) -> dict[str, Any]:
-    from .power import power_metrics_batch
+    from ..power import power_metrics_batch
 
     v = ctx.value
     return power_metrics_batch(
@@ -220,7 +220,7 @@ FLY_COLUMNS = (
 
 
 def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
-    from .missions import fly
+    from ..missions import fly
 
     rows = []
     for vehicle in ctx.vehicles:

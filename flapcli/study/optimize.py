@@ -53,8 +53,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .spec import choice, custom, integer, nested, quantity, spec_list, text
-from .vehicle import Vehicle
+from ..spec import choice, custom, integer, nested, quantity, spec_list, text
+from ..vehicle import Vehicle
 
 METHODS = ("auto", "slsqp", "differential_evolution")
 SENSES = ("minimize", "maximize")
@@ -444,9 +444,9 @@ def metric_names(groups: Sequence[str] = ("derivatives", "rank", "power")) -> tu
 
 @functools.cache
 def _metric_names(groups: tuple[str, ...]) -> tuple[str, ...]:
+    from ..vehicle import paper_vehicle
     from .metrics import METRICS
     from .sweep import evaluate_batch
-    from .vehicle import paper_vehicle
 
     closed = tuple(g for g in groups if not METRICS[g].per_design)
     row = evaluate_batch(paper_vehicle(), [(0, {})], closed)[0] if closed else {}

@@ -23,9 +23,9 @@ from typing import Literal
 
 import numpy as np
 
-from .procs import die_with_parent
-from .spec import choice, custom, integer, spec_fields, text
-from .vehicle import Vehicle
+from ..procs import die_with_parent
+from ..spec import choice, custom, integer, spec_fields, text
+from ..vehicle import Vehicle
 
 
 def sweepable_parameters() -> dict[str, tuple[str, str]]:
@@ -219,7 +219,7 @@ def apply_parameters(base: Vehicle, params: dict) -> Vehicle:
     ``wing.chord`` and ``wing_left.length`` keeps the left chord equal to the swept right one);
     ``cg.*`` starts from the box centre.
     """
-    from .vehicle import WingOverride
+    from ..vehicle import WingOverride
 
     v = base
     left_last = sorted(params, key=lambda p: p.startswith(("wing_left.", "wing_root_left.")))
@@ -319,7 +319,7 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
     if {"limits.omega_min", "limits.omega_max"} & set(columns) or np.isfinite(
         [lim.omega_min, lim.omega_max]
     ).any():
-        from .config.files import vehicle_hover_problems
+        from ..config.files import vehicle_hover_problems
 
         lists = {p: c.tolist() for p, c in columns.items()}
         for i in range(n):
@@ -332,12 +332,12 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
 def evaluate_columns(
     base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None
 ) -> dict[str, list]:
-    """Evaluate designs with the metrics of :data:`flapcli.metrics.METRICS`: the results table
+    """Evaluate designs with the metrics of :data:`flapcli.study.metrics.METRICS`: the results table
     of the batch as columns (one entry per design, in order). Every design gets a ``status``
     (``ok``, ``invalid`` or ``failed``) and a ``reason``; ``spec`` (the sweep spec) carries what
     the metrics need beyond the vehicle (the mission of ``fly``)."""
+    from ..schemes import vehicle_values
     from .metrics import METRICS, BatchContext
-    from .schemes import vehicle_values
 
     n = len(batch)
     paths = list(dict.fromkeys(p for _, d in batch for p in d))  # a sweep's designs share them
@@ -503,7 +503,7 @@ def connect_dask(address: str):
     OutputError
         When the address is malformed or nothing answers there in time.
     """
-    from .errors import OutputError
+    from ..errors import OutputError
 
     if not isinstance(address, str) or "://" not in address or len(address) > 300:
         raise OutputError(f"--dask: {address[:80]!r} is not a scheduler address (tcp://host:port)")
