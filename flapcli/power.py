@@ -1,4 +1,11 @@
-"""Aerodynamic (profile) power of the wings, power loading and the Reynolds number (SI).
+"""Aerodynamic power of the wings at hover (profile plus induced), power loading and the
+Reynolds number (SI).
+
+Hover power
+-----------
+``hover_power_W = profile_power_W + induced_power_W``: the drag of the wings moving through
+the air (profile) plus the kinetic energy left in the wake that carries the weight (induced).
+Power loading and specific power use that total.
 
 Profile power
 -------------
@@ -10,8 +17,8 @@ A blade element at span r (m) with chord c(r) moves at r |phidot| through still 
 
 and lift, perpendicular to the relative wind, does no work. This is the power of the
 simplified quasi-steady model (drag ``kD phidot^2`` at the centre of pressure ``ycp``, moving
-at ``ycp |phidot|``, since ``kD ycp = rho C_D I3 / 2``). Induced power (the wake's kinetic
-energy) is not in the model.
+at ``ycp |phidot|``, since ``kD ycp = rho C_D I3 / 2``). The quasi-steady force model has no
+wake, so the flights' power (:func:`flight_power`) is profile power only.
 
 Cycle averages in closed form. On each segment of the forcing function the stroke is
 ``phi = A cos(theta) + offset`` with the phase advancing at a constant rate ``Omega``, so
@@ -31,6 +38,22 @@ quadrature in time of the instantaneous vector model (the aerodynamic torque abo
 flapping axis times the flapping rate, from :func:`flapcli.aero.quasi_steady.wing_wrench`);
 and the blade-element truth model with the body at rest
 (:func:`flapcli.aero.kernels.truth_wing_power_accumulate`).
+
+Induced power
+-------------
+Actuator-disk momentum theory: the wings push a column of air down through the area they
+sweep. Supporting a thrust T (the weight at hover) through a disk of area A induces a velocity
+``v_i = sqrt(T / (2 rho A))`` at the disk (the far wake moves at 2 v_i), and the ideal power is
+the rate of kinetic energy given to the wake, ``T v_i``. Real flapping wakes are not uniform
+nor steady and cost more; the induced-power factor k (``aero.induced_power_factor``, 1.2 by
+default, Ellington 1984 for hovering insects) multiplies the ideal:
+
+    P_ind = k T sqrt(T / (2 rho A)),   T = m g,   A = Phi R^2,   Phi = 2 rad.
+
+Each wing sweeps a sector of angle Phi and radius R; the unit-amplitude stroke
+``phi = cos(theta)`` covers Phi = 2 rad, so both wings together sweep ``2 * (Phi / 2) R^2``.
+Table 2: T = 0.8829 mN, A = 4.5e-4 m^2, ideal 0.790 mW, with k = 1.2 0.948 mW beside 4.810 mW
+of profile power.
 
 Reynolds number
 ---------------
@@ -69,13 +92,20 @@ MEAN_ABS_SIN = 2.0 / math.pi
 #: The metrics this module adds to a design's row (sweeps, optimisation, derivatives).
 POWER_METRICS = (
     "hover_power_W",
+    "profile_power_W",
+    "induced_power_W",
     "power_loading_N_per_W",
     "specific_power_W_per_kg",
     "reynolds_number",
 )
+#: Stroke angle Phi (rad) that the unit-amplitude stroke sweeps: the actuator disk of both
+#: wings is A = Phi R^2.
+STROKE_ANGLE_RAD = 2.0
 #: Display units of the metrics above.
 POWER_METRIC_UNITS = {
     "hover_power_W": "W",
+    "profile_power_W": "W",
+    "induced_power_W": "W",
     "power_loading_N_per_W": "N/W",
     "specific_power_W_per_kg": "W/kg",
     "reynolds_number": "",
@@ -91,7 +121,7 @@ def third_moment(vehicle: Vehicle, side: int = 1) -> float:
 
 
 # --------------------------------------------------------------------------- closed form
-def hover_power(vehicle: Vehicle, omega: float | None = None) -> float:
+def profile_power(vehicle: Vehicle, omega: float | None = None) -> float:
     """Cycle-averaged profile power (W) of both wings, symmetric stroke of unit amplitude.
 
     ``P = rho C_D(alpha) I3 omega^3 4 / (3 pi)``.
@@ -110,6 +140,38 @@ def hover_power(vehicle: Vehicle, omega: float | None = None) -> float:
     # two different wings: half of that expression each
     per = [float(drag_coefficient(vehicle.wing_of(s).alpha)) * third_moment(vehicle, s) for s in SIDES]
     return float(vehicle.air_density * 0.5 * sum(per) * w**3 * MEAN_ABS_SIN_CUBED)
+
+
+def induced_power_closed(thrust, air_density, length, factor, length_left=None):
+    """Induced power (W) of an actuator disk carrying ``thrust`` (N): ``k T sqrt(T / (2 rho A))``
+    with ``A = Phi R^2`` (each wing a sector of angle Phi and radius R; ``length_left`` the left
+    wing's span when it differs: ``A = Phi (R^2 + R_left^2) / 2``). Broadcasts over arrays; see
+    the module docstring."""
+    R = np.asarray(length, dtype=float)
+    RL = R if length_left is None else np.asarray(length_left, dtype=float)
+    area = STROKE_ANGLE_RAD * 0.5 * (R**2 + RL**2)
+    t = np.asarray(thrust, dtype=float)
+    return factor * t * np.sqrt(t / (2.0 * np.asarray(air_density, dtype=float) * area))
+
+
+def induced_power(vehicle: Vehicle) -> float:
+    """Induced power (W) at hover, momentum theory with the vehicle's induced-power factor:
+    ``k m g sqrt(m g / (2 rho Phi R^2))`` (both wings' sectors for unequal wings)."""
+    return float(
+        induced_power_closed(
+            vehicle.weight,
+            vehicle.air_density,
+            vehicle.wing_of(1).length,
+            vehicle.aero.induced_power_factor,
+            vehicle.wing_of(-1).length,
+        )
+    )
+
+
+def hover_power(vehicle: Vehicle, omega: float | None = None) -> float:
+    """Hover power (W): :func:`profile_power` at ``omega`` (default the hover frequency) plus
+    :func:`induced_power` of carrying the weight."""
+    return profile_power(vehicle, omega) + induced_power(vehicle)
 
 
 def cycle_power_closed(vehicle: Vehicle, cycle: StrokeCycle, side: int = 1) -> float:
@@ -276,7 +338,8 @@ def wingbeat_power(
 
 # --------------------------------------------------------------------------- derived metrics
 def power_loading(vehicle: Vehicle, power: float | None = None) -> float:
-    """Power loading, weight / power (N/W); ``power`` (W) defaults to :func:`hover_power`."""
+    """Power loading, weight / power (N/W); ``power`` (W) defaults to :func:`hover_power`
+    (profile plus induced)."""
     p = hover_power(vehicle) if power is None else power
     return float(vehicle.weight / p)
 
@@ -302,11 +365,11 @@ class HoverPower:
     Attributes
     ----------
     hover_power_W : float
-        Profile power of both wings (W), closed form.
+        Hover power (W): profile plus induced, closed forms.
     power_loading_N_per_W : float
-        Weight / power (N/W).
+        Weight / hover power (N/W).
     specific_power_W_per_kg : float
-        Power / mass (W/kg).
+        Hover power / mass (W/kg).
     reynolds_number : float
         Mean-chord Reynolds number at the centre of pressure.
     omega0_rad_s : float
@@ -320,8 +383,12 @@ class HoverPower:
     kinematic_viscosity_m2_s : float
         mu / rho (m^2/s).
     hover_power_quadrature_W, hover_power_truth_W : float
-        The same power by quadrature of the instantaneous model and by the truth model at rest
-        (nan unless asked for).
+        The profile power by quadrature of the instantaneous model and by the truth model at
+        rest (nan unless asked for; the models have no induced power).
+    profile_power_W : float
+        Profile power of both wings (W), closed form.
+    induced_power_W : float
+        Induced power (W), momentum theory times the induced-power factor.
     """
 
     hover_power_W: float
@@ -335,6 +402,8 @@ class HoverPower:
     kinematic_viscosity_m2_s: float
     hover_power_quadrature_W: float = math.nan
     hover_power_truth_W: float = math.nan
+    profile_power_W: float = math.nan
+    induced_power_W: float = math.nan
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -347,7 +416,9 @@ def hover_power_report(vehicle: Vehicle, check: bool = False) -> HoverPower:
     model, truth model at rest), for reports that show the agreement.
     """
     w0 = hover_frequency(vehicle)
-    p = hover_power(vehicle, w0)
+    p_profile = profile_power(vehicle, w0)
+    p_induced = induced_power(vehicle)
+    p = p_profile + p_induced
     w = vehicle.wing
     m = planform_moments(w.chord, w.taper_start, w.length)
     ycp = float(m["I3"] / m["IA"])
@@ -367,49 +438,68 @@ def hover_power_report(vehicle: Vehicle, check: bool = False) -> HoverPower:
         mean_chord_m=float(m["area"]) / w.length,
         reference_speed_m_s=ycp * MEAN_ABS_SIN * w0,
         kinematic_viscosity_m2_s=vehicle.air_viscosity / vehicle.air_density,
+        profile_power_W=p_profile,
+        induced_power_W=p_induced,
         **extra,
     )
 
 
 # --------------------------------------------------------------------------- batches
 def power_metrics_batch(
-    chord, taper_start, length, alpha, mass, gravity, air_density, air_viscosity, left=None
+    chord,
+    taper_start,
+    length,
+    alpha,
+    mass,
+    gravity,
+    air_density,
+    air_viscosity,
+    left=None,
+    induced_power_factor=1.2,
 ) -> dict[str, np.ndarray]:
     """:data:`POWER_METRICS` for arrays of designs at once (closed forms, broadcast).
 
     Parameters are SI arrays (or scalars): chord, taper start and span (m), hinge angle
     (rad), mass (kg), gravity (m/s^2), air density (kg/m^3), air viscosity (Pa s); ``left``
     the left wing's (chord, taper_start, length, alpha) when it differs (None: the mirror
-    image). The Reynolds number is the right wing's.
+    image); the induced-power factor (dimensionless). The Reynolds number is the right wing's.
 
     Returns
     -------
     dict of ndarray
-        ``hover_power_W``, ``power_loading_N_per_W``, ``specific_power_W_per_kg``,
-        ``reynolds_number``; each of the broadcast shape (at least 1-D).
+        ``hover_power_W`` (profile plus induced), ``profile_power_W``, ``induced_power_W``,
+        ``power_loading_N_per_W``, ``specific_power_W_per_kg``, ``reynolds_number``; each of
+        the broadcast shape (at least 1-D).
     """
     arrs = [
-        np.atleast_1d(np.asarray(a, dtype=float)) for a in (alpha, mass, gravity, air_density, air_viscosity)
+        np.atleast_1d(np.asarray(a, dtype=float))
+        for a in (alpha, mass, gravity, air_density, air_viscosity, induced_power_factor)
     ]
     m = planform_moments(chord, taper_start, length)
-    alpha, mass, g, rho, mu = np.broadcast_arrays(*arrs, m["IA"])[:5]
+    alpha, mass, g, rho, mu, kf = np.broadcast_arrays(*arrs, m["IA"])[:6]
     IA, I3, area = (np.broadcast_to(m[k], alpha.shape) for k in ("IA", "I3", "area"))
     R = np.broadcast_to(np.asarray(length, dtype=float), alpha.shape)
     weight = mass * g
     kL = 0.5 * rho * lift_coefficient(alpha) * IA
     if left is None:
         w0 = np.sqrt(weight / kL)
-        p = rho * drag_coefficient(alpha) * I3 * w0**3 * MEAN_ABS_SIN_CUBED
+        p_profile = rho * drag_coefficient(alpha) * I3 * w0**3 * MEAN_ABS_SIN_CUBED
+        R_left = None
     else:  # each wing half the symmetric expression, both at omega0 of the mean kL
         ml = planform_moments(*left[:3])
         al = np.broadcast_to(np.asarray(left[3], dtype=float), alpha.shape)
         kL_l = 0.5 * rho * lift_coefficient(al) * np.broadcast_to(ml["IA"], alpha.shape)
         w0 = np.sqrt(2 * weight / (kL + kL_l))
         cd_i3 = drag_coefficient(alpha) * I3 + drag_coefficient(al) * np.broadcast_to(ml["I3"], alpha.shape)
-        p = rho * 0.5 * cd_i3 * w0**3 * MEAN_ABS_SIN_CUBED
+        p_profile = rho * 0.5 * cd_i3 * w0**3 * MEAN_ABS_SIN_CUBED
+        R_left = np.broadcast_to(np.asarray(left[2], dtype=float), alpha.shape)
+    p_induced = induced_power_closed(weight, rho, R, kf, R_left)
+    p = p_profile + p_induced
     re = (I3 / IA) * MEAN_ABS_SIN * w0 * (area / R) * rho / mu
     return {
         "hover_power_W": p,
+        "profile_power_W": p_profile,
+        "induced_power_W": p_induced,
         "power_loading_N_per_W": weight / p,
         "specific_power_W_per_kg": p / mass,
         "reynolds_number": re,
@@ -427,6 +517,7 @@ def power_metrics(vehicles: list[Vehicle]) -> dict[str, np.ndarray]:
         "gravity": [v.gravity for v in vehicles],
         "air_density": [v.air_density for v in vehicles],
         "air_viscosity": [v.air_viscosity for v in vehicles],
+        "induced_power_factor": [v.aero.induced_power_factor for v in vehicles],
     }
     return power_metrics_batch(**{k: np.asarray(v, dtype=float) for k, v in cols.items()})
 

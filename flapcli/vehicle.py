@@ -169,6 +169,26 @@ class Scaling:
 
 
 @dataclass(frozen=True)
+class Aero:
+    """Factors of the aerodynamic model that are not geometry.
+
+    Parameters
+    ----------
+    induced_power_factor : float
+        k in the induced power ``k T sqrt(T / (2 rho A))`` (dimensionless): 1 is the ideal
+        actuator disk; flapping wings shed a non-uniform, unsteady wake and cost more. The
+        default 1.2 is Ellington's estimate for hovering insects.
+    """
+
+    induced_power_factor: float = quantity(
+        "number",
+        1.2,
+        doc="induced-power factor k (1: ideal actuator disk; 1.2: Ellington's hovering insects)",
+        gt=0,
+    )
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """A flapping-wing vehicle, SI units.
 
@@ -204,6 +224,8 @@ class Vehicle:
         Output scales of the rank reports and the bobweight travel.
     air_viscosity : float
         Dynamic viscosity of the air (Pa s), for Reynolds numbers.
+    aero : Aero
+        Factors of the aerodynamic model (the induced-power factor).
     """
 
     name: str = text(doc="label used in reports (default: the file name)")
@@ -245,6 +267,7 @@ class Vehicle:
     scaling: Scaling = nested(Scaling, doc="scales of the rank reports")
     air_viscosity: float = quantity("viscosity", AIR_VISCOSITY, doc="dynamic viscosity of the air", gt=0)
     description: str = text("", doc="free text, kept in the manifest")
+    aero: Aero = nested(Aero, doc="aerodynamic model factors (induced power)")
 
     def check(self) -> list[tuple[str, str]]:
         out = []

@@ -102,6 +102,8 @@ def derivatives_summary(
     if power is not None:
         out.update(
             hover_power_W=power.hover_power_W,
+            profile_power_W=power.profile_power_W,
+            induced_power_W=power.induced_power_W,
             power_loading_N_per_W=power.power_loading_N_per_W,
             specific_power_W_per_kg=power.specific_power_W_per_kg,
             reynolds_number=power.reynolds_number,
@@ -109,7 +111,9 @@ def derivatives_summary(
             reynolds_speed_m_s=power.reference_speed_m_s,
         )
         out["units"].update(
-            hover_power_W="W: profile power of both wings at hover, closed form (induced power not modelled)",
+            hover_power_W="W: hover power of both wings, profile plus induced (closed forms)",
+            profile_power_W="W: profile power of both wings at hover (drag of the wings), closed form",
+            induced_power_W="W: induced power at hover, k m g sqrt(m g / (2 rho Phi R^2)), Phi = 2 rad",
             power_loading_N_per_W="N/W: weight / hover power",
             specific_power_W_per_kg="W/kg: hover power / mass",
             reynolds_number="1: mean chord (area / span) at the centre of pressure, at ycp 2 omega0 / pi",

@@ -32,6 +32,8 @@ KIND_DISPLAY = {
 #: Metric -> (label, unit, factor from SI).
 METRIC_DISPLAY = {
     "hover_power_W": ("hover power", "mW", 1e3),
+    "profile_power_W": ("profile power", "mW", 1e3),
+    "induced_power_W": ("induced power", "mW", 1e3),
     "power_loading_N_per_W": ("power loading", "N/W", 1.0),
     "specific_power_W_per_kg": ("specific power", "W/kg", 1.0),
     "reynolds_number": ("Reynolds number", "", 1.0),

@@ -197,6 +197,7 @@ def _power(ctx: BatchContext, spec) -> dict[str, Any]:
         left=tuple(v(f"wing_left.{k}") for k in ("chord", "taper_start", "length", "alpha"))
         if ctx.base.wing_left is not None or any(p.startswith("wing_left.") for p in ctx.columns)
         else None,
+        induced_power_factor=v("aero.induced_power_factor"),
     )
 
 
@@ -263,7 +264,7 @@ METRICS: dict[str, Metric] = {
         ),
         Metric(
             "power",
-            "hover profile power of both wings, power loading, specific power, Reynolds number",
+            "hover power of both wings (profile plus induced), power loading, specific power, Reynolds number",
             _power,
             key_columns=("hover_power_W", "power_loading_N_per_W", "reynolds_number"),
         ),

@@ -88,6 +88,8 @@ SMOOTH_METRICS = frozenset(
         "dMz_domega",
         "dMx_ddelta",
         "hover_power_W",
+        "profile_power_W",
+        "induced_power_W",
         "power_loading_N_per_W",
         "specific_power_W_per_kg",
         "reynolds_number",

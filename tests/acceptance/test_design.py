@@ -24,28 +24,50 @@ README_PROBLEM = OptimizeProblem(
 
 
 def test_table2_hover_power_agrees_between_three_routes_to_1e6(paper):
-    closed = power.hover_power(paper)
+    closed = power.profile_power(paper)
     quad = power.wingbeat_power(paper, route="quadrature")
     truth = power.wingbeat_power(paper, route="truth")
     assert closed == pytest.approx(4.8095e-3, rel=1e-4)
     assert abs(quad / closed - 1) < 1e-6
     assert abs(truth / closed - 1) < 1e-6
-    assert paper.weight / closed == pytest.approx(0.18, abs=0.005)
-    assert closed / paper.mass == pytest.approx(53, abs=0.5)
+    # hover power: profile plus 0.9481 mW induced (k = 1.2); power loading and specific power
+    total = power.hover_power(paper)
+    assert total == pytest.approx(5.7576e-3, abs=0.00005e-3)
+    assert paper.weight / total == pytest.approx(0.1533, abs=0.0001)
+    assert total / paper.mass == pytest.approx(64.0, abs=0.05)
+
+
+def _wing(paper, R, c):
+    return paper.replace(wing=replace(paper.wing, length=R, chord=c))
+
+
+def _span_on_constraint(paper, c):
+    """The span at which the chord c hovers at exactly 110 Hz (root finder)."""
+    return brentq(
+        lambda R: hover_frequency(_wing(paper, R, c)) / (2 * math.pi) - 110.0, 10e-3, 20e-3, xtol=1e-15, rtol=1e-15
+    )
 
 
 def _analytic_optimum(paper):
-    """Power ~ ycp / sqrt(IA) at fixed mass, and the frequency ~ 1 / sqrt(IA): on the
-    constraint IA is fixed, so the power falls with ycp, i.e. with the span; the shortest wing
-    that still reaches 110 Hz has the largest chord. Chord at its bound, span from the
-    constraint."""
+    """An independent route to the README optimum. The frequency ~ 1 / sqrt(IA), so on the
+    110 Hz constraint IA is fixed: there the profile power ~ I3 falls as the span shrinks
+    (and the chord grows), while the induced power ~ 1 / R rises. Walk the constraint: for
+    each chord the span from a root finder, then minimise the hover power over the chord
+    (bounded scalar search, xatol 1e-12 m). Returns (R, c, P)."""
+    from scipy.optimize import minimize_scalar
 
-    def f_hz(R, c=6e-3):
-        v = paper.replace(wing=replace(paper.wing, length=R, chord=c))
-        return hover_frequency(v) / (2 * math.pi) - 110.0
+    def p_of_c(c):
+        return power.hover_power(_wing(paper, _span_on_constraint(paper, c), c))
 
-    R = brentq(f_hz, 10e-3, 20e-3, xtol=1e-15, rtol=1e-15)
-    return R, 6e-3
+    cs = np.linspace(3e-3, 6e-3, 61)
+    best = float(cs[np.argmin([p_of_c(c) for c in cs])])
+    if best >= 6e-3:  # the power still falls at the chord's bound: the bound is active
+        c = 6e-3
+    else:
+        lo, hi = max(3e-3, best - 5e-5), min(6e-3, best + 5e-5)
+        c = float(minimize_scalar(p_of_c, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12}).x)
+    R = _span_on_constraint(paper, c)
+    return R, c, p_of_c(c)
 
 
 @pytest.mark.parametrize(
@@ -53,7 +75,7 @@ def _analytic_optimum(paper):
 )
 def test_readme_example_optimum(paper, method, seed):
     r = optimize(replace(README_PROBLEM, method=method, seed=seed), paper, landscape_points=0)
-    R, c = _analytic_optimum(paper)
+    R, c, P = _analytic_optimum(paper)
     assert r.status == "optimal"
     assert r.x["wing.length"] == pytest.approx(R, rel=1e-6)
     assert r.x["wing.chord"] == pytest.approx(c, rel=1e-9)
@@ -61,9 +83,9 @@ def test_readme_example_optimum(paper, method, seed):
     assert abs(r.x["wing.length"] - R) / 10e-3 < 1e-4
     assert r.active_bounds == {"wing.chord": "high"}
     assert r.active_constraints == ("hover_frequency_hz",)
-    v = paper.replace(wing=replace(paper.wing, length=R, chord=c))
-    assert r.objective_value == pytest.approx(power.hover_power(v), rel=1e-9)
-    assert r.objective_value == pytest.approx(4.0535e-3, rel=1e-4)
+    assert r.objective_value == pytest.approx(P, rel=1e-9)
+    # profile 4.054 mW + induced 1.031 mW at R = 13.79 mm, c = 6 mm (as the route above gives)
+    assert r.objective_value == pytest.approx(5.0848e-3, rel=1e-4)
 
 
 def test_readme_example_against_a_dense_grid_and_along_the_constraint(paper):
@@ -88,7 +110,7 @@ def test_readme_example_against_a_dense_grid_and_along_the_constraint(paper):
 
         R = brentq(f_hz, 10e-3, 20e-3)
         p = power.hover_power(paper.replace(wing=replace(paper.wing, length=R, chord=c)))
-        if prev is not None:
+        if prev is not None:  # the profile power's rise outweighs the induced power's fall
             assert R > prev[0] and p > prev[1]
         prev = (R, p)
 
@@ -118,8 +140,9 @@ def test_optimum_yaml_validates_and_hovers(tmp_path, paper):
     assert s["trim_frequency_hz"] == pytest.approx(110.0, rel=1e-3)
     assert s["max_position_error_m"] < 1e-3
     fp = power.flight_power(m.vehicle, res)
-    # the flight's mean aerodynamic power is the hover power within a fraction of a percent
-    assert fp.mean_power_W == pytest.approx(r.objective_value, rel=5e-3)
+    # the flight's mean aerodynamic power is the profile power within a fraction of a percent
+    # (the blade-element model has no wake: no induced power)
+    assert fp.mean_power_W == pytest.approx(r.metrics["profile_power_W"], rel=5e-3)
     assert fp.energy_J == pytest.approx(fp.mean_power_W * 0.5, rel=1e-12)
 
 
@@ -157,5 +180,7 @@ def test_readme_sequence_the_optimum_flies_the_paper_mission(tmp_path):
     assert s["status"] == "ok" and s["simulated_time_s"] == 3.0
     assert s["trim_frequency_hz"] == pytest.approx(110.0, rel=1e-3)
     assert s["rms_position_error_m"] < 2e-3 and s["final_position_error_m"] < 3e-3
-    assert s["mean_aero_power_W"] == pytest.approx(opt["objective"]["value"], rel=1e-2)
+    optimum = json.loads((folder / "summary.json").read_text())["metrics"]
+    assert opt["objective"]["value"] == pytest.approx(optimum["hover_power_W"], rel=1e-12)
+    assert s["mean_aero_power_W"] == pytest.approx(optimum["profile_power_W"], rel=1e-2)
     assert s["aero_energy_J"] == pytest.approx(s["mean_aero_power_W"] * 3.0, rel=1e-12)

@@ -24,12 +24,16 @@ def test_derivatives_json_has_power_loading_and_reynolds_number(tmp_path):
     data = json.loads(res.stdout)
     v = load_vehicle(CONFIGS / "paper_vehicle.yaml")
     assert data["hover_power_W"] == pytest.approx(power.hover_power(v), rel=1e-12)
-    assert data["hover_power_W"] == pytest.approx(4.8095e-3, rel=1e-4)
+    # issue 21: profile 4.8095 mW + induced 0.9481 mW (k = 1.2) = 5.7576 mW, to the digits quoted
+    assert data["profile_power_W"] == pytest.approx(4.8095e-3, abs=0.00005e-3)
+    assert data["induced_power_W"] == pytest.approx(0.9481e-3, abs=0.00005e-3)
+    assert data["hover_power_W"] == pytest.approx(5.7576e-3, abs=0.00005e-3)
+    assert data["hover_power_W"] == pytest.approx(data["profile_power_W"] + data["induced_power_W"], rel=1e-15)
     assert data["power_loading_N_per_W"] == pytest.approx(v.weight / data["hover_power_W"], rel=1e-12)
-    assert data["specific_power_W_per_kg"] == pytest.approx(53.44, abs=0.01)
+    assert data["specific_power_W_per_kg"] == pytest.approx(5.7576e-3 / 90e-6, abs=0.01)
     assert data["reynolds_number"] == pytest.approx(power.reynolds_number(v), rel=1e-12)
     assert round(data["reynolds_number"]) == 703
-    for key in ("hover_power_W", "power_loading_N_per_W", "reynolds_number"):
+    for key in ("hover_power_W", "profile_power_W", "induced_power_W", "power_loading_N_per_W", "reynolds_number"):
         assert key in data["units"]
     assert data["units"]["hover_power_W"].startswith("W")
     # the same numbers in summary.json, and every key the command had before is still there
@@ -43,8 +47,8 @@ def test_derivatives_human_output_prints_the_power_line():
     res = runner.invoke(app, ["derivatives"])
     assert res.exit_code == 0, res.output
     text = " ".join(res.stdout.split())  # the console may wrap long lines
-    assert "hover power 4.8095 mW" in text
-    assert "power loading 0.1836 N/W" in text and "53.44 W/kg" in text
+    assert "hover power 5.7576 mW (profile 4.8095 mW + induced 0.9481 mW)" in text
+    assert "power loading 0.1533 N/W" in text and "63.97 W/kg" in text
     assert "Reynolds number 703" in text
 
 
@@ -54,8 +58,9 @@ def test_fly_summary_has_the_flights_aerodynamic_power_and_energy(tmp_path):
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     v = load_vehicle(CONFIGS / "paper_vehicle.yaml")
-    # an open-loop hover on its periodic orbit costs the hover power (the body barely moves)
-    assert data["mean_aero_power_W"] == pytest.approx(power.hover_power(v), rel=2e-3)
+    # an open-loop hover on its periodic orbit costs the profile power (the body barely moves;
+    # the blade-element model has no wake, hence no induced power)
+    assert data["mean_aero_power_W"] == pytest.approx(power.profile_power(v), rel=2e-3)
     assert data["aero_energy_J"] == pytest.approx(
         data["mean_aero_power_W"] * data["simulated_time_s"], rel=1e-12
     )

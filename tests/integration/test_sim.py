@@ -159,7 +159,7 @@ def test_loop_power_equals_power_after_the_fact(paper, record_every):
     interpolation of the body's motion, which moves the power by a few percent of itself at
     most, so their difference stays far below 1e-3 (measured 6e-6 recording every step, 4e-5
     every 4th). The cycle means of a hover wingbeat equal
-    the hover power (4.8095 mW, Table 2) to the accuracy of the body's rocking."""
+    the profile power (4.8095 mW, Table 2) to the accuracy of the body's rocking."""
     from flapcli import power
 
     w0 = hover_frequency(paper)
@@ -181,7 +181,7 @@ def test_loop_power_equals_power_after_the_fact(paper, record_every):
     means = [c.mean_power for c in hover.wing_cycles(1)]
     assert len(means) >= 3
     for m in means:
-        assert m[0] == pytest.approx(power.hover_power(paper), rel=2e-3)  # measured 7e-4
+        assert m[0] == pytest.approx(power.profile_power(paper), rel=2e-3)  # measured 7e-4
 
 
 def test_other_models_leave_power_to_the_after_the_fact_route(paper):

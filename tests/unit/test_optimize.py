@@ -267,7 +267,8 @@ def test_default_evaluator_rejects_unknown_paths(paper):
 def test_default_evaluator_rows_have_power_metrics(paper):
     rows = SweepEvaluator(paper)([{"wing.length": 15e-3}, {"wing.length": 15e-3, "wing.taper_start": 16e-3}])
     assert rows[0]["status"] == "ok"
-    assert rows[0]["hover_power_W"] == pytest.approx(4.8095e-3, rel=1e-4)
+    assert rows[0]["hover_power_W"] == pytest.approx(5.7576e-3, rel=1e-4)  # profile + induced
+    assert rows[0]["profile_power_W"] == pytest.approx(4.8095e-3, rel=1e-4)
     assert rows[0]["hover_frequency_hz"] == pytest.approx(120.05, rel=1e-4)
     assert rows[1]["status"] == "invalid" and "hover_power_W" not in rows[1]
 

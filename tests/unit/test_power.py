@@ -2,11 +2,13 @@
 scaling laws; mirror symmetry; the numba power kernel against a numpy reference."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import brentq
 
 from flapcli import power
 from flapcli.aero.kernels import constants_array, truth_wing_power_accumulate
@@ -22,21 +24,80 @@ ROUTES = ("closed_form", "quadrature", "truth")
 
 
 def test_table2_power_three_routes(paper):
-    """Table 2: 4.8095 mW by all three routes, agreeing to 1e-6 (in fact to round-off)."""
+    """Table 2: 4.8095 mW of profile power by all three routes, agreeing to 1e-6 (in fact to
+    round-off)."""
     p = {r: power.wingbeat_power(paper, route=r) for r in ROUTES}
     assert p["closed_form"] == pytest.approx(4.8095e-3, rel=1e-4)
-    assert power.hover_power(paper) == pytest.approx(p["closed_form"], rel=1e-14)
+    assert power.profile_power(paper) == pytest.approx(p["closed_form"], rel=1e-14)
     for r in ("quadrature", "truth"):
         assert p[r] == pytest.approx(p["closed_form"], rel=1e-6)
         assert abs(p[r] / p["closed_form"] - 1) < 1e-12
 
 
+def test_table2_induced_power(paper):
+    """Table 2 (MODEL.md): T = m g = 0.8829 mN through A = Phi R^2 = 2 (15 mm)^2 = 4.5e-4 m^2:
+    ideal 0.790 mW, with Ellington's k = 1.2 0.948 mW; the hover power is their sum with the
+    4.8095 mW of profile power (the numbers quoted to their printed digits)."""
+    assert paper.weight == pytest.approx(0.8829e-3, rel=1e-12)
+    assert power.STROKE_ANGLE_RAD * paper.wing.length**2 == pytest.approx(4.5e-4, rel=1e-12)
+    assert paper.aero.induced_power_factor == 1.2
+    ideal = paper.replace(aero=replace(paper.aero, induced_power_factor=1.0))
+    assert power.induced_power(ideal) == pytest.approx(0.790e-3, abs=0.0005e-3)
+    assert power.induced_power(paper) == pytest.approx(0.9481e-3, abs=0.00005e-3)
+    assert power.hover_power(paper) == pytest.approx(5.7576e-3, abs=0.00005e-3)
+    assert power.hover_power(paper) == pytest.approx(
+        power.profile_power(paper) + power.induced_power(paper), rel=1e-15
+    )
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(
+    mass=st.floats(10e-6, 2e-3),
+    R=st.floats(5e-3, 60e-3),
+    rho=st.floats(0.3, 1.5),
+    g=st.floats(1.0, 25.0),
+    k=st.floats(1.0, 2.0),
+)
+def test_induced_power_closed_form_against_the_momentum_balance(mass, R, rho, g, k):
+    """Independent route: solve the actuator disk's momentum balance for the induced velocity
+    with a root finder (thrust = mass flow rho A v times the far-wake speed 2 v), and take the
+    ideal power as the wake's kinetic-energy flux (1/2) mdot (2 v)^2, not as T v. A root
+    tolerance of 1e-15 relative leaves the powers equal to a few ulps (rel 1e-12 allowed)."""
+    v = make_vehicle(4e-3, 0.2, R, 45, mass=mass).replace(air_density=rho, gravity=g)
+    v = v.replace(aero=replace(v.aero, induced_power_factor=k))
+    T, A = mass * g, 2.0 * R**2
+    vi = brentq(lambda u: rho * A * u * (2.0 * u) - T, 0.0, 1e3, xtol=1e-300, rtol=1e-15)
+    ideal = 0.5 * (rho * A * vi) * (2.0 * vi) ** 2
+    assert power.induced_power(v) == pytest.approx(k * ideal, rel=1e-12)
+    rep = power.hover_power_report(v)
+    assert rep.induced_power_W == pytest.approx(k * ideal, rel=1e-12)
+    assert rep.hover_power_W == pytest.approx(rep.profile_power_W + k * ideal, rel=1e-12)
+    assert rep.power_loading_N_per_W == pytest.approx(T / rep.hover_power_W, rel=1e-12)
+
+
+def test_induced_power_scaling_laws(paper):
+    """P_ind ~ T^(3/2) / (R sqrt(rho)), linear in k: the laws of the actuator disk."""
+    p1 = power.induced_power(paper)
+    assert power.induced_power(paper.replace(mass=4 * paper.mass)) == pytest.approx(8 * p1, rel=1e-13)
+    longer = paper.replace(wing=replace(paper.wing, length=2 * paper.wing.length))
+    assert power.induced_power(longer) == pytest.approx(p1 / 2, rel=1e-13)
+    dense = paper.replace(air_density=4 * paper.air_density)
+    assert power.induced_power(dense) == pytest.approx(p1 / 2, rel=1e-13)
+    k2 = paper.replace(aero=replace(paper.aero, induced_power_factor=2.4))
+    assert power.induced_power(k2) == pytest.approx(2 * p1, rel=1e-13)
+    # the chord and the hinge angle do not enter (they set the profile power only)
+    other = paper.replace(wing=replace(paper.wing, chord=6e-3, alpha=0.6))
+    assert power.induced_power(other) == pytest.approx(p1, rel=1e-15)
+
+
 def test_table2_derived_metrics(paper):
     rep = power.hover_power_report(paper, check=True)
-    assert rep.power_loading_N_per_W == pytest.approx(0.18358, rel=1e-4)
-    assert rep.specific_power_W_per_kg == pytest.approx(53.438, rel=1e-4)
-    assert rep.hover_power_quadrature_W == pytest.approx(rep.hover_power_W, rel=1e-12)
-    assert rep.hover_power_truth_W == pytest.approx(rep.hover_power_W, rel=1e-12)
+    total = 4.8095e-3 + 0.9481e-3  # profile + induced, as printed
+    assert rep.power_loading_N_per_W == pytest.approx(0.8829e-3 / total, rel=2e-5)
+    assert rep.specific_power_W_per_kg == pytest.approx(total / 90e-6, rel=2e-5)
+    # the numerical routes are of the profile power (the models have no wake)
+    assert rep.hover_power_quadrature_W == pytest.approx(rep.profile_power_W, rel=1e-12)
+    assert rep.hover_power_truth_W == pytest.approx(rep.profile_power_W, rel=1e-12)
     # Reynolds number from its definition, with the planform integrals of flapcli.geometry
     pf = planform(paper.wing)
     w0 = hover_frequency(paper)
@@ -93,24 +154,24 @@ def test_routes_agree_on_random_geometries_and_operating_points(
         assert p[r] == pytest.approx(p["closed_form"], rel=1e-9)
     # the operating point only matters through delta and the amplitude term: at hover it is
     # the symmetric closed form
-    assert power.wingbeat_power(v) == pytest.approx(power.hover_power(v), rel=1e-13)
+    assert power.wingbeat_power(v) == pytest.approx(power.profile_power(v), rel=1e-13)
 
 
 def test_power_scales_with_cube_of_frequency_and_with_density(paper):
     w0 = hover_frequency(paper)
-    p1 = power.hover_power(paper, w0)
-    assert power.hover_power(paper, 2 * w0) == pytest.approx(8 * p1, rel=1e-13)
+    p1 = power.profile_power(paper, w0)
+    assert power.profile_power(paper, 2 * w0) == pytest.approx(8 * p1, rel=1e-13)
     # the quadrature route, independently
     q1 = power.cycle_power_quadrature(paper, 1, StrokeCycle(w0))
     q2 = power.cycle_power_quadrature(paper, 1, StrokeCycle(1.7 * w0))
     assert q2 / q1 == pytest.approx(1.7**3, rel=1e-12)
     dense = paper.replace(air_density=2 * paper.air_density)
     # at a fixed frequency the power is linear in the density ...
-    assert power.hover_power(dense, w0) == pytest.approx(2 * p1, rel=1e-13)
+    assert power.profile_power(dense, w0) == pytest.approx(2 * p1, rel=1e-13)
     # ... and at hover omega0 ~ rho^-1/2, so P ~ rho^-1/2
-    assert power.hover_power(dense) == pytest.approx(p1 / math.sqrt(2), rel=1e-13)
+    assert power.profile_power(dense) == pytest.approx(p1 / math.sqrt(2), rel=1e-13)
     heavy = paper.replace(mass=4 * paper.mass)
-    assert power.hover_power(heavy) == pytest.approx(8 * p1, rel=1e-13)
+    assert power.profile_power(heavy) == pytest.approx(8 * p1, rel=1e-13)
 
 
 @pytest.mark.parametrize("route", ["quadrature", "truth"])
