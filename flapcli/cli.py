@@ -425,7 +425,8 @@ def derivatives(
     )
     con.print(
         f"hover power {power.hover_power_W * 1e3:.4f} mW (profile {power.profile_power_W * 1e3:.4f} mW "
-        f"+ induced {power.induced_power_W * 1e3:.4f} mW), power loading {power.power_loading_N_per_W:.4f} N/W, "
+        f"+ induced {power.induced_power_W * 1e3:.4f} mW), "
+        f"power loading {power.power_loading_N_per_W:.4f} N/W, "
         f"{power.specific_power_W_per_kg:.2f} W/kg; Reynolds number {power.reynolds_number:.0f} "
         f"(mean chord {power.mean_chord_m * 1e3:.3f} mm at {power.reference_speed_m_s:.2f} m/s, the "
         "centre of pressure's mean flapping speed)"

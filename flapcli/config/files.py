@@ -77,6 +77,14 @@ def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
             x = getattr(wing, k) if wing is not None else math.nan
             if not math.isnan(x) and not 1e-3 <= x <= 1.0:
                 out.append((f"{key}.{k}", f"{x:g} m is outside 1 mm - 1 m (a unit slip?)"))
+    k = v.aero.induced_power_factor
+    if not 1.0 <= k <= 3.0:
+        out.append(
+            (
+                "aero.induced_power_factor",
+                f"{k:g} is outside 1 - 3 (1 is the ideal actuator disk; hovering insects 1.1 - 1.5)",
+            )
+        )
     f0 = hover_frequency(v) / (2 * math.pi)
     if math.isfinite(f0) and not 10.0 <= f0 <= 2000.0:
         out.append(

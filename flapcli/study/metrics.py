@@ -264,7 +264,8 @@ METRICS: dict[str, Metric] = {
         ),
         Metric(
             "power",
-            "hover power of both wings (profile plus induced), power loading, specific power, Reynolds number",
+            "hover power of both wings (profile plus induced), power loading, specific power, "
+            "Reynolds number",
             _power,
             key_columns=("hover_power_W", "power_loading_N_per_W", "reynolds_number"),
         ),

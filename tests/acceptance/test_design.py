@@ -43,9 +43,11 @@ def _wing(paper, R, c):
 
 def _span_on_constraint(paper, c):
     """The span at which the chord c hovers at exactly 110 Hz (root finder)."""
-    return brentq(
-        lambda R: hover_frequency(_wing(paper, R, c)) / (2 * math.pi) - 110.0, 10e-3, 20e-3, xtol=1e-15, rtol=1e-15
-    )
+
+    def f_hz(R):
+        return hover_frequency(_wing(paper, R, c)) / (2 * math.pi) - 110.0
+
+    return brentq(f_hz, 10e-3, 20e-3, xtol=1e-15, rtol=1e-15)
 
 
 def _analytic_optimum(paper):

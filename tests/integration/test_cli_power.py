@@ -28,12 +28,14 @@ def test_derivatives_json_has_power_loading_and_reynolds_number(tmp_path):
     assert data["profile_power_W"] == pytest.approx(4.8095e-3, abs=0.00005e-3)
     assert data["induced_power_W"] == pytest.approx(0.9481e-3, abs=0.00005e-3)
     assert data["hover_power_W"] == pytest.approx(5.7576e-3, abs=0.00005e-3)
-    assert data["hover_power_W"] == pytest.approx(data["profile_power_W"] + data["induced_power_W"], rel=1e-15)
+    parts = data["profile_power_W"] + data["induced_power_W"]
+    assert data["hover_power_W"] == pytest.approx(parts, rel=1e-15)
     assert data["power_loading_N_per_W"] == pytest.approx(v.weight / data["hover_power_W"], rel=1e-12)
     assert data["specific_power_W_per_kg"] == pytest.approx(5.7576e-3 / 90e-6, abs=0.01)
     assert data["reynolds_number"] == pytest.approx(power.reynolds_number(v), rel=1e-12)
     assert round(data["reynolds_number"]) == 703
-    for key in ("hover_power_W", "profile_power_W", "induced_power_W", "power_loading_N_per_W", "reynolds_number"):
+    keys = ("hover_power_W", "profile_power_W", "induced_power_W", "power_loading_N_per_W", "reynolds_number")
+    for key in keys:
         assert key in data["units"]
     assert data["units"]["hover_power_W"].startswith("W")
     # the same numbers in summary.json, and every key the command had before is still there
