@@ -283,6 +283,13 @@ def closed_loop_trim(controller, settings=None, time_scales: float = 4.0) -> np.
     return np.clip(twin.u_trim + du, twin.lower, twin.upper)
 
 
+def wings_slip(u: np.ndarray, omega0: float) -> bool:
+    """Whether the trim ``u`` flaps the wings at different frequencies (an asymmetric vehicle
+    whose left and right wings lift differently can hold the moment about body z no other way):
+    then the wings slip in phase and the hover has no periodic orbit."""
+    return abs(float(u[2]) - float(u[3])) > 1e-9 * omega0
+
+
 def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     """What the controller design needs of the aerodynamic model ``settings.model``.
 
@@ -297,9 +304,14 @@ def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     if st.model == "averaged":
         return AeroModel(st.model)
     if st.model != "truth":
-        return AeroModel(st.model, trim=None if trim is None else orbit_trim(vehicle, *trim, settings=st))
+        if trim is None or wings_slip(trim[0], hover_frequency(vehicle)):
+            return AeroModel(st.model, trim=None if trim is None else np.asarray(trim[0], float))
+        return AeroModel(st.model, trim=orbit_trim(vehicle, *trim, settings=st))
     u = hover_trim(vehicle).u if trim is None else np.asarray(trim[0], float)
-    if trim is not None:  # the body's own drift during the trim flights is taken out with S
+    # the body's own drift during the trim flights is taken out with S; wings that slip in
+    # phase have no periodic orbit to trim on (three wingbeats see a third of a radian of the
+    # slip's phase loads, and the Newton steps chase them: the closed-form trim is kept)
+    if trim is not None and not wings_slip(u, hover_frequency(vehicle)):
         u = orbit_trim(vehicle, *trim, settings=st, stability=orbit_stability(vehicle, u, st))
     fl = _OrbitFlights(vehicle, u, st)
     stab = orbit_stability(vehicle, u, flights=fl)
@@ -322,7 +334,8 @@ def design_wingbeat(spec, mission):
     flown = aero_model(mission.vehicle, mission.settings, trim=trim)
     design = flown if choice == "flown" else AeroModel.simplified(choice)
     ctl = WingbeatController.from_spec(spec, mission, design_model=design, plant=flown)
-    if trim is not None and mission.settings.model != "averaged":
+    slip = wings_slip(hp.u, hp.omega0)
+    if trim is not None and mission.settings.model != "averaged" and not slip:
         u = closed_loop_trim(ctl, mission.settings)
         if u is not None:
             flown = replace(flown, trim=u)

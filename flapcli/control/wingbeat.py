@@ -202,6 +202,10 @@ class WingbeatController:
             # faster than the body-rate error the design accepts, and integral action on the
             # heading against the load it does not know (docs/guides/controller-design-models.md)
             max_rate = min(max_rate, QS_TURN_RATE * self.weights["rate"])
+        if self.design_choice != "flown" or not v.symmetric:
+            # an asymmetric vehicle too: the wings held at a phase offset (to make the moment
+            # about z the unequal wings' lift needs) leave a steady rolling moment the trim
+            # does not contain (paper mission, left chord -3 %: 11.5 deg of heading error)
             tau_att = self.weights["tilt"] / self.weights["rate"]
             self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
         self.trajectory = replace(
