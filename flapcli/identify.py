@@ -313,11 +313,16 @@ def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     # slip's phase loads, and the Newton steps chase them: the closed-form trim is kept)
     if trim is not None and not wings_slip(u, hover_frequency(vehicle)):
         u = orbit_trim(vehicle, *trim, settings=st, stability=orbit_stability(vehicle, u, st))
-    fl = _OrbitFlights(vehicle, u, st)
-    stab = orbit_stability(vehicle, u, flights=fl)
-    pw = orbit_phase_loads(vehicle, u, stab, flights=fl)
+    # identified about equal wing frequencies (their mean when the trim has them differ): an
+    # orbit whose wings slip has no wingbeat-by-wingbeat baseline to compare with
+    ui = np.array(u, float)
+    if wings_slip(u, hover_frequency(vehicle)):
+        ui[2] = ui[3] = 0.5 * (u[2] + u[3])
+    fl = _OrbitFlights(vehicle, ui, st)
+    stab = orbit_stability(vehicle, ui, flights=fl)
+    pw = orbit_phase_loads(vehicle, ui, stab, flights=fl)
     P = hover_trim(vehicle).P if trim is None else trim[1]
-    B = orbit_effectiveness(vehicle, u, stab, P, pw, flights=fl)
+    B = orbit_effectiveness(vehicle, ui, stab, P, pw, flights=fl)
     return AeroModel("truth", stab.matrix, pw, trim=None if trim is None else u, effectiveness=B)
 
 

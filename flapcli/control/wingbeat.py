@@ -179,6 +179,17 @@ class WingbeatController:
         # closed forms; the one-wingbeat transient of a bias change (B_A2) from the closed forms
         P = hp.P if dm.effectiveness is None else np.asarray(dm.effectiveness, float)
         B1 = hp.B1 + (P - hp.P)
+        # a trim at different wing frequencies (unequal wings; the closed forms have no other
+        # persistent moment about z): on a model with wing-phase loads the wings are held, at
+        # their mean frequency, at the phase whose yaw moment replaces the frequency
+        # difference's; otherwise they would slip in phase and pass through antiphase
+        self.theta_trim = 0.0
+        nu_trim = float(self.u_trim[2] - self.u_trim[3])
+        b_yaw, phase_yaw = float(B1[5, 2]), float(dm.phase_wrench[5])
+        if abs(nu_trim) > 1e-9 * self.omega0 and abs(phase_yaw) > 1e-3 * abs(b_yaw) * self.omega0:
+            self.theta_trim = b_yaw * nu_trim / phase_yaw
+            self.u_trim = self.u_trim.copy()
+            self.u_trim[2] = self.u_trim[3] = 0.5 * (self.u_trim[2] + self.u_trim[3])
         self.allocator_hover = Allocator(
             command_matrix(P), self.lower - self.u_trim, self.upper - self.u_trim
         )
@@ -205,7 +216,8 @@ class WingbeatController:
         if self.design_choice != "flown" or not v.symmetric:
             # an asymmetric vehicle too: the wings held at a phase offset (to make the moment
             # about z the unequal wings' lift needs) leave a steady rolling moment the trim
-            # does not contain (paper mission, left chord -3 %: 11.5 deg of heading error)
+            # does not contain (measured with the frequency trim, paper mission, left chord -3 %:
+            # 11.5 deg of steady heading error)
             tau_att = self.weights["tilt"] / self.weights["rate"]
             self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
         self.trajectory = replace(
@@ -445,7 +457,7 @@ class WingbeatController:
         ybar[6:9] = attitude_error(q, q_c)
         ybar[9:12] = x_meas[10:13] - w_c
         phase = self._phase_difference(t)
-        ybar[12] = 0.5 * (phase + self.phase_last) - th_c
+        ybar[12] = 0.5 * (phase + self.phase_last) - th_c - self.theta_trim
         if self.integral and t > self.t_last:
             # accumulated in the inertial frame, so that a heading turn does not carry one
             # axis's integral onto another
@@ -459,7 +471,7 @@ class WingbeatController:
         z = np.zeros(lin.N_Z + 2)
         z[: lin.N_PHYS] = y[: lin.N_PHYS]
         z[lin.I_INT] = Rc.T @ self.integral_state
-        z[lin.I_PHASE] = phase - th_now
+        z[lin.I_PHASE] = phase - th_now - self.theta_trim
         z[lin.N_Z :] = self.du_prev[4:6]
         w5 = -self.K @ z
         if math.isfinite(self.heading_integral_time):

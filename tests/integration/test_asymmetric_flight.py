@@ -48,23 +48,17 @@ def test_cg_offset_along_z_hovers_on_the_truth_model(paper):
 
 
 def test_unequal_wings_hover_kicked_on_the_truth_model(paper):
-    """Left chord -3 % and CG 0.2 mm along z: the closed-form trim flaps the left wing 11.6 rad/s
-    faster (the only persistent moment about body z of the inputs); the controller's phase loop
-    then locks the wings at a phase offset (about 0.19 rad) whose rectified yaw moment does the
-    same job. Not yet what the issue asks (status ok, 10 mm): the start-up, the switch from
-    frequency to phase, costs 11.6 mm in the first 0.2 s (measured; see the guide). What is
-    held here: no divergence (it diverged before the closed-form trim was kept for wings that
-    slip), the start-up within twice the mission's tolerance, and the heading, with its
-    integral, within 5 deg once the start-up has passed."""
+    """Left chord -3 % and CG 0.2 mm along z. The closed-form trim flaps the left wing 11.6 rad/s
+    faster (the closed forms' only persistent moment about body z); the controller holds the
+    wings instead at their mean frequency and at the phase whose yaw moment (identified on the
+    truth model) does that job, so that they do not slip through antiphase. The kicked hover
+    is ok within the mission's tolerances (10 mm, 5 deg)."""
     mission = load_mission(CONFIGS / "hover_short.yaml")
     v = paper.replace(name="asym", wing_left=WingOverride(chord=3.88e-3), cg=(0.0, 0.0, 0.2e-3))
     res = fly(replace(mission, vehicle=v, duration=0.6, initial=KICK))
     s = res.summary()
-    assert s["status"] != "diverged", s["reason"]
-    assert s["max_position_error_m"] < 20e-3
-    t = np.asarray(res.t)
-    from flapcli.dynamics import quat_to_euler
-
-    late = t > 0.3
-    roll = np.degrees(quat_to_euler(np.asarray(res.states)[late, 6:10]))
-    assert np.max(np.abs(roll)) < 5.0
+    assert s["status"] == "ok", s["warnings"]
+    assert s["max_position_error_m"] < 10e-3
+    assert s["max_attitude_error_deg"] < 5.0
+    ctl_phase = [c for c in res.cycles if c.side == 1]
+    assert len(ctl_phase) > 60  # the whole 0.6 s flown
