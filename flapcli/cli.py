@@ -1145,6 +1145,12 @@ def run() -> None:
     by then, so once the standard streams are flushed the process leaves at once, unless a
     thread is still working or a Dask client may need its shutdown hooks.
     """
+    from .procs import drop_working_folder_from_path
+
+    # run no code from the folder flapcli is started in (a json.py, numpy.py lying there): not
+    # in this process (python -m puts the folder first), nor in any Python child it starts
+    drop_working_folder_from_path()
+    os.environ["PYTHONSAFEPATH"] = "1"
     try:
         app(prog_name="flapcli")
         code: int = 0

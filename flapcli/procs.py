@@ -1,8 +1,75 @@
-"""Child processes that die with their parent and leave Ctrl-C to it."""
+"""Child processes that die with their parent, leave Ctrl-C to it, and import only flapcli's
+own code (never a ``json.py`` or ``numpy.py`` lying in the folder flapcli was started in)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+from collections.abc import Iterator
+
+#: The package folder's parent: where ``import flapcli`` finds this flapcli.
+FLAPCLI_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def trusted_sys_path() -> list[str]:
+    """``sys.path`` without the working folder (``''``, ``'.'`` or the current directory, which
+    ``python -m`` and ``python -c`` put first), unless this flapcli itself lives there, and with
+    the folder this flapcli is imported from."""
+    try:
+        cwd = os.path.realpath(os.getcwd())
+    except OSError:  # the working folder was removed: nothing can be imported from it
+        cwd = None
+    root = os.path.realpath(FLAPCLI_ROOT)
+    out: list[str] = []
+    for p in sys.path:
+        here = p in ("", ".") or (cwd is not None and os.path.realpath(p) == cwd)
+        if here and cwd != root:
+            continue
+        out.append(os.path.abspath(p) if here else p)
+    if not any(os.path.realpath(p) == root for p in out if p):
+        out.insert(0, FLAPCLI_ROOT)
+    return out
+
+
+def drop_working_folder_from_path() -> None:
+    """For the command line process: import nothing more from the working folder."""
+    sys.path[:] = trusted_sys_path()
+
+
+@contextlib.contextmanager
+def safe_path_children() -> Iterator[None]:
+    """While this is open, Python children (multiprocessing's spawn and forkserver workers, its
+    resource tracker) start in safe-path mode (``PYTHONSAFEPATH``, Python 3.11+): their
+    ``python -c`` bootstrap does not put the working folder first on ``sys.path`` before
+    multiprocessing sets the parent's (trusted) path."""
+    old = os.environ.get("PYTHONSAFEPATH")
+    os.environ["PYTHONSAFEPATH"] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("PYTHONSAFEPATH", None)
+        else:
+            os.environ["PYTHONSAFEPATH"] = old
+
+
+def python_module_command(module: str, *args: str) -> list[str]:
+    """The command that runs ``python -m module args`` in isolated mode (``-I``: no working
+    folder, no user site, no ``PYTHON*`` variables on ``sys.path``), with the parent's trusted
+    ``sys.path`` set explicitly."""
+    code = (
+        f"import sys, runpy; sys.path[:] = {trusted_sys_path()!r}; "
+        f"runpy.run_module({module!r}, run_name='__main__', alter_sys=True)"
+    )
+    return [sys.executable, "-I", "-c", code, *args]
+
+
+def refuse_direct_run(module: str, what: str) -> None:
+    """In an internal module's ``if __name__ == "__main__"`` block run without its parent:
+    one line saying what it is for, exit status 2."""
+    sys.stderr.write(f"error: {module} is internal to flapcli ({what}); it is not a command\n")
+    raise SystemExit(2)
 
 
 def die_with_parent(parent: int) -> None:

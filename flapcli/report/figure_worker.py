@@ -3,7 +3,8 @@
 :class:`FigureWorker` starts ``python -m flapcli.report.figure_worker`` early (it imports
 matplotlib while the parent designs the controller and flies), hands it the flight through
 its standard input when the flight is over, and waits for it after the tables are written.
-The child ignores Ctrl-C and dies with its parent; it writes each figure atomically, and says
+The child runs in isolated mode with the parent's ``sys.path`` (nothing from the working
+folder is imported), ignores Ctrl-C and dies with its parent; it writes each figure atomically, and says
 on its standard output which it wrote. :class:`FigurePool` shares the figures out among
 several such children (one per CPU). When a child cannot be started, the figures are drawn in
 the parent (:func:`flapcli.report.flight.draw_flight_figures`).
@@ -33,18 +34,16 @@ class FigureWorker:
         self.finished = False
         self._feeder: threading.Thread | None = None
         self.started = time.perf_counter()
-        root = str(Path(__file__).resolve().parents[2])  # where this flapcli package lives
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
-        env.setdefault("MPLBACKEND", "Agg")
+        from ..procs import python_module_command
+
+        env = dict(os.environ)
+        env["MPLBACKEND"] = "Agg"  # files only (a user's MPLBACKEND is for their own figures)
         try:
+            # isolated (-I), with the parent's sys.path: nothing from the working folder runs
             self.proc = subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    "flapcli.report.figure_worker",
-                    str(os.getpid()),
-                    ",".join(self.names or ()),
-                ],
+                python_module_command(
+                    "flapcli.report.figure_worker", str(os.getpid()), ",".join(self.names or ())
+                ),
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE,
@@ -185,6 +184,10 @@ def main(argv: list[str]) -> int:
 if __name__ == "__main__":
     from ..errors import OutputError
 
+    if len(sys.argv) != 3 or not sys.argv[1].isascii() or not sys.argv[1].isdigit():
+        from ..procs import refuse_direct_run
+
+        refuse_direct_run("flapcli.report.figure_worker", "flapcli fly starts it to draw a flight's figures")
     try:
         sys.exit(main(sys.argv[1:]))
     except OutputError as exc:

@@ -2,9 +2,26 @@
 
 from __future__ import annotations
 
-import matplotlib
+import os
 
-matplotlib.use("Agg")
+
+def _import_matplotlib_for_files():
+    """matplotlib, drawing files (Agg). ``MPLBACKEND`` chooses a user's interactive backend;
+    flapcli draws files only, and an invalid value made the import itself fail."""
+    old = os.environ.get("MPLBACKEND")
+    os.environ["MPLBACKEND"] = "Agg"
+    try:
+        import matplotlib
+    finally:
+        if old is None:
+            os.environ.pop("MPLBACKEND", None)
+        else:
+            os.environ["MPLBACKEND"] = old
+    matplotlib.use("Agg")
+    return matplotlib
+
+
+matplotlib = _import_matplotlib_for_files()
 import re  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402

@@ -728,17 +728,28 @@ class _Engine:
     def _call(self, designs: list[dict]) -> list[dict]:
         if self.workers <= 1 or len(designs) < 2 * self.workers:
             return list(self.evaluate(designs))
-        if self._pool is None:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor
+        import os
 
-            flies = "fly" in tuple(getattr(self.evaluate, "metrics", ()))
-            ctx = mp.get_context("spawn" if flies else "fork")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+        from .procs import die_with_parent, safe_path_children
+
         n = math.ceil(len(designs) / self.workers)
         chunks = [designs[i : i + n] for i in range(0, len(designs), n)]
+        with safe_path_children():  # workers start (at submit) without the working folder
+            if self._pool is None:
+                import multiprocessing as mp
+                from concurrent.futures import ProcessPoolExecutor
+
+                flies = "fly" in tuple(getattr(self.evaluate, "metrics", ()))
+                ctx = mp.get_context("spawn" if flies else "fork")
+                self._pool = ProcessPoolExecutor(
+                    max_workers=self.workers,
+                    mp_context=ctx,
+                    initializer=die_with_parent,  # a killed optimize leaves no worker behind
+                    initargs=(os.getpid(),),
+                )
+            parts = self._pool.map(self.evaluate, chunks)
         out = []
-        for part in self._pool.map(self.evaluate, chunks):
+        for part in parts:
             out.extend(part)
         return out
 

@@ -23,7 +23,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..procs import die_with_parent
+from ..procs import die_with_parent, safe_path_children
 from ..spec import choice, custom, integer, spec_fields, text
 from ..vehicle import Vehicle
 
@@ -603,12 +603,17 @@ def execute_sweep(
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
-    ex = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
-    )
     finished = False
+    with safe_path_children():  # the workers start (at submit) without the working folder
+        ex = ProcessPoolExecutor(
+            max_workers=workers, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
+        )
+        try:
+            futs = {ex.submit(fn, spec.base, b, *args) for b in todo}
+        except BaseException:
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
     try:
-        futs = {ex.submit(fn, spec.base, b, *args) for b in todo}
         while futs:
             if stop():
                 return False
