@@ -467,6 +467,34 @@ COMMAND_FILES = {
 
 UNDOCUMENTED = "(not documented in flapcli.report.columns)"
 
+_FIG = r"\.(?:png|pdf|svg)"
+#: The names of every file each command writes into its folder (tables, figures in every figure
+#: format, sidecars), as regular expressions: what ``--force`` may remove (see
+#: :func:`flapcli.report.io.clear_run`). A new output file must be added here.
+COMMAND_OUTPUTS: dict[str, str] = {
+    "derivatives": rf"(?:derivatives|stability)\.csv|summary\.json|B_A1{_FIG}",
+    "rank": rf"rank\.csv|summary\.json|singular_values{_FIG}",
+    "fly": (
+        r"(?:timeseries|controls)\.(?:csv|parquet)(?:\.partial)?|summary\.json"
+        rf"|(?:trajectory|position|attitude|controls|wing_forces){_FIG}"
+    ),
+    "sweep": (
+        r"(?:results|statistics|sensitivity)\.csv|summary\.json|(?:histograms|correlations|scatter"
+        rf"|main_effects|sensitivity_bars|sensitivity_total|metrics_vs_\w+|heatmap_\w+){_FIG}"
+    ),
+    "optimize": (
+        rf"(?:history|convergence|pareto)\.csv|optimum\.yaml|summary\.json|(?:convergence|landscape|pareto){_FIG}"
+    ),
+    "*": r"manifest\.json|columns\.json",
+}
+
+
+def written_by(command: str, name: str) -> bool:
+    """Whether ``name`` (a bare file name) is one ``flapcli command`` writes, or the temporary
+    file of one (``.<name>.<random>.tmp``, left by a run killed while it renamed a file)."""
+    pattern = f"(?:{COMMAND_OUTPUTS.get(command, '(?!)')}|{COMMAND_OUTPUTS['*']})"
+    return bool(re.fullmatch(pattern, name) or re.fullmatch(rf"\.{pattern}\.\w+\.tmp", name))
+
 
 # --------------------------------------------------------------------------- matching
 @functools.cache

@@ -263,21 +263,57 @@ def plan_output(
 
 
 def clear_run(folder: Path) -> list[str]:
-    """Remove the files of the flapcli run in ``folder`` (those its manifest lists, its temporary
-    files and the manifest), before ``--force`` writes a new run there. Returns their names."""
+    """Remove the files of the flapcli run in ``folder`` before ``--force`` writes a new run
+    there: those its manifest lists, and its temporary files, each only if it is a plain file
+    directly in the folder whose name is one the run's command writes
+    (:func:`flapcli.report.columns.written_by`). Returns their names.
+
+    Raises
+    ------
+    OutputError
+        When the manifest lists anything else (another file, a path, a symlink, a folder):
+        nothing is removed then.
+    """
+    import stat
+
+    from .columns import written_by
+
     folder = Path(folder)
     man = read_manifest(folder) or {}
-    names = set(man.get("files", [])) | {"manifest.json"}
-    names |= {p.name for p in folder.glob(".*.tmp")} | {p.name for p in folder.glob("*.partial")}
-    removed = []
+    command = str(man.get("command", ""))
+    listed = man.get("files", [])
+    if not isinstance(listed, list):
+        raise OutputError(f"{folder}: manifest.json's files is not a list of names; refusing --force")
+    names = {"manifest.json"}
+    for name in listed:
+        ok_name = isinstance(name, str) and name not in ("", ".", "..") and os.path.basename(name) == name
+        if not (ok_name and "\\" not in name and "\x00" not in name and written_by(command, name)):
+            raise OutputError(
+                f"{folder}: manifest.json lists {str(name)[:80]!r}, which is not a file flapcli "
+                f"{command} writes; refusing --force (remove what you do not want by hand)"
+            )
+        names.add(name)
+    try:
+        names |= {e.name for e in os.scandir(folder) if e.name.endswith((".tmp", ".partial"))}
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot read the folder ({exc.strerror or exc})") from None
+    doomed = []
     for name in sorted(names):
-        p = folder / name
-        if "/" in name or name.startswith(".."):
+        if not written_by(command, name):
+            continue  # a temporary-looking file flapcli did not write: leave it
+        try:
+            st = os.lstat(folder / name)
+        except FileNotFoundError:
             continue
-        if p.is_file() or p.is_symlink():
-            p.unlink()
-            removed.append(name)
-    return removed
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputError(
+                f"{folder / name}: not a plain file (a symlink or folder), so not flapcli's; "
+                "refusing --force (remove it by hand)"
+            )
+        doomed.append(name)
+    for name in doomed:
+        (folder / name).unlink()
+    return doomed
 
 
 @contextmanager

@@ -134,3 +134,15 @@ def test_the_outputs_page_is_generated_from_the_registry():
     for cmd, files in COMMAND_FILES.items():  # every documented file has its table on the page
         for f in files:
             assert f"`{f}`**" in committed, (cmd, f)
+
+
+def test_every_file_a_run_writes_is_one_force_may_remove(runs):
+    """``--force`` removes only names the output registry knows (issue 22): every file of
+    every kind of run must be among them, or a rerun with --force would refuse."""
+    from flapcli.report.columns import written_by
+
+    for name, (command, folder, _) in runs.items():
+        listed = json.loads((folder / "manifest.json").read_text())["files"]
+        assert listed, name
+        for f in listed:
+            assert written_by(command, f), (name, f)

@@ -88,7 +88,8 @@ def test_sweep_on_dask_and_optimize_with_planted_modules_run_none_of_them(tmp_pa
     (tmp_path / "s.yaml").write_text(
         "vehicle: veh.yaml\ndesign: grid\nparameters:\n  mass: {values: [85 mg, 90 mg]}\n"
     )
-    (tmp_path / "opt.yaml").write_text((CONFIGS / "min_power.yaml").read_text().replace("paper_vehicle", "veh"))
+    opt = (CONFIGS / "min_power.yaml").read_text().replace("paper_vehicle", "veh")
+    (tmp_path / "opt.yaml").write_text(opt)
     with distributed.LocalCluster(  # threads in this process, reached over TCP
         n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=":0"
     ) as cluster:
@@ -117,3 +118,86 @@ def test_the_figure_worker_run_by_hand_refuses_in_one_line(tmp_path):
         )
         assert res.returncode == 2, res.stderr
         assert len(res.stderr.splitlines()) == 1 and "internal to flapcli" in res.stderr
+
+
+# --------------------------------------------------------------------------- --force
+def _derivatives_run(tmp_path) -> Path:
+    from typer.testing import CliRunner
+
+    from flapcli.cli import app
+
+    out = tmp_path / "run"
+    assert CliRunner().invoke(app, ["derivatives", "--out", str(out)]).exit_code == 0
+    return out
+
+
+def _forge(out: Path, *names) -> None:
+    man = json.loads((out / "manifest.json").read_text())
+    man["files"] = [*man["files"], *names]
+    (out / "manifest.json").write_text(json.dumps(man))
+
+
+def _force(out: Path):
+    from typer.testing import CliRunner
+
+    from flapcli.cli import app
+
+    return CliRunner().invoke(app, ["derivatives", "--out", str(out), "--force"])
+
+
+@pytest.mark.parametrize("kind", ["foreign", "parent", "absolute", "nested", "symlink", "folder"])
+def test_force_never_removes_what_flapcli_did_not_write(tmp_path, kind):
+    out = _derivatives_run(tmp_path)
+    victim = tmp_path / "thesis.tex"
+    victim.write_text("three years of work")
+    before = sorted(p.name for p in out.iterdir())
+    if kind == "foreign":
+        (out / "thesis.tex").write_text("chapter 1")
+        victim = out / "thesis.tex"
+        _forge(out, "thesis.tex")
+    elif kind == "parent":
+        _forge(out, "../thesis.tex")
+    elif kind == "absolute":
+        _forge(out, str(victim))
+    elif kind == "nested":
+        (out / "sub").mkdir()
+        (out / "sub" / "summary.json").write_text("{}")
+        victim = out / "sub" / "summary.json"
+        _forge(out, "sub/summary.json")
+    elif kind == "symlink":  # a name flapcli writes, but a link to the user's file
+        (out / "stability.csv").symlink_to(victim)
+        _forge(out, "stability.csv")
+    else:
+        (out / "stability.csv").mkdir()
+        (out / "stability.csv" / "keep").write_text("x")
+        victim = out / "stability.csv" / "keep"
+        _forge(out, "stability.csv")
+    now = sorted(p.name for p in out.iterdir())
+    res = _force(out)
+    assert res.exit_code == 2, res.output
+    assert len(res.stderr.strip().splitlines()) == 1 and "refusing --force" in res.stderr
+    assert victim.exists()
+    assert sorted(p.name for p in out.iterdir()) == now  # nothing removed
+    assert set(before) <= set(now)
+
+
+def test_force_removes_the_run_s_own_files_and_its_temporaries(tmp_path):
+    out = _derivatives_run(tmp_path)
+    (out / ".summary.json.abc123_x.tmp").write_text("killed mid-rename")
+    (out / "notes.txt.tmp").write_text("the user's")  # looks temporary, but not flapcli's
+    (out / "B_A1.png").unlink()  # listed, gone: fine
+    res = _force(out)
+    assert res.exit_code == 0, res.output
+    names = {p.name for p in out.iterdir()}
+    assert ".summary.json.abc123_x.tmp" not in names and "notes.txt.tmp" in names
+    assert {"derivatives.csv", "summary.json", "B_A1.png", "manifest.json"} <= names
+
+
+def test_every_file_a_command_writes_is_one_force_may_remove():
+    """The output registry knows each documented file (a new output must be added there)."""
+    from flapcli.report.columns import COMMAND_FILES, written_by
+
+    for cmd, files in COMMAND_FILES.items():
+        for f in files:
+            assert written_by("derivatives" if cmd == "*" else cmd, f), (cmd, f)
+    assert not written_by("derivatives", "thesis.tex") and not written_by("rank", "derivatives.csv")
