@@ -97,6 +97,20 @@ def _first_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {lines[0][:200]}" if lines else type(exc).__name__
 
 
+def _broken_library(exc: BaseException) -> str | None:
+    """The installed library (not flapcli) whose import raised ``exc``, if it did: a broken
+    install (a pyarrow built for another numpy, a half-removed package) is the environment's
+    fault, not an internal error."""
+    tb, found = exc.__traceback__, None
+    while tb is not None:  # the innermost module being imported is the one that failed
+        frame = tb.tb_frame
+        top = str(frame.f_globals.get("__name__", "")).partition(".")[0]
+        if frame.f_code.co_name == "<module>" and top and top not in ("flapcli", "__main__"):
+            found = top
+        tb = tb.tb_next
+    return found
+
+
 def _crash_log(exc: BaseException) -> str:
     """Write the traceback of an unexpected failure to a log file; return its path."""
     import tempfile
@@ -165,6 +179,12 @@ def handle_errors(fn):
                 _err(f"error: internal error ({_first_line(exc)}); traceback in {_crash_log(exc)}")
                 raise typer.Exit(EXIT_INTERNAL) from None
             except Exception as exc:  # noqa: BLE001 - the boundary: one line, the rest in a log
+                if lib := _broken_library(exc):
+                    _err(
+                        f"error: the installed library {lib!r} fails to import ({_first_line(exc)}); "
+                        f"reinstall it (pip install --force-reinstall {lib}) or uninstall it"
+                    )
+                    raise typer.Exit(EXIT_BAD_INPUT) from None
                 _err(f"error: internal error ({_first_line(exc)}); traceback in {_crash_log(exc)}")
                 raise typer.Exit(EXIT_INTERNAL) from None
 
@@ -265,7 +285,7 @@ def _figure_processes() -> int | None:
     text = os.environ.get(FIGURE_PROCESSES_ENV, "").strip()
     if not text:
         return None
-    if not (text.isdigit() and int(text) <= 5):
+    if not (text.isascii() and text.isdigit() and int(text) <= 5):  # '²' is a digit to isdigit
         raise ConfigError(
             [Problem(FIGURE_PROCESSES_ENV, "", f"{text[:20]!r} is not a whole number from 0 to 5")]
         )
@@ -304,9 +324,23 @@ VehicleArg = Annotated[
     Path | None,
     typer.Argument(metavar="VEHICLE.yaml", help="Vehicle file (default: the paper's Table 2 vehicle)."),
 ]
+
+
+def _out_path(text: str) -> Path:
+    """``--out`` as given: an empty value is refused (it used to mean the current folder)."""
+    if not text.strip():
+        raise typer.BadParameter("is empty; give a folder (--out . for the current one)")
+    return Path(text)
+
+
 OutOpt = Annotated[
     Path | None,
-    typer.Option("--out", metavar="DIR", help="Output folder (default: a new folder under reports/)."),
+    typer.Option(
+        "--out",
+        metavar="DIR",
+        parser=_out_path,
+        help="Output folder (default: a new folder under reports/).",
+    ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object to stdout (SI units).")]
 ForceOpt = Annotated[
@@ -820,10 +854,17 @@ def sweep(
         )
     if resume and out is None:
         raise ConfigError([Problem("--resume", "", "needs --out (the folder to resume)")])
-    if dask is not None and ("://" not in dask or len(dask) > 300):
-        raise ConfigError(
-            [Problem("--dask", "", f"{dask[:80]!r} is not a scheduler address (tcp://host:port)")]
-        )
+    if resume and force:
+        msg = "contradicts --force (--resume continues the run in --out, --force starts it again)"
+        raise ConfigError([Problem("--resume", "", msg)])
+    if dask is not None:
+        from .sweep import dask_address_problem
+
+        if problem := dask_address_problem(dask):
+            raise ConfigError([Problem("--dask", "", problem)])
+        if workers is not None:
+            msg = "contradicts --dask (the Dask cluster's workers run the designs)"
+            raise ConfigError([Problem("--workers", "", msg)])
     formats = _formats(format_)
     spec = load_sweep(spec_file)
     folder = plan_output(out, "sweep", spec.name, force=force, resume=resume)

@@ -304,7 +304,10 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
         for i in range(n):
             if probs[i]:
                 continue
-            if head:  # a nested spec (wing, limits, ...): its own cross-field checks
+            if head:  # a nested spec (wing, limits, ...): its own cross-field checks, if any
+                spec_cls = type(getattr(base, head))
+                if not hasattr(spec_cls, "check"):  # body, scaling: bounds per field only
+                    continue
                 obj = replace(getattr(base, head), **{p.partition(".")[2]: v[i] for p, v in lists.items()})
                 probs[i] += [f"{head}.{k}: {m}" if k else f"{head}: {m}" for k, m in obj.check()]
                 if head == "wing" and base.wing_left is not None:  # the left wing takes the rest
@@ -495,6 +498,34 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
 DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
 
 
+#: The Dask address schemes flapcli connects to (inproc:// lives in one process, ucx:// needs
+#: hardware and libraries flapcli does not set up).
+DASK_SCHEMES = ("tcp", "tls")
+
+
+def dask_address_problem(address: object) -> str | None:
+    """Why ``address`` cannot be a ``--dask`` scheduler address (None when it can be tried)."""
+    if not isinstance(address, str) or "://" not in address or len(address) > 300:
+        return f"{str(address)[:80]!r} is not a scheduler address (tcp://host:port)"
+    scheme = address.partition("://")[0]
+    if scheme not in DASK_SCHEMES:
+        return f"{scheme[:20]!r}:// schedulers are not supported; use tcp://host:port (or tls://)"
+    if scheme == "tls":
+        try:
+            import dask
+
+            tls = dask.config.get("distributed.comm.tls", default={}) or {}
+        except ImportError:
+            return None  # said below: dask.distributed is not installed
+        client = tls.get("client") or {}
+        if not (tls.get("ca-file") and client.get("cert")):
+            return (
+                "tls:// needs Dask's TLS certificates (distributed.comm.tls.ca-file and "
+                ".client.cert in Dask's configuration), and none are set"
+            )
+    return None
+
+
 def connect_dask(address: str):
     """A Dask client for ``address`` (``tcp://host:port``), failing within a few seconds.
 
@@ -505,8 +536,9 @@ def connect_dask(address: str):
     """
     from ..errors import OutputError
 
-    if not isinstance(address, str) or "://" not in address or len(address) > 300:
-        raise OutputError(f"--dask: {address[:80]!r} is not a scheduler address (tcp://host:port)")
+    problem = dask_address_problem(address)
+    if problem:
+        raise OutputError(f"--dask: {problem}")
     try:
         from dask.distributed import Client
     except ImportError:
@@ -529,7 +561,7 @@ def connect_dask(address: str):
             f"--dask: no Dask scheduler answered at {address} within {DASK_CONNECT_TIMEOUT_S + 3.0:g} s"
         )
     exc = made.get("error")
-    if isinstance(exc, (OSError, TimeoutError, ValueError)):
+    if isinstance(exc, (OSError, TimeoutError, ValueError, TypeError)):  # ssl.SSLError is an OSError
         raise OutputError(f"--dask: cannot reach a scheduler at {address} ({type(exc).__name__})") from None
     if exc is not None:
         raise exc

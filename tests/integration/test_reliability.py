@@ -9,10 +9,8 @@ a marker. Fault tests synchronise on events (workers appearing, a file), never o
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -104,7 +102,11 @@ def test_python_m_flapcli_in_a_planted_folder_runs_none_of_them(tmp_path):
     _plant(tmp_path)
     res = subprocess.run(
         [sys.executable, "-m", "flapcli", "derivatives", "--out", "d"],
-        cwd=tmp_path, capture_output=True, text=True, env=_env(), timeout=600,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=600,
     )
     assert res.returncode == 0, res.stderr
     assert _marks(tmp_path) == []
@@ -114,7 +116,10 @@ def test_the_figure_worker_run_by_hand_refuses_in_one_line(tmp_path):
     for argv in ([], ["x"], ["1", "a", "b"]):
         res = subprocess.run(
             [sys.executable, "-m", "flapcli.report.figure_worker", *argv],
-            capture_output=True, text=True, cwd=tmp_path, input="",
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+            input="",
         )
         assert res.returncode == 2, res.stderr
         assert len(res.stderr.splitlines()) == 1 and "internal to flapcli" in res.stderr
@@ -201,3 +206,115 @@ def test_every_file_a_command_writes_is_one_force_may_remove():
         for f in files:
             assert written_by("derivatives" if cmd == "*" else cmd, f), (cmd, f)
     assert not written_by("derivatives", "thesis.tex") and not written_by("rank", "derivatives.csv")
+
+
+# --------------------------------------------------------------------------- one line, exit 2
+def _base_value(v, path: str) -> float:
+    head, _, tail = path.partition(".")
+    if head == "wing_root":
+        return float(v.wing_root["xyz".index(tail)])
+    obj = getattr(v, head)
+    return float(getattr(obj, tail) if tail else obj)
+
+
+def test_every_sweepable_path_works_in_a_sweep():
+    """Each path the sweep registry offers evaluates (body.height and scaling.moment raised
+    AttributeError: their specs have no cross-field checks): the paper's value and a 2 %
+    change, each an ok or invalid row, never an exception."""
+    import math
+
+    from flapcli.sweep import ParameterSpec, SweepSpec, run_sweep, sweepable_parameters
+    from flapcli.vehicle import paper_vehicle
+
+    base = paper_vehicle()
+    for path in sweepable_parameters():
+        v0 = _base_value(base, path)
+        values = (v0, v0 * 1.02) if math.isfinite(v0) and v0 != 0 else (0.5, 0.6)
+        spec = SweepSpec("t", base, (ParameterSpec(path, values=values),), design="grid")
+        df = run_sweep(spec)
+        assert len(df) == 2 and set(df["status"]) <= {"ok", "invalid"}, path
+
+
+def _invoke(args, **env):
+    from typer.testing import CliRunner
+
+    from flapcli.cli import app
+
+    return CliRunner().invoke(app, args, env=env or None)
+
+
+def _one_line(res, code: int, *words) -> None:
+    assert res.exit_code == code, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in res.output, res.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+def _sweep_file(tmp_path) -> Path:
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    f = tmp_path / "s.yaml"
+    f.write_text("vehicle: veh.yaml\ndesign: grid\nparameters:\n  mass: {values: [85 mg, 90 mg]}\n")
+    return f
+
+
+@pytest.mark.parametrize(
+    "address, words",
+    [
+        ("tls://127.0.0.1:8786", ("--dask", "tls://", "certificates")),
+        ("ucx://127.0.0.1:8786", ("--dask", "'ucx'", "not supported")),
+        ("inproc://127.0.0.1/1/1", ("--dask", "'inproc'", "not supported")),
+        ("tcp:/oops", ("--dask", "not a scheduler address")),
+    ],
+)
+def test_dask_schemes_work_or_are_refused_by_name(tmp_path, address, words):
+    res = _invoke(["sweep", str(_sweep_file(tmp_path)), "--out", str(tmp_path / "o"), "--dask", address])
+    _one_line(res, 2, *words)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("value", ["²", "٣", "-1", "6", "2.0", "1e1", "x"])
+def test_figure_processes_variable_is_input(tmp_path, value):
+    res = _invoke(
+        ["fly", str(CONFIGS / "hover_short.yaml"), "--out", str(tmp_path / "o")],
+        FLAPCLI_FIGURE_PROCESSES=value,
+    )
+    _one_line(res, 2, "FLAPCLI_FIGURE_PROCESSES")
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--resume", "--force"], ("--resume", "--force")),
+        (["--workers", "2", "--dask", "tcp://127.0.0.1:1"], ("--workers", "--dask")),
+    ],
+)
+def test_contradictory_sweep_options_are_refused_naming_both(tmp_path, args, words):
+    res = _invoke(["sweep", str(_sweep_file(tmp_path)), "--out", str(tmp_path / "o"), *args])
+    _one_line(res, 2, *words)
+
+
+def test_an_empty_out_is_refused_naming_out(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = _invoke(["derivatives", "--out", ""])
+    assert res.exit_code == 2 and "--out" in res.output and "empty" in res.output
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_invalid_mplbackend_does_not_stop_the_figures(tmp_path):
+    res = _run(tmp_path, "derivatives", "--out", "d", MPLBACKEND="no-such-backend")
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "d" / "B_A1.png").exists()
+
+
+def test_a_library_that_fails_to_import_is_named_in_one_line(tmp_path):
+    """A broken pyarrow (pandas imports it, expecting only ImportError) is the installation's
+    fault: one line naming it, exit 2, not an internal error."""
+    broken = tmp_path / "site" / "pyarrow"
+    broken.mkdir(parents=True)
+    (broken / "__init__.py").write_text("raise RuntimeError('undefined symbol: arrow_foo')\n")
+    f = _sweep_file(tmp_path)
+    res = _run(tmp_path, "sweep", str(f), "--out", "o", "--workers", "1", PYTHONPATH=str(broken.parent))
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert "'pyarrow' fails to import" in lines[-1] and "internal error" not in res.stderr
