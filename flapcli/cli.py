@@ -858,7 +858,7 @@ def sweep(
         msg = "contradicts --force (--resume continues the run in --out, --force starts it again)"
         raise ConfigError([Problem("--resume", "", msg)])
     if dask is not None:
-        from .sweep import dask_address_problem
+        from .study.sweep import dask_address_problem
 
         if problem := dask_address_problem(dask):
             raise ConfigError([Problem("--dask", "", problem)])

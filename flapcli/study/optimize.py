@@ -730,7 +730,7 @@ class _Engine:
             return list(self.evaluate(designs))
         import os
 
-        from .procs import die_with_parent, safe_path_children
+        from ..procs import die_with_parent, safe_path_children
 
         n = math.ceil(len(designs) / self.workers)
         chunks = [designs[i : i + n] for i in range(0, len(designs), n)]

@@ -210,10 +210,17 @@ def test_every_file_a_command_writes_is_one_force_may_remove():
 
 # --------------------------------------------------------------------------- one line, exit 2
 def _base_value(v, path: str) -> float:
+    """The vehicle's value at a sweep path (a left side the vehicle mirrors: the right's; a
+    centre of mass at the origin: 0)."""
     head, _, tail = path.partition(".")
-    if head == "wing_root":
-        return float(v.wing_root["xyz".index(tail)])
+    mirror = {"wing_left": "wing", "wing_root_left": "wing_root"}
     obj = getattr(v, head)
+    if obj is None and head in mirror:
+        obj = getattr(v, mirror[head])
+    if obj is None:
+        return 0.0
+    if tail in ("x", "y", "z"):
+        return float(obj["xyz".index(tail)])
     return float(getattr(obj, tail) if tail else obj)
 
 
@@ -223,13 +230,13 @@ def test_every_sweepable_path_works_in_a_sweep():
     change, each an ok or invalid row, never an exception."""
     import math
 
-    from flapcli.sweep import ParameterSpec, SweepSpec, run_sweep, sweepable_parameters
+    from flapcli.study.sweep import ParameterSpec, SweepSpec, run_sweep, sweepable_parameters
     from flapcli.vehicle import paper_vehicle
 
     base = paper_vehicle()
     for path in sweepable_parameters():
         v0 = _base_value(base, path)
-        values = (v0, v0 * 1.02) if math.isfinite(v0) and v0 != 0 else (0.5, 0.6)
+        values = (v0, v0 * 1.02) if math.isfinite(v0) and v0 != 0 else (0.0, 1e-4)
         spec = SweepSpec("t", base, (ParameterSpec(path, values=values),), design="grid")
         df = run_sweep(spec)
         assert len(df) == 2 and set(df["status"]) <= {"ok", "invalid"}, path
