@@ -498,8 +498,8 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
 DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
 
 
-#: The Dask address schemes flapcli connects to (inproc:// lives in one process, ucx:// needs
-#: hardware and libraries flapcli does not set up).
+#: The Dask address schemes flapcli connects to (and inproc:// to a scheduler in this process;
+#: ucx:// needs hardware and libraries flapcli does not set up).
 DASK_SCHEMES = ("tcp", "tls")
 
 
@@ -507,7 +507,12 @@ def dask_address_problem(address: object) -> str | None:
     """Why ``address`` cannot be a ``--dask`` scheduler address (None when it can be tried)."""
     if not isinstance(address, str) or "://" not in address or len(address) > 300:
         return f"{str(address)[:80]!r} is not a scheduler address (tcp://host:port)"
-    scheme = address.partition("://")[0]
+    scheme, _, rest = address.partition("://")
+    if scheme == "inproc":  # inproc://host/pid/n: a scheduler in this process (a test's cluster)
+        parts = rest.split("/")
+        if len(parts) >= 2 and parts[1] == str(os.getpid()):
+            return None
+        return "inproc:// reaches a scheduler inside the same process only; use tcp://host:port"
     if scheme not in DASK_SCHEMES:
         return f"{scheme[:20]!r}:// schedulers are not supported; use tcp://host:port (or tls://)"
     if scheme == "tls":

@@ -270,7 +270,7 @@ def _sweep_file(tmp_path) -> Path:
     [
         ("tls://127.0.0.1:8786", ("--dask", "tls://", "certificates")),
         ("ucx://127.0.0.1:8786", ("--dask", "'ucx'", "not supported")),
-        ("inproc://127.0.0.1/1/1", ("--dask", "'inproc'", "not supported")),
+        ("inproc://127.0.0.1/1/1", ("--dask", "inproc://", "same process")),
         ("tcp:/oops", ("--dask", "not a scheduler address")),
     ],
 )
