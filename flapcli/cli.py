@@ -420,7 +420,7 @@ def derivatives(
         from .analysis import input_output_scales
 
         scales = input_output_scales(veh)
-        from .control.wingbeat import hover_trim
+        from .control.trim import hover_trim
 
         trim = hover_trim(veh)
         manifest.data["timings_s"]["compute"] = time.time() - t0
