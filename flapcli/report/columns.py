@@ -352,9 +352,9 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("metric", "text", "metric column"),
         ("parameter", "text", "swept parameter"),
         ("S1", "1", "first-order Sobol' index"),
-        ("S1_conf", "1", "its 95 % confidence half-width"),
+        ("S1_conf", "1", "its 95 % half-width: Student t (jackknife) over independent scrambled replicates"),
         ("ST", "1", "total Sobol' index"),
-        ("ST_conf", "1", "its 95 % confidence half-width"),
+        ("ST_conf", "1", "its 95 % half-width: Student t (jackknife) over independent scrambled replicates"),
     ),
     ("sweep", "summary.json"): (
         ("designs", "count", "designs in results.csv"),
@@ -381,6 +381,8 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("sensitivity.constant_metrics", "text", "metrics with no variance (indices 0)"),
         ("sensitivity.undefined_metrics", "text", "metrics not finite for some design (NaN)"),
         ("sensitivity.total_indices.{metric}.{path}", "1", "total Sobol' index ST"),
+        ("sensitivity.replicates", "count", "independent scrambled replicates the intervals come from"),
+        ("sensitivity.intervals", "text", "how the confidence intervals are computed"),
     ),
     ("optimize", "history.csv"): (
         ("evaluation", "count", "evaluation number"),

@@ -232,6 +232,9 @@ def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",
         "files": files,
         "constant_metrics": list(res.constant_metrics),
         "undefined_metrics": list(res.undefined_metrics),
+        "replicates": res.replicates,
+        "intervals": f"{res.conf_level:.0%} Student t (jackknife) over {res.replicates} independent "
+        "scrambled Sobol' replicates",
         "total_indices": {
             m: {p: res.index(m, p)["ST"] for p in res.parameters}
             for m in res.metrics

@@ -1,26 +1,45 @@
 """Variance-based (Sobol') sensitivity indices of design metrics to the swept parameters.
 
-Sampling and analysis are SALib's (Saltelli's scheme on a scrambled Sobol' sequence, Jansen's
-total-index estimator, bootstrap confidence intervals). Parameters are the sweep's
-:class:`flapcli.study.sweep.ParameterSpec`: uniform on ``low/high``, normal with ``mean/std``, or
-equally likely ``values``. SALib samples the unit hypercube and each column is mapped through
-the parameter's own inverse distribution (:meth:`ParameterSpec.from_unit`, the same mapping as
-the sweep's LHS and random designs); Sobol' indices are defined by the input distributions, so
-this is exact.
+Sampling is SALib's (Saltelli's scheme on a scrambled Sobol' sequence); the estimators are
+Saltelli's (2010) for the first-order index S1 and Jansen's for the total index ST, as in
+SALib (:func:`replicate_variances`).
+Parameters are the sweep's :class:`flapcli.study.sweep.ParameterSpec`: uniform on
+``low/high``, normal with ``mean/std``, or equally likely ``values``. The unit hypercube is
+sampled and each column is mapped through the parameter's own inverse distribution
+(:meth:`ParameterSpec.from_unit`, the same mapping as the sweep's LHS and random designs);
+Sobol' indices are defined by the input distributions, so this is exact.
 
-Cost. Only first-order (S1) and total (ST) indices are computed (no second-order terms), so
-``samples: N`` costs ``N * (D + 2)`` evaluations for D parameters (:func:`sobol_evaluations`);
-second-order indices would cost ``N * (2 D + 2)``. N should be a power of two (the Sobol'
-sequence's balance properties hold only then; SALib warns otherwise). The 95 % confidence
-half-widths shrink like 1 / sqrt(N).
+Confidence intervals: independent randomised replicates
+----------------------------------------------------------
+A bootstrap that resamples the rows of one scrambled Sobol' design treats them as independent
+draws, which they are not (the points are balanced against each other, which is why the
+estimates converge faster than 1 / sqrt(N)): its intervals came out 20-60 times too wide. So
+the ``samples: N`` base samples are split into ``R`` = :func:`sobol_replicates` independent
+replicates of ``N / R`` each, every one a Saltelli design on its own independent scramble of
+the Sobol' sequence (randomised quasi-Monte Carlo). Each replicate r gives unbiased partial
+variances V_r (first-order or total, per parameter) and the output variance W_r; the index is
+the ratio of their sums, and its interval is Student's t with R - 1 degrees of freedom on the
+jackknife over replicates (leave one replicate out, :func:`ratio_interval`):
+
+    index = sum_r V_r / sum_r W_r,   half-width = t_{R-1, (1 + level) / 2} * se_jackknife.
+
+The replicates are independent by construction, so the interval is valid for the design; the
+test suite checks its calibration (coverage of exact indices over 20 seeds, and the width
+against the spread between seeds). With R = 8 the t quantile is 2.36 (1.96 for a normal). The ratio of sums is
+less biased than the mean of the replicates' ratios when the replicates are small.
+
+Cost. Only S1 and ST are computed (no second-order terms), so ``samples: N`` costs
+``N * (D + 2)`` evaluations for D parameters (:func:`sobol_evaluations`). N must be a power
+of two (each replicate's Sobol' points are balanced only then): the sweep file's reader rounds
+another count up with a warning. The half-widths shrink at least like 1 / sqrt(N).
 
 Result table: one row per (metric, parameter) with columns exactly :data:`SOBOL_COLUMNS`.
 Metrics that do not vary over the sample (within a relative :data:`CONSTANT_RTOL`, e.g. a
 rank that is 6 for every design) have no variance to apportion: their indices are reported as
-0 with half-width 0, and they are listed in :attr:`SobolResult.constant_metrics` (SALib would
-divide by a zero variance and return NaN). Metrics with a non-finite value for some design
-(an invalid or failed design, an infinite condition number) cannot be analysed: their rows
-are NaN and they are listed in :attr:`SobolResult.undefined_metrics`.
+0 with half-width 0, and they are listed in :attr:`SobolResult.constant_metrics`. Metrics with
+a non-finite value for some design (an invalid or failed design, an infinite condition
+number) cannot be analysed: their rows are NaN and they are listed in
+:attr:`SobolResult.undefined_metrics`.
 
 No I/O, no plotting.
 """
@@ -49,21 +68,59 @@ def sobol_evaluations(samples: int, n_parameters: int) -> int:
     return int(samples) * (int(n_parameters) + 2)
 
 
+#: Independent replicates a Sobol' study is split into (fewer for very small samples).
+SOBOL_REPLICATES = 8
+
+
+def sobol_replicates(samples: int) -> int:
+    """Independent scrambled replicates ``R`` of a study of ``samples`` base samples:
+    :data:`SOBOL_REPLICATES`, or ``samples // 2`` when smaller (each replicate needs two base
+    samples at least); 1 (no interval) for a single sample."""
+    return max(1, min(SOBOL_REPLICATES, int(samples) // 2))
+
+
+def is_power_of_two(n: int) -> bool:
+    return n >= 1 and (n & (n - 1)) == 0
+
+
+def next_power_of_two(n: int) -> int:
+    """The least power of two at or above ``n`` (>= 1)."""
+    return 1 << max(0, int(n) - 1).bit_length()
+
+
 def _salib_problem(n: int) -> dict:
     return {"num_vars": n, "names": [f"p{i}" for i in range(n)], "bounds": [[0.0, 1.0]] * n}
 
 
+def _replicate_seed(seed: int, r: int) -> int:
+    """The scramble seed of replicate ``r``: independent streams from one study seed."""
+    return int(np.random.SeedSequence([int(seed), int(r)]).generate_state(1)[0])
+
+
 def sobol_unit_samples(n_parameters: int, samples: int, seed: int = 1) -> np.ndarray:
     """Saltelli's design in the unit hypercube, shape ``(samples * (D + 2), D)``, in the order
-    :func:`sobol_indices` expects (deterministic from ``seed``)."""
+    :func:`sobol_indices` expects: :func:`sobol_replicates` blocks one after the other, each
+    a design of ``samples / R`` base samples on its own scramble (deterministic from
+    ``seed``)."""
     from SALib.sample import sobol as sobol_sample
 
+    R = sobol_replicates(samples)
+    sizes = [int(samples) // R + (1 if r < int(samples) % R else 0) for r in range(R)]
+    blocks = []
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*power of 2.*")  # documented; not an error
-        u = sobol_sample.sample(
-            _salib_problem(n_parameters), int(samples), calc_second_order=False, scramble=True, seed=seed
-        )
-    return np.asarray(u, dtype=float)
+        # the reader rounds a sweep file's count up to a power of two; the Python API may
+        # pass any count (the balance is then weaker, the intervals stay valid)
+        warnings.filterwarnings("ignore", message=".*power of 2.*")
+        for r, n in enumerate(sizes):
+            u = sobol_sample.sample(
+                _salib_problem(n_parameters),
+                n,
+                calc_second_order=False,
+                scramble=True,
+                seed=_replicate_seed(seed, r),
+            )
+            blocks.append(np.asarray(u, dtype=float))
+    return np.concatenate(blocks, axis=0)
 
 
 def sobol_designs(parameters: Sequence[ParameterSpec], samples: int, seed: int = 1) -> list[dict]:
@@ -72,6 +129,52 @@ def sobol_designs(parameters: Sequence[ParameterSpec], samples: int, seed: int =
     cols = [p.from_unit(u[:, j]) for j, p in enumerate(parameters)]
     paths = [p.path for p in parameters]
     return [{paths[j]: float(cols[j][i]) for j in range(len(paths))} for i in range(u.shape[0])]
+
+
+def replicate_variances(y: np.ndarray, samples: int, n_parameters: int):
+    """Partial variances of every replicate from the outputs ``y`` of a design in the order of
+    :func:`sobol_unit_samples`: first-order ``V1`` (R, D), total ``VT`` (R, D) and the output
+    variance ``V`` (R,) of the replicate's A and B rows.
+
+    The numerators are Saltelli's (2010) ``mean(B (AB_j - A))`` and Jansen's
+    ``mean((A - AB_j)^2) / 2``, as SALib's estimators (outputs centred on the study's mean,
+    which changes no expectation and removes noise).
+    """
+    R = sobol_replicates(samples)
+    D = int(n_parameters)
+    step = D + 2
+    sizes = [int(samples) // R + (1 if r < int(samples) % R else 0) for r in range(R)]
+    y = np.asarray(y, dtype=float)
+    bounds = np.cumsum([0] + [n * step for n in sizes])
+    centre = y.mean()
+    v1, vt, v = np.zeros((R, D)), np.zeros((R, D)), np.zeros(R)
+    for r in range(R):
+        block = y[bounds[r] : bounds[r + 1]] - centre
+        A, B = block[0::step], block[step - 1 :: step]
+        v[r] = np.r_[A, B].var()
+        for j in range(D):
+            AB = block[j + 1 :: step]
+            v1[r, j] = np.mean(B * (AB - A))
+            vt[r, j] = 0.5 * np.mean((A - AB) ** 2)
+    return v1, vt, v
+
+
+def ratio_interval(num: np.ndarray, den: np.ndarray, conf_level: float = 0.95):
+    """Index and Student-t half-width of ``sum_r num_r / sum_r den_r`` over R independent
+    replicates (first axis), by the jackknife over replicates (leave one replicate out),
+    which carries the correlation between a replicate's numerator and its variance. The
+    half-width is NaN with a single replicate."""
+    from scipy.stats import t
+
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float).reshape((-1,) + (1,) * (num.ndim - 1))
+    R = num.shape[0]
+    est = num.sum(axis=0) / den.sum(axis=0)
+    if R < 2:
+        return est, np.full(est.shape, math.nan)
+    loo = (num.sum(axis=0) - num) / (den.sum(axis=0) - den)
+    se = np.sqrt((R - 1) / R * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
+    return est, float(t.ppf(0.5 + conf_level / 2, R - 1)) * se
 
 
 @dataclass(frozen=True)
@@ -85,7 +188,7 @@ class SobolResult:
     samples : int
         Base sample size N.
     seed : int
-        Seed of the sample and of the bootstrap.
+        Seed of the sample (each replicate's scramble derives from it).
     rows : tuple of dict
         One per (metric, parameter), keys :data:`SOBOL_COLUMNS`.
     constant_metrics : tuple of str
@@ -93,6 +196,8 @@ class SobolResult:
     undefined_metrics : tuple of str
         Metrics with non-finite values for some design (indices NaN).
     conf_level : float
+    replicates : int
+        Independent scrambled replicates the intervals come from (:func:`sobol_replicates`).
     """
 
     parameters: tuple[str, ...]
@@ -102,6 +207,7 @@ class SobolResult:
     constant_metrics: tuple[str, ...] = ()
     undefined_metrics: tuple[str, ...] = ()
     conf_level: float = 0.95
+    replicates: int = 0
 
     @property
     def evaluations(self) -> int:
@@ -165,9 +271,9 @@ def sobol_indices(
     samples: int,
     seed: int = 1,
     conf_level: float = 0.95,
-    num_resamples: int = 200,
 ) -> SobolResult:
-    """Sobol' indices of every numeric metric in ``results``.
+    """Sobol' indices of every numeric metric in ``results``, with Student-t intervals over
+    independent scrambled replicates (see the module docstring).
 
     Parameters
     ----------
@@ -180,19 +286,14 @@ def sobol_indices(
     samples : int
         The base sample size N used to generate the designs.
     seed : int
-        Seeds the bootstrap of the confidence intervals.
+        The seed the designs were generated with (recorded).
     conf_level : float
         Confidence level of the half-widths (0.95: 95 %).
-    num_resamples : int
-        Bootstrap resamples.
     """
-    from SALib.analyze import sobol as sobol_analyze
-
     D = len(parameters)
     n_rows = sobol_evaluations(samples, D)
     cols = _metric_columns(results, parameters)
     rows, constant, undefined = [], [], []
-    problem = _salib_problem(D)
     for metric, y in cols.items():
         if y.shape[0] != n_rows:
             raise ValueError(
@@ -205,23 +306,13 @@ def sobol_indices(
             constant.append(metric)
             vals = [(0.0, 0.0, 0.0, 0.0)] * D
         else:
-            with np.errstate(all="ignore"):
-                si = sobol_analyze.analyze(
-                    problem,
-                    y,
-                    calc_second_order=False,
-                    num_resamples=num_resamples,
-                    conf_level=conf_level,
-                    print_to_console=False,
-                    seed=seed,
-                )
-            vals = [
-                (float(si["S1"][j]), float(si["S1_conf"][j]), float(si["ST"][j]), float(si["ST_conf"][j]))
-                for j in range(D)
-            ]
-        for p, (s1, s1c, st, stc) in zip(parameters, vals, strict=True):
+            v1, vt, v = replicate_variances(y, samples, D)
+            s1, s1c = ratio_interval(v1, v, conf_level)
+            st, stc = ratio_interval(vt, v, conf_level)
+            vals = [(float(s1[j]), float(s1c[j]), float(st[j]), float(stc[j])) for j in range(D)]
+        for p, (s1v, s1cv, stv, stcv) in zip(parameters, vals, strict=True):
             rows.append(
-                {"metric": metric, "parameter": p, "S1": s1, "S1_conf": s1c, "ST": st, "ST_conf": stc}
+                {"metric": metric, "parameter": p, "S1": s1v, "S1_conf": s1cv, "ST": stv, "ST_conf": stcv}
             )
     return SobolResult(
         parameters=tuple(parameters),
@@ -231,6 +322,7 @@ def sobol_indices(
         constant_metrics=tuple(constant),
         undefined_metrics=tuple(undefined),
         conf_level=conf_level,
+        replicates=sobol_replicates(samples),
     )
 
 
