@@ -4,6 +4,7 @@ then the flight. The flight floor: it may fly the truth model to identify contro
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 from .control.health import assess
 from .control.specs import controller_builder
@@ -14,8 +15,15 @@ from .sim import FlightResult, simulate
 def build_controller(mission: Mission):
     """The controller a mission asks for (``controller.type``), built by its spec's builder:
     the wingbeat controller is designed on ``controller.design_model``, with the flown model
-    identified by flying it on its periodic orbit (:func:`flapcli.identify.design_wingbeat`)."""
+    identified by flying it on its periodic orbit (:func:`flapcli.identify.design_wingbeat`).
+
+    With ``controller.design_vehicle`` the controller is designed for that vehicle (its gains,
+    trim, allocation and identification flights), not for the mission's vehicle, which is the
+    one flown: a controller designed for the nominal vehicle flying a real one."""
     spec = mission.controller
+    design_vehicle = getattr(spec, "design_vehicle", None)
+    if design_vehicle is not None:
+        mission = replace(mission, vehicle=design_vehicle)
     return controller_builder(spec)(spec, mission)
 
 

@@ -23,6 +23,7 @@ from .aero.models import AERO_MODELS
 from .aero.quasi_steady import QuasiSteadyConstants, hover_frequency
 from .averaging import cycle_average_closed
 from .control.base import LEFT, RIGHT, Controller, CycleContext, WingCommand
+from .control.health import RockingObserver
 from .dynamics import (
     EV_CYCLE,
     EV_DONE,
@@ -144,6 +145,9 @@ class FlightResult:
     tracking : dict
         What the controller's history observer measured over every recorded row (position
         errors; see :meth:`flapcli.control.wingbeat.WingbeatController.history_observer`).
+    rocking : float
+        Largest within-wingbeat attitude rocking over every recorded row (rad, peak to peak;
+        :class:`flapcli.control.health.RockingObserver`); nan when not measured.
     rows_recorded : int
         Rows the loop recorded; the history keeps all of them, or every ``keep_every``-th
         when they were streamed to a sink (:class:`Recorder`).
@@ -166,6 +170,7 @@ class FlightResult:
     aero_energy: np.ndarray | None = None
     tracking: dict = field(default_factory=dict)
     rows_recorded: int = 0
+    rocking: float = math.nan
 
     @property
     def partial(self) -> bool:
@@ -565,7 +570,15 @@ class Flight:
         self.cum = np.zeros(21)  # running integral of the state (13), wrench (6) and power (2)
         self.cycles: list[CycleRecord] = []
         self.open: dict[int, tuple[CycleRecord, float, np.ndarray]] = {}  # side -> (rec, t0, cum0)
-        self.recorder = Recorder(sink, keep_every, self.observer)
+        self.rocking = RockingObserver(self.h_nom * settings.steps_per_cycle)
+        track = self.observer
+
+        def observe(chunk: np.ndarray) -> None:
+            if track is not None:
+                track(chunk)
+            self.rocking(chunk)
+
+        self.recorder = Recorder(sink, keep_every, observe)
         self.seg_params = np.zeros((2, 3, 6))  # the compiled loop's copy of the wings' cycles
         self.bounds = np.full((2, 4), math.inf)
         self.seg = np.zeros(2, dtype=np.int64)
@@ -764,6 +777,7 @@ class Flight:
             aero_energy=self.cum[19:21].copy() if self.kargs.model == MODEL_TRUTH else None,
             tracking=self.observer.result() if self.observer is not None else {},
             rows_recorded=self.recorder.rows_recorded,
+            rocking=self.rocking.max,
         )
 
 

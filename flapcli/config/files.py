@@ -220,7 +220,7 @@ def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) 
 
 
 # --------------------------------------------------------------------------- mission
-def _read_controller(r: Reader, value: Any, path: tuple, has_waypoints: bool):
+def _read_controller(r: Reader, value: Any, path: tuple, has_waypoints: bool, doc: Document | None = None):
     default = "wingbeat" if has_waypoints else "open_loop"
     if value is None:
         value = {"type": default}
@@ -231,7 +231,16 @@ def _read_controller(r: Reader, value: Any, path: tuple, has_waypoints: bool):
     if not isinstance(ctype, str) or ctype not in CONTROLLER_SPECS:  # a list is not even hashable
         r.error(path + ("type",), f"must be one of {', '.join(CONTROLLER_SPECS)}; got {ctype!r}"[:160])
         return None
-    return r.read(CONTROLLER_SPECS[ctype], {"type": ctype, **value}, path)
+
+    def design_vehicle(rd, v, p):
+        if doc is None:
+            rd.error(p, "a design vehicle is read with its mission")
+            return None
+        return _read_vehicle_ref(rd, doc, v, p)[0]
+
+    return r.read(
+        CONTROLLER_SPECS[ctype], {"type": ctype, **value}, path, custom={"design_vehicle": design_vehicle}
+    )
 
 
 def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Mission | None:
@@ -245,7 +254,7 @@ def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Missi
 
     def controller(rd, value, p):
         wps = data.get("waypoints") if isinstance(data, dict) else None
-        return _read_controller(rd, value, p, bool(wps))
+        return _read_controller(rd, value, p, bool(wps), doc)
 
     n0 = len(r.problems)
     m = r.read(
@@ -256,7 +265,7 @@ def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Missi
         defaults={"name": Path(doc.file).stem},
     )
     if m is not None and m.controller is None:
-        ctl = _read_controller(r, None, path + ("controller",), bool(m.waypoints))
+        ctl = _read_controller(r, None, path + ("controller",), bool(m.waypoints), doc)
         m = replace(m, controller=ctl)
         for key, msg in m.check():
             r.error(path + tuple(_split_key(key)), msg)
@@ -318,7 +327,9 @@ def make_mission(data: dict, base: str | os.PathLike = ".") -> Mission:
 def mission_to_dict(m: Mission) -> dict:
     """The resolved mission in SI, as plain data (the vehicle inline; a mission file that reads
     back to the same mission)."""
-    return spec_to_dict(m, custom={"vehicle": vehicle_to_dict, "controller": spec_to_dict})
+    custom: dict = {"vehicle": vehicle_to_dict, "design_vehicle": vehicle_to_dict}
+    custom["controller"] = lambda c: spec_to_dict(c, custom)
+    return spec_to_dict(m, custom=custom)
 
 
 # --------------------------------------------------------------------------- sweep

@@ -12,7 +12,14 @@ with one warning line:
   more than :data:`SATURATED_FRACTION_MAX` of the wingbeats (``saturated_fraction``);
 * a tracking error beyond what the mission allows: the largest position error or attitude
   error above ``controller.tolerance`` (``position``, ``attitude``; defaults
-  :data:`DEFAULT_TOLERANCE`).
+  :data:`DEFAULT_TOLERANCE`);
+* wings flapping out of phase: the cycle-mean phase difference between the wings (right minus
+  left, wrapped to [-pi, pi]) beyond :data:`ANTIPHASE_RAD` for more than
+  :data:`ANTIPHASE_WINGBEATS` wingbeats in a row (``max_phase_difference_rad``,
+  :func:`cycle_mean_phase_difference`). Out of phase, the wings' drag no longer cancels and the
+  body rocks at the wingbeat; the cycle means can look fine while it does;
+* within-wingbeat attitude rocking beyond ``controller.tolerance.rocking`` (default 5 deg peak
+  to peak; ``max_rocking_deg``, :class:`RockingObserver`).
 
 ``diverged`` and ``interrupted`` flights keep their status; their warnings are still reported.
 """
@@ -27,7 +34,120 @@ from .specs import Tolerance
 
 LIMIT_CYCLE_RATIO_MAX = 2e-3
 SATURATED_FRACTION_MAX = 0.05
-DEFAULT_TOLERANCE = {"position": Tolerance().position, "attitude": Tolerance().attitude}  # m, rad
+ANTIPHASE_RAD = 0.5 * math.pi  # cycle-mean phase difference beyond which the wings are out of phase
+ANTIPHASE_WINGBEATS = 10  # ... for more than this many wingbeats in a row
+DEFAULT_TOLERANCE = {
+    "position": Tolerance().position,
+    "attitude": Tolerance().attitude,
+    "rocking": Tolerance().rocking,
+}  # m, rad, rad peak to peak
+
+
+def _clock_integral(starts: np.ndarray, index: np.ndarray, omega: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The integral from the first start to ``t`` of one wing's phase (rad s), the phase being
+    ``2 pi index + omega (t - start)`` within each cycle (exact: it is piecewise linear)."""
+    dt = np.diff(starts)
+    pieces = 2 * np.pi * index[:-1] * dt + 0.5 * omega[:-1] * dt**2
+    cum = np.concatenate(([0.0], np.cumsum(pieces)))
+    j = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
+    s = t - starts[j]
+    return cum[j] + 2 * np.pi * index[j] * s + 0.5 * omega[j] * s**2
+
+
+def cycle_mean_phase_difference(cycles: list) -> np.ndarray:
+    """The phase difference right minus left (rad of wingbeat phase) averaged over each
+    complete right-wing cycle, wrapped to [-pi, pi] (one value per right cycle; empty when a
+    wing has no cycles). Each wing's phase advances by 2 pi per cycle at its commanded
+    frequency; the means are exact integrals of those piecewise linear clocks."""
+    clocks = {}
+    for side in (1, -1):
+        own = [c for c in cycles if c.side == side]
+        if not own:
+            return np.zeros(0)
+        clocks[side] = (
+            np.array([c.t_start for c in own]),
+            np.array([c.index for c in own], float),
+            np.array([c.omega for c in own]),
+        )
+    ts, _, _ = clocks[1]
+    right = [c for c in cycles if c.side == 1]
+    ends = np.array([c.t_start + c.period if math.isfinite(c.period) else c.t_start for c in right])
+    keep = np.array([c.complete for c in right]) & (ends > ts)
+    a, b = ts[keep], ends[keep]
+    if a.size == 0:
+        return np.zeros(0)
+    diff = (_clock_integral(*clocks[1], b) - _clock_integral(*clocks[1], a)) - (
+        _clock_integral(*clocks[-1], b) - _clock_integral(*clocks[-1], a)
+    )
+    mean = diff / (b - a)
+    return (mean + np.pi) % (2 * np.pi) - np.pi
+
+
+def longest_run(flags: np.ndarray) -> int:
+    """Length of the longest run of consecutive true values."""
+    best = run = 0
+    for f in np.asarray(flags, bool).tolist():
+        run = run + 1 if f else 0
+        best = max(best, run)
+    return best
+
+
+class RockingObserver:
+    """Largest within-wingbeat attitude rocking of a flight (rad, peak to peak), fed with the
+    rows the flight loop records (time, then the state: quaternion in columns 7-10).
+
+    The time is cut into windows of one hover period ``period`` from t = 0. In each window the
+    attitude is taken relative to its first row (small rotation vector, body axes), the straight
+    line from its first row to the next window's first row (one period on) is taken out (the
+    slow motion of a manoeuvre; the rocking, periodic, is back where it started), and the peak to
+    peak of each axis is kept; ``max`` is the largest over axes and windows. A window needs at
+    least 4 rows (``record_every`` small enough), else ``max`` stays nan; the last window of a
+    flight, never followed by another, is not measured."""
+
+    MIN_ROWS = 4
+
+    def __init__(self, period: float):
+        self.period = float(period)
+        self.max = math.nan
+        self._tail = np.zeros((0, 5))
+
+    def __call__(self, rows: np.ndarray) -> None:
+        if rows.shape[0] == 0 or not math.isfinite(self.period) or self.period <= 0:
+            return
+        data = np.concatenate((self._tail, rows[:, [0, 7, 8, 9, 10]]))
+        win = np.floor(data[:, 0] / self.period).astype(np.int64)
+        starts = np.flatnonzero(np.r_[True, win[1:] != win[:-1]])
+        # a window is done once the next one has begun: its line ends at the next one's first row
+        self._tail = data[starts[-1] :]
+        if starts.size < 2:
+            return
+        n = starts[-1]
+        counts = np.diff(starts)
+        q = data[:, 1:5] / np.linalg.norm(data[:, 1:5], axis=1)[:, None]
+        q0 = np.repeat(q[starts[:-1]], counts, axis=0)
+        e = _rotation_from(q0, q[:n])
+        e_end = _rotation_from(q[starts[:-1]], q[starts[1:]])
+        # the straight line from the window's first row to the next window's first row
+        t = data[:, 0]
+        t_a = np.repeat(t[starts[:-1]], counts)
+        span = np.repeat(t[starts[1:]] - t[starts[:-1]], counts)
+        e = e - ((t[:n] - t_a) / span)[:, None] * np.repeat(e_end, counts, axis=0)
+        hi = np.maximum.reduceat(e, starts[:-1], axis=0)
+        lo = np.minimum.reduceat(e, starts[:-1], axis=0)
+        ptp = np.max(hi - lo, axis=1)[counts >= self.MIN_ROWS]
+        if ptp.size:
+            m = float(ptp.max()) if np.all(np.isfinite(ptp)) else math.inf
+            self.max = m if math.isnan(self.max) else max(self.max, m)
+
+
+def _rotation_from(q0: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) of ``q0^-1 q`` (body axes of ``q0``), small-angle: twice the
+    vector part, its scalar part made positive."""
+    w0, v0 = q0[:, 0], -q0[:, 1:]
+    w1, v1 = q[:, 0], q[:, 1:]
+    sc = w0 * w1 - np.sum(v0 * v1, axis=1)
+    vec = w0[:, None] * v1 + w1[:, None] * v0 + np.cross(v0, v1)
+    return 2.0 * vec * np.where(sc < 0, -1.0, 1.0)[:, None]
 
 
 def limit_cycle_ratio(cycles: list) -> float:
@@ -52,10 +172,16 @@ def saturated_fraction(cycles: list) -> float:
 
 def assess(res, summary: dict | None = None) -> dict:
     """``status`` (``ok``, ``degraded``, ``diverged``, ``interrupted``), ``warnings`` (one
-    line per cause), ``limit_cycle_ratio`` and ``saturated_fraction`` of a flight."""
+    line per cause), ``limit_cycle_ratio``, ``saturated_fraction``,
+    ``max_phase_difference_rad`` and ``max_rocking_deg`` of a flight (``res.rocking``: the
+    :class:`RockingObserver`'s largest peak to peak, rad; nan when not measured)."""
     summary = summary or {}
     lcr = limit_cycle_ratio(res.cycles)
     sat = saturated_fraction(res.cycles)
+    phase = cycle_mean_phase_difference(res.cycles)
+    max_phase = float(np.max(np.abs(phase))) if phase.size else 0.0
+    antiphase = longest_run(np.abs(phase) > ANTIPHASE_RAD)
+    rocking = float(getattr(res, "rocking", math.nan))
     warnings = []
     if lcr > LIMIT_CYCLE_RATIO_MAX:
         warnings.append(
@@ -82,7 +208,26 @@ def assess(res, summary: dict | None = None) -> dict:
             f"tracking: attitude error up to {att:.3g} deg, beyond the {att_tol:.3g} deg the mission "
             "allows (controller.tolerance.attitude)"
         )
+    if antiphase > ANTIPHASE_WINGBEATS:
+        warnings.append(
+            f"wings flapping out of phase: the cycle-mean phase difference stays beyond "
+            f"{math.degrees(ANTIPHASE_RAD):g} deg for {antiphase} wingbeats in a row (up to "
+            f"{math.degrees(max_phase):.3g} deg; more than {ANTIPHASE_WINGBEATS} is degraded)"
+        )
+    if not math.isnan(rocking) and rocking > tol["rocking"]:
+        warnings.append(
+            f"attitude rocking of {math.degrees(rocking):.3g} deg peak to peak within a wingbeat, "
+            f"beyond the {math.degrees(tol['rocking']):.3g} deg the mission allows "
+            "(controller.tolerance.rocking)"
+        )
     status = res.status
     if status == "ok" and warnings:
         status = "degraded"
-    return {"status": status, "warnings": warnings, "limit_cycle_ratio": lcr, "saturated_fraction": sat}
+    return {
+        "status": status,
+        "warnings": warnings,
+        "limit_cycle_ratio": lcr,
+        "saturated_fraction": sat,
+        "max_phase_difference_rad": max_phase,
+        "max_rocking_deg": math.degrees(rocking),
+    }

@@ -11,9 +11,9 @@ from __future__ import annotations
 import importlib
 import math
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
-from ..spec import boolean, choice, nested, quantity, sequence
+from ..spec import boolean, choice, custom, nested, quantity, sequence
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,9 @@ class Tolerance:
 
     position: float = quantity("length", 10e-3, doc="largest position error", gt=0)
     attitude: float = quantity("angle", math.radians(5.0), doc="largest attitude error", gt=0)
+    rocking: float = quantity(
+        "angle", math.radians(5.0), doc="largest attitude rocking within a wingbeat (peak to peak)", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -124,6 +127,13 @@ class WingbeatSpec:
     tolerance: Tolerance = nested(Tolerance, doc="tracking errors beyond which the flight is degraded")
     phase_yaw: float | None = quantity(
         "moment_per_angle", None, doc="override of the identified yaw moment per rad of wing phase difference"
+    )
+    design_vehicle: Any = custom(
+        None,
+        doc="vehicle the controller is designed for (gains, trim, allocation, identification), a "
+        "vehicle file (relative to the mission file) or an inline vehicle; the mission's vehicle is "
+        "flown (default: the mission's vehicle)",
+        example="path or mapping",
     )
 
 

@@ -241,7 +241,11 @@ class WingbeatController:
             integral=spec.feedback.integral,
             design_model=dm,
             plant=plant,
-            tolerance={"position": spec.tolerance.position, "attitude": spec.tolerance.attitude},
+            tolerance={
+                "position": spec.tolerance.position,
+                "attitude": spec.tolerance.attitude,
+                "rocking": spec.tolerance.rocking,
+            },
             design_choice=spec.design_model,
         )
 

@@ -77,6 +77,12 @@ METRIC_COLUMNS: tuple[Entry, ...] = (
     ("fly_saturated_fraction", "1", "share of the wingbeats with an input at a limit"),
     ("fly_closed_loop_spectral_radius", "1", "spectral radius of the loop as flown"),
     ("fly_designed_spectral_radius", "1", "spectral radius of the loop as designed"),
+    (
+        "fly_max_phase_difference_rad",
+        "rad",
+        "largest |cycle-mean wing phase difference| (wrapped to pi; beyond pi/2 out of phase)",
+    ),
+    ("fly_max_rocking_deg", "deg", "largest within-wingbeat attitude rocking, peak to peak"),
 )
 
 _DESIGN = (
@@ -88,9 +94,9 @@ _DESIGN = (
 
 _STATS = (
     ("quantity", "text", "a swept parameter or a metric column"),
-    ("kind", "text", "parameter or metric"),
-    ("n", "count", "designs with status ok and a finite value"),
-    ("mean", "{quantity}", "mean (the quantity's SI unit, as in results.csv)"),
+    ("kind", "text", "parameter, metric or fraction (fly_fraction_{status}: the share of the flights)"),
+    ("n", "count", "designs with status ok and a finite value (a fraction: the flights)"),
+    ("mean", "{quantity}", "mean (the quantity's SI unit, as in results.csv; a fraction: the share)"),
     ("std", "{quantity}", "standard deviation (n - 1)"),
     ("min", "{quantity}", "smallest value"),
     ("p5", "{quantity}", "5th percentile"),
@@ -128,8 +134,19 @@ _FLY_SUMMARY = (
     ("designed_spectral_radius", "1", "spectral radius of the loop on its design model"),
     ("tolerance.position", "m", "position error beyond which the flight is degraded"),
     ("tolerance.attitude", "rad", "attitude error beyond which the flight is degraded"),
+    (
+        "tolerance.rocking",
+        "rad",
+        "within-wingbeat attitude rocking (peak to peak) beyond which it is degraded",
+    ),
     ("limit_cycle_ratio", "1", "mean |omega_i - omega_(i-1)| / mean omega over the second half"),
     ("saturated_fraction", "1", "share of the wingbeats with an input at a limit"),
+    (
+        "max_phase_difference_rad",
+        "rad",
+        "largest |cycle-mean wing phase difference right - left| (wrapped to pi; beyond pi/2 out of phase)",
+    ),
+    ("max_rocking_deg", "deg", "largest within-wingbeat attitude rocking, peak to peak (nan: not measured)"),
     ("mean_aero_power_W", "W", "mean power the flapping supplies (truth model, after the fact)"),
     ("aero_energy_J", "J", "work of the flapping over the flight"),
     ("mean_aero_power_into_air_W", "W", "mean power delivered to the air"),
@@ -374,6 +391,24 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("plotted_metrics", "text", "the metrics drawn"),
         ("constant_metrics", "text", "metrics constant over the designs (not drawn)"),
         *((f"statistics[].{k}", u, m) for k, u, m in _STATS),
+        ("fly_design", "text", "each (a controller designed per design) or nominal (one, for the base)"),
+        ("flights", "count", "flights with a fly_status"),
+        ("flights_per_second", "1/s", "flights of this run per second of its evaluation (design included)"),
+        ("seconds_per_flight", "s", "seconds of evaluation per flight of this run"),
+        ("nominal_design_s", "s", "seconds of the nominal controller design (fly_design: nominal)"),
+        ("fly_status_counts.*", "count", "flights of each fly_status"),
+        (
+            "fly_status_fractions.*",
+            "1",
+            "share of the flights of each fly_status (ok, degraded, diverged ...)",
+        ),
+        (
+            "tracking_percentiles.{metric}.p{i}",
+            "{metric}",
+            "percentile of a tracking error over finished flights",
+        ),
+        ("tolerance.position_m", "m", "the flown mission's position tolerance"),
+        ("tolerance.attitude_deg", "deg", "the flown mission's attitude tolerance"),
         ("sensitivity.samples", "count", "Sobol' base sample N"),
         ("sensitivity.evaluations", "count", "designs of the Saltelli design"),
         ("sensitivity.parameters", "text", "parameters"),

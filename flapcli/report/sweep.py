@@ -238,7 +238,9 @@ def sweep_figures(df, spec, stats=None):
     params = list(spec.parameters)
     if ok.empty or not metrics:
         return
-    if spec.design in ("lhs", "random") and stats is not None:
+    if spec.sampled and "fly_status" in ok and ok["fly_status"].notna().any():
+        yield "tracking_errors", tracking_figure(spec, ok)
+    if spec.sampled and stats is not None:
         yield "histograms", histogram_figure(spec, ok, metrics, stats)
         yield "correlations", correlation_figure(spec, metrics, stats)
         yield "scatter", strongest_scatter_figure(spec, ok, metrics, stats)
@@ -392,6 +394,66 @@ def histogram_figure(spec, ok, metrics, stats):
     for k in range(n, nrow * ncol):
         axs[k // ncol, k % ncol].set_visible(False)
     fig.suptitle(_title(spec, f"distribution of the metrics ({len(ok)} designs with status ok)"), fontsize=10)
+    return fig
+
+
+#: colours of the flights' statuses in :func:`tracking_figure`
+STATUS_COLOURS = {"ok": "C2", "degraded": "C1", "diverged": "C3", "interrupted": "C7"}
+
+
+def tracking_figure(spec, ok):
+    """The distribution of the flights' largest position and attitude errors of a sampled
+    flight sweep, stacked by ``fly_status``, with the mission's tolerance drawn (and the share
+    of the flights within it). A flight that diverged is drawn at its error when it stopped."""
+    import math
+
+    from matplotlib.ticker import MaxNLocator
+
+    from ..control.health import DEFAULT_TOLERANCE
+    from .figures import plt
+
+    ctl = getattr(spec.mission, "controller", None)
+    tol = getattr(ctl, "tolerance", None)
+    tol_pos = tol.position if tol is not None else DEFAULT_TOLERANCE["position"]
+    tol_att = tol.attitude if tol is not None else DEFAULT_TOLERANCE["attitude"]
+    panels = [
+        ("fly_max_position_error_m", "largest position error", "mm", 1e3, tol_pos * 1e3),
+        ("fly_max_attitude_error_deg", "largest attitude error", "deg", 1.0, math.degrees(tol_att)),
+    ]
+    fig, axs = plt.subplots(1, 2, figsize=(11.0, 3.9), squeeze=False, layout="constrained")
+    status = ok["fly_status"].fillna("").astype(str)
+    n = int((status != "").sum())
+    for ax, (col, label, unit, f, tol_v) in zip(axs[0], panels, strict=True):
+        if col not in ok:
+            ax.set_visible(False)
+            continue
+        v = ok[col].to_numpy(float) * f
+        fin = np.isfinite(v)
+        if not fin.any():
+            ax.set_visible(False)
+            continue
+        hi = max(float(np.max(v[fin])), tol_v) * 1.05
+        bins = np.linspace(0.0, hi, int(np.clip(2 * np.sqrt(fin.sum()), 8, 40)) + 1)
+        groups, labels, colours = [], [], []
+        for st in [*STATUS_COLOURS, *sorted(set(status) - set(STATUS_COLOURS) - {""})]:
+            sel = fin & (status == st).to_numpy()
+            if sel.any():
+                groups.append(np.minimum(v[sel], hi))
+                labels.append(f"{st} ({int(sel.sum())})")
+                colours.append(STATUS_COLOURS.get(st, "C0"))
+        ax.hist(groups, bins=bins, stacked=True, color=colours, label=labels, edgecolor="w")
+        within = float(np.mean(v[fin] <= tol_v))
+        ax.axvline(tol_v, color="k", lw=1.6, ls="--", label=f"tolerance {tol_v:.3g} {unit}")
+        ax.set_title(
+            f"{label}: {100 * within:.3g} % of {int(fin.sum())} flights within the tolerance", fontsize=9
+        )
+        ax.set_xlabel(f"{label} [{unit}]", fontsize=8)
+        ax.set_ylabel("flights")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.grid(alpha=0.3)
+        _plain(ax)
+        ax.legend(fontsize=7)
+    fig.suptitle(_title(spec, f"tracking errors of {n} flights (fly_design: {spec.fly_design})"), fontsize=10)
     return fig
 
 

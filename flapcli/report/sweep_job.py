@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
 import os
 import time
 from collections.abc import Callable
@@ -171,6 +172,7 @@ def _run(
             progress=count,
             columns=cols,
             should_stop=stop,
+            timings=manifest.data["timings_s"],
         )
     elapsed = time.time() - t0
     manifest.data["timings_s"]["evaluation"] = elapsed
@@ -184,10 +186,18 @@ def _run(
     metric_cols = [c for c in cols if c not in fixed and df[c].dtype.kind in "fi"]
     plotted, constant = plotted_metrics(spec, df)
     stats = None
-    if spec.design in ("lhs", "random"):
+    if spec.sampled:
         from ..study.sweep import sample_statistics
 
         stats = sample_statistics(df, list(spec.paths), [c for c in metric_cols if df[c].notna().any()])
+    flights = (
+        flight_summary(spec, df, done[0], elapsed, manifest.data["timings_s"])
+        if "fly" in spec.metrics
+        else {}
+    )
+    if stats is not None:
+        if flights:
+            stats = _with_fractions(stats, flights["fly_status_fractions"], flights["flights"])
         atomic_write_csv(folder / "statistics.csv", stats)
     summary = {
         "designs": len(df),
@@ -201,6 +211,7 @@ def _run(
         "constant_metrics": constant,
         "results": str(results),
     }
+    summary.update(flights)
     if stats is not None:
         summary["statistics"] = stats.to_dict(orient="records")
     from .figures import close
@@ -213,6 +224,65 @@ def _run(
         close(fig)
     manifest.finish("complete")
     return SweepOutcome("complete", folder, results, done[0], len(pending), summary)
+
+
+#: fly_status values whose share of the flights a flight sweep reports (others are counted too)
+FLY_STATUSES = ("ok", "degraded", "diverged")
+#: percentiles of the flights' tracking errors in a flight sweep's summary
+TRACKING_PERCENTILES = (5, 50, 95, 99)
+
+
+def flight_summary(spec, df, flown: int, elapsed: float, timings: dict) -> dict:
+    """What a flight sweep's summary adds: flights/s and seconds per flight (this run's,
+    the nominal design included), the controller design mode, the share of the flights per
+    ``fly_status`` and the percentiles of the tracking errors over the flights that finished
+    (ok or degraded), with the mission's tolerances (SI)."""
+    import numpy as np
+
+    st = df["fly_status"].dropna().astype(str) if "fly_status" in df else df.iloc[0:0, 0]
+    n = int(st.size)
+    counts = st.value_counts().to_dict()
+    fractions = {k: (counts.get(k, 0) / n if n else None) for k in FLY_STATUSES}
+    fractions.update({str(k): v / n for k, v in counts.items() if k not in FLY_STATUSES})
+    finished = df[df["fly_status"].isin(["ok", "degraded"])] if "fly_status" in df else df.iloc[0:0]
+    pct = {}
+    for col in ("fly_max_position_error_m", "fly_max_attitude_error_deg", "fly_rms_position_error_m"):
+        if col in finished:
+            v = finished[col].to_numpy(float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                pct[col] = {
+                    f"p{q}": float(x)
+                    for q, x in zip(TRACKING_PERCENTILES, np.percentile(v, TRACKING_PERCENTILES), strict=True)
+                }
+    ctl = getattr(spec.mission, "controller", None)
+    tol = getattr(ctl, "tolerance", None)
+    out = {
+        "fly_design": spec.fly_design,
+        "flights": n,
+        "flights_per_second": flown / elapsed if elapsed > 0 and flown else None,
+        "seconds_per_flight": elapsed / flown if flown else None,
+        "nominal_design_s": timings.get("nominal_design_s"),
+        "fly_status_counts": {str(k): int(v) for k, v in counts.items()},
+        "fly_status_fractions": fractions,
+        "tracking_percentiles": pct,
+    }
+    if tol is not None:
+        out["tolerance"] = {"position_m": tol.position, "attitude_deg": math.degrees(tol.attitude)}
+    return out
+
+
+def _with_fractions(stats, fractions: dict, n: int):
+    """statistics.csv with one row per flight status: quantity ``fly_fraction_<status>``, kind
+    ``fraction``, n the flights, mean the share of them."""
+    import pandas as pd
+
+    rows = [
+        {"quantity": f"fly_fraction_{k}", "kind": "fraction", "n": n, "mean": v}
+        for k, v in fractions.items()
+        if v is not None
+    ]
+    return pd.concat([stats, pd.DataFrame(rows)], ignore_index=True).reindex(columns=stats.columns)
 
 
 def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",)) -> dict:

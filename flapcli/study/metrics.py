@@ -28,11 +28,13 @@ class BatchContext:
     metrics that need whole vehicles (flights).
     """
 
-    def __init__(self, base: Vehicle, columns: dict[str, np.ndarray], n: int, vehicles=None):
+    def __init__(self, base: Vehicle, columns: dict[str, np.ndarray], n: int, vehicles=None, controller=None):
         self.base = base
         self.columns = columns
         self.n = n
         self._vehicles = vehicles
+        #: the nominal controller every design flies (``fly_design: nominal``), or None
+        self.controller = controller
 
     @classmethod
     def from_vehicles(cls, vehicles: list[Vehicle]) -> BatchContext:
@@ -216,16 +218,22 @@ FLY_COLUMNS = (
     "fly_limit_cycle_ratio",
     "fly_saturated_fraction",
     "fly_closed_loop_spectral_radius",
+    "fly_max_phase_difference_rad",
+    "fly_max_rocking_deg",
     "fly_warnings",
 )
 
 
 def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
+    import copy
+
     from ..missions import fly
 
     rows = []
     for vehicle in ctx.vehicles:
-        res = fly(replace(spec.mission, vehicle=vehicle))
+        # a nominal controller is copied fresh for every flight: a flight changes its state
+        ctl = None if ctx.controller is None else copy.deepcopy(ctx.controller)
+        res = fly(replace(spec.mission, vehicle=vehicle), controller=ctl)
         out = {
             "fly_status": res.status,
             "fly_reason": res.reason,

@@ -123,9 +123,10 @@ class SweepSpec:
         doc="dotted paths into the vehicle, each with values, start/stop/num, low/high or mean/std",
         example="mapping: path -> range",
     )
-    design: Literal["grid", "lhs", "random", "sobol"] = choice(
+    design: Literal["grid", "lhs", "random", "monte_carlo", "sobol"] = choice(
         "grid",
-        doc="full grid, Latin hypercube, random, or Saltelli's design for Sobol' indices (sensitivity.csv)",
+        doc="full grid, Latin hypercube, random (monte_carlo is the same), or Saltelli's design for "
+        "Sobol' indices (sensitivity.csv)",
     )
     samples: int = integer(
         100,
@@ -146,6 +147,12 @@ class SweepSpec:
         key="fly",
         example="path",
     )
+    fly_design: Literal["each", "nominal"] = choice(
+        "each",
+        doc="the flown mission's controller: designed for each design's vehicle, or designed once "
+        "for the base vehicle (the mission's controller.design_vehicle if it names one) and flown "
+        "by every design (a manufacturing-tolerance study)",
+    )
     batch_size: int = integer(0, doc="designs per task; 0 chooses automatically", ge=0, le=100_000)
     plots: tuple[str, ...] | None = custom(
         None,
@@ -158,6 +165,20 @@ class SweepSpec:
     @property
     def paths(self) -> tuple[str, ...]:
         return tuple(p.path for p in self.parameters)
+
+    @property
+    def sampled(self) -> bool:
+        """Whether the designs are a sample of the parameters' distributions (lhs, random)."""
+        return self.design in SAMPLED_DESIGNS
+
+    @property
+    def nominal_design(self) -> bool:
+        """Whether the flown mission's controller is designed once for the whole sweep."""
+        return self.fly_design == "nominal" and self.mission is not None and "fly" in self.metrics
+
+
+#: Designs that sample the parameters' distributions (statistics.csv, histograms).
+SAMPLED_DESIGNS = ("lhs", "random", "monte_carlo")
 
 
 def design_id(params: dict) -> str:
@@ -203,7 +224,7 @@ def generate_designs(spec: SweepSpec) -> list[dict]:
         return sobol_designs(spec.parameters, n, spec.seed)
     if spec.design == "lhs":
         u = latin_hypercube(n, d, spec.seed)
-    elif spec.design == "random":
+    elif spec.design in ("random", "monte_carlo"):
         u = np.random.default_rng(spec.seed).random((n, d))
     else:
         raise ValueError(f"unknown design {spec.design!r}")
@@ -333,14 +354,19 @@ def design_problems(base: Vehicle, columns: dict[str, np.ndarray], n: int) -> li
 
 
 def evaluate_columns(
-    base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None
+    base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None, controller=None
 ) -> dict[str, list]:
     """Evaluate designs with the metrics of :data:`flapcli.study.metrics.METRICS`: the results table
     of the batch as columns (one entry per design, in order). Every design gets a ``status``
     (``ok``, ``invalid`` or ``failed``) and a ``reason``; ``spec`` (the sweep spec) carries what
-    the metrics need beyond the vehicle (the mission of ``fly``)."""
+    the metrics need beyond the vehicle (the mission of ``fly``); ``controller`` is the nominal
+    controller every design flies (``fly_design: nominal``; :func:`nominal_controller`), or
+    :data:`WORKER_CONTROLLER` for the one this worker process was given when it started."""
     from ..schemes import vehicle_values
     from .metrics import METRICS, BatchContext
+
+    if isinstance(controller, str) and controller == WORKER_CONTROLLER:
+        controller = _WORKER_STATE.get("controller")
 
     n = len(batch)
     paths = list(dict.fromkeys(p for _, d in batch for p in d))  # a sweep's designs share them
@@ -382,7 +408,7 @@ def evaluate_columns(
                 status[i], reason[i] = "failed", "non-finite metric"
 
     def context(idx: list[int]) -> BatchContext:
-        return BatchContext(base, {p: c[idx] for p, c in params.items()}, len(idx))
+        return BatchContext(base, {p: c[idx] for p, c in params.items()}, len(idx), controller=controller)
 
     chosen = [METRICS[m] for m in metrics]
     batch_metrics = [m for m in chosen if not m.per_design]
@@ -418,9 +444,11 @@ def evaluate_columns(
     return out
 
 
-def evaluate_batch(base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None) -> list[dict]:
+def evaluate_batch(
+    base: Vehicle, batch: list[tuple[int, dict]], metrics: tuple, spec=None, controller=None
+) -> list[dict]:
     """:func:`evaluate_columns` as one dict per design (``None`` where a metric has no value)."""
-    cols = evaluate_columns(base, batch, metrics, spec)
+    cols = evaluate_columns(base, batch, metrics, spec, controller)
     keys = list(cols)
     return [
         {k: cols[k][i] for k in keys if cols[k][i] is not None or k in _ALWAYS} for i in range(len(batch))
@@ -490,9 +518,39 @@ def auto_batch_size(spec: SweepSpec, n_designs: int, workers: int) -> int:
     return int(min(4096, max(64, math.ceil(n_designs / (4 * max(1, workers))))))
 
 
-def evaluate_batch_csv(base, batch, metrics, spec, columns) -> tuple[int, str]:
+def evaluate_batch_csv(base, batch, metrics, spec, columns, controller=None) -> tuple[int, str]:
     """:func:`evaluate_columns`, formatted as CSV lines where it runs (in the worker)."""
-    return len(batch), format_columns(evaluate_columns(base, batch, metrics, spec), columns, len(batch))
+    cols = evaluate_columns(base, batch, metrics, spec, controller)
+    return len(batch), format_columns(cols, columns, len(batch))
+
+
+#: ``controller`` argument of the evaluation that means: the one this worker process was given
+#: when it started (:func:`_start_worker`), so that it crosses to each worker once, not per task
+WORKER_CONTROLLER = "<the worker's nominal controller>"
+_WORKER_STATE: dict = {}
+
+
+def _start_worker(parent_pid: int, controller=None) -> None:
+    """A local worker's initializer: die with the parent, keep the nominal controller."""
+    die_with_parent(parent_pid)
+    if controller is not None:
+        _WORKER_STATE["controller"] = controller
+
+
+def nominal_controller(spec: SweepSpec):
+    """The controller of ``fly_design: nominal``: the flown mission's controller designed once,
+    for the sweep's base vehicle (or the mission's ``controller.design_vehicle``); every design
+    flies a fresh copy of it. An identification that fails is a :class:`flapcli.errors.RunError`
+    naming the base vehicle."""
+    from ..errors import RunError
+    from ..missions import build_controller
+
+    try:
+        return build_controller(replace(spec.mission, vehicle=spec.base))
+    except RunError as exc:
+        raise RunError(
+            f"fly_design: nominal: the controller design for the base vehicle failed: {exc}"
+        ) from None
 
 
 DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
@@ -583,6 +641,7 @@ def execute_sweep(
     progress: Callable[[int], None] | None = None,
     columns: list | None = None,
     should_stop: Callable[[], bool] | None = None,
+    timings: dict | None = None,
 ) -> bool:
     """Evaluate ``pending`` designs, calling ``on_rows`` with each finished batch.
 
@@ -592,6 +651,11 @@ def execute_sweep(
     neither. ``should_stop`` is polled between results; when it turns true the pending work is
     cancelled (local workers are terminated) and the function returns False. Returns True when
     every design was evaluated.
+
+    With ``fly_design: nominal`` the controller is designed here, once (its seconds go to
+    ``timings["nominal_design_s"]``), and sent to each local worker once, when it starts (to a
+    Dask cluster once, scattered to every worker); each design flies a fresh copy of it, so
+    the rows do not depend on where they ran.
     """
     stop = should_stop if should_stop is not None else (lambda: False)
     size = auto_batch_size(spec, len(pending), workers)
@@ -600,6 +664,14 @@ def execute_sweep(
         fn, args = evaluate_batch_csv, (spec.metrics, spec, columns)
     else:
         fn, args = evaluate_batch, (spec.metrics, spec)
+    controller = None
+    if spec.nominal_design and pending:
+        import time
+
+        t0 = time.perf_counter()
+        controller = nominal_controller(spec)
+        if timings is not None:
+            timings["nominal_design_s"] = time.perf_counter() - t0
 
     def handle(result):
         n = result[0] if columns is not None else len(result)
@@ -613,7 +685,8 @@ def execute_sweep(
         client = dask_client or connect_dask(dask_address)
         try:
             base = client.scatter(spec.base, broadcast=True)
-            futs = [client.submit(fn, base, b, *args, pure=False) for b in todo]
+            kw = {} if controller is None else {"controller": client.scatter(controller, broadcast=True)}
+            futs = [client.submit(fn, base, b, *args, pure=False, **kw) for b in todo]
             remaining = set(futs)
             while remaining:
                 if stop():
@@ -634,19 +707,20 @@ def execute_sweep(
         for b in todo:
             if stop():
                 return False
-            handle(fn(spec.base, b, *args))
+            handle(fn(spec.base, b, *args, controller=controller))
         return True
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
     finished = False
+    kw = {} if controller is None else {"controller": WORKER_CONTROLLER}
     with safe_path_children():  # the workers start (at submit) without the working folder
         ex = ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
+            max_workers=workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(), controller)
         )
         try:
-            futs = {ex.submit(fn, spec.base, b, *args) for b in todo}
+            futs = {ex.submit(fn, spec.base, b, *args, **kw) for b in todo}
         except BaseException:
             ex.shutdown(wait=False, cancel_futures=True)
             raise

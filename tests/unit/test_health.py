@@ -6,7 +6,15 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from flapcli.control.health import LIMIT_CYCLE_RATIO_MAX, assess, limit_cycle_ratio, saturated_fraction
+from flapcli.control.health import (
+    ANTIPHASE_WINGBEATS,
+    LIMIT_CYCLE_RATIO_MAX,
+    RockingObserver,
+    assess,
+    cycle_mean_phase_difference,
+    limit_cycle_ratio,
+    saturated_fraction,
+)
 from flapcli.sim import CycleRecord
 
 
@@ -56,8 +64,118 @@ def test_assess_ok_and_diverged_keep_their_status():
     om = np.full(50, 754.0)
     ok = SimpleNamespace(status="ok", cycles=_cycles(om, om, np.zeros(50)))
     h = assess(ok, {"max_position_error_m": 1e-4, "max_attitude_error_deg": 0.1})
-    assert h == {"status": "ok", "warnings": [], "limit_cycle_ratio": 0.0, "saturated_fraction": 0.0}
+    assert {k: h[k] for k in ("status", "warnings", "limit_cycle_ratio", "saturated_fraction")} == {
+        "status": "ok",
+        "warnings": [],
+        "limit_cycle_ratio": 0.0,
+        "saturated_fraction": 0.0,
+    }
+    # wings in phase; no recorded rows, so the rocking was not measured
+    assert h["max_phase_difference_rad"] == pytest.approx(0.0, abs=1e-9) and np.isnan(h["max_rocking_deg"])
     bad = SimpleNamespace(status="diverged", cycles=_cycles(om, om))
     h = assess(bad, {"max_position_error_m": 1.0, "max_attitude_error_deg": 90.0})
     assert h["status"] == "diverged" and len(h["warnings"]) == 2
     assert saturated_fraction(bad.cycles) == 0.0  # an open-loop controller reports none
+
+
+def _lagged_cycles(omega: float, lags: np.ndarray) -> list:
+    """Both wings at ``omega``; the left wing's k-th cycle starts ``lags[k]`` (s) after the
+    right's (a lag that changes from cycle to cycle stretches or shortens the left cycles)."""
+    T = 2 * np.pi / omega
+    n = len(lags)
+    right = [CycleRecord(1, k, k * T, omega, 0.0, 0.0, 0.0, 0.0, complete=True) for k in range(n)]
+    starts = np.arange(n + 1) * T + np.r_[lags, lags[-1]]
+    left = [
+        CycleRecord(
+            -1, k, starts[k], 2 * np.pi / (starts[k + 1] - starts[k]), 0.0, 0.0, 0.0, 0.0, complete=True
+        )
+        for k in range(n)
+    ]
+    return right + left
+
+
+def _sampled_phase_means(cycles: list, samples: int = 4000) -> np.ndarray:
+    """The same means by brute force: each wing's phase sampled densely over each right cycle."""
+
+    def phase(side, t):
+        own = [c for c in cycles if c.side == side and c.t_start <= t]
+        c = own[-1]
+        return 2 * np.pi * c.index + c.omega * (t - c.t_start)
+
+    out = []
+    for c in (c for c in cycles if c.side == 1):
+        ts = c.t_start + (np.arange(samples) + 0.5) / samples * c.period
+        d = np.mean([phase(1, t) - phase(-1, t) for t in ts])
+        out.append((d + np.pi) % (2 * np.pi) - np.pi)
+    return np.array(out)
+
+
+def test_cycle_mean_phase_difference_is_the_lag_in_wingbeat_phase():
+    omega = 2 * np.pi * 120.0
+    T = 2 * np.pi / omega
+    # a constant lag of a tenth of a wingbeat: right ahead by 0.2 pi, every cycle
+    ph = cycle_mean_phase_difference(_lagged_cycles(omega, np.full(20, 0.1 * T)))
+    assert ph == pytest.approx(np.full(20, 0.2 * np.pi), abs=1e-9)
+    # a lag drifting to half a wingbeat (antiphase) and beyond (wrapped to [-pi, pi]); checked
+    # against the phases sampled densely (midpoint rule: error ~ 1/samples of a wingbeat)
+    cycles = _lagged_cycles(omega, np.linspace(0.0, 0.7 * T, 30))
+    ph = cycle_mean_phase_difference(cycles)
+    assert ph == pytest.approx(_sampled_phase_means(cycles), abs=2e-3)
+    assert np.max(np.abs(ph)) > 0.9 * np.pi
+
+
+def test_antiphase_for_more_than_ten_wingbeats_is_degraded():
+    omega = 2 * np.pi * 120.0
+    T = 2 * np.pi / omega
+    for n_out, degraded in ((ANTIPHASE_WINGBEATS, False), (ANTIPHASE_WINGBEATS + 1, True)):
+        lags = np.zeros(60)
+        lags[20 : 20 + n_out] = 0.5 * T  # half a wingbeat apart for n_out wingbeats
+        h = assess(SimpleNamespace(status="ok", cycles=_lagged_cycles(omega, lags)))
+        assert h["max_phase_difference_rad"] == pytest.approx(np.pi, abs=1e-9)
+        assert (h["status"] == "degraded") is degraded
+        assert any("wings flapping out of phase" in w for w in h["warnings"]) is degraded
+
+
+def _rocking_rows(amp_rad: float, f_hz: float, duration: float, n_per_beat: int, ramp_rad_s: float):
+    """Recorded rows (time, 6 unused state columns, quaternion): a pitch rocking of amplitude
+    ``amp_rad`` at the wingbeat frequency on top of a slow turn about x (``ramp_rad_s``)."""
+    t = np.arange(int(duration * f_hz * n_per_beat)) / (f_hz * n_per_beat)
+    roll = ramp_rad_s * t
+    pitch = amp_rad * np.sin(2 * np.pi * f_hz * t + 0.3)
+    # q = q_x(roll) q_y(pitch)
+    cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+    q = np.stack([cr * cp, sr * cp, cr * sp, sr * sp], axis=1)
+    rows = np.zeros((t.size, 11))
+    rows[:, 0], rows[:, 7:11] = t, q
+    return rows
+
+
+def test_rocking_observer_measures_the_peak_to_peak_and_ignores_a_slow_turn():
+    f = 120.0
+    amp = np.radians(2.0)  # 4 deg peak to peak
+    rows = _rocking_rows(amp, f, 0.5, 48, ramp_rad_s=1.0)
+    obs = RockingObserver(1.0 / f)
+    obs(rows)
+    # 48 samples per wingbeat catch the peaks within 1 - cos(pi/48) = 0.2 %; the turn (1 rad/s,
+    # 0.5 deg per wingbeat) is taken out, and it crosses the pitch only at second order
+    assert obs.max == pytest.approx(2 * amp, rel=5e-3)
+    # chunks of any size give the same answer (windows are carried across chunks)
+    chunked = RockingObserver(1.0 / f)
+    rng = np.random.default_rng(3)
+    cuts = np.sort(rng.choice(np.arange(1, len(rows)), 25, replace=False))
+    for part in np.split(rows, cuts):
+        chunked(part)
+    assert chunked.max == pytest.approx(obs.max, rel=1e-12)
+
+
+def test_rocking_beyond_the_tolerance_is_degraded():
+    om = np.full(50, 2 * np.pi * 120.0)
+    cyc = _cycles(om, om)
+    calm = SimpleNamespace(status="ok", cycles=cyc, rocking=np.radians(4.0))
+    rocking = SimpleNamespace(status="ok", cycles=cyc, rocking=np.radians(6.0))
+    assert assess(calm)["status"] == "ok"
+    h = assess(rocking)
+    assert h["status"] == "degraded" and h["max_rocking_deg"] == pytest.approx(6.0)
+    assert any("rocking" in w for w in h["warnings"])
+    # the mission allows more
+    assert assess(rocking, {"tolerance": {"rocking": np.radians(8.0)}})["status"] == "ok"
