@@ -3,7 +3,11 @@ truth model with its own controller) with 1 and 2 local workers: whole commands 
 processes, with the machine's own parallel ceiling beside the speed-up (issue 11 asks >= 1.6x
 on a 2-core machine; a machine whose two vCPUs share a core cannot give it).
 
-Run: ``python benchmarks/bench_monte_carlo.py`` (about a minute).
+Then the same sweep with ``fly_design: nominal`` (the controller designed once, for the base
+vehicle, and flown by every design: issue 23 asks it to be at least 3x faster than the
+per-design mode on one worker), measured in the same run, and its ratio to the per-design mode.
+
+Run: ``python benchmarks/bench_monte_carlo.py`` (about two minutes).
 """
 
 from __future__ import annotations
@@ -22,10 +26,20 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
 
 
-def run(workers: int, out: Path) -> float:
+def nominal_file(folder: Path) -> Path:
+    """configs/monte_carlo.yaml with ``fly_design: nominal`` (its files named absolutely)."""
+    text = (ROOT / "configs" / "monte_carlo.yaml").read_text()
+    text = text.replace("vehicle: paper_vehicle.yaml", f"vehicle: {ROOT / 'configs' / 'paper_vehicle.yaml'}")
+    text = text.replace("{fly: hover_short.yaml}", f"{{fly: {ROOT / 'configs' / 'hover_short.yaml'}}}")
+    f = folder / "monte_carlo_nominal.yaml"
+    f.write_text(text + "fly_design: nominal\n")
+    return f
+
+
+def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> float:
     args = [
         "sweep",
-        "configs/monte_carlo.yaml",
+        config,
         "--workers",
         str(workers),
         "--out",
@@ -48,12 +62,23 @@ def run(workers: int, out: Path) -> float:
 def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         walls = {w: min(run(w, Path(d) / f"w{w}") for _ in range(2)) for w in (1, 2)}
+        nom_cfg = str(nominal_file(Path(d)))
+        nominal = {w: min(run(w, Path(d) / f"n{w}", nom_cfg) for _ in range(2)) for w in (1, 2)}
+    ceiling = machine_ceiling()
     print("flapcli sweep configs/monte_carlo.yaml (16 designs flown; best of 2 fresh processes):")
     for w, t in walls.items():
         print(f"  --workers {w}: {t:.1f} s ({16 / t:.2f} designs/s, {t / 16:.2f} s per design)")
     print(
         f"  speed-up 1 -> 2 workers: {walls[1] / walls[2]:.2f}x (target >= 1.6x); machine ceiling "
-        f"(2 processes of pure CPU work): {machine_ceiling():.2f}x; cpu_count={os.cpu_count()}"
+        f"(2 processes of pure CPU work): {ceiling:.2f}x; cpu_count={os.cpu_count()}"
+    )
+    print("the same sweep with fly_design: nominal (one controller design for the 16 flights):")
+    for w, t in nominal.items():
+        print(f"  --workers {w}: {t:.1f} s ({16 / t:.2f} flights/s, {t / 16:.2f} s per flight)")
+    print(
+        f"  nominal against per-design, one worker: {walls[1] / nominal[1]:.2f}x faster (target >= 3x); "
+        f"two workers: {walls[2] / nominal[2]:.2f}x; nominal 1 -> 2 workers: "
+        f"{nominal[1] / nominal[2]:.2f}x (machine ceiling {ceiling:.2f}x)"
     )
 
 

@@ -43,3 +43,22 @@ def make_vehicle(chord, taper_frac, length, alpha_deg, dx=2e-3, hw=4e-3, dz=0.0,
         ),
         wing_root=(dx, hw, dz),
     )
+
+
+#: The small asymmetric kick every closed-loop hover of the suite starts with: a tilt (pitch 0.3
+#: deg, yaw -0.2 deg; the heading, about x, is the trajectory's start) and a body rate on each
+#: axis, so that a mirror-symmetric simulation cannot hide a loop that does not hold (a loop of
+#: spectral radius 1.42 held a symmetric hover for a second). Small: within the loops' linear
+#: range on every vehicle of the fleet. (Three times these rates, 0.3 rad/s about x, push the
+#: 397 Hz corner's wing phase, its heading actuator, past pi/2: it settles in antiphase and
+#: diverges although its linear loop is stable, spectral radius 0.9945.)
+KICK_ATTITUDE_DEG = (0.0, 0.3, -0.2)
+KICK_RATES = (0.1, -0.06, 0.08)  # rad/s
+KICK_YAML = "initial: {attitude_deg: [0, 0.3, -0.2], rates: [0.1, -0.06, 0.08]}\n"
+
+
+def kicked(initial):
+    """``initial`` (InitialConditions) with :data:`KICK_ATTITUDE_DEG` and :data:`KICK_RATES`."""
+    from dataclasses import replace
+
+    return replace(initial, attitude_deg=KICK_ATTITUDE_DEG, rates=KICK_RATES)

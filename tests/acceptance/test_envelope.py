@@ -33,7 +33,7 @@ from flapcli.missions import build_controller
 from flapcli.sim import simulate
 from flapcli.vehicle import Body, Vehicle, Wing
 
-from ..conftest import CONFIGS
+from ..conftest import CONFIGS, KICK_YAML, kicked
 
 runner = CliRunner()
 
@@ -88,6 +88,18 @@ def _fly(ctl, m):
     return s
 
 
+def _orbit_rocking_deg(vehicle, ctl, settings) -> float:
+    """Peak-to-peak rocking (deg) within a wingbeat of the vehicle's open-loop periodic orbit at
+    the controller's trim, over 12 wingbeats."""
+    from flapcli.control.open_loop import OpenLoop
+    from flapcli.sim import InitialConditions
+
+    u, w0 = ctl.u_trim, ctl.omega0
+    ol = OpenLoop((w0 + u[2],), (w0 + u[3],), (u[0],), (u[1],), (u[4],), (u[5],))
+    res = simulate(vehicle, ol, 12 * ctl.T, InitialConditions(), settings)
+    return math.degrees(res.rocking)
+
+
 def _check(s, max_error):
     assert s["status"] == "ok", s["warnings"]
     assert s["max_position_error_m"] <= max_error
@@ -100,15 +112,21 @@ def _check(s, max_error):
 @pytest.mark.parametrize("name", list(FLEET))
 def test_fleet_hovers_and_flies_two_legs(name):
     """Hover 3 s within 2 mm, two legs of 30 mm in 3 s each within 5 mm (the controller is
-    designed once per vehicle: the identification flights are shared by both missions)."""
+    designed once per vehicle: the identification flights are shared by both missions), each
+    from a small asymmetric kick (a tilt and a body rate)."""
     base = load_mission(CONFIGS / "hover.yaml")
     v = box_vehicle(name, *FLEET[name])
-    hover = replace(base, vehicle=v, waypoints=HOVER, duration=3.0)
+    hover = replace(base, vehicle=v, waypoints=HOVER, duration=3.0, initial=kicked(base.initial))
     ctl = build_controller(hover)
+    # the closed loop may rock within a wingbeat as much as the vehicle's own periodic orbit
+    # does (the rocking corner: +-8 deg of pitch), not more: 1.25 times that, at least 5 deg
+    rocking = math.radians(max(5.0, 1.25 * _orbit_rocking_deg(v, ctl, base.settings)))
+    ctl.tolerance["rocking"] = rocking
     h = _fly(ctl, hover)
     _check(h, 2e-3)
     legs = replace(hover, waypoints=TWO_LEGS, duration=6.5)
     twin = WingbeatController.from_spec(legs.controller, legs, design_model=ctl.design_model, plant=ctl.plant)
+    twin.tolerance["rocking"] = rocking
     t = _fly(twin, legs)
     _check(t, 5e-3)
     assert t["final_position_error_m"] <= 5e-3
@@ -131,6 +149,8 @@ def _mission_file(tmp_path, base: str, **controller):
         "controller: {type: wingbeat, allocation: hover}",
         f"controller: {{type: wingbeat, allocation: hover, {extra}}}",
     )
+    if base.startswith("hover"):  # a hover starts with a small asymmetric kick
+        text += KICK_YAML
     f = tmp_path / f"m_{base}"
     f.write_text(text)
     return f
@@ -189,7 +209,7 @@ def test_spectral_radius_predicts_the_flight():
     for the default design (the hover holds), above 1 for a design whose phase yaw has the
     wrong sign (the hover runs away by tens of millimetres)."""
     base = load_mission(CONFIGS / "hover.yaml")
-    base = replace(base, duration=2.0)
+    base = replace(base, duration=2.0, initial=kicked(base.initial))
     good = build_controller(base)
     wrong = replace(base, controller=replace(base.controller, phase_yaw=-8.7e-7))
     bad = WingbeatController.from_spec(
@@ -207,9 +227,11 @@ def test_sweep_of_the_hover_over_wing_length(tmp_path):
     import pandas as pd
 
     out = tmp_path / "sweep"
-    res = runner.invoke(
-        app, ["sweep", str(CONFIGS / "sweep_fly_wing.yaml"), "--workers", "2", "--out", str(out)]
-    )
+    # the hover each design flies starts with a small asymmetric kick
+    (tmp_path / "paper_vehicle.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    (tmp_path / "hover.yaml").write_text((CONFIGS / "hover.yaml").read_text() + KICK_YAML)
+    (tmp_path / "sweep.yaml").write_text((CONFIGS / "sweep_fly_wing.yaml").read_text())
+    res = runner.invoke(app, ["sweep", str(tmp_path / "sweep.yaml"), "--workers", "2", "--out", str(out)])
     assert res.exit_code == 0, res.output
     df = pd.read_csv(out / "results.csv", keep_default_na=False, na_values=[""])
     assert len(df) == 10 and set(df["status"]) == {"ok"}

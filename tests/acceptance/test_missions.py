@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from flapcli.cli import app
 
-from ..conftest import CONFIGS
+from ..conftest import CONFIGS, KICK_YAML
 
 runner = CliRunner()
 
@@ -47,7 +47,11 @@ def test_box_mission_and_hover(tmp_path):
     d = _fly(tmp_path, CONFIGS / "box_mission.yaml")
     assert d["status"] == "ok" and d["max_position_error_m"] <= 5e-3
     assert d["max_attitude_error_deg"] <= 5.0 and d["final_position_error_m"] <= 1e-3
-    h = _fly(tmp_path / "h", CONFIGS / "hover.yaml")
+    # the hover starts with a small asymmetric kick (a tilt and a rate)
+    text = (CONFIGS / "hover.yaml").read_text()
+    text = text.replace("vehicle: paper_vehicle.yaml", f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}")
+    (tmp_path / "hover.yaml").write_text(text + KICK_YAML)
+    h = _fly(tmp_path / "h", tmp_path / "hover.yaml")
     assert h["status"] == "ok" and h["max_position_error_m"] <= 0.5e-3
 
 
