@@ -132,9 +132,9 @@ def _nominal_sweep(tmp_path, fly_design="nominal", samples=3):
     _hover(tmp_path, duration="0.4 s")
     f = tmp_path / f"s_{fly_design}.yaml"
     f.write_text(
-        "vehicle: veh.yaml\ndesign: monte_carlo\nsamples: %d\nseed: 3\nfly_design: %s\n"
+        f"vehicle: veh.yaml\ndesign: monte_carlo\nsamples: {samples}\nseed: 3\nfly_design: {fly_design}\n"
         "parameters:\n  mass: {low: 81 mg, high: 99 mg}\n  wing.chord: {low: 3.88 mm, high: 4.12 mm}\n"
-        "metrics: [{fly: hover.yaml}]\n" % (samples, fly_design)
+        "metrics: [{fly: hover.yaml}]\n"
     )
     return f
 
