@@ -226,6 +226,8 @@ class Vehicle:
         Dynamic viscosity of the air (Pa s), for Reynolds numbers.
     aero : Aero
         Factors of the aerodynamic model (the induced-power factor).
+    inertia_scale : float
+        Factor on the principal moments of inertia (1: as given or the box's).
     """
 
     name: str = text(doc="label used in reports (default: the file name)")
@@ -266,6 +268,14 @@ class Vehicle:
     limits: Limits = nested(Limits, doc="actuator limits")
     scaling: Scaling = nested(Scaling, doc="scales of the rank reports")
     air_viscosity: float = quantity("viscosity", AIR_VISCOSITY, doc="dynamic viscosity of the air", gt=0)
+    inertia_scale: float = quantity(
+        "number",
+        1.0,
+        doc="factor on the principal moments of inertia, given or the box's (an inertia error of a "
+        "tolerance study: sweep it)",
+        gt=0,
+        le=100,
+    )
     description: str = text("", doc="free text, kept in the manifest")
     aero: Aero = nested(Aero, doc="aerodynamic model factors (induced power)")
 
@@ -321,12 +331,15 @@ class Vehicle:
 
     @property
     def inertia_diag(self) -> np.ndarray:
-        """Principal moments of inertia (kg m^2): given, else a uniform box about its centre."""
+        """Principal moments of inertia (kg m^2): given, else a uniform box about its centre;
+        times ``inertia_scale``."""
         if self.inertia is not None:
-            return np.asarray(self.inertia, dtype=float)
-        h, w, d = self.body.height, self.body.width, self.body.depth
-        m = self.mass
-        return np.array([m * (w**2 + d**2), m * (h**2 + d**2), m * (h**2 + w**2)]) / 12.0
+            out = np.asarray(self.inertia, dtype=float)
+        else:
+            h, w, d = self.body.height, self.body.width, self.body.depth
+            m = self.mass
+            out = np.array([m * (w**2 + d**2), m * (h**2 + d**2), m * (h**2 + w**2)]) / 12.0
+        return out * self.inertia_scale if self.inertia_scale != 1.0 else out
 
     def wing_of(self, side: int) -> Wing:
         """The right (+1) or left (-1) wing: ``wing``, with the left's ``wing_left`` keys."""

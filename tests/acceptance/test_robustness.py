@@ -182,12 +182,26 @@ def test_nominal_design_is_made_once_and_flown_by_every_design(tmp_path, monkeyp
     assert len(calls) == 3 and each["fly_trim_frequency_hz"].nunique() == 3
 
 
+def _small_tolerance_study(tmp_path, samples=4):
+    """configs/tolerance_study.yaml with ``samples`` designs, each flying a short kicked hover
+    instead of the paper mission."""
+    shutil.copy(CONFIGS / "paper_vehicle.yaml", tmp_path / "paper_vehicle.yaml")
+    _hover(tmp_path, "short.yaml", duration="0.4 s", vehicle="paper_vehicle.yaml")
+    text = (CONFIGS / "tolerance_study.yaml").read_text()
+    small = text.replace("samples: 64", f"samples: {samples}").replace("paper_mission.yaml", "short.yaml")
+    assert small != text and "fly_design: nominal" in small
+    f = tmp_path / "tolerance_study.yaml"
+    f.write_text(small)
+    return f
+
+
 @pytest.mark.slow
-def test_nominal_sweep_is_the_same_on_one_worker_two_workers_and_dask(tmp_path):
-    """The nominal controller is sent to each worker once; the rows do not depend on where they
-    ran (bit-identical results.csv)."""
+def test_tolerance_study_is_the_same_on_one_worker_two_workers_and_dask(tmp_path):
+    """A small version of configs/tolerance_study.yaml: the nominal controller is sent to each
+    worker once; the rows do not depend on where they ran (bit-identical results.csv), and
+    every row flew the one controller (the base vehicle's trim in every row)."""
     distributed = pytest.importorskip("dask.distributed")
-    f = _nominal_sweep(tmp_path, samples=4)
+    f = _small_tolerance_study(tmp_path)
     one = _sweep(f, tmp_path / "one", "--workers", "1")
     two = _sweep(f, tmp_path / "two", "--workers", "2")
     with distributed.LocalCluster(
@@ -198,4 +212,20 @@ def test_nominal_sweep_is_the_same_on_one_worker_two_workers_and_dask(tmp_path):
     assert (tmp_path / "two" / "results.csv").read_text() == text
     assert (tmp_path / "dask" / "results.csv").read_text() == text
     assert len(one) == len(two) == len(dask) == 4
-    shutil.rmtree(tmp_path / "dask")
+    assert one["fly_trim_frequency_hz"].nunique() == 1 and one["inertia_scale"].nunique() == 4
+    for name in ("one", "two", "dask"):
+        s = json.loads((tmp_path / name / "summary.json").read_text())
+        assert s["fly_design"] == "nominal" and s["nominal_design_s"] > 0 and s["flights"] == 4
+
+
+def test_inertia_scale_scales_every_principal_moment(paper):
+    """inertia_scale multiplies the inertia the flight and the design use, box or given."""
+    from dataclasses import replace
+
+    from flapcli.sweep import apply_parameters
+
+    box = paper.inertia_diag
+    assert np.array_equal(replace(paper, inertia_scale=1.2).inertia_diag, 1.2 * box)
+    given = replace(paper, inertia=(1e-9, 2e-9, 2.5e-9), inertia_scale=0.8)
+    assert given.inertia_diag == pytest.approx([0.8e-9, 1.6e-9, 2.0e-9], rel=1e-15)
+    assert apply_parameters(paper, {"inertia_scale": 1.1}).inertia_diag == pytest.approx(1.1 * box, rel=1e-15)

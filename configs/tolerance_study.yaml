@@ -1,0 +1,17 @@
+# Manufacturing tolerances of the paper vehicle, flown on the paper mission with ONE controller:
+# designed once for the nominal vehicle (fly_design: nominal) and flown by 64 vehicles drawn
+# within their tolerances. statistics.csv and summary.json give the share of the flights ok,
+# degraded and diverged and the percentiles of their tracking errors; tracking_errors.png draws
+# the distribution of the largest errors with the mission's tolerance.
+name: tolerance-study
+vehicle: paper_vehicle.yaml
+design: monte_carlo
+samples: 64
+seed: 19
+fly_design: nominal
+parameters:
+  mass: {low: 81 mg, high: 99 mg}                    # +-10 %
+  inertia_scale: {low: 0.8, high: 1.2}               # +-20 % on every principal moment
+  wing.chord: {low: 3.88 mm, high: 4.12 mm}          # +-3 %
+  wing.length: {low: 14.55 mm, high: 15.45 mm}       # +-3 %
+metrics: [{fly: paper_mission.yaml}]

@@ -1,0 +1,299 @@
+"""The numbers of docs/guides/robustness.md: the robustness envelope of the paper vehicle.
+
+``python docs/guides/robustness_envelope.py`` flies them (several minutes) and writes
+``docs/guides/robustness_envelope.json``; ``--only NAME`` refreshes one probe. The cheap test
+(tests/acceptance/test_robustness_guide.py) checks that the page quotes the JSON; a slow one
+flies the edges of one probe again and checks that they still say what the JSON says.
+
+What is measured: the controller is designed once, for the paper vehicle on the paper mission
+(configs/paper_mission.yaml), and flown, one change at a time, on that mission with the change
+made to the flown vehicle or to the air or to what the controller reads. For each change the
+magnitude grows along a grid until a flight is not ``ok`` (degraded or diverged), and the last
+``ok`` and the first not-``ok`` magnitudes are then narrowed by bisection. The envelope is the
+last ``ok`` magnitude: a flight one resolution step further is not ``ok``. Resolution: the
+bisection's last interval (stated per probe in the JSON).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Callable
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = Path(__file__).with_name("robustness_envelope.json")
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One change: ``make(mission, x)`` is the flown mission at magnitude ``x`` (in ``unit``
+    times ``factor`` from SI), along ``grid`` (increasing), narrowed ``bisections`` times."""
+
+    name: str
+    what: str
+    unit: str
+    grid: tuple[float, ...]
+    make: Callable
+    bisections: int = 3
+    needs: str = ""  # a spec field the probe needs ("Vehicle.cg", "Mission.environment")
+
+
+def _mass(sign: float):
+    def make(m, x):
+        return replace(m, vehicle=replace(m.vehicle, mass=m.vehicle.mass * (1 + sign * x / 100)))
+
+    return make
+
+
+def _chord_left(m, x):
+    v = m.vehicle
+    wing_left = replace(v.wing, chord=v.wing.chord * (1 - x / 100))
+    return replace(m, vehicle=replace(v, wing_left=wing_left))
+
+
+def _cg_z(m, x):
+    return replace(m, vehicle=replace(m.vehicle, cg=(0.0, 0.0, x * 1e-3)))
+
+
+def _environment(**kw):
+    from flapcli.environment import Environment  # type: ignore[import-not-found]
+
+    return Environment(**kw)
+
+
+def _wind_y(m, x):
+    return replace(m, environment=_environment(wind=(0.0, x, 0.0)))
+
+
+def _gust_z(m, x):
+    from flapcli.environment import Gust  # type: ignore[import-not-found]
+
+    return replace(m, environment=_environment(gusts=(Gust(2.0, 0.05, (0.0, 0.0, x), "one_minus_cosine"),)))
+
+
+def _noise(m, x):
+    """Sensor noise x times (0.1 mm, 0.2 deg, 5 deg/s; velocity 0.1 mm over a wingbeat's 1/120 s)."""
+    from flapcli.control.sensors import Sensors  # type: ignore[import-not-found]
+
+    s = Sensors(
+        position_noise=x * 0.1e-3,
+        velocity_noise=x * 0.1e-3 * 120.0,
+        attitude_noise=x * math.radians(0.2),
+        rate_noise=x * math.radians(5.0),
+        seed=1,
+    )
+    return replace(m, sensors=s)
+
+
+PROBES = {
+    p.name: p
+    for p in (
+        Probe(
+            "mass_heavier",
+            "flown vehicle heavier than the design",
+            "%",
+            (5, 10, 15, 20, 25, 30, 40, 50),
+            _mass(1),
+        ),
+        Probe(
+            "mass_lighter",
+            "flown vehicle lighter than the design",
+            "%",
+            (5, 10, 15, 20, 25, 30, 40),
+            _mass(-1),
+        ),
+        Probe(
+            "chord_left_shorter",
+            "left wing's chord shorter than the right's",
+            "%",
+            (1, 2, 3, 5, 7, 10, 15, 20),
+            _chord_left,
+            needs="Vehicle.wing_left",
+        ),
+        Probe(
+            "cg_z",
+            "centre of mass offset along body z (fore/aft)",
+            "mm",
+            (0.1, 0.2, 0.4, 0.7, 1.0, 1.5, 2.0),
+            _cg_z,
+            needs="Vehicle.cg",
+        ),
+        Probe(
+            "wind_y",
+            "steady wind along +Y (horizontal)",
+            "m/s",
+            (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0),
+            _wind_y,
+            needs="Mission.environment",
+        ),
+        Probe(
+            "gust_z",
+            "1-cosine gust along +Z at t = 2 s, 50 ms long (peak speed)",
+            "m/s",
+            (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0),
+            _gust_z,
+            needs="Mission.environment",
+        ),
+        Probe(
+            "sensor_noise",
+            "sensor noise, times (0.1 mm, 0.2 deg, 5 deg/s) standard deviations",
+            "x",
+            (0.5, 1, 2, 3, 5, 7, 10),
+            _noise,
+            needs="Mission.sensors",
+        ),
+    )
+}
+
+
+def available(probe: Probe) -> bool:
+    """Whether this flapcli has what the probe changes."""
+    if not probe.needs:
+        return True
+    from flapcli.mission import Mission
+    from flapcli.vehicle import Vehicle
+
+    cls, _, name = probe.needs.partition(".")
+    return name in {f.name for f in fields({"Vehicle": Vehicle, "Mission": Mission}[cls])}
+
+
+def paper_mission():
+    from flapcli.config import load_mission
+
+    return load_mission(ROOT / "configs" / "paper_mission.yaml")
+
+
+def fly_once(mission, controller) -> dict:
+    """One flight of ``mission`` with a fresh copy of ``controller``: what the guide quotes."""
+    from flapcli.missions import fly
+
+    res = fly(mission, controller=copy.deepcopy(controller))
+    s = res.summary()
+    return {
+        "status": s["status"],
+        "max_position_error_m": s.get("max_position_error_m"),
+        "max_attitude_error_deg": s.get("max_attitude_error_deg"),
+        "final_position_error_m": s.get("final_position_error_m"),
+        "max_phase_difference_rad": s.get("max_phase_difference_rad"),
+        "max_rocking_deg": s.get("max_rocking_deg"),
+        "warnings": list(s["warnings"]),
+    }
+
+
+def envelope(probe: Probe, mission, controller, log=print) -> dict:
+    """The largest magnitude of ``probe`` flown ``ok`` (grid, then bisection)."""
+    flights = {}
+
+    def ok(x: float) -> bool:
+        f = fly_once(probe.make(mission, x), controller)
+        flights[x] = f
+        log(f"  {probe.name} {x:g} {probe.unit}: {f['status']}")
+        return f["status"] == "ok"
+
+    last_ok, first_bad = 0.0, None
+    for x in probe.grid:
+        if ok(x):
+            last_ok = x
+        else:
+            first_bad = x
+            break
+    if first_bad is not None:
+        for _ in range(probe.bisections):
+            mid = 0.5 * (last_ok + first_bad)
+            if ok(mid):
+                last_ok = mid
+            else:
+                first_bad = mid
+    return {
+        "what": probe.what,
+        "unit": probe.unit,
+        "largest_ok": last_ok,
+        "first_not_ok": first_bad,  # None: ok up to the end of the grid
+        "resolution": None if first_bad is None else first_bad - last_ok,
+        "at_largest_ok": flights.get(last_ok),
+        "at_first_not_ok": None if first_bad is None else flights[first_bad],
+        "flights": len(flights),
+    }
+
+
+def design_models() -> dict:
+    """The paper mission with the controller designed on each model (configs/paper_mission*.yaml)."""
+    from flapcli.config import load_mission
+    from flapcli.missions import build_controller
+
+    out = {}
+    for name, file in (
+        ("flown", "paper_mission.yaml"),
+        ("quasi_steady", "paper_mission_quasi_steady.yaml"),
+        ("averaged", "paper_mission_averaged.yaml"),
+    ):
+        path = ROOT / "configs" / file
+        if path.exists():
+            m = load_mission(path)
+            out[name] = fly_once(m, build_controller(m))
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", action="append", help="probe(s) to refresh (default all that exist)")
+    ap.add_argument("--no-design-models", action="store_true")
+    args = ap.parse_args(argv)
+    from flapcli.missions import build_controller
+
+    data = json.loads(OUT.read_text()) if OUT.exists() else {}
+    data.setdefault("envelope", {})
+    m = paper_mission()
+    t0 = time.perf_counter()
+    ctl = build_controller(m)
+    data["nominal_design_s"] = time.perf_counter() - t0
+    for name, probe in PROBES.items():
+        if args.only and name not in args.only:
+            continue
+        if not available(probe):
+            print(f"{name}: skipped ({probe.needs} does not exist in this flapcli)", file=sys.stderr)
+            data["envelope"].pop(name, None)
+            continue
+        data["envelope"][name] = envelope(probe, m, ctl, log=lambda s: print(s, file=sys.stderr))
+    if not args.no_design_models and not args.only:
+        data["design_models"] = design_models()
+    OUT.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    print(table(data))
+
+
+def _fmt(x: float | None, unit: str) -> str:
+    return "-" if x is None else f"{x:.3g} {unit}"
+
+
+def table(data: dict) -> str:
+    """The envelope table of the guide, from the JSON."""
+    rows = [
+        "| change (alone, paper mission) | largest flown `ok` | first not `ok` (status) | at the largest `ok`: max position / attitude error |",
+        "|---|---|---|---|",
+    ]
+    for name in PROBES:
+        e = data["envelope"].get(name)
+        if e is None:
+            continue
+        bad = e["at_first_not_ok"]
+        beyond = (
+            "none on the grid" if bad is None else f"{_fmt(e['first_not_ok'], e['unit'])} ({bad['status']})"
+        )
+        at = e["at_largest_ok"]
+        err = (
+            "-"
+            if at is None
+            else f"{1e3 * at['max_position_error_m']:.3g} mm / {at['max_attitude_error_deg']:.3g} deg"
+        )
+        rows.append(f"| {e['what']} | {_fmt(e['largest_ok'], e['unit'])} | {beyond} | {err} |")
+    return "\n".join(rows)
+
+
+if __name__ == "__main__":
+    main()
