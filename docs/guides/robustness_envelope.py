@@ -22,9 +22,9 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
-from typing import Callable
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).with_name("robustness_envelope.json")
@@ -274,7 +274,8 @@ def _fmt(x: float | None, unit: str) -> str:
 def table(data: dict) -> str:
     """The envelope table of the guide, from the JSON."""
     rows = [
-        "| change (alone, paper mission) | largest flown `ok` | first not `ok` (status) | at the largest `ok`: max position / attitude error |",
+        "| change (alone, paper mission) | largest flown `ok` | first not `ok` (status) "
+        "| at the largest `ok`: max position / attitude error |",
         "|---|---|---|---|",
     ]
     for name in PROBES:
