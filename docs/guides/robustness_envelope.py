@@ -240,15 +240,45 @@ def design_models() -> dict:
     return out
 
 
+def tolerance_study(workers: int = 2) -> dict:
+    """configs/tolerance_study.yaml (one nominal controller, 64 flights): the share of the flights
+    per status and the percentiles of their tracking errors, as its summary gives them."""
+    import pandas as pd
+
+    from flapcli.config import load_sweep
+    from flapcli.report.sweep_job import flight_summary
+    from flapcli.sweep import generate_designs, run_sweep
+
+    spec = load_sweep(ROOT / "configs" / "tolerance_study.yaml")
+    t0 = time.perf_counter()
+    df = run_sweep(spec, workers=workers)
+    elapsed = time.perf_counter() - t0
+    df = pd.DataFrame(df)
+    s = flight_summary(spec, df, len(generate_designs(spec)), elapsed, {})
+    return {
+        "parameters": list(spec.paths),
+        "flights": s["flights"],
+        "fly_status_fractions": s["fly_status_fractions"],
+        "tracking_percentiles": s["tracking_percentiles"],
+        "warnings": sorted({w for ws in df["fly_warnings"].dropna() for w in str(ws).split("; ") if w}),
+    }
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", action="append", help="probe(s) to refresh (default all that exist)")
     ap.add_argument("--no-design-models", action="store_true")
+    ap.add_argument("--study", action="store_true", help="run only the tolerance study")
     args = ap.parse_args(argv)
     from flapcli.missions import build_controller
 
     data = json.loads(OUT.read_text()) if OUT.exists() else {}
     data.setdefault("envelope", {})
+    if args.study:
+        data["tolerance_study"] = tolerance_study()
+        OUT.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        print(json.dumps(data["tolerance_study"], indent=1))
+        return
     m = paper_mission()
     t0 = time.perf_counter()
     ctl = build_controller(m)

@@ -120,7 +120,10 @@ def test_fleet_hovers_and_flies_two_legs(name):
     ctl = build_controller(hover)
     # the closed loop may rock within a wingbeat as much as the vehicle's own periodic orbit
     # does (the rocking corner: +-8 deg of pitch), not more: 1.25 times that, at least 5 deg
-    rocking = math.radians(max(5.0, 1.25 * _orbit_rocking_deg(v, ctl, base.settings)))
+    orbit = _orbit_rocking_deg(v, ctl, base.settings)
+    if name == "rocking_corner_41Hz":  # docs/guides/robustness.md: "rocks about 17 deg"
+        assert 15.0 < orbit < 19.0
+    rocking = math.radians(max(5.0, 1.25 * orbit))
     ctl.tolerance["rocking"] = rocking
     h = _fly(ctl, hover)
     _check(h, 2e-3)

@@ -1,0 +1,73 @@
+"""docs/guides/robustness.md quotes docs/guides/robustness_envelope.json, which
+docs/guides/robustness_envelope.py wrote (several minutes of flights, so not rerun whole here):
+a cheap test checks the page against the JSON, a slow one flies the mass envelope's edges again."""
+
+import importlib.util
+import json
+import math
+import sys
+from dataclasses import replace
+
+import pytest
+
+from ..conftest import CONFIGS, KICK_ATTITUDE_DEG, KICK_RATES
+
+ROOT = CONFIGS.parent
+GUIDE = ROOT / "docs" / "guides" / "robustness.md"
+DATA = ROOT / "docs" / "guides" / "robustness_envelope.json"
+_spec = importlib.util.spec_from_file_location(
+    "robustness_envelope", ROOT / "docs" / "guides" / "robustness_envelope.py"
+)
+envelope = importlib.util.module_from_spec(_spec)
+sys.modules["robustness_envelope"] = envelope  # its dataclasses look their module up there
+_spec.loader.exec_module(envelope)
+
+
+def _data():
+    return json.loads(DATA.read_text())
+
+
+def test_the_guide_quotes_the_envelope_the_script_wrote():
+    page = GUIDE.read_text()
+    start = page.index("<!-- envelope table")
+    end = page.index("<!-- end of the envelope table -->")
+    table = page[start:end].split("\n", 1)[1].strip()
+    assert table == envelope.table(_data()), "regenerate: python docs/guides/robustness_envelope.py"
+    # the prose's claims about the mass envelope's edges
+    e = _data()["envelope"]
+    edges = [e[k]["at_largest_ok"] for k in ("mass_heavier", "mass_lighter")]
+    assert [f"{f['max_rocking_deg']:.2g}" for f in edges] == ["0.42", "0.64"]
+    assert "rock 0.42 and 0.64 deg" in page
+    for f in edges:
+        assert f["status"] == "ok" and f["max_attitude_error_deg"] < 0.25
+        assert f["max_phase_difference_rad"] < 0.05 and f["max_rocking_deg"] < 1.0
+    for k in ("mass_heavier", "mass_lighter"):  # what ends it: the position tolerance alone
+        bad = e[k]["at_first_not_ok"]
+        assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
+        assert bad["warnings"][0].startswith("tracking: position error")
+    # the kick the page describes is the suite's
+    assert KICK_ATTITUDE_DEG == (0.0, 0.3, -0.2) and all(KICK_RATES)
+    assert "a tilt of 0.3 deg in pitch and 0.2 deg in yaw" in page
+
+
+@pytest.mark.slow
+def test_the_mass_envelope_edges_fly_as_the_json_says():
+    """The largest mass errors flown ok are ok again, and the first beyond them are not."""
+    from flapcli.missions import build_controller
+
+    m = envelope.paper_mission()
+    ctl = build_controller(m)
+    e = _data()["envelope"]
+    for name in ("mass_heavier", "mass_lighter"):
+        probe = envelope.PROBES[name]
+        ok = envelope.fly_once(probe.make(m, e[name]["largest_ok"]), ctl)
+        bad = envelope.fly_once(probe.make(m, e[name]["first_not_ok"]), ctl)
+        assert ok["status"] == "ok" and bad["status"] != "ok"
+        # the same flights as the script's, to the last digits printed
+        ref = e[name]["at_largest_ok"]["max_position_error_m"]
+        assert ok["max_position_error_m"] == pytest.approx(ref, rel=1e-9)
+        assert math.isfinite(bad["max_position_error_m"])
+    # the probe changes the flown vehicle only
+    assert (
+        replace(m.vehicle, mass=m.vehicle.mass * 1.1) == envelope.PROBES["mass_heavier"].make(m, 10.0).vehicle
+    )
