@@ -11,7 +11,7 @@ from ..mission import Mission
 from ..spec import KINDS, spec_fields
 from ..study.metrics import METRICS
 from ..study.optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
-from ..study.sweep import ParameterRange, SweepSpec, sweepable_parameters
+from ..study.sweep import MISSION_PARAMETERS, ParameterRange, SweepSpec, sweepable_parameters
 from ..vehicle import Vehicle
 
 HEADER = """# Configuration files: every key
@@ -129,6 +129,15 @@ def markdown() -> str:
     out += ["## Sweepable parameters", "", "| path | kind (unit) |", "|---|---|"]
     for path, (kind, unit) in sweepable_parameters().items():
         out.append(f"| `{path}` | {kind.replace('_', ' ')} ({unit or KINDS[kind][0] or '-'}) |")
+    out += [
+        "",
+        "A flight sweep may also vary its flown mission (each design flies the mission with it):",
+        "",
+        "| path | kind (unit) | what it does |",
+        "|---|---|---|",
+    ]
+    for path, (kind, unit, what) in MISSION_PARAMETERS.items():
+        out.append(f"| `{path}` | {kind.replace('_', ' ')} ({unit or KINDS[kind][0] or '-'}) | {what} |")
     out += ["", "## Sweep metrics", "", "| metric | what it adds |", "|---|---|"]
     for name, m in METRICS.items():
         shown = "{fly: MISSION.yaml}" if name == "fly" else name

@@ -333,12 +333,15 @@ def mission_to_dict(m: Mission) -> dict:
 
 
 # --------------------------------------------------------------------------- sweep
-def _parameter_kind(r: Reader, name, path: tuple) -> tuple[str, str] | None:
-    """(unit kind, stored unit) of a dotted path into the vehicle, or None with the problem
-    recorded (with a suggestion for a near miss)."""
-    from ..study.sweep import sweepable_parameters
+def _parameter_kind(r: Reader, name, path: tuple, mission: bool = False) -> tuple[str, str] | None:
+    """(unit kind, stored unit) of a dotted path into the vehicle (or, with ``mission``, one of
+    the flown mission's parameters), or None with the problem recorded (with a suggestion for a
+    near miss)."""
+    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
 
     kinds = sweepable_parameters()
+    if mission:
+        kinds.update({k: (kind, unit) for k, (kind, unit, _) in MISSION_PARAMETERS.items()})
     if name in kinds:
         return kinds[name]
     hint = closest(name, kinds)
@@ -368,7 +371,7 @@ def _read_parameters(r: Reader, value: Any, path: tuple):
     out = []
     for name, spec in value.items():
         pp = path + (name,)
-        found = _parameter_kind(r, name, pp)
+        found = _parameter_kind(r, name, pp, mission=True)
         if found is None:
             continue
         kind, unit = found
@@ -532,6 +535,7 @@ def read_sweep(r: Reader, doc: Document):
         metrics_ = (*metrics_, "fly")
     plots = _read_plots(r, s.plots, ("plots",), metrics_) if s.plots is not None else None
     s = replace(s, metrics=metrics_, mission=found.get("mission"), plots=plots)
+    _check_mission_parameters(r, s)
     for p in s.parameters:
         pp = ("parameters", p.path)
         if s.design == "grid" and p.values is None:
@@ -575,6 +579,28 @@ def read_sweep(r: Reader, doc: Document):
     if len(r.problems) > n0:
         return None
     return s
+
+
+def _check_mission_parameters(r: Reader, s) -> None:
+    """The flown mission's parameters (``fly.*``) need a flown mission that has what they change."""
+    from ..study.sweep import MISSION_PARAMETERS
+
+    for p in s.parameters:
+        if p.path not in MISSION_PARAMETERS:
+            continue
+        pp = ("parameters", p.path)
+        if s.mission is None:
+            r.error(pp, "a parameter of the flown mission needs one: metrics: [{fly: MISSION.yaml}]")
+            continue
+        env = getattr(s.mission, "environment", None)
+        if p.path == "fly.wind_heading" and (env is None or not any(env.wind[1:])):
+            r.error(pp, "the flown mission has no horizontal steady wind (environment.wind) to turn")
+        if (
+            p.path == "fly.seed"
+            and getattr(s.mission, "sensors", None) is None
+            and (env is None or getattr(env, "turbulence", None) is None)
+        ):
+            r.error(pp, "the flown mission has neither sensors: nor environment.turbulence to seed")
 
 
 def load_sweep(path: str | os.PathLike):

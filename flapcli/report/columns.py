@@ -538,9 +538,9 @@ def written_by(command: str, name: str) -> bool:
 def _placeholders() -> dict[str, str]:
     from ..aero.quasi_steady import WRENCH_NAMES
     from ..schemes import SCHEMES
-    from ..study.sweep import sweepable_parameters
+    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
 
-    paths = sorted(sweepable_parameters(), key=len, reverse=True)
+    paths = sorted([*sweepable_parameters(), *MISSION_PARAMETERS], key=len, reverse=True)
     return {
         "scheme": "|".join(SCHEMES),
         "axis": "|".join(WRENCH_NAMES),
@@ -577,9 +577,10 @@ def _regex(pattern: str) -> re.Pattern:
 
 def _kind_unit(path: str) -> str:
     from ..spec import KINDS
-    from ..study.sweep import sweepable_parameters
+    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
 
-    kind, unit = sweepable_parameters().get(path, ("number", ""))
+    kinds = {**sweepable_parameters(), **{k: v[:2] for k, v in MISSION_PARAMETERS.items()}}
+    kind, unit = kinds.get(path, ("number", ""))
     return unit or KINDS[kind][0] or "1"
 
 

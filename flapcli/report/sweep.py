@@ -159,10 +159,11 @@ def parameter_display(p) -> tuple[str, str, float]:
     (``mm``, ``deg``, ``mg``, ``Hz``), or a designer's unit for its kind when the file gave bare
     SI numbers."""
     from ..config.units import parse_quantity
-    from ..study.sweep import sweepable_parameters
+    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
     from .optimize import variable_display
 
-    kind, stored = sweepable_parameters().get(p.path, ("number", ""))
+    kinds = {**sweepable_parameters(), **{k: v[:2] for k, v in MISSION_PARAMETERS.items()}}
+    kind, stored = kinds.get(p.path, ("number", ""))
     if p.unit:
         try:
             return p.path, p.unit, 1.0 / parse_quantity(f"1 {p.unit}", kind, stored)

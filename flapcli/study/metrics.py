@@ -65,9 +65,9 @@ class BatchContext:
     def vehicles(self) -> list[Vehicle]:
         if self._vehicles is not None:
             return self._vehicles
-        from .sweep import apply_parameters
+        from .sweep import apply_parameters, vehicle_parameters
 
-        cols = {p: c.tolist() for p, c in self.columns.items()}
+        cols = {p: c.tolist() for p, c in vehicle_parameters(self.columns).items()}
         return [apply_parameters(self.base, {p: c[i] for p, c in cols.items()}) for i in range(self.n)]
 
     @cached_property
@@ -224,16 +224,49 @@ FLY_COLUMNS = (
 )
 
 
+def apply_mission_parameters(mission, params: dict):
+    """The flown mission with the sweep's mission parameters (:data:`flapcli.sweep.
+    MISSION_PARAMETERS`) of one design applied: ``fly.wind_heading`` turns its steady wind,
+    ``fly.seed`` seeds its sensor noise and turbulence."""
+    from .sweep import MISSION_PARAMETERS
+
+    for path, val in params.items():
+        if path not in MISSION_PARAMETERS:
+            continue
+        env = getattr(mission, "environment", None)
+        if path == "fly.wind_heading":
+            if env is None:
+                raise ValueError("fly.wind_heading: the flown mission has no environment.wind to turn")
+            wx, wy, wz = env.wind
+            h = math.hypot(wy, wz)
+            wind = (wx, -h * math.sin(val), h * math.cos(val))
+            mission = replace(mission, environment=replace(env, wind=wind))
+        elif path == "fly.seed":
+            seed = int(math.floor(val))
+            sensors = getattr(mission, "sensors", None)
+            if sensors is not None:
+                mission = replace(mission, sensors=replace(sensors, seed=seed))
+            if env is not None and getattr(env, "turbulence", None) is not None:
+                env = replace(env, turbulence=replace(env.turbulence, seed=seed))
+                mission = replace(mission, environment=env)
+    return mission
+
+
 def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
     import copy
 
     from ..missions import fly
+    from .sweep import MISSION_PARAMETERS
 
+    mission_cols = {p: c.tolist() for p, c in ctx.columns.items() if p in MISSION_PARAMETERS}
     rows = []
-    for vehicle in ctx.vehicles:
+    for i, vehicle in enumerate(ctx.vehicles):
+        mission = replace(spec.mission, vehicle=vehicle)
+        if mission_cols:
+            mission = apply_mission_parameters(mission, {p: c[i] for p, c in mission_cols.items()})
         # a nominal controller is copied fresh for every flight: a flight changes its state
         ctl = None if ctx.controller is None else copy.deepcopy(ctx.controller)
-        res = fly(replace(spec.mission, vehicle=vehicle), controller=ctl)
+        res = fly(mission, controller=ctl)
         out = {
             "fly_status": res.status,
             "fly_reason": res.reason,

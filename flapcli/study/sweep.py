@@ -52,6 +52,27 @@ def sweepable_parameters() -> dict[str, tuple[str, str]]:
 #: Sweepable dotted paths -> unit kind (see :func:`sweepable_parameters`).
 PARAMETER_KINDS = {path: kind for path, (kind, _) in sweepable_parameters().items()}
 
+#: Parameters of the flown mission rather than the vehicle (a flight sweep only): path ->
+#: (unit kind, stored unit, what it does). Applied by :func:`flapcli.metrics.apply_mission_parameters`.
+MISSION_PARAMETERS = {
+    "fly.wind_heading": (
+        "angle",
+        "",
+        "turns the flown mission's steady wind about the vertical X to this heading (0 blows toward "
+        "+Z, +90 deg toward -Y), its horizontal speed and vertical part kept",
+    ),
+    "fly.seed": (
+        "number",
+        "",
+        "seed of the flown mission's sensor noise and turbulence (rounded down to a whole number)",
+    ),
+}
+
+
+def vehicle_parameters(params: dict) -> dict:
+    """The values of ``params`` that are paths into the vehicle (not :data:`MISSION_PARAMETERS`)."""
+    return {p: v for p, v in params.items() if p not in MISSION_PARAMETERS}
+
 
 @dataclass(frozen=True)
 class ParameterSpec:
@@ -243,6 +264,7 @@ def apply_parameters(base: Vehicle, params: dict) -> Vehicle:
     from ..vehicle import WingOverride
 
     v = base
+    params = vehicle_parameters(params)
     left_last = sorted(params, key=lambda p: p.startswith(("wing_left.", "wing_root_left.")))
     for path in left_last:
         val = float(params[path])
@@ -370,13 +392,13 @@ def evaluate_columns(
 
     n = len(batch)
     paths = list(dict.fromkeys(p for _, d in batch for p in d))  # a sweep's designs share them
-    unknown = [p for p in paths if p not in PARAMETER_KINDS]
+    unknown = [p for p in paths if p not in PARAMETER_KINDS and p not in MISSION_PARAMETERS]
     if unknown:
         raise ValueError(f"not a vehicle parameter: {', '.join(unknown)}")
     at_base = vehicle_values([base])
     params = {}
     for p in paths:
-        b = float(at_base(p)[0])
+        b = 0.0 if p in MISSION_PARAMETERS else float(at_base(p)[0])
         params[p] = np.array([d.get(p, b) for _, d in batch], dtype=float)
     out: dict[str, list] = {
         "design_index": [i for i, _ in batch],
@@ -384,7 +406,7 @@ def evaluate_columns(
         **{p: c.tolist() for p, c in params.items()},
     }
     status, reason = ["ok"] * n, [""] * n
-    for i, pr in enumerate(design_problems(base, params, n)):
+    for i, pr in enumerate(design_problems(base, vehicle_parameters(params), n)):
         if pr:
             status[i], reason[i] = "invalid", "; ".join(pr)
     valid = [i for i in range(n) if status[i] == "ok"]
