@@ -12,6 +12,11 @@ fly_design: nominal
 parameters:
   mass: {low: 81 mg, high: 99 mg}                    # +-10 %
   inertia_scale: {low: 0.8, high: 1.2}               # +-20 % on every principal moment
-  wing.chord: {low: 3.88 mm, high: 4.12 mm}          # +-3 %
-  wing.length: {low: 14.55 mm, high: 15.45 mm}       # +-3 %
+  cg.x: {low: -0.2 mm, high: 0.2 mm}                 # centre of mass within +-0.2 mm
+  cg.y: {low: -0.2 mm, high: 0.2 mm}
+  cg.z: {low: -0.2 mm, high: 0.2 mm}
+  wing.chord: {low: 3.88 mm, high: 4.12 mm}          # the right wing: +-3 %
+  wing.length: {low: 14.55 mm, high: 15.45 mm}
+  wing_left.chord: {low: 3.88 mm, high: 4.12 mm}     # the left wing, independently: +-3 %
+  wing_left.length: {low: 14.55 mm, high: 15.45 mm}
 metrics: [{fly: paper_mission.yaml}]

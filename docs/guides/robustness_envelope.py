@@ -52,9 +52,10 @@ def _mass(sign: float):
 
 
 def _chord_left(m, x):
+    from flapcli.vehicle import WingOverride
+
     v = m.vehicle
-    wing_left = replace(v.wing, chord=v.wing.chord * (1 - x / 100))
-    return replace(m, vehicle=replace(v, wing_left=wing_left))
+    return replace(m, vehicle=replace(v, wing_left=WingOverride(chord=v.wing.chord * (1 - x / 100))))
 
 
 def _cg_z(m, x):
@@ -112,7 +113,7 @@ PROBES = {
             "chord_left_shorter",
             "left wing's chord shorter than the right's",
             "%",
-            (1, 2, 3, 5, 7, 10, 15, 20),
+            (0.1, 0.2, 0.5, 1, 2, 3, 5),
             _chord_left,
             needs="Vehicle.wing_left",
         ),
