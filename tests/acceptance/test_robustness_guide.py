@@ -45,6 +45,12 @@ def test_the_guide_quotes_the_envelope_the_script_wrote():
         bad = e[k]["at_first_not_ok"]
         assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
         assert bad["warnings"][0].startswith("tracking: position error")
+    for k, att in (("chord_left_shorter", "4.78"), ("cg_z", "4.86")):  # what ends these: attitude
+        bad = e[k]["at_first_not_ok"]
+        assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
+        assert bad["warnings"][0].startswith("tracking: attitude error")
+        assert f"{e[k]['at_largest_ok']['max_attitude_error_deg']:.3g}" == att
+    assert "4.78 and 4.86 deg" in page
     # the kick the page describes is the suite's
     assert KICK_ATTITUDE_DEG == (0.0, 0.3, -0.2) and all(KICK_RATES)
     assert "a tilt of 0.3 deg in pitch and 0.2 deg in yaw" in page
