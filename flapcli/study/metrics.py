@@ -266,6 +266,10 @@ def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
             mission = apply_mission_parameters(mission, {p: c[i] for p, c in mission_cols.items()})
         # a nominal controller is copied fresh for every flight: a flight changes its state
         ctl = None if ctx.controller is None else copy.deepcopy(ctx.controller)
+        sensors = getattr(mission, "sensors", None)
+        if ctl is not None and sensors is not None and getattr(ctl, "sensors", sensors) != sensors:
+            # a controller reading through sensors, this design's own (fly.seed): read through them
+            ctl = type(ctl)(ctl.inner, sensors)
         res = fly(mission, controller=ctl)
         out = {
             "fly_status": res.status,
