@@ -60,12 +60,17 @@ def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> fl
 
 
 def main() -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=2, help="fresh runs of each, the best kept")
+    rep = ap.parse_args().repeat
     with tempfile.TemporaryDirectory() as d:
-        walls = {w: min(run(w, Path(d) / f"w{w}") for _ in range(2)) for w in (1, 2)}
+        walls = {w: min(run(w, Path(d) / f"w{w}") for _ in range(rep)) for w in (1, 2)}
         nom_cfg = str(nominal_file(Path(d)))
-        nominal = {w: min(run(w, Path(d) / f"n{w}", nom_cfg) for _ in range(2)) for w in (1, 2)}
+        nominal = {w: min(run(w, Path(d) / f"n{w}", nom_cfg) for _ in range(rep)) for w in (1, 2)}
     ceiling = machine_ceiling()
-    print("flapcli sweep configs/monte_carlo.yaml (16 designs flown; best of 2 fresh processes):")
+    print(f"flapcli sweep configs/monte_carlo.yaml (16 designs flown; best of {rep} fresh processes):")
     for w, t in walls.items():
         print(f"  --workers {w}: {t:.1f} s ({16 / t:.2f} designs/s, {t / 16:.2f} s per design)")
     print(
