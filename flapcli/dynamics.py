@@ -22,6 +22,7 @@ from .aero.kernels import (
 )
 from .aero.models import AERO_MODELS
 from .aero.truth import BladeElements
+from .environment import wind_at
 
 MODEL_TRUTH = AERO_MODELS["truth"].code
 MODEL_AVERAGED = AERO_MODELS["averaged"].code
@@ -42,6 +43,10 @@ class KernelArgs(NamedTuple):
         kg, m/s^2.
     inertia : ndarray (3,)
         Principal moments of inertia (kg m^2).
+    air : bool
+        Whether the air moves (:func:`with_air`); then the loads see the body's velocity
+        relative to the wind ``wind_at(t, wind, gusts, turbulence, turbulence_dt)``
+        (:mod:`flapcli.environment`); still air otherwise.
     """
 
     model: int
@@ -52,6 +57,11 @@ class KernelArgs(NamedTuple):
     mass: float
     gravity: float
     inertia: np.ndarray
+    air: bool = False
+    wind: np.ndarray = np.zeros(3)
+    gusts: np.ndarray = np.zeros((0, 6))
+    turbulence: np.ndarray = np.zeros((0, 3))
+    turbulence_dt: float = 0.0
 
 
 _KERNEL_ARGS: dict = {}
@@ -68,6 +78,20 @@ def kernel_args(vehicle, model: str = "truth", blade_elements: int = 12) -> Kern
             _KERNEL_ARGS.clear()
         args = _KERNEL_ARGS[key] = _kernel_args(vehicle, model, int(blade_elements))
     return args
+
+
+def with_air(args: KernelArgs, field) -> KernelArgs:
+    """``args`` flown in the wind ``field`` (:class:`flapcli.environment.AirField`; None: still
+    air, ``args`` as they are)."""
+    if field is None:
+        return args
+    return args._replace(
+        air=True,
+        wind=np.ascontiguousarray(field.wind, dtype=np.float64),
+        gusts=np.ascontiguousarray(field.gusts, dtype=np.float64).reshape(-1, 6),
+        turbulence=np.ascontiguousarray(field.turbulence, dtype=np.float64).reshape(-1, 3),
+        turbulence_dt=float(field.dt),
+    )
 
 
 def _kernel_args(vehicle, model: str, blade_elements: int) -> KernelArgs:
@@ -180,8 +204,10 @@ def wrench_at(t, y, wings, k, fixed_wrench, out):
         for i in range(6):
             out[i] = fixed_wrench[i]
         return
-    vb = y[3:6]
     wb = y[10:13]
+    vb = y[3:6]
+    if k.air:
+        vb = air_relative_velocity(t, y, k)
     for j in range(2):
         side = 1 if j == 0 else -1
         phi, phidot = wing_kinematics(wings[j], t)
@@ -199,8 +225,26 @@ def wrench_at(t, y, wings, k, fixed_wrench, out):
                 k.const[j],
                 out,
             )
-        else:
+        else:  # the simplified model has no velocity terms: the air's motion does not enter it
             quasi_steady_wing_accumulate(side, phi, phidot, wings[j, 5], k.const[j], out)
+
+
+@njit(cache=True)
+def air_relative_velocity(t, y, k):
+    """The body's velocity relative to the air (3,), body frame: ``v_body - R^T w(t)``, the
+    wind ``w`` (inertial) of :class:`KernelArgs` at time t (s), R of the attitude in ``y``."""
+    w = np.empty(3)
+    wind_at(t, k.wind, k.gusts, k.turbulence, k.turbulence_dt, w)
+    q0, q1, q2, q3 = y[6], y[7], y[8], y[9]
+    # R^T w, R body -> inertial (rows of R are the columns of R^T)
+    wx = (1 - 2 * (q2 * q2 + q3 * q3)) * w[0] + 2 * (q1 * q2 + q0 * q3) * w[1] + 2 * (q1 * q3 - q0 * q2) * w[2]
+    wy = 2 * (q1 * q2 - q0 * q3) * w[0] + (1 - 2 * (q1 * q1 + q3 * q3)) * w[1] + 2 * (q2 * q3 + q0 * q1) * w[2]
+    wz = 2 * (q1 * q3 + q0 * q2) * w[0] + 2 * (q2 * q3 - q0 * q1) * w[1] + (1 - 2 * (q1 * q1 + q2 * q2)) * w[2]
+    v = np.empty(3)
+    v[0] = y[3] - wx
+    v[1] = y[4] - wy
+    v[2] = y[5] - wz
+    return v
 
 
 @njit(cache=True)

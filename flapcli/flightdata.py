@@ -383,9 +383,11 @@ def recompute_loads(res, vehicle, times: np.ndarray) -> tuple[np.ndarray, np.nda
     each wing's forcing function rebuilt from its cycle records, the body state interpolated
     between the recorded samples, the loads of the model flown (truth or quasi-steady; the
     averaged model's loads are its held cycle averages, as recorded)."""
-    from .dynamics import kernel_args, wrench_at
+    from .dynamics import kernel_args, with_air, wrench_at
 
-    kargs = kernel_args(vehicle, res.settings.model, res.settings.blade_elements)
+    kargs = with_air(
+        kernel_args(vehicle, res.settings.model, res.settings.blade_elements), getattr(res, "air", None)
+    )
     t_last = float(np.max(times)) if len(times) else 0.0
     # the cycles that began by the last time asked for (a close-up needs the first few)
     sched = {

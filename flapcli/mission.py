@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from .aero.models import AERO_MODELS
+from .control.sensors import Sensors
+from .environment import Environment
 from .spec import boolean, choice, custom, integer, nested, quantity, spec_list, text, vector
 from .vehicle import Vehicle
 
@@ -114,6 +116,12 @@ class Mission:
         example="mapping with type",
     )
     settings: SimulationSettings = nested(SimulationSettings, doc="numerics and stop rules", key="simulation")
+    environment: Environment | None = nested(
+        Environment, doc="air that moves: steady wind, gusts, turbulence (default still air)", optional=True
+    )
+    sensors: Sensors | None = nested(
+        Sensors, doc="what the controller reads: noise and delay (default the true state)", optional=True
+    )
     description: str = text("", doc="free text, kept in the manifest")
     vehicle_source: str = "inline"
     vehicle_path_escapes: bool = False

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from .control.health import assess
+from .control.sensors import SensedController
 from .control.specs import controller_builder
 from .mission import Mission
 from .sim import FlightResult, simulate
@@ -19,12 +20,16 @@ def build_controller(mission: Mission):
 
     With ``controller.design_vehicle`` the controller is designed for that vehicle (its gains,
     trim, allocation and identification flights), not for the mission's vehicle, which is the
-    one flown: a controller designed for the nominal vehicle flying a real one."""
+    one flown: a controller designed for the nominal vehicle flying a real one. With
+    ``sensors:`` the controller reads the state through them
+    (:class:`flapcli.control.sensors.SensedController`)."""
     spec = mission.controller
     design_vehicle = getattr(spec, "design_vehicle", None)
-    if design_vehicle is not None:
-        mission = replace(mission, vehicle=design_vehicle)
-    return controller_builder(spec)(spec, mission)
+    design_mission = mission if design_vehicle is None else replace(mission, vehicle=design_vehicle)
+    controller = controller_builder(spec)(spec, design_mission)
+    if mission.sensors is not None:
+        controller = SensedController(controller, mission.sensors)
+    return controller
 
 
 def fly(
@@ -80,10 +85,13 @@ def fly(
         should_stop,
         sink=sink,
         keep_every=keep_every,
+        environment=mission.environment,
     )
     summary = dict(controller.summary(result) or {})
     health = assess(result, summary)
     result.status = health.pop("status")
     result.warnings = health.pop("warnings")
     result.controller_summary = {**summary, **health}
+    if isinstance(controller, SensedController):
+        result.extra_summary["sensors"] = controller.sensors_summary()
     return result

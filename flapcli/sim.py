@@ -39,8 +39,10 @@ from .dynamics import (
     quat_multiply,
     quat_to_euler,
     quat_to_matrix,
+    with_air,
     wrench_at,
 )
+from .environment import AirField, Environment, air_field
 from .geometry import gauss_legendre
 from .kinematics import StrokeCycle
 from .mission import InitialConditions, SimulationSettings  # noqa: F401 - re-exported
@@ -151,6 +153,13 @@ class FlightResult:
     rows_recorded : int
         Rows the loop recorded; the history keeps all of them, or every ``keep_every``-th
         when they were streamed to a sink (:class:`Recorder`).
+    environment : Environment or None
+        The air the flight flew in (None: still air), and ``air`` its wind field.
+    measured : dict
+        What the controller read at ``t`` (held between readings), filled by a controller
+        behind sensors (:class:`flapcli.control.sensors.SensedController`); else empty.
+    extra_summary : dict
+        Further summary entries (the sensors), filled by :func:`flapcli.missions.fly`.
     """
 
     t: np.ndarray
@@ -171,6 +180,10 @@ class FlightResult:
     tracking: dict = field(default_factory=dict)
     rows_recorded: int = 0
     rocking: float = math.nan
+    environment: Environment | None = None
+    air: AirField | None = None
+    measured: dict = field(default_factory=dict)
+    extra_summary: dict = field(default_factory=dict)
 
     @property
     def partial(self) -> bool:
@@ -234,12 +247,19 @@ class FlightResult:
             "max_abs_bias_deg": max((abs(math.degrees(c.eta)) for c in self.cycles), default=0.0),
         }
         out.update(self.controller_summary)
+        if self.environment is not None:
+            out["environment"] = environment_summary(self.environment, self.air)
+        out.update(self.extra_summary)
         return out
 
     def history_columns(self) -> dict[str, np.ndarray]:
         """The time history as named columns (:func:`history_columns`), the commanded
         histories after them; what ``timeseries.csv`` holds."""
-        return {**history_columns(self.t, self.states, self.wing_phi, self.wrench), **self.commanded}
+        return {
+            **history_columns(self.t, self.states, self.wing_phi, self.wrench),
+            **self.commanded,
+            **self.measured,
+        }
 
     def to_pandas(self):
         """Time history (:meth:`history_columns`) as a DataFrame."""
@@ -305,6 +325,28 @@ def history_columns(t, states, wing_phi, wrench) -> dict[str, np.ndarray]:
         wrench[:, 0], wrench[:, 1], wrench[:, 2], wrench[:, 3], wrench[:, 4], wrench[:, 5],
     )  # fmt: skip
     return dict(zip(HISTORY_COLUMNS, cols, strict=True))
+
+
+def environment_summary(env: Environment, air: AirField | None) -> dict:
+    """The environment of a flight as plain SI data (the summary's ``environment``): the spec's
+    keys, and the turbulence's correlation time and grid step."""
+    out = {
+        "wind": [float(x) for x in env.wind],
+        "gusts": [
+            {"start": g.start, "duration": g.duration, "velocity": list(g.velocity), "shape": g.shape}
+            for g in env.gusts
+        ],
+    }
+    tb = env.turbulence
+    if tb is not None:
+        out["turbulence"] = {
+            "intensity": tb.intensity,
+            "length_scale": tb.length_scale,
+            "seed": tb.seed,
+            "correlation_time_s": tb.correlation_time(env.wind_speed),
+            "grid_step_s": air.dt if air is not None else 0.0,
+        }
+    return out
 
 
 def rows_to_columns(rows: np.ndarray) -> dict[str, np.ndarray]:
@@ -548,8 +590,10 @@ class Flight:
         state0: np.ndarray | None = None,
         sink: Callable[[np.ndarray], None] | None = None,
         keep_every: int = 1,
+        environment: Environment | None = None,
     ):
         self.vehicle = vehicle
+        self.environment = environment
         make_observer = getattr(controller, "history_observer", None)
         self.observer = make_observer() if make_observer is not None else None
         self.state0 = state0
@@ -559,7 +603,9 @@ class Flight:
         self.initial = initial
         self.settings = settings
         self.progress = progress
-        self.kargs = kernel_args(vehicle, settings.model, settings.blade_elements)
+        self.kargs_still = kernel_args(vehicle, settings.model, settings.blade_elements)
+        self.air = air_field(environment, duration)
+        self.kargs = with_air(self.kargs_still, self.air)
         self.k = QuasiSteadyConstants.from_vehicle(vehicle)
         self.h_nom = 2 * math.pi / hover_frequency(vehicle, self.k) / settings.steps_per_cycle
         q0 = quat_from_euler(*np.deg2rad(initial.attitude_deg))
@@ -695,7 +741,7 @@ class Flight:
         model is off by a few percent of that)."""
         y_req = self.y.copy()
         cmds = [o.command for o in self.osc]
-        _shift_state(self.y, *_orbit_correction(self.vehicle, self.kargs, cmds, self.y))
+        _shift_state(self.y, *_orbit_correction(self.vehicle, self.kargs_still, cmds, self.y))
         if self.kargs.model == MODEL_AVERAGED or not cmds[0].omega > 0:
             return
         trial = Flight(
@@ -723,6 +769,18 @@ class Flight:
             -_rotation_vector(y_req[6:10], qm),
         )
 
+    def _start_on_orbit_in_air(self) -> None:
+        """:meth:`_start_on_orbit` in the air's frame: the orbit is found in still air for the
+        velocity relative to the wind at t = 0, and the wind then added back (a vehicle that
+        moves with a steady wind starts exactly as it would in still air at rest: Galilean)."""
+        if self.air is None:
+            self._start_on_orbit()
+            return
+        w0 = self.air.velocity(0.0)
+        self.y[3:6] -= quat_to_matrix(self.y[6:10]).T @ w0
+        self._start_on_orbit()
+        self.y[3:6] += quat_to_matrix(self.y[6:10]).T @ w0
+
     def run(self) -> FlightResult:
         """Fly to the end or to a stop rule; Ctrl-C ends the flight as ``interrupted``."""
         compile_time = warm_up()
@@ -739,7 +797,7 @@ class Flight:
             if self.state0 is not None:
                 self.y[:] = self.state0
             elif self.initial.on_orbit:
-                self._start_on_orbit()
+                self._start_on_orbit_in_air()
             self._record_now()
             status, reason = self._loop()
         except KeyboardInterrupt:
@@ -778,6 +836,8 @@ class Flight:
             tracking=self.observer.result() if self.observer is not None else {},
             rows_recorded=self.recorder.rows_recorded,
             rocking=self.rocking.max,
+            environment=self.environment,
+            air=self.air,
         )
 
 
@@ -818,6 +878,7 @@ def simulate(
     should_stop: Callable[[], bool] | None = None,
     sink: Callable[[np.ndarray], None] | None = None,
     keep_every: int = 1,
+    environment: Environment | None = None,
 ) -> FlightResult:
     """Fly ``vehicle`` for ``duration`` (s) under ``controller`` (see :class:`Flight`).
 
@@ -847,6 +908,8 @@ def simulate(
         Receives the recorded rows in chunks as the flight goes (:class:`Recorder`).
     keep_every : int
         With a sink, the result keeps every n-th recorded row (and the last).
+    environment : Environment, optional
+        The air (:mod:`flapcli.environment`); default still air.
 
     Returns
     -------
@@ -862,4 +925,5 @@ def simulate(
         should_stop,
         sink=sink,
         keep_every=keep_every,
+        environment=environment,
     ).run()

@@ -104,11 +104,14 @@ def history_sink(path: Path, table_format: str, controller=None):
 
     writer = TableWriter(path, table_format, partial=True)
     commanded = getattr(controller, "commanded", None)
+    measured = getattr(controller, "measured", None)  # behind sensors: what it read
 
     def sink(rows) -> None:
         cols = rows_to_columns(rows)
         if commanded is not None:
             cols.update(commanded(rows[:, 0]))
+        if measured is not None:
+            cols.update(measured(rows[:, 0]))
         writer.write(cols)
 
     return writer, sink

@@ -95,7 +95,15 @@ def run_fly_job(
     from .flight import figure_groups, flight_power_summary, history_sink, write_flight
 
     stop = stop if stop is not None else StopFlag()
-    with run_folder(folder, "fly", resolved, force=force, inputs=inputs, notes=notes) as manifest:
+    seeds = {}
+    env = getattr(mission, "environment", None)
+    if env is not None and env.turbulence is not None:
+        seeds["turbulence"] = env.turbulence.seed
+    if getattr(mission, "sensors", None) is not None:
+        seeds["sensors"] = mission.sensors.seed
+    with run_folder(
+        folder, "fly", resolved, force=force, inputs=inputs, notes=notes, seeds=seeds or None
+    ) as manifest:
         t0 = time.perf_counter()
         # one child per core (the parent writes the tables meanwhile, then waits)
         n = usable_cpus() if figure_processes is None else figure_processes
