@@ -237,9 +237,10 @@ def air_relative_velocity(t, y, k):
     wind_at(t, k.wind, k.gusts, k.turbulence, k.turbulence_dt, w)
     q0, q1, q2, q3 = y[6], y[7], y[8], y[9]
     # R^T w, R body -> inertial (rows of R are the columns of R^T)
-    wx = (1 - 2 * (q2 * q2 + q3 * q3)) * w[0] + 2 * (q1 * q2 + q0 * q3) * w[1] + 2 * (q1 * q3 - q0 * q2) * w[2]
-    wy = 2 * (q1 * q2 - q0 * q3) * w[0] + (1 - 2 * (q1 * q1 + q3 * q3)) * w[1] + 2 * (q2 * q3 + q0 * q1) * w[2]
-    wz = 2 * (q1 * q3 + q0 * q2) * w[0] + 2 * (q2 * q3 - q0 * q1) * w[1] + (1 - 2 * (q1 * q1 + q2 * q2)) * w[2]
+    w0, w1, w2 = w[0], w[1], w[2]
+    wx = (1 - 2 * (q2 * q2 + q3 * q3)) * w0 + 2 * (q1 * q2 + q0 * q3) * w1 + 2 * (q1 * q3 - q0 * q2) * w2
+    wy = 2 * (q1 * q2 - q0 * q3) * w0 + (1 - 2 * (q1 * q1 + q3 * q3)) * w1 + 2 * (q2 * q3 + q0 * q1) * w2
+    wz = 2 * (q1 * q3 + q0 * q2) * w0 + 2 * (q2 * q3 - q0 * q1) * w1 + (1 - 2 * (q1 * q1 + q2 * q2)) * w2
     v = np.empty(3)
     v[0] = y[3] - wx
     v[1] = y[4] - wy

@@ -101,7 +101,7 @@ def _tilt(nx, ny, nz):
 
 @njit(cache=True)
 def attitude_command(
-    t, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, out
+    t, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind, out
 ):
     """The commanded flight at t (s) on the design model, into ``out`` (19,): position (3),
     velocity (3), acceleration (3) (inertial), attitude quaternion (4), heading (rad), thrust
@@ -110,8 +110,9 @@ def attitude_command(
 
     ``turn`` = [turn_fraction, largest heading rate, largest heading acceleration]; ``S`` (6, 6)
     the design model's stability derivatives, ``c`` (6,) its phase loads, ``PN`` (6, 5) the
-    wrench the five commands make. The attitude points the lift along what the commanded
-    acceleration needs plus the design model's loads at the commanded velocity and heading rate
+    wrench the five commands make; ``wind`` (3,) the steady wind (m/s, inertial) the design
+    trims against. The attitude points the lift along what the commanded acceleration needs plus
+    the design model's loads at the commanded velocity relative to the air and heading rate
     (three fixed-point passes: the loads in body axes depend on the tilt they ask for); the phase
     cancels the yaw moment of those loads.
     """
@@ -128,11 +129,14 @@ def attitude_command(
     need[0] += m * g
     h = need.copy()
     theta = 0.0
-    moving = pva[1, 0] != 0.0 or pva[1, 1] != 0.0 or pva[1, 2] != 0.0 or psi_dot != 0.0 or psi_acc != 0.0
+    va = np.empty(3)  # the commanded velocity relative to the air
+    for i in range(3):
+        va[i] = pva[1, i] - wind[i]
+    moving = va[0] != 0.0 or va[1] != 0.0 or va[2] != 0.0 or psi_dot != 0.0 or psi_acc != 0.0
     if moving:
         v_h = np.empty(3)
         for i in range(3):
-            v_h[i] = Rc[0, i] * pva[1, 0] + Rc[1, i] * pva[1, 1] + Rc[2, i] * pva[1, 2]
+            v_h[i] = Rc[0, i] * va[0] + Rc[1, i] * va[1] + Rc[2, i] * va[2]
         x = np.zeros(6)
         x[3] = psi_dot
         Rt = np.eye(3)
@@ -202,7 +206,7 @@ def trajectory_states(ts, times, points, out):
 
 @njit(cache=True)
 def attitude_commands(
-    ts, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, out
+    ts, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind, out
 ):
     """:func:`attitude_command` at each time of ``ts`` (k,), rows of ``out`` (k, 19)."""
     for i in range(ts.shape[0]):
@@ -220,6 +224,7 @@ def attitude_commands(
             inertia_x,
             with_phase,
             phase_limit,
+            wind,
             out[i],
         )
 

@@ -41,8 +41,12 @@ class Sensors:
     """What the controller reads: white noise (standard deviations) on each component, and a
     delay of whole wingbeats (see :mod:`flapcli.control.sensors`)."""
 
-    position_noise: float = quantity("length", 0.0, doc="noise on each inertial position component", ge=0, le=10)
-    velocity_noise: float = quantity("velocity", 0.0, doc="noise on each body velocity component", ge=0, le=100)
+    position_noise: float = quantity(
+        "length", 0.0, doc="noise on each inertial position component", ge=0, le=10
+    )
+    velocity_noise: float = quantity(
+        "velocity", 0.0, doc="noise on each body velocity component", ge=0, le=100
+    )
     attitude_noise: float = quantity(
         "angle", 0.0, doc="noise on the attitude: a small rotation about each body axis", ge=0, le=1
     )

@@ -103,6 +103,11 @@ class Feedback:
     """Options of the feedback law."""
 
     integral: bool = boolean(True, doc="integrate the position errors")
+    wind_trim: bool = boolean(
+        True,
+        doc="trim against the mission's steady wind (known before the flight; gusts and turbulence "
+        "are not): the design model's loads at the velocity relative to the air",
+    )
 
 
 @dataclass(frozen=True)

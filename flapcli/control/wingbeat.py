@@ -88,6 +88,16 @@ class AeroModel:
         return cls(name)
 
 
+def _known_wind(spec, mission) -> tuple:
+    """The steady wind (inertial, m/s) the controller trims against: the mission's
+    ``environment.wind`` unless ``controller.feedback.wind_trim`` is false (gusts and
+    turbulence are never known to it)."""
+    env = getattr(mission, "environment", None)
+    if env is None or not getattr(spec.feedback, "wind_trim", True):
+        return (0.0, 0.0, 0.0)
+    return tuple(float(x) for x in env.wind)
+
+
 def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
     """Small rotation vector (rad, body axes) taking the commanded attitude to ``q``."""
     qc_inv = np.array([q_cmd[0], -q_cmd[1], -q_cmd[2], -q_cmd[3]])
@@ -116,6 +126,7 @@ class WingbeatController:
     plant: AeroModel | None = None
     tolerance: dict | None = None
     design_choice: str = "flown"
+    wind: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         v = self.vehicle
@@ -186,6 +197,9 @@ class WingbeatController:
         tr = self.trajectory
         self._turn = np.array([tr.turn_fraction, tr.max_heading_rate, tr.max_heading_acc])
         self._ref_out = np.empty(19)
+        # the steady wind (inertial, m/s) the reference trims against: the design model's
+        # loads at the velocity relative to the air (its stability derivatives' drag)
+        self._wind = np.array(self.wind, dtype=float).reshape(3)
         self._rates_out = (np.empty(3), np.empty(3), np.empty(3), np.empty(3))
         self.K = self.lin.K
         self.designed_radius = self.lin.designed_radius
@@ -247,6 +261,7 @@ class WingbeatController:
                 "rocking": spec.tolerance.rocking,
             },
             design_choice=spec.design_model,
+            wind=_known_wind(spec, mission),
         )
 
     def hover_twin(self, integral_ratio: float = 1.0) -> WingbeatController:
@@ -293,6 +308,7 @@ class WingbeatController:
             float(self.inertia[0]),
             self.lin.with_phase,
             PHASE_REF_LIMIT,
+            self._wind,
             out,
         )
         psi = out[13]
@@ -322,6 +338,7 @@ class WingbeatController:
             float(self.inertia[0]),
             self.lin.with_phase,
             PHASE_REF_LIMIT,
+            self._wind,
             out,
         )
         return out
@@ -438,7 +455,7 @@ class WingbeatController:
             w5[2] -= self.K[2, 6] * self.heading_state / self.heading_integral_time
         # feedforward over the next cycle: thrust, and the moments of the commanded rotation
         # and of the design model's loads at the commanded velocity, rates and phase
-        x_n = np.concatenate((rotation(q_n).T @ v_n, w_n))
+        x_n = np.concatenate((rotation(q_n).T @ (v_n - self._wind), w_n))
         ff = np.zeros(6)
         ff[0] = thrust
         ff[3:5] = (self.inertia * wdot_n - self.S[3:6] @ x_n - self.design_model.phase_wrench[3:6] * th_n)[:2]
