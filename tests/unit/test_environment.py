@@ -109,9 +109,7 @@ def test_turbulence_grid_and_interpolation():
 
 def test_air_relative_velocity_is_v_minus_RT_w():
     rng = np.random.default_rng(3)
-    k = with_air(
-        kernel_args(paper_vehicle(), "truth", 6), air_field(Environment(wind=(0.3, -0.1, 0.2)), 1.0)
-    )
+    k = with_air(kernel_args(paper_vehicle(), "truth", 6), air_field(Environment(wind=(0.3, -0.1, 0.2)), 1.0))
     for _ in range(5):
         q = quat_from_euler(*rng.uniform(-1, 1, 3))
         y = initial_state(rng.normal(size=3), rng.normal(size=3), q, rng.normal(size=3))
