@@ -12,7 +12,9 @@ reads what the sensors measured d cycles of that wing earlier (nothing, and so t
 first d cycles). The draws come from ``numpy.random.default_rng(seed)``, twelve per reading in
 a fixed order whatever the deviations, so that a flight is reproduced by its seed.
 
-The true state stays in the flight's history; what the controller read is kept beside it
+By default the cycle means read are filtered before the controller gets them
+(:class:`CycleMeanFilter`, ``filter: false`` hands them over raw). The true state stays in the
+flight's history; what the controller read is kept beside it
 (:meth:`SensedController.measured`: the cycle means read, held from one reading to the next).
 Without ``sensors:`` the controller reads the true state.
 """
@@ -25,8 +27,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..dynamics import quat_multiply, quat_to_euler
-from ..spec import integer, quantity
+from ..dynamics import quat_multiply, quat_to_euler, rotation
+from ..spec import boolean, integer, quantity
 from .base import RIGHT, CycleContext
 
 #: the columns of the measured state beside the time history (SI; angles in deg)
@@ -53,6 +55,11 @@ class Sensors:
     rate_noise: float = quantity("angular_rate", 0.0, doc="noise on each body rate", ge=0, le=1000)
     delay_cycles: int = integer(0, doc="whole wingbeats between a measurement and its use", ge=0, le=100)
     seed: int = integer(0, doc="seed of the noise (same seed, same readings)", ge=0, le=2**63 - 1)
+    filter: bool = boolean(
+        True,
+        doc="blend each noisy position (attitude) read with the last estimate carried forward by the "
+        "velocities (rates) read: a steady-state Kalman filter per wingbeat",
+    )
 
     @property
     def sigmas(self) -> np.ndarray:
@@ -73,9 +80,67 @@ def measure(state: np.ndarray, noise: np.ndarray, sigmas: np.ndarray) -> np.ndar
         rv = sigmas[6:9] * noise[6:9]
         angle = float(np.linalg.norm(rv))
         axis = rv / angle if angle > 0 else np.zeros(3)
-        dq = np.r_[math.cos(0.5 * angle), math.sin(0.5 * angle) * axis]
-        y[6:10] = quat_multiply(y[6:10], dq)
+        y[6:10] = quat_multiply(y[6:10], np.r_[math.cos(0.5 * angle), math.sin(0.5 * angle) * axis])
     return y
+
+
+#: the least weight a filter gives a new reading (the carried-forward estimate is not exact)
+FILTER_MIN_GAIN = 0.1
+
+
+def filter_gain(process: float, measurement: float) -> float:
+    """Steady-state Kalman gain of a random walk with ``process`` variance per step, measured
+    with ``measurement`` variance: 1 for an exact measurement, at least
+    :data:`FILTER_MIN_GAIN` otherwise."""
+    if measurement <= 0:
+        return 1.0
+    p = 0.5 * (process + math.sqrt(process * process + 4 * process * measurement))
+    return max(p / (p + measurement), FILTER_MIN_GAIN)
+
+
+def _small_rotation(rv: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(rv))
+    axis = rv / angle if angle > 0 else np.zeros(3)
+    return np.r_[math.cos(0.5 * angle), math.sin(0.5 * angle) * axis]
+
+
+class CycleMeanFilter:
+    """The per-wingbeat filter of one wing's cycle means read through :class:`Sensors`: the
+    position read is blended with the last estimate carried forward by the mean of the last two
+    velocities read (inertial), the attitude with the last estimate turned by the mean of the
+    last two rates read (body axes); the weights are the steady-state Kalman gains of that
+    random walk (:func:`filter_gain`: process noise the velocity's (rate's) noise times the
+    wingbeat, measurement noise the position's (attitude's)). Velocities and rates are passed
+    on as read; a component read without noise is passed on exactly."""
+
+    def __init__(self, sensors: Sensors):
+        self.s = sensors
+        self.last: tuple[float, np.ndarray, np.ndarray] | None = None  # t, estimate, reading
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        s = self.s
+        if self.last is None:
+            self.last = (t, y.copy(), y.copy())
+            return y
+        t0, est, prev = self.last
+        dt = t - t0
+        out = y.copy()
+        if s.position_noise > 0:
+            v_now = rotation(y[6:10] / np.linalg.norm(y[6:10])) @ y[3:6]
+            v_before = rotation(prev[6:10] / np.linalg.norm(prev[6:10])) @ prev[3:6]
+            pred = est[0:3] + 0.5 * dt * (v_now + v_before)
+            k = filter_gain(0.5 * (dt * s.velocity_noise) ** 2, s.position_noise**2)
+            out[0:3] = pred + k * (y[0:3] - pred)
+        if s.attitude_noise > 0:
+            q_est = est[6:10] / np.linalg.norm(est[6:10])
+            q_pred = quat_multiply(q_est, _small_rotation(0.5 * dt * (y[10:13] + prev[10:13])))
+            q_read = y[6:10] / np.linalg.norm(y[6:10])
+            e = quat_multiply(np.r_[q_pred[0], -q_pred[1:4]], q_read)
+            rv = 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
+            k = filter_gain(0.5 * (dt * s.rate_noise) ** 2, s.attitude_noise**2)
+            out[6:10] = quat_multiply(q_pred, _small_rotation(k * rv))
+        self.last = (t, out.copy(), y.copy())
+        return out
 
 
 class SensedController:
@@ -88,6 +153,7 @@ class SensedController:
         self._sig = sensors.sigmas
         self._rng = np.random.default_rng(sensors.seed)
         self._past: dict[int, deque] = {}
+        self._filters = {side: CycleMeanFilter(sensors) for side in (1, -1)} if sensors.filter else {}
         self.readings: list[tuple[float, np.ndarray]] = []  # (t, mean state read), right wing
 
     def __getattr__(self, name):
@@ -100,6 +166,8 @@ class SensedController:
         noise = self._rng.standard_normal((2, 12))
         state = measure(ctx.state, noise[0], self._sig)
         mean = None if ctx.mean_state is None else measure(ctx.mean_state, noise[1], self._sig)
+        if mean is not None and self._filters:
+            mean = self._filters[ctx.side](ctx.t, mean)
         past = self._past.setdefault(ctx.side, deque(maxlen=d + 1))
         past.append((state, mean))
         if len(past) <= d:
@@ -146,5 +214,6 @@ class SensedController:
             "rate_noise": s.rate_noise,
             "delay_cycles": s.delay_cycles,
             "seed": s.seed,
+            "filter": s.filter,
             "readings": len(self.readings),
         }

@@ -170,6 +170,7 @@ _FLY_SUMMARY = (
     ("sensors.rate_noise", "rad/s", "noise on each body rate read"),
     ("sensors.delay_cycles", "count", "wingbeats between a measurement and its use"),
     ("sensors.seed", "count", "seed of the noise"),
+    ("sensors.filter", "bool", "the cycle means read were filtered (a Kalman filter per wingbeat)"),
     ("sensors.readings", "count", "cycle means the controller read (right wing)"),
 )
 

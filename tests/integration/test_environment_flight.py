@@ -79,7 +79,7 @@ def test_readings_are_the_cycle_means_with_the_noise_and_delay_asked_for(hover):
     for t, y in readings:
         np.testing.assert_array_equal(y, by_index[index[t] - 3].mean_state)
     sigmas = (2e-4, 0.05, math.radians(0.5), math.radians(20))
-    res, readings = _fly_reading(replace(hover, sensors=Sensors(*sigmas, seed=3)))
+    res, readings = _fly_reading(replace(hover, sensors=Sensors(*sigmas, seed=3, filter=False)))
     right = res.wing_cycles(RIGHT, complete=False)
     index = {c.t_start: c.index for c in right}
     by_index = {c.index: c for c in right}

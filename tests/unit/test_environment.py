@@ -140,3 +140,48 @@ def test_loads_in_a_wind_are_the_still_air_loads_of_the_airspeed(model):
         assert not np.allclose(a[:6], still[:6], rtol=1e-3)
     else:
         np.testing.assert_array_equal(a, still)
+
+
+def test_the_cycle_mean_filter_cuts_the_noise_it_should():
+    """A body drifting at constant velocity and turning at a constant rate, read every 8 ms with
+    position and attitude noise and exact velocities and rates: the filter's gain is then its
+    floor K = 0.1, and a random walk filtered so keeps sqrt(K / (2 - K)) = 0.23 of the noise
+    (the carried-forward estimate is exact here). 2000 readings: the rms within 10 %."""
+    from flapcli.control.sensors import FILTER_MIN_GAIN, CycleMeanFilter, Sensors, measure
+    from flapcli.dynamics import quat_multiply
+
+    s = Sensors(position_noise=1e-4, attitude_noise=math.radians(0.2), seed=5)
+    f = CycleMeanFilter(s)
+    rng = np.random.default_rng(5)
+    dt, v, w = 0.008, np.array([0.01, -0.02, 0.005]), np.array([0.3, -0.2, 0.5])
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    err_raw, err_f, att_raw, att_f = [], [], [], []
+    from flapcli.control.wingbeat import attitude_error
+
+    for k in range(2000):
+        t = k * dt
+        x = np.zeros(13)
+        x[0:3] = v * t
+        x[6:10] = q
+        R = quat_to_matrix(q)
+        x[3:6] = R.T @ v
+        x[10:13] = w
+        y = measure(x, rng.standard_normal(12), s.sigmas)
+        out = f(t, y)
+        if k > 100:
+            err_raw.append(y[0:3] - x[0:3])
+            err_f.append(out[0:3] - x[0:3])
+            att_raw.append(attitude_error(y[6:10], q))
+            att_f.append(attitude_error(out[6:10] / np.linalg.norm(out[6:10]), q))
+        rv = w * dt
+        a = np.linalg.norm(rv)
+        q = quat_multiply(q, np.r_[math.cos(a / 2), math.sin(a / 2) * rv / a])
+    factor = math.sqrt(FILTER_MIN_GAIN / (2 - FILTER_MIN_GAIN))
+    for raw, filt in ((err_raw, err_f), (att_raw, att_f)):
+        ratio = np.sqrt(np.mean(np.square(filt)) / np.mean(np.square(raw)))
+        assert ratio == pytest.approx(factor, rel=0.1)
+    # no noise on a component: passed on exactly
+    g = CycleMeanFilter(Sensors(rate_noise=0.1))
+    y0 = np.arange(13.0)
+    g(0.0, y0)
+    np.testing.assert_array_equal(g(0.008, y0 + 1), y0 + 1)
