@@ -22,7 +22,8 @@ CASES = {
     "gust": "environment:\n  gusts: [{start: 2 s, duration: 50 ms, velocity: [0 m/s, 0 m/s, 0.5 m/s],"
     " shape: one_minus_cosine}]",
     # motion capture of 0.1 mm and 0.2 deg, a gyro of 5 deg/s, read once per wingbeat
-    "sensor_noise": "sensors: {position_noise: 0.1 mm, attitude_noise: 0.2 deg, rate_noise: 5 deg/s, seed: 1}",
+    "sensor_noise": "sensors: {position_noise: 0.1 mm, attitude_noise: 0.2 deg, rate_noise: 5 deg/s,"
+    " seed: 1}",
 }
 
 
