@@ -681,6 +681,19 @@ def _fly_lines(res, summary: dict) -> list[str]:
     rest = [f"{k} = {v:.6g}" for k, v in cs.items() if k not in shown and isinstance(v, float)]
     if rest:  # a controller's own numbers, as it names them (SI)
         lines.append("also: " + ", ".join(rest))
+    env = summary.get("environment")
+    if env:  # the air and the sensors, when the mission has them
+        w = ", ".join(f"{x:.3g}" for x in env["wind"])
+        tb = env.get("turbulence")
+        turb = f", turbulence {tb['intensity']:.3g} m/s rms, {tb['correlation_time_s']:.3g} s" if tb else ""
+        lines.append(f"air: wind [{w}] m/s (inertial X, Y, Z), {len(env['gusts'])} gust(s){turb}")
+    sen = summary.get("sensors")
+    if sen:
+        lines.append(
+            f"sensors: noise {sen['position_noise'] * 1e3:.3g} mm, {sen['velocity_noise']:.3g} m/s, "
+            f"{math.degrees(sen['attitude_noise']):.3g} deg, {math.degrees(sen['rate_noise']):.3g} deg/s; "
+            f"delay {sen['delay_cycles']} wingbeat(s); filter {'on' if sen['filter'] else 'off'}"
+        )
     if "mean_aero_power_W" in summary:
         lines.append(
             f"mean aerodynamic power {summary['mean_aero_power_W'] * 1e3:.4g} mW, energy "

@@ -175,6 +175,11 @@ def test_summary_manifest_and_columns_carry_the_environment(tmp_path):
         assert side["timeseries.csv"][c]["unit"]
     for key in side["summary.json"]:
         assert describe("fly", "summary.json", key), key
+    text = runner.invoke(
+        app, ["fly", str(tmp_path / "m.yaml"), "--out", str(tmp_path / "o2"), "--format", "csv"]
+    )
+    assert "air: wind [0, 0.3, 0] m/s (inertial X, Y, Z), 1 gust(s), turbulence 0.05 m/s rms" in text.stdout
+    assert "sensors: noise 0.1 mm, 0 m/s, 0.2 deg, 5 deg/s; delay 0 wingbeat(s); filter on" in text.stdout
 
 
 def test_the_gust_and_wind_push_the_truth_model_only_while_they_blow():
