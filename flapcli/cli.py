@@ -16,6 +16,7 @@ from typing import Annotated
 import typer
 
 from . import __version__
+from .study.budget import DEFAULT_MAX_HOURS, DEFAULT_MAX_MEMORY_GB
 
 app = typer.Typer(
     add_completion=True,
@@ -346,6 +347,39 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object to 
 ForceOpt = Annotated[
     bool, typer.Option("--force", help="Overwrite an --out folder that holds this command's earlier run.")
 ]
+MaxHoursOpt = Annotated[
+    float,
+    typer.Option(
+        "--max-hours",
+        metavar="H",
+        min=0.0,
+        help="Refuse to start when the run is estimated to take longer (docs/guides/limits.md).",
+    ),
+]
+MaxMemoryOpt = Annotated[
+    float,
+    typer.Option(
+        "--max-memory",
+        metavar="GB",
+        min=0.0,
+        help="Refuse to start when the run is estimated to need more memory (docs/guides/limits.md).",
+    ),
+]
+
+
+def _check_budget(estimate, file: Path, max_hours: float, max_memory: float) -> None:
+    """Refuse (exit 2, nothing written) a run whose estimate is past --max-hours/--max-memory."""
+    from .config import ConfigError, Problem
+    from .study.budget import over_budget
+
+    for option, value in (("--max-hours", max_hours), ("--max-memory", max_memory)):
+        if not math.isfinite(value):
+            raise ConfigError([Problem(option, "", f"must be a finite number, got {value}")])
+    problem = over_budget(estimate, max_hours, max_memory)
+    if problem:
+        raise ConfigError([Problem(str(file), "", problem)])
+
+
 FormatOpt = Annotated[
     str,
     typer.Option(
@@ -728,6 +762,8 @@ def fly(
             help="Table format (csv or parquet) and figure formats (or none), comma-separated.",
         ),
     ] = "csv,png",
+    max_hours: MaxHoursOpt = DEFAULT_MAX_HOURS,
+    max_memory: MaxMemoryOpt = DEFAULT_MAX_MEMORY_GB,
 ) -> None:
     """Fly a mission: 6-DOF truth model, per-wingbeat control.
 
@@ -745,6 +781,9 @@ def fly(
     formats, table_format = _fly_formats(format_)
     figure_processes = _figure_processes()
     m = load_mission(mission)
+    from .study.budget import estimate_flight
+
+    _check_budget(estimate_flight(m), mission, max_hours, max_memory)
     start_numba_without_scipy()
     folder = plan_output(out, "fly", m.name, force=force)
     inputs = {
@@ -841,6 +880,8 @@ def sweep(
     force: ForceOpt = False,
     json_: JsonOpt = False,
     format_: FormatOpt = "png",
+    max_hours: MaxHoursOpt = DEFAULT_MAX_HOURS,
+    max_memory: MaxMemoryOpt = DEFAULT_MAX_MEMORY_GB,
 ) -> None:
     """Metrics over a grid or sample of designs, in parallel.
 
@@ -880,6 +921,9 @@ def sweep(
             raise ConfigError([Problem("--workers", "", msg)])
     formats = _formats(format_)
     spec = load_sweep(spec_file)
+    from .study.budget import estimate_sweep
+
+    _check_budget(estimate_sweep(spec, workers or cpu_count()), spec_file, max_hours, max_memory)
     folder = plan_output(out, "sweep", spec.name, force=force, resume=resume)
     try:
         with stop_on_signals() as stop:
@@ -1023,6 +1067,8 @@ def optimize(
     force: ForceOpt = False,
     json_: JsonOpt = False,
     format_: FormatOpt = "png",
+    max_hours: MaxHoursOpt = DEFAULT_MAX_HOURS,
+    max_memory: MaxMemoryOpt = DEFAULT_MAX_MEMORY_GB,
 ) -> None:
     """The best design within bounds, under constraints.
 
@@ -1046,6 +1092,9 @@ def optimize(
         )
     formats = _formats(format_)
     spec = load_optimize(spec_file)
+    from .study.budget import estimate_optimize
+
+    _check_budget(estimate_optimize(spec, workers), spec_file, max_hours, max_memory)
     folder = plan_output(out, "optimize", spec.name, force=force)
     inputs = {"optimize": str(spec_file), "workers": workers}
     try:

@@ -65,21 +65,36 @@ class Weights:
     """Bryson scales of the wingbeat controller's LQR (the largest acceptable error of each
     state and the largest acceptable command). Unset, each is scaled to the vehicle (its
     wingbeat period, inertia, weight and actuator authority; docs/theory/model.md, Sec. 12), so that
-    the loop's dimensionless gains are the same whatever its size; set, it replaces that scale."""
+    the loop's dimensionless gains are the same whatever its size; set, it replaces that scale.
+    Each is bounded far outside any vehicle's scale (a 1 km position error, a 1e-9 m one): a
+    degenerate scale (1e30 m) squares to an LQR the Riccati solver never finishes, and is
+    refused at load, naming the key."""
 
-    position: float | None = quantity("length", None, doc="position error", gt=0)
-    velocity: float | None = quantity("velocity", None, doc="velocity error", gt=0)
-    heading: float | None = quantity("angle", None, doc="heading error (about body x)", gt=0)
-    tilt: float | None = quantity("angle", None, doc="tilt error (about body y and z)", gt=0)
-    rate: float | None = quantity("angular_rate", None, doc="body rate error", gt=0)
-    integral: float | None = quantity("number", None, doc="integral of the position error (m s)", gt=0)
-    phase: float | None = quantity("angle", None, doc="wing phase difference (rad of wingbeat phase)", gt=0)
-    Fx: float | None = quantity("force", None, doc="lift increment command", gt=0)
-    Fz: float | None = quantity("force", None, doc="fore/aft force command (split cycle)", gt=0)
-    Mx: float | None = quantity("moment", None, doc="rolling (heading) moment command", gt=0)
-    My: float | None = quantity("moment", None, doc="pitching moment command", gt=0)
+    position: float | None = quantity("length", None, doc="position error", gt=0, ge=1e-9, le=1e3)
+    velocity: float | None = quantity("velocity", None, doc="velocity error", gt=0, ge=1e-9, le=1e3)
+    heading: float | None = quantity(
+        "angle", None, doc="heading error (about body x)", gt=0, ge=1e-9, le=2 * math.pi
+    )
+    tilt: float | None = quantity(
+        "angle", None, doc="tilt error (about body y and z)", gt=0, ge=1e-9, le=2 * math.pi
+    )
+    rate: float | None = quantity("angular_rate", None, doc="body rate error", gt=0, ge=1e-9, le=1e5)
+    integral: float | None = quantity(
+        "number", None, doc="integral of the position error (m s)", gt=0, ge=1e-12, le=1e6
+    )
+    phase: float | None = quantity(
+        "angle", None, doc="wing phase difference (rad of wingbeat phase)", gt=0, ge=1e-9, le=2 * math.pi
+    )
+    Fx: float | None = quantity("force", None, doc="lift increment command", gt=0, ge=1e-15, le=1e3)
+    Fz: float | None = quantity(
+        "force", None, doc="fore/aft force command (split cycle)", gt=0, ge=1e-15, le=1e3
+    )
+    Mx: float | None = quantity(
+        "moment", None, doc="rolling (heading) moment command", gt=0, ge=1e-18, le=1e2
+    )
+    My: float | None = quantity("moment", None, doc="pitching moment command", gt=0, ge=1e-18, le=1e2)
     nu: float | None = quantity(
-        "frequency", None, doc="differential frequency omega_R - omega_L command", gt=0
+        "frequency", None, doc="differential frequency omega_R - omega_L command", gt=0, ge=1e-9, le=1e5
     )
 
     def overrides(self) -> dict[str, float]:
