@@ -191,21 +191,20 @@ def test_unbounded_runs_are_refused_with_their_estimate(tmp_path, case):
 def test_the_10_million_grid_is_refused_in_bounded_memory(tmp_path):
     """Counted, not generated: the refusal costs no more memory than starting flapcli."""
     _, path = _examples(tmp_path)["grid of 10 million"]
+    # a parent whose only child is the flapcli command: RUSAGE_CHILDREN is that command's peak
     code = textwrap.dedent(
         f"""
-        import resource, sys
-        from flapcli.cli import run
-        sys.argv = ["flapcli", "sweep", {str(path)!r}, "--out", {str(tmp_path / "o")!r}]
-        try:
-            run()
-        except SystemExit as e:
-            code = e.code
-        print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+        import resource, subprocess, sys
+        cmd = [sys.executable, "-m", "flapcli", "sweep", {str(path)!r}, "--out", {str(tmp_path / "o")!r}]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        sys.stderr.write(r.stderr)
+        print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
         """
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     status, rss_kb = res.stdout.split()[-2:]
     assert status == "2", res.stderr
+    assert "past the budget" in res.stderr
     assert int(rss_kb) < 500_000, rss_kb  # the issue's bound: 500 MB (Linux reports kB)
 
 
