@@ -348,9 +348,19 @@ def _parameter_kind(r: Reader, name, path: tuple, mission: bool = False) -> tupl
     r.error(
         path,
         "not a sweepable parameter"
-        + (f" (did you mean {hint!r}?)" if hint else f"; one of {', '.join(kinds)}"),
+        + (f" (did you mean {hint!r}?)" if hint else f"; one of {_path_groups(kinds)}"),
     )
     return None
+
+
+def _path_groups(paths) -> str:
+    """The sweepable paths grouped by their first part (``wing.*``), so that the line naming
+    them stays short however many the registries hold (docs/reference lists each one)."""
+    groups: dict[str, str] = {}
+    for p in paths:
+        head, dot, _ = p.partition(".")
+        groups[head] = f"{head}.*" if dot else groups.get(head, head)
+    return ", ".join(groups.values())
 
 
 def _quantity_reader(kind: str, unit: str):
