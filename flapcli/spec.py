@@ -95,6 +95,9 @@ class FieldInfo:
         The key in files when it differs from the attribute name.
     example : str
         An example value as written in a file.
+    plausible : (float, float) or None
+        The range (stored unit) a bare number is expected in; outside it, a bare number warns
+        that it was read in SI (``tolerance.attitude: 5`` is 5 rad), naming the unit.
     """
 
     form: str
@@ -111,6 +114,7 @@ class FieldInfo:
     keys: tuple | None = None
     key: str | None = None
     example: str = ""
+    plausible: tuple[float, float] | None = None
 
     def bounds_text(self) -> str:
         """The bounds in words ("> 0", "in [0, 0.5)"), empty when unbounded."""
@@ -149,11 +153,21 @@ def _field(info: FieldInfo, default=MISSING, default_factory=MISSING):
     return dataclasses.field(**kw)
 
 
-def quantity(kind: str, default=MISSING, *, doc: str, unit: str = "", key: str | None = None, **bounds):
-    """A physical quantity of ``kind`` (stored in SI, or in ``unit`` when given)."""
+def quantity(
+    kind: str,
+    default=MISSING,
+    *,
+    doc: str,
+    unit: str = "",
+    key: str | None = None,
+    plausible: tuple[float, float] | None = None,
+    **bounds,
+):
+    """A physical quantity of ``kind`` (stored in SI, or in ``unit`` when given); a bare
+    number outside ``plausible`` warns (see :class:`FieldInfo`)."""
     if kind not in KINDS:
         raise ValueError(f"unknown kind {kind!r}")
-    return _field(FieldInfo("quantity", doc, kind, unit, key=key, **bounds), default)
+    return _field(FieldInfo("quantity", doc, kind, unit, key=key, plausible=plausible, **bounds), default)
 
 
 def vector(kind: str, default=MISSING, *, doc: str, size: int = 3, keys=None, unit: str = "", **bounds):

@@ -16,12 +16,14 @@ from typing import Any
 
 from ..control.specs import CONTROLLER_SPECS
 from ..mission import Mission
+from ..spec import KINDS as _SPEC_KINDS
 from ..spec import spec_fields
 from ..vehicle import Vehicle
 from .reader import Reader, _type_name, closest, spec_to_dict
 from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
 
 KINDS = ("vehicle", "mission", "sweep", "optimize")
+KIND_SI = {k: v[0] for k, v in _SPEC_KINDS.items()}
 
 
 # --------------------------------------------------------------------------- paths
@@ -372,6 +374,57 @@ def _quantity_reader(kind: str, unit: str):
     return one
 
 
+#: Where a bare number (SI) of a swept or optimised quantity is plausible for an insect-scale
+#: vehicle; outside, it warns that it was read in SI (a bound of `3` on a chord is 3 m).
+BARE_PLAUSIBLE = {"length": (1e-6, 1.0), "mass": (1e-7, 1.0)}
+
+
+def _bare_slips(r: Reader, raw: Any, path: tuple, kind: str, unit: str) -> None:
+    """Warn for bare numbers of a parameter's or variable's entries (low, high, mean, std,
+    start, stop) that are probably a slip: beside an entry written with a unit and 100 times
+    away from it, or outside :data:`BARE_PLAUSIBLE` for the kind; the warning names the key
+    and the unit the number was read in."""
+    from .units import parse_quantity
+
+    if not isinstance(raw, dict) or unit or kind == "number":
+        return
+    keys = ("low", "high", "mean", "std", "start", "stop")
+    si = KIND_SI.get(kind, "")
+    ref = None
+    for k in keys:
+        v = raw.get(k)
+        if isinstance(v, str):
+            try:
+                x = abs(parse_quantity(v, kind))
+            except ValueError:
+                continue
+            if x > 0:
+                ref = (k, v, x)
+                break
+    for k in keys:
+        v = raw.get(k)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v == 0:
+            continue
+        x = abs(float(v))
+        if ref is not None and not ref[2] / 100 <= x <= ref[2] * 100:
+            r.warn(
+                path + (k,),
+                f"a bare {v:g} is read in SI ({v:g} {si}), {x / ref[2]:.3g} times {ref[0]} "
+                f"({ref[1]}); write the unit",
+            )
+        elif (
+            ref is None
+            and kind in BARE_PLAUSIBLE
+            and not BARE_PLAUSIBLE[kind][0] <= x <= BARE_PLAUSIBLE[kind][1]
+        ):
+            lo, hi = BARE_PLAUSIBLE[kind]
+            r.warn(
+                path + (k,),
+                f"a bare {v:g} is read in SI ({v:g} {si}), outside the plausible {lo:g} - {hi:g} {si}; "
+                "write the unit",
+            )
+
+
 def _read_parameters(r: Reader, value: Any, path: tuple):
     from ..study.sweep import ParameterRange, ParameterSpec
 
@@ -395,6 +448,7 @@ def _read_parameters(r: Reader, value: Any, path: tuple):
 
         custom = {k: one for k in ("start", "stop", "low", "high", "mean", "std")}
         custom["values"] = many
+        _bare_slips(r, spec, pp, kind, unit)
         n0 = len(r.problems)
         rng = r.read(ParameterRange, spec, pp, custom=custom)
         if rng is None or len(r.problems) > n0:
@@ -559,14 +613,6 @@ def read_sweep(r: Reader, doc: Document):
     if s.design == "sobol":
         from ..study.sensitivity import is_power_of_two, next_power_of_two, sobol_evaluations
 
-        if not is_power_of_two(s.samples):
-            up = next_power_of_two(s.samples)
-            r.warn(
-                ("samples",),
-                f"{s.samples} is not a power of two; rounded up to {up} (Sobol' points are balanced "
-                "only at powers of two, and the error is several times larger between them)",
-            )
-            s = replace(s, samples=up)
         if s.samples < 4:
             r.error(
                 ("samples",),
@@ -586,6 +632,20 @@ def read_sweep(r: Reader, doc: Document):
                 f"{s.samples} samples of {len(s.parameters)} parameters make {n} designs "
                 "(samples x (parameters + 2)); the limit is 10,000,000",
             )
+        if not is_power_of_two(s.samples) and len(r.problems) == n0:
+            up = next_power_of_two(s.samples)
+            r.warn(
+                ("samples",),
+                f"{s.samples} is not a power of two; rounded up to {up} (Sobol' points are balanced "
+                "only at powers of two, and the error is several times larger between them)",
+            )
+            s = replace(s, samples=up)
+            if sobol_evaluations(up, len(s.parameters)) > 10_000_000:
+                r.error(
+                    ("samples",),
+                    f"rounded up to {up}, {len(s.parameters)} parameters make "
+                    f"{sobol_evaluations(up, len(s.parameters))} designs; the limit is 10,000,000",
+                )
     if len(r.problems) > n0:
         return None
     return s
@@ -697,6 +757,7 @@ def _read_variables(r: Reader, value: Any, path: tuple):
         if found is None:
             continue
         one = _quantity_reader(*found)
+        _bare_slips(r, spec, pp, *found)
         n0 = len(r.problems)
         rng = r.read(VariableRange, spec, pp, custom={"low": one, "high": one})
         if rng is None or len(r.problems) > n0:

@@ -13,7 +13,7 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from ..spec import SpecField, spec_fields
+from ..spec import KINDS, SpecField, spec_fields
 from .units import parse_quantity
 from .yamlio import ConfigError, Document, Problem, path_str
 
@@ -40,6 +40,7 @@ class Reader:
         self.problems: list[Problem] = []
         self.warnings: list[Problem] = []  # plausibility: admissible, probably not meant
         self.notes: list[str] = []  # what the user should know (files read from elsewhere)
+        self.bare: dict[tuple, tuple] = {}  # keys given as bare numbers -> (number, unit read in)
 
     # ------------------------------------------------------------------ problems
     def error(self, path: tuple, message: str) -> None:
@@ -49,6 +50,12 @@ class Reader:
             line = self.doc.lines.get(tuple(path[:k]))
             if line:
                 break
+        bare = self.bare.get(tuple(path))
+        if bare and "read" not in message:
+            value, si = bare
+            unit = "radians" if si == "rad" else si
+            suggestion = f"'{value:g} deg'" if si == "rad" else f"the unit, e.g. '{_example(si)}'"
+            message = f"{message} (the bare number {value:g} was read in SI, as {unit}; write {suggestion})"
         p = Problem(self.doc.file, path_str(path), message, line)
         if p not in self.problems:
             self.problems.append(p)
@@ -148,7 +155,7 @@ class Reader:
         info = f.info
         form = info.form
         if form == "quantity":
-            return self._bounded(self.quantity(value, path, info.kind, info.unit), path, info)
+            return self._bounded(self.quantity(value, path, info.kind, info.unit, info.plausible), path, info)
         if form == "vector":
             vec = self._vector(value, path, info)
             if vec is not None:
@@ -203,13 +210,42 @@ class Reader:
         raise ValueError(f"unknown field form {form!r}")
 
     # ------------------------------------------------------------------ scalars
-    def quantity(self, value: Any, path: tuple, kind: str, unit: str = "") -> float:
-        """One quantity in SI (or ``unit``); nan (with a problem recorded) when unreadable."""
+    def quantity(
+        self, value: Any, path: tuple, kind: str, unit: str = "", plausible: tuple | None = None
+    ) -> float:
+        """One quantity in SI (or ``unit``); nan (with a problem recorded) when unreadable.
+
+        A bare number is SI (or ``unit``). Where that is probably a slip it says so: a bare
+        angle beyond one turn (2 pi) warns that it was read as radians, and a bare heading
+        beyond one turn is refused; a bare number outside the field's ``plausible`` range
+        warns, naming the unit assumed. Errors about a bare number say it was read in SI."""
         try:
-            return parse_quantity(value, kind, unit)
+            x = parse_quantity(value, kind, unit)
         except ValueError as exc:
             self.error(path, str(exc))
             return math.nan
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and kind != "number":
+            si = unit or KINDS[kind][0]
+            self.bare[tuple(path)] = (value, si)
+            key = path[-1] if path else ""
+            if kind == "angle" and not unit and abs(x) > 2 * math.pi:
+                deg = math.degrees(x)
+                hint = (
+                    f"read as radians ({x:g} rad = {deg:.4g} deg, more than a full turn); "
+                    f"write '{value:g} deg'"
+                )
+                if key == "heading" and "waypoints" in path:
+                    self.error(path, f"a bare {value:g} is {hint}")
+                else:
+                    self.warn(path, f"a bare {value:g} is {hint} if degrees were meant")
+            elif plausible is not None and not plausible[0] <= abs(x) <= plausible[1]:
+                lo, hi = plausible
+                self.warn(
+                    path,
+                    f"a bare {value:g} is read in {si} ({value:g} {si}), outside the plausible "
+                    f"{lo:g} - {hi:g} {si}; write the unit (e.g. '{_example(si)}')",
+                )
+        return x
 
     def _bounded(self, x: float, path: tuple, info) -> float:
         """``x`` after checking the field's declared bounds (a problem recorded if it breaks one)."""
@@ -238,6 +274,13 @@ class Reader:
             self.error(path, f"expected a list of {info.size} values")
             return None
         return tuple(self.quantity(v, path + (i,), info.kind, info.unit) for i, v in enumerate(value))
+
+
+def _example(si: str) -> str:
+    """An example of a value with a unit, for the unit a bare number was read in."""
+    return {"rad": "5 deg", "m": "4 mm", "kg": "90 mg", "s": "250 ms", "rad/s": "120 Hz", "deg": "5 deg"}.get(
+        si, f"1 {si}"
+    )
 
 
 def _split(dotted: str) -> list:

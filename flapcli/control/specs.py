@@ -106,10 +106,16 @@ class Weights:
 class Tolerance:
     """What a mission allows before its flight is called ``degraded``."""
 
-    position: float = quantity("length", 10e-3, doc="largest position error", gt=0)
-    attitude: float = quantity("angle", math.radians(5.0), doc="largest attitude error", gt=0)
+    position: float = quantity("length", 10e-3, doc="largest position error", gt=0, plausible=(1e-5, 1.0))
+    attitude: float = quantity(
+        "angle", math.radians(5.0), doc="largest attitude error", gt=0, plausible=(1e-4, math.radians(45.0))
+    )
     rocking: float = quantity(
-        "angle", math.radians(5.0), doc="largest attitude rocking within a wingbeat (peak to peak)", gt=0
+        "angle",
+        math.radians(5.0),
+        doc="largest attitude rocking within a wingbeat (peak to peak)",
+        gt=0,
+        plausible=(1e-4, math.radians(45.0)),
     )
 
 
