@@ -79,6 +79,9 @@ def die_with_parent(parent: int) -> None:
     import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # a forked child inherits the parent's Python SIGTERM handler (it sets a stop flag nobody
+    # polls here): the parent-death signal must kill
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if os.getppid() != parent:  # orphaned while starting up
         os._exit(1)
     try:

@@ -488,6 +488,8 @@ class Manifest:
     def finish(self, status: str = "complete", partial: bool = False, **extra) -> None:
         self.data["status"] = status
         self.data["partial"] = partial
+        if status == "complete" and "stage" in self.data:
+            self.data["stage"] = "done"  # not "writing" forever
         self.data["finished"] = datetime.now(timezone.utc).isoformat()
         self.data["timings_s"]["total"] = time.time() - self.t0
         self.data.update(extra)

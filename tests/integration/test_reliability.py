@@ -9,8 +9,10 @@ a marker. Fault tests synchronise on events (workers appearing, a file), never o
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -325,3 +327,86 @@ def test_a_library_that_fails_to_import_is_named_in_one_line(tmp_path):
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert "'pyarrow' fails to import" in lines[-1] and "internal error" not in res.stderr
+
+
+# --------------------------------------------------------------------------- crash-only workers
+def _children(pid: int) -> list[int]:
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return []
+    return [int(p) for p in text.split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+def _wait_for(predicate, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _kill_when_workers_run(args, cwd: Path) -> list[int]:
+    """Start ``flapcli args``, SIGKILL it once two workers run; return the workers' ids, which
+    must all be gone within 5 s of the kill (every child, the resource tracker included)."""
+    if not Path("/proc/self/task").exists():
+        pytest.skip("needs /proc to see the workers")
+    proc = subprocess.Popen([FLAPCLI, *args], cwd=cwd, env=_env(), stderr=subprocess.PIPE)
+    try:
+        _wait_for(lambda: len(_children(proc.pid)) >= 2, 300, "two workers")
+        workers = _children(proc.pid)
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    killed = time.monotonic()
+    _wait_for(lambda: not any(_alive(p) for p in workers), 5.0, "the workers to die with their parent")
+    assert time.monotonic() - killed < 5.0
+    return workers
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("metrics", ["flown", "closed-form"])
+def test_sigkill_of_a_sweep_with_two_workers_leaves_none_and_resume_runs(tmp_path, metrics):
+    """Flown metrics run in spawned workers, closed forms in forked ones (which inherit the
+    parent's SIGTERM handler: the parent-death signal only set a stop flag there)."""
+    _plant(tmp_path)
+    (tmp_path / "hover.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 1 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+        "simulation: {model: averaged}\n"
+    )
+    if metrics == "flown":
+        body, n = "  mass: {start: 85 mg, stop: 95 mg, num: 6}\nmetrics: [{fly: hover.yaml}]\n", 6
+    else:
+        body = (
+            "  mass: {start: 85 mg, stop: 95 mg, num: 100}\n  wing.length: {start: 14 mm, stop: 16 mm, num: 20}\n"
+            "batch_size: 50\nmetrics: [derivatives, rank]\n"
+        )
+        n = 2000
+    (tmp_path / "s.yaml").write_text("vehicle: veh.yaml\ndesign: grid\nparameters:\n" + body)
+    _kill_when_workers_run(["sweep", "s.yaml", "--out", "o", "--workers", "2"], tmp_path)
+    res = _run(tmp_path, "sweep", "s.yaml", "--out", "o", "--workers", "2", "--resume")
+    assert res.returncode == 0, res.stderr  # the folder's lock went with the workers
+    lines = (tmp_path / "o" / "results.csv").read_text().splitlines()
+    assert len(lines) == 1 + n
+    assert json.loads((tmp_path / "o" / "manifest.json").read_text())["status"] == "complete"
+
+
+@pytest.mark.slow
+def test_sigkill_of_an_optimisation_with_two_workers_leaves_none_and_force_runs(tmp_path):
+    _plant(tmp_path)
+    opt = (CONFIGS / "min_power.yaml").read_text().replace("paper_vehicle", "veh")
+    (tmp_path / "de.yaml").write_text(opt.replace("method: auto", "method: differential_evolution"))
+    _kill_when_workers_run(["optimize", "de.yaml", "--out", "o", "--workers", "2"], tmp_path)
+    res = _run(tmp_path, "optimize", "de.yaml", "--out", "o", "--workers", "2", "--force")
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "o" / "manifest.json").read_text())["status"] == "complete"
