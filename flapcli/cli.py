@@ -64,7 +64,9 @@ def default_vehicle_path() -> Path:
 EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 70
 # control characters (newlines too: every message is one line) and the bidirectional overrides
 # that make a terminal show text in another order than it is written
-_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+# and the line and paragraph separators (U+2028, U+2029) and invisible marks that would forge a
+# second line or hide text
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u200b-\u200f\u2028-\u202e\u2066-\u2069\ufeff]")
 
 
 def _escape(m: re.Match) -> str:
@@ -210,7 +212,20 @@ def stop_on_signals():
         yield flag
     finally:
         for sig, h in old.items():
-            signal.signal(sig, h)
+            # once stopping, a further signal (Ctrl-C pressed again while the run shuts down)
+            # ends the process at once and quietly, never with a KeyboardInterrupt traceback
+            signal.signal(sig, _exit_interrupted if flag and _CONSOLE[0] else h)
+
+
+_CONSOLE = [False]  # set by run(): this process is the flapcli command (not a library user)
+
+
+def _exit_interrupted(signum, frame) -> None:
+    try:
+        sys.stderr.write("interrupted\n")
+        sys.stderr.flush()
+    finally:
+        os._exit(EXIT_INTERRUPTED)
 
 
 def _console():
@@ -1254,9 +1269,13 @@ def run() -> None:
     # in this process (python -m puts the folder first), nor in any Python child it starts
     drop_working_folder_from_path()
     os.environ["PYTHONSAFEPATH"] = "1"
+    _CONSOLE[0] = True
     try:
         app(prog_name="flapcli")
         code: int = 0
+    except KeyboardInterrupt:  # a Ctrl-C outside a command's error boundary (startup, exit)
+        sys.stderr.write("interrupted\n")
+        code = EXIT_INTERRUPTED
     except SystemExit as exc:
         if exc.code is None or isinstance(exc.code, int):
             code = exc.code or 0

@@ -349,7 +349,10 @@ def run_folder(
             reason = (
                 "interrupted (Ctrl-C or SIGTERM)" if interrupted else f"{type(exc).__name__}: {exc}"[:300]
             )
-            man.close_quietly("interrupted" if interrupted else "failed", reason)
+            status = "interrupted" if interrupted else "failed"
+            if not man.close_quietly(status, reason):  # a full disk: the outputs must go instead
+                man.remove_outputs()
+                man.close_quietly(status, reason)  # with the space they freed
             raise
 
 
@@ -502,9 +505,36 @@ class Manifest:
         )
         self.write()
 
-    def close_quietly(self, status: str, reason: str) -> None:
-        """Finish as failed or interrupted without raising (the run is already failing)."""
+    def close_quietly(self, status: str, reason: str) -> bool:
+        """Finish as failed or interrupted without raising (the run is already failing);
+        False when the manifest could not be written either (a full disk)."""
         try:
             self.finish(status, partial=True, reason=reason)
+            return True
         except (OSError, OutputError):
-            pass
+            return False
+
+    def remove_outputs(self) -> list[str]:
+        """Remove the outputs this run wrote (files flapcli writes for its command, changed
+        since the run started; never a ``.partial`` history): when the manifest cannot say the
+        folder is partial, no output may look complete. Returns their names."""
+        from .columns import written_by
+
+        gone = []
+        try:
+            entries = list(os.scandir(self.folder))
+        except OSError:
+            return gone
+        for e in entries:
+            name = e.name
+            if name == "manifest.json" or name.endswith(".partial"):
+                continue
+            if not written_by(self.data["command"], name):
+                continue
+            try:
+                if e.is_file(follow_symlinks=False) and e.stat(follow_symlinks=False).st_mtime >= self.t0 - 1:
+                    os.unlink(e.path)
+                    gone.append(name)
+            except OSError:
+                pass
+        return gone

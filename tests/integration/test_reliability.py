@@ -410,3 +410,73 @@ def test_sigkill_of_an_optimisation_with_two_workers_leaves_none_and_force_runs(
     res = _run(tmp_path, "optimize", "de.yaml", "--out", "o", "--workers", "2", "--force")
     assert res.returncode == 0, res.stderr
     assert json.loads((tmp_path / "o" / "manifest.json").read_text())["status"] == "complete"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signals", [2, 3])
+def test_a_second_signal_while_stopping_exits_130_quietly(tmp_path, signals):
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    (tmp_path / "long.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 600 s\ncontroller: {type: open_loop}\nsimulation: {model: averaged}\n"
+    )
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [FLAPCLI, "fly", "long.yaml", "--out", str(out)],
+        cwd=tmp_path,
+        env=_env(),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+    def flying():
+        try:
+            return json.loads((out / "manifest.json").read_text()).get("stage") == "flying"
+        except (OSError, ValueError):
+            return False
+
+    try:
+        _wait_for(flying, 300, "the flight")
+        for _ in range(signals):  # back to back: the later ones land while the run stops
+            proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err
+
+
+# --------------------------------------------------------------------------- full disk
+@pytest.mark.parametrize("full_from", ["summary.json", "convergence.png", "columns.json"])
+def test_a_full_disk_while_an_optimisation_is_written_leaves_no_output_unmarked(
+    tmp_path, monkeypatch, full_from
+):
+    """From the write of ``full_from`` on, every write fails with ENOSPC, the manifest's too:
+    the outputs already written are removed (they freed their space), so that none of them
+    is left beside a manifest that does not say the run failed."""
+    import errno
+
+    import flapcli.report.io as io
+
+    real = io.atomic_write_bytes
+    full = []
+
+    def disk(path, data):
+        if Path(path).name == full_from:
+            full.append(True)
+        if full:
+            raise io.OutputError(f"{path}: cannot write ({os.strerror(errno.ENOSPC)})")
+        return real(path, data)
+
+    monkeypatch.setattr(io, "atomic_write_bytes", disk)
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    f = tmp_path / "opt.yaml"
+    f.write_text((CONFIGS / "min_power.yaml").read_text().replace("paper_vehicle", "veh"))
+    out = tmp_path / "o"
+    res = _invoke(["optimize", str(f), "--out", str(out)])
+    _one_line(res, 2, "No space left")
+    assert full
+    man = json.loads((out / "manifest.json").read_text())
+    left = sorted(p.name for p in out.iterdir() if not p.name.startswith(".") and p.name != "manifest.json")
+    assert man["partial"] is True and man["status"] != "complete"
+    assert left == [], left  # nothing that looks like a finished result
