@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import errno
 import io
+import itertools
 import os
 from pathlib import Path
 
@@ -13,6 +14,55 @@ import numpy as np
 from ..errors import OutputError
 from ..study.sweep import format_rows
 from .io import file_mode
+
+
+def results_size_bound(designs: int, columns: list[str]) -> int:
+    """The most bytes a results file of ``designs`` rows of ``columns`` can hold (each number at
+    most 32 characters, a reason at most 2,000): a larger file is not this sweep's."""
+    header = sum(len(c) + 1 for c in columns)
+    return header + designs * (32 * len(columns) + 2000)
+
+
+def _stream_results_lines(path: Path, max_bytes: int):
+    """The complete lines of a results file, decoded, one at a time (a cut last line is
+    dropped): only a regular file, within ``max_bytes``, of UTF-8 text without NUL bytes.
+
+    Raises
+    ------
+    OutputError
+        Naming the file and what is wrong with it (before a byte is read where it can).
+    """
+    import stat
+
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot read ({exc.strerror or exc}); refusing to resume") from None
+    fh = os.fdopen(fd, "rb")
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputError(f"{path}: not a regular file (a pipe, device or folder); refusing to resume")
+        if st.st_size > max_bytes:
+            raise OutputError(
+                f"{path}: {st.st_size} bytes, more than this sweep's designs can fill "
+                f"({max_bytes}); not its results, refusing to resume"
+            )
+        for lineno, raw in enumerate(iter(lambda: fh.readline(1 << 20), b""), start=1):
+            if b"\x00" in raw:
+                raise OutputError(f"{path}:{lineno}: NUL bytes, not a results file; refusing to resume")
+            if not raw.endswith(b"\n"):
+                if len(raw) >= 1 << 20:
+                    raise OutputError(f"{path}:{lineno}: a line over 1 MiB; refusing to resume")
+                return  # the last line, cut short by a kill: dropped
+            try:
+                yield raw.decode("utf-8").rstrip("\r\n")
+            except UnicodeDecodeError:
+                raise OutputError(
+                    f"{path}: not a results file (not UTF-8 text); refusing to resume"
+                ) from None
+    finally:
+        fh.close()
 
 
 class ResultsCSV:
@@ -64,10 +114,22 @@ class ResultsCSV:
             os.close(fd)
 
     def _repair(self) -> None:
-        data = self.path.read_bytes()
-        if data and not data.endswith(b"\n"):
-            with open(self.path, "r+b") as fh:
-                fh.truncate(data.rfind(b"\n") + 1)
+        """Drop a last line cut short by a kill (reading back from the end, not the whole)."""
+        with open(self.path, "r+b") as fh:
+            end = fh.seek(0, os.SEEK_END)
+            pos = end
+            while pos > 0:
+                step = min(pos, 1 << 16)
+                fh.seek(pos - step)
+                chunk = fh.read(step)
+                if pos == end and chunk.endswith(b"\n"):
+                    return  # whole lines
+                cut = chunk.rfind(b"\n")
+                if cut >= 0:
+                    fh.truncate(pos - step + cut + 1)
+                    return
+                pos -= step
+            fh.truncate(0)
 
     def append(self, rows: list[dict]) -> None:
         self.append_text(format_rows(rows, self.columns))
@@ -103,20 +165,11 @@ class ResultsCSV:
             Naming the file and line of the first row that cannot be trusted.
         """
         path = Path(path)
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise OutputError(f"{path}: cannot read ({exc.strerror or exc})") from None
-        if data and not data.endswith(b"\n"):
-            data = data[: data.rfind(b"\n") + 1]
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError:
-            raise OutputError(f"{path}: not a results file (not UTF-8 text); refusing to resume") from None
-        lines = text.splitlines()
-        if not lines:
+        lines = _stream_results_lines(path, max_bytes=results_size_bound(len(expected), columns))
+        first = next(lines, None)
+        if first is None:
             return set()
-        reader = csv.reader(lines)
+        reader = csv.reader(itertools.chain([first], lines))
         header = next(reader)
         if header != columns:
             raise OutputError(f"{path}:1: the header is not this sweep's columns; refusing to resume")

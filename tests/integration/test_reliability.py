@@ -388,7 +388,8 @@ def test_sigkill_of_a_sweep_with_two_workers_leaves_none_and_resume_runs(tmp_pat
         body, n = "  mass: {start: 85 mg, stop: 95 mg, num: 6}\nmetrics: [{fly: hover.yaml}]\n", 6
     else:
         body = (
-            "  mass: {start: 85 mg, stop: 95 mg, num: 100}\n  wing.length: {start: 14 mm, stop: 16 mm, num: 20}\n"
+            "  mass: {start: 85 mg, stop: 95 mg, num: 100}\n"
+            "  wing.length: {start: 14 mm, stop: 16 mm, num: 20}\n"
             "batch_size: 50\nmetrics: [derivatives, rank]\n"
         )
         n = 2000
@@ -480,3 +481,37 @@ def test_a_full_disk_while_an_optimisation_is_written_leaves_no_output_unmarked(
     left = sorted(p.name for p in out.iterdir() if not p.name.startswith(".") and p.name != "manifest.json")
     assert man["partial"] is True and man["status"] != "complete"
     assert left == [], left  # nothing that looks like a finished result
+
+
+# --------------------------------------------------------------------------- --resume reads safely
+@pytest.mark.parametrize("damage", ["fifo", "sparse-3GB", "nul-line", "nul-no-newline", "symlink"])
+def test_resume_refuses_a_results_file_it_cannot_trust_without_reading_it_whole(tmp_path, damage):
+    """A FIFO hung the resume, 3 GB of NUL bytes were read whole and then truncated to nothing:
+    each is refused in one line naming the file, and left as it was."""
+    f = _sweep_file(tmp_path)
+    out = tmp_path / "o"
+    assert _invoke(["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    results = out / "results.csv"
+    good = results.read_bytes()
+    results.unlink()
+    if damage == "fifo":
+        os.mkfifo(results)
+    elif damage == "sparse-3GB":
+        with open(results, "wb") as fh:
+            fh.truncate(3 * 10**9)  # a sparse file: no disk space used
+    elif damage == "nul-line":
+        results.write_bytes(good + b"\x00" * 100 + b"\n")
+    elif damage == "nul-no-newline":
+        results.write_bytes(b"\x00" * 100_000)
+    else:
+        (tmp_path / "elsewhere.csv").write_bytes(good)
+        results.symlink_to(tmp_path / "elsewhere.csv")
+    before = os.lstat(results)
+    res = _invoke(["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
+    _one_line(res, 2, "results.csv", "refusing to resume")
+    after = os.lstat(results)
+    assert (after.st_size, after.st_mtime_ns, after.st_mode) == (
+        before.st_size,
+        before.st_mtime_ns,
+        before.st_mode,
+    )
