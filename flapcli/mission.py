@@ -152,12 +152,46 @@ class Mission:
         x0 = self.initial.position[0]
         if g is not None and not x0 > g:
             out.append(("initial.position", f"starts at X = {x0:g} m, at or below the ground ({g:g} m)"))
+        out.extend(_initial_within_stop_rules(self.initial, self.settings))
         ctype = getattr(self.controller, "type", None)
         if ctype == "wingbeat" and not self.waypoints:
             out.append(("waypoints", "a wingbeat controller needs waypoints"))
         if ctype == "open_loop":
             out.extend(_open_loop_within_limits(self.controller, self.vehicle))
         return out
+
+
+def _initial_within_stop_rules(
+    initial: InitialConditions, settings: SimulationSettings
+) -> list[tuple[str, str]]:
+    """An initial state the stop rules end at once (tilted beyond ``max_tilt_deg``, faster
+    than ``max_speed``) is refused: the flight would be reported diverged at t = 0."""
+    from .dynamics import quat_from_euler
+
+    out = []
+    att = initial.attitude_deg
+    if all(math.isfinite(a) for a in att):
+        q = quat_from_euler(*(math.radians(a) for a in att))
+        cos_tilt = 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3])  # the stop rule's tilt (body x from up)
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(cos_tilt)))))
+        if tilt > settings.max_tilt_deg:
+            out.append(
+                (
+                    "initial.attitude_deg",
+                    f"starts {tilt:.4g} deg from vertical, beyond simulation.max_tilt_deg = "
+                    f"{settings.max_tilt_deg:g} deg (the flight would stop at once)",
+                )
+            )
+    speed = math.sqrt(sum(v * v for v in initial.velocity))
+    if math.isfinite(speed) and speed > settings.max_speed:
+        out.append(
+            (
+                "initial.velocity",
+                f"starts at {speed:.4g} m/s, beyond simulation.max_speed = {settings.max_speed:g} m/s "
+                "(the flight would stop at once)",
+            )
+        )
+    return out
 
 
 def _open_loop_within_limits(spec, vehicle: Vehicle) -> list[tuple[str, str]]:

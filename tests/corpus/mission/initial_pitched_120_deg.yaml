@@ -1,0 +1,3 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.05 s
+initial: {attitude_deg: [0, 120, 0]}
