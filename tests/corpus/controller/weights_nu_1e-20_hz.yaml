@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.05 s
+waypoints: [{time: 0 s, position: [0, 0, 0]}]
+controller: {type: wingbeat, weights: {nu: 1e-20 Hz}}
