@@ -47,8 +47,11 @@ def run(cfg: Path, workers: int, out: Path) -> tuple[float, dict]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=64)
+    ap.add_argument("--keep", type=Path, help="keep the two runs' folders here (w1, w2)")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = args.keep or Path(tmp)
+        d.mkdir(parents=True, exist_ok=True)
         cfg = config(Path(d), args.samples)
         runs = {w: run(cfg, w, Path(d) / f"w{w}") for w in (1, 2)}
         same = (Path(d) / "w1" / "results.csv").read_bytes() == (Path(d) / "w2" / "results.csv").read_bytes()

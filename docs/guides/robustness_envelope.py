@@ -265,18 +265,37 @@ def tolerance_study(workers: int = 2) -> dict:
     }
 
 
+def study_from(folder: Path) -> dict:
+    """The tolerance study as a finished ``flapcli sweep configs/tolerance_study.yaml`` folder
+    has it (its summary.json and results.csv)."""
+    import pandas as pd
+
+    s = json.loads((folder / "summary.json").read_text())
+    df = pd.read_csv(folder / "results.csv", keep_default_na=False, na_values=[""])
+    return {
+        "parameters": list(df.columns[2 : df.columns.get_loc("status")]),  # design_index, design_id first
+        "flights": s["flights"],
+        "fly_status_fractions": s["fly_status_fractions"],
+        "tracking_percentiles": s["tracking_percentiles"],
+        "warnings": sorted({w for ws in df["fly_warnings"].dropna() for w in str(ws).split("; ") if w}),
+    }
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", action="append", help="probe(s) to refresh (default all that exist)")
     ap.add_argument("--no-design-models", action="store_true")
     ap.add_argument("--study", action="store_true", help="run only the tolerance study")
+    ap.add_argument(
+        "--study-from", type=Path, help="record the tolerance study from a finished sweep folder instead"
+    )
     args = ap.parse_args(argv)
     from flapcli.missions import build_controller
 
     data = json.loads(OUT.read_text()) if OUT.exists() else {}
     data.setdefault("envelope", {})
-    if args.study:
-        data["tolerance_study"] = tolerance_study()
+    if args.study or args.study_from:
+        data["tolerance_study"] = study_from(args.study_from) if args.study_from else tolerance_study()
         OUT.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
         print(json.dumps(data["tolerance_study"], indent=1))
         return
