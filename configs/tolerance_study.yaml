@@ -1,6 +1,7 @@
 # Manufacturing tolerances of the paper vehicle, flown on the paper mission with ONE controller:
 # designed once for the nominal vehicle (fly_design: nominal) and flown by 64 vehicles drawn
-# within their tolerances. statistics.csv and summary.json give the share of the flights ok,
+# within their tolerances, each in a 0.2 m/s draught from its own random horizontal direction
+# and with its own draw of sensor noise (0.1 mm, 0.2 deg: paper_mission_draught.yaml). statistics.csv and summary.json give the share of the flights ok,
 # degraded and diverged and the percentiles of their tracking errors; tracking_errors.png draws
 # the distribution of the largest errors with the mission's tolerance.
 name: tolerance-study
@@ -19,4 +20,6 @@ parameters:
   wing.length: {low: 14.55 mm, high: 15.45 mm}
   wing_left.chord: {low: 3.88 mm, high: 4.12 mm}     # the left wing, independently: +-3 %
   wing_left.length: {low: 14.55 mm, high: 15.45 mm}
-metrics: [{fly: paper_mission.yaml}]
+  fly.wind_heading: {low: 0 deg, high: 360 deg}      # the draught's direction, uniform
+  fly.seed: {low: 0, high: 1000000}                  # each flight's own sensor noise
+metrics: [{fly: paper_mission_draught.yaml}]

@@ -186,10 +186,22 @@ def _small_tolerance_study(tmp_path, samples=4):
     """configs/tolerance_study.yaml with ``samples`` designs, each flying a short kicked hover
     instead of the paper mission."""
     shutil.copy(CONFIGS / "paper_vehicle.yaml", tmp_path / "paper_vehicle.yaml")
-    _hover(tmp_path, "short.yaml", duration="0.4 s", vehicle="paper_vehicle.yaml")
+    f = _hover(
+        tmp_path,
+        "short.yaml",
+        duration="0.4 s",
+        vehicle="paper_vehicle.yaml",
+        controller="{type: wingbeat, feedback: {wind_trim: false}}",
+    )
+    # the draught and the sensors of paper_mission_draught.yaml
+    f.write_text(
+        f.read_text() + "environment: {wind: [0, 0, 0.2 m/s]}\n"
+        "sensors: {position_noise: 0.1 mm, attitude_noise: 0.2 deg, seed: 1}\n"
+    )
     text = (CONFIGS / "tolerance_study.yaml").read_text()
-    small = text.replace("samples: 64", f"samples: {samples}").replace("paper_mission.yaml", "short.yaml")
-    assert small != text and "fly_design: nominal" in small
+    small = text.replace("samples: 64", f"samples: {samples}")
+    small = small.replace("paper_mission_draught.yaml", "short.yaml")
+    assert "short.yaml" in small and f"samples: {samples}" in small and "fly_design: nominal" in small
     f = tmp_path / "tolerance_study.yaml"
     f.write_text(small)
     return f
@@ -213,6 +225,8 @@ def test_tolerance_study_is_the_same_on_one_worker_two_workers_and_dask(tmp_path
     assert (tmp_path / "dask" / "results.csv").read_text() == text
     assert len(one) == len(two) == len(dask) == 4
     assert one["fly_trim_frequency_hz"].nunique() == 1 and one["inertia_scale"].nunique() == 4
+    # each flight in its own draught direction, with its own sensor noise
+    assert one["fly.wind_heading"].nunique() == 4 and one["fly.seed"].nunique() == 4
     for name in ("one", "two", "dask"):
         s = json.loads((tmp_path / name / "summary.json").read_text())
         assert s["fly_design"] == "nominal" and s["nominal_design_s"] > 0 and s["flights"] == 4
@@ -229,3 +243,33 @@ def test_inertia_scale_scales_every_principal_moment(paper):
     given = replace(paper, inertia=(1e-9, 2e-9, 2.5e-9), inertia_scale=0.8)
     assert given.inertia_diag == pytest.approx([0.8e-9, 1.6e-9, 2.0e-9], rel=1e-15)
     assert apply_parameters(paper, {"inertia_scale": 1.1}).inertia_diag == pytest.approx(1.1 * box, rel=1e-15)
+
+
+def test_mission_parameters_turn_the_wind_and_seed_the_sensors():
+    """fly.wind_heading turns the steady wind about the vertical (speed and vertical part kept;
+    heading as the waypoints': 0 toward +Z, +90 deg toward -Y); fly.seed seeds the sensors."""
+    from flapcli.study.metrics import apply_mission_parameters
+
+    m = load_mission(CONFIGS / "paper_mission_draught.yaml")
+    assert m.environment.wind == pytest.approx((0.0, 0.0, 0.2)) and m.sensors.seed == 1
+    t = apply_mission_parameters(m, {"fly.wind_heading": math.radians(90.0), "fly.seed": 7.9, "mass": 1.0})
+    assert t.environment.wind == pytest.approx((0.0, -0.2, 0.0), abs=1e-15)
+    assert t.sensors.seed == 7 and t.sensors.position_noise == m.sensors.position_noise
+    assert t.vehicle == m.vehicle  # vehicle paths are not the mission's
+    back = apply_mission_parameters(m, {"fly.wind_heading": 0.0})
+    assert back.environment.wind == pytest.approx(m.environment.wind, abs=1e-15)
+
+
+def test_mission_parameters_need_a_mission_that_has_what_they_change(tmp_path):
+    _vehicle(tmp_path)
+    _hover(tmp_path)  # still air, no sensors
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "vehicle: veh.yaml\ndesign: monte_carlo\nsamples: 2\n"
+        "parameters: {fly.wind_heading: {low: 0 deg, high: 360 deg}, fly.seed: {low: 0, high: 9}}\n"
+        "metrics: [{fly: hover.yaml}]\n"
+    )
+    res = runner.invoke(app, ["validate", str(f)])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert "parameters.fly.wind_heading" in res.output and "no horizontal steady wind" in res.output
+    assert "parameters.fly.seed" in res.output
