@@ -26,7 +26,7 @@ ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
 def config(folder: Path, samples: int) -> Path:
     """configs/tolerance_study.yaml with its files named absolutely (and ``samples`` designs)."""
     text = (ROOT / "configs" / "tolerance_study.yaml").read_text()
-    for name in ("paper_vehicle.yaml", "paper_mission.yaml"):
+    for name in ("paper_vehicle.yaml", "paper_mission_draught.yaml"):
         text = text.replace(f" {name}", f" {ROOT / 'configs' / name}")
     text = text.replace("samples: 64", f"samples: {samples}")
     f = folder / "tolerance_study.yaml"

@@ -174,7 +174,12 @@ def fly_once(mission, controller) -> dict:
     """One flight of ``mission`` with a fresh copy of ``controller``: what the guide quotes."""
     from flapcli.missions import fly
 
-    res = fly(mission, controller=copy.deepcopy(controller))
+    ctl = copy.deepcopy(controller)
+    if getattr(mission, "sensors", None) is not None:  # the controller reads through them
+        from flapcli.control.sensors import SensedController
+
+        ctl = SensedController(ctl, mission.sensors)
+    res = fly(mission, controller=ctl)
     s = res.summary()
     return {
         "status": s["status"],
@@ -286,17 +291,19 @@ def main(argv=None) -> None:
     ap.add_argument("--only", action="append", help="probe(s) to refresh (default all that exist)")
     ap.add_argument("--no-design-models", action="store_true")
     ap.add_argument("--study", action="store_true", help="run only the tolerance study")
+    ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default: beside this file)")
     ap.add_argument(
         "--study-from", type=Path, help="record the tolerance study from a finished sweep folder instead"
     )
     args = ap.parse_args(argv)
     from flapcli.missions import build_controller
 
-    data = json.loads(OUT.read_text()) if OUT.exists() else {}
+    out = args.out
+    data = json.loads(out.read_text()) if out.exists() else {}
     data.setdefault("envelope", {})
     if args.study or args.study_from:
         data["tolerance_study"] = study_from(args.study_from) if args.study_from else tolerance_study()
-        OUT.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
         print(json.dumps(data["tolerance_study"], indent=1))
         return
     m = paper_mission()
@@ -313,8 +320,27 @@ def main(argv=None) -> None:
         data["envelope"][name] = envelope(probe, m, ctl, log=lambda s: print(s, file=sys.stderr))
     if not args.no_design_models and not args.only:
         data["design_models"] = design_models()
-    OUT.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
     print(table(data))
+
+
+def study_text(data: dict) -> str:
+    """The guide's sentence on the tolerance study, from the JSON."""
+    t = data["tolerance_study"]
+    fr = t["fly_status_fractions"]
+    pos = t["tracking_percentiles"].get("fly_max_position_error_m", {})
+    att = t["tracking_percentiles"].get("fly_max_attitude_error_deg", {})
+    out = (
+        f"Of its {t['flights']} flights, {100 * fr['ok']:.3g} % are `ok`, {100 * fr['degraded']:.3g} % "
+        f"`degraded` and {100 * fr['diverged']:.3g} % `diverged`."
+    )
+    if pos and att:
+        out += (
+            f" Over the flights that finished, the largest position error has a median of "
+            f"{1e3 * pos['p50']:.3g} mm and a 95th percentile of {1e3 * pos['p95']:.3g} mm, the largest "
+            f"attitude error {att['p50']:.3g} and {att['p95']:.3g} deg."
+        )
+    return out
 
 
 def _fmt(x: float | None, unit: str) -> str:

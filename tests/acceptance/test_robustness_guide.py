@@ -51,6 +51,11 @@ def test_the_guide_quotes_the_envelope_the_script_wrote():
         assert bad["warnings"][0].startswith("tracking: attitude error")
         assert f"{e[k]['at_largest_ok']['max_attitude_error_deg']:.3g}" == att
     assert "4.78 and 4.86 deg" in page
+    assert e["chord_left_shorter"]["largest_ok"] == 1.75 and "a left chord 1.75 % shorter" in page
+    # the tolerance study's sentence
+    start = page.index("<!-- tolerance study")
+    end = page.index("<!-- end of the tolerance study -->")
+    assert page[start:end].split("\n", 1)[1].strip() == envelope.study_text(_data())
     # the kick the page describes is the suite's
     assert KICK_ATTITUDE_DEG == (0.0, 0.3, -0.2) and all(KICK_RATES)
     assert "a tilt of 0.3 deg in pitch and 0.2 deg in yaw" in page
