@@ -79,12 +79,12 @@ def _gust_z(m, x):
 
 
 def _noise(m, x):
-    """Sensor noise x times (0.1 mm, 0.2 deg, 5 deg/s; velocity 0.1 mm over a wingbeat's 1/120 s)."""
+    """Sensor noise x times (0.1 mm, 0.2 deg, 5 deg/s) on the position, attitude and rates (the
+    velocity read exactly)."""
     from flapcli.control.sensors import Sensors  # type: ignore[import-not-found]
 
     s = Sensors(
         position_noise=x * 0.1e-3,
-        velocity_noise=x * 0.1e-3 * 120.0,
         attitude_noise=x * math.radians(0.2),
         rate_noise=x * math.radians(5.0),
         seed=1,
@@ -143,7 +143,7 @@ PROBES = {
         ),
         Probe(
             "sensor_noise",
-            "sensor noise, times (0.1 mm, 0.2 deg, 5 deg/s) standard deviations",
+            "sensor noise, times (0.1 mm, 0.2 deg, 5 deg/s) standard deviations (position, attitude, rates)",
             "x",
             (0.5, 1, 2, 3, 5, 7, 10),
             _noise,
