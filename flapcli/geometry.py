@@ -18,8 +18,9 @@ def chord_at(wing: Wing, r: np.ndarray | float) -> np.ndarray:
     """Chord c(r) (m) at span r (m) from the root; zero outside [0, R]."""
     r = np.asarray(r, dtype=float)
     c, b, R = wing.chord, wing.taper_start, wing.length
-    taper = c * (R - r) / (R - b)
-    out = np.where(r < b, c, taper)
+    L = R - b
+    taper = c * (R - r) / (L if L > 0 else 1.0)  # a rectangular wing (b = R) has no taper
+    out = np.where(r < b, c, taper) if L > 0 else np.where(r <= R, c, 0.0)
     return np.where((r < 0) | (r > R), 0.0, out)
 
 
@@ -51,7 +52,9 @@ class Planform:
 def planform_moments(chord, taper_start, length) -> dict[str, np.ndarray]:
     """Area moments of the planform for scalars or arrays of designs (broadcast), closed form.
 
-    Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R], L = R - b.
+    Rectangle [0, b] plus a linear taper c (R - r) / L on [b, R], L = R - b. The taper's
+    integrals are written with the factor L taken out (no division by L), so a rectangular
+    wing, b = R, is the limit L -> 0 exactly.
 
     Returns
     -------
@@ -61,14 +64,11 @@ def planform_moments(chord, taper_start, length) -> dict[str, np.ndarray]:
     """
     c, b, R = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (chord, taper_start, length)))
     L = R - b
-    IA = c * b**3 / 3 + c / L * (R**4 / 12 - R * b**3 / 3 + b**4 / 4)
-    I3 = c * b**4 / 4 + c / L * (R * (R**4 - b**4) / 4 - (R**5 - b**5) / 5)
-
-    # integral r^2 c^2 dr: rectangle c^2 b^3/3; taper c^2/L^2 integral r^2 (R - r)^2 dr.
-    def _taper_sq(r):
-        return R**2 * r**3 / 3 - R * r**4 / 2 + r**5 / 5
-
-    I2c2 = c**2 * b**3 / 3 + c**2 / L**2 * (_taper_sq(R) - _taper_sq(b))
+    # integral_b^R r^k (R - r) dr / L for k = 2, 3 (the factor L^2 divided out)
+    IA = c * b**3 / 3 + c * L * (R**2 + 2 * R * b + 3 * b**2) / 12
+    I3 = c * b**4 / 4 + c * L * (R**3 + 2 * R**2 * b + 3 * R * b**2 + 4 * b**3) / 20
+    # integral r^2 c^2 dr: rectangle c^2 b^3/3; taper c^2/L^2 integral_0^L (R - s)^2 s^2 ds
+    I2c2 = c**2 * b**3 / 3 + c**2 * L * (R**2 / 3 - R * L / 2 + L**2 / 5)
     return {"area": c * b + c * L / 2, "IA": IA, "I3": I3, "I2c2": I2c2}
 
 

@@ -33,7 +33,8 @@ class Wing:
     chord : float
         Chord c (m), constant from the root out to ``taper_start``.
     taper_start : float
-        Span b (m) where the chord starts tapering linearly to zero at the tip.
+        Span b (m) where the chord starts tapering linearly to zero at the tip (equal to
+        ``length``: a rectangular wing).
     length : float
         Span R (m) from the root to the tip.
     alpha : float
@@ -51,11 +52,12 @@ class Wing:
 
     def check(self) -> list[tuple[str, str]]:
         out = []
-        if np.isfinite(self.length) and self.taper_start >= 0 and not self.taper_start < self.length:
+        if np.isfinite(self.length) and self.taper_start >= 0 and not self.taper_start <= self.length:
             out.append(
                 (
                     "taper_start",
-                    f"taper_start must be below length ({self.taper_start:g} m >= {self.length:g} m)",
+                    f"taper_start must be at most length ({self.taper_start:g} m > {self.length:g} m; "
+                    "equal: a rectangular wing)",
                 )
             )
         if not 0 < self.alpha < np.pi / 2:

@@ -44,3 +44,35 @@ def test_gauss_span_nodes_exact_for_still_air_loads(paper):
     c = chord_at(paper.wing, r)
     assert np.sum(w * r**2 * c) == pytest.approx(pf.IA, rel=1e-13)
     assert np.sum(w * r**3 * c) / pf.IA == pytest.approx(pf.ycp, rel=1e-13)
+
+
+@pytest.mark.parametrize("b_frac", [0.0, 0.3, 0.999999, 1.0])
+def test_planform_integrals_against_quadrature_including_the_rectangular_limit(b_frac):
+    """The closed forms (the taper's factor L = R - b taken out) against composite Gauss
+    quadrature of c(r) r^k on each straight piece (exact for these polynomials, to round-off):
+    a rectangular wing (b = R) is the limit, with no division by R - b."""
+    from flapcli.geometry import gauss_legendre, planform_moments
+    from flapcli.vehicle import Wing
+
+    c, R = 4e-3, 15e-3
+    wing = Wing(chord=c, taper_start=b_frac * R, length=R, alpha=0.7)
+    x, w = gauss_legendre(8)
+    tot = {"area": 0.0, "IA": 0.0, "I3": 0.0, "I2c2": 0.0}
+    for lo, hi in ((0.0, wing.taper_start), (wing.taper_start, R)):
+        if hi <= lo:
+            continue
+        r = lo + (hi - lo) * (x + 1) / 2
+        # the chord just inside the piece (c(r) is continuous, the Gauss nodes are interior)
+        cr = chord_at(wing, r)
+        wt = w * (hi - lo) / 2
+        tot["area"] += float(wt @ cr)
+        tot["IA"] += float(wt @ (cr * r**2))
+        tot["I3"] += float(wt @ (cr * r**3))
+        tot["I2c2"] += float(wt @ (cr**2 * r**2))
+    m = planform_moments(c, wing.taper_start, R)
+    for k, v in tot.items():
+        assert float(m[k]) == pytest.approx(v, rel=1e-12), k
+    if b_frac == 1.0:  # the rectangle: c R, c R^3 / 3, c R^4 / 4, c^2 R^3 / 3
+        assert float(m["IA"]) == pytest.approx(c * R**3 / 3, rel=1e-14)
+        assert float(m["I3"]) == pytest.approx(c * R**4 / 4, rel=1e-14)
+        assert float(m["area"]) == pytest.approx(c * R, rel=1e-14)
