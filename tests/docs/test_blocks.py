@@ -1,0 +1,182 @@
+"""Every code block of the documentation runs (see :mod:`tests.docs.blocks` for how each kind
+is checked), so that no command, file or quoted output in the docs can go stale unseen."""
+
+from __future__ import annotations
+
+import doctest
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from .blocks import ROOT, blocks, console_steps, missing_lines, pages
+
+KINDS = {"yaml", "bash", "console", "pycon", "json", "text"}
+
+#: (page, the line introducing a json block) -> the test that compares it with what flapcli prints
+CHECKED_ELSEWHERE = {
+    (
+        "docs/guides/design-studies.md",
+        "`flapcli optimize configs/min_power.yaml --json` prints, for example:",
+    ): "tests/integration/test_cli_optimize.py::test_the_design_guide_quotes_this_output",
+}
+
+ALL = [b for p in pages() if p.exists() for b in blocks(p)]
+
+
+def _front_door(b) -> bool:
+    """The install and test-suite commands: .ci/run runs them (test_the_front_door_is_what_ci_runs)."""
+    return "pip install" in b.text or "python -m pytest" in b.text
+
+
+def _dask(b) -> bool:
+    return "dask scheduler" in b.text
+
+
+def _env(tmp_path: Path) -> dict:
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
+    env["COLUMNS"] = "80"  # the docs show the terminal at 80 columns
+    env["FLAPCLI_REPORTS"] = str(tmp_path / "reports")
+    env.pop("FORCE_COLOR", None)
+    env["NO_COLOR"] = "1"
+    return env
+
+
+def _scratch(tmp_path: Path) -> Path:
+    work = tmp_path / "work"
+    shutil.copytree(ROOT / "configs", work / "configs")
+    return work
+
+
+def _bash(script: str, cwd: Path, env: dict, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        ["bash", "-ec", script], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
+
+
+def test_every_block_is_of_a_kind_the_tests_check():
+    assert ALL, "no docs pages found"
+    bad = [f"{b.name} ({b.lang or 'no language'})" for b in ALL if b.lang not in KINDS]
+    assert not bad, f"a code block must say what it is, one of {sorted(KINDS)}: {bad}"
+
+
+def test_text_blocks_hold_nothing_to_run():
+    for b in ALL:
+        if b.lang == "text":
+            assert not re.search(r"^\s*(\$ |>>> |flapcli )", b.text, re.M), b.name
+
+
+@pytest.mark.parametrize("b", [b for b in ALL if b.lang == "yaml"], ids=lambda b: b.name)
+def test_yaml_blocks_validate(b, tmp_path):
+    work = _scratch(tmp_path)
+    path = work / "configs" / "docs_block.yaml"
+    path.write_text(b.text)
+    out = subprocess.run(
+        [sys.executable, "-m", "flapcli", "validate", str(path)],
+        capture_output=True,
+        text=True,
+        env=_env(tmp_path),
+    )
+    assert out.returncode == 0, f"{b.name}: {out.stdout}{out.stderr}"
+    shipped = re.search(r"`(configs/[\w.]+\.yaml)`:$", b.before)
+    if shipped:  # shown as a shipped file: it is (part of) that file
+        assert b.text in (ROOT / shipped.group(1)).read_text(), f"{b.name} is not {shipped.group(1)}"
+
+
+def _command_pages():
+    return [
+        p
+        for p in pages()
+        if p.exists()
+        and any(b.lang in ("bash", "console") and not _front_door(b) and not _dask(b) for b in blocks(p))
+    ]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", _command_pages(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_commands_of_each_page_run(page, tmp_path):
+    """A page's bash and console blocks, in order, in one scratch folder (a later block may use
+    what an earlier one wrote, as a reader following the page would)."""
+    work, env = _scratch(tmp_path), _env(tmp_path)
+    for b in blocks(page):
+        if b.lang == "bash" and not _front_door(b) and not _dask(b):
+            out = _bash(b.text, work, env)
+            assert out.returncode == 0, f"{b.name}: exit {out.returncode}\n{out.stdout}\n{out.stderr}"
+        elif b.lang == "console":
+            for command, quoted in console_steps(b.text):
+                out = _bash(command, work, env)
+                assert out.returncode == 0, f"{b.name}: {command}: exit {out.returncode}\n{out.stderr}"
+                missing = missing_lines(quoted, out.stdout + "\n" + out.stderr)
+                assert not missing, (
+                    f"{b.name}: {command} no longer prints\n"
+                    + "\n".join(missing)
+                    + (f"\n--- it prints:\n{out.stdout}\n{out.stderr}")
+                )
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("b", [b for b in ALL if _dask(b)], ids=lambda b: b.name)
+def test_the_dask_cluster_recipe_runs(b, tmp_path):
+    """The cluster recipe on this machine: SCHEDULER is 127.0.0.1 and the port a free one (the
+    documented 8786 may be taken by another run)."""
+    port = _free_port()
+    script = b.text.replace("SCHEDULER:8786", f"127.0.0.1:{port}").replace("--port 8786", f"--port {port}")
+    script = "trap 'kill $(jobs -p) 2>/dev/null' EXIT\n" + script.replace(
+        "dask scheduler", "dask scheduler --no-dashboard"
+    )
+    out = _bash(script, _scratch(tmp_path), _env(tmp_path), timeout=300)
+    assert out.returncode == 0, f"{b.name}: exit {out.returncode}\n{out.stdout}\n{out.stderr}"
+
+
+def test_the_front_door_is_what_ci_runs():
+    """README's two commands: the install is .ci/run's (which adds only -q and `python -m`), and
+    the test command is .ci/run's exactly."""
+    ci = (ROOT / ".ci" / "run").read_text()
+    readme = [b for b in blocks(ROOT / "README.md") if b.lang == "bash"]
+    install = next(b.text for b in readme if "pip install" in b.text)
+    pip = re.search(r"pip install (.*?)(?: &&|$)", install, re.M).group(1)
+    assert f"python -m pip install -q {pip}" in ci, pip
+    test = next(b.text for b in readme if "python -m pytest" in b.text)
+    command = re.search(r"python -m pytest.*", test).group(0).strip()
+    assert re.search(rf"^{re.escape(command)}$", ci, re.M), command
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "page",
+    [p for p in pages() if p.exists() and any(b.lang == "pycon" for b in blocks(p))],
+    ids=lambda p: str(p.relative_to(ROOT)),
+)
+def test_python_examples_of_each_page_run(page, monkeypatch, tmp_path):
+    """A page's pycon blocks as one doctest, from the repository root (they read configs/)."""
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setenv("FLAPCLI_REPORTS", str(tmp_path / "reports"))
+    text = "\n".join(b.text for b in blocks(page) if b.lang == "pycon")
+    rel = str(page.relative_to(ROOT))
+    test = doctest.DocTestParser().get_doctest(text, {}, rel, rel, 0)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    runner.run(test)
+    assert runner.failures == 0 and runner.tries > 0
+
+
+def test_json_blocks_are_compared_by_a_named_test():
+    for b in ALL:
+        if b.lang != "json":
+            continue
+        key = (str(b.page.relative_to(ROOT)), b.before)
+        assert key in CHECKED_ELSEWHERE, f"{b.name}: which test compares this output? ({b.before!r})"
+        path, name = CHECKED_ELSEWHERE[key].split("::")
+        source = (ROOT / path).read_text()
+        assert f"def {name}(" in source and key[0] in source and key[1] in source, CHECKED_ELSEWHERE[key]
