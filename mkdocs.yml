@@ -23,6 +23,7 @@ nav:
       - Getting started: guides/getting-started.md
       - Vehicles and missions: guides/vehicles-and-missions.md
       - The controller: guides/controller.md
+      - Designing on the simplified model: guides/controller-design-models.md
       - Design studies: guides/design-studies.md
       - Robustness: guides/robustness.md
       - Figures: guides/figures.md

@@ -1,5 +1,5 @@
 """Issue 15's acceptance criteria for the library: Table 2 hover power by three routes, the
-README example's optimum against its analytic structure and a dense grid, optimum.yaml that
+design guide's example optimum against its analytic structure and a dense grid, optimum.yaml that
 loads and flies."""
 
 import math
@@ -150,8 +150,8 @@ def test_optimum_yaml_validates_and_hovers(tmp_path, paper):
 
 @pytest.mark.slow
 def test_readme_sequence_the_optimum_flies_the_paper_mission(tmp_path):
-    """README 'Designing a vehicle': flapcli optimize writes optimum.yaml; a copy of the paper
-    mission with `vehicle: optimum.yaml` (the README's sed) validates and flies (here its
+    """The design-studies guide: flapcli optimize writes optimum.yaml; a copy of the paper
+    mission with `vehicle: optimum.yaml` (the guide's sed) validates and flies (here its
     first leg, 3 s) at the optimum's 110 Hz, costing its hover power."""
     import json
     import re

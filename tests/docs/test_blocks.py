@@ -29,9 +29,26 @@ CHECKED_ELSEWHERE = {
 ALL = [b for p in pages() if p.exists() for b in blocks(p)]
 
 
+CI = (ROOT / ".ci" / "run").read_text()
+
+#: commands shown but not run here, and why
+NOT_RUN = {
+    "uv pip compile": "refreshes the pins from the package registry: it needs the network and its "
+    "answer is whatever the registry holds that day",
+}
+
+
+def _commands(b) -> list[str]:
+    return [ln.split(" #")[0].strip() for ln in b.text.splitlines() if ln.strip() and not ln.startswith("#")]
+
+
 def _front_door(b) -> bool:
-    """The install and test-suite commands: .ci/run runs them (test_the_front_door_is_what_ci_runs)."""
-    return "pip install" in b.text or "python -m pytest" in b.text
+    """Blocks that CI runs: the install, the test suite, the gates (test_the_front_door_is_what_ci_runs
+    and test_the_gates_are_what_ci_runs check that they are .ci/run's), and those in NOT_RUN."""
+    if "pip install" in b.text or "python -m pytest" in b.text or any(k in b.text for k in NOT_RUN):
+        return True
+    ci_lines = {ln.strip() for ln in CI.splitlines()}
+    return all(c in ci_lines for c in _commands(b))
 
 
 def _dask(b) -> bool:
@@ -51,6 +68,7 @@ def _env(tmp_path: Path) -> dict:
 def _scratch(tmp_path: Path) -> Path:
     work = tmp_path / "work"
     shutil.copytree(ROOT / "configs", work / "configs")
+    (work / "docs" / "reference").mkdir(parents=True)  # where the generated pages are written
     return work
 
 
@@ -142,15 +160,27 @@ def test_the_dask_cluster_recipe_runs(b, tmp_path):
 
 def test_the_front_door_is_what_ci_runs():
     """README's two commands: the install is .ci/run's (which adds only -q and `python -m`), and
-    the test command is .ci/run's exactly."""
-    ci = (ROOT / ".ci" / "run").read_text()
+    the test command is .ci/run's exactly; so is every install the other pages show."""
     readme = [b for b in blocks(ROOT / "README.md") if b.lang == "bash"]
-    install = next(b.text for b in readme if "pip install" in b.text)
-    pip = re.search(r"pip install (.*?)(?: &&|$)", install, re.M).group(1)
-    assert f"python -m pip install -q {pip}" in ci, pip
+    assert any("pip install" in b.text for b in readme) and any("python -m pytest" in b.text for b in readme)
+    for b in ALL:
+        if b.lang == "bash" and "pip install" in b.text:
+            pip = re.search(r"pip install (.*?)(?: &&|$)", b.text, re.M).group(1)
+            assert f"python -m pip install -q {pip}" in CI, f"{b.name}: {pip}"
     test = next(b.text for b in readme if "python -m pytest" in b.text)
     command = re.search(r"python -m pytest.*", test).group(0).strip()
-    assert re.search(rf"^{re.escape(command)}$", ci, re.M), command
+    assert re.search(rf"^{re.escape(command)}$", CI, re.M), command
+
+
+def test_the_gates_are_what_ci_runs():
+    """CONTRIBUTING's list of gates is .ci/run's, in its order."""
+    (gates,) = [b for b in blocks(ROOT / "CONTRIBUTING.md") if b.lang == "bash" and "mypy" in b.text]
+    ci_lines = [ln.strip() for ln in CI.splitlines()]
+    positions = [ci_lines.index(c) for c in _commands(gates)]
+    assert positions == sorted(positions), "CONTRIBUTING lists the gates in another order than .ci/run"
+    ran = [ln for ln in ci_lines if ln.split(" ")[0] in ("ruff", "mypy", "lint-imports", "mkdocs", "python")]
+    ran = [ln for ln in ran if not ln.startswith("python3 -m venv") and "pip install" not in ln]
+    assert ran == _commands(gates), "a gate of .ci/run is missing from CONTRIBUTING (or the reverse)"
 
 
 @pytest.mark.slow
@@ -180,3 +210,18 @@ def test_json_blocks_are_compared_by_a_named_test():
         path, name = CHECKED_ELSEWHERE[key].split("::")
         source = (ROOT / path).read_text()
         assert f"def {name}(" in source and key[0] in source and key[1] in source, CHECKED_ELSEWHERE[key]
+
+
+def test_quoted_output_is_compared_number_by_number():
+    """The comparison can fail: a changed digit beyond the tolerance, a changed word, a count."""
+    from .blocks import line_matches
+
+    assert line_matches("rms 0.027 mm, largest 0.0846 mm", "rms 0.027 mm, largest 0.0847 mm")  # 1 unit
+    assert not line_matches("rms 0.027 mm, largest 0.0846 mm", "rms 0.027 mm, largest 0.0848 mm")
+    assert not line_matches("rms 0.027 mm", "rms 0.027 m")
+    assert not line_matches("rank 4/6", "rank 5/6")  # whole numbers exactly
+    assert line_matches("simulated in ... s (...x real time)", "simulated in 6.73 s (2.1x real time)")
+    assert line_matches("cond 9.11e+04", "cond 9.12e+04")
+    assert not line_matches("cond 9.11e+04", "cond 9.13e+04")
+    assert missing_lines(["a 1", "c 3"], "a 1\nb 2\nc 3") == []
+    assert missing_lines(["c 3", "a 1"], "a 1\nb 2\nc 3") == ["a 1"]  # in order

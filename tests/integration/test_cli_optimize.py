@@ -201,14 +201,14 @@ def test_unreachable_chord_bound_is_refused_before_anything_runs(tmp_path):
     assert res.exit_code == 2 and "variables.wing.chord.low" in res.stderr and "positive" in res.stderr
 
 
-def test_readme_quotes_this_output(min_power):
-    """README 'Designing a vehicle' quotes `flapcli optimize configs/min_power.yaml --json`."""
+def test_the_design_guide_quotes_this_output(min_power):
+    """docs/guides/design-studies.md quotes `flapcli optimize configs/min_power.yaml --json`."""
     import re
 
     from ..conftest import ROOT
 
-    text = (ROOT / "README.md").read_text()
-    head = "`flapcli optimize configs/min_power.yaml --json`:"
+    text = (ROOT / "docs/guides/design-studies.md").read_text()
+    head = "`flapcli optimize configs/min_power.yaml --json` prints, for example:"
     block = re.search(r"```json\n(.*?)```", text[text.index(head) :], flags=re.S).group(1)
     quoted, data = json.loads(block), json.loads(min_power[0].stdout)
     assert set(quoted) == set(data)
@@ -228,10 +228,10 @@ def test_readme_quotes_this_output(min_power):
         assert quoted["constraints"][name]["active"] == c["active"], name
         assert quoted["constraints"][name]["value"] == pytest.approx(c["value"], rel=1e-6), name
     # Not compared: the evaluation count and the start the message names, which the machine
-    # and the library versions decide (the README says "for example"); only their form.
+    # and the library versions decide (the guide says "for example"); only their form.
     assert isinstance(data["evaluations"], int) and data["evaluations"] > 0
     assert re.fullmatch(r"start \d+: .+", data["message"]), data["message"]
-    # and the file the README shows is the shipped one
+    # and the file the guide shows is the shipped one
     shipped = (CONFIGS / "min_power.yaml").read_text()
     yaml_block = re.search(r"`configs/min_power.yaml`:\n\n```yaml\n(.*?)```", text, flags=re.S).group(1)
     assert yaml_block in shipped

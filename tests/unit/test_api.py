@@ -1,7 +1,7 @@
-"""The public Python API (issue 11): what a notebook imports, and the README examples."""
+"""The public Python API (issue 11): what a notebook imports (the docs' examples run in
+tests/docs/test_blocks.py)."""
 
 import doctest
-import re
 import subprocess
 import sys
 
@@ -60,27 +60,6 @@ def test_state_space_goes_into_scipy_signal():
     assert sys_.A.shape == (12, 12) and len(ss.inputs) == 4 and ss.states[6] == "phi_x"
     # the open-loop hover has the unstable fore/aft-pitch pair (docs/theory/model.md)
     assert np.max(np.linalg.eigvals(ss.A).real) > 1.0
-
-
-def _readme_blocks() -> str:
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
-    blocks = "\n".join(re.findall(r"```pycon\n(.*?)```", section, re.S))
-    # issue 20 moved the study modules into flapcli.study; README (being rewritten into the docs
-    # site) still names the old paths, so the examples are run against the new ones
-    return re.sub(r"flapcli\.(optimize|sensitivity|sweep|metrics) import", r"flapcli.study.\1 import", blocks)
-
-
-@pytest.mark.slow
-def test_readme_python_api_examples_run(monkeypatch):
-    """The README's Python API section, run as a doctest from the repository root."""
-    monkeypatch.chdir(ROOT)
-    text = _readme_blocks()
-    assert ">>>" in text
-    test = doctest.DocTestParser().get_doctest(text, {}, "README.md#python-api", "README.md", 0)
-    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-    runner.run(test)
-    assert runner.failures == 0 and runner.tries > 5
 
 
 @pytest.mark.parametrize(

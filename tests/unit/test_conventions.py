@@ -1,5 +1,5 @@
-"""The conventions README writes down (frames, Z-Y-X Euler angles, heading) are the code's, and
-the README mission example's heading does what its comment says."""
+"""The conventions the vehicles-and-missions guide writes down (frames, Z-Y-X Euler angles,
+heading) are the code's, and its mission example's heading does what its comment says."""
 
 import math
 import re
@@ -14,7 +14,7 @@ from flapcli.mission import Waypoint
 
 from ..conftest import CONFIGS, ROOT
 
-README = (ROOT / "README.md").read_text()
+README = (ROOT / "docs" / "guides" / "vehicles-and-missions.md").read_text()  # the conventions
 AXES = {"X": 0, "Y": 1, "Z": 2}
 
 
@@ -29,7 +29,7 @@ def _body_z(heading_rad: float) -> np.ndarray:
 
 
 def _example():
-    """The README mission example's leg and the heading its comment gives, with the direction
+    """The guide's mission example's leg and the heading its comment gives, with the direction
     the comment says it faces."""
     line = next(ln for ln in README.splitlines() if "`heading:" in ln and "faces" in ln and "position:" in ln)
     pos = re.search(r"position: \[([^\]]*)\]", line).group(1)
@@ -48,7 +48,7 @@ def test_the_example_heading_faces_where_its_comment_says():
 
 
 def test_the_example_leg_is_flown_facing_forward():
-    """Flown with the README's heading: at the end of the leg body z points along the leg, and
+    """Flown with the guide's heading: at the end of the leg body z points along the leg, and
     all the way the vehicle moves along +body z (forward), not backwards."""
     from flapcli.missions import fly
 
