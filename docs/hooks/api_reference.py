@@ -30,8 +30,10 @@ def api_markdown() -> str:
         if name.startswith("__"):
             continue
         obj = getattr(flapcli, name)
-        module = getattr(obj, "__module__", None) or "flapcli"
-        qualname = getattr(obj, "__qualname__", name)
+        module, qualname = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+        if not (module or "").startswith("flapcli") or not qualname or "<" in qualname:
+            # a constant or a type alias: documented where the lazy API says it lives
+            module, qualname = f"flapcli.{getattr(flapcli, '_API', {}).get(name, '')}".rstrip("."), name
         by_module[module].append(f"{module}.{qualname}")
     out = [INTRO]
     for module in sorted(by_module):
