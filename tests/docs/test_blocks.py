@@ -112,7 +112,7 @@ def _command_pages():
         p
         for p in pages()
         if p.exists()
-        and any(b.lang in ("bash", "console") and not _front_door(b) and not _dask(b) for b in blocks(p))
+        and any(b.lang in ("bash", "console") and not _front_door(b) and not _dask(b) for b in blocks(p))  # noqa: E501
     ]
 
 
@@ -123,7 +123,10 @@ def test_the_commands_of_each_page_run(page, tmp_path):
     what an earlier one wrote, as a reader following the page would)."""
     work, env = _scratch(tmp_path), _env(tmp_path)
     for b in blocks(page):
-        if b.lang == "bash" and not _front_door(b) and not _dask(b):
+        saved = re.search(r"\(`([\w.-]+\.yaml)`\):$", b.before)
+        if b.lang == "yaml" and saved:  # "... (`NAME.yaml`):" a file the page's commands use
+            (work / saved.group(1)).write_text(b.text)
+        elif b.lang == "bash" and not _front_door(b) and not _dask(b):
             out = _bash(b.text, work, env)
             assert out.returncode == 0, f"{b.name}: exit {out.returncode}\n{out.stdout}\n{out.stderr}"
         elif b.lang == "console":
