@@ -11,7 +11,8 @@ from ..mission import Mission
 from ..spec import KINDS, spec_fields
 from ..study.metrics import METRICS
 from ..study.optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
-from ..study.sweep import MISSION_PARAMETERS, ParameterRange, SweepSpec, sweepable_parameters
+from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
+from ..study.sweep import ParameterRange, SweepSpec
 from ..vehicle import Vehicle
 
 HEADER = """# Configuration files: every key

@@ -18,6 +18,7 @@ from ..control.specs import CONTROLLER_SPECS
 from ..mission import Mission
 from ..spec import KINDS as _SPEC_KINDS
 from ..spec import spec_fields
+from ..study.parameters import vehicle_hover_problems
 from ..vehicle import Vehicle
 from .reader import Reader, _type_name, closest, spec_to_dict
 from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
@@ -43,30 +44,6 @@ def path_escapes(base_file: Path, target: Path) -> bool:
 
 
 # --------------------------------------------------------------------------- vehicle
-def vehicle_hover_problems(v: Vehicle) -> list[tuple[str, str]]:
-    """Checks that need the hover frequency: frequency limits consistent with hover."""
-    from ..aero.quasi_steady import hover_frequency
-
-    out = []
-    try:
-        w0 = hover_frequency(v)
-    except (ValueError, ZeroDivisionError, FloatingPointError):
-        return out
-    if not math.isfinite(w0) or w0 <= 0:
-        return [("wing", "the wing makes no lift at this alpha (hover frequency undefined)")]
-    lo, hi = v.limits.omega_bounds(w0)
-    hz = 1 / (2 * math.pi)
-    if not lo < w0 < hi:
-        out.append(
-            (
-                "limits",
-                f"the hover frequency {w0 * hz:.4g} Hz must lie inside the frequency limits "
-                f"[{lo * hz:.4g}, {hi * hz:.4g}] Hz",
-            )
-        )
-    return out
-
-
 def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
     """Admissible but probably unintended values (warnings, not errors): (key, message)."""
     from ..aero.quasi_steady import hover_frequency
@@ -339,7 +316,7 @@ def _parameter_kind(r: Reader, name, path: tuple, mission: bool = False) -> tupl
     """(unit kind, stored unit) of a dotted path into the vehicle (or, with ``mission``, one of
     the flown mission's parameters), or None with the problem recorded (with a suggestion for a
     near miss)."""
-    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
+    from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
 
     kinds = sweepable_parameters()
     if mission:
@@ -653,7 +630,7 @@ def read_sweep(r: Reader, doc: Document):
 
 def _check_mission_parameters(r: Reader, s) -> None:
     """The flown mission's parameters (``fly.*``) need a flown mission that has what they change."""
-    from ..study.sweep import MISSION_PARAMETERS
+    from ..study.parameters import MISSION_PARAMETERS
 
     for p in s.parameters:
         if p.path not in MISSION_PARAMETERS:
@@ -772,7 +749,7 @@ def _read_variables(r: Reader, value: Any, path: tuple):
 def _variable_bound_problems(r: Reader, spec) -> None:
     """A bound that by itself makes the base vehicle inadmissible (a negative chord, a hinge
     angle of 90 deg), reported at the bound: every design there would be rejected."""
-    from ..study.sweep import apply_parameters
+    from ..study.parameters import apply_parameters
     from ..vehicle import vehicle_problems
 
     for var in spec.variables:

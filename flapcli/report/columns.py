@@ -560,7 +560,7 @@ def written_by(command: str, name: str) -> bool:
 def _placeholders() -> dict[str, str]:
     from ..aero.quasi_steady import WRENCH_NAMES
     from ..schemes import SCHEMES
-    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
+    from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
 
     paths = sorted([*sweepable_parameters(), *MISSION_PARAMETERS], key=len, reverse=True)
     return {
@@ -599,7 +599,7 @@ def _regex(pattern: str) -> re.Pattern:
 
 def _kind_unit(path: str) -> str:
     from ..spec import KINDS
-    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
+    from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
 
     kinds = {**sweepable_parameters(), **{k: v[:2] for k, v in MISSION_PARAMETERS.items()}}
     kind, unit = kinds.get(path, ("number", ""))

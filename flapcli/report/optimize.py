@@ -15,7 +15,7 @@ import numpy as np
 from .io import atomic_savefig, atomic_write_csv, atomic_write_json, atomic_write_text
 
 # --------------------------------------------------------------------------- display units
-#: Dotted-path kinds (as flapcli.study.sweep.PARAMETER_KINDS) -> (unit, factor from SI).
+#: Dotted-path kinds (as flapcli.study.parameters.PARAMETER_KINDS) -> (unit, factor from SI).
 KIND_DISPLAY = {
     "length": ("mm", 1e3),
     "mass": ("mg", 1e6),
@@ -55,7 +55,7 @@ METRIC_DISPLAY = {
 
 def variable_display(path: str) -> tuple[str, str, float]:
     """(label, unit, factor from SI) of a dotted path."""
-    from ..study.sweep import PARAMETER_KINDS
+    from ..study.parameters import PARAMETER_KINDS
 
     unit, factor = KIND_DISPLAY.get(PARAMETER_KINDS.get(path, ""), ("", 1.0))
     return path, unit, factor

@@ -212,7 +212,7 @@ def parameter_display(p) -> tuple[str, str, float]:
     (``mm``, ``deg``, ``mg``, ``Hz``), or a designer's unit for its kind when the file gave bare
     SI numbers."""
     from ..config.units import parse_quantity
-    from ..study.sweep import MISSION_PARAMETERS, sweepable_parameters
+    from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
     from .optimize import variable_display
 
     kinds = {**sweepable_parameters(), **{k: v[:2] for k, v in MISSION_PARAMETERS.items()}}

@@ -39,7 +39,7 @@ class BatchContext:
     @classmethod
     def from_vehicles(cls, vehicles: list[Vehicle]) -> BatchContext:
         from ..schemes import vehicle_values
-        from .sweep import sweepable_parameters
+        from .parameters import sweepable_parameters
 
         value = vehicle_values(vehicles)
         cols = {p: value(p) for p in sweepable_parameters()}
@@ -65,7 +65,7 @@ class BatchContext:
     def vehicles(self) -> list[Vehicle]:
         if self._vehicles is not None:
             return self._vehicles
-        from .sweep import apply_parameters, vehicle_parameters
+        from .parameters import apply_parameters, vehicle_parameters
 
         cols = {p: c.tolist() for p, c in vehicle_parameters(self.columns).items()}
         return [apply_parameters(self.base, {p: c[i] for p, c in cols.items()}) for i in range(self.n)]
@@ -228,7 +228,7 @@ def apply_mission_parameters(mission, params: dict):
     """The flown mission with the sweep's mission parameters (:data:`flapcli.sweep.
     MISSION_PARAMETERS`) of one design applied: ``fly.wind_heading`` turns its steady wind,
     ``fly.seed`` seeds its sensor noise and turbulence."""
-    from .sweep import MISSION_PARAMETERS
+    from .parameters import MISSION_PARAMETERS
 
     for path, val in params.items():
         if path not in MISSION_PARAMETERS:
@@ -256,7 +256,7 @@ def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
     import copy
 
     from ..missions import fly
-    from .sweep import MISSION_PARAMETERS
+    from .parameters import MISSION_PARAMETERS
 
     mission_cols = {p: c.tolist() for p, c in ctx.columns.items() if p in MISSION_PARAMETERS}
     rows = []

@@ -289,7 +289,8 @@ class SweepEvaluator:
     def __call__(self, designs: list[dict[str, float]]) -> list[dict[str, Any]]:
         from types import SimpleNamespace
 
-        from .sweep import evaluate_batch, sweepable_parameters
+        from .parameters import sweepable_parameters
+        from .sweep import evaluate_batch
 
         kinds = sweepable_parameters()
         for d in designs[:1]:
@@ -1199,7 +1200,7 @@ def _active_bounds(engine: _Engine, u: np.ndarray) -> dict:
 def _vehicle_of(base: Vehicle | None, x: dict) -> Vehicle | None:
     if base is None:
         return None
-    from .sweep import PARAMETER_KINDS, apply_parameters
+    from .parameters import PARAMETER_KINDS, apply_parameters
 
     if not all(p in PARAMETER_KINDS for p in x):
         return None

@@ -236,7 +236,7 @@ def test_inertia_scale_scales_every_principal_moment(paper):
     """inertia_scale multiplies the inertia the flight and the design use, box or given."""
     from dataclasses import replace
 
-    from flapcli.study.sweep import apply_parameters
+    from flapcli.study.parameters import apply_parameters
 
     box = paper.inertia_diag
     assert np.array_equal(replace(paper, inertia_scale=1.2).inertia_diag, 1.2 * box)

@@ -232,7 +232,8 @@ def test_every_sweepable_path_works_in_a_sweep():
     change, each an ok or invalid row, never an exception."""
     import math
 
-    from flapcli.study.sweep import ParameterSpec, SweepSpec, run_sweep, sweepable_parameters
+    from flapcli.study.parameters import sweepable_parameters
+    from flapcli.study.sweep import ParameterSpec, SweepSpec, run_sweep
     from flapcli.vehicle import paper_vehicle
 
     base = paper_vehicle()

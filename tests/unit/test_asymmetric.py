@@ -260,7 +260,7 @@ def _swept_value(path: str, base: Vehicle) -> float:
 
 
 def _sweepable():
-    from flapcli.study.sweep import PARAMETER_KINDS
+    from flapcli.study.parameters import PARAMETER_KINDS
 
     return sorted(PARAMETER_KINDS)
 
@@ -272,7 +272,8 @@ def test_every_sweepable_path_evaluates_as_the_vehicle_it_makes(path):
     the closed forms of the vehicle the sweep builds (an independent route: whole-vehicle
     derivatives and power). Round-off: 1e-12 relative."""
     from flapcli.power import hover_power
-    from flapcli.study.sweep import apply_parameters, evaluate_columns
+    from flapcli.study.parameters import apply_parameters
+    from flapcli.study.sweep import evaluate_columns
 
     base = paper_vehicle().replace(wing_left=WingOverride(length=14.5e-3))  # an asymmetric base too
     for b in (paper_vehicle(), base):
@@ -291,7 +292,7 @@ def test_every_sweepable_path_evaluates_as_the_vehicle_it_makes(path):
 def test_a_left_wing_without_its_own_key_follows_the_swept_right_wing():
     """Sweeping wing.chord on a base whose left wing overrides only its length: the left chord is
     the swept right one (the left wing mirrors every key it does not set)."""
-    from flapcli.study.sweep import apply_parameters
+    from flapcli.study.parameters import apply_parameters
 
     base = paper_vehicle().replace(wing_left=WingOverride(length=14.5e-3))
     v = apply_parameters(base, {"wing.chord": 5e-3, "wing_left.alpha": 0.7})
