@@ -253,7 +253,8 @@ def tolerance_study(workers: int = 2) -> dict:
 
     from flapcli.config import load_sweep
     from flapcli.report.sweep_job import flight_summary
-    from flapcli.study.sweep import generate_designs, run_sweep
+    from flapcli.study.designs import generate_designs
+    from flapcli.study.sweep import run_sweep
 
     spec = load_sweep(ROOT / "configs" / "tolerance_study.yaml")
     t0 = time.perf_counter()

@@ -12,7 +12,7 @@ from ..spec import KINDS, spec_fields
 from ..study.metrics import METRICS
 from ..study.optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
 from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
-from ..study.sweep import ParameterRange, SweepSpec
+from ..study.specs import ParameterRange, SweepSpec
 from ..vehicle import Vehicle
 
 HEADER = """# Configuration files: every key

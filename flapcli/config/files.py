@@ -169,7 +169,7 @@ def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
 
 def _looks_like(kind: str, data) -> bool:
     """Whether a mapping has at least one key of a flapcli file of ``kind``."""
-    from ..study.sweep import SweepSpec
+    from ..study.specs import SweepSpec
 
     cls = {"vehicle": Vehicle, "mission": Mission, "sweep": SweepSpec}[kind]
     keys = {f.key for f in spec_fields(cls)} - {"name", "description"}  # any tool's file has these
@@ -403,7 +403,7 @@ def _bare_slips(r: Reader, raw: Any, path: tuple, kind: str, unit: str) -> None:
 
 
 def _read_parameters(r: Reader, value: Any, path: tuple):
-    from ..study.sweep import ParameterRange, ParameterSpec
+    from ..study.specs import ParameterRange, ParameterSpec
 
     if not isinstance(value, dict) or not value:
         r.error(path, "expected a non-empty mapping of dotted paths")
@@ -522,9 +522,9 @@ def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
 
 
 def read_sweep(r: Reader, doc: Document):
-    """Build a :class:`flapcli.study.sweep.SweepSpec`, recording every problem in ``r``."""
+    """Build a :class:`flapcli.study.specs.SweepSpec`, recording every problem in ``r``."""
     from ..study.metrics import METRICS
-    from ..study.sweep import SweepSpec
+    from ..study.specs import SweepSpec
 
     found: dict[str, Any] = {}
 

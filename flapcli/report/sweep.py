@@ -270,7 +270,7 @@ def _title(spec, what: str) -> str:
 
 
 def _n_designs(spec) -> str:
-    from ..study.sweep import generate_designs
+    from ..study.designs import generate_designs
 
     try:
         return f"{len(generate_designs(spec))} designs"

@@ -1,6 +1,6 @@
 """A sweep as a job on disk: resume bookkeeping, the manifest, results.csv, summary, figures.
 
-The CLI hands a loaded :class:`flapcli.study.sweep.SweepSpec` and an output folder to
+The CLI hands a loaded :class:`flapcli.study.specs.SweepSpec` and an output folder to
 :func:`run_sweep_job`; evaluation itself is :func:`flapcli.study.sweep.execute_sweep`.
 """
 
@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import StopFlag
-from ..study.sweep import design_id, evaluate_batch, execute_sweep, generate_designs, summarize
+from ..study.designs import design_id, generate_designs
+from ..study.sweep import evaluate_batch, execute_sweep, summarize
 from .io import (
     Manifest,
     RunLock,

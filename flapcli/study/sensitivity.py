@@ -3,7 +3,7 @@
 Sampling is SALib's (Saltelli's scheme on a scrambled Sobol' sequence); the estimators are
 Saltelli's (2010) for the first-order index S1 and Jansen's for the total index ST, as in
 SALib (:func:`replicate_variances`).
-Parameters are the sweep's :class:`flapcli.study.sweep.ParameterSpec`: uniform on
+Parameters are the sweep's :class:`flapcli.study.specs.ParameterSpec`: uniform on
 ``low/high``, normal with ``mean/std``, or equally likely ``values``. The unit hypercube is
 sampled and each column is mapped through the parameter's own inverse distribution
 (:meth:`ParameterSpec.from_unit`, the same mapping as the sweep's LHS and random designs);
@@ -50,10 +50,12 @@ import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .sweep import ParameterSpec
+if TYPE_CHECKING:  # annotations only (designs imports this module for Saltelli's design)
+    from .specs import ParameterSpec
 
 SOBOL_COLUMNS = ("metric", "parameter", "S1", "S1_conf", "ST", "ST_conf")
 #: A metric whose range over the sample is at most this times its largest magnitude is constant.

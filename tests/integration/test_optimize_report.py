@@ -12,7 +12,7 @@ from flapcli.report.optimize import vehicle_yaml, write_optimize_report
 from flapcli.report.sensitivity import write_sensitivity_report
 from flapcli.study.optimize import Constraint, Objective, OptimizeProblem, Pareto, Variable, optimize
 from flapcli.study.sensitivity import SOBOL_COLUMNS, sobol_analysis
-from flapcli.study.sweep import ParameterSpec
+from flapcli.study.specs import ParameterSpec
 from flapcli.vehicle import Limits, Scaling
 
 VARS = (Variable("wing.length", 10e-3, 20e-3), Variable("wing.chord", 3e-3, 6e-3))

@@ -233,7 +233,8 @@ def test_every_sweepable_path_works_in_a_sweep():
     import math
 
     from flapcli.study.parameters import sweepable_parameters
-    from flapcli.study.sweep import ParameterSpec, SweepSpec, run_sweep
+    from flapcli.study.specs import ParameterSpec, SweepSpec
+    from flapcli.study.sweep import run_sweep
     from flapcli.vehicle import paper_vehicle
 
     base = paper_vehicle()

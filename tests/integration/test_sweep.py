@@ -12,7 +12,8 @@ import pytest
 from typer.testing import CliRunner
 
 from flapcli.cli import app
-from flapcli.study.sweep import ParameterSpec, SweepSpec, generate_designs
+from flapcli.study.designs import generate_designs
+from flapcli.study.specs import ParameterSpec, SweepSpec
 from flapcli.vehicle import paper_vehicle
 
 from ..conftest import CONFIGS

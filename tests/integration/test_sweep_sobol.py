@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 
 from flapcli.cli import app
 from flapcli.config import load_sweep
+from flapcli.study.designs import design_id, generate_designs
 from flapcli.study.sensitivity import SOBOL_COLUMNS, sobol_designs
-from flapcli.study.sweep import design_id, generate_designs
 
 from ..conftest import CONFIGS
 

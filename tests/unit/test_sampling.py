@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flapcli.study.sweep import latin_hypercube, normal_ppf
+from flapcli.study.designs import latin_hypercube, normal_ppf
 
 
 @settings(max_examples=40, deadline=None)

@@ -15,7 +15,7 @@ from flapcli.study.sensitivity import (
     sobol_indices,
     sobol_unit_samples,
 )
-from flapcli.study.sweep import ParameterSpec
+from flapcli.study.specs import ParameterSpec
 
 A, B = 7.0, 0.1
 ISHIGAMI = [ParameterSpec(f"x{i}", low=-math.pi, high=math.pi) for i in (1, 2, 3)]

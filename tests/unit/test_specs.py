@@ -25,7 +25,8 @@ from flapcli.config.docs import markdown
 from flapcli.control.specs import CONTROLLER_SPECS, WingbeatSpec
 from flapcli.mission import Mission
 from flapcli.study.optimize import OptimizeSpec, Pareto, VariableRange
-from flapcli.study.sweep import ParameterRange, SweepSpec, auto_batch_size
+from flapcli.study.specs import ParameterRange, SweepSpec
+from flapcli.study.sweep import auto_batch_size
 from flapcli.vehicle import Limits, Scaling, Vehicle, paper_vehicle
 
 from ..conftest import CONFIGS, ROOT
