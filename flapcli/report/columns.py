@@ -1,9 +1,10 @@
 """The one registry of every column and JSON key flapcli writes: its unit and meaning.
 
-Each run folder gets a ``columns.json`` sidecar (written by :func:`write_columns` when the
-manifest is closed) with the unit and meaning of every column of its CSV files and every key of
-its JSON files, looked up here; docs/reference/outputs.md is generated from the same
-registry (:func:`markdown`), and a test compares both with what the writers write.
+Each run folder gets a ``columns.json`` sidecar (written by
+:meth:`flapcli.report.io.Manifest.finish` when the manifest is closed) with the unit and
+meaning of every column of its CSV files and every key of its JSON files, looked up here;
+docs/reference/outputs.md is generated from the same registry (:func:`markdown`), and a test
+compares both with what the writers write.
 
 Patterns name families of columns with placeholders: ``{scheme}`` (sccpfm, bobweight, bias),
 ``{axis}`` (Fx ... Mz), ``{force}`` (Fx, Fy, Fz), ``{moment}`` (Mx, My, Mz), ``{i}`` (a
@@ -707,13 +708,6 @@ def sidecar(command: str, columns: dict[str, list[str]]) -> dict:
         "command": command,
         "files": files,
     }
-
-
-def write_columns(folder: Path, command: str, manifest: dict | None = None) -> None:
-    """Write ``columns.json`` into a run folder (see :func:`sidecar`)."""
-    from .io import atomic_write_json
-
-    atomic_write_json(Path(folder) / "columns.json", sidecar(command, folder_columns(folder, manifest)))
 
 
 # --------------------------------------------------------------------------- docs

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import OutputError
+from .columns import folder_columns, sidecar
 
 REPORTS_ENV = "FLAPCLI_REPORTS"
 
@@ -496,10 +497,9 @@ class Manifest:
         self.data["finished"] = datetime.now(timezone.utc).isoformat()
         self.data["timings_s"]["total"] = time.time() - self.t0
         self.data.update(extra)
-        from .columns import write_columns
-
         # the unit and meaning of every column and key of the folder's files (this one's too)
-        write_columns(self.folder, self.data["command"], self.data)
+        columns = sidecar(self.data["command"], folder_columns(self.folder, self.data))
+        atomic_write_json(self.folder / "columns.json", columns)
         self.data["files"] = sorted(
             p.name for p in self.folder.iterdir() if p.is_file() and not p.name.startswith(".")
         )
