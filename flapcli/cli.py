@@ -1221,8 +1221,9 @@ def validate(
     file, key and line. Exit status 0 when all are valid, 2 when not.
     """
     from .config import validate_file
+    from .config.files import FILE_KINDS
 
-    if kind not in (None, "vehicle", "mission", "sweep", "optimize"):
+    if kind is not None and kind not in FILE_KINDS:
         _err(f"error: --kind: must be vehicle, mission, sweep or optimize; got {kind!r}")
         raise typer.Exit(EXIT_BAD_INPUT)
     bad = 0

@@ -13,7 +13,9 @@ Modules: :mod:`.yamlio` (safe YAML), :mod:`.units` (bounded unit parser), :mod:`
 
 from ..mission import Mission, Waypoint
 from .files import (
+    FILE_KINDS,
     detect_kind,
+    load_file,
     load_mission,
     load_optimize,
     load_sweep,
@@ -44,7 +46,9 @@ __all__ = [
     "Problem",
     "Reader",
     "Waypoint",
+    "FILE_KINDS",
     "detect_kind",
+    "load_file",
     "load_mission",
     "load_optimize",
     "load_sweep",

@@ -10,20 +10,37 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from ..aero.quasi_steady import hover_frequency
 from ..control.specs import CONTROLLER_SPECS
 from ..mission import Mission
 from ..spec import KINDS as _SPEC_KINDS
 from ..spec import spec_fields
-from ..study.parameters import vehicle_hover_problems
-from ..vehicle import Vehicle
+from ..study.metrics import METRICS
+from ..study.optimize import (
+    Objective,
+    OptimizeSpec,
+    Variable,
+    VariableRange,
+    closed_form_metrics,
+    metric_names,
+)
+from ..study.parameters import (
+    MISSION_PARAMETERS,
+    apply_parameters,
+    sweepable_parameters,
+    vehicle_hover_problems,
+)
+from ..study.sensitivity import is_power_of_two, next_power_of_two, sobol_evaluations
+from ..study.specs import ParameterRange, ParameterSpec, SweepSpec
+from ..vehicle import Vehicle, vehicle_problems
 from .reader import Reader, _type_name, closest, spec_to_dict
 from .yamlio import ConfigError, Document, Problem, load_yaml, path_str
 
-KINDS = ("vehicle", "mission", "sweep", "optimize")
 KIND_SI = {k: v[0] for k, v in _SPEC_KINDS.items()}
 
 
@@ -46,8 +63,6 @@ def path_escapes(base_file: Path, target: Path) -> bool:
 # --------------------------------------------------------------------------- vehicle
 def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
     """Admissible but probably unintended values (warnings, not errors): (key, message)."""
-    from ..aero.quasi_steady import hover_frequency
-
     out = []
     if not 1e-6 <= v.mass <= 1.0:
         out.append(("mass", f"{v.mass:g} kg is outside 1 mg - 1 kg (a unit slip?)"))
@@ -98,14 +113,7 @@ def load_vehicle(path: str | os.PathLike) -> Vehicle:
     ConfigError
         With every problem found (file, key, line).
     """
-    doc = load_yaml(path)
-    r = Reader(doc)
-    kind = detect_kind(doc.data)
-    if kind != "vehicle":
-        raise wrong_kind(doc.file, kind, "vehicle")
-    vehicle = read_vehicle(r, doc.data, default_name=Path(path).stem)
-    r.raise_if_problems()
-    return vehicle
+    return load_file(path, "vehicle")
 
 
 def make_vehicle(data: dict | None = None, **fields) -> Vehicle:
@@ -169,10 +177,8 @@ def _read_vehicle_ref(r: Reader, doc: Document, ref, path: tuple):
 
 def _looks_like(kind: str, data) -> bool:
     """Whether a mapping has at least one key of a flapcli file of ``kind``."""
-    from ..study.specs import SweepSpec
-
-    cls = {"vehicle": Vehicle, "mission": Mission, "sweep": SweepSpec}[kind]
-    keys = {f.key for f in spec_fields(cls)} - {"name", "description"}  # any tool's file has these
+    # any tool's file has a name and a description
+    keys = {f.key for f in spec_fields(FILE_KINDS[kind].spec)} - {"name", "description"}
     return isinstance(data, dict) and any(k in data for k in keys)
 
 
@@ -190,7 +196,7 @@ def _referenced(r: Reader, doc: Document, target: Path, path: tuple, kind: str) 
     found = detect_kind(tdoc.data)
     # detect_kind calls anything that is not another kind a vehicle: that needs a vehicle's key
     if found != kind and (found != "vehicle" or _looks_like(found, tdoc.data)):
-        r.error(path, f"{target} is {_A_FILE[found]} file, not {_A_FILE[kind]} file")
+        r.error(path, f"{target} is {FILE_KINDS[found].article} file, not {FILE_KINDS[kind].article} file")
         return None
     if not _looks_like(kind, tdoc.data):
         r.error(path, f"{target} is not a flapcli {kind} file (none of its keys)")
@@ -274,14 +280,7 @@ def load_mission(path: str | os.PathLike) -> Mission:
     ConfigError
         With every problem found (file, key, line).
     """
-    doc = load_yaml(path)
-    kind = detect_kind(doc.data)
-    if kind != "mission":
-        raise wrong_kind(doc.file, kind, "mission")
-    r = Reader(doc)
-    m = read_mission(r, doc)
-    r.raise_if_problems()
-    return m
+    return load_file(path, "mission")
 
 
 def make_mission(data: dict, base: str | os.PathLike = ".") -> Mission:
@@ -316,8 +315,6 @@ def _parameter_kind(r: Reader, name, path: tuple, mission: bool = False) -> tupl
     """(unit kind, stored unit) of a dotted path into the vehicle (or, with ``mission``, one of
     the flown mission's parameters), or None with the problem recorded (with a suggestion for a
     near miss)."""
-    from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
-
     kinds = sweepable_parameters()
     if mission:
         kinds.update({k: (kind, unit) for k, (kind, unit, _) in MISSION_PARAMETERS.items()})
@@ -403,8 +400,6 @@ def _bare_slips(r: Reader, raw: Any, path: tuple, kind: str, unit: str) -> None:
 
 
 def _read_parameters(r: Reader, value: Any, path: tuple):
-    from ..study.specs import ParameterRange, ParameterSpec
-
     if not isinstance(value, dict) or not value:
         r.error(path, "expected a non-empty mapping of dotted paths")
         return ()
@@ -483,8 +478,6 @@ def _written_unit(spec) -> str | None:
 
 def _read_plots(r: Reader, value: Any, path: tuple, metrics: tuple) -> tuple | None:
     """``plots:`` a list of metric columns of the sweep's metrics."""
-    from ..study.optimize import metric_names
-
     if value is None:
         return None
     if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
@@ -523,9 +516,6 @@ def _read_fly_mission(r: Reader, doc: Document, ref, path: tuple):
 
 def read_sweep(r: Reader, doc: Document):
     """Build a :class:`flapcli.study.specs.SweepSpec`, recording every problem in ``r``."""
-    from ..study.metrics import METRICS
-    from ..study.specs import SweepSpec
-
     found: dict[str, Any] = {}
 
     def vehicle(rd, value, p):
@@ -588,8 +578,14 @@ def read_sweep(r: Reader, doc: Document):
         if n > 10_000_000:
             r.error(("parameters",), f"the grid has {n} designs; the limit is 10,000,000")
     if s.design == "sobol":
-        from ..study.sensitivity import is_power_of_two, next_power_of_two, sobol_evaluations
-
+        if not is_power_of_two(s.samples):
+            up = next_power_of_two(s.samples)
+            r.warn(
+                ("samples",),
+                f"{s.samples} is not a power of two; rounded up to {up} (Sobol' points are balanced "
+                "only at powers of two, and the error is several times larger between them)",
+            )
+            s = replace(s, samples=up)
         if s.samples < 4:
             r.error(
                 ("samples",),
@@ -630,8 +626,6 @@ def read_sweep(r: Reader, doc: Document):
 
 def _check_mission_parameters(r: Reader, s) -> None:
     """The flown mission's parameters (``fly.*``) need a flown mission that has what they change."""
-    from ..study.parameters import MISSION_PARAMETERS
-
     for p in s.parameters:
         if p.path not in MISSION_PARAMETERS:
             continue
@@ -658,14 +652,7 @@ def load_sweep(path: str | os.PathLike):
     ConfigError
         With every problem found (file, key, line).
     """
-    doc = load_yaml(path)
-    kind = detect_kind(doc.data)
-    if kind != "sweep":
-        raise wrong_kind(doc.file, kind, "sweep")
-    r = Reader(doc)
-    s = read_sweep(r, doc)
-    r.raise_if_problems()
-    return s
+    return load_file(path, "sweep")
 
 
 def sweep_to_dict(s) -> dict:
@@ -693,8 +680,6 @@ SENSES = ("minimize", "maximize")
 
 def _read_objective(r: Reader, value: Any, path: tuple):
     """``{minimize: METRIC}`` or ``{maximize: METRIC}`` as an :class:`~flapcli.study.optimize.Objective`."""
-    from ..study.optimize import Objective
-
     if not isinstance(value, dict) or len(value) != 1:
         r.error(path, "expected {minimize: METRIC} or {maximize: METRIC}")
         return None
@@ -722,8 +707,6 @@ def _read_objectives(r: Reader, value: Any, path: tuple):
 
 def _read_variables(r: Reader, value: Any, path: tuple):
     """``path: {low, high}`` entries, each bound in the dotted path's unit kind."""
-    from ..study.optimize import Variable, VariableRange
-
     if not isinstance(value, dict) or not value:
         r.error(path, "expected a non-empty mapping of dotted paths to {low, high}")
         return ()
@@ -749,9 +732,6 @@ def _read_variables(r: Reader, value: Any, path: tuple):
 def _variable_bound_problems(r: Reader, spec) -> None:
     """A bound that by itself makes the base vehicle inadmissible (a negative chord, a hinge
     angle of 90 deg), reported at the bound: every design there would be rejected."""
-    from ..study.parameters import apply_parameters
-    from ..vehicle import vehicle_problems
-
     for var in spec.variables:
         for side in ("low", "high"):
             value = getattr(var, side)
@@ -768,8 +748,6 @@ def _check_metrics(r: Reader, data) -> None:
     """Every metric an objective or a constraint names is a numeric column of the metrics
     evaluated (the fly_* ones need a mission). Read off the document itself, so that a bad
     name is reported beside every other problem of the file."""
-    from ..study.optimize import closed_form_metrics, metric_names
-
     if not isinstance(data, dict):
         return
     known = metric_names(closed_form_metrics() + (("fly",) if data.get("fly") is not None else ()))
@@ -813,7 +791,6 @@ def _check_metrics(r: Reader, data) -> None:
 
 def read_optimize(r: Reader, doc: Document):
     """Build a :class:`flapcli.study.optimize.OptimizeSpec`, recording every problem in ``r``."""
-    from ..study.optimize import OptimizeSpec
 
     def vehicle(rd, value, p):
         return _read_vehicle_ref(rd, doc, value, p)[0]
@@ -857,14 +834,7 @@ def load_optimize(path: str | os.PathLike):
     ConfigError
         With every problem found (file, key, line).
     """
-    doc = load_yaml(path)
-    kind = detect_kind(doc.data)
-    if kind != "optimize":
-        raise wrong_kind(doc.file, kind, "optimize")
-    r = Reader(doc)
-    s = read_optimize(r, doc)
-    r.raise_if_problems()
-    return s
+    return load_file(path, "optimize")
 
 
 def optimize_to_dict(s) -> dict:
@@ -883,27 +853,75 @@ def optimize_to_dict(s) -> dict:
 
 
 # --------------------------------------------------------------------------- kinds
+@dataclass(frozen=True)
+class FileKind:
+    """One kind of flapcli file: how it is recognised, read, named, and which command takes it."""
+
+    kind: str
+    article: str  # "a vehicle": how messages name a file of this kind
+    command: str  # the command that reads it
+    marks: tuple[str, ...]  # top-level keys that make a document this kind (the vehicle: none)
+    spec: type  # the spec its keys come from
+    read: Callable[[Reader, Document], Any]  # the spec read from a document, problems in the reader
+
+
+def _read_vehicle_file(r: Reader, doc: Document) -> Vehicle | None:
+    return read_vehicle(r, doc.data, default_name=Path(doc.file).stem)
+
+
+#: The kinds of flapcli files, vehicle first; a document is the last kind whose marks it has
+#: (an optimisation file names a vehicle, a sweep file a mission), a vehicle when it has none.
+FILE_KINDS: dict[str, FileKind] = {
+    k.kind: k
+    for k in (
+        FileKind("vehicle", "a vehicle", "flapcli derivatives / rank", (), Vehicle, _read_vehicle_file),
+        FileKind(
+            "mission",
+            "a mission",
+            "flapcli fly",
+            ("duration", "waypoints", "controller"),
+            Mission,
+            read_mission,
+        ),
+        FileKind("sweep", "a sweep", "flapcli sweep", ("parameters", "design"), SweepSpec, read_sweep),
+        FileKind(
+            "optimize",
+            "an optimisation",
+            "flapcli optimize",
+            ("variables", "objective", "pareto"),
+            OptimizeSpec,
+            read_optimize,
+        ),
+    )
+}
+KINDS = tuple(FILE_KINDS)
+
+
 def detect_kind(data) -> str:
     """vehicle | mission | sweep | optimize, from the top-level keys of a document."""
     if isinstance(data, dict):
-        if "variables" in data or "objective" in data or "pareto" in data:
-            return "optimize"
-        if "parameters" in data or "design" in data:
-            return "sweep"
-        if "duration" in data or "waypoints" in data or "controller" in data:
-            return "mission"
+        for k in reversed(FILE_KINDS.values()):
+            if any(m in data for m in k.marks):
+                return k.kind
     return "vehicle"
 
 
-_COMMAND_FOR = {
-    "vehicle": "flapcli derivatives / rank",
-    "mission": "flapcli fly",
-    "sweep": "flapcli sweep",
-    "optimize": "flapcli optimize",
-}
+def load_file(path: str | os.PathLike, kind: str):
+    """Load and validate a file of ``kind`` (and the files it names): its spec.
 
-
-_A_FILE = {"vehicle": "a vehicle", "mission": "a mission", "sweep": "a sweep", "optimize": "an optimisation"}
+    Raises
+    ------
+    ConfigError
+        With every problem found (file, key, line), or when the file is of another kind.
+    """
+    doc = load_yaml(path)
+    found = detect_kind(doc.data)
+    if found != kind:
+        raise wrong_kind(doc.file, found, kind)
+    r = Reader(doc)
+    spec = FILE_KINDS[kind].read(r, doc)
+    r.raise_if_problems()
+    return spec
 
 
 def wrong_kind(file: str, kind: str, wanted: str) -> ConfigError:
@@ -913,8 +931,8 @@ def wrong_kind(file: str, kind: str, wanted: str) -> ConfigError:
             Problem(
                 file,
                 "",
-                f"this is {_A_FILE[kind]} file; {_COMMAND_FOR[wanted]} needs {_A_FILE[wanted]} file "
-                f"({_COMMAND_FOR[kind]} takes this one)",
+                f"this is {FILE_KINDS[kind].article} file; {FILE_KINDS[wanted].command} needs "
+                f"{FILE_KINDS[wanted].article} file ({FILE_KINDS[kind].command} takes this one)",
             )
         ]
     )
@@ -929,14 +947,7 @@ def validate_file(path: str | os.PathLike, kind: str | None = None) -> tuple[str
     k = kind or detect_kind(doc.data)
     r = Reader(doc)
     try:
-        if k == "vehicle":
-            read_vehicle(r, doc.data, default_name=Path(path).stem)
-        elif k == "mission":
-            read_mission(r, doc)
-        elif k == "optimize":
-            read_optimize(r, doc)
-        else:
-            read_sweep(r, doc)
+        FILE_KINDS[k].read(r, doc)
     except ConfigError as exc:
         r.problems.extend(exc.problems)
     if not r.problems:
