@@ -26,7 +26,6 @@ from .stability import (  # noqa: F401 - re-exported: the hover model's derivati
     STABILITY_COLUMNS,
     StabilityDerivatives,
     stability_derivatives,
-    stability_for_model,
 )
 from .vehicle import Vehicle
 

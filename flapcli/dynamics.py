@@ -156,6 +156,13 @@ def quat_multiply(a, b) -> np.ndarray:
     )
 
 
+def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
+    """Small rotation vector (rad, body axes of ``q_cmd``) taking the commanded attitude
+    ``q_cmd`` to ``q``: twice the vector part of conj(q_cmd) q, on the short way round."""
+    e = quat_multiply(np.r_[q_cmd[0], -np.asarray(q_cmd[1:4])], q)
+    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
+
+
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix body -> inertial, shape (..., 3, 3)."""
     q = np.asarray(q, dtype=float)
@@ -435,5 +442,3 @@ def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits,
                     ended = True
         if ended:
             return t, EV_CYCLE
-
-    return t

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .aero.models import AERO_MODELS
 from .control.base import LEFT, RIGHT, WingCommand
 
 #: Angle names by body axis (docs/theory/model.md Sec. 2): what each Euler angle does at hover.
@@ -41,15 +42,6 @@ def _same_branch(a: np.ndarray, ref: np.ndarray) -> np.ndarray:
         return a
     k = np.round((ref[0] - a[0]) / 360.0)
     return a + 360.0 * k
-
-
-def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
-    """Small rotation vector (rad, body axes) taking the commanded attitude ``q_cmd`` to ``q``
-    (the wingbeat controller's definition)."""
-    from .dynamics import quat_multiply
-
-    e = quat_multiply(np.r_[q_cmd[0], -q_cmd[1:4]], q)
-    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
 
 
 @dataclass(frozen=True)
@@ -259,7 +251,11 @@ def _cycle_means(
         return CycleMeans(t_mid, z, None if pos_cmd is None else z, z, zc, zc)
     ms = np.array([c.mean_state for c in cyc])
     q = ms[:, 6:10] / np.linalg.norm(ms[:, 6:10], axis=1)[:, None]
-    from .dynamics import quat_from_euler, quat_to_euler  # (numba: not where figures are drawn)
+    from .dynamics import (  # (numba: not where figures are drawn)
+        attitude_error,
+        quat_from_euler,
+        quat_to_euler,
+    )
 
     e = unwrap_deg(np.rad2deg(quat_to_euler(q)))
     ref_inst = np.stack([np.interp(t_mid[:1], res.t, euler_deg[:, j]) for j in range(3)], axis=1)
@@ -420,7 +416,7 @@ def _loads(res, vehicle, n_cycles: int, samples_per_cycle: int) -> Loads:
     dense = (
         vehicle is not None
         and bool(right)
-        and res.settings.model != "averaged"
+        and AERO_MODELS[res.settings.model].within_wingbeat
         and t_end > 0
         and len(res.t) > 1
     )

@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .aero.models import AERO_MODELS
 from .analysis import StabilityDerivatives
 from .averaging import hover_frequency
 from .control.open_loop import OpenLoop
@@ -301,9 +302,10 @@ def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     wing's cycle mean does not depend on when the other flaps) but a periodic orbit, so a
     trim of its own; the averaged model has neither orbit nor any of these."""
     st = settings or SimulationSettings()
-    if st.model == "averaged":
+    flown = AERO_MODELS[st.model]
+    if not flown.within_wingbeat:  # cycle averages held: no orbit
         return AeroModel(st.model)
-    if st.model != "truth":
+    if not flown.body_motion_loads:  # no stability derivatives, no phase loads
         if trim is None or wings_slip(trim[0], hover_frequency(vehicle)):
             return AeroModel(st.model, trim=None if trim is None else np.asarray(trim[0], float))
         return AeroModel(st.model, trim=orbit_trim(vehicle, *trim, settings=st))
@@ -340,7 +342,7 @@ def design_wingbeat(spec, mission):
     design = flown if choice == "flown" else AeroModel.simplified(choice)
     ctl = WingbeatController.from_spec(spec, mission, design_model=design, plant=flown)
     slip = wings_slip(hp.u, hp.omega0)
-    if trim is not None and mission.settings.model != "averaged" and not slip:
+    if trim is not None and AERO_MODELS[mission.settings.model].within_wingbeat and not slip:
         u = closed_loop_trim(ctl, mission.settings)
         if u is not None:
             flown = replace(flown, trim=u)

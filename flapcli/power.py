@@ -101,15 +101,6 @@ POWER_METRICS = (
 #: Stroke angle Phi (rad) that the unit-amplitude stroke sweeps: the actuator disk of both
 #: wings is A = Phi R^2.
 STROKE_ANGLE_RAD = 2.0
-#: Display units of the metrics above.
-POWER_METRIC_UNITS = {
-    "hover_power_W": "W",
-    "profile_power_W": "W",
-    "induced_power_W": "W",
-    "power_loading_N_per_W": "N/W",
-    "specific_power_W_per_kg": "W/kg",
-    "reynolds_number": "",
-}
 
 
 # --------------------------------------------------------------------------- planform moments
@@ -337,13 +328,6 @@ def wingbeat_power(
 
 
 # --------------------------------------------------------------------------- derived metrics
-def power_loading(vehicle: Vehicle, power: float | None = None) -> float:
-    """Power loading, weight / power (N/W); ``power`` (W) defaults to :func:`hover_power`
-    (profile plus induced)."""
-    p = hover_power(vehicle) if power is None else power
-    return float(vehicle.weight / p)
-
-
 def reynolds_number(vehicle: Vehicle, omega: float | None = None) -> float:
     """Mean-chord Reynolds number at the centre of pressure (dimensionless).
 

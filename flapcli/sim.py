@@ -32,6 +32,7 @@ from .dynamics import (
     MODEL_TRUTH,
     KernelArgs,
     StateIndex,
+    attitude_error,
     fly_events,
     initial_state,
     kernel_args,
@@ -436,7 +437,6 @@ class Recorder:
         self.counter = np.zeros(2, dtype=np.int64)  # steps taken, rows filled
         self.kept: list[np.ndarray] = []
         self.rows_recorded = 0  # rows handed on so far (for the decimation of what is kept)
-        self.sink_time = 0.0  # seconds spent in the sink
         self._last: np.ndarray | None = None  # the last row, if not kept
 
     def row(self, t: float, y: np.ndarray, phi: np.ndarray, wrench: np.ndarray) -> None:
@@ -444,11 +444,6 @@ class Recorder:
         r = self.counter[1]
         self.buffer[r] = np.r_[t, y, phi, wrench]
         self.counter[1] += 1
-
-    def replace_first(self, y: np.ndarray, wrench: np.ndarray) -> None:
-        """Replace the state of the row just recorded (after the on-orbit correction)."""
-        self.buffer[self.counter[1] - 1, 1:14] = y
-        self.buffer[self.counter[1] - 1, 16:22] = wrench
 
     def flush(self) -> None:
         """Hand the filled rows to the sink and keep what is to be kept."""
@@ -460,9 +455,7 @@ class Recorder:
         if self.observer is not None:
             self.observer(chunk)
         if self.sink is not None:
-            t0 = time.perf_counter()
             self.sink(chunk)
-            self.sink_time += time.perf_counter() - t0
         if self.keep_every > 1:
             idx = np.arange(self.rows_recorded, self.rows_recorded + n)
             keep = idx % self.keep_every == 0
@@ -564,12 +557,6 @@ def _shift_state(y: np.ndarray, dv, dw, dx, dth) -> None:
     y[0:3] += quat_to_matrix(y[6:10]) @ dx
     q = quat_multiply(y[6:10], np.r_[1.0, 0.5 * np.asarray(dth)])
     y[6:10] = q / np.linalg.norm(q)
-
-
-def _rotation_vector(q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Small rotation vector (body axes of q_ref) taking q_ref to q."""
-    e = quat_multiply(np.r_[q_ref[0], -q_ref[1:4]], q)
-    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
 
 
 class Flight:
@@ -766,7 +753,7 @@ class Flight:
             y_req[3:6] - ms[3:6],
             y_req[10:13] - ms[10:13],
             R.T @ (y_req[0:3] - ms[0:3]),
-            -_rotation_vector(y_req[6:10], qm),
+            -attitude_error(qm, y_req[6:10]),
         )
 
     def _start_on_orbit_in_air(self) -> None:

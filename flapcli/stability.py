@@ -131,9 +131,3 @@ def stability_derivatives(
         minus = model_cycle_average(vehicle, -e[:3], -e[3:], None, model, n_elements, nodes_per_segment)
         S[:, j] = (plus - minus) / (2 * h)
     return StabilityDerivatives(S, model=model)
-
-
-def stability_for_model(vehicle: Vehicle, model: str = "truth") -> StabilityDerivatives:
-    """Stability derivatives of the aerodynamic model a flight uses (zero for models whose
-    loads do not depend on body motion)."""
-    return stability_derivatives(vehicle, model=model)

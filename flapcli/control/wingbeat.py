@@ -44,7 +44,7 @@ from ..averaging import (
     control_matrices_closed,
     total_average_closed,
 )
-from ..dynamics import quat_multiply, quat_to_euler, rotation
+from ..dynamics import attitude_error, quat_to_euler, rotation
 from . import design as lin
 from .allocation import Allocator, command_matrix, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
@@ -96,15 +96,6 @@ def _known_wind(spec, mission) -> tuple:
     if env is None or not getattr(spec.feedback, "wind_trim", True):
         return (0.0, 0.0, 0.0)
     return tuple(float(x) for x in env.wind)
-
-
-def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
-    """Small rotation vector (rad, body axes) taking the commanded attitude to ``q``."""
-    qc_inv = np.array([q_cmd[0], -q_cmd[1], -q_cmd[2], -q_cmd[3]])
-    e = quat_multiply(qc_inv, q)
-    if e[0] < 0:
-        e = -e
-    return 2.0 * e[1:4]
 
 
 @dataclass

@@ -74,7 +74,7 @@ def flight_power_summary(vehicle, res) -> dict:
         "aero_power_model": "truth",
         "aero_power_integration": how,
     }
-    if res.settings.model != "truth":
+    if res.settings.model != out["aero_power_model"]:
         out["aero_power_note"] = (
             f"the flight flew the {res.settings.model} model; its power is the truth model's "
             "(blade elements) along the flown strokes and body motion"

@@ -58,10 +58,3 @@ def _mantissa(x: float, digits: int) -> tuple[str, int]:
 
 #: What the SI prefixes of :func:`eng_prefix` mean (a table's legend).
 PREFIX_LEGEND = "SI prefixes: k 1e3, m 1e-3, µ 1e-6, n 1e-9, p 1e-12, f 1e-15"
-
-
-def unit_of_entry(row_unit: str, col_unit: str) -> str:
-    """Unit of d(output)/d(input): ``N`` over ``rad/s`` -> ``N s/rad``; over ``rad`` -> ``N/rad``."""
-    if col_unit == "rad/s":
-        return f"{row_unit} s/rad"
-    return f"{row_unit}/{col_unit}"

@@ -58,8 +58,6 @@ from ..vehicle import Vehicle
 
 METHODS = ("auto", "slsqp", "differential_evolution")
 SENSES = ("minimize", "maximize")
-#: Statuses of a result.
-STATUSES = ("optimal", "not_converged", "infeasible", "failed")
 #: Largest scaled constraint violation of a feasible design.
 FEASIBILITY_TOL = 1e-6
 #: Largest scaled slack of an active constraint, and scaled distance of an active bound.
