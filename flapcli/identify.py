@@ -13,7 +13,7 @@ from .aero.models import AERO_MODELS
 from .analysis import StabilityDerivatives
 from .averaging import hover_frequency
 from .control.open_loop import OpenLoop
-from .control.wingbeat import AeroModel, WingbeatController, hover_trim
+from .control.wingbeat import DesignModel, WingbeatController, hover_trim
 from .dynamics import quat_to_matrix
 from .errors import RunError
 from .sim import InitialConditions, SimulationSettings, simulate
@@ -291,7 +291,7 @@ def wings_slip(u: np.ndarray, omega0: float) -> bool:
     return abs(float(u[2]) - float(u[3])) > 1e-9 * omega0
 
 
-def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
+def aero_model(vehicle: Vehicle, settings=None, trim=None) -> DesignModel:
     """What the controller design needs of the aerodynamic model ``settings.model``.
 
     Truth model: the stability derivatives and the wing-phase loads of the free body on its
@@ -304,11 +304,11 @@ def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     st = settings or SimulationSettings()
     flown = AERO_MODELS[st.model]
     if not flown.within_wingbeat:  # cycle averages held: no orbit
-        return AeroModel(st.model)
+        return DesignModel(st.model)
     if not flown.body_motion_loads:  # no stability derivatives, no phase loads
         if trim is None or wings_slip(trim[0], hover_frequency(vehicle)):
-            return AeroModel(st.model, trim=None if trim is None else np.asarray(trim[0], float))
-        return AeroModel(st.model, trim=orbit_trim(vehicle, *trim, settings=st))
+            return DesignModel(st.model, trim=None if trim is None else np.asarray(trim[0], float))
+        return DesignModel(st.model, trim=orbit_trim(vehicle, *trim, settings=st))
     u = hover_trim(vehicle).u if trim is None else np.asarray(trim[0], float)
     # the body's own drift during the trim flights is taken out with S; wings that slip in
     # phase have no periodic orbit to trim on (three wingbeats see a third of a radian of the
@@ -325,7 +325,7 @@ def aero_model(vehicle: Vehicle, settings=None, trim=None) -> AeroModel:
     pw = orbit_phase_loads(vehicle, ui, stab, flights=fl)
     P = hover_trim(vehicle).P if trim is None else trim[1]
     B = orbit_effectiveness(vehicle, ui, stab, P, pw, flights=fl)
-    return AeroModel("truth", stab.matrix, pw, trim=None if trim is None else u, effectiveness=B)
+    return DesignModel("truth", stab.matrix, pw, trim=None if trim is None else u, effectiveness=B)
 
 
 def design_wingbeat(spec, mission):
@@ -339,7 +339,7 @@ def design_wingbeat(spec, mission):
     hp = hover_trim(mission.vehicle)
     trim = (hp.u, hp.P, hp.lower, hp.upper) if choice == "flown" else None
     flown = aero_model(mission.vehicle, mission.settings, trim=trim)
-    design = flown if choice == "flown" else AeroModel.simplified(choice)
+    design = flown if choice == "flown" else DesignModel.simplified(choice)
     ctl = WingbeatController.from_spec(spec, mission, design_model=design, plant=flown)
     slip = wings_slip(hp.u, hp.omega0)
     if trim is not None and AERO_MODELS[mission.settings.model].within_wingbeat and not slip:

@@ -23,7 +23,7 @@ from flapcli.analysis import StabilityDerivatives
 from flapcli.config import load_mission
 from flapcli.control import design as lin
 from flapcli.control.health import assess
-from flapcli.control.wingbeat import AeroModel, WingbeatController, attitude_error, hover_trim
+from flapcli.control.wingbeat import DesignModel, WingbeatController, attitude_error, hover_trim
 from flapcli.identify import aero_model
 from flapcli.missions import build_controller
 from flapcli.sim import simulate
@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[2]
 STATES = "X Y Z u v w heading tilt_y tilt_z p q r int_X int_Y int_Z phase".split()
 
 
-def _loop(ctl: WingbeatController, plant: AeroModel) -> np.ndarray:
+def _loop(ctl: WingbeatController, plant: DesignModel) -> np.ndarray:
     """The implemented loop of ``ctl`` (its design) flying ``plant``."""
     hp = hover_trim(ctl.vehicle)
     Ap, Bp = lin.continuous_model(
@@ -50,7 +50,7 @@ def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") ->
     spec = m.controller
 
     def ctl_with(phase_yaw):
-        dm = AeroModel.simplified(spec.design_model)
+        dm = DesignModel.simplified(spec.design_model)
         if phase_yaw:
             pw = np.zeros(6)
             pw[5] = phase_yaw

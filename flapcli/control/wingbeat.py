@@ -68,7 +68,7 @@ PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are
 
 
 @dataclass(frozen=True)
-class AeroModel:
+class DesignModel:
     """What the linear design needs of an aerodynamic model: its stability derivatives (6x6),
     the persistent loads of a wing phase difference, d(wrench)/d(theta) (6,), and optionally
     the trim inputs and the persistent control effectiveness (6x6) identified on its periodic
@@ -81,7 +81,7 @@ class AeroModel:
     effectiveness: np.ndarray | None = None  # persistent, on the orbit (else the closed forms')
 
     @classmethod
-    def simplified(cls, name: str = "quasi_steady") -> AeroModel:
+    def simplified(cls, name: str = "quasi_steady") -> DesignModel:
         """The quasi-steady (or averaged) model: loads independent of body motion, so no
         stability derivatives and no phase loads (each wing's cycle mean does not depend on
         when the other wing flaps)."""
@@ -113,8 +113,8 @@ class WingbeatController:
     allocation: str = "hover"
     weights: dict | None = None
     integral: bool = True
-    design_model: AeroModel = field(default_factory=AeroModel.simplified)
-    plant: AeroModel | None = None
+    design_model: DesignModel = field(default_factory=DesignModel.simplified)
+    plant: DesignModel | None = None
     tolerance: dict | None = None
     design_choice: str = "flown"
     wind: tuple = (0.0, 0.0, 0.0)
@@ -227,13 +227,13 @@ class WingbeatController:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_spec(
-        cls, spec, mission, design_model: AeroModel | None = None, plant: AeroModel | None = None
+        cls, spec, mission, design_model: DesignModel | None = None, plant: DesignModel | None = None
     ) -> WingbeatController:
         """Build from its spec (:class:`flapcli.control.specs.WingbeatSpec`) and the mission;
         ``design_model`` designs the gains, ``plant`` is the model flown (both from
         :func:`flapcli.identify.design_wingbeat`; default the simplified model)."""
         traj = Trajectory.from_waypoints(mission.waypoints, math.radians(mission.initial.attitude_deg[0]))
-        dm = design_model or AeroModel.simplified(mission.settings.model)
+        dm = design_model or DesignModel.simplified(mission.settings.model)
         if spec.phase_yaw is not None:
             pw = np.array(dm.phase_wrench, float)
             pw[5] = float(spec.phase_yaw)
