@@ -57,7 +57,7 @@ def paper_mission() -> None:
     from pathlib import Path
 
     from flapcli.config import load_mission
-    from flapcli.missions import build_controller, fly
+    from flapcli.fly_mission import build_controller, fly
 
     m = load_mission(Path(__file__).resolve().parents[1] / "configs" / "paper_mission.yaml")
     best, res = math.inf, None

@@ -1,27 +1,39 @@
 """flapcli: design studies of flapping-wing MAVs with biased split-cycle wingbeats.
 
 The Python API (everything a notebook needs; SI units inside, any other unit spelled in the
-name, such as ``attitude_deg``)::
+name, such as ``attitude_deg``). Run from the repository root:
 
-    import flapcli
-    v = flapcli.load_vehicle("configs/paper_vehicle.yaml")      # or flapcli.make_vehicle(...)
-    d = flapcli.control_derivatives(v)                          # B_A1, B_A2, closed form + numerical
-    r = flapcli.rank_analysis(v)                                # ranks, controllability
-    ss = flapcli.hover_state_space(v)                           # (A, B, C, D, names) for scipy/control
-    f = flapcli.missions(flapcli.load_mission("configs/hover.yaml")) # a 6-DOF flight: FlightResult
-    df = flapcli.run_sweep(flapcli.load_sweep("configs/sweep_wing.yaml"))
-    o = flapcli.load_optimize("configs/min_power.yaml")          # then flapcli.optimize.optimize(o)
+>>> import flapcli
+>>> v = flapcli.load_vehicle("configs/paper_vehicle.yaml")   # or flapcli.make_vehicle(...)
+>>> d = flapcli.control_derivatives(v)                       # B_A1, B_A2, closed form + numerical
+>>> round(d.hover_frequency_hz, 1)
+120.0
+>>> r = flapcli.rank_analysis(v)                             # ranks, controllability
+>>> r.schemes["bias"].rank
+6
+>>> ss = flapcli.hover_state_space(v)                        # (A, B, C, D, names) for scipy
+>>> ss.A.shape
+(12, 12)
 
-Names are imported on first use, so ``import flapcli`` stays cheap. Floors import only
-downward::
+A flight (:func:`fly`), a sweep (:func:`run_sweep`), Sobol' indices (:func:`sobol_indices`) and
+an optimisation (:func:`optimize`) take the specs their files load into::
 
-    spec, vehicle, geometry, kinematics      (input specs, parameters, planform, forcing functions)
-    aero/                                     (coefficients, model registry, quasi-steady and truth kernels)
-    averaging, schemes                        (cycle averages, control derivatives, actuation schemes)
-    dynamics, stability, control/, analysis   (6-DOF kernels, stability derivatives, controllers, rank)
-    mission, sim, identify, missions           (flight inputs, flight loop, identification, missions)
-    study/                                    (sweep metrics, design studies, sensitivity, optimisation)
-    config/, report/, cli                     (files, outputs, commands)
+    flight = flapcli.fly(flapcli.load_mission("configs/hover.yaml"))       # FlightResult
+    df = flapcli.run_sweep(flapcli.load_sweep("configs/sweep_wing.yaml"))  # pandas DataFrame
+    best = flapcli.optimize(flapcli.load_optimize("configs/min_power.yaml"))  # OptimizeResult
+
+Names are imported on first use, so ``import flapcli`` stays cheap. Floors import only downward
+(the import-linter contracts in pyproject.toml, checked by ``lint-imports``)::
+
+    spec, vehicle, geometry, kinematics, aero/,  (specs, planform, forcing, aerodynamic models,
+    averaging, dynamics, linalg, errors, procs    cycle averages, 6-DOF kernels)
+    control/, analysis, stability, schemes, power (controllers, rank, derivatives, power)
+    mission, sim, fly_mission, identify, flightdata (flight inputs, flight loop, flying a mission)
+    study/                                        (specs, parameters, designs, metrics, sweeps,
+                                                   sensitivity, optimisation)
+    config/                                       (files)
+    report/                                       (outputs, jobs, the terminal)
+    cli_support, cli                              (options, error boundary, commands)
 """
 
 from __future__ import annotations
@@ -46,10 +58,12 @@ _API = {
     "SimulationSettings": "mission",
     "SweepSpec": "study.specs",
     "ParameterSpec": "study.specs",
+    "ParameterRange": "study.specs",
     "load_vehicle": "config",
     "load_mission": "config",
     "load_sweep": "config",
     "load_optimize": "config",
+    "load_file": "config",
     "make_vehicle": "config",
     "make_mission": "config",
     "ConfigError": "config",
@@ -65,14 +79,22 @@ _API = {
     "hover_state_space": "analysis",
     "StateSpace": "analysis",
     # flights
-    "fly": "missions",
-    "build_controller": "missions",
+    "fly": "fly_mission",
+    "build_controller": "fly_mission",
     "simulate": "sim",
+    "Controller": "control.base",
     "FlightResult": "sim",
     "CycleRecord": "sim",
     # design studies
     "run_sweep": "study.sweep",
+    "sobol_indices": "study.sensitivity",
+    "SobolResult": "study.sensitivity",
+    "optimize": "study.optimize",
     "OptimizeSpec": "study.optimize",
+    "OptimizeResult": "study.optimize",
+    "Variable": "study.optimize",
+    "Objective": "study.optimize",
+    "Constraint": "study.optimize",
 }
 
 __all__ = ["__version__", *_API]

@@ -2,7 +2,7 @@
 
 These are plain frozen dataclasses (SI; any other unit spelled in the name, such as
 ``attitude_deg``); the file reader (:mod:`flapcli.config`) builds them and the flight
-(:mod:`flapcli.sim`, :mod:`flapcli.missions`) uses them.
+(:mod:`flapcli.sim`, :mod:`flapcli.fly_mission`) uses them.
 """
 
 from __future__ import annotations

@@ -125,7 +125,7 @@ class FlightResult:
         One record per wing cycle, in the order they started.
     status : str
         ``ok``, ``diverged`` or ``interrupted``; ``degraded`` once assessed
-        (:func:`flapcli.missions.fly`): finished, but with ``warnings``.
+        (:func:`flapcli.fly_mission.fly`): finished, but with ``warnings``.
     reason : str
         Why the flight stopped early (empty when it did not).
     simulated_time, wall_time : float
@@ -136,7 +136,7 @@ class FlightResult:
         Commanded time histories at ``t`` (``X_cmd`` ... in m, ``roll_cmd_deg`` ...), filled by
         the controller; empty for open-loop flights.
     controller_summary : dict
-        The controller's own summary (tracking errors ...), filled by :func:`flapcli.missions.fly`.
+        The controller's own summary (tracking errors ...), filled by :func:`flapcli.fly_mission.fly`.
     timings : dict
         Seconds spent on kernel compilation (or cache load) and in the loop.
     warnings : list of str
@@ -160,7 +160,7 @@ class FlightResult:
         What the controller read at ``t`` (held between readings), filled by a controller
         behind sensors (:class:`flapcli.control.sensors.SensedController`); else empty.
     extra_summary : dict
-        Further summary entries (the sensors), filled by :func:`flapcli.missions.fly`.
+        Further summary entries (the sensors), filled by :func:`flapcli.fly_mission.fly`.
     """
 
     t: np.ndarray
@@ -878,7 +878,7 @@ def simulate(
     ----------
     vehicle : Vehicle
     controller : Controller
-        Built from a mission by :func:`flapcli.missions.build_controller`, or any object with the
+        Built from a mission by :func:`flapcli.fly_mission.build_controller`, or any object with the
         :class:`flapcli.control.base.Controller` protocol.
     duration : float
         Seconds to fly.

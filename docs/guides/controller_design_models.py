@@ -24,8 +24,8 @@ from flapcli.config import load_mission
 from flapcli.control import design as lin
 from flapcli.control.health import assess
 from flapcli.control.wingbeat import DesignModel, WingbeatController, attitude_error, hover_trim
+from flapcli.fly_mission import build_controller
 from flapcli.identify import aero_model
-from flapcli.missions import build_controller
 from flapcli.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[2]

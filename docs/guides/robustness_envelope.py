@@ -172,7 +172,7 @@ def paper_mission():
 
 def fly_once(mission, controller) -> dict:
     """One flight of ``mission`` with a fresh copy of ``controller``: what the guide quotes."""
-    from flapcli.missions import fly
+    from flapcli.fly_mission import fly
 
     ctl = copy.deepcopy(controller)
     if getattr(mission, "sensors", None) is not None:  # the controller reads through them
@@ -231,7 +231,7 @@ def envelope(probe: Probe, mission, controller, log=print) -> dict:
 def design_models() -> dict:
     """The paper mission with the controller designed on each model (configs/paper_mission*.yaml)."""
     from flapcli.config import load_mission
-    from flapcli.missions import build_controller
+    from flapcli.fly_mission import build_controller
 
     out = {}
     for name, file in (
@@ -297,7 +297,7 @@ def main(argv=None) -> None:
         "--study-from", type=Path, help="record the tolerance study from a finished sweep folder instead"
     )
     args = ap.parse_args(argv)
-    from flapcli.missions import build_controller
+    from flapcli.fly_mission import build_controller
 
     out = args.out
     data = json.loads(out.read_text()) if out.exists() else {}

@@ -89,7 +89,7 @@ def run_fly_job(
     rows streams its history to ``timeseries`` as it goes and keeps about :data:`KEEP_ROWS`
     rows in memory.
     """
-    from ..missions import build_controller, fly
+    from ..fly_mission import build_controller, fly
     from ..procs import usable_cpus
     from .figure_worker import FigurePool
     from .flight import figure_groups, flight_power_summary, history_sink, write_flight

@@ -255,7 +255,7 @@ def apply_mission_parameters(mission, params: dict):
 def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
     import copy
 
-    from ..missions import fly
+    from ..fly_mission import fly
     from .parameters import MISSION_PARAMETERS
 
     mission_cols = {p: c.tolist() for p, c in ctx.columns.items() if p in MISSION_PARAMETERS}

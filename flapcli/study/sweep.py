@@ -216,7 +216,7 @@ def nominal_controller(spec: SweepSpec):
     flies a fresh copy of it. An identification that fails is a :class:`flapcli.errors.RunError`
     naming the base vehicle."""
     from ..errors import RunError
-    from ..missions import build_controller
+    from ..fly_mission import build_controller
 
     try:
         return build_controller(replace(spec.mission, vehicle=spec.base))

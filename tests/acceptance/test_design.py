@@ -120,7 +120,7 @@ def test_readme_example_against_a_dense_grid_and_along_the_constraint(paper):
 @pytest.mark.slow
 def test_optimum_yaml_validates_and_hovers(tmp_path, paper):
     from flapcli.config import load_mission, load_vehicle, validate_file
-    from flapcli.missions import build_controller
+    from flapcli.fly_mission import build_controller
     from flapcli.report.optimize import write_optimize_report
     from flapcli.sim import simulate
 

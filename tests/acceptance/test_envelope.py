@@ -29,7 +29,7 @@ from flapcli.cli import app
 from flapcli.config import Waypoint, load_mission
 from flapcli.control.health import assess
 from flapcli.control.wingbeat import WingbeatController
-from flapcli.missions import build_controller
+from flapcli.fly_mission import build_controller
 from flapcli.sim import simulate
 from flapcli.vehicle import Body, Vehicle, Wing
 

@@ -64,7 +64,7 @@ def test_controller_on_the_quasi_steady_model_uses_its_own_derivatives():
     from dataclasses import replace
 
     from flapcli.config import load_mission
-    from flapcli.missions import build_controller
+    from flapcli.fly_mission import build_controller
     from flapcli.sim import simulate
 
     m = load_mission(CONFIGS / "paper_mission.yaml")

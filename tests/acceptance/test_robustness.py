@@ -52,7 +52,7 @@ def test_design_vehicle_equal_to_the_flown_one_changes_nothing(tmp_path):
     """design_vehicle naming the flown vehicle (as a file, and inline) designs the same
     controller: the flight is bit-identical to the one without it."""
     from flapcli.config import mission_to_dict
-    from flapcli.missions import fly
+    from flapcli.fly_mission import fly
 
     _vehicle(tmp_path)
     plain = load_mission(_hover(tmp_path, "a.yaml"))

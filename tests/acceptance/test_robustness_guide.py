@@ -71,7 +71,7 @@ def test_the_guide_quotes_the_envelope_the_script_wrote():
 @pytest.mark.slow
 def test_the_mass_envelope_edges_fly_as_the_json_says():
     """The largest mass errors flown ok are ok again, and the first beyond them are not."""
-    from flapcli.missions import build_controller
+    from flapcli.fly_mission import build_controller
 
     m = envelope.paper_mission()
     ctl = build_controller(m)

@@ -9,7 +9,7 @@ import numpy as np
 from flapcli.aero.quasi_steady import hover_frequency
 from flapcli.config import load_mission
 from flapcli.control.open_loop import OpenLoop
-from flapcli.missions import fly
+from flapcli.fly_mission import fly
 from flapcli.sim import InitialConditions, simulate
 from flapcli.vehicle import WingOverride
 

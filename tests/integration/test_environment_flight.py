@@ -16,7 +16,7 @@ from flapcli.control.base import RIGHT
 from flapcli.control.sensors import MEASURED_COLUMNS, Sensors
 from flapcli.control.wingbeat import attitude_error
 from flapcli.environment import Environment, Gust, Turbulence
-from flapcli.missions import build_controller, fly
+from flapcli.fly_mission import build_controller, fly
 from flapcli.report.columns import describe
 
 from ..conftest import CONFIGS

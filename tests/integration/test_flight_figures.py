@@ -10,8 +10,8 @@ import pytest
 
 from flapcli.config import make_mission
 from flapcli.flightdata import ControlLimits, flight_data, recompute_loads, unwrap_deg
+from flapcli.fly_mission import fly
 from flapcli.kinematics import StrokeCycle
-from flapcli.missions import fly
 from flapcli.report.figures import close
 from flapcli.report.flight_figures import (
     FIGURES,

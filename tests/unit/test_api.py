@@ -69,7 +69,7 @@ def test_state_space_goes_into_scipy_signal():
         "flapcli.analysis",
         "flapcli.stability",
         "flapcli.study.sweep",
-        "flapcli.missions",
+        "flapcli.fly_mission",
     ],
 )
 def test_docstring_examples(module, monkeypatch):

@@ -50,7 +50,7 @@ def test_the_example_heading_faces_where_its_comment_says():
 def test_the_example_leg_is_flown_facing_forward():
     """Flown with the guide's heading: at the end of the leg body z points along the leg, and
     all the way the vehicle moves along +body z (forward), not backwards."""
-    from flapcli.missions import fly
+    from flapcli.fly_mission import fly
 
     target, heading, faces = _example()
     deg = math.degrees(heading)
