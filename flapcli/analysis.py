@@ -20,6 +20,7 @@ import numpy as np
 
 from . import linalg
 from .aero.quasi_steady import WRENCH_NAMES
+from .averaging import DEFAULT_TIMING, Timing
 from .geometry import gauss_legendre
 from .schemes import SCHEMES, HoverBatch, output_scales_batch, vehicle_values
 from .stability import (  # noqa: F401 - re-exported: the hover model's derivatives
@@ -59,7 +60,7 @@ class Scheme:
     input_bounds: np.ndarray  # (m, 2): lower, upper increments about hover
 
 
-def actuation_schemes(vehicle: Vehicle, timing: str = "realizable") -> dict[str, Scheme]:
+def actuation_schemes(vehicle: Vehicle, timing: Timing = DEFAULT_TIMING) -> dict[str, Scheme]:
     """The schemes of :data:`flapcli.schemes.SCHEMES` at hover for one vehicle: ``sccpfm``
     (delta, omega per wing), ``bobweight`` (sccpfm plus a CG shift along body z: dMy/dz_cg =
     -m g), ``bias`` (the paper's 6 inputs)."""
@@ -209,7 +210,7 @@ class StateSpace(NamedTuple):
 def hover_state_space(
     vehicle: Vehicle,
     scheme: str = "bias",
-    timing: str = "realizable",
+    timing: Timing = DEFAULT_TIMING,
     stability: StabilityDerivatives | None = None,
 ) -> StateSpace:
     """The cycle-averaged linear hover model of a vehicle under an actuation scheme.
@@ -489,7 +490,7 @@ def rank_analysis(
     vehicle: Vehicle,
     schemes: tuple[str, ...] = tuple(SCHEMES),
     rtol: float = DEFAULT_RTOL,
-    timing: str = "realizable",
+    timing: Timing = DEFAULT_TIMING,
     stability: StabilityDerivatives | None = None,
 ) -> RankResult:
     """Ranks, conditioning, named missing directions, hover modes and controllability."""

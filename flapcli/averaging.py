@@ -30,6 +30,7 @@ product is the same.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -51,7 +52,12 @@ INPUT_UNITS = {
     "eta_prev_R": "rad",
     "eta_prev_L": "rad",
 }
-TIMINGS = ("paper", "realizable")
+#: The bias timing: ``realizable`` (Sec. II: offset = eta_prev, what the simulator flies) or
+#: ``paper`` (Sec. VI: offset = eta, the printed derivatives).
+Timing = Literal["realizable", "paper"]
+TIMINGS: tuple[Timing, ...] = ("paper", "realizable")
+#: The one default timing of the library and the CLI.
+DEFAULT_TIMING: Timing = "realizable"
 SIDES = (1, -1)  # right, left
 
 
@@ -231,7 +237,7 @@ def _assemble(per_wing: dict[int, dict[str, np.ndarray]]) -> tuple[np.ndarray, n
 
 
 def control_matrices_closed(
-    k: QuasiSteadyConstants, op: OperatingPoint, timing: str = "paper"
+    k: QuasiSteadyConstants, op: OperatingPoint, timing: Timing = DEFAULT_TIMING
 ) -> tuple[np.ndarray, np.ndarray]:
     """B_A1 (6, 6) and B_A2 = dG/d(eta_prev) (6, 2) at ``op`` from the closed forms."""
     per_wing = {}
@@ -245,7 +251,7 @@ def control_matrices_closed(
 def control_matrices_numerical(
     k: QuasiSteadyConstants,
     op: OperatingPoint,
-    timing: str = "paper",
+    timing: Timing = DEFAULT_TIMING,
     rel_step: float = 2e-3,
     nodes_per_segment: int = 40,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -281,7 +287,7 @@ def control_matrices_numerical(
     return _assemble(per_wing)
 
 
-def total_average_closed(k: QuasiSteadyConstants, op: OperatingPoint, timing: str = "realizable"):
+def total_average_closed(k: QuasiSteadyConstants, op: OperatingPoint, timing: Timing = DEFAULT_TIMING):
     """Cycle-averaged wrench (6,) of both wings at ``op`` (N, N m), closed form."""
     total = np.zeros(6)
     for side in SIDES:
@@ -323,17 +329,17 @@ class DerivativesResult:
     def hover_frequency_hz(self) -> float:
         return self.omega0 / (2 * np.pi)
 
-    def rank(self, timing: str = "paper") -> tuple[int, np.ndarray]:
+    def rank(self, timing: Timing = DEFAULT_TIMING) -> tuple[int, np.ndarray]:
         """Rank and singular values of the closed-form B_A1 of ``timing``."""
         return matrix_rank(self.B_A1[timing]["closed_form"], self.rank_rtol)
 
-    def to_pandas(self, timing: str = "paper"):
+    def to_pandas(self, timing: Timing = DEFAULT_TIMING):
         """:meth:`records` as a DataFrame."""
         import pandas as pd
 
         return pd.DataFrame(self.records(timing))
 
-    def records(self, timing: str = "paper") -> list[dict]:
+    def records(self, timing: Timing = DEFAULT_TIMING) -> list[dict]:
         """One row per entry: output, input, closed_form, numerical, abs_diff, rel_diff, unit,
         structural_zero, timing.
 
@@ -364,7 +370,7 @@ class DerivativesResult:
                 )
         return rows
 
-    def max_rel_diff(self, timing: str = "paper") -> float:
+    def max_rel_diff(self, timing: Timing = DEFAULT_TIMING) -> float:
         """Largest closed-form vs numerical relative difference over non-structural entries."""
         return float(max(r["rel_diff"] for r in self.records(timing) if not r["structural_zero"]))
 
@@ -425,7 +431,9 @@ def _basis_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, side: int, s: float) -> np
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
-def hover_matrices_batch(kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0, timing="realizable", left=None):
+def hover_matrices_batch(
+    kL, kD, ycp, xcp, alpha, dx, hw, dz, omega0, timing: Timing = DEFAULT_TIMING, left=None
+):
     """B_A1 (N, 6, 6) and B_A2 (N, 6, 2) at hover for arrays of designs (closed form).
 
     At hover (delta = 0, offset = 0, dA = 0) the phase integrals are constants, so the

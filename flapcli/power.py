@@ -80,7 +80,7 @@ import numpy as np
 from .aero.coefficients import drag_coefficient, lift_coefficient
 from .aero.quasi_steady import QuasiSteadyConstants, wing_wrench
 from .aero.truth import BladeElements
-from .averaging import SIDES, OperatingPoint, hover_frequency
+from .averaging import DEFAULT_TIMING, SIDES, OperatingPoint, Timing, hover_frequency
 from .geometry import gauss_legendre, planform_moments
 from .kinematics import StrokeCycle, cycle_from_bias
 from .vehicle import Vehicle
@@ -290,7 +290,7 @@ ROUTES = ("closed_form", "quadrature", "truth")
 def wingbeat_power(
     vehicle: Vehicle,
     op: OperatingPoint | None = None,
-    timing: str = "realizable",
+    timing: Timing = DEFAULT_TIMING,
     route: str = "closed_form",
     **numerics,
 ) -> float:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .aero.coefficients import drag_coefficient, lift_coefficient
-from .averaging import hover_matrices_batch
+from .averaging import DEFAULT_TIMING, Timing, hover_matrices_batch
 from .geometry import planform_moments
 from .vehicle import Vehicle
 
@@ -110,7 +110,7 @@ class HoverBatch:
     timing: str
 
     @classmethod
-    def from_values(cls, value: Callable[[str], np.ndarray], timing: str = "realizable") -> HoverBatch:
+    def from_values(cls, value: Callable[[str], np.ndarray], timing: Timing = DEFAULT_TIMING) -> HoverBatch:
         """From ``value(path)``: the (N,) values of a vehicle's dotted path (``wing.chord``,
         ``limits.eta_max`` ...) over the batch."""
         k = quasi_steady_batch(value)
@@ -151,7 +151,7 @@ class HoverBatch:
         )
 
     @classmethod
-    def from_vehicles(cls, vehicles: list[Vehicle], timing: str = "realizable") -> HoverBatch:
+    def from_vehicles(cls, vehicles: list[Vehicle], timing: Timing = DEFAULT_TIMING) -> HoverBatch:
         return cls.from_values(vehicle_values(vehicles), timing)
 
 

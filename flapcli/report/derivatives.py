@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..aero.quasi_steady import WRENCH_NAMES
-from ..averaging import INPUT_UNITS, INPUTS, PREV_INPUTS, DerivativesResult
+from ..averaging import DEFAULT_TIMING, INPUT_UNITS, INPUTS, PREV_INPUTS, DerivativesResult, Timing
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
 
@@ -23,7 +23,7 @@ def condition_numbers_of(res: DerivativesResult, timing: str, scales) -> tuple[f
 
 def derivatives_summary(
     res: DerivativesResult,
-    timing: str = "realizable",
+    timing: Timing = DEFAULT_TIMING,
     stability=None,
     power=None,
     scales=None,
