@@ -32,8 +32,8 @@ Names are imported on first use, so ``import flapcli`` stays cheap. Floors impor
     study/                                        (specs, parameters, designs, metrics, sweeps,
                                                    sensitivity, optimisation)
     config/                                       (files)
-    report/                                       (outputs, jobs, the terminal)
-    cli_support, cli                              (options, error boundary, commands)
+    report/                                       (outputs, jobs)
+    cli                                           (commands)
 """
 
 from __future__ import annotations
