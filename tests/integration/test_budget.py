@@ -219,7 +219,7 @@ def test_a_budget_large_enough_lets_the_estimate_through(tmp_path):
 def test_sweep_designs_counts_without_generating():
     spec = load_sweep(CONFIGS / "sobol_wing.yaml")
     assert budget.sweep_designs(spec) == 512 * (4 + 2)  # N (D + 2), as the file's comment says
-    from flapcli.study.sweep import generate_designs
+    from flapcli.study.designs import generate_designs
 
     grid = load_sweep(CONFIGS / "sweep_wing.yaml")
     assert budget.sweep_designs(grid) == len(generate_designs(grid)) == 21 * 11
