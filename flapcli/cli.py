@@ -1079,6 +1079,10 @@ def optimize(
             help="Processes each batch of designs is split over (1: this process; pays with flights).",
         ),
     ] = 1,
+    dask: Annotated[
+        str | None,
+        typer.Option("--dask", metavar="tcp://HOST:PORT", help="A Dask scheduler to evaluate on instead."),
+    ] = None,
     force: ForceOpt = False,
     json_: JsonOpt = False,
     format_: FormatOpt = "png",
@@ -1105,13 +1109,21 @@ def optimize(
         raise ConfigError(
             [Problem("--workers", "", f"must lie between 1 and {max_workers} (4 x the cores), got {workers}")]
         )
+    if dask is not None:
+        from .study.sweep import dask_address_problem
+
+        if problem := dask_address_problem(dask):
+            raise ConfigError([Problem("--dask", "", problem)])
+        if workers != 1:
+            msg = "contradicts --dask (the Dask cluster's workers evaluate the designs)"
+            raise ConfigError([Problem("--workers", "", msg)])
     formats = _formats(format_)
     spec = load_optimize(spec_file)
     from .study.budget import estimate_optimize
 
     _check_budget(estimate_optimize(spec, workers), spec_file, max_hours, max_memory)
     folder = plan_output(out, "optimize", spec.name, force=force)
-    inputs = {"optimize": str(spec_file), "workers": workers}
+    inputs = {"optimize": str(spec_file), "workers": workers, **({"dask": dask} if dask else {})}
     try:
         with (
             stop_on_signals() as stop,
@@ -1132,7 +1144,7 @@ def optimize(
                     raise KeyboardInterrupt
 
             t0 = time.time()
-            result = solve(spec, workers=workers, progress=update)
+            result = solve(spec, workers=workers, progress=update, dask_address=dask)
             manifest.data["timings_s"]["optimize"] = time.time() - t0
             names = write_optimize_report(folder, result, formats=formats)
             manifest.data.update(

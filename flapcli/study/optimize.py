@@ -685,13 +685,23 @@ def _as_float(v) -> float:
     return f
 
 
+def _evaluate_chunk(evaluate: Evaluate, designs: list[dict]) -> list[dict]:
+    """One evaluator call where a Dask worker runs it."""
+    return list(evaluate(designs))
+
+
 class _Engine:
     """Scaled views of the problem over a cached, recorded evaluator."""
 
-    def __init__(self, problem: OptimizeProblem, evaluate: Evaluate, workers: int = 1):
+    def __init__(
+        self, problem: OptimizeProblem, evaluate: Evaluate, workers: int = 1, dask_address: str | None = None
+    ):
         self.p = problem
         self.evaluate = evaluate
         self.workers = int(workers)
+        self.dask_address = dask_address
+        self._client = None
+        self._remote = None
         self.lo, self.hi = problem.lower, problem.upper
         self.D = len(problem.variables)
         self.cache: dict[tuple, dict] = {}
@@ -724,38 +734,61 @@ class _Engine:
         return {p: float(v) for p, v in zip(self.p.paths, x, strict=True)}
 
     # ---- evaluation
+    def _flies(self) -> bool:
+        return "fly" in tuple(getattr(self.evaluate, "metrics", ()))
+
+    def _chunks(self, designs: list[dict]) -> list[list[dict]]:
+        """The batch as the evaluator's calls. A flown design is one call wherever it runs (a
+        flight costs far more than a task), so the rows are the same on any number of workers
+        or a Dask cluster; closed forms are split in ``workers`` parts as ever."""
+        if self._flies():
+            return [[d] for d in designs]
+        if self.workers <= 1 and self.dask_address is None:
+            return [designs]
+        n = math.ceil(len(designs) / max(1, self.workers))
+        return [designs[i : i + n] for i in range(0, len(designs), n)]
+
     def _call(self, designs: list[dict]) -> list[dict]:
-        if self.workers <= 1 or len(designs) < 2 * self.workers:
-            return list(self.evaluate(designs))
-        import os
+        chunks = self._chunks(designs)
+        if self.dask_address is not None:
+            parts = self._dask_map(chunks)
+        elif self.workers <= 1 or (len(designs) < 2 * self.workers and not self._flies()):
+            parts = [self.evaluate(c) for c in chunks]
+        else:
+            from ..procs import safe_path_children
+            from .sweep import local_pool
 
-        from ..procs import die_with_parent, safe_path_children
-
-        n = math.ceil(len(designs) / self.workers)
-        chunks = [designs[i : i + n] for i in range(0, len(designs), n)]
-        with safe_path_children():  # workers start (at submit) without the working folder
-            if self._pool is None:
-                import multiprocessing as mp
-                from concurrent.futures import ProcessPoolExecutor
-
-                flies = "fly" in tuple(getattr(self.evaluate, "metrics", ()))
-                ctx = mp.get_context("spawn" if flies else "fork")
-                self._pool = ProcessPoolExecutor(
-                    max_workers=self.workers,
-                    mp_context=ctx,
-                    initializer=die_with_parent,  # a killed optimize leaves no worker behind
-                    initargs=(os.getpid(),),
-                )
-            parts = self._pool.map(self.evaluate, chunks)
+            with safe_path_children():  # workers start (at submit) without the working folder
+                if self._pool is None:
+                    self._pool = local_pool(self.workers, self._flies())
+                parts = list(self._pool.map(self.evaluate, chunks))
         out = []
         for part in parts:
             out.extend(part)
         return out
 
-    def close(self):
+    def _dask_map(self, chunks: list[list[dict]]) -> list:
+        """The chunks on the Dask scheduler at ``dask_address`` (the evaluator sent once)."""
+        from .sweep import connect_dask
+
+        if self._client is None:
+            self._client = connect_dask(self.dask_address)
+            self._remote = self._client.scatter(self.evaluate, broadcast=True)
+        futs = [self._client.submit(_evaluate_chunk, self._remote, c, pure=False) for c in chunks]
+        return self._client.gather(futs)
+
+    def close(self, abort: bool = False):
         if self._pool is not None:
-            self._pool.shutdown()
+            if abort:
+                from .sweep import stop_pool
+
+                stop_pool(self._pool)
+            else:
+                self._pool.shutdown()
             self._pool = None
+        if self._client is not None:
+            self._client.close()
+            self._client = None
 
     def rows(self, U: np.ndarray, purpose: str = "point") -> list[dict]:
         """Metric rows of scaled designs U (S, D), evaluating the new ones in one batch."""
@@ -1217,6 +1250,7 @@ def optimize(
     smooth_metrics=None,
     landscape_points: int | None = None,
     progress: Callable[[int], None] | None = None,
+    dask_address: str | None = None,
 ) -> OptimizeResult:
     """Solve an optimisation problem (see the module docstring).
 
@@ -1241,6 +1275,10 @@ def optimize(
         when a flight metric is involved.
     progress : callable, optional
         Called with the number of designs evaluated so far after every new batch.
+    dask_address : str, optional
+        A Dask scheduler (``tcp://host:8786``) whose workers evaluate the batches instead
+        (``workers`` then only splits closed-form batches). A flown design is one task wherever
+        it runs, so the result does not depend on ``workers`` or the cluster.
 
     Returns
     -------
@@ -1261,19 +1299,25 @@ def optimize(
     method = choose_method(problem, smooth_metrics)
     if landscape_points is None:
         landscape_points = 0 if any(m.startswith("fly_") for m in problem.metrics) else 41
-    engine = _Engine(problem, evaluate, workers)
+    engine = _Engine(problem, evaluate, workers, dask_address)
     engine.progress = progress
+    finished = False
     try:
         starts = _lhs(engine.D, problem.n_starts, problem.seed)
         engine.calibrate(starts)
         if problem.pareto is not None:
-            return _pareto(engine, problem, method, base_vehicle, landscape_points)
-        outcomes, u, status, message = _solve(
-            engine, method, problem.seed, problem.max_iterations, problem.n_starts
-        )
-        return _result(engine, problem, method, outcomes, u, status, message, base_vehicle, landscape_points)
+            result = _pareto(engine, problem, method, base_vehicle, landscape_points)
+        else:
+            outcomes, u, status, message = _solve(
+                engine, method, problem.seed, problem.max_iterations, problem.n_starts
+            )
+            result = _result(
+                engine, problem, method, outcomes, u, status, message, base_vehicle, landscape_points
+            )
+        finished = True
+        return result
     finally:
-        engine.close()
+        engine.close(abort=not finished)  # interrupted or failing: do not wait for running flights
 
 
 def _result(engine, problem, method, outcomes, u, status, message, base, landscape_points, pareto=None):

@@ -382,16 +382,12 @@ def execute_sweep(
                 return False
             handle(fn(spec.base, b, *args, controller=controller))
         return True
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
 
-    ctx = mp.get_context("spawn" if "fly" in spec.metrics else "fork")
     finished = False
     kw = {} if controller is None else {"controller": WORKER_CONTROLLER}
     with safe_path_children():  # the workers start (at submit) without the working folder
-        ex = ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(), controller)
-        )
+        ex = local_pool(workers, "fly" in spec.metrics, controller)
         try:
             futs = {ex.submit(fn, spec.base, b, *args, **kw) for b in todo}
         except BaseException:
@@ -410,11 +406,30 @@ def execute_sweep(
         if finished:
             ex.shutdown(wait=True)
         else:  # stopped or failing: do not wait for running designs
-            procs = list(getattr(ex, "_processes", {}).values())
-            ex.shutdown(wait=False, cancel_futures=True)
-            for p in procs:
-                if p.is_alive():
-                    p.terminate()
+            stop_pool(ex)
+
+
+def local_pool(workers: int, flies: bool, controller=None):
+    """The local worker pool of sweeps and optimisations: ``workers`` processes that die with
+    this one and leave Ctrl-C to it, started (at the first submit: call it and submit within
+    :func:`flapcli.procs.safe_path_children`) by spawn when they fly (numba's threads do not
+    survive a fork), else by fork; each keeps ``controller`` (``fly_design: nominal``)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("spawn" if flies else "fork")
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(), controller)
+    )
+
+
+def stop_pool(ex) -> None:
+    """Shut a :func:`local_pool` down without waiting for the tasks running in it."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
 
 
 def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None):

@@ -162,6 +162,8 @@ def test_workers_give_the_same_answer(tmp_path, min_power):
     "args, message",
     [
         (["--workers", "0"], "--workers"),
+        (["--workers", "2", "--dask", "tcp://127.0.0.1:1"], "--workers: contradicts --dask"),
+        (["--dask", "ucx://127.0.0.1:1"], "--dask"),
         ([], "this is a mission file; flapcli optimize needs an optimisation file"),
     ],
 )

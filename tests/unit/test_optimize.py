@@ -347,3 +347,42 @@ def test_reported_start_is_the_first_that_reached_the_optimum(seed):
     # scaled objective tie tolerance 1e-9; the objective here is O(1), so 1e-9 absolute is it
     first = next(o for o in conv if o["objective"] <= best + 1e-9)
     assert r.message.startswith(f"{first['start']}:"), (r.message, [o["start"] for o in conv])
+
+
+class BatchSensitive:
+    """A flying evaluator (``fly`` in its metrics) whose last bits depend on the batch it is
+    called with, as a batch's vectorised closed forms may: the optimiser must call it with
+    one flown design at a time, so the result cannot depend on the workers or a cluster."""
+
+    metrics = ("fly",)
+
+    def __call__(self, designs):
+        last_bits = 1e-13 * len(designs)
+        return [dict(corner(d), f=corner(d)["f"] + last_bits) for d in designs]
+
+
+def _flown(**kw):
+    return optimize(
+        CORNER,
+        evaluate=BatchSensitive(),
+        smooth_metrics={"f", "s"},
+        landscape_points=0,
+        **kw,
+    )
+
+
+def test_flown_designs_give_the_same_result_on_one_and_two_workers():
+    a, b = _flown(), _flown(workers=2)
+    assert a.to_dict() == b.to_dict()
+    assert a.history == b.history
+
+
+def test_flown_designs_give_the_same_result_on_dask():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0"
+    ) as cluster:
+        b = _flown(dask_address=cluster.scheduler_address)
+    a = _flown()
+    assert a.to_dict() == b.to_dict()
+    assert a.history == b.history
