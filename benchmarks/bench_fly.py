@@ -56,18 +56,39 @@ def paper_mission() -> None:
     best of 3 in this process (the controller designed once, outside the timing)."""
     from pathlib import Path
 
+    import flapcli.sim as sim
     from flapcli.config import load_mission
     from flapcli.fly_mission import build_controller, fly
 
     m = load_mission(Path(__file__).resolve().parents[1] / "configs" / "paper_mission.yaml")
-    best, res = math.inf, None
-    for _ in range(3):
-        res = fly(m, controller=build_controller(m))
-        best = min(best, res.wall_time)
+    kernel = sim.fly_events
+    spent = [0.0]
+
+    def timed(*args):  # the compiled event loop's own time, measured inside the same flight
+        t0 = time.perf_counter()
+        out = kernel(*args)
+        spent[0] += time.perf_counter() - t0
+        return out
+
+    sim.fly_events = timed
+    best, best_share, res = math.inf, 0.0, None
+    try:
+        for _ in range(3):
+            spent[0] = 0.0
+            res = fly(m, controller=build_controller(m))
+            best = min(best, res.wall_time)
+            best_share = max(best_share, spent[0] / res.wall_time)
+    finally:
+        sim.fly_events = kernel
     err = res.controller_summary["max_position_error_m"] * 1e3
     print(
         f"paper mission ({m.duration:.0f} s, closed loop): loop {best:.3f} s -> "
         f"{m.duration / best:.1f}x real time (target >= 20x); max position error {err:.4f} mm"
+    )
+    print(
+        f"  the compiled kernel's share of the loop (measured inside the same flights, best of 3): "
+        f"{best_share:.0%}, i.e. the loop runs at {best_share:.0%} of its kernel limit "
+        f"({m.duration / best / best_share:.1f}x real time); target >= 80 %"
     )
 
 

@@ -96,9 +96,12 @@ class Allocator:
 
     def _max_scale(self, base: np.ndarray, du: np.ndarray) -> float:
         s = 1.0
+        # Python floats: the same IEEE arithmetic as numpy's scalars, without their overhead
+        # (this runs twice per wingbeat of every flight)
+        upper, lower, b, d = self.upper.tolist(), self.lower.tolist(), base.tolist(), du.tolist()
         for j in range(6):
-            if du[j] > 0:
-                s = min(s, (self.upper[j] - base[j]) / du[j])
-            elif du[j] < 0:
-                s = min(s, (self.lower[j] - base[j]) / du[j])
+            if d[j] > 0:
+                s = min(s, (upper[j] - b[j]) / d[j])
+            elif d[j] < 0:
+                s = min(s, (lower[j] - b[j]) / d[j])
         return max(0.0, s)

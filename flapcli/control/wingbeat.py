@@ -480,7 +480,7 @@ class WingbeatController:
         """What the last control computation did (added to the cycle's record)."""
         if not self.last:
             return {}
-        w = self.last["wrench"]
+        w = np.asarray(self.last["wrench"], dtype=float).tolist()  # plain floats for the record
         return {
             "Fx_des": w[0],
             "Fy_des": w[1],
