@@ -207,6 +207,22 @@ class StateSpace(NamedTuple):
     outputs: tuple
 
 
+def _check_stability(stability) -> None:
+    """A ``stability`` argument: None or StabilityDerivatives with a finite 6x6 matrix."""
+    if stability is None:
+        return
+    if not isinstance(stability, StabilityDerivatives):
+        raise TypeError(
+            f"stability: expected StabilityDerivatives (flapcli.stability_derivatives) or None, "
+            f"got {type(stability).__name__}"
+        )
+    m = np.asarray(stability.matrix)
+    if m.shape != (6, 6):
+        raise ValueError(f"stability: the matrix must be 6 x 6, got shape {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise ValueError("stability: the matrix must be finite (it holds NaN or inf)")
+
+
 def hover_state_space(
     vehicle: Vehicle,
     scheme: str = "bias",
@@ -228,6 +244,13 @@ def hover_state_space(
     ((12, 12), (12, 6), ('delta_R', 'delta_L'))
     >>> sys = scipy.signal.StateSpace(*ss[:4])
     """
+    from . import checks
+    from .averaging import TIMINGS
+
+    checks.spec_argument(vehicle, Vehicle, "vehicle", checks.VEHICLE_HINT)
+    checks.one_of(scheme, "scheme", SCHEMES)
+    checks.one_of(timing, "timing", TIMINGS)
+    _check_stability(stability)
     stab = stability or stability_derivatives(vehicle)
     sch = actuation_schemes(vehicle, timing)[scheme]
     model = hover_model(vehicle, sch.B, stab, sch.inputs)
@@ -494,6 +517,14 @@ def rank_analysis(
     stability: StabilityDerivatives | None = None,
 ) -> RankResult:
     """Ranks, conditioning, named missing directions, hover modes and controllability."""
+    from . import checks
+    from .averaging import TIMINGS
+
+    checks.spec_argument(vehicle, Vehicle, "vehicle", checks.VEHICLE_HINT)
+    schemes = checks.names(schemes, "schemes", SCHEMES)
+    checks.real(rtol, "rtol", gt=0, lt=1)
+    checks.one_of(timing, "timing", TIMINGS)
+    _check_stability(stability)
     stab = stability or stability_derivatives(vehicle)
     all_s = actuation_schemes(vehicle, timing)
     y_scale = output_scales(vehicle)

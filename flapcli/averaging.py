@@ -385,6 +385,18 @@ def control_derivatives(
 
     ``op`` defaults to hover (both wings at omega0, no split cycle, no bias).
     """
+    from . import checks
+
+    checks.spec_argument(vehicle, Vehicle, "vehicle", checks.VEHICLE_HINT)
+    if op is not None:
+        if not isinstance(op, OperatingPoint):
+            raise TypeError(f"op: expected an OperatingPoint or None, got {type(op).__name__}")
+        for name in op.__dataclass_fields__:
+            checks.real(getattr(op, name), f"op.{name}")
+        checks.real(op.omega_R, "op.omega_R", gt=0)
+        checks.real(op.omega_L, "op.omega_L", gt=0)
+    checks.boolean(numerical, "numerical")
+    checks.real(rank_rtol, "rank_rtol", gt=0, lt=1)
     k = QuasiSteadyConstants.from_vehicle(vehicle)
     omega0 = hover_frequency(vehicle, k)
     op = op or OperatingPoint.hover(omega0)

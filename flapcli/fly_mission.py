@@ -13,6 +13,17 @@ from .mission import Mission
 from .sim import FlightResult, simulate
 
 
+def _check_mission(mission) -> None:
+    """A mission argument, its vehicle included: TypeError or ValueError naming the field."""
+    from . import checks
+    from .vehicle import Vehicle
+
+    if not isinstance(mission, Mission):
+        checks.spec_argument(mission, Mission, "mission", checks.MISSION_HINT)  # the TypeError
+    checks.spec_argument(mission.vehicle, Vehicle, "mission.vehicle")  # first: the mission's checks use it
+    checks.spec_argument(mission, Mission, "mission")
+
+
 def build_controller(mission: Mission):
     """The controller a mission asks for (``controller.type``), built by its spec's builder:
     the wingbeat controller is designed on ``controller.design_model``, with the flown model
@@ -23,6 +34,7 @@ def build_controller(mission: Mission):
     one flown: a controller designed for the nominal vehicle flying a real one. With
     ``sensors:`` the controller reads the state through them
     (:class:`flapcli.control.sensors.SensedController`)."""
+    _check_mission(mission)
     spec = mission.controller
     design_vehicle = getattr(spec, "design_vehicle", None)
     design_mission = mission if design_vehicle is None else replace(mission, vehicle=design_vehicle)
@@ -74,6 +86,7 @@ def fly(
     >>> result.summary()["status"]  # doctest: +SKIP
     'ok'
     """
+    _check_mission(mission)
     controller = controller or build_controller(mission)
     result = simulate(
         mission.vehicle,

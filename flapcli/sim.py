@@ -855,6 +855,28 @@ def warm_up() -> float:
     return dt
 
 
+def _check_flight_arguments(
+    vehicle, controller, duration, initial, settings, progress, should_stop, sink, keep_every
+):
+    """The arguments of :func:`simulate` (and :func:`flapcli.fly`): TypeError or ValueError
+    naming the one that is wrong."""
+    from . import checks
+    from .mission import MAX_MISSION_DURATION
+
+    checks.spec_argument(vehicle, Vehicle, "vehicle", checks.VEHICLE_HINT)
+    if controller is None or not callable(getattr(controller, "command", None)):
+        raise TypeError(
+            "controller: expected a controller (flapcli.build_controller(mission)), "
+            f"got {type(controller).__name__}"
+        )
+    checks.real(duration, "duration", gt=0, le=MAX_MISSION_DURATION)
+    checks.optional_spec(initial, InitialConditions, "initial")
+    checks.optional_spec(settings, SimulationSettings, "settings")
+    for name, fn in (("progress", progress), ("should_stop", should_stop), ("sink", sink)):
+        checks.callable_or_none(fn, name)
+    checks.integer(keep_every, "keep_every", ge=1)
+
+
 def simulate(
     vehicle: Vehicle,
     controller: Controller,
@@ -908,9 +930,13 @@ def simulate(
         Naming the argument that is not what a flight takes (a NaN or negative duration, a
         position of one value, a float number of blade elements, a vehicle of negative mass).
     """
+    _check_flight_arguments(
+        vehicle, controller, duration, initial, settings, progress, should_stop, sink, keep_every
+    )
+    if environment is not None and not isinstance(environment, Environment):
+        raise TypeError(f"environment: expected an Environment or None, got {type(environment).__name__}")
     initial = initial or InitialConditions()
     settings = settings or SimulationSettings()
-    _check_flight_arguments(vehicle, duration, initial, settings)
     return Flight(
         vehicle,
         controller,
@@ -923,37 +949,3 @@ def simulate(
         keep_every=keep_every,
         environment=environment,
     ).run()
-
-
-def _check_flight_arguments(vehicle, duration, initial, settings) -> None:
-    """What :func:`simulate` takes, checked before anything is computed from it."""
-    from .mission import MAX_MISSION_DURATION
-
-    if not isinstance(vehicle, Vehicle):
-        raise TypeError(f"simulate: vehicle must be a flapcli Vehicle, got {type(vehicle).__name__}")
-    for name in ("mass", "gravity", "air_density"):
-        v = getattr(vehicle, name)
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"simulate: vehicle.{name} must be a positive finite number, got {v!r}")
-    if isinstance(duration, bool) or not isinstance(duration, (int, float, np.floating, np.integer)):
-        raise TypeError(f"simulate: duration must be a number of seconds, got {type(duration).__name__}")
-    if not (math.isfinite(duration) and 0 < duration <= MAX_MISSION_DURATION):
-        raise ValueError(f"simulate: duration must lie in (0, {MAX_MISSION_DURATION:g}] s, got {duration!r}")
-    if not isinstance(initial, InitialConditions):
-        raise TypeError(f"simulate: initial must be InitialConditions, got {type(initial).__name__}")
-    for name in ("position", "attitude_deg", "velocity", "rates"):
-        v = getattr(initial, name)
-        try:
-            a = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            raise TypeError(f"simulate: initial.{name} must be 3 numbers, got {v!r}"[:200]) from None
-        if a.shape != (3,) or not np.isfinite(a).all():
-            raise ValueError(f"simulate: initial.{name} must be 3 finite numbers, got {v!r}"[:200])
-    if not isinstance(settings, SimulationSettings):
-        raise TypeError(f"simulate: settings must be SimulationSettings, got {type(settings).__name__}")
-    for name, lo, hi in (("blade_elements", 2, 400), ("steps_per_cycle", 8, 4000)):
-        v = getattr(settings, name)
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"simulate: settings.{name} must be a whole number, got {v!r}")
-        if not lo <= v <= hi:
-            raise ValueError(f"simulate: settings.{name} must lie in [{lo}, {hi}], got {v}")

@@ -120,6 +120,14 @@ def stability_derivatives(
     >>> f"{S[0, 0]:.4e}"  # dFx/du, N/(m/s): the lift falls as the body climbs
     '-1.9508e-04'
     """
+    from . import checks
+
+    checks.spec_argument(vehicle, Vehicle, "vehicle", checks.VEHICLE_HINT)
+    checks.real(dv, "dv", gt=0, le=1.0)
+    checks.real(dw, "dw", gt=0, le=10.0)
+    checks.integer(n_elements, "n_elements", ge=2, le=400)
+    checks.integer(nodes_per_segment, "nodes_per_segment", ge=4, le=10_000)
+    checks.one_of(model, "model", AERO_MODELS)
     if not AERO_MODELS[model].body_motion_loads:
         return StabilityDerivatives(np.zeros((6, 6)), model=model)
     S = np.zeros((6, 6))

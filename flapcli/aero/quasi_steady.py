@@ -96,6 +96,11 @@ def hover_frequency(vehicle: Vehicle, k: QuasiSteadyConstants | None = None) -> 
     wings at one frequency lift (kL_R + kL_L) omega^2 / 2: omega0 = sqrt(2 m g / (kL_R + kL_L))
     (the trim then gives each wing its own increment).
     """
+    from .. import checks
+
+    checks.spec_argument(vehicle, Vehicle, "vehicle", checks.VEHICLE_HINT)
+    if k is not None and not isinstance(k, QuasiSteadyConstants):
+        raise TypeError(f"k: expected QuasiSteadyConstants or None, got {type(k).__name__}")
     k = k or QuasiSteadyConstants.from_vehicle(vehicle)
     if k.left is None:
         return float(np.sqrt(vehicle.weight / k.kL))

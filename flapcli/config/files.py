@@ -105,6 +105,26 @@ def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle
     return v
 
 
+def _path_argument(path, name: str = "path") -> None:
+    """A file path argument of the Python API: a str or an os.PathLike (TypeError naming it)."""
+    if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
+        raise TypeError(
+            f"{name}: expected a file path (str or os.PathLike), got {type(path).__name__} {path!r:.60}"
+        )
+
+
+def _mapping_argument(data, name: str, optional: bool = False) -> None:
+    """A mapping argument of the Python API (TypeError naming it)."""
+    from collections.abc import Mapping
+
+    if data is None and optional:
+        return
+    if not isinstance(data, Mapping):
+        raise TypeError(
+            f"{name}: expected a mapping (dict) of keys and values, got {type(data).__name__} {data!r:.60}"
+        )
+
+
 def load_vehicle(path: str | os.PathLike) -> Vehicle:
     """Load and validate a vehicle file.
 
@@ -142,6 +162,7 @@ def make_vehicle(data: dict | None = None, **fields) -> Vehicle:
     >>> v.wing.length, round(v.mass, 9)
     (0.018, 9e-05)
     """
+    _mapping_argument(data, "data", optional=True)
     doc = Document("<python>", {**(data or {}), **fields})
     r = Reader(doc)
     v = read_vehicle(r, doc.data, default_name="vehicle")
@@ -295,6 +316,8 @@ def make_mission(data: dict, base: str | os.PathLike = ".") -> Mission:
     >>> m.controller.type, m.settings.model
     ('wingbeat', 'truth')
     """
+    _mapping_argument(data, "data")
+    _path_argument(base, "base")
     doc = Document("<python>", data, path=Path(base) / "<python>")
     r = Reader(doc)
     m = read_mission(r, doc)
@@ -914,6 +937,7 @@ def load_file(path: str | os.PathLike, kind: str):
     ConfigError
         With every problem found (file, key, line), or when the file is of another kind.
     """
+    _path_argument(path)
     doc = load_yaml(path)
     found = detect_kind(doc.data)
     if found != kind:

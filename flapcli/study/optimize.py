@@ -1242,6 +1242,41 @@ def _strip(outcomes):
     return tuple({k: v for k, v in o.items() if k != "u"} for o in outcomes)
 
 
+def _check_optimize_arguments(problem, base_vehicle, evaluate, workers, landscape_points, progress) -> None:
+    """The arguments of :func:`optimize`: TypeError or ValueError naming the wrong one; with the
+    default evaluator every metric the problem reads must be one it computes."""
+    from .. import checks
+
+    if not isinstance(problem, (OptimizeProblem, OptimizeSpec)):
+        raise TypeError(
+            "problem: expected an OptimizeProblem or an OptimizeSpec (flapcli.load_optimize(path)), "
+            f"got {type(problem).__name__}"
+        )
+    checks.optional_spec(base_vehicle, Vehicle, "base_vehicle")
+    if isinstance(problem, OptimizeSpec):
+        checks.spec_argument(problem.base, Vehicle, "problem.base")
+    if evaluate is not None and not callable(evaluate):
+        raise TypeError(f"evaluate: expected a function of a list of designs, got {type(evaluate).__name__}")
+    checks.integer(workers, "workers", ge=1, le=1024)
+    if landscape_points is not None:
+        checks.integer(landscape_points, "landscape_points", ge=0, le=1001)
+    checks.callable_or_none(progress, "progress")
+    prob = problem.problem if isinstance(problem, OptimizeSpec) else problem
+    groups = None
+    if isinstance(evaluate, SweepEvaluator):
+        groups = evaluate.metrics
+    elif evaluate is None:
+        groups = problem.metric_groups if isinstance(problem, OptimizeSpec) else SweepEvaluator.metrics
+    if groups is not None:
+        known = metric_names(groups)
+        unknown = [m for m in prob.metrics if m not in known]
+        if unknown:
+            raise ValueError(
+                f"problem: unknown metric {unknown[0]!r}; the evaluator computes "
+                f"{', '.join(known[:4])}, ... (flapcli.study.optimize.metric_names() lists them)"
+            )
+
+
 def optimize(
     problem: OptimizeProblem | OptimizeSpec,
     base_vehicle: Vehicle | None = None,
@@ -1286,6 +1321,7 @@ def optimize(
         With ``pareto`` filled when the problem asks for a front (the main design is then the
         first objective's optimum).
     """
+    _check_optimize_arguments(problem, base_vehicle, evaluate, workers, landscape_points, progress)
     if isinstance(problem, OptimizeSpec):
         base_vehicle = problem.base if base_vehicle is None else base_vehicle
         evaluate = problem.evaluator() if evaluate is None else evaluate

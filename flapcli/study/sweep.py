@@ -458,6 +458,15 @@ def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None
     """
     import pandas as pd
 
+    from .. import checks
+
+    checks.spec_argument(spec, SweepSpec, "spec", "flapcli.load_sweep(path) reads a sweep file")
+    checks.spec_argument(spec.base, Vehicle, "spec.base")
+    checks.integer(workers, "workers", ge=1, le=4 * (os.cpu_count() or 1))
+    if dask_address is not None and not isinstance(dask_address, str):
+        raise TypeError(
+            f"dask_address: expected a str (tcp://host:port) or None, got {type(dask_address).__name__}"
+        )
     rows: list[dict] = []
     designs = list(enumerate(generate_designs(spec)))
     execute_sweep(spec, designs, rows.extend, workers=workers, dask_address=dask_address)
