@@ -938,6 +938,8 @@ def load_file(path: str | os.PathLike, kind: str):
         With every problem found (file, key, line), or when the file is of another kind.
     """
     _path_argument(path)
+    if kind not in FILE_KINDS:
+        raise ValueError(f"kind: must be one of {', '.join(FILE_KINDS)}; got {kind!r:.40}")
     doc = load_yaml(path)
     found = detect_kind(doc.data)
     if found != kind:

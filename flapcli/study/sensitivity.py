@@ -292,6 +292,21 @@ def sobol_indices(
     conf_level : float
         Confidence level of the half-widths (0.95: 95 %).
     """
+    from collections.abc import Mapping
+
+    from .. import checks
+
+    if isinstance(parameters, str) or not all(isinstance(p, str) for p in parameters):
+        raise TypeError(f"parameters: expected a sequence of dotted paths, got {parameters!r:.60}")
+    if len(parameters) < 1:
+        raise ValueError("parameters: at least one dotted path")
+    if not (isinstance(results, Mapping) or hasattr(results, "columns")):
+        raise TypeError(
+            f"results: expected a DataFrame or a mapping of columns, got {type(results).__name__}"
+        )
+    checks.integer(samples, "samples", ge=1)
+    checks.integer(seed, "seed", ge=0)
+    checks.real(conf_level, "conf_level", gt=0, lt=1)
     D = len(parameters)
     n_rows = sobol_evaluations(samples, D)
     cols = _metric_columns(results, parameters)
