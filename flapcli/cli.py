@@ -1100,7 +1100,13 @@ def optimize(
 
     from .config import ConfigError, Problem, load_optimize, optimize_to_dict
     from .report.io import plan_output, run_folder, to_json
-    from .report.optimize import display_rows, pareto_rows, write_optimize_report
+    from .report.optimize import (
+        display_rows,
+        no_effect_warnings,
+        pareto_rows,
+        start_lines,
+        write_optimize_report,
+    )
     from .report.sweep_job import cpu_count
     from .study.optimize import optimize as solve
 
@@ -1173,6 +1179,11 @@ def optimize(
         for row in display_rows(result):
             t.add_row(*row)
         con.print(t)
+        lines = start_lines(result)
+        if lines:
+            con.print("starts:")
+            for line in lines:
+                con.print(safe(line))
         if result.pareto is not None:
             head, *body = pareto_rows(result)
             t2 = Table(title="Pareto front (epsilon constraint)", title_justify="left")
@@ -1182,6 +1193,8 @@ def optimize(
                 t2.add_row(*row)
             con.print(t2)
         con.print(f"wrote {safe(folder)}/{', '.join(names)}")
+    for w in no_effect_warnings(result):
+        _err(f"warning: {spec.name}: {w}")
     if not result.feasible:
         where = f"; the least-violating design is in {folder}/optimum.yaml" if "optimum.yaml" in names else ""
         _err(f"error: {spec.name}: {result.status}: {result.message}{where}")

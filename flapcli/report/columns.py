@@ -467,7 +467,8 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("message", "text", "the optimiser's message"),
         ("dominated", "bool", "another point is better in both objectives"),
         ("{path}", "{path}", "variable"),
-        ("{metric}", "{metric}", "the objectives' values (units: results.csv)"),
+        ("{metric}", "{metric}", "the objectives' and every constraint's values (units: results.csv)"),
+        ("{metric}_active", "bool", "the constraint on that metric binds at the point (within 1e-6)"),
     ),
     ("optimize", "summary.json"): (
         ("status", "text", "optimal, not_converged or infeasible"),
@@ -502,6 +503,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("starts[].objective", "unit of the objective", "objective at its end"),
         ("starts[].max_violation", "1", "largest relative violation at its end"),
         ("starts[].message", "text", "the optimiser's message"),
+        ("starts[].optimum", "count", "which distinct optimum it reached (1: the best)"),
         ("starts[].{path}", "{path}", "the design at its end"),
         ("iterations", "count", "iterations recorded (convergence.csv rows)"),
         ("influence.{path}", "1", "relative influence of the variable on the objective"),
@@ -511,7 +513,10 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("pareto[].message", "text", "the optimiser's message"),
         ("pareto[].dominated", "bool", "another point is better in both"),
         ("pareto[].{path}", "{path}", "the design"),
-        ("pareto[].{metric}", "{metric}", "the objectives' values"),
+        ("pareto[].{metric}", "{metric}", "the objectives' and every constraint's values"),
+        ("pareto[].{metric}_active", "bool", "the constraint on that metric binds at the point"),
+        ("no_effect", "text", "variables moving neither objective nor active constraints"),
+        ("minimised", "text", "infeasible: what the reported design minimises"),
     ),
 }
 

@@ -201,6 +201,40 @@ def display_rows(result) -> list[tuple[str, str, str, str, str]]:
     return rows
 
 
+#: The phases whose starts lead to the reported design (a front's main design is objective
+#: 1's anchor).
+_MAIN_PHASES = ("start", "anchor 1")
+
+
+def start_lines(result) -> list[str]:
+    """Each start's outcome toward the reported design, one line each (under 80 columns):
+    converged or not, feasible or not, its objective and which distinct optimum it reached;
+    then a line saying whether the starts found distinct local optima (objectives apart by
+    more than :data:`flapcli.study.optimize.OBJECTIVE_TIE_TOL` of the objective's scale)."""
+    from ..study.optimize import OBJECTIVE_TIE_TOL
+
+    metric = result.problem.objective.metric
+    starts = [o for o in result.starts if o.get("phase") in _MAIN_PHASES]
+    lines = []
+    for o in starts:
+        conv = "converged" if o.get("success") else "not converged"
+        feas = "feasible" if o.get("feasible") else "infeasible"
+        opt = f", optimum {o['optimum']}" if "optimum" in o else ""
+        lines.append(f"  {o['start']}: {conv}, {feas}, {_fmt_metric(metric, o.get('objective'))}{opt}")
+    n = max((o.get("optimum", 0) for o in starts), default=0)
+    if n > 1:
+        tol = f"{OBJECTIVE_TIE_TOL:g}"
+        lines.append(f"  {n} distinct local optima (objectives apart by > {tol} of the scale)")
+    elif n == 1 and len(starts) > 1:
+        lines.append("  every feasible start reached the same optimum")
+    return lines
+
+
+def no_effect_warnings(result) -> list[str]:
+    """One line per variable without effect on the objective and the active constraints."""
+    return [f"{path} has no effect; its value is arbitrary" for path in result.no_effect]
+
+
 def pareto_rows(result) -> list[list[str]]:
     """The front in a designer's units: header, then one row per level (point, status, both
     objectives, the variables, dominated)."""

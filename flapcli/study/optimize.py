@@ -30,9 +30,15 @@ Designs the evaluator rejects (invalid vehicles, failed evaluations, non-finite 
 as violating every constraint by one scaled unit, with the worst objective seen; keep the
 bounds inside the admissible region for the gradient method.
 
-When no start reaches a feasible design, the total squared violation is minimised from the
-least-violating design seen; if that reaches feasibility the optimisation restarts from it,
-else the result has status ``infeasible`` and holds the least-violating design.
+When no start reaches a feasible design, the sum of the squared scaled violations (smooth,
+which suits the gradient method; :data:`RESTORATION_MEASURE`) is minimised from the design
+with the smallest such sum seen; if that reaches feasibility the optimisation restarts from
+it, else the result has status ``infeasible`` and holds the design with the smallest sum of
+squared scaled violations (not, in general, the one with the smallest plain sum).
+
+A variable along whose whole range (the others held at the reported design) neither the
+scaled objective nor any active scaled constraint changes by more than :data:`NO_EFFECT_TOL`
+has no effect: its value is arbitrary, and the result lists it in ``no_effect``.
 
 Pareto fronts (:class:`Pareto`) use the epsilon-constraint method: optimise the first
 objective with the second bounded by a sweep of levels between its two anchor values.
@@ -68,6 +74,15 @@ FD_STEP = 1e-6
 #: first of them in start order is reported (SLSQP stops at ftol 1e-15 of the scaled
 #: objective, so equal optima agree far closer; distinct local optima differ far more).
 OBJECTIVE_TIE_TOL = 1e-9
+#: What the restoration phase of an infeasible problem minimises (and the reported
+#: least-violating design minimises).
+RESTORATION_MEASURE = "sum of squared scaled violations"
+#: A variable changes neither the objective (relative to its scale, the median magnitude over
+#: the start designs) nor any active constraint (relative to its scale) by more than this
+#: along its whole range: it has no effect (rounding in closed forms is ~1e-16).
+NO_EFFECT_TOL = 1e-9
+#: Points (scaled, the reported design's own value besides) of the no-effect check.
+_NO_EFFECT_POINTS = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
 
 #: Metrics that are smooth (analytic) functions of every sweepable parameter: closed forms
 #: in the planform, mass, gravity, density, hinge angle and root position.
@@ -518,7 +533,8 @@ class ParetoResult:
     points: tuple[dict, ...]
 
     def to_pandas(self):
-        """Columns: point, epsilon, status, <objective 1>, <objective 2>, variables (SI),
+        """Columns: point, epsilon, status, <objective 1>, <objective 2>, variables (SI), every
+        constraint's value and ``<metric>_active`` (it binds at that point), message,
         dominated (True when another feasible point is at least as good in both)."""
         import pandas as pd
 
@@ -562,6 +578,11 @@ class OptimizeResult:
         The base vehicle with the reported design applied (when a base was given).
     landscape : Landscape or None
     pareto : ParetoResult or None
+    no_effect : tuple of str
+        Variables without effect on the objective and the active constraints (see
+        :data:`NO_EFFECT_TOL`): their values are arbitrary.
+    check_evaluations : int
+        Designs evaluated by that check (not counted in ``evaluations``).
     """
 
     problem: OptimizeProblem
@@ -580,6 +601,8 @@ class OptimizeResult:
     vehicle: Vehicle | None = field(default=None, repr=False)
     landscape: Landscape | None = field(default=None, repr=False)
     pareto: ParetoResult | None = field(default=None, repr=False)
+    no_effect: tuple = ()
+    check_evaluations: int = 0
 
     @property
     def feasible(self) -> bool:
@@ -592,15 +615,21 @@ class OptimizeResult:
     def to_dict(self) -> dict:
         """The summary contract: ``status``, ``objective`` {metric, value}, ``variables``
         (path -> SI value), ``constraints`` (metric -> {value, min, max, active}),
-        ``active_bounds`` (path -> low | high), ``evaluations``."""
-        return {
+        ``active_bounds`` (path -> low | high), ``evaluations``, ``no_effect`` (paths whose
+        value is arbitrary), and for an infeasible result ``minimised`` (what the reported
+        design minimises, :data:`RESTORATION_MEASURE`)."""
+        d = {
             "status": self.status,
             "objective": {"metric": self.problem.objective.metric, "value": self.objective_value},
             "variables": dict(self.x),
             "constraints": {c.metric: c.to_dict() for c in self.constraints},
             "active_bounds": dict(self.active_bounds),
             "evaluations": self.evaluations,
+            "no_effect": list(self.no_effect),
         }
+        if self.status == "infeasible":
+            d["minimised"] = RESTORATION_MEASURE
+        return d
 
     def to_summary(self) -> dict:
         """:meth:`to_dict` plus the details a report keeps (name, method, message, sense,
@@ -908,7 +937,7 @@ class _Engine:
             "f": f,
             "valid": self._valid(row),
             "max_violation": float(np.max(viol, initial=0.0)) if self._valid(row) else math.inf,
-            "total_violation": float(np.sum(viol)) if self._valid(row) else math.inf,
+            "squared_violation": float(np.sum(viol**2)) if self._valid(row) else math.inf,
         }
 
     def log_iteration(self, start, iteration, u):
@@ -1048,14 +1077,15 @@ def _differential_evolution(engine: _Engine, seed: int, max_iterations: int, pol
 
 
 def _restore_feasibility(engine: _Engine, max_iterations: int):
-    """Minimise the total squared scaled violation from the least-violating design seen."""
+    """Minimise the sum of squared scaled violations (:data:`RESTORATION_MEASURE`) from the
+    design seen with the smallest such sum; the better of the two by that same sum."""
     from scipy.optimize import minimize
 
     best = None
     for key, row in engine.cache.items():
         if not engine._valid(row):
             continue
-        tv = float(np.sum(engine.violations_of(row)))
+        tv = float(np.sum(engine.violations_of(row) ** 2))
         if best is None or tv < best[0]:
             best = (tv, np.array(key))
     if best is None:
@@ -1079,7 +1109,7 @@ def _restore_feasibility(engine: _Engine, max_iterations: int):
         options={"maxiter": max_iterations, "ftol": 1e-15, "gtol": 1e-12},
     )
     cands = [best[1], res.x]
-    return min(cands, key=lambda u: engine.state(u)["total_violation"])
+    return min(cands, key=lambda u: engine.state(u)["squared_violation"])
 
 
 def _lhs(D: int, n: int, seed: int) -> np.ndarray:
@@ -1098,9 +1128,28 @@ def _first_best(engine: _Engine, outcomes: list) -> dict:
     return next(o for o, fk in zip(outcomes, f, strict=True) if fk <= f_best + OBJECTIVE_TIE_TOL)
 
 
+def _label_optima(engine: _Engine, outcomes: list) -> None:
+    """Number the distinct optima the feasible outcomes reached, 1 the best: outcomes whose
+    scaled objectives lie within :data:`OBJECTIVE_TIE_TOL` of each other share a number
+    (``optimum``); an infeasible one gets none."""
+    feas = [o for o in outcomes if o["feasible"] and math.isfinite(o["objective"])]
+    fs = sorted((engine.state(o["u"])["f"], k) for k, o in enumerate(feas))
+    group, last = 0, -math.inf
+    for f, k in fs:
+        if f > last + OBJECTIVE_TIE_TOL:
+            group, last = group + 1, f
+        feas[k]["optimum"] = group
+
+
 def _solve(engine: _Engine, method: str, seed: int, max_iterations: int, n_starts: int, extra_starts=()):
     """One optimisation on the engine's current objective and constraints: the outcomes of
     every start and the chosen design (u, status, message)."""
+    outcomes, u, status, message = _solve_once(engine, method, seed, max_iterations, n_starts, extra_starts)
+    _label_optima(engine, outcomes)
+    return outcomes, u, status, message
+
+
+def _solve_once(engine: _Engine, method: str, seed: int, max_iterations: int, n_starts: int, extra_starts=()):
     starts = _lhs(engine.D, n_starts, seed)
     if len(extra_starts):
         starts = np.vstack([np.atleast_2d(extra_starts), starts])
@@ -1124,7 +1173,8 @@ def _solve(engine: _Engine, method: str, seed: int, max_iterations: int, n_start
                 outcomes,
                 u,
                 "infeasible",
-                "no design satisfies the constraints; reporting the least-violating design",
+                "no design satisfies the constraints; reporting the least-violating design "
+                f"(minimised: {RESTORATION_MEASURE})",
             )
 
     conv = [o for o in feasible if o["success"]]
@@ -1216,6 +1266,39 @@ def _constraint_states(engine: _Engine, row: dict, constraints) -> tuple[Constra
             )
         )
     return tuple(out)
+
+
+def _no_effect(engine: _Engine, u: np.ndarray, active: Sequence[str]) -> tuple[tuple[str, ...], int]:
+    """Variables along whose whole range (the others at ``u``) neither the scaled objective nor
+    an active scaled constraint moves by more than :data:`NO_EFFECT_TOL`. A range, not the
+    local gradient: at an interior optimum every gradient vanishes. Also the number of designs
+    the check evaluated (not counted in the optimisation's)."""
+    row0 = engine.rows(u[None, :])[0]
+    if not engine._valid(row0):
+        return (), 0
+    idx = [i for i, (m, _s, _b) in enumerate(engine.components) if m in set(active)]
+    f0, g0 = engine.f_of(row0), engine.g_of(row0)[idx]
+    count0 = len(engine.history)
+    U = []
+    for i in range(engine.D):
+        for t in _NO_EFFECT_POINTS:
+            v = u.copy()
+            v[i] = t
+            U.append(v)
+    rows = engine.rows(np.array(U), purpose="no-effect check")
+    n_eval = len(engine.history) - count0
+    del engine.history[count0:]  # a check of the result, not part of the optimisation's record
+    k = len(_NO_EFFECT_POINTS)
+    out = []
+    for i, path in enumerate(engine.p.paths):
+        part = rows[i * k : (i + 1) * k]
+        if not all(engine._valid(r) for r in part):
+            continue
+        df = max(abs(engine.f_of(r) - f0) for r in part)
+        dg = max((float(np.max(np.abs(engine.g_of(r)[idx] - g0), initial=0.0)) for r in part), default=0.0)
+        if df <= NO_EFFECT_TOL and dg <= NO_EFFECT_TOL:
+            out.append(path)
+    return tuple(out), n_eval
 
 
 def _active_bounds(engine: _Engine, u: np.ndarray) -> dict:
@@ -1378,6 +1461,8 @@ def _result(engine, problem, method, outcomes, u, status, message, base, landsca
     row = engine.rows(u[None, :])[0]
     x = engine.to_si(u)
     n_eval = len(engine.history)
+    states = _constraint_states(engine, row, problem.constraints)
+    no_effect, n_check = _no_effect(engine, u, [c.metric for c in states if c.active])
     land = None
     if landscape_points and engine._valid(row):
         land = _landscape(engine, u, landscape_points)
@@ -1389,7 +1474,7 @@ def _result(engine, problem, method, outcomes, u, status, message, base, landsca
         x=x,
         metrics=dict(row),
         objective_value=_as_float(row.get(problem.objective.metric)),
-        constraints=_constraint_states(engine, row, problem.constraints),
+        constraints=states,
         active_bounds=_active_bounds(engine, u),
         evaluations=n_eval,
         history=tuple(engine.history),
@@ -1398,6 +1483,8 @@ def _result(engine, problem, method, outcomes, u, status, message, base, landsca
         vehicle=_vehicle_of(base, x),
         landscape=land,
         pareto=pareto,
+        no_effect=no_effect,
+        check_evaluations=n_check,
     )
 
 
@@ -1455,6 +1542,11 @@ def _pareto(engine: _Engine, problem: OptimizeProblem, method: str, base, landsc
             if u is not None:
                 warm = np.atleast_2d(u)
             row = engine.rows(np.asarray(u)[None, :])[0] if u is not None else {}
+            cons = {}  # every constraint of the problem: its value and whether it binds here
+            states = _constraint_states(engine, row, problem.constraints) if u is not None else ()
+            for c in states:
+                cons[c.metric] = c.value
+                cons[f"{c.metric}_active"] = c.active
             points.append(
                 {
                     "point": j + 1,
@@ -1463,6 +1555,7 @@ def _pareto(engine: _Engine, problem: OptimizeProblem, method: str, base, landsc
                     o1.metric: _as_float(row.get(o1.metric)),
                     o2.metric: _as_float(row.get(o2.metric)),
                     **(engine.to_si(u) if u is not None else {}),
+                    **cons,
                     "message": msg,
                 }
             )

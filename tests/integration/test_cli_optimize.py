@@ -101,6 +101,29 @@ def test_human_output(tmp_path):
     assert "5.08479 mW" in text and "13.7907 mm" in text and "at its high bound" in text
     assert ">= 110 Hz" in text and "active" in text
     assert "optimum.yaml" in text and "landscape.png" in text
+    starts = text[text.index("starts:") :].splitlines()[1:]
+    # each start of configs/min_power.yaml (4) on its own line, then the verdict
+    assert [ln.split(":")[0] for ln in starts[:4]] == [f"  start {k}" for k in range(1, 5)]
+    assert all("converged, feasible, 5.08479 mW, optimum 1" in ln for ln in starts[:4])
+    assert starts[4] == "  every feasible start reached the same optimum"
+    assert max(len(ln) for ln in starts[:5]) <= 80
+    assert "no effect" not in res.stderr
+
+
+def test_a_variable_without_effect_is_warned_and_marked(tmp_path):
+    """The attainable pitch moment does not depend on the root's x (issue 21's example): the
+    check finds it along x's whole range, and only it."""
+    f = _write(
+        tmp_path,
+        "variables:\n  wing_root.x: {low: -2 mm, high: 2 mm}\n  wing.length: {low: 14 mm, high: 18 mm}\n"
+        "objective: {maximize: attainable_My_Nm}\nmethod: slsqp\nstarts: 2\n",
+    )
+    out = tmp_path / "o"
+    res = _optimize(f, out)
+    assert res.exit_code == 0, res.output
+    assert "warning: o: wing_root.x has no effect; its value is arbitrary" in res.stderr
+    assert "wing.length has no effect" not in res.stderr
+    assert json.loads((out / "summary.json").read_text())["no_effect"] == ["wing_root.x"]
 
 
 def test_infeasible_problem_exits_1_with_the_least_violating_design(tmp_path):
@@ -213,7 +236,9 @@ def test_the_design_guide_quotes_this_output(min_power):
     head = "`flapcli optimize configs/min_power.yaml --json` prints, for example:"
     block = re.search(r"```json\n(.*?)```", text[text.index(head) :], flags=re.S).group(1)
     quoted, data = json.loads(block), json.loads(min_power[0].stdout)
-    assert set(quoted) == set(data)
+    # no_effect (issue 21) is new since README's quote, which this branch may not edit
+    assert set(quoted) | {"no_effect"} == set(data)
+    assert data["no_effect"] == []  # span and chord both move the power
     # What the problem decides, to the optimiser's accuracy: SLSQP stops at ftol 1e-15 of the
     # scaled objective, so an interior variable agrees to ~sqrt(1e-15) ~ 3e-8 (the chord sits
     # on its bound exactly); 1e-6 leaves room. The objective's value is not compared: it became

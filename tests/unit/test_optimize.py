@@ -122,10 +122,79 @@ def test_infeasible_problem_reports_the_least_violating_design(method):
     assert r.to_dict()["status"] == "infeasible"
 
 
+def two_sided(d):
+    """p = a >= 1 and q = 2a <= -1 cannot both hold. The scaled violations (both bounds have
+    magnitude 1) are 1 - a and 2a + 1 on a in [-0.5, 1): their plain sum 2 + a is least at
+    a = -0.5 (a kink, where the second stops being violated), their sum of squares
+    (1 - a)^2 + (2a + 1)^2 at a = -0.2 (zero derivative: 10a + 2 = 0)."""
+    return {"f": d["a"] ** 2, "p": d["a"], "q": 2 * d["a"]}
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_infeasible_reports_the_least_sum_of_squared_violations(method):
+    p = OptimizeProblem(
+        variables=(Variable("a", -1.0, 1.0),),
+        objective=Objective("f"),
+        constraints=(Constraint("p", min=1.0), Constraint("q", max=-1.0)),
+        method=method,
+    )
+    r = optimize(p, evaluate=Counting(two_sided), smooth_metrics={"f", "p", "q"}, landscape_points=0)
+    assert r.status == "infeasible"
+    # L-BFGS-B on a quadratic: far inside 1e-6; the plain-sum answer -0.5 is 0.3 away
+    assert r.x["a"] == pytest.approx(-0.2, abs=1e-6)
+    d = r.to_dict()
+    assert d["minimised"] == "sum of squared scaled violations"
+    assert "sum of squared scaled violations" in r.message
+    assert "minimised" not in _solve(CORNER, corner).to_dict()  # feasible: nothing to say
+
+
+def test_a_variable_that_does_not_enter_is_marked_no_effect():
+    """b enters neither the objective nor the (active) constraint; a and c do."""
+
+    def fn(d):
+        return {"f": (d["a"] - 0.3) ** 2 + d["c"] ** 2, "s": d["a"] + d["c"]}
+
+    p = OptimizeProblem(
+        variables=(Variable("a", 0.0, 1.0), Variable("b", -2.0, 3.0), Variable("c", -1.0, 1.0)),
+        objective=Objective("f"),
+        constraints=(Constraint("s", min=0.5),),
+    )
+    r = _solve(p, fn)
+    assert r.status == "optimal" and r.active_constraints == ("s",)
+    assert r.no_effect == ("b",)
+    assert r.to_dict()["no_effect"] == ["b"]
+
+
+def test_a_variable_that_only_moves_an_active_constraint_has_an_effect():
+    """c leaves the objective alone but moves the active constraint s = a + c >= 0.5: not
+    arbitrary. b moves only an inactive constraint t <= 10: arbitrary."""
+
+    def fn(d):
+        return {"f": (d["a"] - 0.3) ** 2, "s": d["a"] + d["c"], "t": d["b"]}
+
+    p = OptimizeProblem(
+        variables=(Variable("a", 0.0, 1.0), Variable("b", -2.0, 3.0), Variable("c", -1.0, 0.1)),
+        objective=Objective("f"),
+        constraints=(Constraint("s", min=0.5), Constraint("t", max=10.0)),
+    )
+    r = optimize(p, evaluate=Counting(fn), smooth_metrics={"f", "s", "t"}, landscape_points=0)
+    assert r.feasible and "s" in r.active_constraints
+    assert r.no_effect == ("b",)
+
+
 def test_contract_of_to_dict_and_json():
     r = _solve(CORNER, corner)
     d = r.to_dict()
-    assert list(d) == ["status", "objective", "variables", "constraints", "active_bounds", "evaluations"]
+    assert list(d) == [
+        "status",
+        "objective",
+        "variables",
+        "constraints",
+        "active_bounds",
+        "evaluations",
+        "no_effect",
+    ]
+    assert d["no_effect"] == []  # both variables move the objective
     assert d["objective"] == {"metric": "f", "value": pytest.approx(1.04, rel=1e-9)}
     assert set(d["variables"]) == {"a", "b"}
     assert set(d["constraints"]["s"]) == {"value", "min", "max", "active"}
@@ -143,7 +212,10 @@ def test_history_records_every_evaluation_once():
     ev = Counting(corner)
     r = optimize(CORNER, evaluate=ev, smooth_metrics={"f", "s"}, landscape_points=0)
     h = r.history_to_pandas()
-    assert len(h) == r.evaluations == ev.designs  # cached: nothing evaluated twice
+    # cached: nothing evaluated twice; besides the optimisation's, only the no-effect check of
+    # the result (not part of the record)
+    assert len(h) == r.evaluations == ev.designs - r.check_evaluations
+    assert 0 < r.check_evaluations <= 4 * len(CORNER.variables)
     assert len(h.drop_duplicates(subset=["a", "b"])) == len(h)
     assert set(h["purpose"]) <= {"start", "point", "gradient"}
     assert {"evaluation", "phase", "a", "b", "status", "f", "s", "max_violation", "feasible"} <= set(
@@ -210,6 +282,27 @@ def test_pareto_front_by_epsilon_constraint():
     np.testing.assert_allclose(df["f2"], np.linspace(0, 1, 6), atol=1e-6)  # the epsilon levels
     assert not df["dominated"].any()
     assert r.x["x"] == pytest.approx(0, abs=1e-6)  # the main design: objective 1 alone
+
+
+def test_pareto_points_carry_every_constraint_and_whether_it_binds():
+    """The front above with x >= 0.4: points x = 1 - sqrt(f2) for f2 levels in [0, 0.36]; the
+    constraint binds only at objective 1's anchor (x = 0.4), the last point."""
+
+    def fn(d):
+        x, y = d["x"], d["y"]
+        return {"f1": x * x + y * y, "f2": (x - 1) ** 2 + y * y, "cx": x}
+
+    p = OptimizeProblem(
+        variables=(Variable("x", -1, 2), Variable("y", -1, 1)),
+        constraints=(Constraint("cx", min=0.4),),
+        pareto=Pareto((Objective("f1"), Objective("f2")), points=4),
+    )
+    r = optimize(p, evaluate=Counting(fn), smooth_metrics={"f1", "f2", "cx"}, landscape_points=0)
+    df = r.pareto.to_pandas()
+    assert df["status"].isin(["optimal", "not_converged"]).all()  # feasible at every level
+    np.testing.assert_allclose(df["cx"], df["x"], atol=0)  # the constraint's own value
+    np.testing.assert_allclose(df["cx"], 1 - np.sqrt(np.linspace(0, 0.36, 4)), atol=1e-5)
+    assert list(df["cx_active"]) == [False, False, False, True]
 
 
 def test_choose_method():
@@ -295,7 +388,7 @@ def test_progress_counts_every_design_evaluated():
     )
     assert seen == sorted(seen) and len(set(seen)) == len(seen)  # after every new batch, growing
     assert seen[-1] == counted.designs  # every design the evaluator was asked for, landscape included
-    assert r.evaluations == counted.designs - r.landscape.evaluations
+    assert r.evaluations == counted.designs - r.landscape.evaluations - r.check_evaluations
 
 
 def test_optimize_takes_an_optimisation_file_spec():
