@@ -601,14 +601,6 @@ def read_sweep(r: Reader, doc: Document):
         if n > 10_000_000:
             r.error(("parameters",), f"the grid has {n} designs; the limit is 10,000,000")
     if s.design == "sobol":
-        if not is_power_of_two(s.samples):
-            up = next_power_of_two(s.samples)
-            r.warn(
-                ("samples",),
-                f"{s.samples} is not a power of two; rounded up to {up} (Sobol' points are balanced "
-                "only at powers of two, and the error is several times larger between them)",
-            )
-            s = replace(s, samples=up)
         if s.samples < 4:
             r.error(
                 ("samples",),
