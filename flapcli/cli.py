@@ -689,10 +689,11 @@ def _fly_lines(res, summary: dict) -> list[str]:
         f"({summary['real_time_factor'] or 0:.1f}x real time), {summary['cycles']} wingbeats"
     ]
     p = summary["final_position_m"]
-    a = [round(float(x), 2) + 0.0 for x in summary["final_attitude_deg"]]  # no "-0.00"
-    lines.append(
-        f"final position X, Y, Z = {p[0] * 1e3:.3f}, {p[1] * 1e3:.3f}, {p[2] * 1e3:.3f} mm; "
-        f"attitude (roll = heading, pitch, yaw) = {a[0]:.2f}, {a[1]:.2f}, {a[2]:.2f} deg"
+    h = round(float(summary["final_heading_deg"]), 2) + 0.0  # no "-0.00"
+    ty, tz = (round(float(x), 2) + 0.0 for x in summary["final_tilt_deg"])
+    lines.append(f"final position X, Y, Z = {p[0] * 1e3:.3f}, {p[1] * 1e3:.3f}, {p[2] * 1e3:.3f} mm")
+    lines.append(  # the last wingbeat's mean attitude (flapcli.dynamics.heading_tilt)
+        f"final heading {h:.2f} deg, tilt {ty:.2f} deg about body y, {tz:.2f} deg about body z"
     )
     shown = {"tolerance", "allocation", "design_model"}
     if "max_position_error_m" in cs:

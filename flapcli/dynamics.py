@@ -127,18 +127,20 @@ def initial_state(position, velocity_body, quaternion, rates) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- attitude helpers
-def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Quaternion (body -> inertial) of Z-Y-X Euler angles (rad): R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return np.array(
+def quat_from_euler(roll, pitch, yaw) -> np.ndarray:
+    """Quaternion (body -> inertial) of Z-Y-X Euler angles (rad): R = Rz(yaw) Ry(pitch) Rx(roll).
+    Scalars give shape (4,), arrays of angles (...,) give (..., 4)."""
+    cr, sr = np.cos(np.multiply(roll, 0.5)), np.sin(np.multiply(roll, 0.5))
+    cp, sp = np.cos(np.multiply(pitch, 0.5)), np.sin(np.multiply(pitch, 0.5))
+    cy, sy = np.cos(np.multiply(yaw, 0.5)), np.sin(np.multiply(yaw, 0.5))
+    return np.stack(
         [
             cr * cp * cy + sr * sp * sy,
             sr * cp * cy - cr * sp * sy,
             cr * sp * cy + sr * cp * sy,
             cr * cp * sy - sr * sp * cy,
-        ]
+        ],
+        -1,
     )
 
 
@@ -197,6 +199,31 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
     pitch = np.arcsin(np.clip(2 * (q0 * q2 - q3 * q1), -1, 1))
     yaw = np.arctan2(2 * (q0 * q3 + q1 * q2), 1 - 2 * (q2**2 + q3**2))
     return np.stack([roll, pitch, yaw], -1)
+
+
+def heading_tilt(q: np.ndarray) -> np.ndarray:
+    """Heading and tilts (rad) [psi, theta_y, theta_z] of attitudes ``q`` (..., 4), whatever the
+    heading: the attitude split as ``R = Rx(psi) T``, a turn ``psi`` about the vertical inertial X
+    after a tilt ``T`` about an axis perpendicular to body x. ``(theta_y, theta_z)`` is T's
+    rotation vector in body axes: theta_y about body y tilts body x fore/aft (the paper's pitch),
+    theta_z about body z tilts it sideways. At zero heading and small tilts they are the Z-Y-X
+    Euler angles roll, pitch, yaw; at other headings the Euler pitch and yaw are tilts about
+    inertial axes instead (at heading 90 deg a rotation about body y is an Euler yaw).
+    Undefined only for body x pointing straight down."""
+    q = np.asarray(q, dtype=float)
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    c = np.hypot(q0, q1)  # the tilt's cosine of half its angle (>= 0: q and -q alike)
+    safe = np.where(c > 0, c, 1.0)
+    a0, a1 = np.where(c > 0, q0 / safe, 1.0), np.where(c > 0, q1 / safe, 0.0)
+    psi = 2.0 * np.arctan2(a1, a0)
+    psi = (psi + np.pi) % (2 * np.pi) - np.pi
+    # T = conj(q_x(psi)) q = (c, 0, ty, tz)
+    ty = a0 * q2 + a1 * q3
+    tz = a0 * q3 - a1 * q2
+    s = np.hypot(ty, tz)
+    angle = 2.0 * np.arctan2(s, c)
+    k = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0 / np.where(c > 0, c, 1.0))
+    return np.stack([psi, k * ty, k * tz], -1)
 
 
 # --------------------------------------------------------------------------- kernels

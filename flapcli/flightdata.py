@@ -2,11 +2,13 @@
 mission): the analysis layer between the simulator and the figures, which plot these numbers
 and compute nothing.
 
-Everything here is SI except where a name says otherwise (``_deg``, ``_hz``). Angles are the
-Z-Y-X Euler angles of docs/theory/model.md Sec. 2 (roll about body x, vertical at hover: the heading;
-pitch, about body y: the fore/aft tilt; yaw, about body z: the sideways tilt), unwrapped (a
-heading that turns through 180 deg goes on to 270 deg instead of jumping to -90 deg) and put on
-the commanded angles' branch.
+Everything here is SI except where a name says otherwise (``_deg``, ``_hz``). The attitude is
+drawn as the heading and the two tilts of :func:`flapcli.dynamics.heading_tilt` (``attitude_deg``:
+the heading psi about the vertical inertial X; the tilts about body y, fore/aft, and about body
+z, sideways, whatever the heading). The inertial Z-Y-X Euler angles [roll, pitch, yaw] stay
+beside them (``euler_deg``): their pitch and yaw are tilts about inertial axes, the body's only
+at zero heading. Headings and Euler angles are unwrapped (a heading that turns through 180 deg
+goes on to 270 deg instead of jumping to -90 deg) and put on the commanded angles' branch.
 """
 
 from __future__ import annotations
@@ -19,12 +21,31 @@ import numpy as np
 from .aero.models import AERO_MODELS
 from .control.base import LEFT, RIGHT, WingCommand
 
-#: Angle names by body axis (docs/theory/model.md Sec. 2): what each Euler angle does at hover.
+#: The attitude panels (``attitude_deg``, :func:`flapcli.dynamics.heading_tilt`), mathtext.
 ANGLE_NAMES = (
-    "heading (roll, about body x)",
-    "fore/aft tilt (pitch, about body y)",
-    "sideways tilt (yaw, about body z)",
+    r"heading $\psi$ (about inertial X)",
+    r"fore/aft tilt $\theta_y$ (about body y)",
+    r"sideways tilt $\theta_z$ (about body z)",
 )
+#: The inertial Z-Y-X Euler angles (``euler_deg``).
+EULER_NAMES = ("roll (inertial Z-Y-X)", "pitch (inertial Z-Y-X)", "yaw (inertial Z-Y-X)")
+
+
+def heading_tilt_deg(q: np.ndarray) -> np.ndarray:
+    """:func:`flapcli.dynamics.heading_tilt` of quaternions (n, 4) in degrees, the heading
+    unwrapped."""
+    from .dynamics import heading_tilt  # (numba: not where figures are drawn)
+
+    a = np.rad2deg(heading_tilt(q)).reshape(-1, 3)
+    a[:, 0] = unwrap_deg(a[:, 0])
+    return a
+
+
+def _euler_deg_to_heading_tilt_deg(e_deg: np.ndarray) -> np.ndarray:
+    from .dynamics import quat_from_euler
+
+    e = np.deg2rad(np.asarray(e_deg, float))
+    return heading_tilt_deg(quat_from_euler(e[:, 0], e[:, 1], e[:, 2]))
 
 
 def unwrap_deg(a: np.ndarray) -> np.ndarray:
@@ -95,9 +116,11 @@ class ControlSteps:
 @dataclass
 class CycleMeans:
     """Means over each complete right-wing cycle, at the middle of the cycle ``t_mid`` (s):
-    position (m) and the commanded one there, Euler angles (deg, unwrapped), the commanded
-    ones there (the commanded values are None in open loop) and the attitude error (deg, the
-    rotation vector from the commanded to the mean attitude, about body x, y, z)."""
+    position (m) and the commanded one there, inertial Z-Y-X Euler angles (deg, unwrapped),
+    the commanded ones there (the commanded values are None in open loop), the attitude error
+    (deg, the rotation vector from the commanded to the mean attitude, about body x, y, z),
+    and the mean attitude's heading and tilts (deg, :func:`heading_tilt_deg`) with the
+    commanded ones."""
 
     t_mid: np.ndarray
     position: np.ndarray
@@ -105,6 +128,8 @@ class CycleMeans:
     euler_deg: np.ndarray
     euler_cmd_deg: np.ndarray | None
     attitude_error_deg: np.ndarray | None
+    attitude_deg: np.ndarray | None = None
+    attitude_cmd_deg: np.ndarray | None = None
 
     @property
     def position_error(self) -> np.ndarray | None:
@@ -158,6 +183,10 @@ class FlightData:
     position_error_norm: np.ndarray | None = None
     #: samples of the flight behind ``t`` (``len(t)`` unless :meth:`decimated`)
     samples: int = 0
+    #: heading about inertial X, tilt about body y (fore/aft) and about body z (sideways), deg,
+    #: (n, 3) (:func:`heading_tilt_deg`), and the commanded ones (None in open loop)
+    attitude_deg: np.ndarray | None = None
+    attitude_cmd_deg: np.ndarray | None = None
 
     def decimated(self, buckets: int = 1500) -> FlightData:
         """The same data with the time histories reduced to their envelope over ``buckets``
@@ -180,6 +209,8 @@ class FlightData:
             position_cmd=env(self.position_cmd),
             euler_deg=env(self.euler_deg),
             euler_cmd_deg=env(self.euler_cmd_deg),
+            attitude_deg=env(self.attitude_deg),
+            attitude_cmd_deg=env(self.attitude_cmd_deg),
             position_error=env(self.position_error),
             position_error_norm=env(self.position_error_norm),
         )
@@ -240,15 +271,30 @@ def _euler_histories(res) -> tuple[np.ndarray, np.ndarray | None]:
     return _same_branch(e, ec), ec
 
 
+def _attitude_histories(res, euler_cmd: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Heading and tilts (deg) flown and commanded, the heading on the command's branch."""
+    a = heading_tilt_deg(res.quaternion)
+    if euler_cmd is None or not len(euler_cmd):
+        return a, None
+    ac = _euler_deg_to_heading_tilt_deg(euler_cmd)
+    a[:, :1] = _same_branch(a[:, :1], ac[:, :1])
+    return a, ac
+
+
 def _cycle_means(
-    res, euler_deg: np.ndarray, euler_cmd: np.ndarray | None, pos_cmd: np.ndarray | None
+    res,
+    euler_deg: np.ndarray,
+    euler_cmd: np.ndarray | None,
+    pos_cmd: np.ndarray | None,
+    attitude_deg: np.ndarray,
+    attitude_cmd: np.ndarray | None,
 ) -> CycleMeans:
     cyc = [c for c in res.wing_cycles(RIGHT) if c.mean_state is not None]
     t_mid = np.array([c.t_start + 0.5 * c.period for c in cyc])
     if not cyc:
         z = np.zeros((0, 3))
         zc = None if euler_cmd is None else z
-        return CycleMeans(t_mid, z, None if pos_cmd is None else z, z, zc, zc)
+        return CycleMeans(t_mid, z, None if pos_cmd is None else z, z, zc, zc, z, zc)
     ms = np.array([c.mean_state for c in cyc])
     q = ms[:, 6:10] / np.linalg.norm(ms[:, 6:10], axis=1)[:, None]
     from .dynamics import (  # (numba: not where figures are drawn)
@@ -273,7 +319,13 @@ def _cycle_means(
     pc = None
     if pos_cmd is not None:
         pc = np.stack([np.interp(t_mid, res.t, pos_cmd[:, j]) for j in range(3)], axis=1)
-    return CycleMeans(t_mid, ms[:, 0:3], pc, e, ec, err)
+    a = heading_tilt_deg(q)
+    a[:, :1] = _same_branch(a[:, :1], np.interp(t_mid[:1], res.t, attitude_deg[:, 0])[:, None])
+    ac = None
+    if attitude_cmd is not None:
+        ac = np.stack([np.interp(t_mid, res.t, attitude_cmd[:, j]) for j in range(3)], axis=1)
+        a[:, :1] = _same_branch(a[:, :1], ac[:, :1])
+    return CycleMeans(t_mid, ms[:, 0:3], pc, e, ec, err, a, ac)
 
 
 def _wing_steps(cycles: list, t_end: float) -> WingSteps:
@@ -449,6 +501,7 @@ def flight_data(res, mission=None, zoom_cycles: int = 3, samples_per_cycle: int 
         np.stack([np.asarray(res.commanded[k], float) for k in keys], 1) if keys[0] in res.commanded else None
     )
     euler, euler_cmd = _euler_histories(res)
+    att, att_cmd = _attitude_histories(res, euler_cmd)
     limits = ControlLimits.of_vehicle(vehicle) if vehicle is not None else None
     wps = tuple(getattr(mission, "waypoints", ()) or ())
     means = [c for c in res.wing_cycles(RIGHT) if c.mean_wrench is not None]
@@ -467,7 +520,7 @@ def flight_data(res, mission=None, zoom_cycles: int = 3, samples_per_cycle: int 
         euler_cmd_deg=euler_cmd,
         waypoint_times=np.array([w.time for w in wps]) if wps else None,
         waypoints=np.array([w.position for w in wps], float) if wps else None,
-        cycle_means=_cycle_means(res, euler, euler_cmd, pos_cmd),
+        cycle_means=_cycle_means(res, euler, euler_cmd, pos_cmd, att, att_cmd),
         controls=_controls(res, limits),
         limits=limits,
         loads=_loads(res, vehicle, zoom_cycles, samples_per_cycle),
@@ -477,4 +530,6 @@ def flight_data(res, mission=None, zoom_cycles: int = 3, samples_per_cycle: int 
         position_error=err,
         position_error_norm=None if err is None else np.linalg.norm(err, axis=1),
         samples=len(res.t),
+        attitude_deg=att,
+        attitude_cmd_deg=att_cmd,
     )

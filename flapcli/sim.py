@@ -34,6 +34,7 @@ from .dynamics import (
     StateIndex,
     attitude_error,
     fly_events,
+    heading_tilt,
     initial_state,
     kernel_args,
     quat_from_euler,
@@ -213,8 +214,16 @@ class FlightResult:
 
     @property
     def euler(self) -> np.ndarray:
-        """Z-Y-X Euler angles (rad) [roll, pitch, yaw] of the recorded states."""
+        """Inertial Z-Y-X Euler angles (rad) [roll, pitch, yaw] of the recorded states."""
         return quat_to_euler(self.quaternion)
+
+    def final_heading_tilt(self) -> np.ndarray:
+        """Heading about inertial X and the tilts about body y (fore/aft) and body z (sideways)
+        (rad, :func:`flapcli.dynamics.heading_tilt`) of the last complete wingbeat's mean
+        attitude (the last sample's when no wingbeat was completed)."""
+        means = [c.mean_state for c in self.wing_cycles(RIGHT) if c.mean_state is not None]
+        q = np.asarray(means[-1][6:10] if means else self.quaternion[-1], float)
+        return heading_tilt(q / np.linalg.norm(q))
 
     def velocity_inertial(self) -> np.ndarray:
         """Inertial velocity (m/s), (n, 3)."""
@@ -232,6 +241,7 @@ class FlightResult:
     def summary(self) -> dict:
         """The flight in numbers (SI; angles in deg where the key says so), the controller's
         summary included."""
+        ht = self.final_heading_tilt()
         out = {
             "status": self.status,
             "reason": self.reason,
@@ -245,6 +255,8 @@ class FlightResult:
             "cycles_left": self.n_cycles(LEFT),
             "final_position_m": self.position[-1],
             "final_attitude_deg": np.rad2deg(self.euler[-1]),
+            "final_heading_deg": float(np.rad2deg(ht[0])),
+            "final_tilt_deg": np.rad2deg(ht[1:]),
             "max_abs_bias_deg": max((abs(math.degrees(c.eta)) for c in self.cycles), default=0.0),
         }
         out.update(self.controller_summary)

@@ -258,22 +258,28 @@ def position_figure(d: FlightData):
 
 
 def attitude_figure(d: FlightData):
-    """Heading and tilts, unwrapped: within the wingbeat (light), the cycle means and the
-    commanded attitude; the attitude error of the cycle means about each body axis (Fig. 8)."""
+    """Heading about inertial X (unwrapped) and the tilts about body y (fore/aft) and body z
+    (sideways), whatever the heading (:func:`flapcli.dynamics.heading_tilt`): within the
+    wingbeat (light), the cycle means and the commanded attitude; the attitude error of the
+    cycle means about each body axis (Fig. 8)."""
     fig, axs = plt.subplots(
         4, 1, sharex=True, figsize=(8.5, 9.5), gridspec_kw={"height_ratios": [1, 1, 1, 1.2]}
     )
     cm = d.cycle_means
+    att, att_cmd = d.attitude_deg, d.attitude_cmd_deg
+    if att is None:  # (FlightData built by hand without them)
+        att, att_cmd = d.euler_deg, d.euler_cmd_deg
+    cm_att = cm.attitude_deg if cm.attitude_deg is not None else cm.euler_deg
     for k, ax in enumerate(axs[:3]):
-        inst = d.euler_deg[:, k]
-        ax.plot(d.t, inst, color="0.65", lw=0.5, alpha=0.8, label="within the wingbeat")
+        inst = att[:, k]
+        ax.plot(d.t, inst, color="0.65", lw=0.5, alpha=0.8, label="within the wingbeat", gid="within")
         arrays = [inst]
         if len(cm.t_mid):
-            ax.plot(cm.t_mid, cm.euler_deg[:, k], color=C_FLOWN, lw=1.5, label="flown, cycle mean")
-            arrays.append(cm.euler_deg[:, k])
-        if d.euler_cmd_deg is not None:
-            ax.plot(d.t, d.euler_cmd_deg[:, k], "--", color=C_CMD, lw=1.1, label="commanded")
-            arrays.append(d.euler_cmd_deg[:, k])
+            ax.plot(cm.t_mid, cm_att[:, k], color=C_FLOWN, lw=1.5, label="flown, cycle mean", gid="mean")
+            arrays.append(cm_att[:, k])
+        if att_cmd is not None:
+            ax.plot(d.t, att_cmd[:, k], "--", color=C_CMD, lw=1.1, label="commanded", gid="commanded")
+            arrays.append(att_cmd[:, k])
         fit_y(ax, *_extent(*arrays), FLOORS["deg"])
         ax.set_ylabel(f"{ANGLE_NAMES[k]}\n[deg]", fontsize=8)
         ax.grid(alpha=0.3)
@@ -281,7 +287,8 @@ def attitude_figure(d: FlightData):
     ax = axs[3]
     err = cm.attitude_error_deg
     if err is not None and len(err):
-        for k, (n, col) in enumerate(zip(("about x", "about y", "about z"), ("C0", "C1", "C2"), strict=True)):
+        names = ("about body x", "about body y", "about body z")
+        for k, (n, col) in enumerate(zip(names, ("C0", "C1", "C2"), strict=True)):
             ax.plot(cm.t_mid, err[:, k], color=col, lw=1.0, label=n)
         norm = np.linalg.norm(err, axis=1)
         ax.plot(cm.t_mid, norm, color="k", lw=0.9, alpha=0.7, label=f"|error| (largest {norm.max():.3g} deg)")
@@ -295,7 +302,7 @@ def attitude_figure(d: FlightData):
         ax.set_ylabel("attitude error [deg]", fontsize=8)
     ax.grid(alpha=0.3)
     ax.set_xlabel("time [s]")
-    _title(fig, d, "attitude (Z-Y-X Euler angles, unwrapped; body x up)")
+    _title(fig, d, "attitude (heading about the vertical, tilts about the body axes; body x up)")
     lay_out(fig)
     return fig
 

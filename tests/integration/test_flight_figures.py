@@ -200,8 +200,9 @@ def test_attitude_unwrapped_cycle_means_body_axes_and_error(turning):
         if y.size > 1:
             assert np.max(np.abs(np.diff(y))) < 180, ln.get_label()
     assert np.min(d.euler_cmd_deg[:, 0]) < -260  # on to -270 deg, not back to +90
-    for ax, axis in zip(fig.axes[:3], "xyz", strict=True):
-        assert f"about body {axis}" in ax.get_ylabel()
+    assert np.min(d.attitude_cmd_deg[:, 0]) < -260 and np.min(d.attitude_deg[:, 0]) < -260
+    for ax, axis in zip(fig.axes[:3], ("inertial X", "body y", "body z"), strict=True):
+        assert f"about {axis}" in ax.get_ylabel()
         assert "flown, cycle mean" in [ln.get_label() for ln in ax.get_lines()]
     err = fig.axes[3]
     assert "attitude error" in err.get_ylabel()
@@ -210,6 +211,74 @@ def test_attitude_unwrapped_cycle_means_body_axes_and_error(turning):
         np.max(norm.get_ydata()), res.controller_summary["max_attitude_error_deg"], abs_tol=1e-3
     )
     close(fig)
+
+
+def _within_wingbeat(res, t, y, keep):
+    """``y`` minus its mean over each complete wingbeat, pooled over the wingbeats whose
+    samples all satisfy ``keep``: the rocking within the wingbeat."""
+    out = []
+    for c in res.wing_cycles():
+        k = (t >= c.t_start) & (t < c.t_start + c.period)
+        if k.sum() > 2 and keep[k].all():
+            out.append(y[k] - y[k].mean())
+    return np.concatenate(out)
+
+
+def test_the_wingbeat_rocking_is_fore_aft_whatever_the_heading(turning):
+    """The body rocks about body y every wingbeat. On the legs facing -Y (heading 90 deg,
+    here reached as -270 deg) that rotation is an inertial Z-Y-X *yaw*, and the figure used to
+    draw it as the sideways tilt; the fore/aft tilt panel's data (FlightData.attitude_deg,
+    column 1, what attitude.png draws) must hold it, the sideways panel (column 2) not."""
+    _, res, d = turning
+    heading_cmd = d.attitude_cmd_deg[:, 0]
+    facing = np.abs((heading_cmd - 90.0 + 180.0) % 360.0 - 180.0) < 1.0  # within 1 deg of 90
+    assert facing.sum() > 1000  # the last leg, most of its 0.7 s
+    fore_aft = _within_wingbeat(res, d.t, d.attitude_deg[:, 1], facing)
+    sideways = _within_wingbeat(res, d.t, d.attitude_deg[:, 2], facing)
+    # an independent route: the body rate q about body y, integrated (trapezoid) over time;
+    # within a wingbeat the tilt stays below 1 deg, so the rocking angle is its integral to
+    # a few % (the trapezoid's error at ~60 samples per wingbeat and the tilt's coupling)
+    q = res.rates[:, 1]
+    theta = np.r_[0.0, np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(res.t))]
+    rocking = np.rad2deg(_within_wingbeat(res, res.t, theta, facing))
+    assert np.std(rocking) > 0.05  # the paper vehicle rocks +-0.2 deg
+    assert math.isclose(np.std(fore_aft), np.std(rocking), rel_tol=0.1)
+    assert np.std(sideways) < 0.05 * np.std(fore_aft)
+    # and the Euler angles put the same rocking into yaw there (why they are not drawn)
+    yaw = _within_wingbeat(res, d.t, d.euler_deg[:, 2], facing)
+    assert math.isclose(np.std(yaw), np.std(fore_aft), rel_tol=0.1)
+    # the figure draws these arrays in the panels it names so
+    fig = _drawn(attitude_figure(d))
+    fore_ax, side_ax = fig.axes[1], fig.axes[2]
+    assert "fore/aft" in fore_ax.get_ylabel() and "body y" in fore_ax.get_ylabel()
+    assert "sideways" in side_ax.get_ylabel() and "body z" in side_ax.get_ylabel()
+    for ax, k in ((fore_ax, 1), (side_ax, 2)):
+        (within,) = [ln for ln in ax.get_lines() if ln.get_gid() == "within"]
+        assert np.array_equal(within.get_ydata(), d.attitude_deg[:, k])
+    close(fig)
+
+
+def test_heading_and_tilts_against_a_built_attitude():
+    """heading_tilt recovers a heading and a tilt built as R = Rx(psi) exp([theta]x), theta
+    perpendicular to body x, for tilts up to 80 deg and any heading (quaternions built from
+    their axis-angle form, not from the decomposition)."""
+    from flapcli.dynamics import heading_tilt, quat_multiply, quat_to_euler
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        psi = rng.uniform(-math.pi, math.pi)
+        theta = np.r_[0.0, rng.normal(size=2)]
+        theta *= rng.uniform(0, math.radians(80)) / np.linalg.norm(theta)
+        a = np.linalg.norm(theta)
+        q_tilt = np.r_[math.cos(a / 2), math.sin(a / 2) * theta / a]
+        q_head = np.array([math.cos(psi / 2), math.sin(psi / 2), 0.0, 0.0])
+        q = quat_multiply(q_head, q_tilt) * rng.choice([-1.0, 1.0])  # q and -q alike
+        got = heading_tilt(q)
+        assert math.isclose((got[0] - psi + math.pi) % (2 * math.pi) - math.pi, 0.0, abs_tol=1e-12)
+        assert np.allclose(got[1:], theta[1:], atol=1e-12)
+    # at zero heading and small tilts: the Euler angles roll, pitch, yaw
+    q = np.array([math.cos(0.005), 0.0, math.sin(0.005), 0.0])  # 0.01 rad about y
+    assert np.allclose(heading_tilt(q), quat_to_euler(q), atol=1e-9)
 
 
 def test_controls_held_steps_limits_and_extra_panels(turning):
