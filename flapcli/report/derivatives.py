@@ -161,8 +161,8 @@ def write_derivatives(
     if scales is not None:
         ranges, out_scales = scales
         panels = [
-            (f"B_A1 ({timing} timing)", res.B_A1[timing]["closed_form"], INPUTS),
-            ("B_A2 = dG/d(eta_prev)", res.B_A2[timing]["closed_form"], PREV_INPUTS),
+            (f"$B_{{A1}}$ ({timing} timing)", res.B_A1[timing]["closed_form"], INPUTS),
+            (r"$B_{A2} = \partial G / \partial \eta_{\mathrm{prev}}$", res.B_A2[timing]["closed_form"], PREV_INPUTS),
         ]
         fig = control_matrix_heatmap(
             [
@@ -171,7 +171,7 @@ def write_derivatives(
             ],
             out_scales,
             f"{user_text(res.vehicle_name)}: control derivatives at hover "
-            f"(omega0 = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
+            rf"($\omega_0$ = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
         )
         atomic_savefig(folder / "B_A1.png", fig, formats)
         close(fig)

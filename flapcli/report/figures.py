@@ -28,7 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS  # noqa: E402
-from .fmt import INPUT_LABELS, eng  # noqa: E402
+from .fmt import INPUT_TEX, eng, wrench_tex  # noqa: E402
 
 
 def lay_out(fig, rect=(0, 0, 1, 1)) -> None:
@@ -85,7 +85,7 @@ def control_matrix_heatmap(
     vmax = max(float(np.max(np.abs(s))) for s in shares) or 1.0
     widths = [B.shape[1] for _, B, *_ in matrices]
     fig, axs = plt.subplots(
-        1, len(matrices), figsize=(1.35 * sum(widths) + 2.6, 5.2), gridspec_kw={"width_ratios": widths},
+        1, len(matrices), figsize=(1.6 * sum(widths) + 2.8, 5.6), gridspec_kw={"width_ratios": widths},
         squeeze=False,
     )  # fmt: skip
     im = None
@@ -93,15 +93,20 @@ def control_matrix_heatmap(
         im = ax.imshow(share, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
         ax.set_xticks(
             range(len(inputs)),
-            [f"{INPUT_LABELS.get(i, i)}\n[{u}]" for i, u in zip(inputs, units, strict=True)],
+            [f"{INPUT_TEX.get(i, i)}\n[{u}]" for i, u in zip(inputs, units, strict=True)],
+            fontsize=10,
         )
-        ax.set_yticks(range(len(outputs)), [f"{o} [{u}]" for o, u in zip(outputs, output_units, strict=True)])
+        ax.set_yticks(
+            range(len(outputs)),
+            [f"{wrench_tex(o)} [{u}]" for o, u in zip(outputs, output_units, strict=True)],
+            fontsize=10,
+        )
         for i in range(B.shape[0]):
             for j in range(B.shape[1]):
                 txt = eng(B[i, j], 3, " ") if B[i, j] != 0 else "0"
                 dark = abs(share[i, j]) > 0.55 * vmax
-                ax.text(j, i, txt, ha="center", va="center", fontsize=8, color="white" if dark else "black")
-        ax.set_title(name)
+                ax.text(j, i, txt, ha="center", va="center", fontsize=10, color="white" if dark else "black")
+        ax.set_title(name, fontsize=11)
     cb = fig.colorbar(im, ax=list(axs[0]), shrink=0.9)
     cb.set_label(
         "entry x admissible input range / output scale\n"

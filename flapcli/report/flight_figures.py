@@ -14,6 +14,7 @@ import numpy as np
 
 from ..flightdata import ANGLE_NAMES, FlightData, flight_data
 from .figures import lay_out, plt, user_text
+from .fmt import si_scale, wrench_tex
 
 #: Display floors: a panel whose data vary by less than this is drawn flat (round-off).
 FLOORS = {
@@ -141,8 +142,35 @@ def _waypoint_labels(ax, xs, ys, fontsize=8, same_scale=False) -> None:
         same = (np.abs(xs - xs[i]) <= tx) & (np.abs(ys - ys[i]) <= ty) & ~done
         done |= same
         text = ", ".join(str(k) for k in np.flatnonzero(same))
-        ax.annotate(text, (xs[i], ys[i]), xytext=(4, 4), textcoords="offset points", fontsize=fontsize,
-                    color="0.15", gid="waypoint-label")  # fmt: skip
+        ax.annotate(text, (xs[i], ys[i]), xytext=(8, 7), textcoords="offset points", fontsize=fontsize,
+                    color="0.15", gid="waypoint-label", zorder=7,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "w", "ec": "none", "alpha": 0.8})  # fmt: skip
+
+
+def heading_arrow_points(d: FlightData, arrows: int = 14) -> tuple[np.ndarray, np.ndarray]:
+    """Where the top view draws the heading: sample indices about ``arrows`` equal steps of
+    path length apart in the horizontal plane (or of time, for a hover), and the horizontal
+    direction (dY, dZ) body z faces there: (-sin psi, cos psi) for the heading psi."""
+    if d.attitude_deg is None or len(d.t) < 2:
+        return np.zeros(0, int), np.zeros((0, 2))
+    yz = d.position[:, 1:3]
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(yz, axis=0).T))]
+    if s[-1] < 1e-4:  # a hover (less than 0.1 mm of path): by time
+        s = d.t - d.t[0]
+    marks = np.linspace(0.0, s[-1], arrows + 1)[:-1]
+    idx = np.unique(np.clip(np.searchsorted(s, marks), 0, len(s) - 1))
+    psi = np.deg2rad(d.attitude_deg[idx, 0])
+    return idx, np.stack([-np.sin(psi), np.cos(psi)], 1)
+
+
+def _heading_arrows(ax, d: FlightData, p_mm: np.ndarray, half_mm: float) -> None:
+    idx, uv = heading_arrow_points(d)
+    if not len(idx):
+        return
+    length = 0.09 * half_mm
+    ax.quiver(p_mm[idx, 1], p_mm[idx, 2], uv[:, 0] * length, uv[:, 1] * length, angles="xy",
+              scale_units="xy", scale=1, color="C1", width=0.006, zorder=4, gid="heading",
+              label="heading (body z)")  # fmt: skip
 
 
 # --------------------------------------------------------------------------- figures
@@ -177,6 +205,8 @@ def trajectory_figure(d: FlightData):
         ax.set_xlim(xm - half, xm + half)
         ax.set_ylim(ym - half, ym + half)
         ax.set_aspect("equal", adjustable="box")
+        if i == 1 and j == 2:  # the top view: where body z faces
+            _heading_arrows(ax, d, p, half)
         no_offset(ax)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
@@ -370,6 +400,28 @@ def controls_figure(d: FlightData):
     return fig
 
 
+def _load_floor(unit: str) -> float:
+    """The display floor (SI) of a force (N) or moment (N m) panel (:data:`FLOORS`)."""
+    return FLOORS["mN"] * 1e-3 if unit == "N" else FLOORS["µN m"] * 1e-6
+
+
+def _load_unit(values_si: np.ndarray, unit: str) -> tuple[float, str]:
+    """(factor from SI, unit with its SI prefix) for a panel of loads, picked from the data:
+    cycle means of 4e-9 N m read 4 nN m, not 0.004 µN m (never below the panel's floor)."""
+    vals = np.asarray(values_si, float)
+    peak = float(np.nanmax(np.abs(vals))) if vals.size and np.isfinite(vals).any() else 0.0
+    factor, prefix = si_scale(max(peak, 10 * _load_floor(unit)))
+    return factor, f"{prefix}{unit}"
+
+
+def _legend_above_data(ax, ncol: int = 3) -> None:
+    """The legend in a band added over the data (the top 25 % of the panel), so that it hides
+    no peak or trough."""
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + 0.33 * (hi - lo))
+    ax.legend(fontsize=7, ncol=ncol, loc="upper right", framealpha=0.9)
+
+
 def wing_forces_figure(d: FlightData):
     """Left: stroke angles and the body-frame loads within the first wingbeats, at a
     resolution that shows the waveform. Right: the loads' means over every wingbeat of the
@@ -381,19 +433,19 @@ def wing_forces_figure(d: FlightData):
     ax = axs[0, 0]
     ax.plot(tm, np.rad2deg(ld.phi[:, 0]), style, color=C_RIGHT, lw=1.2, ms=3, label="right")
     ax.plot(tm, np.rad2deg(ld.phi[:, 1]), "--", color=C_LEFT, lw=1.2, label="left")
-    ax.set_ylabel("stroke angle φ [deg]")
-    ax.legend(fontsize=7)
-    for row, (rng, unit, scale, names) in enumerate(
-        ((slice(0, 3), "mN", 1e3, ("Fx", "Fy", "Fz")), (slice(3, 6), "µN m", 1e6, ("Mx", "My", "Mz"))),
-        start=1,
+    ax.set_ylabel(r"stroke angle $\varphi$ [deg]")
+    _legend_above_data(ax, ncol=2)
+    for row, (rng, unit, names) in enumerate(
+        ((slice(0, 3), "N", ("Fx", "Fy", "Fz")), (slice(3, 6), "N m", ("Mx", "My", "Mz"))), start=1
     ):
         ax = axs[row, 0]
+        scale, shown = _load_unit(ld.wrench[:, rng], unit)
         vals = ld.wrench[:, rng] * scale
         for k, n in enumerate(names):
-            ax.plot(tm, vals[:, k], style, lw=1.1, ms=3, label=n)
-        fit_y(ax, *_extent(vals), FLOORS[unit])
-        ax.set_ylabel(f"{'force' if row == 1 else 'moment'} [{unit}]")
-        ax.legend(fontsize=7, ncol=3)
+            ax.plot(tm, vals[:, k], style, lw=1.1, ms=3, label=wrench_tex(n))
+        fit_y(ax, *_extent(vals), _load_floor(unit) * scale)
+        ax.set_ylabel(f"{'force' if row == 1 else 'moment'} [{shown}]")
+        _legend_above_data(ax)
     axs[2, 0].set_xlabel("time [ms]")
     how = (
         f"{ld.samples_per_cycle} points per wingbeat along the flight"
@@ -408,25 +460,26 @@ def wing_forces_figure(d: FlightData):
     t, mw = d.mean_wrench_t, d.mean_wrench
     ax = axs[0, 1]
     if len(t):
-        ax.plot(t, mw[:, 0] * 1e3, color="C0", lw=1.2, label="Fx (lift)")
+        ax.plot(t, mw[:, 0] * 1e3, color="C0", lw=1.2, label="$F_x$ (lift)")
     arrays = [mw[:, 0] * 1e3]
     if d.weight_N is not None:
         ax.axhline(d.weight_N * 1e3, color="k", ls=":", lw=1, label=f"weight {d.weight_N * 1e3:.4g} mN")
         arrays.append(np.array([d.weight_N * 1e3]))
     fit_y(ax, *_extent(*arrays), FLOORS["mN"])
-    ax.set_ylabel("cycle-mean Fx [mN]")
-    ax.legend(fontsize=7)
+    ax.set_ylabel("cycle-mean $F_x$ [mN]")
+    _legend_above_data(ax, ncol=2)
     ax.set_title("means over each wingbeat (right wing's cycles)", fontsize=9)
-    for row, (cols, unit, scale, names) in enumerate(
-        (((1, 2), "mN", 1e3, ("Fy", "Fz")), ((3, 4, 5), "µN m", 1e6, ("Mx", "My", "Mz"))), start=1
+    for row, (cols, unit, names) in enumerate(
+        (((1, 2), "N", ("Fy", "Fz")), ((3, 4, 5), "N m", ("Mx", "My", "Mz"))), start=1
     ):
         ax = axs[row, 1]
+        scale, shown = _load_unit(mw[:, list(cols)], unit)
         vals = mw[:, list(cols)] * scale
         for k, n in enumerate(names):
-            ax.plot(t, vals[:, k], lw=1.1, label=n, color=f"C{cols[k] % 3}")
-        fit_y(ax, *_extent(vals), FLOORS[unit])
-        ax.set_ylabel(f"cycle-mean {'force' if row == 1 else 'moment'} [{unit}]")
-        ax.legend(fontsize=7, ncol=3)
+            ax.plot(t, vals[:, k], lw=1.1, label=wrench_tex(n), color=f"C{cols[k] % 3}")
+        fit_y(ax, *_extent(vals), _load_floor(unit) * scale)
+        ax.set_ylabel(f"cycle-mean {'force' if row == 1 else 'moment'} [{shown}]")
+        _legend_above_data(ax)
     axs[2, 1].set_xlabel("time [s]")
     for ax in axs[:, 1]:
         ax.grid(alpha=0.3)

@@ -18,6 +18,32 @@ INPUT_LABELS = {
     "eta_prev_L": "η_prev,L",
     "z_cg": "z_cg",
 }
+#: The same names in mathtext, for figures (subscripts, not underscores).
+INPUT_TEX = {
+    "delta_R": r"$\delta_R$",
+    "delta_L": r"$\delta_L$",
+    "d_omega_R": r"$\Delta\omega_R$",
+    "d_omega_L": r"$\Delta\omega_L$",
+    "eta_R": r"$\eta_R$",
+    "eta_L": r"$\eta_L$",
+    "eta_prev_R": r"$\eta_{\mathrm{prev},R}$",
+    "eta_prev_L": r"$\eta_{\mathrm{prev},L}$",
+    "z_cg": r"$z_{cg}$",
+}
+
+
+def wrench_tex(name: str) -> str:
+    """A wrench component in mathtext: ``Fx`` -> ``$F_x$``."""
+    return f"${name[0]}_{{{name[1:]}}}$" if len(name) > 1 else name
+
+
+def si_scale(peak: float) -> tuple[float, str]:
+    """(factor from SI, prefix) that shows values up to ``peak`` (SI) with 1 to 3 digits before
+    the point: ``4e-9`` -> ``(1e9, "n")``; 0 or not finite -> ``(1, "")``."""
+    if not (math.isfinite(peak) and peak > 0):
+        return 1.0, ""
+    _, e = _mantissa(peak, 3)
+    return 10.0 ** (-e), _PREFIXES[e]
 
 
 def eng(x: float, digits: int = 4, unit: str = "") -> str:

@@ -53,12 +53,48 @@ METRIC_DISPLAY = {
 }
 
 
+#: Dotted parameter path -> its name on a figure's axis, with its symbol (mathtext): the one
+#: place a path gets a physical name (``wing.chord`` -> ``wing chord c``); a path not listed
+#: is named by its words (``body.width`` -> ``body width``).
+PARAMETER_NAMES = {
+    "mass": "mass $m$",
+    "wing.chord": "wing chord $c$",
+    "wing.taper_start": "taper start $b$",
+    "wing.length": "wing length $R$",
+    "wing.alpha": r"hinge angle $\alpha$",
+    "wing_left.chord": "left wing chord $c_L$",
+    "wing_left.taper_start": "left taper start $b_L$",
+    "wing_left.length": "left wing length $R_L$",
+    "wing_left.alpha": r"left hinge angle $\alpha_L$",
+    "wing_root.x": "wing root $x_r$",
+    "wing_root.y": "wing root $y_r$",
+    "wing_root.z": "wing root $z_r$",
+    "wing_root_left.x": "left wing root $x_{r,L}$",
+    "wing_root_left.y": "left wing root $y_{r,L}$",
+    "wing_root_left.z": "left wing root $z_{r,L}$",
+    "cg.x": "centre of mass $x_{cg}$",
+    "cg.y": "centre of mass $y_{cg}$",
+    "cg.z": "centre of mass $z_{cg}$",
+    "air_density": r"air density $\rho$",
+    "air_viscosity": r"air viscosity $\mu$",
+    "gravity": "gravity $g$",
+    "limits.eta_max": r"bias limit $\eta_{max}$",
+    "limits.delta_max_fraction": r"split-cycle limit $\delta_{max}/\omega$",
+}
+
+
+def parameter_name(path: str) -> str:
+    """The display name of a dotted parameter path (:data:`PARAMETER_NAMES`)."""
+    return PARAMETER_NAMES.get(path) or path.replace(".", " ").replace("_", " ")
+
+
 def variable_display(path: str) -> tuple[str, str, float]:
-    """(label, unit, factor from SI) of a dotted path."""
+    """(label, unit, factor from SI) of a dotted path: its physical name and symbol
+    (:func:`parameter_name`), a designer's unit."""
     from ..study.parameters import PARAMETER_KINDS
 
     unit, factor = KIND_DISPLAY.get(PARAMETER_KINDS.get(path, ""), ("", 1.0))
-    return path, unit, factor
+    return parameter_name(path), unit, factor
 
 
 def metric_display(name: str) -> tuple[str, str, float]:
@@ -407,11 +443,27 @@ def landscape_figure(result):
     else:
         yl, yu, yf = variable_display(L.y_path)
         X, Y = np.meshgrid(L.x * xf, L.y * yf)
-        fig, ax = plt.subplots(figsize=(7.5, 5.6))
+        from matplotlib.ticker import MaxNLocator
+
+        fig, ax = plt.subplots(figsize=(7.5, 6.4))
         Z = np.ma.masked_invalid(L.objective * ofac)
-        cs = ax.contourf(X, Y, Z, levels=24, cmap="viridis")
-        ax.contour(X, Y, Z, levels=cs.levels[::3], colors="w", linewidths=0.5, alpha=0.6)
-        fig.colorbar(cs, ax=ax, label=axis_label(olabel, ounit))
+        # levels at round values (steps of 1, 2 or 5 x a power of ten), labelled every other one
+        levels = MaxNLocator(nbins=20).tick_values(float(Z.min()), float(Z.max())) if Z.count() else 24
+        cs = ax.contourf(X, Y, Z, levels=levels, cmap="viridis")
+        lines = ax.contour(X, Y, Z, levels=cs.levels[1::2], colors="w", linewidths=0.6, alpha=0.8)
+        ax.clabel(lines, lines.levels[::2], fontsize=7, fmt="%g", inline_spacing=2)
+        cb = fig.colorbar(cs, ax=ax, label=axis_label(olabel, ounit))
+        cb.set_ticks(MaxNLocator(nbins=8).tick_values(float(cs.levels[0]), float(cs.levels[-1])))
+        cb.ax.set_ylim(cs.levels[0], cs.levels[-1])
+        # a margin round the variables' bounds, so that an optimum on a bound is drawn whole
+        for lim, v, f in ((ax.set_xlim, L.x, xf), (ax.set_ylim, L.y, yf)):
+            a, b = float(np.min(v)) * f, float(np.max(v)) * f
+            lim(a - 0.04 * (b - a), b + 0.04 * (b - a))
+        ax.set_facecolor("0.92")
+        ax.add_patch(
+            plt.Rectangle((X.min(), Y.min()), X.max() - X.min(), Y.max() - Y.min(), fill=False,
+                          ec="0.3", lw=0.8, ls="--", zorder=3, gid="bounds")
+        )  # fmt: skip
         handles = []
         shaded = False
         for i, c in enumerate(p.constraints):
@@ -440,22 +492,24 @@ def landscape_figure(result):
             color="C3",
             mec="w",
             mew=1.2,
-            clip_on=False,
             zorder=5,
         )
         handles.append((hopt, design_label))
+        handles.append((plt.Rectangle((0, 0), 1, 1, fill=False, ec="0.3", ls="--"), "variable bounds"))
         if shaded:
             handles.append(
                 (plt.Rectangle((0, 0), 1, 1, fc="0.85", ec="k", hatch="//"), "violates a constraint")
             )
         if np.isnan(L.objective).any():
             handles.append((plt.Rectangle((0, 0), 1, 1, fc="w", ec="0.5"), "rejected design (blank)"))
-        ax.legend([h for h, _ in handles], [t for _, t in handles], fontsize=8, loc="best", framealpha=0.9)
+        # under the axes: over them it covered the hatched side
+        ax.legend([h for h, _ in handles], [t for _, t in handles], fontsize=8, loc="upper center",
+                  bbox_to_anchor=(0.5, -0.11), ncol=2, frameon=False)  # fmt: skip
         ax.set_xlabel(axis_label(xl, xu))
         ax.set_ylabel(axis_label(yl, yu))
     title = f"'{user_text(p.name)}': {olabel} over the two most influential variables"
     if L.y_path is None:
-        title = f"'{user_text(p.name)}': {olabel} along {L.x_path}"
+        title = f"'{user_text(p.name)}': {olabel} along {xl}"
     if fixed:
         title += f"\n(others fixed at the optimum: {fixed})"
     ax.set_title(title, fontsize=10)

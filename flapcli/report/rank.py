@@ -17,21 +17,44 @@ def singular_value_figure(res):
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1, 1.15]})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    tol = res.rtol * max(r.singular_values_scaled[0] for r in res.schemes.values())
+    # the view fits the singular values above the tolerance; those below it (the directions a
+    # scheme cannot produce) sit on the bottom edge as down-pointing markers
+    above = np.concatenate([r.singular_values_scaled[r.singular_values_scaled > tol] for r in res.schemes.values()])
+    hi = float(above.max()) if above.size else 1.0
+    lo = float(above.min()) if above.size else tol
+    y_lo, y_hi = lo / 2.5, hi * 2.5
+    tol_in_view = y_lo <= tol
+    if tol_in_view:
+        y_lo = min(y_lo, tol / 2.5)
+    below_any = False
     for k, (name, rep) in enumerate(res.schemes.items()):
         sv = rep.singular_values_scaled
         c = colors[k % len(colors)]
         missing = ", ".join(rep.uncontrollable_directions)
+        x = np.arange(1, sv.size + 1) + 0.08 * (k - 1)
+        ok = sv > tol
         ax.semilogy(
-            np.arange(1, sv.size + 1) + 0.08 * (k - 1),
-            np.maximum(sv, 1e-20),
+            x[ok],
+            sv[ok],
             "o-",
             color=c,
             label=f"{name}: rank {rep.rank}; " + (f"cannot produce {missing}" if missing else "every axis"),
         )
-        ax.axhline(res.rtol * sv[0], color=c, ls=":", lw=1)
-    tol = res.rtol * max(r.singular_values_scaled[0] for r in res.schemes.values())
-    ax.annotate(f"rank tolerance ({res.rtol:g} x largest)", (ax.get_xlim()[1], tol), xytext=(-4, 3),
-                textcoords="offset points", ha="right", va="bottom", fontsize=8)  # fmt: skip
+        if (~ok).any():
+            below_any = True
+            ax.plot(x[~ok], np.full((~ok).sum(), y_lo * 1.15), "v", color=c, ms=8, mfc="w", gid="below")
+        if tol_in_view:
+            ax.axhline(res.rtol * sv[0], color=c, ls=":", lw=1)
+    ax.set_ylim(y_lo, y_hi)
+    if tol_in_view:
+        ax.annotate(f"rank tolerance ({res.rtol:g} x largest)", (ax.get_xlim()[1], tol), xytext=(-4, 3),
+                    textcoords="offset points", ha="right", va="bottom", fontsize=8)  # fmt: skip
+    else:
+        note = f"rank tolerance {res.rtol:g} x largest = {tol:.2g}: below the axis"
+        if below_any:
+            note += "; ▽ a singular value under it (a direction not produced)"
+        ax.text(0.01, 0.02, note, transform=ax.transAxes, fontsize=8, color="0.25", gid="tolerance-note")
     ax.set_xlabel("singular value index")
     ax.set_ylabel("singular value of the scaled matrix")
     ax.set_title(

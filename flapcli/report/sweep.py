@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import csv
 import errno
 import io
@@ -213,13 +215,13 @@ def parameter_display(p) -> tuple[str, str, float]:
     SI numbers."""
     from ..config.units import parse_quantity
     from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
-    from .optimize import variable_display
+    from .optimize import parameter_name, variable_display
 
     kinds = {**sweepable_parameters(), **{k: v[:2] for k, v in MISSION_PARAMETERS.items()}}
     kind, stored = kinds.get(p.path, ("number", ""))
     if p.unit:
         try:
-            return p.path, p.unit, 1.0 / parse_quantity(f"1 {p.unit}", kind, stored)
+            return parameter_name(p.path), p.unit, 1.0 / parse_quantity(f"1 {p.unit}", kind, stored)
         except (ValueError, ZeroDivisionError):
             pass
     return variable_display(p.path)
@@ -350,7 +352,8 @@ def heatmap_figure(spec, ok, m):
     ax.set_xlabel(_axis(al, au))
     ax.set_ylabel(_axis(bl, bu))
     _plain(ax)
-    ax.set_title(_title(spec, f"{ml} ({m})"), fontsize=9)
+    # over the figure, wrapped, not over the axes: a long name ran off the figure's left edge
+    fig.suptitle(textwrap.fill(_title(spec, f"{ml} ({m})"), 70), fontsize=10)
     return fig
 
 
@@ -408,6 +411,8 @@ def _stat(stats, q: str) -> dict:
 
 def histogram_figure(spec, ok, metrics, stats):
     """One histogram per metric, with its mean, mean -/+ sigma and 5/50/95 percentiles."""
+    from matplotlib.ticker import MaxNLocator
+
     from .figures import plt
 
     n = len(metrics)
@@ -441,6 +446,7 @@ def histogram_figure(spec, ok, metrics, stats):
         )
         ax.set_xlabel(_axis(ml, mu), fontsize=8)
         ax.set_ylabel("designs")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts: whole numbers
         ax.grid(alpha=0.3)
         _plain(ax)
         if k == 0:

@@ -48,8 +48,20 @@ def test_singular_values_tolerance_missing_directions_attainable():
     ax, bx = fig.axes[:2]
     assert ax.get_yscale() == "log"
     largest = max(r.singular_values_scaled[0] for r in res.schemes.values())
-    tol_lines = [ln for ln in ax.get_lines() if np.allclose(ln.get_ydata(), res.rtol * largest, rtol=1e-6)]
-    assert tol_lines  # the rank tolerance is drawn
+    tol = res.rtol * largest
+    above = np.concatenate([r.singular_values_scaled[r.singular_values_scaled > tol] for r in res.schemes.values()])
+    lo, hi = ax.get_ylim()
+    assert lo <= above.min() and above.max() <= hi  # every singular value above the tolerance in view
+    tol_lines = [ln for ln in ax.get_lines() if np.allclose(ln.get_ydata(), tol, rtol=1e-6)]
+    if lo <= tol:
+        assert tol_lines  # the rank tolerance is drawn
+    else:  # the view fits the data (2.5x margins each side: < 0.8 decade more) and says so
+        assert np.log10(hi / lo) <= np.log10(above.max() / above.min()) + 0.8
+        (note,) = [t for t in ax.texts if t.get_gid() == "tolerance-note"]
+        assert f"{res.rtol:g} x largest" in note.get_text() and "below the axis" in note.get_text()
+    below = sum(int((r.singular_values_scaled <= tol).sum()) for r in res.schemes.values())
+    marks = sum(len(ln.get_xdata()) for ln in ax.get_lines() if ln.get_gid() == "below")
+    assert marks == below  # each one under the tolerance on the bottom edge (none here: rank 4-6 values)
     legend = " ".join(t.get_text() for t in ax.get_legend().get_texts())
     assert "bobweight: rank 5; cannot produce Fy" in legend and "bias: rank 6; every axis" in legend
     # the attainable increments against the weight (forces) and weight x height (moments)

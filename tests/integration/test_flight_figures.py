@@ -160,6 +160,38 @@ def test_trajectory_equal_axes_waypoints_start_end(turning):
     close(fig)
 
 
+def test_trajectory_draws_the_heading_and_labels_clear_of_the_markers(turning):
+    from flapcli.dynamics import quat_to_matrix
+
+    _, res, d = turning
+    fig = _drawn(trajectory_figure(d))
+    top = fig.axes[0]
+    (q,) = [c for c in top.collections if c.get_gid() == "heading"]
+    uv = np.asarray(q.U), np.asarray(q.V)
+    xy = np.asarray(q.get_offsets())
+    assert len(xy) >= 8  # an arrow every few mm of the 24 mm path
+    # independent route: body z from the attitude matrix, its horizontal (Y, Z) part, at the
+    # arrows' tails (found by position along the recorded path)
+    k = [int(np.argmin(np.hypot(*(d.position[:, 1:3] * 1e3 - p).T))) for p in xy]
+    bz = quat_to_matrix(res.quaternion[k])[:, :, 2][:, 1:3]
+    bz /= np.linalg.norm(bz, axis=1)[:, None]
+    got = np.stack(uv, 1) / np.hypot(*uv)[:, None]
+    assert np.min(np.sum(got * bz, axis=1)) > 0.999  # within 2.6 deg (tilts under 1 deg)
+    # each waypoint label's box clears its marker (radius ms / 2 points)
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes[:3]:
+        (wl,) = [ln for ln in ax.get_lines() if ln.get_gid() == "waypoint"]
+        r_px = wl.get_markersize() / 2 * fig.dpi / 72
+        centres = ax.transData.transform(np.c_[wl.get_xdata(), wl.get_ydata()])
+        for t in (t for t in ax.texts if t.get_gid() == "waypoint-label"):
+            box = t.get_window_extent(renderer)
+            for cx, cy in centres:
+                dx = max(box.x0 - cx, 0, cx - box.x1)
+                dy = max(box.y0 - cy, 0, cy - box.y1)
+                assert math.hypot(dx, dy) > r_px, t.get_text()
+    close(fig)
+
+
 def test_a_hover_is_a_point_not_a_blob_of_round_off(open_loop):
     _, _, d = open_loop
     fig = _drawn(trajectory_figure(d))
@@ -332,8 +364,22 @@ def test_wing_forces_show_the_waveform_in_the_body_frame(turning):
     assert np.max(np.abs(w - rec) / scale) < 1e-9
     fig = _drawn(wing_forces_figure(d))
     assert "body frame" in fig._suptitle.get_text()
-    inst = [ln for ln in fig.axes[2].get_lines() if ln.get_label() == "Fx"][0]
+    inst = [ln for ln in fig.axes[2].get_lines() if ln.get_label() == "$F_{x}$"][0]
     assert len(inst.get_xdata()) >= 100 * ld.cycles
+    # each load panel's SI prefix is picked from its data: the largest value drawn reads with
+    # 1 to 3 digits before the point (cycle means of nN m in nN m, not 0.004 µN m)
+    for ax in fig.axes[2:]:
+        unit = ax.get_ylabel().split("[")[-1].rstrip("]")
+        if unit in ("mN", "µN", "nN", "µN m", "nN m", "mN m", "pN m"):
+            ys = np.concatenate([np.abs(ln.get_ydata()) for ln in ax.get_lines() if len(ln.get_ydata()) > 2])
+            if np.max(ys) > 1e-2:  # (not a panel of round-off)
+                assert 1.0 <= np.max(ys) < 1000.0, (ax.get_ylabel(), np.max(ys))
+        # the legend sits above the data: its box does not reach below the highest value drawn
+        leg = ax.get_legend()
+        if leg is not None:
+            box = leg.get_window_extent().transformed(ax.transData.inverted())
+            top = max(np.max(ln.get_ydata()) for ln in ax.get_lines() if len(ln.get_ydata()) > 2)
+            assert box.y0 >= top, ax.get_ylabel()
     close(fig)
 
 

@@ -46,7 +46,7 @@ def test_axes_in_the_units_the_file_used(tmp_path):
     _, _, figs = _figs(f, out)
     fig = figs["metrics_vs_wing_alpha"]
     ax = fig.axes[-1]
-    assert ax.get_xlabel() == "wing.alpha [deg]"
+    assert ax.get_xlabel() == r"hinge angle $\alpha$ [deg]"
     x = ax.get_lines()[0].get_xdata()
     assert np.allclose(sorted(x), np.linspace(20, 70, 6))  # degrees, not radians
     assert any(a.get_ylabel() == "hover frequency [Hz]" for a in fig.axes)
@@ -60,7 +60,7 @@ def test_axes_in_the_units_the_file_used(tmp_path):
     )
     _, _, figs = _figs(f, out)
     ax = figs["heatmap_hover_power_W"].axes[0]
-    assert ax.get_xlabel() == "wing.length [mm]" and ax.get_ylabel() == "mass [g]"
+    assert ax.get_xlabel() == "wing length $R$ [mm]" and ax.get_ylabel() == "mass $m$ [g]"
     assert ax.get_xlim()[0] > 10 and ax.get_xlim()[1] < 17 and 0.06 < ax.get_ylim()[0] < 0.08
     for fig in figs.values():
         close(fig)
@@ -161,7 +161,7 @@ def test_main_effects_and_sobol_scatter_in_file_units(tmp_path):
     )
     _, _, figs = _figs(f, out)
     fig = figs["main_effects"]
-    assert [a.get_xlabel() for a in fig.axes] == ["wing.length [mm]", "wing.chord [mm]", "mass [mg]"]
+    assert [a.get_xlabel() for a in fig.axes] == ["wing length $R$ [mm]", "wing chord $c$ [mm]", "mass $m$ [mg]"]
     assert fig.axes[0].get_ylabel() == "hover power [mW]"
     assert np.allclose(sorted(fig.axes[2].get_lines()[0].get_xdata()), [80, 100])
     _honest(fig)
@@ -174,7 +174,7 @@ def test_main_effects_and_sobol_scatter_in_file_units(tmp_path):
     )
     _, _, figs = _figs(f, out)
     fig = figs["scatter"]
-    assert [a.get_xlabel() for a in fig.axes] == ["wing.length [mm]", "wing.alpha [deg]"]
+    assert [a.get_xlabel() for a in fig.axes] == ["wing length $R$ [mm]", r"hinge angle $\alpha$ [deg]"]
     x = fig.axes[1].get_lines()[0].get_xdata()
     assert 40 <= x.min() and x.max() <= 50  # degrees
     _honest(fig)
