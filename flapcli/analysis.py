@@ -20,7 +20,7 @@ import numpy as np
 
 from . import linalg
 from .aero.quasi_steady import WRENCH_NAMES
-from .averaging import DEFAULT_TIMING, Timing
+from .averaging import DEFAULT_TIMING, RANK_RTOL, Timing, matrix_rank
 from .geometry import gauss_legendre
 from .schemes import SCHEMES, HoverBatch, output_scales_batch, vehicle_values
 from .stability import (  # noqa: F401 - re-exported: the hover model's derivatives
@@ -31,7 +31,7 @@ from .stability import (  # noqa: F401 - re-exported: the hover model's derivati
 from .vehicle import Vehicle
 
 STATE_NAMES = ("X", "Y", "Z", "u", "v", "w", "phi_x", "phi_y", "phi_z", "p", "q", "r")
-DEFAULT_RTOL = 1e-8
+DEFAULT_RTOL = RANK_RTOL  # (the one definition: flapcli.averaging.RANK_RTOL)
 
 
 # --------------------------------------------------------------------------- schemes
@@ -91,11 +91,9 @@ def input_output_scales(vehicle: Vehicle) -> tuple[dict[str, float], np.ndarray]
 
 
 def numerical_rank(M: np.ndarray, rtol: float = DEFAULT_RTOL) -> tuple[int, np.ndarray]:
-    """Rank: the number of singular values above ``rtol`` times the largest."""
-    sv = np.linalg.svd(M, compute_uv=False)
-    if sv.size == 0 or sv[0] == 0:
-        return 0, sv
-    return int(np.sum(sv > rtol * sv[0])), sv
+    """Rank: the number of singular values above ``rtol`` times the largest
+    (:func:`flapcli.averaging.matrix_rank`)."""
+    return matrix_rank(M, rtol)
 
 
 def condition_numbers(

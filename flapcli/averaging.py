@@ -297,7 +297,12 @@ def total_average_closed(k: QuasiSteadyConstants, op: OperatingPoint, timing: Ti
 
 
 # --------------------------------------------------------------------------- result object
-def matrix_rank(M: np.ndarray, rtol: float = 1e-9) -> tuple[int, np.ndarray]:
+#: The rank tolerance of every rank flapcli reports (derivatives, rank, sweeps): singular
+#: values above this times the largest count. The one definition.
+RANK_RTOL = 1e-8
+
+
+def matrix_rank(M: np.ndarray, rtol: float = RANK_RTOL) -> tuple[int, np.ndarray]:
     """Rank of M (singular values above ``rtol`` times the largest) and its singular values."""
     sv = np.linalg.svd(M, compute_uv=False)
     if sv.size == 0 or sv[0] == 0:
@@ -323,7 +328,7 @@ class DerivativesResult:
     operating_point: OperatingPoint
     B_A1: dict = field(repr=False)
     B_A2: dict = field(repr=False)
-    rank_rtol: float = 1e-9
+    rank_rtol: float = RANK_RTOL
 
     @property
     def hover_frequency_hz(self) -> float:
@@ -379,7 +384,7 @@ def control_derivatives(
     vehicle: Vehicle,
     op: OperatingPoint | None = None,
     numerical: bool = True,
-    rank_rtol: float = 1e-9,
+    rank_rtol: float = RANK_RTOL,
 ) -> DerivativesResult:
     """Closed-form (and, if ``numerical``, quadrature) control derivatives of ``vehicle``.
 

@@ -237,6 +237,41 @@ def _console():
     return Console(highlight=False, markup=False, width=width)
 
 
+def _fold(name: str, width: int) -> str:
+    """A column header longer than ``width`` broken after a ``_`` or ``.`` near its middle
+    (``attainable_My_Nm`` -> ``attainable_`` / ``My_Nm``), whole otherwise."""
+    if len(name) <= width:
+        return name
+    cuts = [i + 1 for i, ch in enumerate(name[:-1]) if ch in "_."]
+    if not cuts:
+        return name
+    i = min(cuts, key=lambda c: max(c, len(name) - c))
+    return f"{name[:i]}\n{name[i:]}"
+
+
+def _metric_cell(label: str, width: int = 24) -> str:
+    """A metric's ``name [unit]`` for a table's first column: a long one with its unit on a
+    second line (never a unit cut in two)."""
+    if len(label) <= width or " [" not in label:
+        return label
+    name, unit = label.rsplit(" [", 1)
+    return f"{name}\n[{unit}"
+
+
+def _rate(per_s: float) -> str:
+    """``256 designs/s``, ``1 design/s``, or below one a second ``2.8 s per design``."""
+    if per_s <= 0:
+        return "0 designs/s"
+    if per_s < 1:
+        return f"{1 / per_s:.2g} s per design"
+    return f"{_count(round(per_s), 'design')}/s"
+
+
+def _count(n: int, noun: str) -> str:
+    """``1 design``, ``2 designs``, ``0 designs``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def _table(title: str | None = None, **kw):
     """A compact table (no borders, so that 80 columns hold every number in full); its title is
     printed as a line of its own, wrapped to the terminal, not to the table."""
@@ -500,10 +535,13 @@ def derivatives(
             f"left [{r_l[0]:.4g}, {r_l[1]:.4g}, {r_l[2]:.4g}] mm"
         )
     u = [0.0 if abs(x) < 1e-12 * trim.omega0 else float(x) for x in trim.u]  # round-off of the solve
+    con.print("trim (closed form, mean lift = weight, no mean moment):")  # values on lines of their own
     con.print(
-        "trim (closed form, mean lift = weight, no mean moment): "
-        f"Δω_R = {u[2]:+.4g}, Δω_L = {u[3]:+.4g} rad/s (right {(trim.omega0 + u[2]) / (2 * math.pi):.3f} Hz, "
-        f"left {(trim.omega0 + u[3]) / (2 * math.pi):.3f} Hz), δ_R = {u[0]:+.3g}, δ_L = {u[1]:+.3g} rad/s, "
+        f"  Δω_R = {u[2]:+.4g}, Δω_L = {u[3]:+.4g} rad/s "
+        f"(right {(trim.omega0 + u[2]) / (2 * math.pi):.3f} Hz, left {(trim.omega0 + u[3]) / (2 * math.pi):.3f} Hz)"
+    )
+    con.print(
+        f"  δ_R = {u[0]:+.3g}, δ_L = {u[1]:+.3g} rad/s, "
         f"η_R = {math.degrees(u[4]):+.4g}, η_L = {math.degrees(u[5]):+.4g} deg"
     )
     con.print(
@@ -570,7 +608,13 @@ def derivatives(
             "~0: below 1e-7 of the row's largest entry (round-off of the central differences; "
             "the values are in stability.csv and summary.json)"
         )
-    con.print(f"wrote {safe(folder)}/derivatives.csv, summary.json, B_A1.png, columns.json")
+    written = [
+        "derivatives.csv",
+        "summary.json",
+        "B_A1.png",
+        *(["stability.csv"] if stab is not None else []),
+    ]
+    con.print(f"wrote {safe(folder)}/{', '.join([*written, 'columns.json'])}")
 
 
 SCHEME_CHOICES = "bias|sccpfm|bobweight|all"
@@ -975,7 +1019,7 @@ def sweep(
     con.print(
         f"{safe(spec.name)}: {summary['designs']} designs ({tally}); {res.evaluated} "
         f"evaluated in {summary['elapsed_s']:.2f} s "
-        f"({summary['designs_per_second'] or 0:.0f} designs/s)"
+        f"({_rate(summary['designs_per_second'] or 0)})"
     )
     plotted = summary["plotted_metrics"]
     order = ", ".join(
@@ -988,16 +1032,19 @@ def sweep(
         stats = pd.DataFrame(summary["statistics"])
         t = _table(f"statistics over the {summary['status_counts'].get('ok', 0)} designs with status ok")
         for c in ("metric", "mean", "sigma", "5 %", "50 %", "95 %"):
-            t.add_column(c, justify="left" if c == "metric" else "right", no_wrap=c != "metric")
-        for row in statistics_rows(spec, stats, plotted):
-            t.add_row(*row)
+            t.add_column(c, justify="left" if c == "metric" else "right", no_wrap=True)
+        for metric, *row in statistics_rows(spec, stats, plotted):
+            t.add_row(_metric_cell(metric), *row)
         con.print(t)
         con.print("(every metric, with its correlation with each parameter, in statistics.csv)")
-    t = _table(f"smallest and largest value of each metric (status ok); designs as {safe(order)}")
-    for c in ("metric", "min", "at", "max", "at"):
-        t.add_column(c, justify="right" if c in ("min", "max") else "left", no_wrap=c in ("min", "max"))
-    for row in extremes_rows(spec, summary, plotted):
-        t.add_row(*row)
+    con.print("smallest and largest value of each metric (status ok); designs named by")
+    t = _table(f"  {safe(order)}")
+    for c in ("metric", "", "value", "at"):  # one line per extreme: no value wraps at 80 columns
+        t.add_column(c, justify="right" if c == "value" else "left", no_wrap=c != "metric")
+    for metric, lo, at_lo, hi, at_hi in extremes_rows(spec, summary, plotted):
+        first, _, second = _metric_cell(metric).partition("\n")  # a long unit beside max
+        t.add_row(first, "min", lo, at_lo)
+        t.add_row(second, "max", hi, at_hi)
     con.print(t)
     if summary["constant_metrics"]:
         con.print(
@@ -1167,16 +1214,15 @@ def optimize(
             data["pareto"] = list(result.pareto.points)
         typer.echo(to_json(data))
     else:
-        from rich.table import Table
-
         con = _console()
         con.print(
-            f"{safe(spec.name)}: {result.status} ({result.method}, {result.evaluations} designs "
-            f"evaluated, {len(result.convergence)} iterations): {result.message}"
+            f"{safe(spec.name)}: {result.status} ({result.method}, "
+            f"{_count(result.evaluations, 'design')} evaluated, "
+            f"{_count(len(result.convergence), 'iteration')}): {result.message}"
         )
-        t = Table(title_justify="left")
-        for c in ("", "name", "value", "bounds", ""):
-            t.add_column(c)
+        t = _table()  # the one table style of every command (no box, names in full)
+        for c in ("", "name", "value", "bounds", "note"):
+            t.add_column(c, no_wrap=c != "note")
         for row in display_rows(result):
             t.add_row(*row)
         con.print(t)
@@ -1187,9 +1233,10 @@ def optimize(
                 con.print(safe(line))
         if result.pareto is not None:
             head, *body = pareto_rows(result)
-            t2 = Table(title="Pareto front (epsilon constraint)", title_justify="left")
-            for c in head:
-                t2.add_column(c)
+            t2 = _table("Pareto front (epsilon constraint)")
+            for k, c in enumerate(head):  # a long name over two lines, never cut short
+                width = max([len(r[k]) for r in body] + [4])
+                t2.add_column(_fold(c, width), justify="right", no_wrap=True)
             for row in body:
                 t2.add_row(*row)
             con.print(t2)

@@ -82,7 +82,10 @@ RUNS: dict[str, tuple[list[str], dict[str, str]]] = {
     ),
     "sobol": (
         ["sweep", str(CONFIGS / "sobol_wing.yaml"), "--workers", "1"],
-        {"scatter.png": "sobol_scatter.png", **{f"{n}.png": f"{n}.png" for n in ("sensitivity_bars", "sensitivity_total")}},
+        {
+            "scatter.png": "sobol_scatter.png",
+            **{f"{n}.png": f"{n}.png" for n in ("sensitivity_bars", "sensitivity_total")},
+        },
     ),
     "min_power": (
         ["optimize", str(CONFIGS / "min_power.yaml")],

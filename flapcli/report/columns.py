@@ -411,6 +411,12 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         ("best_worst[].max", "{metric}", "its largest value"),
         ("best_worst[].min_design", "text", "design_id of the smallest"),
         ("best_worst[].max_design", "text", "design_id of the largest"),
+        (
+            "best_worst[].min_ties",
+            "count",
+            "designs sharing the smallest (the lowest parameter values named)",
+        ),
+        ("best_worst[].max_ties", "count", "designs sharing the largest (the lowest parameter values named)"),
         ("best_worst[].min_parameters.{path}", "{path}", "parameter values of the smallest"),
         ("best_worst[].max_parameters.{path}", "{path}", "parameter values of the largest"),
         ("plotted_metrics", "text", "the metrics drawn"),

@@ -162,7 +162,11 @@ def write_derivatives(
         ranges, out_scales = scales
         panels = [
             (f"$B_{{A1}}$ ({timing} timing)", res.B_A1[timing]["closed_form"], INPUTS),
-            (r"$B_{A2} = \partial G / \partial \eta_{\mathrm{prev}}$", res.B_A2[timing]["closed_form"], PREV_INPUTS),
+            (
+                r"$B_{A2} = \partial G / \partial \eta_{\mathrm{prev}}$",
+                res.B_A2[timing]["closed_form"],
+                PREV_INPUTS,
+            ),
         ]
         fig = control_matrix_heatmap(
             [

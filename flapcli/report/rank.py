@@ -20,7 +20,9 @@ def singular_value_figure(res):
     tol = res.rtol * max(r.singular_values_scaled[0] for r in res.schemes.values())
     # the view fits the singular values above the tolerance; those below it (the directions a
     # scheme cannot produce) sit on the bottom edge as down-pointing markers
-    above = np.concatenate([r.singular_values_scaled[r.singular_values_scaled > tol] for r in res.schemes.values()])
+    above = np.concatenate(
+        [r.singular_values_scaled[r.singular_values_scaled > tol] for r in res.schemes.values()]
+    )
     hi = float(above.max()) if above.size else 1.0
     lo = float(above.min()) if above.size else tol
     y_lo, y_hi = lo / 2.5, hi * 2.5

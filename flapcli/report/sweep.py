@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import textwrap
-
 import csv
 import errno
 import io
 import itertools
 import os
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -585,9 +584,15 @@ def design_text(spec, params_si: dict) -> str:
     return ", ".join(parts)
 
 
+def _ties(n) -> str:
+    """`` (ties)`` after a design that shares its extreme with others (the lowest named)."""
+    return " (ties)" if n is not None and n > 1 else ""
+
+
 def extremes_rows(spec, summary: dict, metrics: list[str]) -> list[tuple[str, str, str, str, str]]:
     """(metric [unit], smallest, its design, largest, its design) of the drawn metrics, in
-    display units, designs named by their parameter values."""
+    display units, designs named by their parameter values; a design that ties with others for
+    the extreme is the one with the lowest parameter values, marked ``(ties)``."""
     rows = []
     by_metric = {r["metric"]: r for r in summary["best_worst"]}
     for m in metrics:
@@ -599,9 +604,9 @@ def extremes_rows(spec, summary: dict, metrics: list[str]) -> list[tuple[str, st
             (
                 _axis(ml, mu),
                 f"{r['min'] * mf:.4g}",
-                design_text(spec, r.get("min_parameters") or {}),
+                design_text(spec, r.get("min_parameters") or {}) + _ties(r.get("min_ties")),
                 f"{r['max'] * mf:.4g}",
-                design_text(spec, r.get("max_parameters") or {}),
+                design_text(spec, r.get("max_parameters") or {}) + _ties(r.get("max_ties")),
             )
         )
     return rows

@@ -476,26 +476,43 @@ def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None
 def summarize(df, metrics_cols: list[str], params: list[str] | None = None) -> list[dict]:
     """The smallest and the largest value of each numeric metric (among status ok) of a results
     table, with the design that has it: its id and, given ``params``, its parameter values (SI).
-    (Smallest and largest, not best and worst: which is better depends on the metric.)"""
+    (Smallest and largest, not best and worst: which is better depends on the metric.) Designs
+    that tie for an extreme (equal to 1e-12 of its size) are represented by the one with the
+    lowest parameter values (compared in the order of ``params``, then by design id), and
+    ``min_ties`` / ``max_ties`` count the designs that share it (1: no tie)."""
     ok = df[df["status"] == "ok"]
     out = []
     for c in metrics_cols:
         col = ok[c].replace([np.inf, -np.inf], np.nan).dropna()
         if col.empty:
             continue
-        i, j = col.idxmin(), col.idxmax()
+        (i, n_min), (j, n_max) = (_extreme(ok, col, col.min(), params), _extreme(ok, col, col.max(), params))
         row = {
             "metric": c,
             "min": float(col[i]),
             "min_design": str(ok.at[i, "design_id"]),
             "max": float(col[j]),
             "max_design": str(ok.at[j, "design_id"]),
+            "min_ties": n_min,
+            "max_ties": n_max,
         }
         if params:
             row["min_parameters"] = {p: float(ok.at[i, p]) for p in params}
             row["max_parameters"] = {p: float(ok.at[j, p]) for p in params}
         out.append(row)
     return out
+
+
+def _extreme(ok, col, value: float, params: list[str] | None) -> tuple[object, int]:
+    """(index of the design representing the extreme ``value`` of ``col``, how many tie)."""
+    tied = col.index[np.abs(col.to_numpy(float) - value) <= 1e-12 * max(abs(value), 1e-300)]
+    if len(tied) == 1:
+        return tied[0], 1
+    keys = [*(params or []), "design_id"]
+    first = ok.loc[tied, [k for k in keys if k in ok.columns]].sort_values(
+        by=[k for k in keys if k in ok.columns]
+    )
+    return first.index[0], len(tied)
 
 
 def is_constant(values, rtol: float = 1e-9) -> bool:

@@ -49,7 +49,9 @@ def test_singular_values_tolerance_missing_directions_attainable():
     assert ax.get_yscale() == "log"
     largest = max(r.singular_values_scaled[0] for r in res.schemes.values())
     tol = res.rtol * largest
-    above = np.concatenate([r.singular_values_scaled[r.singular_values_scaled > tol] for r in res.schemes.values()])
+    above = np.concatenate(
+        [r.singular_values_scaled[r.singular_values_scaled > tol] for r in res.schemes.values()]
+    )
     lo, hi = ax.get_ylim()
     assert lo <= above.min() and above.max() <= hi  # every singular value above the tolerance in view
     tol_lines = [ln for ln in ax.get_lines() if np.allclose(ln.get_ydata(), tol, rtol=1e-6)]

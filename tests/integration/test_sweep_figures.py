@@ -161,7 +161,11 @@ def test_main_effects_and_sobol_scatter_in_file_units(tmp_path):
     )
     _, _, figs = _figs(f, out)
     fig = figs["main_effects"]
-    assert [a.get_xlabel() for a in fig.axes] == ["wing length $R$ [mm]", "wing chord $c$ [mm]", "mass $m$ [mg]"]
+    assert [a.get_xlabel() for a in fig.axes] == [
+        "wing length $R$ [mm]",
+        "wing chord $c$ [mm]",
+        "mass $m$ [mg]",
+    ]
     assert fig.axes[0].get_ylabel() == "hover power [mW]"
     assert np.allclose(sorted(fig.axes[2].get_lines()[0].get_xdata()), [80, 100])
     _honest(fig)
