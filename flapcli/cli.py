@@ -538,7 +538,8 @@ def derivatives(
     con.print("trim (closed form, mean lift = weight, no mean moment):")  # values on lines of their own
     con.print(
         f"  Δω_R = {u[2]:+.4g}, Δω_L = {u[3]:+.4g} rad/s "
-        f"(right {(trim.omega0 + u[2]) / (2 * math.pi):.3f} Hz, left {(trim.omega0 + u[3]) / (2 * math.pi):.3f} Hz)"
+        f"(right {(trim.omega0 + u[2]) / (2 * math.pi):.3f} Hz, "
+        f"left {(trim.omega0 + u[3]) / (2 * math.pi):.3f} Hz)"
     )
     con.print(
         f"  δ_R = {u[0]:+.3g}, δ_L = {u[1]:+.3g} rad/s, "
