@@ -27,6 +27,7 @@ nav:
       - Design studies: guides/design-studies.md
       - Robustness: guides/robustness.md
       - Figures: guides/figures.md
+      - Attitude: guides/attitude.md
   - Reference:
       - Configuration files: reference/configuration.md
       - Output files: reference/outputs.md
