@@ -2,9 +2,9 @@
 
     python docs/figures/make_figures.py [--only NAME ...] [--keep DIR]
 
-Runs the commands the docs show (the paper mission, the same legs flown in 0.8 s each, the
-derivatives and rank of Table 2, the shipped sweeps and optimisations, a one- and a
-three-parameter sweep), each into a fresh folder, and copies the figures named in
+Runs the commands the docs show (the paper mission, configs/fast_mission.yaml's legs flown in
+0.8 s each, the derivatives and rank of Table 2, the shipped sweeps and optimisations, a one-
+and a three-parameter sweep), each into a fresh folder, and copies the figures named in
 :data:`FIGURES` here, scaled from the reports' 120 dpi to 80 dpi. ``--only trajectory
 landscape`` regenerates just the figures named (and runs only the commands behind them).
 Takes a few minutes (the paper mission and the Monte Carlo sweep fly).
@@ -24,18 +24,19 @@ ROOT = HERE.parents[1]
 CONFIGS = ROOT / "configs"
 DPI_REPORT, DPI_DOCS = 120, 80
 
-# the paper mission's legs flown in 0.8 s each: the controls at their limits
+# the legs of configs/fast_mission.yaml (about 0.5 m each) flown in 0.8 s each: the controls
+# at their limits
 FAST_LEGS = """\
-name: paper-legs-0.8s
+name: fast-0.8s
 vehicle: {configs}/paper_vehicle.yaml
-duration: 4.6 s
+duration: 5 s
 waypoints:
   - {{time: 0 s, position: [0 mm, 0 mm, 0 mm]}}
-  - {{time: 0.8 s, position: [0 mm, 40 mm, 0 mm]}}
-  - {{time: 1.6 s, position: [20 mm, 40 mm, 40 mm]}}
-  - {{time: 2.4 s, position: [20 mm, 40 mm, 80 mm]}}
-  - {{time: 3.2 s, position: [20 mm, 0 mm, 80 mm]}}
-  - {{time: 4.0 s, position: [0 mm, 0 mm, 80 mm]}}
+  - {{time: 0.8 s, position: [0 mm, 500 mm, 0 mm]}}
+  - {{time: 1.6 s, position: [250 mm, 500 mm, 500 mm]}}
+  - {{time: 2.4 s, position: [250 mm, 500 mm, 1000 mm]}}
+  - {{time: 3.2 s, position: [250 mm, 0 mm, 1000 mm]}}
+  - {{time: 4.0 s, position: [0 mm, 0 mm, 1000 mm]}}
 controller: {{type: wingbeat, allocation: hover}}
 simulation: {{model: truth, blade_elements: 12, steps_per_cycle: 48}}
 """

@@ -63,7 +63,7 @@ def singular_value_figure(res):
         "control effectiveness at hover (inputs over their ranges, outputs over their scales)", fontsize=9
     )
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, loc="center right")
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.0, 0.06))  # under the falling values
     width = 0.8 / max(1, len(res.schemes))
     x = np.arange(len(WRENCH_NAMES))
     for k, (name, rep) in enumerate(res.schemes.items()):

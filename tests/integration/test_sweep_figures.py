@@ -129,12 +129,41 @@ def test_sampled_sweep_statistics_histograms_correlations(tmp_path):
     assert summary["statistics"] and "min_parameters" in summary["best_worst"][0]
     # the terminal: designs named by their parameter values, no hashes, smallest/largest not best/worst
     flat = " ".join(text.split())
-    assert "designs as mass [mg], wing.length [mm]" in flat
+    assert "designs named by mass [mg], wing.length [mm]" in flat
     assert "smallest and largest" in flat and "best" not in flat
     assert not any(r["min_design"] in text for r in summary["best_worst"])
     assert " mg, " in text and "statistics over the 40 designs" in flat
     for line in text.splitlines():
         assert len(line) <= 80
+    # one line per extreme: each value and the design it is at on the same line, whole
+    for which in ("min", "max"):
+        lines = [ln for ln in text.splitlines() if f" {which} " in ln and " mg, " in ln]
+        assert len(lines) == len(summary["plotted_metrics"])
+
+
+def test_ties_are_broken_by_the_lowest_parameter_values():
+    """A metric that does not depend on a parameter ties across it: the extreme is named by
+    the design with that parameter's lowest value (not whichever came first) and counted."""
+    import pandas as pd
+
+    from flapcli.study.sweep import summarize
+
+    df = pd.DataFrame(
+        {
+            "design_id": ["d3", "d1", "d2", "d0"],
+            "status": ["ok"] * 4,
+            "wing.length": [0.02, 0.01, 0.02, 0.01],
+            "wing.chord": [0.005, 0.005, 0.003, 0.003],
+            "m": [2.0, 1.0, 2.0, 1.0],  # depends on the length only
+        }
+    )
+    (row,) = summarize(df, ["m"], ["wing.length", "wing.chord"])
+    assert row["min_ties"] == 2 and row["max_ties"] == 2
+    assert row["min_parameters"] == {"wing.length": 0.01, "wing.chord": 0.003}
+    assert row["max_parameters"] == {"wing.length": 0.02, "wing.chord": 0.003}
+    df.loc[df["design_id"] == "d3", "m"] = 2.5  # no tie: the one design
+    (row,) = summarize(df, ["m"], ["wing.length", "wing.chord"])
+    assert row["max_ties"] == 1 and row["max_design"] == "d3"
 
 
 def test_sample_statistics_of_a_constant_quantity_has_no_correlation():

@@ -68,6 +68,48 @@ def test_one_condition_number_and_one_default_timing(tmp_path):
     assert d["kL_N_s2"] == d["kL"]
 
 
+def test_one_rank_tolerance_printed_the_same_by_derivatives_and_rank(tmp_path):
+    """Both commands count the rank with flapcli.averaging.RANK_RTOL and print it alike (one
+    said 1e-09, the other 1e-08)."""
+    import re
+
+    from flapcli.averaging import RANK_RTOL
+
+    d = _at_80(["derivatives", "--out", str(tmp_path / "d")])
+    r = _at_80(["rank", "--out", str(tmp_path / "r")])
+    said = {m for text in (d, r) for m in re.findall(r"above (\S+) x largest", " ".join(text.split()))}
+    assert said == {f"{RANK_RTOL:g}"}
+    dj = json.loads(_at_80(["derivatives", "--json", "--out", str(tmp_path / "dj")]))
+    rj = json.loads(_at_80(["rank", "--json", "--out", str(tmp_path / "rj")]))
+    assert dj["rank_rtol"] == rj["rank_rtol"] == RANK_RTOL
+
+
+def test_every_file_written_is_listed(tmp_path):
+    out = _at_80(["derivatives", "--stability", "--out", str(tmp_path / "d")])
+    listed = " ".join(out.split()).split("wrote ", 1)[1]
+    for f in (tmp_path / "d").iterdir():
+        if f.name != "manifest.json" and not f.name.startswith("."):  # (the run lock)
+            assert f.name in listed, f.name
+
+
+def test_optimize_has_the_one_table_style_and_full_names(tmp_path):
+    out = _at_80(["optimize", str(CONFIGS / "pareto_power_pitch.yaml"), "--out", str(tmp_path / "o")])
+    _fits(out)
+    assert not any(ch in out for ch in "│┃┏━┌─")  # no box: the borderless style of every command
+    for name in ("hover_power_W", "hover_frequency_hz", "wing.length", "wing.chord"):
+        assert name in out
+    assert "designs evaluated" in out and "iterations" in out
+
+
+def test_singular_and_plural():
+    from flapcli.cli import _count, _rate
+
+    assert _count(1, "design") == "1 design" and _count(2, "design") == "2 designs"
+    assert _count(0, "iteration") == "0 iterations"
+    assert _rate(1.2) == "1 design/s" and _rate(256.4) == "256 designs/s"
+    assert _rate(0.4) == "2.5 s per design"  # not "0 designs/s"
+
+
 def test_derivatives_names_each_timing_once(tmp_path):
     out = _at_80(["derivatives", "--timing", "realizable", "--out", str(tmp_path / "d")])
     line = next(line for line in out.replace("\n", " ").split("closed form vs")[1:])
