@@ -549,7 +549,7 @@ def pareto_figure(result):
                 va="top",
                 color="0.25",
             )
-        ax.plot([], [], " ", label="labels: " + ", ".join(paths))
+        ax.plot([], [], " ", label="labels: " + ", ".join(parameter_name(p) for p in paths))
     bad = df[~df["status"].isin(["optimal", "not_converged"])]
     if len(bad):
         ax.plot([], [], " ", label=f"{len(bad)} level(s) without a feasible design")

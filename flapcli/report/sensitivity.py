@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .io import atomic_savefig, atomic_write_csv
-from .optimize import metric_display
+from .optimize import metric_display, parameter_name
 
 #: Metrics shown first in the bar chart when present and not constant.
 BAR_METRICS = (
@@ -65,7 +65,7 @@ def sobol_bar_chart(result, metrics=None, max_panels: int = 6):
         ax.bar(x + 0.2, st, 0.4, yerr=et, capsize=3, label="total ST", color="C1")
         label, unit, _ = metric_display(m)
         ax.set_title(f"{label} ({m})" if label != m else m, fontsize=9)
-        ax.set_xticks(x, params, rotation=25, ha="right", fontsize=8)
+        ax.set_xticks(x, [parameter_name(p) for p in params], rotation=25, ha="right", fontsize=8)
         ax.set_ylim(min(-0.05, float(np.nanmin(s1 - e1)) - 0.02), max(1.05, float(np.nanmax(st + et)) + 0.02))
         ax.axhline(0, color="k", lw=0.6)
         ax.set_ylabel("share of variance")
@@ -94,7 +94,9 @@ def sobol_heatmap(result):
     M = np.array([[result.index(m, p)["ST"] for p in params] for m in metrics])
     fig, ax = plt.subplots(figsize=(1.1 * len(params) + 4.5, 0.28 * len(metrics) + 1.8))
     im = ax.imshow(np.clip(M, 0, 1), cmap="viridis", vmin=0, vmax=1, aspect="auto")
-    ax.set_xticks(range(len(params)), params, rotation=25, ha="right", fontsize=8)
+    ax.set_xticks(
+        range(len(params)), [parameter_name(p) for p in params], rotation=25, ha="right", fontsize=8
+    )
     ax.set_yticks(range(len(metrics)), metrics, fontsize=7)
     for i in range(M.shape[0]):
         for j in range(M.shape[1]):
