@@ -773,6 +773,12 @@ def _fly_lines(res, summary: dict) -> list[str]:
             f"(designed {cs.get('designed_spectral_radius', math.nan):.4g})"
         )
         shown |= {"closed_loop_spectral_radius", "designed_spectral_radius"}
+    if "max_rocking_deg" in cs and "max_phase_difference_rad" in cs:
+        lines.append(
+            f"health: rocking within the wingbeat up to {cs['max_rocking_deg']:.3g} deg peak to "
+            f"peak, wing phase difference up to {cs['max_phase_difference_rad']:.3g} rad"
+        )
+        shown |= {"max_rocking_deg", "max_phase_difference_rad"}
     rest = [f"{k} = {v:.6g}" for k, v in cs.items() if k not in shown and isinstance(v, float)]
     if rest:  # a controller's own numbers, as it names them (SI)
         lines.append("also: " + ", ".join(rest))
