@@ -79,10 +79,15 @@ def main() -> None:
     for w, t in best.items():
         print(f"  --workers {w}: {t:.1f} s ({t / n:.2f} s per design)")
     same = answers[1] == answers[2]
+    a, b = answers[1], answers[2]
+    differ = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
     print(
         f"  speed-up 1 -> 2 workers: {best[1] / best[2]:.2f}x (target >= 1.4x); machine ceiling "
         f"(2 processes of pure CPU work): {ceiling:.2f}x; answers identical: {same}"
     )
+    if not same:
+        for k in differ:
+            print(f"  differs: {k}: {str(answers[1].get(k))[:150]} | {str(answers[2].get(k))[:150]}")
 
 
 if __name__ == "__main__":
