@@ -167,13 +167,13 @@ class WingbeatController:
             # faster than the body-rate error the design accepts, and integral action on the
             # heading against the load it does not know (docs/guides/controller-design-models.md)
             max_rate = min(max_rate, QS_TURN_RATE * self.weights["rate"])
-        if self.design_choice != "flown" or not v.symmetric:
-            # an asymmetric vehicle too: the wings held at a phase offset (to make the moment
-            # about z the unequal wings' lift needs) leave a steady rolling moment the trim
-            # does not contain (measured with the frequency trim, paper mission, left chord -3 %:
-            # 11.5 deg of steady heading error)
-            tau_att = self.weights["tilt"] / self.weights["rate"]
-            self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
+        # every design: a flown vehicle is never exactly the design vehicle, and unequal wings
+        # held at a phase offset (to make the moment about z their unequal lift needs) leave a
+        # steady rolling moment no trim of the design vehicle contains (paper mission, nominal
+        # design, flown left chord -3 %: 7.8 deg of steady heading error without this; on the
+        # asymmetric design vehicle itself, frequency trim: 11.5 deg)
+        tau_att = self.weights["tilt"] / self.weights["rate"]
+        self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
         self.trajectory = replace(
             self.trajectory,
             max_heading_rate=max_rate,

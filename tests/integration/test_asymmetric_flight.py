@@ -9,7 +9,8 @@ import numpy as np
 from flapcli.aero.quasi_steady import hover_frequency
 from flapcli.config import load_mission
 from flapcli.control.open_loop import OpenLoop
-from flapcli.fly_mission import fly
+from flapcli.control.wingbeat import attitude_error
+from flapcli.fly_mission import build_controller, fly
 from flapcli.sim import InitialConditions, simulate
 from flapcli.vehicle import WingOverride
 
@@ -62,3 +63,28 @@ def test_unequal_wings_hover_kicked_on_the_truth_model(paper):
     assert s["max_attitude_error_deg"] < 5.0
     ctl_phase = [c for c in res.cycles if c.side == 1]
     assert len(ctl_phase) > 60  # the whole 0.6 s flown
+
+
+def test_nominal_design_integrates_out_an_unknown_heading_moment(paper):
+    """The controller designed for the symmetric paper vehicle flies one whose left chord is
+    3 % short. The wings settle at the phase whose yaw moment holds the unequal lift, and that
+    leaves a steady moment about body x (the heading) no trim of the design vehicle contains:
+    without heading integral action on the nominal design the cycle-mean heading error settled
+    at 7.8 deg (paper mission, before). With it, the error is integrated out: after 1.2 s (the
+    integral's time is 0.5 x 45 ms, about 27 such times) the cycle-mean error about body x is
+    below 1 deg (the wingbeat rocking averages out in the cycle mean; the tolerance leaves room
+    for what the transient has not settled yet)."""
+    mission = load_mission(CONFIGS / "hover_short.yaml")
+    flown = paper.replace(name="short-left-chord", wing_left=WingOverride(chord=3.88e-3))
+    m = replace(mission, vehicle=flown, duration=1.5, initial=KICK)
+    m = replace(m, controller=replace(m.controller, design_vehicle=paper))
+    controller = build_controller(m)
+    assert controller.vehicle.symmetric  # designed for the paper vehicle, not the flown one
+    res = fly(m, controller=controller)
+    ref = controller.reference
+    late = [c for c in res.cycles if c.side == 1 and c.mean_state is not None and c.t_start > 1.2]
+    assert len(late) > 20
+    for c in late:
+        q = c.mean_state[6:10] / np.linalg.norm(c.mean_state[6:10])
+        e = attitude_error(q, ref(c.t_start + 0.5 * c.period)[3])
+        assert abs(math.degrees(e[0])) < 1.0
