@@ -64,6 +64,9 @@ TURN_AUTHORITY = 0.2  # share of the rolling-moment authority a heading turn may
 QS_TURN_RATE = 1.0
 QS_HEADING_INTEGRAL = 0.5
 HEADING_INTEGRAL_LIMIT = 0.5
+# rad: the heading error a design for a symmetric vehicle leaves to the proportional loop (its
+# own flights stay within a few tenths of a degree; an unknown imbalance is integrated beyond it)
+HEADING_DEADBAND = math.radians(0.5)
 PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
 
 
@@ -167,13 +170,19 @@ class WingbeatController:
             # faster than the body-rate error the design accepts, and integral action on the
             # heading against the load it does not know (docs/guides/controller-design-models.md)
             max_rate = min(max_rate, QS_TURN_RATE * self.weights["rate"])
-        # every design: a flown vehicle is never exactly the design vehicle, and unequal wings
-        # held at a phase offset (to make the moment about z their unequal lift needs) leave a
-        # steady rolling moment no trim of the design vehicle contains (paper mission, nominal
-        # design, flown left chord -3 %: 7.8 deg of steady heading error without this; on the
-        # asymmetric design vehicle itself, frequency trim: 11.5 deg)
+        # heading integral action on every design: a flown vehicle is never exactly the design
+        # vehicle, and unequal wings held at a phase offset (to make the moment about z their
+        # unequal lift needs) leave a steady rolling moment no trim of the design vehicle
+        # contains (paper mission, nominal design, flown left chord -3 %: 7.8 deg of steady
+        # heading error without it; on the asymmetric design vehicle itself, frequency trim:
+        # 11.5 deg). On a design for a symmetric vehicle on the flown model, which has no such
+        # moment of its own, only the heading error beyond HEADING_DEADBAND is integrated: the
+        # flights it is designed for (heading errors of a tenth of a degree) stay as they were
         tau_att = self.weights["tilt"] / self.weights["rate"]
         self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
+        self.heading_deadband = 0.0
+        if self.design_choice == "flown" and v.symmetric:
+            self.heading_deadband = HEADING_DEADBAND
         self.trajectory = replace(
             self.trajectory,
             max_heading_rate=max_rate,
@@ -440,7 +449,9 @@ class WingbeatController:
         w5 = -self.K @ z
         if math.isfinite(self.heading_integral_time):
             # the heading error's cycle mean times the cycle's length (t - t_meas is half of it)
-            self.heading_state += ybar[6] * 2.0 * (t - t_meas)
+            e = ybar[6]
+            e = math.copysign(max(abs(e) - self.heading_deadband, 0.0), e)
+            self.heading_state += e * 2.0 * (t - t_meas)
             lim = HEADING_INTEGRAL_LIMIT * self.heading_integral_time
             self.heading_state = min(max(self.heading_state, -lim), lim)
             w5[2] -= self.K[2, 6] * self.heading_state / self.heading_integral_time

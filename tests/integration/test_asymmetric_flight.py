@@ -72,8 +72,9 @@ def test_nominal_design_integrates_out_an_unknown_heading_moment(paper):
     without heading integral action on the nominal design the cycle-mean heading error settled
     at 7.8 deg (paper mission, before). With it, the error is integrated out: after 1.2 s (the
     integral's time is 0.5 x 45 ms, about 27 such times) the cycle-mean error about body x is
-    below 1 deg (the wingbeat rocking averages out in the cycle mean; the tolerance leaves room
-    for what the transient has not settled yet)."""
+    below 1 deg: the design for a symmetric vehicle integrates only the error beyond 0.5 deg,
+    and the rest of the tolerance is room for what the transient has not settled yet (the
+    wingbeat rocking averages out in the cycle mean)."""
     mission = load_mission(CONFIGS / "hover_short.yaml")
     flown = paper.replace(name="short-left-chord", wing_left=WingOverride(chord=3.88e-3))
     m = replace(mission, vehicle=flown, duration=1.5, initial=KICK)
