@@ -1298,26 +1298,44 @@ def validate(
     """Check files without running anything.
 
     Checks vehicle, mission, sweep and optimisation files: every problem, one line each, with
-    file, key and line. Exit status 0 when all are valid, 2 when not.
+    file, key and line. Exit status 0 when all are valid, 2 when not, 1 when all are valid but
+    a warning says a vehicle cannot be flown (a hover frequency outside 10 Hz - 2 kHz, the
+    range the controller can be designed for, as a bare `length: 12`, 12 m, gives): `fly`
+    would fail in the controller's identification. Other warnings (a unit slip?) leave the
+    status 0.
     """
+    import warnings
+
     from .config import validate_file
     from .config.files import FILE_KINDS
+    from .errors import UnflyableWarning
 
     if kind is not None and kind not in FILE_KINDS:
         _err(f"error: --kind: must be vehicle, mission, sweep or optimize; got {kind!r}")
         raise typer.Exit(EXIT_BAD_INPUT)
-    bad = 0
+    bad = unflyable = 0
     for f in files:
-        k, problems = validate_file(f, kind)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", UserWarning)
+            k, problems = validate_file(f, kind)
+        for w in caught:  # printed as every command prints them, and counted
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
         if problems:
             bad += 1
             for p in problems:
                 _err(f"error: {p}")
+        elif any(issubclass(w.category, UnflyableWarning) for w in caught):
+            unflyable += 1
+            typer.echo(safe(f"cannot be flown: {f} ({k})"))
         else:
             typer.echo(safe(f"ok: {f} ({k})"))
     if bad:
         _err(f"{bad} of {len(files)} file(s) invalid")
         raise typer.Exit(EXIT_BAD_INPUT)
+    if unflyable:
+        n = f"{unflyable} of {len(files)} file(s)"
+        _err(f"error: {n} valid, but a vehicle cannot be flown (see the warnings)")
+        raise typer.Exit(EXIT_RUN_FAILED)
 
 
 def version_callback(value: bool):

@@ -24,6 +24,11 @@ class PlausibilityWarning(UserWarning):
     """An input that is admissible but probably not what was meant (90 kg, a 4 Mm chord)."""
 
 
+class UnflyableWarning(PlausibilityWarning):
+    """A valid vehicle that cannot be flown: the controller cannot be designed for it (its
+    identification flights diverge). ``flapcli validate`` exits 1 on one."""
+
+
 class OutsideFolderNote(UserWarning):
     """A file read from outside the folder of the file that names it."""
 

@@ -79,15 +79,29 @@ def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
                 f"{k:g} is outside 1 - 3 (1 is the ideal actuator disk; hovering insects 1.1 - 1.5)",
             )
         )
+    return out
+
+
+#: Hover frequencies (Hz) of the vehicles the wingbeat controller can be designed for
+#: (insect-scale); outside them the identification flights of the design diverge.
+FLYABLE_HOVER_FREQUENCY_HZ = (10.0, 2000.0)
+
+
+def vehicle_unflyable(v: Vehicle) -> list[tuple[str, str]]:
+    """Warnings that say a valid vehicle cannot be flown (:class:`UnflyableWarning`; ``flapcli
+    validate`` exits 1): (key, message)."""
+    lo, hi = FLYABLE_HOVER_FREQUENCY_HZ
     f0 = hover_frequency(v) / (2 * math.pi)
-    if math.isfinite(f0) and not 10.0 <= f0 <= 2000.0:
-        out.append(
+    if math.isfinite(f0) and not lo <= f0 <= hi:
+        return [
             (
                 "",
-                f"the hover frequency {f0:.4g} Hz is outside 10 Hz - 2 kHz (insect-scale vehicles)",
+                f"the hover frequency {f0:.4g} Hz is outside {lo:g} Hz - {hi / 1e3:g} kHz "
+                "(insect-scale vehicles), the range the controller can be designed for: "
+                "it cannot be flown",
             )
-        )
-    return out
+        ]
+    return []
 
 
 def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle") -> Vehicle | None:
@@ -102,6 +116,8 @@ def read_vehicle(r: Reader, data, path: tuple = (), default_name: str = "vehicle
             return None
         for key, msg in vehicle_plausibility(v):
             r.warn(path + tuple(k for k in key.split(".") if k), msg)
+        for key, msg in vehicle_unflyable(v):
+            r.warn(path + tuple(k for k in key.split(".") if k), msg, unflyable=True)
     return v
 
 

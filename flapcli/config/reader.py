@@ -39,6 +39,7 @@ class Reader:
         self.doc = doc
         self.problems: list[Problem] = []
         self.warnings: list[Problem] = []  # plausibility: admissible, probably not meant
+        self.unflyable: list[Problem] = []  # those of them that say the vehicle cannot be flown
         self.notes: list[str] = []  # what the user should know (files read from elsewhere)
         self.bare: dict[tuple, tuple] = {}  # keys given as bare numbers -> (number, unit read in)
 
@@ -60,12 +61,15 @@ class Reader:
         if p not in self.problems:
             self.problems.append(p)
 
-    def warn(self, path: tuple, message: str) -> None:
-        """Record a plausibility warning (the run goes on)."""
+    def warn(self, path: tuple, message: str, unflyable: bool = False) -> None:
+        """Record a plausibility warning (the run goes on); ``unflyable``: it says the vehicle
+        cannot be flown (issued as :class:`flapcli.errors.UnflyableWarning`)."""
         line = self.doc.lines.get(tuple(path)) or self.doc.lines.get(tuple(path[:1]))
         w = Problem(self.doc.file, path_str(path), message, line)
         if w not in self.warnings:
             self.warnings.append(w)
+        if unflyable and w not in self.unflyable:
+            self.unflyable.append(w)
 
     def note(self, message: str) -> None:
         if message not in self.notes:
@@ -75,6 +79,7 @@ class Reader:
         """Take the problems, warnings and notes of a reader of a file this one references."""
         self.problems.extend(other.problems)
         self.warnings.extend(w for w in other.warnings if w not in self.warnings)
+        self.unflyable.extend(w for w in other.unflyable if w not in self.unflyable)
         self.notes.extend(n for n in other.notes if n not in self.notes)
 
     def raise_if_problems(self) -> None:
@@ -85,10 +90,10 @@ class Reader:
         self.emit()
 
     def emit(self) -> None:
-        from ..errors import OutsideFolderNote, warn
+        from ..errors import OutsideFolderNote, PlausibilityWarning, UnflyableWarning, warn
 
         for w in self.warnings:
-            warn(str(w))
+            warn(str(w), UnflyableWarning if w in self.unflyable else PlausibilityWarning)
         for n in self.notes:
             warn(n, OutsideFolderNote)
 
