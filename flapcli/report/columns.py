@@ -553,7 +553,7 @@ COMMAND_OUTPUTS: dict[str, str] = {
     ),
     "sweep": (
         r"(?:results|statistics|sensitivity)\.csv|summary\.json|(?:histograms|correlations|scatter"
-        rf"|main_effects|sensitivity_bars|sensitivity_total|metrics_vs_\w+|heatmap_\w+){_FIG}"
+        rf"|main_effects|sensitivity_bars|sensitivity_total|tracking_errors|metrics_vs_\w+|heatmap_\w+){_FIG}"
     ),
     "optimize": (
         rf"(?:history|convergence|pareto)\.csv|optimum\.yaml|summary\.json|(?:convergence|landscape|pareto){_FIG}"
