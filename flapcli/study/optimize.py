@@ -1542,7 +1542,8 @@ def _pareto(engine: _Engine, problem: OptimizeProblem, method: str, base, landsc
             if u is not None:
                 warm = np.atleast_2d(u)
             row = engine.rows(np.asarray(u)[None, :])[0] if u is not None else {}
-            cons = {}  # every constraint of the problem: its value and whether it binds here
+            cons = {}  # every constraint of the problem: its value and whether its own bound binds
+            engine.set_constraints(problem.constraints, scales)  # not the level's epsilon bound
             states = _constraint_states(engine, row, problem.constraints) if u is not None else ()
             for c in states:
                 cons[c.metric] = c.value

@@ -305,6 +305,25 @@ def test_pareto_points_carry_every_constraint_and_whether_it_binds():
     assert list(df["cx_active"]) == [False, False, False, True]
 
 
+def test_pareto_active_flag_is_the_constraints_own_bound_not_the_epsilon_level():
+    """A constraint on the second objective itself: f2 <= 0.2 binds only where f2 reaches 0.2
+    (objective 1's anchor), not at the epsilon levels below it that hold f2 tighter."""
+
+    def fn(d):
+        x, y = d["x"], d["y"]
+        return {"f1": x * x + y * y, "f2": (x - 1) ** 2 + y * y}
+
+    p = OptimizeProblem(
+        variables=(Variable("x", -1, 2), Variable("y", -1, 1)),
+        constraints=(Constraint("f2", max=0.2),),
+        pareto=Pareto((Objective("f1"), Objective("f2")), points=3),
+    )
+    r = optimize(p, evaluate=Counting(fn), smooth_metrics={"f1", "f2"}, landscape_points=0)
+    df = r.pareto.to_pandas()
+    np.testing.assert_allclose(df["f2"], [0.0, 0.1, 0.2], atol=1e-6)  # levels from 0 to the bound
+    assert list(df["f2_active"]) == [False, False, True]
+
+
 def test_choose_method():
     smooth = OptimizeProblem(
         variables=(Variable("wing.length", 0.01, 0.02),),
