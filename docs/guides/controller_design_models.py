@@ -115,10 +115,9 @@ def flight(mission_path, duration=None) -> dict:
     """Fly a mission (optionally cut to ``duration`` s): the summary's numbers, the attitude
     error after the first second and the largest wing phase difference after the first 0.5 s."""
     m = load_mission(mission_path)
-    if duration is not None:
-        m = replace(m, duration=duration)
     ctl = build_controller(m)
-    res = simulate(m.vehicle, ctl, m.duration, m.initial, m.settings)
+    # cut the flight, not the mission: a mission ending before its own waypoints is refused
+    res = simulate(m.vehicle, ctl, m.duration if duration is None else duration, m.initial, m.settings)
     s = ctl.summary(res)
     s.update(assess(res, s))
     rows = []
