@@ -22,7 +22,7 @@ from .aero.kernels import (
 )
 from .aero.models import AERO_MODELS
 from .aero.truth import BladeElements
-from .environment import wind_at
+from .aero.wind import wind_at
 
 MODEL_TRUTH = AERO_MODELS["truth"].code
 MODEL_AVERAGED = AERO_MODELS["averaged"].code

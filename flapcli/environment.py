@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numba import njit
 
 from .spec import choice, integer, nested, quantity, spec_list, vector
 
@@ -106,6 +105,8 @@ class AirField:
         """The wind (m/s, inertial) at the times ``t`` (s), shape (..., 3)."""
         t = np.asarray(t, dtype=float)
         out = np.empty(t.shape + (3,))
+        from .aero.wind import wind_at  # compiled: imported on use (see turbulence_table)
+
         for i, ti in enumerate(t.reshape(-1)):
             wind_at(float(ti), self.wind, self.gusts, self.turbulence, self.dt, out.reshape(-1, 3)[i])
         return out
@@ -146,41 +147,8 @@ def turbulence_table(turb: Turbulence, wind_speed: float, duration: float) -> tu
     e = np.random.default_rng(turb.seed).standard_normal((n, 3))
     a = math.exp(-dt / tau)
     out = np.empty((n, 3))
-    _gauss_markov(e, a, sigma, out)
+    # compiled: imported on use, so that mission files and validate load without numba
+    from .aero.wind import gauss_markov
+
+    gauss_markov(e, a, sigma, out)
     return out, dt
-
-
-@njit(cache=True)
-def _gauss_markov(e, a, sigma, out):
-    b = sigma * math.sqrt(max(0.0, 1.0 - a * a))
-    for j in range(3):
-        out[0, j] = sigma * e[0, j]
-    for k in range(1, e.shape[0]):
-        for j in range(3):
-            out[k, j] = a * out[k - 1, j] + b * e[k, j]
-
-
-@njit(cache=True)
-def wind_at(t, wind, gusts, turbulence, dt, out):
-    """The wind (m/s, inertial) at time ``t`` (s) into ``out`` (3,) (see :class:`AirField`)."""
-    for j in range(3):
-        out[j] = wind[j]
-    for g in range(gusts.shape[0]):
-        tau = (t - gusts[g, 0]) / gusts[g, 1]
-        if tau < 0.0 or tau >= 1.0:
-            continue
-        s = 1.0 if gusts[g, 5] == 1.0 else 0.5 * (1.0 - math.cos(2.0 * math.pi * tau))
-        for j in range(3):
-            out[j] += s * gusts[g, 2 + j]
-    n = turbulence.shape[0]
-    if n > 0 and dt > 0.0:
-        x = t / dt
-        if x <= 0.0:
-            i, f = 0, 0.0
-        elif x >= n - 1:
-            i, f = n - 2, 1.0
-        else:
-            i = int(math.floor(x))
-            f = x - i
-        for j in range(3):
-            out[j] += (1.0 - f) * turbulence[i, j] + f * turbulence[i + 1, j]

@@ -166,13 +166,12 @@ def _initial_within_stop_rules(
 ) -> list[tuple[str, str]]:
     """An initial state the stop rules end at once (tilted beyond ``max_tilt_deg``, faster
     than ``max_speed``) is refused: the flight would be reported diverged at t = 0."""
-    from .dynamics import quat_from_euler
-
     out = []
     att = initial.attitude_deg
     if all(math.isfinite(a) for a in att):
-        q = quat_from_euler(*(math.radians(a) for a in att))
-        cos_tilt = 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3])  # the stop rule's tilt (body x from up)
+        # the stop rule's tilt, body x from up (inertial X): R[0, 0] of R = Rz(yaw) Ry(pitch)
+        # Rx(roll) is cos(pitch) cos(yaw) (closed form: validate loads missions without numba)
+        cos_tilt = math.cos(math.radians(att[1])) * math.cos(math.radians(att[2]))
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(cos_tilt)))))
         if tilt > settings.max_tilt_deg:
             out.append(

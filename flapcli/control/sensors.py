@@ -27,7 +27,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..dynamics import quat_multiply, quat_to_euler, rotation
 from ..spec import boolean, integer, quantity
 from .base import RIGHT, CycleContext
 
@@ -72,6 +71,9 @@ def measure(state: np.ndarray, noise: np.ndarray, sigmas: np.ndarray) -> np.ndar
     """A state (13,) as read with the noise ``noise * sigmas`` (12 standard-normal draws): added
     to position, body velocity and rates, and for the attitude the quaternion turned by the small
     rotation of that vector (body axes). A component whose deviation is 0 is read exactly."""
+    # numba: imported on use, so that mission files and validate load without it
+    from ..dynamics import quat_multiply
+
     y = np.array(state, dtype=float)
     for block, idx in ((0, slice(0, 3)), (1, slice(3, 6)), (3, slice(10, 13))):
         if sigmas[3 * block] > 0:
@@ -118,6 +120,9 @@ class CycleMeanFilter:
         self.last: tuple[float, np.ndarray, np.ndarray] | None = None  # t, estimate, reading
 
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        # numba: imported on use, so that mission files and validate load without it
+        from ..dynamics import quat_multiply, rotation
+
         s = self.s
         if self.last is None:
             self.last = (t, y.copy(), y.copy())
@@ -185,6 +190,9 @@ class SensedController:
         """What the controller read (right wing's cycles: the cycle means, with their noise and
         delay) at the times ``ts`` (s), each reading held until the next (nan before the first):
         the columns :data:`MEASURED_COLUMNS`."""
+        # numba: imported on use, so that mission files and validate load without it
+        from ..dynamics import quat_to_euler
+
         ts = np.asarray(ts, dtype=float)
         out = np.full((len(ts), 12), np.nan)
         if self.readings:
