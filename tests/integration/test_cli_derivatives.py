@@ -97,7 +97,8 @@ def test_shipped_config_equals_packaged_default():
         ),
         (
             "mass: 90 mg\nbody: {height: 14 mm, width: 8 mm, depth: 3 mm}\n"
-            "wing: {chord: 4 mm, taper_start: 15 mm, length: 15 mm, alpha: 45 deg}\n"
+            # beyond the tip (a rectangular wing, taper_start == length, is admissible)
+            "wing: {chord: 4 mm, taper_start: 16 mm, length: 15 mm, alpha: 45 deg}\n"
             "wing_root: {x: 2 mm, y: 4 mm, z: 0 mm}\n",
             "wing.taper_start",
         ),
