@@ -139,6 +139,21 @@ def _nominal_sweep(tmp_path, fly_design="nominal", samples=3):
     return f
 
 
+def _sweep_process(f, out, *extra):
+    """:func:`_sweep` in a `flapcli` process of its own."""
+    import subprocess
+    import sys
+
+    res = subprocess.run(
+        [sys.executable, "-m", "flapcli", "sweep", str(f), "--out", str(out), *extra],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
+    return pd.read_csv(out / "results.csv", keep_default_na=False, na_values=[""])
+
+
 def _sweep(f, out, *extra):
     res = runner.invoke(app, ["sweep", str(f), "--out", str(out), *extra])
     assert res.exit_code == 0, res.output
@@ -214,12 +229,17 @@ def test_tolerance_study_is_the_same_on_one_worker_two_workers_and_dask(tmp_path
     every row flew the one controller (the base vehicle's trim in every row)."""
     distributed = pytest.importorskip("dask.distributed")
     f = _small_tolerance_study(tmp_path)
-    one = _sweep(f, tmp_path / "one", "--workers", "1")
-    two = _sweep(f, tmp_path / "two", "--workers", "2")
+    # A process that compiled the numba kernels itself flies them with other last bits (1e-15)
+    # than one that loaded them from numba's cache (seen on a fresh clone: this test's process had
+    # compiled them, its workers loaded them). That is the compiler's, not the executors': every
+    # run here is its own `flapcli` process loading the cache, which a first run writes.
+    _sweep_process(f, tmp_path / "compile", "--workers", "1")
+    one = _sweep_process(f, tmp_path / "one", "--workers", "1")
+    two = _sweep_process(f, tmp_path / "two", "--workers", "2")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
-        dask = _sweep(f, tmp_path / "dask", "--dask", cluster.scheduler_address)
+        dask = _sweep_process(f, tmp_path / "dask", "--dask", cluster.scheduler_address)
     text = (tmp_path / "one" / "results.csv").read_text()
     assert (tmp_path / "two" / "results.csv").read_text() == text
     assert (tmp_path / "dask" / "results.csv").read_text() == text
