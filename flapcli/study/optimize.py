@@ -987,26 +987,30 @@ def _slsqp(engine: _Engine, u0, start_label, max_iterations: int):
     return res
 
 
+def _outcome(engine, res, s: dict, start: str, method: str) -> dict:
+    """The record of one start (or global run): scipy's result ``res`` and the engine's state
+    ``s`` at its design."""
+    return {
+        "phase": engine.phase,
+        "start": start,
+        "method": method,
+        "success": bool(res.success),
+        "message": str(res.message),
+        "iterations": int(getattr(res, "nit", 0)),
+        "objective": _as_float(s["row"].get(engine.objective.metric)),
+        "max_violation": s["max_violation"],
+        "feasible": s["max_violation"] <= FEASIBILITY_TOL,
+        "u": s["u"],
+        **engine.to_si(s["u"]),
+    }
+
+
 def _run_starts(engine: _Engine, starts: np.ndarray, max_iterations: int, label: str):
     outcomes = []
     for k, u0 in enumerate(starts):
         res = _slsqp(engine, u0, f"{label}{k + 1}", max_iterations)
         s = engine.state(res.x)
-        outcomes.append(
-            {
-                "phase": engine.phase,
-                "start": f"{label}{k + 1}",
-                "method": "slsqp",
-                "success": bool(res.success),
-                "message": str(res.message),
-                "iterations": int(getattr(res, "nit", 0)),
-                "objective": _as_float(s["row"].get(engine.objective.metric)),
-                "max_violation": s["max_violation"],
-                "feasible": s["max_violation"] <= FEASIBILITY_TOL,
-                "u": s["u"],
-                **engine.to_si(s["u"]),
-            }
-        )
+        outcomes.append(_outcome(engine, res, s, f"{label}{k + 1}", "slsqp"))
     return outcomes
 
 
@@ -1052,21 +1056,7 @@ def _differential_evolution(engine: _Engine, seed: int, max_iterations: int, pol
         **kwargs,
     )
     s = engine.state(res.x)
-    outcomes = [
-        {
-            "phase": engine.phase,
-            "start": "de",
-            "method": "differential_evolution",
-            "success": bool(res.success),
-            "message": str(res.message),
-            "iterations": int(getattr(res, "nit", 0)),
-            "objective": _as_float(s["row"].get(engine.objective.metric)),
-            "max_violation": s["max_violation"],
-            "feasible": s["max_violation"] <= FEASIBILITY_TOL,
-            "u": s["u"],
-            **engine.to_si(s["u"]),
-        }
-    ]
+    outcomes = [_outcome(engine, res, s, "de", "differential_evolution")]
     if polish:
         pol = _run_starts(engine, s["u"][None, :], max_iterations, "polish")[0]
         better = pol["feasible"] and (not outcomes[0]["feasible"] or engine.state(pol["u"])["f"] <= s["f"])
