@@ -440,7 +440,8 @@ class _Scaled:
     ],
 )
 def test_ties_between_starts_go_to_the_lowest_start(fs, first):
-    from flapcli.study.optimize import OBJECTIVE_TIE_TOL, _first_best
+    from flapcli.study.optimize import OBJECTIVE_TIE_TOL
+    from flapcli.study.optimize.solvers import _first_best
 
     assert 1e-12 < OBJECTIVE_TIE_TOL < 1e-6
     outcomes = [{"u": np.array([f]), "k": k} for k, f in enumerate(fs)]
