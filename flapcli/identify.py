@@ -333,13 +333,19 @@ def design_wingbeat(spec, mission):
     (default) uses the flown model's stability derivatives, phase loads and effectiveness
     identified by flying it on its periodic orbit, and the trim on that orbit refined in a short
     closed-loop hover; ``quasi_steady`` and ``averaged`` the simplified model alone (no stability
-    derivatives, no phase loads), while the flown model is still identified to report the
-    spectral radius of the loop as it flies."""
+    derivatives; the wing-phase loads the same model makes on a free body,
+    :func:`flapcli.rocking.phase_loads`, when the flown model's loads depend on body motion at
+    all: flying the simplified model itself, whose loads do not, it has none), while the flown
+    model is still identified to report the spectral radius of the loop as it flies."""
     choice = spec.design_model
     hp = hover_trim(mission.vehicle)
     trim = (hp.u, hp.P, hp.lower, hp.upper) if choice == "flown" else None
     flown = aero_model(mission.vehicle, mission.settings, trim=trim)
-    design = flown if choice == "flown" else DesignModel.simplified(choice)
+    if choice == "flown":
+        design = flown
+    else:
+        moving = AERO_MODELS[mission.settings.model].body_motion_loads
+        design = DesignModel.simplified(choice, mission.vehicle if moving else None)
     ctl = WingbeatController.from_spec(spec, mission, design_model=design, plant=flown)
     slip = wings_slip(hp.u, hp.omega0)
     if trim is not None and AERO_MODELS[mission.settings.model].within_wingbeat and not slip:

@@ -3,9 +3,12 @@ tests/acceptance/test_design_models.py; ``python docs/guides/controller_design_m
 prints them).
 
 Linear part: the wingbeat controller designed on the simplified model (``design_model:
-quasi_steady``; ``averaged`` has the same closed forms) against the flown truth model
-identified on its periodic orbit, as the loop is implemented (one map per wingbeat). The
-identified numbers are used here only to *judge* the simplified design, never inside it.
+quasi_steady``; ``averaged`` has the same closed forms and the same design) against the flown
+truth model identified on its periodic orbit, as the loop is implemented (one map per
+wingbeat): as designed (the simplified model's wing-phase loads on a free body,
+:mod:`flapcli.rocking`) and, for the diagnosis of why those loads are needed, on the closed
+forms alone. The identified numbers are used here only to *judge* the simplified design, never
+inside it.
 Flight part: the paper mission's first seconds with each design.
 """
 
@@ -43,11 +46,15 @@ def _loop(ctl: WingbeatController, plant: DesignModel) -> np.ndarray:
 
 
 def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") -> dict:
-    """Spectral radii and the unstable mode of the simplified design on the flown model."""
+    """Spectral radii of the simplified design on the flown model: as designed (with the phase
+    loads of the simplified model on a free body) and, for the diagnosis, on the closed forms
+    alone (no phase loads: the unstable mode)."""
     m = load_mission(mission_path)
     hp = hover_trim(m.vehicle)
     flown = aero_model(m.vehicle, m.settings, trim=(hp.u, hp.P, hp.lower, hp.upper))
     spec = m.controller
+    derived = DesignModel.simplified(spec.design_model, m.vehicle)
+    design = WingbeatController.from_spec(spec, m, design_model=derived, plant=flown)
 
     def ctl_with(phase_yaw):
         dm = DesignModel.simplified(spec.design_model)
@@ -93,7 +100,12 @@ def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") ->
     impulse_per_rad = abs(hp.B1[5, 4] - hp.B1[5, 5]) * 0.5 * T  # N m s per rad of eta_R - eta_L
     eta_max = m.vehicle.limits.eta_max
     return {
-        "spectral_radius_quasi_steady": qs.closed_loop_radius,
+        "spectral_radius_quasi_steady": design.closed_loop_radius,
+        "designed_spectral_radius_quasi_steady": design.designed_radius,
+        "phase_loads_derived": [float(x) for x in derived.phase_wrench],
+        "phase_loads_identified": [float(x) for x in flown.phase_wrench],
+        "phase_yaw_derived_Nm_per_rad": float(derived.phase_wrench[5]),
+        "spectral_radius_closed_forms_only": qs.closed_loop_radius,
         "designed_spectral_radius": qs.designed_radius,
         "unstable_mode": {STATES[i]: float(mode[i]) for i in range(16) if mode[i] > 0.05},
         "spectral_radius_without_yaw_control": lin.spectral_radius(_loop(blind, flown)),
@@ -111,10 +123,14 @@ def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") ->
     }
 
 
-def flight(mission_path, duration=None) -> dict:
-    """Fly a mission (optionally cut to ``duration`` s): the summary's numbers, the attitude
-    error after the first second and the largest wing phase difference after the first 0.5 s."""
+def flight(mission_path, duration=None, kick=False) -> dict:
+    """Fly a mission (optionally cut to ``duration`` s; ``kick``: from the small asymmetric
+    kick the test suite's hovers start with, a tilt of 0.3 deg in pitch and -0.2 deg in yaw and
+    a body rate on each axis): the summary's numbers, the attitude error after the first second
+    and the largest wing phase difference after the first 0.5 s."""
     m = load_mission(mission_path)
+    if kick:
+        m = replace(m, initial=replace(m.initial, attitude_deg=(0.0, 0.3, -0.2), rates=(0.1, -0.06, 0.08)))
     ctl = build_controller(m)
     # cut the flight, not the mission: a mission ending before its own waypoints is refused
     res = simulate(m.vehicle, ctl, m.duration if duration is None else duration, m.initial, m.settings)
@@ -136,6 +152,7 @@ def flight(mission_path, duration=None) -> dict:
         "max_position_error_m": s["max_position_error_m"],
         "final_position_error_m": s["final_position_error_m"],
         "max_attitude_error_deg": s["max_attitude_error_deg"],
+        "max_phase_difference_rad": s["max_phase_difference_rad"],
         "attitude_error_after_1s_deg": float(a[late, 1].max()),
         "max_phase_difference_after_0.5s_rad": float(a[a[:, 0] > 0.5, 2].max()),
         "closed_loop_spectral_radius": s["closed_loop_spectral_radius"],

@@ -12,8 +12,8 @@ Gains, reconstruction of the state at the start of a cycle and the loop's spectr
 :mod:`flapcli.control.design`. The design model is the flown model (default: its stability
 derivatives, wing-phase loads, effectiveness and trim identified on its periodic orbit,
 :mod:`flapcli.identify`) or the simplified model alone (``design_model: quasi_steady`` or
-``averaged``: closed forms, no stability derivatives, no phase loads: the paper's robustness
-experiment).
+``averaged``: closed forms, no stability derivatives, and the wing-phase loads the same model
+makes on a free body, :mod:`flapcli.rocking`: the paper's robustness experiment).
 
 Why the phase: differential frequency (the yaw input) desynchronises the wings, and out of
 phase their drag no longer cancels; the body rolls at the wingbeat and this rectifies into a
@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .. import rocking
 from ..analysis import StabilityDerivatives
 from ..averaging import (
     OperatingPoint,
@@ -84,11 +85,21 @@ class DesignModel:
     effectiveness: np.ndarray | None = None  # persistent, on the orbit (else the closed forms')
 
     @classmethod
-    def simplified(cls, name: str = "quasi_steady") -> DesignModel:
+    def simplified(cls, name: str = "quasi_steady", vehicle=None) -> DesignModel:
         """The quasi-steady (or averaged) model: loads independent of body motion, so no
-        stability derivatives and no phase loads (each wing's cycle mean does not depend on
-        when the other wing flaps)."""
-        return cls(name)
+        stability derivatives (each wing's cycle mean does not depend on when the other wing
+        flaps either). With ``vehicle``, the wing-phase loads of the same model on a free body
+        (:func:`flapcli.rocking.phase_loads`: out of phase, the wings' drag rocks the body
+        within the wingbeat, which changes their airspeed, and speed-squared loads rectify it),
+        at the closed-form trim: the one load the yaw loop cannot do without
+        (docs/guides/controller-design-models.md)."""
+        if vehicle is None:
+            return cls(name)
+        hp = hover_trim(vehicle)
+        u = np.asarray(hp.u, float)
+        omega = hp.omega0 + 0.5 * (u[2] + u[3])  # unequal frequencies: identified at their mean
+        cycles = rocking.held_cycles(omega, u)
+        return cls(name, phase_wrench=rocking.phase_loads(hp.k, vehicle.mass, vehicle.inertia_diag, cycles))
 
 
 def _known_wind(spec, mission) -> tuple:

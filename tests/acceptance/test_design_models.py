@@ -2,14 +2,13 @@
 model (``design_model: quasi_steady`` or ``averaged``) flying the truth model.
 
 The numbers of docs/guides/controller-design-models.md come from the script beside it
-(docs/guides/controller_design_models.py); these tests run it. What they pin: the heading error
-the simplified designs leave after the start-up (their heading integral and their turn rate),
-and the diagnosis of what is still missing (an unstable yaw / wing-phase mode that a design
-without the phase's yaw moment cannot remove).
+(docs/guides/controller_design_models.py); these tests run it. What they pin: the simplified
+design (with the wing-phase loads the simplified model makes on a free body) is stable on the
+truth model and flies the start of the paper mission with the wings in phase, and the
+diagnosis of why it needs those loads (without them, an unstable yaw / wing-phase mode).
 """
 
 import importlib.util
-import math
 
 import pytest
 
@@ -28,13 +27,26 @@ def linear():
 
 
 @pytest.mark.slow
-def test_the_simplified_design_leaves_an_unstable_yaw_and_phase_mode(linear):
-    """The loop as implemented (designed on the closed forms, flying the identified truth
-    model) is unstable, in the yaw rate and the wing phase; it is stable once the design is
-    given the phase's yaw moment, and not with a fifth of it: the design must know that load
-    (its sign and, within a factor of about two, its size), which the simplified model lacks."""
+def test_the_simplified_design_is_stable_on_the_truth_model(linear):
+    """The loop as implemented, designed on the simplified model with the wing-phase loads it
+    makes on a free body and evaluated against the truth model identified on its orbit, is
+    stable; the derived phase yaw is the identified one within 10 % (the blade-element model's
+    angle-of-attack part, MODEL.md: 8 % of it, is not in the simplified model)."""
+    assert linear["spectral_radius_quasi_steady"] < 1.0
+    assert linear["designed_spectral_radius_quasi_steady"] < 1.0
+    assert linear["phase_yaw_derived_Nm_per_rad"] == pytest.approx(
+        linear["phase_yaw_identified_Nm_per_rad"], rel=0.1
+    )
+
+
+@pytest.mark.slow
+def test_without_the_phase_loads_the_simplified_design_has_an_unstable_yaw_and_phase_mode(linear):
+    """The diagnosis: on the closed forms alone (no phase loads) the loop as implemented is
+    unstable, in the yaw rate and the wing phase; it is stable once the design is given the
+    phase's yaw moment, and not with a fifth of it: the design must know that load (its sign
+    and, within a factor of about two, its size)."""
     assert linear["designed_spectral_radius"] < 1.0
-    assert linear["spectral_radius_quasi_steady"] > 1.1  # grows by >10 % a wingbeat
+    assert linear["spectral_radius_closed_forms_only"] > 1.1  # grows by >10 % a wingbeat
     mode = linear["unstable_mode"]
     assert mode["r"] == pytest.approx(1.0) and mode["phase"] > 0.2  # normalised eigenvector
     assert linear["spectral_radius_given_phase_yaw"]["1"] < 1.0
@@ -49,22 +61,17 @@ def test_the_simplified_design_leaves_an_unstable_yaw_and_phase_mode(linear):
     # right-half-plane zero, tens of rad/s (62 for Table 2), inside the yaw loop's bandwidth
     assert linear["phase_yaw_identified_Nm_per_rad"] * linear["frequency_yaw_Nms_per_rad"] < 0
     assert 20.0 < linear["rhp_zero_rad_s"] < 200.0
-    # the differential bias (the simplified model's other yaw input: a moment only in the
-    # wingbeat it changes) gives, from zero to its limit, about half the angular impulse one
-    # 90 deg turn's rectified yaw asks for
-    assert linear["differential_bias_impulse_from_zero_Nms"] < 0.75 * linear["turn_yaw_impulse_Nms_per_90deg"]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("design", ["quasi_steady", "averaged"])
-def test_simplified_designs_hold_heading_after_the_start(design):
-    """The first 3 s of the paper mission (the first turn, 90 deg, and 30 mm of the first leg):
-    the flight finishes, the position stays within the mission's 10 mm tolerance, and after
-    the first second the attitude error is within 5 deg (32 deg with neither the heading
-    integral nor the turn-rate limit). The start-up transient (9.4 deg) and the wings' drift to
-    antiphase are not fixed (the guide's 'What is left')."""
-    f = measure.flight(CONFIGS / f"paper_mission_{design}.yaml", duration=3.0)
-    assert f["status"] in ("ok", "degraded")  # not diverged
+def test_simplified_designs_fly_the_start_with_the_wings_in_phase(design):
+    """The first 3 s of the paper mission (the first turn, 90 deg, and 30 mm of the first leg)
+    from a small asymmetric kick: ok, within the mission's 10 mm, the attitude within 5 deg
+    from the start (9.3 deg and the wings drifting to antiphase without the phase loads), the
+    wings within 0.3 rad of each other (the phase the reference may ask for)."""
+    f = measure.flight(CONFIGS / f"paper_mission_{design}.yaml", duration=3.0, kick=True)
+    assert f["status"] == "ok"
     assert f["max_position_error_m"] <= 10e-3
-    assert f["attitude_error_after_1s_deg"] <= 5.0
-    assert math.isfinite(f["max_attitude_error_deg"])
+    assert f["max_attitude_error_deg"] <= 5.0
+    assert f["max_phase_difference_after_0.5s_rad"] <= 0.3

@@ -173,20 +173,20 @@ def test_fast_mission(tmp_path):
 
 @pytest.mark.slow
 def test_paper_mission_designed_on_the_quasi_steady_model(tmp_path):
-    """The paper's robustness experiment: gains, trim and allocation from the simplified model
-    alone, the truth model flown. It finishes (ok, or degraded with its causes) and holds the
-    position; the loop as implemented, evaluated against the truth model, has a spectral
-    radius above 1 (an unstable yaw / wing-phase mode: 9.3 deg of attitude error at the
-    start-up, then the wings in antiphase; docs/guides/controller-design-models.md): degraded."""
+    """The paper's robustness experiment (issue 19's "done when"): gains, trim and allocation
+    from the simplified model alone (with the wing-phase loads it makes on a free body), the
+    truth model flown: ok, attitude error within 5 deg, final error within 1 mm, the wings in
+    phase (within 0.3 rad all flight), and the loop as implemented, evaluated against the truth
+    model, stable. Without the phase loads it flew degraded: 9.3 deg, then antiphase
+    (docs/guides/controller-design-models.md)."""
     f = _mission_file(tmp_path, "paper_mission.yaml", design_model="quasi_steady")
-    d, err = _fly_cli(tmp_path, f)
+    d, _ = _fly_cli(tmp_path, f)
     assert d["design_model"] == "quasi_steady"
-    assert d["status"] in ("ok", "degraded")
-    if d["status"] == "degraded":
-        assert d["warnings"] and all(("warning: " + w) in err for w in d["warnings"])
-    assert d["max_position_error_m"] <= 5e-3  # the position is still held
-    # the radius of the loop as implemented (above 1) says that this flight is not healthy
-    assert (d["closed_loop_spectral_radius"] > 1.0) == (d["status"] == "degraded")
+    assert d["status"] == "ok", d["warnings"]
+    assert d["max_attitude_error_deg"] <= 5.0
+    assert d["final_position_error_m"] <= 1e-3
+    assert d["max_phase_difference_rad"] <= 0.3
+    assert d["closed_loop_spectral_radius"] < 1.0
 
 
 @pytest.mark.slow
