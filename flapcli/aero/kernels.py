@@ -20,9 +20,13 @@ from numba import njit
 CONST_FIELDS = ("rho", "alpha", "kL", "kD", "ycp", "xcp", "dx", "hw", "dz")
 DEG = math.pi / 180.0
 #: floating-point freedoms of the hot kernels: reassociation and contraction (vectorised
-#: sums, fused multiply-add), no signed zeros, reciprocals, fast libm; NaN and inf keep their
-#: meaning (a diverging flight is still seen as one). 25-30 % faster; results move by ulps.
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+#: sums, fused multiply-add), reciprocals, fast libm; NaN and inf keep their meaning (a
+#: diverging flight is still seen as one). 25-30 % faster; results move by ulps.
+#: Not "nsz" (no signed zeros): with it beside reassoc/contract, a kernel compiled in this
+#: process and the same kernel loaded from numba's cache gave results 1e-15 apart (a cold
+#: cache flew a mission differently from a warm one); without it they are bit-identical
+#: (tests/unit/test_kernel_cache.py), at no measured cost.
+FASTMATH = {"arcp", "contract", "afn", "reassoc"}
 
 
 @njit(cache=True, fastmath=False)
