@@ -9,8 +9,8 @@ import math
 from ..control.specs import CONTROLLER_SPECS
 from ..mission import Mission
 from ..spec import KINDS, spec_fields
-from ..study.metrics import METRICS
-from ..study.optimize import SMOOTH_METRICS, OptimizeSpec, VariableRange, metric_names
+from ..study.metrics import METRICS, smooth_columns
+from ..study.optimize import OptimizeSpec, VariableRange, metric_names
 from ..study.parameters import MISSION_PARAMETERS, sweepable_parameters
 from ..study.specs import ParameterRange, SweepSpec
 from ..vehicle import Vehicle
@@ -170,11 +170,12 @@ def markdown() -> str:
         "|---|---|---|",
     ]
     owner: dict[str, str] = {}
+    smooth = smooth_columns()
     for name in METRICS:  # a column shared by two metrics belongs to the first
         for c in metric_names((name,)):
             owner.setdefault(c, name)
     for c, name in owner.items():
-        out.append(f"| `{c}` | {name} | {'yes' if c in SMOOTH_METRICS else 'no'} |")
+        out.append(f"| `{c}` | {name} | {'yes' if c in smooth else 'no'} |")
     return "\n".join(out) + "\n"
 
 

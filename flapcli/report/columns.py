@@ -22,69 +22,23 @@ import json
 import re
 from pathlib import Path
 
+from ..study.metrics import metric_columns as declared_metric_columns
+
 #: (pattern, unit, meaning)
 Entry = tuple[str, str, str]
 
 SIDE = "R the right wing, L the left"
 MATRIX_UNIT = "N or N m per rad/s or rad"
 
-#: The metric columns of a design (results.csv, history.csv, pareto.csv, optimisation summaries).
-METRIC_COLUMNS: tuple[Entry, ...] = (
-    ("omega0_rad_s", "rad/s", "hover frequency omega0 (closed form, both wings at trim)"),
-    ("hover_frequency_hz", "Hz", "hover frequency omega0 / 2 pi"),
-    ("IA_m4", "m^4", "second moment of one wing's area about its root"),
-    ("kL", "N s^2/rad^2", "lift constant: cycle-free lift kL phidot^2 of one wing"),
-    ("kD", "N s^2/rad^2", "drag constant: drag kD phidot^2 of one wing"),
-    ("xcp_m", "m", "chordwise centre of pressure (from the spar)"),
-    ("ycp_m", "m", "spanwise centre of pressure (from the root)"),
-    ("area_m2", "m^2", "area of one wing"),
-    ("condition_number", "1", "condition number of B_A1 (realizable timing) in SI units"),
-    ("dMy_deta_persistent", "N m/rad", "pitching moment per bias held cycle after cycle (B_A1 + B_A2)"),
-    ("dFx_domega", "N s/rad", "lift per frequency change of one wing"),
-    ("dMz_domega", "N m s/rad", "yawing moment per frequency change of the right wing"),
-    ("dMx_ddelta", "N m s/rad", "rolling moment per split cycle of the right wing"),
-    ("rank_{scheme}", "count", "rank of the scheme's scaled control matrix"),
-    (
-        "condition_number_scaled_{scheme}",
-        "1",
-        "condition number of the scheme's matrix, inputs over their ranges, outputs over their scales",
-    ),
-    ("sv_{scheme}_{i}", "1", "i-th singular value (largest first) of the scheme's scaled matrix"),
-    ("attainable_{force}_N", "N", "force increment the bias scheme reaches along the axis (pseudoinverse)"),
-    (
-        "attainable_{moment}_Nm",
-        "N m",
-        "moment increment the bias scheme reaches about the axis (pseudoinverse)",
-    ),
-    ("saturates_{axis}", "text", "the input that saturates first along the axis"),
-    ("hover_power_W", "W", "hover power of both wings: profile plus induced"),
-    ("profile_power_W", "W", "profile power of both wings at hover (their drag)"),
-    ("induced_power_W", "W", "induced power at hover (momentum theory times aero.induced_power_factor)"),
-    ("power_loading_N_per_W", "N/W", "weight / hover power"),
-    ("specific_power_W_per_kg", "W/kg", "hover power / mass"),
-    ("reynolds_number", "1", "mean-chord Reynolds number at the centre of pressure's mean speed"),
-    ("fly_status", "text", "the flight's status: ok, degraded, diverged"),
-    ("fly_reason", "text", "why the flight stopped early"),
-    ("fly_warnings", "text", "why the flight is degraded ('; ' between causes)"),
-    ("fly_simulated_time_s", "s", "time flown"),
-    ("fly_rms_position_error_m", "m", "rms position error of the flight"),
-    ("fly_max_position_error_m", "m", "largest position error of the flight"),
-    ("fly_final_position_error_m", "m", "distance from the last waypoint at the end"),
-    ("fly_trim_frequency_hz", "Hz", "the controller's trim frequency"),
-    ("fly_mean_frequency_hz", "Hz", "mean commanded frequency over the first second"),
-    ("fly_max_abs_bias_deg", "deg", "largest |bias| commanded"),
-    ("fly_max_attitude_error_deg", "deg", "largest attitude error of the cycle means"),
-    ("fly_limit_cycle_ratio", "1", "mean |omega_i - omega_(i-1)| / mean omega, second half"),
-    ("fly_saturated_fraction", "1", "share of the wingbeats with an input at a limit"),
-    ("fly_closed_loop_spectral_radius", "1", "spectral radius of the loop as flown"),
-    ("fly_designed_spectral_radius", "1", "spectral radius of the loop as designed"),
-    (
-        "fly_max_phase_difference_rad",
-        "rad",
-        "largest |cycle-mean wing phase difference| (wrapped to pi; beyond pi/2 out of phase)",
-    ),
-    ("fly_max_rocking_deg", "deg", "largest within-wingbeat attitude rocking, peak to peak"),
-)
+#: The place of a file's entries that holds the metric columns of a design (results.csv): each
+#: metric declares its columns once, in :mod:`flapcli.study.metrics`; :func:`entries` reads them.
+METRIC_COLUMNS_HERE: Entry = ("{metric columns}", "", "")
+
+
+def metric_columns() -> tuple[Entry, ...]:
+    """(name, unit, meaning) of every metric column the metric registry declares."""
+    return tuple((c.name, c.unit, c.meaning) for c in declared_metric_columns())
+
 
 _DESIGN = (
     ("design_index", "count", "the design's place in the sweep (0 first)"),
@@ -387,7 +341,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
         *_DESIGN[:2],
         ("{path}", "{path}", "swept parameter"),
         *_DESIGN[2:],
-        *METRIC_COLUMNS,
+        METRIC_COLUMNS_HERE,
     ),
     ("sweep", "statistics.csv"): _STATS,
     ("sweep", "sensitivity.csv"): (
@@ -620,12 +574,30 @@ def _kind_unit(path: str) -> str:
     return unit or KINDS[kind][0] or "1"
 
 
+def entries(command: str, file: str) -> tuple[Entry, ...]:
+    """(pattern, unit, meaning) of every column or key of ``file`` written by ``command``, the
+    metric registry's columns where :data:`FILES` holds :data:`METRIC_COLUMNS_HERE`."""
+    out: list[Entry] = []
+    for entry in FILES.get((command, file), ()):
+        out += metric_columns() if entry == METRIC_COLUMNS_HERE else [entry]
+    return tuple(out)
+
+
+def metric_column(name: str):
+    """The metric registry's :class:`~flapcli.study.metrics.Column` of a metric column and the
+    values of its pattern's placeholders (``sv_bias_6``: ``{"scheme": "bias", "i": "6"}``),
+    None when ``name`` is not one."""
+    for column in declared_metric_columns():
+        m = _regex(column.name).match(name)
+        if m:
+            return column, {k.rsplit("_", 1)[0]: v for k, v in m.groupdict().items()}
+    return None
+
+
 def metric_unit(name: str) -> tuple[str, str] | None:
     """(unit, meaning) of a metric column, None when it is not one."""
-    for pattern, unit, meaning in METRIC_COLUMNS:
-        if _regex(pattern).match(name):
-            return unit, meaning
-    return None
+    found = metric_column(name)
+    return None if found is None else (found[0].unit, found[0].meaning)
 
 
 def describe(command: str, file: str, key: str) -> dict | None:
@@ -635,7 +607,7 @@ def describe(command: str, file: str, key: str) -> dict | None:
     if file.endswith(".parquet"):
         file = file[: -len(".parquet")] + ".csv"
     for cmd in (command, "*"):
-        for pattern, unit, meaning in FILES.get((cmd, file), ()):
+        for pattern, unit, meaning in entries(cmd, file):
             m = _regex(pattern).match(key)
             if not m:
                 continue
@@ -740,7 +712,7 @@ def markdown() -> str:
         for f in files:
             title = f"every folder: `{f}`" if cmd == "*" else f"`flapcli {cmd}`: `{f}`"
             lines += [f"**{title}**", "", "| column | unit | meaning |", "|---|---|---|"]
-            for pattern, unit, meaning in FILES[(cmd, f)]:
+            for pattern, unit, meaning in entries(cmd, f):
                 shown = {
                     "{path}": "of the path",
                     "{metric}": "of the metric",

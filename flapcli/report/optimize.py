@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .columns import metric_column
 from .io import atomic_savefig, atomic_write_csv, atomic_write_json, atomic_write_text
 
 # --------------------------------------------------------------------------- display units
@@ -29,30 +30,6 @@ KIND_DISPLAY = {
     "force": ("mN", 1e3),
     "moment": ("µN m", 1e6),
 }
-#: Metric -> (label, unit, factor from SI).
-METRIC_DISPLAY = {
-    "hover_power_W": ("hover power", "mW", 1e3),
-    "profile_power_W": ("profile power", "mW", 1e3),
-    "induced_power_W": ("induced power", "mW", 1e3),
-    "power_loading_N_per_W": ("power loading", "N/W", 1.0),
-    "specific_power_W_per_kg": ("specific power", "W/kg", 1.0),
-    "reynolds_number": ("Reynolds number", "", 1.0),
-    "hover_frequency_hz": ("hover frequency", "Hz", 1.0),
-    "omega0_rad_s": ("hover frequency", "rad/s", 1.0),
-    "IA_m4": ("second area moment IA", "mm⁴", 1e12),
-    "ycp_m": ("centre of pressure ycp", "mm", 1e3),
-    "xcp_m": ("chordwise centre xcp", "mm", 1e3),
-    "area_m2": ("wing area", "mm²", 1e6),
-    "kL": ("kL", "kg m", 1.0),
-    "kD": ("kD", "kg m", 1.0),
-    "dMy_deta_persistent": ("persistent dMy/d(bias)", "µN m/rad", 1e6),
-    "dFx_domega": ("dFx/d(omega)", "µN s/rad", 1e6),
-    "dMz_domega": ("dMz/d(omega)", "nN m s/rad", 1e9),
-    "dMx_ddelta": ("dMx/d(delta)", "nN m s/rad", 1e9),
-    "condition_number": ("condition number of B_A1", "", 1.0),
-}
-
-
 #: Dotted parameter path -> its name on a figure's axis, with its symbol (mathtext): the one
 #: place a path gets a physical name (``wing.chord`` -> ``wing chord c``); a path not listed
 #: is named by its words (``body.width`` -> ``body width``).
@@ -98,40 +75,15 @@ def variable_display(path: str) -> tuple[str, str, float]:
 
 
 def metric_display(name: str) -> tuple[str, str, float]:
-    """(label, unit, factor from SI) of a metric; by suffix for the attainable wrenches and
-    lengths, else the bare name."""
-    if name in METRIC_DISPLAY:
-        return METRIC_DISPLAY[name]
-    for scheme_prefix, text in (
-        ("condition_number_scaled_", "scaled condition number"),
-        ("rank_", "rank"),
-    ):
-        if name.startswith(scheme_prefix):
-            return f"{text}, {name[len(scheme_prefix) :]}", "", 1.0
-    if name.startswith("sv_"):
-        _, scheme, i = name.split("_", 2)
-        return f"scaled singular value {i}, {scheme}", "", 1.0
-    fly = {
-        "fly_limit_cycle_ratio": ("limit-cycle ratio", "", 1.0),
-        "fly_saturated_fraction": ("wingbeats at a limit", "%", 100.0),
-        "fly_closed_loop_spectral_radius": ("closed-loop spectral radius", "", 1.0),
-        "fly_simulated_time_s": ("time flown", "s", 1.0),
-    }
-    if name in fly:
-        return fly[name]
-    if name.startswith("fly_") and name.endswith("_hz"):
-        return name[4:-3].replace("_", " ").replace("hz", "").strip(), "Hz", 1.0
-    if name.startswith("attainable_"):
-        axis = name.split("_")[1]
-        if name.endswith("_Nm"):
-            return f"attainable {axis}", "µN m", 1e6
-        if name.endswith("_N"):
-            return f"attainable {axis}", "mN", 1e3
-    if name.startswith("fly_") and name.endswith("_m"):
-        return name[4:-2].replace("_", " "), "mm", 1e3
-    if name.endswith("_deg"):
-        return name[:-4].removeprefix("fly_").replace("_", " "), "deg", 1.0
-    return name, "", 1.0
+    """(label, unit, factor from SI) of a metric column, as its metric declares it
+    (:class:`flapcli.study.metrics.Column`: ``label`` with the pattern's placeholders filled,
+    ``shown``); a name no metric declares is shown bare, in SI."""
+    found = metric_column(name)
+    if found is None:
+        return name, "", 1.0
+    column, groups = found
+    unit, factor = column.shown
+    return (column.label.format(**groups) if column.label else name), unit, factor
 
 
 def axis_label(label: str, unit: str) -> str:

@@ -149,10 +149,10 @@ def optimize_evaluations(problem, flown: bool) -> int:
     method's starts x 15 iterations x (variables + 1) finite-difference points, or the global
     method's population (15 x variables) over its generations (at most 150 seen); a Pareto front
     solves once per point and per anchor; plus the landscape grid (41 x 41, none with flights)."""
-    from .optimize import SMOOTH_METRICS, choose_method
+    from .optimize import choose_method
 
     D = len(problem.variables)
-    method = choose_method(problem, SMOOTH_METRICS)
+    method = choose_method(problem)
     per_solve = problem.n_starts * 15 * (D + 1)
     if method == "differential_evolution":
         per_solve = 15 * D * min(problem.max_iterations, 150) + 15 * (D + 1)

@@ -2,9 +2,13 @@
 
 A metric turns a batch of vehicles into columns of results.csv. Closed-form metrics are
 vectorised over the batch (no quadrature per design); per-design metrics (a flight) run one
-design at a time so that one failing design does not take the batch with it. Adding a metric is
-one entry in :data:`METRICS`; ``flapcli sweep``, ``flapcli optimize`` and the documentation pick
-it up from there.
+design at a time so that one failing design does not take the batch with it.
+
+Each metric declares its columns once (:class:`Column`: name, unit, meaning, smoothness, display
+name). Adding a metric is one entry in :data:`METRICS`, in this file: ``flapcli sweep`` writes its
+columns, ``flapcli optimize`` may name them as objectives and constraints (and picks its method by
+their smoothness), and the column registry (:mod:`flapcli.report.columns`, so ``columns.json`` and
+the output reference), the figures' axis names and the configuration reference read them here.
 """
 
 from __future__ import annotations
@@ -86,6 +90,40 @@ class BatchContext:
 
 
 @dataclass(frozen=True)
+class Column:
+    """One column a metric writes, declared once.
+
+    Attributes
+    ----------
+    name : str
+        The column's name, or a pattern with placeholders of the column registry
+        (``rank_{scheme}``, ``sv_{scheme}_{i}``, ``attainable_{force}_N``, ``saturates_{axis}``).
+    unit : str
+        Its unit as written (SI; ``1`` dimensionless, ``count``, ``text``).
+    meaning : str
+        One line for ``columns.json`` and the output reference.
+    smooth : bool
+        A smooth (analytic) closed form of every sweepable parameter: the optimiser's ``auto``
+        method uses the gradient method only when every metric it reads is smooth.
+    label : str
+        Its name on a figure's axis (the placeholders filled in); empty: the column's name.
+    shown : (str, float)
+        The unit a figure shows it in and the factor from SI (``("mW", 1e3)``).
+    sometimes : bool
+        Written only by some designs (a flight whose controller reports it): not among a
+        per-design metric's fixed columns.
+    """
+
+    name: str
+    unit: str
+    meaning: str
+    smooth: bool = False
+    label: str = ""
+    shown: tuple[str, float] = ("", 1.0)
+    sometimes: bool = False
+
+
+@dataclass(frozen=True)
 class Metric:
     """One sweep metric.
 
@@ -98,14 +136,10 @@ class Metric:
     evaluate : callable
         ``evaluate(ctx, spec) -> {column: values}`` for the batch ``ctx`` (one value per
         design, in order); ``spec`` is the sweep spec.
-    smooth : bool
-        Whether its numeric columns are smooth closed forms of the parameters (a gradient
-        optimiser may use them).
+    columns : tuple of Column
+        Every column it writes, in the order it writes them.
     per_design : bool
         Evaluated one design at a time (a flight), each in its own try.
-    fixed_columns : tuple
-        Columns known without evaluating (per-design metrics); others are probed on the base
-        design.
     key_columns : tuple
         The columns a sweep draws by default (its ``plots:`` picks others).
     """
@@ -113,10 +147,20 @@ class Metric:
     name: str
     description: str
     evaluate: Callable[[BatchContext, Any], dict[str, Any]]
-    smooth: bool = True
+    columns: tuple[Column, ...] = field(default=())
     per_design: bool = False
-    fixed_columns: tuple = field(default=())
     key_columns: tuple = field(default=())
+
+    @property
+    def fixed_columns(self) -> tuple[str, ...]:
+        """Columns known without evaluating: a per-design metric's declared columns (those every
+        design writes); a closed-form metric's are probed on the base design instead."""
+        return tuple(c.name for c in self.columns if not c.sometimes) if self.per_design else ()
+
+    @property
+    def smooth(self) -> bool:
+        """Whether every column it declares is smooth."""
+        return all(c.smooth for c in self.columns)
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -204,26 +248,6 @@ def _power(ctx: BatchContext, spec) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- flights
-FLY_COLUMNS = (
-    "fly_status",
-    "fly_reason",
-    "fly_simulated_time_s",
-    "fly_rms_position_error_m",
-    "fly_max_position_error_m",
-    "fly_final_position_error_m",
-    "fly_trim_frequency_hz",
-    "fly_max_abs_bias_deg",
-    "fly_max_attitude_error_deg",
-    "fly_mean_frequency_hz",
-    "fly_limit_cycle_ratio",
-    "fly_saturated_fraction",
-    "fly_closed_loop_spectral_radius",
-    "fly_max_phase_difference_rad",
-    "fly_max_rocking_deg",
-    "fly_warnings",
-)
-
-
 def apply_mission_parameters(mission, params: dict):
     """The flown mission with the sweep's mission parameters (:data:`flapcli.sweep.
     MISSION_PARAMETERS`) of one design applied: ``fly.wind_heading`` turns its steady wind,
@@ -285,6 +309,267 @@ def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
     return {k: [r.get(k) for r in rows] for k in keys}
 
 
+# --------------------------------------------------------------------------- the registry
+_MM = ("mm", 1e3)
+_HOVER_COLUMNS = (
+    Column(
+        "omega0_rad_s",
+        "rad/s",
+        "hover frequency omega0 (closed form, both wings at trim)",
+        smooth=True,
+        label="hover frequency",
+        shown=("rad/s", 1.0),
+    ),
+    Column(
+        "hover_frequency_hz",
+        "Hz",
+        "hover frequency omega0 / 2 pi",
+        smooth=True,
+        label="hover frequency",
+        shown=("Hz", 1.0),
+    ),
+    Column(
+        "IA_m4",
+        "m^4",
+        "second moment of one wing's area about its root",
+        smooth=True,
+        label="second area moment IA",
+        shown=("mm⁴", 1e12),
+    ),
+    Column(
+        "kL",
+        "N s^2/rad^2",
+        "lift constant: cycle-free lift kL phidot^2 of one wing",
+        smooth=True,
+        shown=("kg m", 1.0),
+    ),
+    Column(
+        "kD", "N s^2/rad^2", "drag constant: drag kD phidot^2 of one wing", smooth=True, shown=("kg m", 1.0)
+    ),
+    Column(
+        "xcp_m",
+        "m",
+        "chordwise centre of pressure (from the spar)",
+        smooth=True,
+        label="chordwise centre xcp",
+        shown=_MM,
+    ),
+    Column(
+        "ycp_m",
+        "m",
+        "spanwise centre of pressure (from the root)",
+        smooth=True,
+        label="centre of pressure ycp",
+        shown=_MM,
+    ),
+    Column("area_m2", "m^2", "area of one wing", smooth=True, label="wing area", shown=("mm²", 1e6)),
+)
+_DERIVATIVES_COLUMNS = (
+    *_HOVER_COLUMNS,
+    Column(
+        "condition_number",
+        "1",
+        "condition number of B_A1 (realizable timing) in SI units",
+        label="condition number of B_A1",
+    ),
+    Column(
+        "dMy_deta_persistent",
+        "N m/rad",
+        "pitching moment per bias held cycle after cycle (B_A1 + B_A2)",
+        smooth=True,
+        label="persistent dMy/d(bias)",
+        shown=("µN m/rad", 1e6),
+    ),
+    Column(
+        "dFx_domega",
+        "N s/rad",
+        "lift per frequency change of one wing",
+        smooth=True,
+        label="dFx/d(omega)",
+        shown=("µN s/rad", 1e6),
+    ),
+    Column(
+        "dMz_domega",
+        "N m s/rad",
+        "yawing moment per frequency change of the right wing",
+        smooth=True,
+        label="dMz/d(omega)",
+        shown=("nN m s/rad", 1e9),
+    ),
+    Column(
+        "dMx_ddelta",
+        "N m s/rad",
+        "rolling moment per split cycle of the right wing",
+        smooth=True,
+        label="dMx/d(delta)",
+        shown=("nN m s/rad", 1e9),
+    ),
+)
+_RANK_COLUMNS = (
+    *_HOVER_COLUMNS,
+    Column("rank_{scheme}", "count", "rank of the scheme's scaled control matrix", label="rank, {scheme}"),
+    Column(
+        "condition_number_scaled_{scheme}",
+        "1",
+        "condition number of the scheme's matrix, inputs over their ranges, outputs over their scales",
+        label="scaled condition number, {scheme}",
+    ),
+    Column(
+        "sv_{scheme}_{i}",
+        "1",
+        "i-th singular value (largest first) of the scheme's scaled matrix",
+        label="scaled singular value {i}, {scheme}",
+    ),
+    Column(
+        "attainable_{force}_N",
+        "N",
+        "force increment the bias scheme reaches along the axis (pseudoinverse)",
+        label="attainable {force}",
+        shown=("mN", 1e3),
+    ),
+    Column(
+        "attainable_{moment}_Nm",
+        "N m",
+        "moment increment the bias scheme reaches about the axis (pseudoinverse)",
+        label="attainable {moment}",
+        shown=("µN m", 1e6),
+    ),
+    Column("saturates_{axis}", "text", "the input that saturates first along the axis"),
+)
+_POWER_COLUMNS = (
+    Column(
+        "hover_power_W",
+        "W",
+        "hover power of both wings: profile plus induced",
+        smooth=True,
+        label="hover power",
+        shown=("mW", 1e3),
+    ),
+    Column(
+        "profile_power_W",
+        "W",
+        "profile power of both wings at hover (their drag)",
+        smooth=True,
+        label="profile power",
+        shown=("mW", 1e3),
+    ),
+    Column(
+        "induced_power_W",
+        "W",
+        "induced power at hover (momentum theory times aero.induced_power_factor)",
+        smooth=True,
+        label="induced power",
+        shown=("mW", 1e3),
+    ),
+    Column(
+        "power_loading_N_per_W",
+        "N/W",
+        "weight / hover power",
+        smooth=True,
+        label="power loading",
+        shown=("N/W", 1.0),
+    ),
+    Column(
+        "specific_power_W_per_kg",
+        "W/kg",
+        "hover power / mass",
+        smooth=True,
+        label="specific power",
+        shown=("W/kg", 1.0),
+    ),
+    Column(
+        "reynolds_number",
+        "1",
+        "mean-chord Reynolds number at the centre of pressure's mean speed",
+        smooth=True,
+        label="Reynolds number",
+    ),
+)
+_FLY_COLUMNS = (
+    Column("fly_status", "text", "the flight's status: ok, degraded, diverged"),
+    Column("fly_reason", "text", "why the flight stopped early"),
+    Column("fly_simulated_time_s", "s", "time flown", label="time flown", shown=("s", 1.0)),
+    Column(
+        "fly_rms_position_error_m",
+        "m",
+        "rms position error of the flight",
+        label="rms position error",
+        shown=_MM,
+    ),
+    Column(
+        "fly_max_position_error_m",
+        "m",
+        "largest position error of the flight",
+        label="max position error",
+        shown=_MM,
+    ),
+    Column(
+        "fly_final_position_error_m",
+        "m",
+        "distance from the last waypoint at the end",
+        label="final position error",
+        shown=_MM,
+    ),
+    Column(
+        "fly_trim_frequency_hz",
+        "Hz",
+        "the controller's trim frequency",
+        label="trim frequency",
+        shown=("Hz", 1.0),
+    ),
+    Column(
+        "fly_max_abs_bias_deg", "deg", "largest |bias| commanded", label="max abs bias", shown=("deg", 1.0)
+    ),
+    Column(
+        "fly_max_attitude_error_deg",
+        "deg",
+        "largest attitude error of the cycle means",
+        label="max attitude error",
+        shown=("deg", 1.0),
+    ),
+    Column(
+        "fly_mean_frequency_hz",
+        "Hz",
+        "mean commanded frequency over the first second",
+        label="mean frequency",
+        shown=("Hz", 1.0),
+    ),
+    Column(
+        "fly_limit_cycle_ratio",
+        "1",
+        "mean |omega_i - omega_(i-1)| / mean omega, second half",
+        label="limit-cycle ratio",
+    ),
+    Column(
+        "fly_saturated_fraction",
+        "1",
+        "share of the wingbeats with an input at a limit",
+        label="wingbeats at a limit",
+        shown=("%", 100.0),
+    ),
+    Column(
+        "fly_closed_loop_spectral_radius",
+        "1",
+        "spectral radius of the loop as flown",
+        label="closed-loop spectral radius",
+    ),
+    Column(
+        "fly_max_phase_difference_rad",
+        "rad",
+        "largest |cycle-mean wing phase difference| (wrapped to pi; beyond pi/2 out of phase)",
+    ),
+    Column(
+        "fly_max_rocking_deg",
+        "deg",
+        "largest within-wingbeat attitude rocking, peak to peak",
+        label="max rocking",
+        shown=("deg", 1.0),
+    ),
+    Column("fly_warnings", "text", "why the flight is degraded ('; ' between causes)"),
+    Column("fly_designed_spectral_radius", "1", "spectral radius of the loop as designed", sometimes=True),
+)
+
+
 METRICS: dict[str, Metric] = {
     m.name: m
     for m in (
@@ -292,12 +577,14 @@ METRICS: dict[str, Metric] = {
             "derivatives",
             "hover frequency, planform, control derivatives and the condition number of B_A1 (SI)",
             _derivatives,
+            columns=_DERIVATIVES_COLUMNS,
             key_columns=("hover_frequency_hz", "dMy_deta_persistent", "dFx_domega", "dMx_ddelta"),
         ),
         Metric(
             "rank",
             "ranks, scaled singular values and condition numbers of each actuation scheme; attainable wrench",
             _rank,
+            columns=_RANK_COLUMNS,
             key_columns=(
                 "rank_bias",
                 "condition_number_scaled_bias",
@@ -312,15 +599,15 @@ METRICS: dict[str, Metric] = {
             "hover power of both wings (profile plus induced), power loading, specific power, "
             "Reynolds number",
             _power,
+            columns=_POWER_COLUMNS,
             key_columns=("hover_power_W", "power_loading_N_per_W", "reynolds_number"),
         ),
         Metric(
             "fly",
             "a mission flown with every design (truth model): status and tracking errors",
             _fly,
-            smooth=False,
+            columns=_FLY_COLUMNS,
             per_design=True,
-            fixed_columns=FLY_COLUMNS,
             key_columns=(
                 "fly_max_position_error_m",
                 "fly_final_position_error_m",
@@ -331,3 +618,22 @@ METRICS: dict[str, Metric] = {
         ),
     )
 }
+
+#: The columns every flown design writes, in results.csv's order.
+FLY_COLUMNS = METRICS["fly"].fixed_columns
+
+
+def metric_columns() -> tuple[Column, ...]:
+    """Every metric column of the registry, each name once (the first metric declaring it), in
+    the registry's order: what the column registry and the figures read."""
+    seen: dict[str, Column] = {}
+    for m in METRICS.values():
+        for c in m.columns:
+            seen.setdefault(c.name, c)
+    return tuple(seen.values())
+
+
+def smooth_columns() -> frozenset[str]:
+    """The metric columns declared smooth (:attr:`Column.smooth`): those the optimiser's
+    ``auto`` method may treat as smooth closed forms."""
+    return frozenset(c.name for c in metric_columns() if c.smooth)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ...spec import custom, integer, quantity, text
+from ..metrics import smooth_columns
 
 METHODS = ("auto", "slsqp", "differential_evolution")
 SENSES = ("minimize", "maximize")
@@ -34,30 +35,10 @@ NO_EFFECT_TOL = 1e-9
 #: Points (scaled, the reported design's own value besides) of the no-effect check.
 _NO_EFFECT_POINTS = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
 
-#: Metrics that are smooth (analytic) functions of every sweepable parameter: closed forms
-#: in the planform, mass, gravity, density, hinge angle and root position.
-SMOOTH_METRICS = frozenset(
-    {
-        "omega0_rad_s",
-        "hover_frequency_hz",
-        "IA_m4",
-        "kL",
-        "kD",
-        "xcp_m",
-        "ycp_m",
-        "area_m2",
-        "dMy_deta_persistent",
-        "dFx_domega",
-        "dMz_domega",
-        "dMx_ddelta",
-        "hover_power_W",
-        "profile_power_W",
-        "induced_power_W",
-        "power_loading_N_per_W",
-        "specific_power_W_per_kg",
-        "reynolds_number",
-    }
-)
+#: Metrics that are smooth (analytic) functions of every sweepable parameter, as the metric
+#: registry declares them (:attr:`flapcli.study.metrics.Column.smooth`) when flapcli was imported;
+#: :func:`choose_method` reads the registry itself.
+SMOOTH_METRICS = smooth_columns()
 
 Evaluate = Callable[[list[dict[str, float]]], list[dict[str, Any]]]
 
@@ -215,9 +196,12 @@ class OptimizeProblem:
         return tuple(dict.fromkeys(names))
 
 
-def choose_method(problem: OptimizeProblem, smooth_metrics=SMOOTH_METRICS) -> str:
+def choose_method(problem: OptimizeProblem, smooth_metrics=None) -> str:
     """The method :func:`optimize` uses: the problem's, or for ``auto`` ``slsqp`` when every
-    metric it reads is in ``smooth_metrics``, else ``differential_evolution``."""
+    metric it reads is in ``smooth_metrics`` (default: the columns the metric registry declares
+    smooth), else ``differential_evolution``."""
     if problem.method != "auto":
         return problem.method
+    if smooth_metrics is None:
+        smooth_metrics = smooth_columns()
     return "slsqp" if all(m in smooth_metrics for m in problem.metrics) else "differential_evolution"

@@ -9,7 +9,7 @@ from ...vehicle import Vehicle
 from .assemble import _result
 from .engine import _Engine
 from .pareto import _pareto
-from .problem import SMOOTH_METRICS, Evaluate, OptimizeProblem, choose_method
+from .problem import Evaluate, OptimizeProblem, choose_method
 from .result import OptimizeResult
 from .solvers import _lhs, _solve
 from .spec import OptimizeSpec, SweepEvaluator, metric_names
@@ -77,7 +77,7 @@ def optimize(
         evaluators (flights); closed forms evaluate thousands of designs per second here.
     smooth_metrics : collection of str, optional
         Metrics the ``auto`` method may treat as smooth; default the evaluator's
-        ``smooth_metrics`` attribute, else :data:`SMOOTH_METRICS`.
+        ``smooth_metrics`` attribute, else the columns the metric registry declares smooth.
     landscape_points : int, optional
         Grid points per axis of the result's :class:`Landscape` (0: none). Default 41, or 0
         when a flight metric is involved.
@@ -104,7 +104,7 @@ def optimize(
             raise ValueError("optimize needs a base vehicle or an evaluator")
         evaluate = SweepEvaluator(base_vehicle)
     if smooth_metrics is None:
-        smooth_metrics = getattr(evaluate, "smooth_metrics", SMOOTH_METRICS)
+        smooth_metrics = getattr(evaluate, "smooth_metrics", None)  # None: the metric registry's
     method = choose_method(problem, smooth_metrics)
     if landscape_points is None:
         landscape_points = 0 if any(m.startswith("fly_") for m in problem.metrics) else 41

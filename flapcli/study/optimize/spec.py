@@ -12,7 +12,7 @@ import numpy as np
 
 from ...spec import choice, custom, integer, nested, spec_list, text
 from ...vehicle import Vehicle
-from .problem import SMOOTH_METRICS, Constraint, Objective, OptimizeProblem, Pareto, Variable
+from .problem import Constraint, Objective, OptimizeProblem, Pareto, Variable
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,10 @@ class SweepEvaluator:
 
     @property
     def smooth_metrics(self) -> frozenset:
-        return SMOOTH_METRICS
+        """The metric columns the registry declares smooth."""
+        from ..metrics import smooth_columns
+
+        return smooth_columns()
 
     def __call__(self, designs: list[dict[str, float]]) -> list[dict[str, Any]]:
         from types import SimpleNamespace
