@@ -291,6 +291,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", action="append", help="probe(s) to refresh (default all that exist)")
     ap.add_argument("--no-design-models", action="store_true")
+    ap.add_argument(
+        "--design-models", action="store_true", help="refresh only the flights designed on each model"
+    )
     ap.add_argument("--study", action="store_true", help="run only the tolerance study")
     ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default: beside this file)")
     ap.add_argument(
@@ -302,6 +305,11 @@ def main(argv=None) -> None:
     out = args.out
     data = json.loads(out.read_text()) if out.exists() else {}
     data.setdefault("envelope", {})
+    if args.design_models:
+        data["design_models"] = design_models()
+        out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        print(design_models_table(data))
+        return
     if args.study or args.study_from:
         data["tolerance_study"] = study_from(args.study_from) if args.study_from else tolerance_study()
         out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
@@ -323,6 +331,8 @@ def main(argv=None) -> None:
         data["design_models"] = design_models()
     out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
     print(table(data))
+    if "design_models" in data:
+        print(design_models_table(data))
 
 
 def study_text(data: dict) -> str:
@@ -342,6 +352,22 @@ def study_text(data: dict) -> str:
             f"attitude error {att['p50']:.3g} and {att['p95']:.3g} deg."
         )
     return out
+
+
+def design_models_table(data: dict) -> str:
+    """The guide's table of the paper mission flown with the controller designed on each model."""
+    rows = [
+        "| design (`controller.design_model`) | status | max position error | final position error "
+        "| max attitude error | max wing phase difference |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, f in data.get("design_models", {}).items():
+        rows.append(
+            f"| `{name}` | {f['status']} | {1e3 * f['max_position_error_m']:.3g} mm "
+            f"| {1e3 * f['final_position_error_m']:.3g} mm | {f['max_attitude_error_deg']:.3g} deg "
+            f"| {f['max_phase_difference_rad']:.3g} rad |"
+        )
+    return "\n".join(rows)
 
 
 def _fmt(x: float | None, unit: str) -> str:

@@ -45,20 +45,28 @@ def test_the_guide_quotes_the_envelope_the_script_wrote():
         bad = e[k]["at_first_not_ok"]
         assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
         assert bad["warnings"][0].startswith("tracking: position error")
-    for k, att in (("chord_left_shorter", "4.78"), ("cg_z", "4.86")):  # what ends these: attitude
+    for k, att in (("chord_left_shorter", "4.71"), ("cg_z", "4.86")):  # what ends these: attitude
         bad = e[k]["at_first_not_ok"]
         assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
         assert bad["warnings"][0].startswith("tracking: attitude error")
         assert f"{e[k]['at_largest_ok']['max_attitude_error_deg']:.3g}" == att
-    assert "4.78 and 4.86 deg" in page
-    for k, att in (("wind_y", "5.08"), ("gust_z", "5.19")):  # one step beyond: the attitude
+    assert "4.71 and 4.86 deg" in page
+    for k, att in (("wind_y", "5.05"), ("gust_z", "5.19")):  # one step beyond: the attitude
         w = e[k]["at_first_not_ok"]["warnings"]
         assert len(w) == 1 and w[0].startswith(f"tracking: attitude error up to {att} deg")
     w = e["sensor_noise"]["at_first_not_ok"]["warnings"]
     assert len(w) == 1 and "limit_cycle_ratio 0.00203" in w[0] and "0.00203 against 0.002" in page
     ok_noise = e["sensor_noise"]["at_largest_ok"]
     assert ok_noise["max_position_error_m"] < 0.5e-3 and ok_noise["max_attitude_error_deg"] < 1.0
-    assert e["chord_left_shorter"]["largest_ok"] == 1.75 and "a left chord 1.75 % shorter" in page
+    assert e["chord_left_shorter"]["largest_ok"] == 1.875 and "a left chord 1.88 % shorter" in page
+    # the flights designed on each model: the simplified designs fly the paper mission ok
+    start = page.index("<!-- design models")
+    end = page.index("<!-- end of the design models -->")
+    assert page[start:end].split("\n", 1)[1].strip() == envelope.design_models_table(_data())
+    for name in ("flown", "quasi_steady", "averaged"):
+        f = _data()["design_models"][name]
+        assert f["status"] == "ok" and f["max_attitude_error_deg"] <= 5.0
+        assert f["final_position_error_m"] <= 1e-3 and f["max_phase_difference_rad"] < 0.3
     # the tolerance study's sentence
     start = page.index("<!-- tolerance study")
     end = page.index("<!-- end of the tolerance study -->")
