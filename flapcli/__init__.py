@@ -22,18 +22,26 @@ an optimisation (:func:`optimize`) take the specs their files load into::
     df = flapcli.run_sweep(flapcli.load_sweep("configs/sweep_wing.yaml"))  # pandas DataFrame
     best = flapcli.optimize(flapcli.load_optimize("configs/min_power.yaml"))  # OptimizeResult
 
+Every result answers the same calls (:class:`Result`): ``to_dict()`` (JSON data, SI),
+``to_pandas()``, ``summary()`` (text) and a short ``repr``; :mod:`flapcli.plot` draws its
+figures, the ones the commands write:
+
+>>> print(d.summary().splitlines()[1])
+B_A1 (realizable timing): rank 6 of 6, condition number 9.107e+04 (SI)
+
 Names are imported on first use, so ``import flapcli`` stays cheap. Floors import only downward
 (the import-linter contracts in pyproject.toml, checked by ``lint-imports``)::
 
     spec, vehicle, geometry, kinematics, aero/,  (specs, planform, forcing, aerodynamic models,
-    averaging, dynamics, linalg, errors, procs    cycle averages, 6-DOF kernels)
+    averaging, dynamics, linalg, errors, procs,   cycle averages, 6-DOF kernels, the result
+    result                                        protocol)
     control/, analysis, stability, schemes, power (controllers, rank, derivatives, power)
     mission, sim, fly_mission, identify, flightdata (flight inputs, flight loop, flying a mission)
     study/                                        (specs, parameters, designs, metrics, sweeps,
                                                    sensitivity, optimisation)
     config/                                       (files)
     report/                                       (outputs, jobs)
-    cli                                           (commands)
+    cli, plot                                     (commands; a notebook's figures)
 """
 
 from __future__ import annotations
@@ -95,12 +103,20 @@ _API = {
     "Variable": "study.optimize",
     "Objective": "study.optimize",
     "Constraint": "study.optimize",
+    # what every result answers (to_dict, to_pandas, summary)
+    "Result": "result",
 }
+#: public submodules, imported on first use like the names (``flapcli.plot.flight(result)``)
+_MODULES = ("plot",)
 
-__all__ = ["__version__", *_API]
+__all__ = ["__version__", *_API, *_MODULES]
 
 
 def __getattr__(name: str):
+    if name in _MODULES:
+        module = importlib.import_module(f".{name}", __name__)
+        globals()[name] = module
+        return module
     if name in _API:
         value = getattr(importlib.import_module(f".{_API[name]}", __name__), name)
         globals()[name] = value

@@ -22,6 +22,7 @@ from . import linalg
 from .aero.quasi_steady import WRENCH_NAMES
 from .averaging import DEFAULT_TIMING, RANK_RTOL, Timing, matrix_rank
 from .geometry import gauss_legendre
+from .result import jsonable, short_repr
 from .schemes import SCHEMES, HoverBatch, output_scales_batch, vehicle_values
 from .stability import (  # noqa: F401 - re-exported: the hover model's derivatives
     STABILITY_COLUMNS,
@@ -430,7 +431,33 @@ class RankResult:
         out["timing"] = self.timing
         out["stability"] = self.stability.matrix
         out["explanation"] = self.explanation
-        return out
+        return jsonable(out)
+
+    def summary(self) -> str:
+        """One line per scheme (rank, scaled condition number, what it cannot produce), then
+        the open-loop hover's unstable modes."""
+        lines = [f"{self.vehicle_name}: what each actuation scheme controls at hover ({self.timing} timing)"]
+        for name, rep in self.schemes.items():
+            missing = ", ".join(rep.uncontrollable_directions)
+            lines.append(
+                f"  {name}: rank {rep.rank} of 6, condition number {rep.condition_number_scaled:.4g} "
+                f"(scaled), hover controllability rank {rep.hover['rank']}; "
+                + (f"cannot produce {missing}" if missing else "produces every axis")
+            )
+        unstable = [z for z in self.hover_modes if z.real > 1e-9]
+        if unstable:
+            modes = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j 1/s" for z in unstable)
+            lines.append(f"open-loop hover: {len(unstable)} unstable modes ({modes})")
+        else:
+            lines.append("open-loop hover: no unstable mode")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        ranks = {name: rep.rank for name, rep in self.schemes.items()}
+        unstable = sum(1 for z in self.hover_modes if z.real > 1e-9)
+        return short_repr(
+            self, vehicle=self.vehicle_name, ranks=ranks, unstable_modes=unstable, timing=self.timing
+        )
 
     def to_pandas(self):
         """:meth:`records` as a DataFrame."""

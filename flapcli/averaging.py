@@ -29,6 +29,7 @@ product is the same.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -38,6 +39,7 @@ from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS, QuasiSteadyConstants,
 from .geometry import gauss_legendre
 from .kinematics import StrokeCycle, cycle_from_bias
 from .linalg import bessel_j, struve_h
+from .result import jsonable, short_repr
 from .vehicle import Vehicle
 
 INPUTS = ("delta_R", "delta_L", "d_omega_R", "d_omega_L", "eta_R", "eta_L")
@@ -329,6 +331,8 @@ class DerivativesResult:
     B_A1: dict = field(repr=False)
     B_A2: dict = field(repr=False)
     rank_rtol: float = RANK_RTOL
+    #: the vehicle the derivatives are of (its input ranges scale :func:`flapcli.plot.derivatives`)
+    vehicle: Vehicle | None = field(default=None, repr=False, compare=False)
 
     @property
     def hover_frequency_hz(self) -> float:
@@ -337,6 +341,80 @@ class DerivativesResult:
     def rank(self, timing: Timing = DEFAULT_TIMING) -> tuple[int, np.ndarray]:
         """Rank and singular values of the closed-form B_A1 of ``timing``."""
         return matrix_rank(self.B_A1[timing]["closed_form"], self.rank_rtol)
+
+    def to_dict(self, timing: Timing = DEFAULT_TIMING) -> dict:
+        """The JSON object of ``flapcli derivatives --json`` without its options (power, the
+        scaled condition number, the left wing, the trim, the stability derivatives): the
+        constants, both timings' closed-form matrices, ``timing``'s numerical ones, ranks,
+        singular values and the largest closed-form vs numerical difference (SI)."""
+        rank, sv = self.rank(timing)
+        rank_r, sv_r = self.rank("realizable")
+        cf = {t: self.B_A1[t]["closed_form"] for t in self.B_A1}
+        out = {
+            "vehicle": self.vehicle_name,
+            "timing": timing,
+            "omega0_rad_s": self.omega0,
+            "hover_frequency_hz": self.hover_frequency_hz,
+            "IA_m4": self.IA,
+            "xcp_m": self.xcp,
+            "ycp_m": self.ycp,
+            "kL": self.kL,
+            "kD": self.kD,
+            "kL_N_s2": self.kL,
+            "kD_N_s2": self.kD,
+            "rank": rank,
+            "rank_rtol": self.rank_rtol,
+            "singular_values": sv,
+            "condition_number": float(sv[0] / sv[-1]) if sv[-1] > 0 else None,
+            "rows": list(WRENCH_NAMES),
+            "columns": list(INPUTS),
+            "columns_B_A2": list(PREV_INPUTS),
+            "B_A1": cf[timing],
+            "B_A2": self.B_A2[timing]["closed_form"],
+            "B_A1_numerical": self.B_A1[timing]["numerical"],
+            "B_A2_numerical": self.B_A2[timing]["numerical"],
+            "B_A1_paper": cf["paper"],
+            "B_A2_paper": self.B_A2["paper"]["closed_form"],
+            "B_A1_realizable": cf["realizable"],
+            "B_A2_realizable": self.B_A2["realizable"]["closed_form"],
+            "rank_realizable": rank_r,
+            "singular_values_realizable": sv_r,
+            "max_rel_diff": self.max_rel_diff(timing),
+            "max_rel_diff_realizable": self.max_rel_diff("realizable"),
+            "units": {
+                "B_A1 columns": "N or N m per rad/s (delta, d_omega), per rad (eta)",
+                "B_A2": "d(G)/d(eta_prev), N or N m per rad",
+                "kL, kD": "N s^2/rad^2: lift kL phidot^2, drag kD phidot^2 (also kL_N_s2, kD_N_s2)",
+                "condition_number": "1: of B_A1 in SI units (depends on the units)",
+                "condition_number_scaled": "1: of B_A1, inputs over their admissible ranges, outputs over "
+                "weight and weight x body height (as flapcli rank)",
+                "stability": "rows Fx..Mz (N, N m) per column u, v, w (m/s) or p, q, r (rad/s)",
+            },
+        }
+        return jsonable(out)
+
+    def summary(self, timing: Timing = DEFAULT_TIMING) -> str:
+        """A few lines: the hover frequency, the rank and condition number of B_A1 and how
+        well the two routes agree."""
+        rank, sv = self.rank(timing)
+        cond = f"{sv[0] / sv[-1]:.4g}" if sv[-1] > 0 else "inf"
+        diff = self.max_rel_diff(timing)
+        agree = "not computed" if math.isnan(diff) else f"agree to {diff:.2g} (largest relative difference)"
+        return (
+            f"{self.vehicle_name}: hover at omega0 = {self.omega0:.6g} rad/s "
+            f"({self.hover_frequency_hz:.5g} Hz)\n"
+            f"B_A1 ({timing} timing): rank {rank} of 6, condition number {cond} (SI)\n"
+            f"closed form and numerical derivatives: {agree}"
+        )
+
+    def __repr__(self) -> str:
+        return short_repr(
+            self,
+            vehicle=self.vehicle_name,
+            hover_frequency_hz=self.hover_frequency_hz,
+            rank=self.rank()[0],
+            timing=DEFAULT_TIMING,
+        )
 
     def to_pandas(self, timing: Timing = DEFAULT_TIMING):
         """:meth:`records` as a DataFrame."""
@@ -429,6 +507,7 @@ def control_derivatives(
         B_A1=B1,
         B_A2=B2,
         rank_rtol=rank_rtol,
+        vehicle=vehicle,
     )
 
 

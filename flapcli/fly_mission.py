@@ -76,14 +76,14 @@ def fly(
         With ``controller_summary`` (tracking errors ...) and ``commanded`` filled in, and the
         flight assessed (:func:`flapcli.control.health.assess`): ``status`` ``degraded`` with
         one ``warnings`` line per cause when it finished but limit-cycled, sat at a limit, or
-        tracked worse than the mission allows; ``result.summary()`` gives everything
-        ``flapcli fly --json`` prints.
+        tracked worse than the mission allows; ``result.to_dict()`` gives what
+        ``flapcli fly --json`` prints (less the power), ``result.summary()`` a few lines of text.
 
     Examples
     --------
     >>> from flapcli import fly, load_mission
     >>> result = fly(load_mission("configs/hover_short.yaml"))  # doctest: +SKIP
-    >>> result.summary()["status"]  # doctest: +SKIP
+    >>> result.to_dict()["status"]  # doctest: +SKIP
     'ok'
     """
     _check_mission(mission)
@@ -107,4 +107,5 @@ def fly(
     result.controller_summary = {**summary, **health}
     if isinstance(controller, SensedController):
         result.extra_summary["sensors"] = controller.sensors_summary()
+    result.mission = mission
     return result

@@ -48,6 +48,7 @@ from .environment import AirField, Environment, air_field
 from .geometry import gauss_legendre
 from .kinematics import StrokeCycle
 from .mission import InitialConditions, SimulationSettings  # noqa: F401 - re-exported
+from .result import jsonable, short_repr
 from .vehicle import Vehicle
 
 
@@ -162,6 +163,9 @@ class FlightResult:
         behind sensors (:class:`flapcli.control.sensors.SensedController`); else empty.
     extra_summary : dict
         Further summary entries (the sensors), filled by :func:`flapcli.fly_mission.fly`.
+    mission : Mission or None
+        The mission flown, set by :func:`flapcli.fly_mission.fly` (its name, waypoints and
+        vehicle are what :func:`flapcli.plot.flight` draws with the flight).
     """
 
     t: np.ndarray
@@ -186,6 +190,7 @@ class FlightResult:
     air: AirField | None = None
     measured: dict = field(default_factory=dict)
     extra_summary: dict = field(default_factory=dict)
+    mission: object | None = None
 
     @property
     def partial(self) -> bool:
@@ -238,9 +243,10 @@ class FlightResult:
         """Number of complete cycles of one wing."""
         return len(self.wing_cycles(side))
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """The flight in numbers (SI; angles in deg where the key says so), the controller's
-        summary included."""
+        summary included: what ``flapcli fly --json`` prints, less the flight's power (which
+        needs the vehicle: :func:`flapcli.report.flight.flight_power_summary`)."""
         ht = self.final_heading_tilt()
         out = {
             "status": self.status,
@@ -263,7 +269,44 @@ class FlightResult:
         if self.environment is not None:
             out["environment"] = environment_summary(self.environment, self.air)
         out.update(self.extra_summary)
-        return out
+        # "cycles_left" reads as "cycles remaining": the same number under a name that says which wing
+        out["cycles_right_wing"], out["cycles_left_wing"] = out["cycles"], out["cycles_left"]
+        return jsonable(out)
+
+    def summary(self) -> str:
+        """A few lines: how the flight ended, where it ended and how well it tracked (mm, deg)."""
+        head = f"{self.status} flight" + (f" ({self.reason})" if self.reason else "")
+        lines = [
+            f"{head}: {self.simulated_time:.4g} s on the {self.settings.model} model, "
+            f"{self.n_cycles(RIGHT)} wingbeats, in {self.wall_time:.3g} s of wall time"
+        ]
+        if len(self.t):
+            p = [round(float(x) * 1e3, 3) + 0.0 for x in self.position[-1]]  # + 0.0: no "-0.000"
+            h, ty, tz = (round(float(x), 2) + 0.0 for x in np.rad2deg(self.final_heading_tilt()))
+            lines.append(
+                f"final position X, Y, Z = {p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f} mm; heading {h:.2f} deg, "
+                f"tilt {ty:.2f} deg about body y, {tz:.2f} deg about body z"
+            )
+        cs = self.controller_summary
+        if "max_position_error_m" in cs:
+            lines.append(
+                f"tracking: position error rms {cs['rms_position_error_m'] * 1e3:.3g} mm, largest "
+                f"{cs['max_position_error_m'] * 1e3:.3g} mm; attitude error up to "
+                f"{cs['max_attitude_error_deg']:.3g} deg"
+            )
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        p = self.position[-1] if len(self.t) else np.full(3, math.nan)
+        return short_repr(
+            self,
+            status=self.status,
+            model=self.settings.model,
+            simulated_time_s=self.simulated_time,
+            cycles=self.n_cycles(RIGHT),
+            final_position_mm=[round(float(x) * 1e3, 3) + 0.0 for x in p],
+        )
 
     def history_columns(self) -> dict[str, np.ndarray]:
         """The time history as named columns (:func:`history_columns`), the commanded

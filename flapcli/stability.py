@@ -17,6 +17,7 @@ from .aero.models import AERO_MODELS
 from .aero.quasi_steady import WRENCH_NAMES, hover_frequency
 from .geometry import gauss_legendre
 from .kinematics import StrokeCycle
+from .result import jsonable, short_repr
 from .vehicle import Vehicle
 
 STABILITY_COLUMNS = ("u", "v", "w", "p", "q", "r")
@@ -83,6 +84,42 @@ class StabilityDerivatives:
     matrix: np.ndarray
     columns: tuple = STABILITY_COLUMNS
     model: str = "truth"
+
+    def to_dict(self) -> dict:
+        """The keys ``flapcli derivatives --stability --json`` gives them: ``stability`` (the
+        matrix, rows Fx..Mz, SI), ``stability_rows`` and ``stability_columns``."""
+        return jsonable(
+            {
+                "stability": self.matrix,
+                "stability_rows": list(WRENCH_NAMES),
+                "stability_columns": list(self.columns),
+            }
+        )
+
+    def summary(self) -> str:
+        """The damping terms (the diagonal) and the couplings of the fore/aft and sideways
+        speeds into the moments (dMy/dw, dMz/dv: what makes the open-loop hover unstable)."""
+        m = np.asarray(self.matrix, float)
+        cols = list(self.columns)
+        diag = ", ".join(
+            f"d{o}/d{c} {m[i, i]:.4g}" for i, (o, c) in enumerate(zip(WRENCH_NAMES, cols, strict=True))
+        )
+        return (
+            f"stability derivatives at hover ({self.model} model; N or N m per m/s or rad/s)\n"
+            f"damping: {diag}\n"
+            f"speed into moment: dMy/dw {m[4, cols.index('w')]:.4g}, dMz/dv {m[5, cols.index('v')]:.4g}"
+        )
+
+    def __repr__(self) -> str:
+        m = np.asarray(self.matrix, float)
+        c = list(self.columns)
+        return short_repr(
+            self,
+            model=self.model,
+            dFx_du=m[0, c.index("u")],
+            dMy_dw=m[4, c.index("w")],
+            dMz_dv=m[5, c.index("v")],
+        )
 
     def to_pandas(self):
         """:meth:`records` as a DataFrame."""

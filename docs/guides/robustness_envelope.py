@@ -180,7 +180,7 @@ def fly_once(mission, controller) -> dict:
 
         ctl = SensedController(ctl, mission.sensors)
     res = fly(mission, controller=ctl)
-    s = res.summary()
+    s = res.to_dict()
     return {
         "status": s["status"],
         "max_position_error_m": s.get("max_position_error_m"),

@@ -291,6 +291,7 @@ FILES: dict[tuple[str, str], tuple[Entry, ...]] = {
     ("rank", "summary.json"): (
         *((f"{{scheme}}.{k}", u, m) for k, u, m in _RANK_SCHEME),
         ("hover_modes", "1/s", "[real, imaginary] of the open-loop hover modes"),
+        ("unstable_modes", "1/s", "the unstable open-loop hover modes (an empty list: none)"),
         ("unstable_modes[].eigenvalue", "1/s", "[real, imaginary] of an unstable mode"),
         ("unstable_modes[].doubling_time_s", "s", "its doubling time"),
         ("rank_rtol", "1", "rank tolerance (relative to the largest scaled singular value)"),

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..aero.quasi_steady import WRENCH_NAMES
 from ..averaging import DEFAULT_TIMING, INPUT_UNITS, INPUTS, PREV_INPUTS, DerivativesResult, Timing
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 
@@ -35,50 +34,7 @@ def derivatives_summary(
     Reynolds number; ``scales`` (:func:`flapcli.analysis.input_output_scales`) the scaled
     condition number; ``vehicle`` the left wing's constants and the cg; ``trim`` (a
     :class:`flapcli.control.wingbeat.HoverTrim`) the closed-form hover trim, per wing."""
-    rank, sv = res.rank(timing)
-    rank_r, sv_r = res.rank("realizable")
-    cf = {t: res.B_A1[t]["closed_form"] for t in res.B_A1}
-    out = {
-        "vehicle": res.vehicle_name,
-        "timing": timing,
-        "omega0_rad_s": res.omega0,
-        "hover_frequency_hz": res.hover_frequency_hz,
-        "IA_m4": res.IA,
-        "xcp_m": res.xcp,
-        "ycp_m": res.ycp,
-        "kL": res.kL,
-        "kD": res.kD,
-        "kL_N_s2": res.kL,
-        "kD_N_s2": res.kD,
-        "rank": rank,
-        "rank_rtol": res.rank_rtol,
-        "singular_values": sv,
-        "condition_number": float(sv[0] / sv[-1]) if sv[-1] > 0 else None,
-        "rows": list(WRENCH_NAMES),
-        "columns": list(INPUTS),
-        "columns_B_A2": list(PREV_INPUTS),
-        "B_A1": cf[timing],
-        "B_A2": res.B_A2[timing]["closed_form"],
-        "B_A1_numerical": res.B_A1[timing]["numerical"],
-        "B_A2_numerical": res.B_A2[timing]["numerical"],
-        "B_A1_paper": cf["paper"],
-        "B_A2_paper": res.B_A2["paper"]["closed_form"],
-        "B_A1_realizable": cf["realizable"],
-        "B_A2_realizable": res.B_A2["realizable"]["closed_form"],
-        "rank_realizable": rank_r,
-        "singular_values_realizable": sv_r,
-        "max_rel_diff": res.max_rel_diff(timing),
-        "max_rel_diff_realizable": res.max_rel_diff("realizable"),
-        "units": {
-            "B_A1 columns": "N or N m per rad/s (delta, d_omega), per rad (eta)",
-            "B_A2": "d(G)/d(eta_prev), N or N m per rad",
-            "kL, kD": "N s^2/rad^2: lift kL phidot^2, drag kD phidot^2 (also kL_N_s2, kD_N_s2)",
-            "condition_number": "1: of B_A1 in SI units (depends on the units)",
-            "condition_number_scaled": "1: of B_A1, inputs over their admissible ranges, outputs over "
-            "weight and weight x body height (as flapcli rank)",
-            "stability": "rows Fx..Mz (N, N m) per column u, v, w (m/s) or p, q, r (rad/s)",
-        },
-    }
+    out = res.to_dict(timing)
     if scales is not None:
         out["condition_number_scaled"] = condition_numbers_of(res, timing, scales)[0]
     if vehicle is not None:
@@ -119,9 +75,7 @@ def derivatives_summary(
             reynolds_number="1: mean chord (area / span) at the centre of pressure, at ycp 2 omega0 / pi",
         )
     if stability is not None:
-        out["stability"] = stability.matrix
-        out["stability_rows"] = list(WRENCH_NAMES)
-        out["stability_columns"] = list(stability.columns)
+        out.update(stability.to_dict())
     return out
 
 
@@ -133,6 +87,32 @@ def stability_records(stability) -> list[dict]:
         u = "N" if r["output"].startswith("F") else "N m"
         r["unit_uvw"], r["unit_pqr"] = f"{u}/(m/s)", f"{u}/(rad/s)"
     return rows
+
+
+def derivatives_figure(res: DerivativesResult, timing: Timing, scales):
+    """The B_A1 and B_A2 heat maps of ``timing`` (``B_A1.png``): each entry coloured by the
+    share of its output's scale that the input's range produces; ``scales`` is
+    :func:`flapcli.analysis.input_output_scales` of the vehicle."""
+    from .figures import control_matrix_heatmap, user_text
+
+    ranges, out_scales = scales
+    panels = [
+        (f"$B_{{A1}}$ ({timing} timing)", res.B_A1[timing]["closed_form"], INPUTS),
+        (
+            r"$B_{A2} = \partial G / \partial \eta_{\mathrm{prev}}$",
+            res.B_A2[timing]["closed_form"],
+            PREV_INPUTS,
+        ),
+    ]
+    return control_matrix_heatmap(
+        [
+            (n, B, ins, np.array([ranges[i] for i in ins]), tuple(INPUT_UNITS[i] for i in ins))
+            for n, B, ins in panels
+        ],
+        out_scales,
+        f"{user_text(res.vehicle_name)}: control derivatives at hover "
+        rf"($\omega_0$ = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
+    )
 
 
 def write_derivatives(
@@ -152,31 +132,14 @@ def write_derivatives(
     colours entries by the share of their output's scale that the input's range produces);
     ``power`` (:class:`flapcli.power.HoverPower`) adds its numbers to summary.json; ``formats``
     the figure's formats."""
-    from .figures import close, control_matrix_heatmap, user_text
+    from .figures import close
 
     other = "realizable" if timing == "paper" else "paper"
     atomic_write_records(folder / "derivatives.csv", res.records(timing) + res.records(other))
     summary = derivatives_summary(res, timing, stability, power, scales, vehicle, trim)
     atomic_write_json(folder / "summary.json", summary)
     if scales is not None:
-        ranges, out_scales = scales
-        panels = [
-            (f"$B_{{A1}}$ ({timing} timing)", res.B_A1[timing]["closed_form"], INPUTS),
-            (
-                r"$B_{A2} = \partial G / \partial \eta_{\mathrm{prev}}$",
-                res.B_A2[timing]["closed_form"],
-                PREV_INPUTS,
-            ),
-        ]
-        fig = control_matrix_heatmap(
-            [
-                (n, B, ins, np.array([ranges[i] for i in ins]), tuple(INPUT_UNITS[i] for i in ins))
-                for n, B, ins in panels
-            ],
-            out_scales,
-            f"{user_text(res.vehicle_name)}: control derivatives at hover "
-            rf"($\omega_0$ = {res.omega0:.2f} rad/s = {res.hover_frequency_hz:.2f} Hz)",
-        )
+        fig = derivatives_figure(res, timing, scales)
         atomic_savefig(folder / "B_A1.png", fig, formats)
         close(fig)
     if stability is not None:

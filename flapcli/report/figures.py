@@ -7,7 +7,14 @@ import os
 
 def _import_matplotlib_for_files():
     """matplotlib, drawing files (Agg). ``MPLBACKEND`` chooses a user's interactive backend;
-    flapcli draws files only, and an invalid value made the import itself fail."""
+    flapcli draws files only, and an invalid value made the import itself fail. A program that
+    imported pyplot itself first (a notebook, :mod:`flapcli.plot`) keeps its backend."""
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:
+        import matplotlib
+
+        return matplotlib
     old = os.environ.get("MPLBACKEND")
     os.environ["MPLBACKEND"] = "Agg"
     try:

@@ -38,11 +38,9 @@ def flight_output_names(table_format: str = "csv", formats: tuple[str, ...] = ("
 
 
 def flight_summary(res, power: dict | None = None) -> dict:
-    """The JSON object of ``flapcli fly --json`` (:meth:`FlightResult.summary`), with the
+    """The JSON object of ``flapcli fly --json`` (:meth:`FlightResult.to_dict`), with the
     flight's aerodynamic power (:func:`flight_power_summary`) when given."""
-    out = res.summary()
-    # "cycles_left" reads as "cycles remaining": the same number under a name that says which wing
-    out["cycles_right_wing"], out["cycles_left_wing"] = out["cycles"], out["cycles_left"]
+    out = res.to_dict()
     if power:
         out.update(power)
     return out

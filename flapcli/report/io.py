@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import OutputError
+from ..result import jsonable
 from .columns import folder_columns, sidecar
 
 REPORTS_ENV = "FLAPCLI_REPORTS"
@@ -28,28 +29,9 @@ REPORTS_ENV = "FLAPCLI_REPORTS"
 LOCK_NAME = ".flapcli.lock"
 
 
-def _jsonable(obj: Any):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
-
-
 def to_json(obj: Any, indent: int | None = 2) -> str:
     """JSON text of plain data, numpy arrays included; non-finite floats become null."""
-    return json.dumps(_jsonable(obj), indent=indent, allow_nan=False)
+    return json.dumps(jsonable(obj), indent=indent, allow_nan=False)
 
 
 def _umask() -> int:

@@ -10,20 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..study.sensitivity import BAR_METRICS  # noqa: F401 - the bar chart and the CLI read it here
 from .io import atomic_savefig, atomic_write_csv
 from .optimize import metric_display, parameter_name
-
-#: Metrics shown first in the bar chart when present and not constant.
-BAR_METRICS = (
-    "hover_power_W",
-    "hover_frequency_hz",
-    "power_loading_N_per_W",
-    "reynolds_number",
-    "dMy_deta_persistent",
-    "attainable_My_Nm",
-    "condition_number_scaled_bias",
-    "fly_max_position_error_m",
-)
 
 
 def write_sensitivity_csv(path: Path, result) -> None:
@@ -31,17 +20,12 @@ def write_sensitivity_csv(path: Path, result) -> None:
     atomic_write_csv(Path(path), result.to_pandas())
 
 
-def _analysed(result) -> list[str]:
-    skip = set(result.constant_metrics) | set(result.undefined_metrics)
-    return [m for m in result.metrics if m not in skip]
-
-
 def sobol_bar_chart(result, metrics=None, max_panels: int = 6):
     """First-order (S1) and total (ST) indices with 95 % confidence half-widths, one panel
     per metric; by default the key design metrics that vary, up to ``max_panels``."""
     from .figures import plt
 
-    analysed = _analysed(result)
+    analysed = list(result.analysed)
     if metrics is None:
         metrics = [m for m in BAR_METRICS if m in analysed] or analysed
     metrics = list(metrics)[:max_panels]
@@ -87,7 +71,7 @@ def sobol_heatmap(result):
     """Total indices of every analysed metric (rows) for every parameter (columns)."""
     from .figures import plt
 
-    metrics = _analysed(result)
+    metrics = list(result.analysed)
     if not metrics:
         return None
     params = list(result.parameters)

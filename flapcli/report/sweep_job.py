@@ -296,22 +296,7 @@ def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",
     table = df.sort_values("design_index")[["design_index", *spec.paths, *cols]]
     res = sobol_indices(list(spec.paths), table, spec.samples, spec.seed)
     files = write_sensitivity_report(folder, res, formats=formats)
-    return {
-        "samples": res.samples,
-        "evaluations": res.evaluations,
-        "parameters": list(res.parameters),
-        "files": files,
-        "constant_metrics": list(res.constant_metrics),
-        "undefined_metrics": list(res.undefined_metrics),
-        "replicates": res.replicates,
-        "intervals": f"{res.conf_level:.0%} Student t (jackknife) over {res.replicates} independent "
-        "scrambled Sobol' replicates",
-        "total_indices": {
-            m: {p: res.index(m, p)["ST"] for p in res.parameters}
-            for m in res.metrics
-            if m not in res.constant_metrics and m not in res.undefined_metrics
-        },
-    }
+    return {**res.to_dict(), "files": files}
 
 
 def cpu_count() -> int:

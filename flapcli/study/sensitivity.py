@@ -54,9 +54,23 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..result import jsonable, short_repr
+
 if TYPE_CHECKING:  # annotations only (designs imports this module for Saltelli's design)
     from .specs import ParameterSpec
 
+#: The key design metrics: shown first (when present and not constant) by the bar chart and
+#: :meth:`SobolResult.summary`.
+BAR_METRICS = (
+    "hover_power_W",
+    "hover_frequency_hz",
+    "power_loading_N_per_W",
+    "reynolds_number",
+    "dMy_deta_persistent",
+    "attainable_My_Nm",
+    "condition_number_scaled_bias",
+    "fly_max_position_error_m",
+)
 SOBOL_COLUMNS = ("metric", "parameter", "S1", "S1_conf", "ST", "ST_conf")
 #: A metric whose range over the sample is at most this times its largest magnitude is constant.
 CONSTANT_RTOL = 1e-12
@@ -218,6 +232,59 @@ class SobolResult:
     @property
     def metrics(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(r["metric"] for r in self.rows))
+
+    @property
+    def analysed(self) -> tuple[str, ...]:
+        """The metrics with indices (neither constant nor undefined over the sample)."""
+        skip = set(self.constant_metrics) | set(self.undefined_metrics)
+        return tuple(m for m in self.metrics if m not in skip)
+
+    def to_dict(self) -> dict:
+        """What a sobol sweep's ``summary.json`` says under ``sensitivity`` (less the files
+        written): sample size, evaluations, parameters, the constant and undefined metrics,
+        the replicates, how the intervals were made and each metric's total indices."""
+        return jsonable(
+            {
+                "samples": self.samples,
+                "evaluations": self.evaluations,
+                "parameters": list(self.parameters),
+                "constant_metrics": list(self.constant_metrics),
+                "undefined_metrics": list(self.undefined_metrics),
+                "replicates": self.replicates,
+                "intervals": f"{self.conf_level:.0%} Student t (jackknife) over {self.replicates} "
+                "independent scrambled Sobol' replicates",
+                "total_indices": {
+                    m: {p: self.index(m, p)["ST"] for p in self.parameters} for m in self.analysed
+                },
+            }
+        )
+
+    def summary(self) -> str:
+        """One line per metric: the parameters by total index, largest first."""
+        lines = [
+            f"Sobol' indices of {len(self.metrics)} metrics over {len(self.parameters)} parameters "
+            f"({self.samples} base samples, {self.evaluations} evaluations)"
+        ]
+        shown = [m for m in BAR_METRICS if m in self.analysed][:4] or list(self.analysed[:4])
+        for m in shown:
+            st = sorted(((self.index(m, p)["ST"], p) for p in self.parameters), key=lambda x: -x[0])
+            lines.append(f"  {m}: total " + ", ".join(f"{p} {v:.2f}" for v, p in st))
+        if len(self.analysed) > len(shown):
+            lines.append(f"  and {len(self.analysed) - len(shown)} more metrics (to_pandas() has them all)")
+        if self.constant_metrics:
+            lines.append(f"  {len(self.constant_metrics)} constant over the sample")
+        if self.undefined_metrics:
+            lines.append(f"  {len(self.undefined_metrics)} undefined (not finite) for some design")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return short_repr(
+            self,
+            parameters=len(self.parameters),
+            metrics=len(self.metrics),
+            samples=self.samples,
+            replicates=self.replicates,
+        )
 
     def to_pandas(self):
         """The tidy table, columns exactly :data:`SOBOL_COLUMNS`."""

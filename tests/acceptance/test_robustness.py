@@ -63,7 +63,7 @@ def test_design_vehicle_equal_to_the_flown_one_changes_nothing(tmp_path):
     a, b = fly(plain), fly(named)
     assert a.status == b.status == "ok"
     assert np.array_equal(a.states, b.states) and np.array_equal(a.t, b.t)
-    sa, sb = a.summary(), b.summary()
+    sa, sb = a.to_dict(), b.to_dict()
     for k in ("max_position_error_m", "max_attitude_error_deg", "trim_frequency_hz", "max_rocking_deg"):
         assert sa[k] == sb[k], k
 

@@ -42,7 +42,7 @@ def test_cg_offset_along_z_hovers_on_the_truth_model(paper):
     mission = load_mission(CONFIGS / "hover_short.yaml")
     v = paper.replace(name="cg-z", cg=(0.0, 0.0, 0.2e-3))
     res = fly(replace(mission, vehicle=v, duration=0.5, initial=KICK))
-    s = res.summary()
+    s = res.to_dict()
     assert s["status"] == "ok", s["warnings"]
     assert s["max_position_error_m"] < 1e-3  # the mission allows 10 mm
     assert s["max_attitude_error_deg"] < 1.0  # the kick itself is 0.7 deg
@@ -57,7 +57,7 @@ def test_unequal_wings_hover_kicked_on_the_truth_model(paper):
     mission = load_mission(CONFIGS / "hover_short.yaml")
     v = paper.replace(name="asym", wing_left=WingOverride(chord=3.88e-3), cg=(0.0, 0.0, 0.2e-3))
     res = fly(replace(mission, vehicle=v, duration=0.6, initial=KICK))
-    s = res.summary()
+    s = res.to_dict()
     assert s["status"] == "ok", s["warnings"]
     assert s["max_position_error_m"] < 10e-3
     assert s["max_attitude_error_deg"] < 5.0

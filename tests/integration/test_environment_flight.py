@@ -56,7 +56,7 @@ def test_sensors_without_noise_change_nothing(hover, hover_still):
     res = fly(replace(hover, sensors=Sensors(seed=11)))
     _same_flight(hover_still, res)
     assert set(MEASURED_COLUMNS) <= set(res.history_columns())
-    assert res.summary()["sensors"]["readings"] > 10
+    assert res.to_dict()["sensors"]["readings"] > 10
 
 
 def _fly_reading(mission):
@@ -140,7 +140,7 @@ def test_turbulence_is_reproduced_by_its_seed():
     a, b, c = with_seed(1), with_seed(1), with_seed(2)
     np.testing.assert_array_equal(a.states, b.states)
     assert np.abs(a.states - c.states).max() > 1e-6
-    assert a.summary()["environment"]["turbulence"]["seed"] == 1
+    assert a.to_dict()["environment"]["turbulence"]["seed"] == 1
 
 
 def test_summary_manifest_and_columns_carry_the_environment(tmp_path):

@@ -1,0 +1,120 @@
+"""One result protocol (issue 20): every analysis result answers to_dict (JSON data whose keys
+are those of its command's JSON output), to_pandas, summary (text) and a short repr, on real
+results of two corners of the test fleet (39 Hz, lightest with the largest wings; 397 Hz,
+heaviest with the smallest, triangular wings) and on the paper vehicle."""
+
+import json
+from dataclasses import replace
+
+import pandas as pd
+import pytest
+
+import flapcli
+from flapcli import Result
+from flapcli.report.columns import describe, json_keys
+
+from ..acceptance.test_envelope import FLEET, box_vehicle
+from ..conftest import CONFIGS
+
+VEHICLES = ("lightest_largest_39Hz", "heaviest_smallest_397Hz")
+
+#: Every result class of the public API (a new one must be added to RESULTS below).
+RESULT_CLASSES = {getattr(flapcli, n) for n in flapcli.__all__ if n.endswith("Result") and n != "Result"} | {
+    flapcli.StabilityDerivatives
+}
+
+#: the command and file whose JSON keys each result's to_dict uses, and the key prefix there
+CLI_JSON = {
+    "DerivativesResult": ("derivatives", "summary.json", ""),
+    "StabilityDerivatives": ("derivatives", "summary.json", ""),
+    "RankResult": ("rank", "summary.json", ""),
+    "FlightResult": ("fly", "summary.json", ""),
+    "SobolResult": ("sweep", "summary.json", "sensitivity."),
+}
+
+
+def _vehicle(name):
+    return box_vehicle(name, *FLEET[name]) if name in FLEET else flapcli.paper_vehicle()
+
+
+@pytest.fixture(scope="module", params=VEHICLES)
+def results(request):
+    """One computed result of each kind for a fleet vehicle (a short flight: 0.1 s)."""
+    v = _vehicle(request.param)
+    mission = replace(flapcli.load_mission(CONFIGS / "hover_short.yaml"), vehicle=v, duration=0.1)
+    sweep = flapcli.load_sweep(CONFIGS / "sobol_wing.yaml")
+    sweep = replace(sweep, base=v, samples=16)
+    from flapcli.study.sweep import run_sweep
+
+    table = run_sweep(sweep)
+    table = getattr(table, "table", table)  # a SweepResult's table, or the DataFrame itself
+    return {
+        "DerivativesResult": flapcli.control_derivatives(v),
+        "StabilityDerivatives": flapcli.stability_derivatives(v),
+        "RankResult": flapcli.rank_analysis(v),
+        "FlightResult": flapcli.fly(mission),
+        "SobolResult": flapcli.sobol_indices(list(sweep.paths), table, sweep.samples, sweep.seed),
+    }
+
+
+def test_every_result_class_is_walked(results):
+    assert {type(r) for r in results.values()} >= RESULT_CLASSES - _LATER
+    for cls in RESULT_CLASSES - _LATER:
+        for method in ("to_dict", "to_pandas", "summary", "__repr__"):
+            assert method in vars(cls), f"{cls.__name__}.{method}"  # its own, not object's
+
+
+# the sweep and optimisation results are covered in test_study_result_protocol (after the split
+# of study/optimize); listed here so that the walk above knows they are not forgotten
+_LATER = {getattr(flapcli, n) for n in ("OptimizeResult",) if hasattr(flapcli, n)}
+
+
+@pytest.mark.parametrize("kind", list(CLI_JSON))
+def test_a_result_answers_the_protocol(results, kind):
+    res = results[kind]
+    assert isinstance(res, Result)
+    d = res.to_dict()
+    assert isinstance(d, dict) and d
+    # plain JSON data: strict JSON (no NaN) that reads back to the same object
+    assert json.loads(json.dumps(d, allow_nan=False)) == d
+    df = res.to_pandas()
+    assert isinstance(df, pd.DataFrame) and len(df) > 0
+    text = res.summary()
+    assert isinstance(text, str) and text.strip() and len(text) < 2000
+    r = repr(res)
+    assert r.startswith(type(res).__name__ + "(") and len(r) < 300, r
+    assert "array" not in r and "\n" not in r
+
+
+@pytest.mark.parametrize("kind", list(CLI_JSON))
+def test_to_dict_keys_are_the_commands_json_keys(results, kind):
+    """Every key of to_dict is a registered key of its command's JSON output (the column
+    registry), under the name the command uses."""
+    command, file, prefix = CLI_JSON[kind]
+    unknown = [k for k in json_keys(results[kind].to_dict()) if describe(command, file, prefix + k) is None]
+    assert not unknown
+
+
+def test_derivatives_to_dict_is_what_the_command_prints(results):
+    """derivatives --json is to_dict plus the command's extras, the same values under the same keys."""
+    from flapcli.analysis import input_output_scales
+    from flapcli.report.derivatives import derivatives_summary
+    from flapcli.report.io import to_json
+
+    res = results["DerivativesResult"]
+    printed = json.loads(to_json(derivatives_summary(res, "paper", scales=input_output_scales(res.vehicle))))
+    own = res.to_dict("paper")
+    assert {k: printed[k] for k in own} == own
+    assert printed["B_A1"] == own["B_A1_paper"] != own["B_A1_realizable"]
+
+
+def test_flight_to_pandas_is_the_timeseries(results):
+    from flapcli.sim import HISTORY_COLUMNS
+
+    res = results["FlightResult"]
+    df = res.to_pandas()
+    assert list(df.columns[: len(HISTORY_COLUMNS)]) == list(HISTORY_COLUMNS)
+    assert len(df) == len(res.t)
+    d = res.to_dict()
+    assert d["cycles"] == d["cycles_right_wing"] == res.n_cycles()
+    assert d["final_position_m"] == pytest.approx(df[["X", "Y", "Z"]].iloc[-1].tolist(), rel=0, abs=0)
