@@ -249,7 +249,7 @@ def write_optimize_report(
     """Write a result's files into ``folder`` (atomically, one by one); returns their names.
 
     ``optimum.yaml`` (when the result has a vehicle), ``history.csv`` (every evaluation),
-    ``convergence.csv``, ``summary.json`` (:meth:`OptimizeResult.to_summary`),
+    ``convergence.csv``, ``summary.json`` (:meth:`OptimizeResult.to_dict` with ``full``),
     ``pareto.csv`` (with a front) and the figures ``convergence.png``, ``landscape.png``,
     ``pareto.png``.
     """
@@ -261,7 +261,7 @@ def write_optimize_report(
         names.append("optimum.yaml")
     atomic_write_csv(folder / "history.csv", result.history_to_pandas())
     atomic_write_csv(folder / "convergence.csv", result.convergence_to_pandas())
-    atomic_write_json(folder / "summary.json", result.to_summary())
+    atomic_write_json(folder / "summary.json", result.to_dict(full=True))
     names += ["history.csv", "convergence.csv", "summary.json"]
     if result.pareto is not None:
         atomic_write_csv(folder / "pareto.csv", pareto_table(result))

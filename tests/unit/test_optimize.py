@@ -200,7 +200,7 @@ def test_contract_of_to_dict_and_json():
     assert set(d["constraints"]["s"]) == {"value", "min", "max", "active"}
     assert isinstance(d["evaluations"], int) and d["evaluations"] == len(r.history)
     json.loads(to_json(d))
-    s = r.to_summary()
+    s = r.to_dict(full=True)
     assert set(d) <= set(s)
     json.loads(to_json(s))
     df = r.to_pandas()
@@ -249,7 +249,7 @@ def test_evaluator_that_always_fails_gives_status_failed():
     r = optimize(CORNER, evaluate=boom, smooth_metrics={"f", "s"})
     assert r.status == "failed"
     assert r.x == {}
-    assert math.isnan(r.to_dict()["objective"]["value"])
+    assert r.to_dict()["objective"]["value"] is None  # JSON has no NaN (as --json prints it)
     assert (r.history_to_pandas()["status"] == "failed").all()
 
 

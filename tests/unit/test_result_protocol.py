@@ -4,6 +4,7 @@ results of two corners of the test fleet (39 Hz, lightest with the largest wings
 heaviest with the smallest, triangular wings) and on the paper vehicle."""
 
 import json
+import math
 from dataclasses import replace
 
 import pandas as pd
@@ -30,6 +31,7 @@ CLI_JSON = {
     "RankResult": ("rank", "summary.json", ""),
     "FlightResult": ("fly", "summary.json", ""),
     "SobolResult": ("sweep", "summary.json", "sensitivity."),
+    "OptimizeResult": ("optimize", "summary.json", ""),
 }
 
 
@@ -48,25 +50,26 @@ def results(request):
 
     table = run_sweep(sweep)
     table = getattr(table, "table", table)  # a SweepResult's table, or the DataFrame itself
+    # the least hover power within 10 % of the vehicle's own hover frequency (min_power.yaml's
+    # 110 Hz is out of reach of the 39 Hz corner)
+    problem = flapcli.load_optimize(CONFIGS / "min_power.yaml")
+    f0 = flapcli.hover_frequency(v) / (2 * math.pi)
+    problem = replace(problem, base=v, constraints=(flapcli.Constraint("hover_frequency_hz", min=0.9 * f0),))
     return {
         "DerivativesResult": flapcli.control_derivatives(v),
         "StabilityDerivatives": flapcli.stability_derivatives(v),
         "RankResult": flapcli.rank_analysis(v),
         "FlightResult": flapcli.fly(mission),
         "SobolResult": flapcli.sobol_indices(list(sweep.paths), table, sweep.samples, sweep.seed),
+        "OptimizeResult": flapcli.optimize(problem),
     }
 
 
 def test_every_result_class_is_walked(results):
-    assert {type(r) for r in results.values()} >= RESULT_CLASSES - _LATER
-    for cls in RESULT_CLASSES - _LATER:
+    assert {type(r) for r in results.values()} >= RESULT_CLASSES
+    for cls in RESULT_CLASSES:
         for method in ("to_dict", "to_pandas", "summary", "__repr__"):
             assert method in vars(cls), f"{cls.__name__}.{method}"  # its own, not object's
-
-
-# the sweep and optimisation results are covered in test_study_result_protocol (after the split
-# of study/optimize); listed here so that the walk above knows they are not forgotten
-_LATER = {getattr(flapcli, n) for n in ("OptimizeResult",) if hasattr(flapcli, n)}
 
 
 @pytest.mark.parametrize("kind", list(CLI_JSON))
@@ -118,3 +121,59 @@ def test_flight_to_pandas_is_the_timeseries(results):
     d = res.to_dict()
     assert d["cycles"] == d["cycles_right_wing"] == res.n_cycles()
     assert d["final_position_m"] == pytest.approx(df[["X", "Y", "Z"]].iloc[-1].tolist(), rel=0, abs=0)
+
+
+def test_optimize_summary_json_is_to_dict_full(results):
+    """summary.json keeps the --json contract and adds the report's details."""
+    res = results["OptimizeResult"]
+    assert res.feasible, res.summary()
+    full = res.to_dict(full=True)
+    assert {k: full[k] for k in res.to_dict()} == res.to_dict()
+    assert full["name"] == "min-power" and full["iterations"] == len(res.convergence)
+    unknown = [k for k in json_keys(full) if describe("optimize", "summary.json", k) is None]
+    assert not unknown
+
+
+def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatch):
+    """Each helper returns the figures the command writes, under its file names, drawn by
+    the same code (the PNGs are the same bytes), and writes nothing without a folder."""
+    from matplotlib.figure import Figure
+
+    from flapcli import plot
+    from flapcli.analysis import input_output_scales
+    from flapcli.report.derivatives import write_derivatives
+    from flapcli.report.figures import plt
+    from flapcli.report.flight import draw_flight_figures, figure_data
+    from flapcli.report.optimize import write_optimize_report
+    from flapcli.report.rank import write_rank
+    from flapcli.report.sensitivity import write_sensitivity_report
+
+    d, f = results["DerivativesResult"], results["FlightResult"]
+    cli = tmp_path / "cli"
+    cli.mkdir()
+    write_derivatives(cli, d, "realizable", scales=input_output_scales(d.vehicle))
+    write_rank(cli, results["RankResult"])
+    draw_flight_figures(cli, figure_data(f, f.mission))
+    write_sensitivity_report(cli, results["SobolResult"])
+    write_optimize_report(cli, results["OptimizeResult"])
+    helpers = {
+        plot.derivatives: d,
+        plot.rank: results["RankResult"],
+        plot.flight: f,
+        plot.sobol: results["SobolResult"],
+        plot.optimize: results["OptimizeResult"],
+    }
+    monkeypatch.chdir(tmp_path)
+    drawn = {}
+    for helper, res in helpers.items():
+        figs = helper(res)
+        assert figs and all(isinstance(fig, Figure) for fig in figs.values()), helper.__name__
+        drawn[helper.__name__] = sorted(figs)
+        plt.close("all")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cli"]  # nothing written
+    assert drawn["flight"] == sorted(["trajectory", "position", "attitude", "controls", "wing_forces"])
+    for helper, res in helpers.items():
+        out = tmp_path / helper.__name__
+        for name in helper(res, folder=out):
+            assert (out / f"{name}.png").read_bytes() == (cli / f"{name}.png").read_bytes(), name
+        plt.close("all")

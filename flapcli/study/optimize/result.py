@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...result import jsonable, short_repr
 from ...vehicle import Vehicle
 from .problem import ACTIVE_TOL, FD_STEP, FEASIBILITY_TOL, RESTORATION_MEASURE, Objective, OptimizeProblem
 
@@ -147,12 +148,16 @@ class OptimizeResult:
     def active_constraints(self) -> tuple[str, ...]:
         return tuple(c.metric for c in self.constraints if c.active)
 
-    def to_dict(self) -> dict:
-        """The summary contract: ``status``, ``objective`` {metric, value}, ``variables``
+    def to_dict(self, full: bool = False) -> dict:
+        """The summary contract (what ``flapcli optimize --json`` prints, beside the name,
+        method and message): ``status``, ``objective`` {metric, value}, ``variables``
         (path -> SI value), ``constraints`` (metric -> {value, min, max, active}),
         ``active_bounds`` (path -> low | high), ``evaluations``, ``no_effect`` (paths whose
         value is arbitrary), and for an infeasible result ``minimised`` (what the reported
-        design minimises, :data:`RESTORATION_MEASURE`)."""
+        design minimises, :data:`RESTORATION_MEASURE`). An undefined value is None.
+
+        ``full``: ``summary.json``, the contract plus the details a report keeps (name,
+        method, message, sense, tolerances, the full metric row, starts, Pareto front)."""
         d = {
             "status": self.status,
             "objective": {"metric": self.problem.objective.metric, "value": self.objective_value},
@@ -164,12 +169,8 @@ class OptimizeResult:
         }
         if self.status == "infeasible":
             d["minimised"] = RESTORATION_MEASURE
-        return d
-
-    def to_summary(self) -> dict:
-        """:meth:`to_dict` plus the details a report keeps (name, method, message, sense,
-        tolerances, the full metric row, starts, Pareto front)."""
-        d = self.to_dict()
+        if not full:
+            return jsonable(d)
         d.update(
             name=self.problem.name,
             method=self.method,
@@ -186,7 +187,38 @@ class OptimizeResult:
             d["influence"] = dict(self.landscape.influence)
         if self.pareto is not None:
             d["pareto"] = list(self.pareto.points)
-        return d
+        return jsonable(d)
+
+    def summary(self) -> str:
+        """A few lines: the status, the objective at the reported design, the design (SI),
+        what binds (bounds and constraints) and the evaluations it took."""
+        obj = self.problem.objective
+        what = f"{obj.sense}d to" if self.feasible else "at the least-violating design:"
+        lines = [
+            f"{self.status} ({self.method}): {obj.metric} {what} {self.objective_value:.6g} "
+            f"in {self.evaluations} evaluations"
+        ]
+        if self.x:
+            lines.append("design: " + ", ".join(f"{p} = {v:.6g}" for p, v in self.x.items()))
+        binds = [f"{p} at its {side} bound" for p, side in self.active_bounds.items()]
+        binds += [f"{c} active" for c in self.active_constraints]
+        if binds:
+            lines.append("binding: " + ", ".join(binds))
+        if self.no_effect:
+            lines.append("no effect (value arbitrary): " + ", ".join(self.no_effect))
+        if self.message and not self.feasible:
+            lines.append(self.message)
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return short_repr(
+            self,
+            status=self.status,
+            objective=self.problem.objective.metric,
+            value=self.objective_value,
+            method=self.method,
+            evaluations=self.evaluations,
+        )
 
     def to_pandas(self):
         """One row per objective, variable and constraint: kind, name, value, min, max,
