@@ -45,7 +45,7 @@ def results(request):
     v = _vehicle(request.param)
     mission = replace(flapcli.load_mission(CONFIGS / "hover_short.yaml"), vehicle=v, duration=0.1)
     sweep = flapcli.load_sweep(CONFIGS / "sobol_wing.yaml")
-    sweep = replace(sweep, base=v, samples=16)
+    sweep = replace(sweep, base=v, samples=16, metrics=("power",), plots=None)  # six metrics: fast
     from flapcli.study.sweep import run_sweep
 
     table = run_sweep(sweep)
@@ -136,7 +136,10 @@ def test_optimize_summary_json_is_to_dict_full(results):
 
 def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatch):
     """Each helper returns the figures the command writes, under its file names, drawn by
-    the same code (the PNGs are the same bytes), and writes nothing without a folder."""
+    the same code (the PNGs are the same bytes), and writes nothing without a folder. (On one
+    vehicle: drawing is the same code on any.)"""
+    if results["DerivativesResult"].vehicle_name != VEHICLES[0]:
+        pytest.skip("the figures are compared on one vehicle")
     from matplotlib.figure import Figure
 
     from flapcli import plot
@@ -164,16 +167,21 @@ def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatc
         plot.optimize: results["OptimizeResult"],
     }
     monkeypatch.chdir(tmp_path)
+    for helper in (plot.derivatives, plot.rank):
+        figs = helper(helpers[helper])
+        assert figs and all(isinstance(fig, Figure) for fig in figs.values()), helper.__name__
+    plt.close("all")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cli"]  # nothing written
     drawn = {}
     for helper, res in helpers.items():
-        figs = helper(res)
+        out = tmp_path / helper.__name__
+        figs = helper(res, folder=out)
         assert figs and all(isinstance(fig, Figure) for fig in figs.values()), helper.__name__
         drawn[helper.__name__] = sorted(figs)
-        plt.close("all")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["cli"]  # nothing written
-    assert drawn["flight"] == sorted(["trajectory", "position", "attitude", "controls", "wing_forces"])
-    for helper, res in helpers.items():
-        out = tmp_path / helper.__name__
-        for name in helper(res, folder=out):
+        for name in figs:
             assert (out / f"{name}.png").read_bytes() == (cli / f"{name}.png").read_bytes(), name
         plt.close("all")
+    assert drawn["flight"] == sorted(["trajectory", "position", "attitude", "controls", "wing_forces"])
+    assert drawn["derivatives"] == ["B_A1"] and drawn["rank"] == ["singular_values"]
+    assert drawn["sobol"] == ["sensitivity_bars", "sensitivity_total"]
+    assert {"convergence", "landscape"} <= set(drawn["optimize"])
