@@ -176,7 +176,8 @@ def test_readme_sequence_the_optimum_flies_the_paper_mission(tmp_path):
     leg = yaml.safe_load((folder / "paper_mission.yaml").read_text())
     leg.update(name="first-leg", duration="3 s", waypoints=leg["waypoints"][:2])
     (folder / "leg.yaml").write_text(yaml.safe_dump(leg, sort_keys=False))
-    fly = runner.invoke(app, ["fly", str(folder / "leg.yaml"), "--out", str(folder / "fly"), "--json"])
+    leg_args = ["fly", str(folder / "leg.yaml"), "--out", str(folder / "fly"), "--json", "--format", "none"]
+    fly = runner.invoke(app, leg_args)  # no figures: the claims are the flight's
     assert fly.exit_code == 0, fly.output
     s = json.loads(fly.stdout)
     assert s["status"] == "ok" and s["simulated_time_s"] == 3.0

@@ -136,7 +136,8 @@ def test_fleet_hovers_and_flies_two_legs(name):
 
 
 def _fly_cli(tmp_path, path):
-    res = runner.invoke(app, ["fly", str(path), "--json", "--out", str(tmp_path / "out")])
+    # no figures: the claims are the flight's (test_flight_figures.py draws them)
+    res = runner.invoke(app, ["fly", str(path), "--json", "--out", str(tmp_path / "out"), "--format", "none"])
     assert res.exit_code == 0, res.output
     return json.loads(res.stdout), res.stderr
 

@@ -23,7 +23,9 @@ def _fly(tmp_path, path, allocation=None):
         text = text.replace("vehicle: paper_vehicle.yaml", f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}")
         f = tmp_path / f"m_{allocation}.yaml"
         f.write_text(text)
-    res = runner.invoke(app, ["fly", str(f), "--json", "--out", str(tmp_path / "out")])
+    # no figures: the claims are the flight's (tests/integration/test_flight_figures.py draws them;
+    # drawing the paper mission's five costs more than flying it)
+    res = runner.invoke(app, ["fly", str(f), "--json", "--out", str(tmp_path / "out"), "--format", "none"])
     assert res.exit_code == 0, res.output
     return json.loads(res.stdout)
 

@@ -34,7 +34,9 @@ def test_paper_mission_in_the_real_world(tmp_path, case):
     text = text.replace("vehicle: paper_vehicle.yaml", f"vehicle: {CONFIGS / 'paper_vehicle.yaml'}")
     f = tmp_path / f"{case}.yaml"
     f.write_text(text + "\n" + CASES[case] + "\n")
-    res = runner.invoke(app, ["fly", str(f), "--json", "--out", str(tmp_path / "out"), "--format", "csv"])
+    # no figures: the claims are the flight's (test_flight_figures.py draws them)
+    args = ["fly", str(f), "--json", "--out", str(tmp_path / "out"), "--format", "csv,none"]
+    res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     d = json.loads(res.stdout)
     assert d["status"] == "ok", d["warnings"]
