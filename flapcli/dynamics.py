@@ -363,12 +363,14 @@ def rk4_interval(t0, y, h, n, wings, k, fixed_wrench, states, means):
     return t
 
 
-#: Why :func:`fly_events` returned.
-EV_DONE, EV_CYCLE, EV_FULL, EV_NONFINITE, EV_TILT, EV_GROUND, EV_SPEED = 0, 1, 2, 3, 4, 5, 6
+#: Why :func:`fly_events` returned (``EV_PAUSE``: its step budget ran out, mid-segment perhaps).
+EV_DONE, EV_CYCLE, EV_FULL, EV_NONFINITE, EV_TILT, EV_GROUND, EV_SPEED, EV_PAUSE = 0, 1, 2, 3, 4, 5, 6, 7
 
 
 @njit(cache=True)
-def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits, every, counter, rec, cum):
+def fly_events(
+    t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits, every, counter, rec, cum, pause
+):
     """Integrate from ``t`` through the stroke events of both wings until one of them ends its
     cycle (it needs a command), the flight ends, a stop rule fires, or the record buffer fills.
 
@@ -381,6 +383,13 @@ def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits,
     is recorded in ``rec`` (rows: time, state (13), wing angles (2), wrench (6)); ``counter[1]``
     is the number of rows filled. ``cum`` (21,) accumulates the integrals of state, wrench and
     power (flapping, into the air; truth model only).
+
+    ``pause`` (5,): ``[budget, i, n, h, pending]``. After ``budget`` steps (0: none) the call
+    returns ``EV_PAUSE``, keeping in ``pause[1:]`` where it is in the segment (its step ``i``
+    of ``n`` of size ``h``, and the recorded row waiting for its wrench), so that the next call
+    goes on bit for bit as if it had not returned: a fine flight (4000 steps x 400 elements,
+    seconds per segment) comes back to Python, which honours a stop request, several times a
+    second.
 
     Returns
     -------
@@ -397,18 +406,29 @@ def fly_events(t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits,
     cap = rec.shape[0]
     pending = -1  # row waiting for the wrench at its state (the next step's first stage)
     cos_tilt = math.cos(limits[0])
+    budget = int(pause[0])
+    taken = 0
     while True:
         t_next = min(bounds[0, seg[0] + 1], bounds[1, seg[1] + 1], duration)
-        n = max(1, int(math.floor((t_next - t) / h_nom + 0.5)))  # steps of h_nom on average
-        if counter[1] + n // every + 2 > cap:
-            return t, EV_FULL
-        h = (t_next - t) / n
+        if pause[1] > 0:  # a segment the last call paused in: its steps, size and pending row
+            i0, n, h, pending = int(pause[1]), int(pause[2]), pause[3], int(pause[4])
+            pause[1] = 0.0
+        else:
+            i0 = 0
+            n = max(1, int(math.floor((t_next - t) / h_nom + 0.5)))  # steps of h_nom on average
+            if counter[1] + n // every + 2 > cap:
+                return t, EV_FULL
+            h = (t_next - t) / n
         for w in range(2):
             for j in range(6):
                 wings[w, j] = seg_params[w, seg[w], j]
         for j in range(6):
             fx[j] = fixed[0, j] + fixed[1, j]
-        for i in range(n):
+        for i in range(i0, n):
+            if budget > 0 and taken >= budget:
+                pause[1], pause[2], pause[3], pause[4] = i, n, h, pending
+                return t, EV_PAUSE
+            taken += 1
             _rk4_step(t, y, h, wings, k, fx, K, W, tmp, cum)
             if pending >= 0:
                 for j in range(6):

@@ -9,7 +9,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import warnings
+from collections.abc import Callable, Iterator
 
 
 class OutputError(Exception):
@@ -52,3 +54,23 @@ class StopFlag:
 
     def __call__(self) -> bool:
         return self.signal is not None
+
+
+#: The stop requests of this process that code not handed one polls (:func:`stop_requested`)
+_REQUESTS: list[Callable[[], bool]] = []
+
+
+@contextlib.contextmanager
+def stop_requests(flag: Callable[[], bool]) -> Iterator[None]:
+    """While open, :func:`stop_requested` is true once ``flag()`` is: the flights a controller
+    design makes for itself (identification, trim) stop with the run that asked for them."""
+    _REQUESTS.append(flag)
+    try:
+        yield
+    finally:
+        _REQUESTS.remove(flag)
+
+
+def stop_requested() -> bool:
+    """Whether a stop request open in this process (:func:`stop_requests`) is set."""
+    return any(f() for f in _REQUESTS)

@@ -28,6 +28,7 @@ from .dynamics import (
     EV_CYCLE,
     EV_DONE,
     EV_FULL,
+    EV_PAUSE,
     MODEL_AVERAGED,
     MODEL_TRUTH,
     KernelArgs,
@@ -45,6 +46,7 @@ from .dynamics import (
     wrench_at,
 )
 from .environment import AirField, Environment, air_field
+from .errors import stop_requested
 from .geometry import gauss_legendre
 from .kinematics import StrokeCycle
 from .mission import InitialConditions, SimulationSettings  # noqa: F401 - re-exported
@@ -362,6 +364,11 @@ class FlightResult:
 #: (s); inertial position X, Y, Z (m); inertial and body velocities (m/s); Z-Y-X Euler angles;
 #: body rates p, q, r (rad/s); stroke angles of the right and left wings; body-frame
 #: aerodynamic forces (N) and moments (N m). Commanded histories follow in closed-loop flights.
+#: Steps x blade elements the compiled loop takes before it comes back to Python (where a stop
+#: request is honoured): about 0.1-0.3 s of a fine flight. A wingbeat of an ordinary one (48
+#: steps x 12 elements) is far below it, so that the loop never pauses there.
+PAUSE_STEP_ELEMENTS = 50_000
+
 HISTORY_COLUMNS = (
     "time", "X", "Y", "Z", "VX", "VY", "VZ", "u", "v", "w", "roll_deg", "pitch_deg", "yaw_deg",
     "p", "q", "r", "phi_R_deg", "phi_L_deg", "Fx", "Fy", "Fz", "Mx", "My", "Mz",
@@ -639,7 +646,7 @@ class Flight:
         make_observer = getattr(controller, "history_observer", None)
         self.observer = make_observer() if make_observer is not None else None
         self.state0 = state0
-        self.should_stop = should_stop if should_stop is not None else (lambda: False)
+        self.should_stop = should_stop if should_stop is not None else stop_requested
         self.controller = controller
         self.duration = duration
         self.initial = initial
@@ -671,6 +678,9 @@ class Flight:
         self.bounds = np.full((2, 4), math.inf)
         self.seg = np.zeros(2, dtype=np.int64)
         self.fixed = np.zeros((2, 6))
+        # the compiled loop comes back after this many steps (see fly_events' pause)
+        budget = max(1, PAUSE_STEP_ELEMENTS // max(1, settings.blade_elements))
+        self.pause = np.array([budget, 0.0, 0.0, 0.0, -1.0])
 
     # ------------------------------------------------------------------ steps
     def start_cycle(self, o: WingOscillator) -> None:
@@ -756,10 +766,15 @@ class Flight:
                 rec.counter,
                 rec.buffer,
                 self.cum,
+                self.pause,
             )
             self.t = t
             if code == EV_FULL:
                 rec.flush()
+                continue
+            if code == EV_PAUSE:
+                if self.should_stop():
+                    return "interrupted", f"interrupted at t = {self.t:.4f} s"
                 continue
             if code != EV_DONE and code != EV_CYCLE:
                 return "diverged", stop_reason(self.y, t, s) or f"non-finite state at t = {t:.4f} s"
@@ -844,6 +859,8 @@ class Flight:
             status, reason = self._loop()
         except KeyboardInterrupt:
             status, reason = "interrupted", f"interrupted at t = {self.t:.4f} s"
+            if self.recorder.rows_recorded == 0 and self.recorder.counter[1] == 0:
+                self._record_now()  # stopped on its way to the orbit: its state is the history
         except FloatingPointError as exc:
             status, reason = "diverged", f"{exc} at t = {self.t:.4f} s"
         finally:
@@ -903,6 +920,7 @@ def warm_up() -> float:
         fly_events(
             0.0, y.copy(), 2e-5, 1e-5, params, bounds, np.zeros(2, dtype=np.int64), np.zeros((2, 6)), k,
             limits, 1, np.zeros(2, dtype=np.int64), np.empty((64, 22)), np.zeros(21),
+            np.array([0.0, 0.0, 0.0, 0.0, -1.0]),
         )  # fmt: skip
         wrench_at(0.0, y, params[:, 0], k, np.zeros(6), np.empty(6))
     dt = time.perf_counter() - t0

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import StopFlag
+from ..errors import StopFlag, stop_requests
 from .io import run_folder
 from .tables import TABLE_FORMATS
 
@@ -112,7 +112,8 @@ def run_fly_job(
         try:
             _stage(manifest, "designing the controller")
             try:
-                controller = build_controller(mission)
+                with stop_requests(stop):  # its identification flights poll the stop request
+                    controller = build_controller(mission)
             except KeyboardInterrupt:  # a second Ctrl-C, or the identification flights were stopped
                 stop.set(stop.signal or 2)
                 controller = None

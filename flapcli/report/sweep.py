@@ -151,7 +151,7 @@ class ResultsCSV:
         return pd.read_csv(io.BytesIO(data), keep_default_na=False, na_values=[""], dtype={"design_id": str})
 
     @staticmethod
-    def done_designs(path: Path, columns: list[str], expected: dict[int, str]) -> set[int]:
+    def done_designs(path: Path, columns: list[str], expected: dict[int, str], should_stop=None) -> set[int]:
         """The design indices already in ``path``, after checking every row can be trusted.
 
         A row is trusted when the header is this sweep's, the row has every column, its
@@ -159,6 +159,9 @@ class ResultsCSV:
         one of ``ok``, ``invalid``, ``failed``, and no design (index) appears twice; two designs
         may share an id (a Sobol' sample of discrete values repeats designs). The last line may
         be cut short by a kill; it is dropped.
+
+        ``should_stop`` is polled as the file is read: a stop request raises KeyboardInterrupt
+        (nothing is written while reading).
 
         Raises
         ------
@@ -177,6 +180,8 @@ class ResultsCSV:
         i_index, i_id, i_status = (columns.index(c) for c in ("design_index", "design_id", "status"))
         seen: set[int] = set()
         for lineno, row in enumerate(reader, start=2):
+            if should_stop is not None and lineno % 4096 == 0 and should_stop():
+                raise KeyboardInterrupt
             where = f"{path}:{lineno}"
             if len(row) != len(columns):
                 raise OutputError(f"{where}: {len(row)} fields, expected {len(columns)}; refusing to resume")

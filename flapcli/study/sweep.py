@@ -226,6 +226,14 @@ def nominal_controller(spec: SweepSpec):
         ) from None
 
 
+def is_timeout(exc: BaseException) -> bool:
+    """Whether ``exc`` is a timeout of a Dask wait or connect (asyncio's TimeoutError is the
+    builtin one only from Python 3.11)."""
+    import asyncio
+
+    return isinstance(exc, (TimeoutError, asyncio.TimeoutError))
+
+
 DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
 
 
@@ -297,7 +305,9 @@ def connect_dask(address: str):
             f"--dask: no Dask scheduler answered at {address} within {DASK_CONNECT_TIMEOUT_S + 3.0:g} s"
         )
     exc = made.get("error")
-    if isinstance(exc, (OSError, TimeoutError, ValueError, TypeError)):  # ssl.SSLError is an OSError
+    if isinstance(exc, (OSError, ValueError, TypeError)) or (
+        exc is not None and is_timeout(exc)
+    ):  # ssl.SSLError is an OSError
         raise OutputError(f"--dask: cannot reach a scheduler at {address} ({type(exc).__name__})") from None
     if exc is not None:
         raise exc
@@ -341,8 +351,16 @@ def execute_sweep(
     if spec.nominal_design and pending:
         import time
 
+        from ..errors import stop_requests
+
         t0 = time.perf_counter()
-        controller = nominal_controller(spec)
+        try:
+            with stop_requests(stop):  # its identification flights poll the stop request
+                controller = nominal_controller(spec)
+        except KeyboardInterrupt:
+            if stop():
+                return False
+            raise
         if timings is not None:
             timings["nominal_design_s"] = time.perf_counter() - t0
 
@@ -367,8 +385,10 @@ def execute_sweep(
                     return False
                 try:
                     done, _ = wait(list(remaining), timeout=0.25, return_when="FIRST_COMPLETED")
-                except TimeoutError:  # dask's wait raises where concurrent.futures' returns
-                    continue
+                except Exception as exc:  # dask's wait raises where concurrent.futures' returns
+                    if is_timeout(exc):
+                        continue
+                    raise
                 for fut in done:
                     remaining.discard(fut)
                     handle(fut.result())
