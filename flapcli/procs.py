@@ -42,12 +42,32 @@ def safe_path_children() -> Iterator[None]:
     """While this is open, Python children (multiprocessing's spawn and forkserver workers, its
     resource tracker) start in safe-path mode (``PYTHONSAFEPATH``, Python 3.11+): their
     ``python -c`` bootstrap does not put the working folder first on ``sys.path`` before
-    multiprocessing sets the parent's (trusted) path."""
+    multiprocessing sets the parent's (trusted) path.
+
+    Python 3.10 has no safe-path mode: there the children start isolated (``-I``, among the
+    interpreter flags multiprocessing gives every child it starts), so that a ``pickle.py``
+    or ``socket.py`` in the working folder is not imported by the bootstrap; multiprocessing
+    then sets the parent's ``sys.path`` (flapcli, its libraries) before anything else."""
     old = os.environ.get("PYTHONSAFEPATH")
     os.environ["PYTHONSAFEPATH"] = "1"
+    restore = None
+    if sys.version_info < (3, 11):
+        from multiprocessing import util
+
+        flags = restore = util._args_from_interpreter_flags
+
+        def isolated() -> list[str]:
+            args = flags()
+            return args if "-I" in args else [*args, "-I"]
+
+        util._args_from_interpreter_flags = isolated  # type: ignore[assignment]
     try:
         yield
     finally:
+        if restore is not None:
+            from multiprocessing import util
+
+            util._args_from_interpreter_flags = restore  # type: ignore[assignment]
         if old is None:
             os.environ.pop("PYTHONSAFEPATH", None)
         else:

@@ -23,9 +23,15 @@ FLAPCLI = str(Path(sys.executable).parent / "flapcli")
 PLANTED = ("json", "numpy", "matplotlib")
 
 
-def _plant(folder: Path) -> Path:
+#: Standard-library modules multiprocessing's bootstrap imports (before it sets the parent's
+#: sys.path): on Python 3.10, which has no safe-path mode, a spawned worker imported them from
+#: the working folder until the children started isolated (-I)
+BOOTSTRAP = ("pickle", "socket", "selectors")
+
+
+def _plant(folder: Path, names: tuple = PLANTED) -> Path:
     """Planted modules in ``folder``: importing one writes ``folder/MARK_<name>`` and fails."""
-    for name in PLANTED:
+    for name in names:
         (folder / f"{name}.py").write_text(
             f"open({str(folder / ('MARK_' + name))!r}, 'w').write('imported')\n"
             f"raise SystemExit('the planted {name}.py ran')\n"
@@ -67,8 +73,9 @@ def test_fly_with_planted_modules_runs_none_of_them(tmp_path):
 
 @pytest.mark.slow
 def test_sweep_pool_with_planted_modules_runs_none_of_them(tmp_path):
-    """Flown metrics run in spawned workers (a fresh interpreter each)."""
-    _plant(tmp_path)
+    """Flown metrics run in spawned workers (a fresh interpreter each), which import nothing
+    from the folder, not even in multiprocessing's bootstrap, on every supported Python."""
+    _plant(tmp_path, PLANTED + BOOTSTRAP)
     (tmp_path / "hover.yaml").write_text(
         "vehicle: veh.yaml\nduration: 0.05 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
         "simulation: {model: averaged}\n"
