@@ -89,10 +89,44 @@ def _err(msg: str) -> None:
     typer.echo(safe(msg), err=True)
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    from .errors import OutsideFolderNote
+_NUMERIC: dict = {"seen": [], "keys": []}  # numpy's floating-point warnings of this command
+_NUMPY_FP = re.compile(r"(overflow|invalid value|divide by zero|underflow) encountered in \w+")
+_WARNED_KEY = re.compile(r"^(\S+:\d+: [\w.\[\]]+): ")
 
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    from .errors import OutsideFolderNote, PlausibilityWarning
+
+    text = str(message)
+    if issubclass(category, RuntimeWarning) and _NUMPY_FP.fullmatch(text):
+        # numpy's words alone say nothing a user can act on: one line at the end (numeric_note)
+        if text not in _NUMERIC["seen"]:
+            _NUMERIC["seen"].append(text)
+        return
+    if issubclass(category, PlausibilityWarning) and (m := _WARNED_KEY.match(text)):
+        _NUMERIC["keys"].append(m.group(1))
     _err(f"{'note' if issubclass(category, OutsideFolderNote) else 'warning'}: {message}")
+
+
+def _numeric_note() -> None:
+    """The floating-point trouble numpy reported during the command, once, in a user's terms:
+    what happened, and which of the inputs warned about are the likely cause."""
+    seen, keys = _NUMERIC["seen"], _NUMERIC["keys"]
+    if not seen:
+        return
+    kinds = (("overflowed", "overflow"), ("divided by zero", "divide"), ("gave nan", "invalid"))
+    what = [w for w, key in kinds if any(key in x for x in seen)]
+    shown = "; ".join(seen[:2]) + (f"; {len(seen) - 2} more" if len(seen) > 2 else "")
+    cause = (
+        f"the values warned about ({', '.join(keys[:3])}{', ...' if len(keys) > 3 else ''})"
+        if keys
+        else "the input's numbers"
+    )
+    _err(
+        f"warning: the arithmetic {' and '.join(what) or 'lost precision'} (numpy: {shown}): "
+        f"{cause} lie far outside the model's range; results may be inf or nan"
+    )
+    seen.clear()
 
 
 def _first_line(exc: BaseException) -> str:
@@ -141,15 +175,22 @@ def handle_errors(fn):
     def wrapper(*args, **kwargs):
         import warnings
 
-        from .config import ConfigError
+        from .config import ConfigError, Problem
         from .errors import OutputError, RunError
 
         _WARNINGS_PRINTED[0] = 0
+        _NUMERIC["seen"], _NUMERIC["keys"] = [], []
         with warnings.catch_warnings():
             warnings.simplefilter("always", UserWarning)
             warnings.showwarning = _show_warning
             try:
-                return fn(*args, **kwargs)
+                if isinstance(kwargs.get("out"), _EmptyOut):
+                    msg = "is empty; give a folder (--out . for the current one)"
+                    raise ConfigError([Problem("--out", "", msg)])
+                try:
+                    return fn(*args, **kwargs)
+                finally:  # before the error line of a failure, which points at it
+                    _numeric_note()
             except (typer.Exit, typer.Abort, SystemExit):
                 raise
             except ConfigError as exc:
@@ -218,6 +259,10 @@ def stop_on_signals():
 
 
 _CONSOLE = [False]  # set by run(): this process is the flapcli command (not a library user)
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 def _exit_interrupted(signum, frame) -> None:
@@ -377,10 +422,14 @@ VehicleArg = Annotated[
 ]
 
 
+class _EmptyOut(type(Path())):  # type: ignore[misc]
+    """``--out ''``: refused by the command's error boundary, in one line naming --out."""
+
+
 def _out_path(text: str) -> Path:
     """``--out`` as given: an empty value is refused (it used to mean the current folder)."""
     if not text.strip():
-        raise typer.BadParameter("is empty; give a folder (--out . for the current one)")
+        return _EmptyOut(".")
     return Path(text)
 
 
@@ -959,6 +1008,7 @@ def sweep(
     and for lhs and random samples statistics.csv (mean, sigma, percentiles, correlations).
     """
     from .config import ConfigError, Problem, load_sweep, sweep_to_dict
+    from .errors import RunError
     from .report.io import plan_output, to_json
     from .report.sweep_job import SweepMismatch, cpu_count, run_sweep_job
 
@@ -1016,6 +1066,11 @@ def sweep(
         )
         raise typer.Exit(EXIT_INTERRUPTED)
     summary = res.summary
+    if res.all_invalid is not None:  # a study of nothing: the sample or grid is wrong
+        raise RunError(
+            f"{spec_file}: every one of the {summary['designs']} designs is invalid (the first: "
+            f"{res.all_invalid}); check the parameters' ranges (rows in {res.results})"[:400]
+        )
     if json_:
         typer.echo(to_json(summary))
         return
@@ -1369,6 +1424,8 @@ def run() -> None:
     drop_working_folder_from_path()
     os.environ["PYTHONSAFEPATH"] = "1"
     _CONSOLE[0] = True
+    # SIGTERM before a command's own handler (loading its files) stops it as Ctrl-C does
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         app(prog_name="flapcli")
         code: int = 0

@@ -71,6 +71,43 @@ def vehicle_plausibility(v: Vehicle) -> list[tuple[str, str]]:
             x = getattr(wing, k) if wing is not None else math.nan
             if not math.isnan(x) and not 1e-3 <= x <= 1.0:
                 out.append((f"{key}.{k}", f"{x:g} m is outside 1 mm - 1 m (a unit slip?)"))
+    for k in ("height", "width", "depth"):
+        x = getattr(v.body, k)
+        if math.isfinite(x) and not 1e-4 <= x <= 1.0:
+            out.append((f"body.{k}", f"{x:g} m is outside 0.1 mm - 1 m (a unit slip?)"))
+    roots = (("wing_root", v.wing_root), ("wing_root_left", v.wing_root_left))
+    for key, p in roots:
+        d = math.dist(p, (0.0, 0.0, 0.0)) if p is not None else math.nan
+        if math.isfinite(d) and d > 1.0:
+            out.append((key, f"{d:.4g} m from the body's centre, beyond 1 m (a unit slip?)"))
+    if v.inertia is not None and all(math.isfinite(x) and x > 0 for x in v.inertia):
+        b = v.body
+        box = [v.mass * (b.width**2 + b.depth**2) / 12, v.mass * (b.height**2 + b.depth**2) / 12]
+        box.append(v.mass * (b.height**2 + b.width**2) / 12)
+        for axis, given, ref in zip("xyz", v.inertia, box, strict=True):
+            if math.isfinite(ref) and ref > 0 and not 1e-3 <= given / ref <= 1e3:
+                out.append(
+                    (
+                        "inertia",
+                        f"I{axis * 2} = {given:g} kg m^2 is {given / ref:.3g} x the uniform box's "
+                        f"{ref:.3g} kg m^2 (its mass in its box), outside 0.001 - 1000 x (a unit slip?)",
+                    )
+                )
+                break
+    plausible = (
+        ("air_viscosity", v.air_viscosity, 1e-6, 1e-3, "Pa s", "air: 1.8e-05 Pa s"),
+        ("air_density", v.air_density, 1e-2, 20.0, "kg/m^3", "air at sea level: 1.225 kg/m^3"),
+        ("gravity", v.gravity, 0.1, 100.0, "m/s^2", "the Earth's: 9.81 m/s^2"),
+        ("inertia_scale", v.inertia_scale, 0.1, 10.0, "", "a factor on the moments of inertia"),
+        ("scaling.force", v.scaling.force, 1e-9, 1e3, "N", ""),
+        ("scaling.moment", v.scaling.moment, 1e-12, 1e2, "N m", ""),
+        ("scaling.bobweight_travel", v.scaling.bobweight_travel, 1e-6, 0.1, "m", ""),
+    )
+    for key, x, lo, hi, unit, note in plausible:
+        if math.isfinite(x) and not lo <= x <= hi:
+            u = f" {unit}" if unit else ""
+            why = f"({note}; a unit slip?)" if note else "(a unit slip?)"
+            out.append((key, f"{x:g}{u} is outside {lo:g} - {hi:g}{u} {why}"))
     k = v.aero.induced_power_factor
     if not 1.0 <= k <= 3.0:
         out.append(
@@ -299,6 +336,13 @@ def read_mission(r: Reader, doc: Document, data=None, path: tuple = ()) -> Missi
         d = math.dist(p, (0.0, 0.0, 0.0))
         if d > 1000.0:
             r.warn(path + tuple(_split_key(key)), f"{d:.4g} m from the origin (a unit slip?)")
+    f0 = hover_frequency(m.vehicle) / (2 * math.pi)
+    if math.isfinite(f0) and f0 > 0 and m.duration * f0 < 1.0:
+        r.warn(
+            path + ("duration",),
+            f"{m.duration:g} s is shorter than one wingbeat ({1e3 / f0:.3g} ms at hover): nothing "
+            "is flown but the start (a unit slip?)",
+        )
     source, escapes = found.get("source", "inline"), found.get("escapes", False)
     return replace(m, vehicle_source=source, vehicle_path_escapes=escapes)
 

@@ -45,6 +45,8 @@ class SweepOutcome:
     evaluated: int
     pending: int
     summary: dict | None = None
+    #: when every design is invalid (inadmissible): the first one's reason
+    all_invalid: str | None = None
 
 
 def result_columns(spec) -> list[str]:
@@ -106,7 +108,7 @@ def run_sweep_job(
         done: set[int] = set()
         if resume and results.exists():
             expected = {i: design_id(d) for i, d in designs}
-            done = ResultsCSV.done_designs(results, cols, expected)
+            done = ResultsCSV.done_designs(results, cols, expected, should_stop=stop)
         # by index: designs may repeat (a Sobol' sample of discrete values, a grid listing a
         # value twice), so an id alone does not say which of them is done
         pending = [(i, d) for i, d in designs if i not in done]
@@ -224,7 +226,12 @@ def _run(
         atomic_savefig(folder / f"{name}.png", fig, formats)
         close(fig)
     manifest.finish("complete")
-    return SweepOutcome("complete", folder, results, done[0], len(pending), summary)
+    all_invalid = None
+    if len(df) and bool((df["status"] == "invalid").all()):
+        all_invalid = str(df["reason"].iloc[0])
+        manifest.data["notes"].append(f"every design is invalid (the first: {all_invalid})"[:300])
+        manifest.write()
+    return SweepOutcome("complete", folder, results, done[0], len(pending), summary, all_invalid)
 
 
 #: fly_status values whose share of the flights a flight sweep reports (others are counted too)
