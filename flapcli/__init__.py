@@ -19,7 +19,7 @@ A flight (:func:`fly`), a sweep (:func:`run_sweep`), Sobol' indices (:func:`sobo
 an optimisation (:func:`optimize`) take the specs their files load into::
 
     flight = flapcli.fly(flapcli.load_mission("configs/hover.yaml"))       # FlightResult
-    df = flapcli.run_sweep(flapcli.load_sweep("configs/sweep_wing.yaml"))  # pandas DataFrame
+    sweep = flapcli.run_sweep(flapcli.load_sweep("configs/sweep_wing.yaml"))  # SweepResult
     best = flapcli.optimize(flapcli.load_optimize("configs/min_power.yaml"))  # OptimizeResult
 
 Every result answers the same calls (:class:`Result`): ``to_dict()`` (JSON data, SI),
@@ -95,6 +95,7 @@ _API = {
     "CycleRecord": "sim",
     # design studies
     "run_sweep": "study.sweep",
+    "SweepResult": "study.sweep",
     "sobol_indices": "study.sensitivity",
     "SobolResult": "study.sensitivity",
     "optimize": "study.optimize",

@@ -11,6 +11,7 @@ helper                     result                                             th
 :func:`derivatives`        :func:`flapcli.control_derivatives`                ``derivatives``
 :func:`rank`               :func:`flapcli.rank_analysis`                      ``rank``
 :func:`flight`             :func:`flapcli.fly` (or :func:`flapcli.simulate`)  ``fly``
+:func:`sweep`              :func:`flapcli.run_sweep`                          ``sweep``
 :func:`sobol`              :func:`flapcli.sobol_indices`                      ``sweep`` (sobol)
 :func:`optimize`           :func:`flapcli.optimize`                           ``optimize``
 =========================  =================================================  ==================
@@ -107,6 +108,21 @@ def flight(
 
     data = figure_data(result, mission if mission is not None else getattr(result, "mission", None))
     return _collect(flight_figures(data, None, names), folder, formats, tight=False)
+
+
+def sweep(result, *, folder=None, formats: tuple[str, ...] = ("png",)) -> dict[str, Any]:
+    """The figures ``flapcli sweep`` draws of a :class:`~flapcli.study.sweep.SweepResult`
+    (:func:`flapcli.run_sweep`): by design, histograms, correlations and scatter plots of a
+    sampled sweep, line plots or heat maps of a grid, and for a sobol sweep the metrics against
+    each parameter with the Sobol' indices' figures (:func:`sobol`)."""
+    _pyplot()
+    from .report.sweep import sweep_figures
+
+    figs = _collect(sweep_figures(result.table, result.spec, result.statistics), folder, formats)
+    sensitivity = result.sensitivity()
+    if sensitivity is not None:
+        figs.update(sobol(sensitivity, folder=folder, formats=formats))
+    return figs
 
 
 def sobol(result, *, folder=None, formats: tuple[str, ...] = ("png",)) -> dict[str, Any]:

@@ -249,8 +249,6 @@ def design_models() -> dict:
 def tolerance_study(workers: int = 2) -> dict:
     """configs/tolerance_study.yaml (one nominal controller, 64 flights): the share of the flights
     per status and the percentiles of their tracking errors, as its summary gives them."""
-    import pandas as pd
-
     from flapcli.config import load_sweep
     from flapcli.report.sweep_job import flight_summary
     from flapcli.study.designs import generate_designs
@@ -258,9 +256,8 @@ def tolerance_study(workers: int = 2) -> dict:
 
     spec = load_sweep(ROOT / "configs" / "tolerance_study.yaml")
     t0 = time.perf_counter()
-    df = run_sweep(spec, workers=workers)
+    df = run_sweep(spec, workers=workers).table
     elapsed = time.perf_counter() - t0
-    df = pd.DataFrame(df)
     s = flight_summary(spec, df, len(generate_designs(spec)), elapsed, {})
     return {
         "parameters": list(spec.paths),

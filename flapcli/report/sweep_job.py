@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..errors import StopFlag
 from ..study.designs import design_id, generate_designs
-from ..study.sweep import evaluate_batch, execute_sweep, summarize
+from ..study.sweep import SweepResult, evaluate_batch, execute_sweep
 from .io import (
     Manifest,
     RunLock,
@@ -184,15 +184,10 @@ def _run(
         manifest.finish("interrupted", partial=True, reason="interrupted (Ctrl-C or SIGTERM)")
         return SweepOutcome("interrupted", folder, results, done[0], len(pending))
     csvw.finalize_sorted()
-    df = ResultsCSV.read(results)
-    fixed = ("design_index", "design_id", *spec.paths, "status", "reason")
-    metric_cols = [c for c in cols if c not in fixed and df[c].dtype.kind in "fi"]
+    res = SweepResult(spec, ResultsCSV.read(results), elapsed, workers, dask, done[0])
+    df = res.table
     plotted, constant = plotted_metrics(spec, df)
-    stats = None
-    if spec.sampled:
-        from ..study.sweep import sample_statistics
-
-        stats = sample_statistics(df, list(spec.paths), [c for c in metric_cols if df[c].notna().any()])
+    stats = res.statistics
     flights = (
         flight_summary(spec, df, done[0], elapsed, manifest.data["timings_s"])
         if "fly" in spec.metrics
@@ -203,13 +198,7 @@ def _run(
             stats = _with_fractions(stats, flights["fly_status_fractions"], flights["flights"])
         atomic_write_csv(folder / "statistics.csv", stats)
     summary = {
-        "designs": len(df),
-        "status_counts": df["status"].value_counts().to_dict(),
-        "elapsed_s": elapsed,
-        "designs_per_second": done[0] / elapsed if elapsed > 0 else None,
-        "workers": workers if not dask else None,
-        "dask": dask,
-        "best_worst": summarize(df, metric_cols, list(spec.paths)),
+        **res.to_dict(),
         "plotted_metrics": plotted,
         "constant_metrics": constant,
         "results": str(results),
@@ -220,7 +209,7 @@ def _run(
     from .figures import close
 
     if spec.design == "sobol":
-        summary["sensitivity"] = _sensitivity(spec, df, metric_cols, folder, formats)
+        summary["sensitivity"] = _sensitivity(res, folder, formats)
     atomic_write_json(folder / "summary.json", summary)
     for name, fig in sweep_figures(df, spec, stats):
         atomic_savefig(folder / f"{name}.png", fig, formats)
@@ -293,17 +282,15 @@ def _with_fractions(stats, fractions: dict, n: int):
     return pd.concat([stats, pd.DataFrame(rows)], ignore_index=True).reindex(columns=stats.columns)
 
 
-def _sensitivity(spec, df, metric_cols: list[str], folder: Path, formats=("png",)) -> dict:
-    """Sobol' indices of every numeric metric of a complete sobol sweep (rows in design
-    order): sensitivity.csv and its figures; what the summary says about them."""
-    from ..study.sensitivity import sobol_indices
+def _sensitivity(res, folder: Path, formats=("png",)) -> dict:
+    """Sobol' indices of every numeric metric of a complete sobol sweep
+    (:meth:`~flapcli.study.sweep.SweepResult.sensitivity`): sensitivity.csv and its figures;
+    what the summary says about them."""
     from .sensitivity import write_sensitivity_report
 
-    cols = [c for c in metric_cols if df[c].notna().any()]  # an all-empty column is no metric
-    table = df.sort_values("design_index")[["design_index", *spec.paths, *cols]]
-    res = sobol_indices(list(spec.paths), table, spec.samples, spec.seed)
-    files = write_sensitivity_report(folder, res, formats=formats)
-    return {**res.to_dict(), "files": files}
+    sobol = res.sensitivity()
+    files = write_sensitivity_report(folder, sobol, formats=formats)
+    return {**sobol.to_dict(), "files": files}
 
 
 def cpu_count() -> int:

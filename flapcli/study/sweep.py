@@ -12,13 +12,17 @@ from __future__ import annotations
 import math
 import os
 import threading
+import time
 import traceback
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 
 from ..procs import die_with_parent, safe_path_children
+from ..result import jsonable, short_repr
 from ..vehicle import Vehicle
 from .designs import design_id, generate_designs
 from .parameters import MISSION_PARAMETERS, PARAMETER_KINDS, design_problems, vehicle_parameters
@@ -349,8 +353,6 @@ def execute_sweep(
         fn, args = evaluate_batch, (spec.metrics, spec)
     controller = None
     if spec.nominal_design and pending:
-        import time
-
         from ..errors import stop_requests
 
         t0 = time.perf_counter()
@@ -466,15 +468,19 @@ def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None
 
     Returns
     -------
-    pandas.DataFrame
-        One row per design in design order, with the columns of ``results.csv`` (SI).
+    SweepResult
+        Its ``table`` (``to_pandas()``): one row per design in design order, with the columns
+        of ``results.csv`` (SI).
 
     Examples
     --------
     >>> from flapcli import load_sweep, run_sweep
-    >>> df = run_sweep(load_sweep("configs/sweep_wing.yaml"))
+    >>> res = run_sweep(load_sweep("configs/sweep_wing.yaml"))
+    >>> df = res.to_pandas()
     >>> len(df), f"{df['hover_frequency_hz'].max():.1f} Hz"  # 10 mm wings with a 3 mm chord
     (231, '239.0 Hz')
+    >>> res.to_dict()["status_counts"]
+    {'ok': 231}
     """
     import pandas as pd
 
@@ -489,8 +495,118 @@ def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None
         )
     rows: list[dict] = []
     designs = list(enumerate(generate_designs(spec)))
+    t0 = time.perf_counter()
     execute_sweep(spec, designs, rows.extend, workers=workers, dask_address=dask_address)
-    return pd.DataFrame(sorted(rows, key=lambda r: r["design_index"]))
+    elapsed = time.perf_counter() - t0
+    table = pd.DataFrame(sorted(rows, key=lambda r: r["design_index"]))
+    return SweepResult(spec, table, elapsed, None if dask_address else workers, dask_address, len(rows))
+
+
+# --------------------------------------------------------------------------- result
+#: Columns of a results table that are not metrics (bookkeeping and the design's parameters
+#: come first in every table).
+_FIXED_COLUMNS = ("design_index", "design_id", "status", "reason")
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` returns: the results table of a sweep, with its spec.
+
+    Attributes
+    ----------
+    spec : SweepSpec
+    table : pandas.DataFrame
+        One row per design in design order, the columns of ``results.csv`` (SI).
+    elapsed_s : float
+        Seconds the evaluation took.
+    workers : int or None
+        Local worker processes (None when the sweep ran on Dask).
+    dask : str or None
+        The Dask scheduler it ran on.
+    evaluated : int or None
+        Designs this run evaluated (None: every design of the table).
+    """
+
+    spec: SweepSpec
+    table: Any = field(repr=False)
+    elapsed_s: float = 0.0
+    workers: int | None = 1
+    dask: str | None = None
+    evaluated: int | None = None
+
+    @property
+    def metric_columns(self) -> list[str]:
+        """The numeric metric columns of the table, in its order."""
+        fixed = {*_FIXED_COLUMNS, *self.spec.paths}
+        return [c for c in self.table.columns if c not in fixed and self.table[c].dtype.kind in "fi"]
+
+    @cached_property
+    def statistics(self):
+        """:func:`sample_statistics` of a sampled sweep (lhs, random; every metric with a value),
+        None for another design."""
+        if not self.spec.sampled:
+            return None
+        metrics = [c for c in self.metric_columns if self.table[c].notna().any()]
+        return sample_statistics(self.table, list(self.spec.paths), metrics)
+
+    def sensitivity(self):
+        """The Sobol' indices (:class:`~flapcli.study.sensitivity.SobolResult`) of every metric
+        with a value, for a sweep of design ``sobol`` (None for another design)."""
+        if self.spec.design != "sobol":
+            return None
+        from .sensitivity import sobol_indices
+
+        # an all-empty column is no metric
+        cols = [c for c in self.metric_columns if self.table[c].notna().any()]
+        table = self.table.sort_values("design_index")[["design_index", *self.spec.paths, *cols]]
+        return sobol_indices(list(self.spec.paths), table, self.spec.samples, self.spec.seed)
+
+    def to_dict(self) -> dict:
+        """What ``flapcli sweep --json`` prints of the table itself: ``designs``,
+        ``status_counts``, ``elapsed_s``, ``designs_per_second``, ``workers``, ``dask``,
+        ``best_worst`` (:func:`summarize`) and, for a sampled sweep, ``statistics`` (one record
+        per row of :attr:`statistics`), SI."""
+        done = len(self.table) if self.evaluated is None else self.evaluated
+        out = {
+            "designs": len(self.table),
+            "status_counts": self.table["status"].value_counts().to_dict(),
+            "elapsed_s": self.elapsed_s,
+            "designs_per_second": done / self.elapsed_s if self.elapsed_s > 0 else None,
+            "workers": self.workers if not self.dask else None,
+            "dask": self.dask,
+            "best_worst": summarize(self.table, self.metric_columns, list(self.spec.paths)),
+        }
+        if self.statistics is not None:
+            out["statistics"] = self.statistics.to_dict(orient="records")
+        return jsonable(out)
+
+    def to_pandas(self):
+        """The results table (:attr:`table`)."""
+        return self.table
+
+    def summary(self) -> str:
+        """A few lines: the designs by status, the time, and the range of up to four metrics."""
+        counts = self.table["status"].value_counts().to_dict()
+        tally = ", ".join(f"{v} {k}" for k, v in counts.items())
+        lines = [f"{self.spec.name}: {len(self.table)} designs ({tally}) in {self.elapsed_s:.3g} s"]
+        from .metrics import METRICS
+
+        wanted = self.spec.plots or [c for m in self.spec.metrics for c in METRICS[m].key_columns]
+        shown = [c for c in dict.fromkeys(wanted) if c in self.metric_columns] or self.metric_columns
+        for row in summarize(self.table, shown[:4]):
+            lines.append(f"  {row['metric']}: {row['min']:.6g} to {row['max']:.6g}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        ok = int((self.table["status"] == "ok").sum())
+        return short_repr(
+            self,
+            name=self.spec.name,
+            design=self.spec.design,
+            designs=len(self.table),
+            ok=ok,
+            elapsed_s=self.elapsed_s,
+        )
 
 
 def summarize(df, metrics_cols: list[str], params: list[str] | None = None) -> list[dict]:

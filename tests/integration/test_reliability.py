@@ -249,7 +249,7 @@ def test_every_sweepable_path_works_in_a_sweep():
         v0 = _base_value(base, path)
         values = (v0, v0 * 1.02) if math.isfinite(v0) and v0 != 0 else (0.0, 1e-4)
         spec = SweepSpec("t", base, (ParameterSpec(path, values=values),), design="grid")
-        df = run_sweep(spec)
+        df = run_sweep(spec).table
         assert len(df) == 2 and set(df["status"]) <= {"ok", "invalid"}, path
 
 

@@ -32,6 +32,7 @@ CLI_JSON = {
     "FlightResult": ("fly", "summary.json", ""),
     "SobolResult": ("sweep", "summary.json", "sensitivity."),
     "OptimizeResult": ("optimize", "summary.json", ""),
+    "SweepResult": ("sweep", "summary.json", ""),
 }
 
 
@@ -46,10 +47,7 @@ def results(request):
     mission = replace(flapcli.load_mission(CONFIGS / "hover_short.yaml"), vehicle=v, duration=0.1)
     sweep = flapcli.load_sweep(CONFIGS / "sobol_wing.yaml")
     sweep = replace(sweep, base=v, samples=16, metrics=("power",), plots=None)  # six metrics: fast
-    from flapcli.study.sweep import run_sweep
-
-    table = run_sweep(sweep)
-    table = getattr(table, "table", table)  # a SweepResult's table, or the DataFrame itself
+    swept = flapcli.run_sweep(sweep)
     # the least hover power within 10 % of the vehicle's own hover frequency (min_power.yaml's
     # 110 Hz is out of reach of the 39 Hz corner)
     problem = flapcli.load_optimize(CONFIGS / "min_power.yaml")
@@ -60,7 +58,8 @@ def results(request):
         "StabilityDerivatives": flapcli.stability_derivatives(v),
         "RankResult": flapcli.rank_analysis(v),
         "FlightResult": flapcli.fly(mission),
-        "SobolResult": flapcli.sobol_indices(list(sweep.paths), table, sweep.samples, sweep.seed),
+        "SweepResult": swept,
+        "SobolResult": flapcli.sobol_indices(list(sweep.paths), swept.table, sweep.samples, sweep.seed),
         "OptimizeResult": flapcli.optimize(problem),
     }
 
@@ -147,9 +146,11 @@ def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatc
     from flapcli.report.derivatives import write_derivatives
     from flapcli.report.figures import plt
     from flapcli.report.flight import draw_flight_figures, figure_data
+    from flapcli.report.io import atomic_savefig
     from flapcli.report.optimize import write_optimize_report
     from flapcli.report.rank import write_rank
     from flapcli.report.sensitivity import write_sensitivity_report
+    from flapcli.report.sweep import sweep_figures
 
     d, f = results["DerivativesResult"], results["FlightResult"]
     cli = tmp_path / "cli"
@@ -159,11 +160,15 @@ def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatc
     draw_flight_figures(cli, figure_data(f, f.mission))
     write_sensitivity_report(cli, results["SobolResult"])
     write_optimize_report(cli, results["OptimizeResult"])
+    sw = results["SweepResult"]
+    for name, fig in sweep_figures(sw.table, sw.spec, sw.statistics):  # as the sweep job saves them
+        atomic_savefig(cli / f"{name}.png", fig)
     helpers = {
         plot.derivatives: d,
         plot.rank: results["RankResult"],
         plot.flight: f,
         plot.sobol: results["SobolResult"],
+        plot.sweep: sw,
         plot.optimize: results["OptimizeResult"],
     }
     monkeypatch.chdir(tmp_path)
@@ -185,3 +190,19 @@ def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatc
     assert drawn["derivatives"] == ["B_A1"] and drawn["rank"] == ["singular_values"]
     assert drawn["sobol"] == ["sensitivity_bars", "sensitivity_total"]
     assert {"convergence", "landscape"} <= set(drawn["optimize"])
+    # a sobol sweep: each metric against each parameter, and the indices' figures
+    assert drawn["sweep"] == ["scatter", "sensitivity_bars", "sensitivity_total"]
+
+
+def test_sweep_to_dict_is_what_the_sweep_summary_says(results):
+    """The sweep's own numbers: designs by status, and each metric's extremes among the ok
+    designs, found again here from the table."""
+    res = results["SweepResult"]
+    d, df = res.to_dict(), res.to_pandas()
+    assert d["designs"] == len(df) == res.spec.samples * (len(res.spec.paths) + 2)
+    assert sum(d["status_counts"].values()) == len(df)
+    ok = df[df["status"] == "ok"]
+    for row in d["best_worst"]:
+        assert row["min"] == ok[row["metric"]].min() and row["max"] == ok[row["metric"]].max()
+    assert {r["metric"] for r in d["best_worst"]} == set(res.metric_columns)
+    assert res.sensitivity().to_dict() == results["SobolResult"].to_dict()
