@@ -31,13 +31,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
 from .aero.quasi_steady import WRENCH_NAMES, WRENCH_UNITS, QuasiSteadyConstants, hover_frequency, wing_wrench
 from .geometry import gauss_legendre
-from .kinematics import StrokeCycle, cycle_from_bias
+from .kinematics import DEFAULT_TIMING, TIMINGS, StrokeCycle, Timing, cycle_from_bias  # noqa: F401 - re-exported
 from .linalg import bessel_j, struve_h
 from .result import jsonable, short_repr
 from .vehicle import Vehicle
@@ -54,12 +53,6 @@ INPUT_UNITS = {
     "eta_prev_R": "rad",
     "eta_prev_L": "rad",
 }
-#: The bias timing: ``realizable`` (Sec. II: offset = eta_prev, what the simulator flies) or
-#: ``paper`` (Sec. VI: offset = eta, the printed derivatives).
-Timing = Literal["realizable", "paper"]
-TIMINGS: tuple[Timing, ...] = ("paper", "realizable")
-#: The one default timing of the library and the CLI.
-DEFAULT_TIMING: Timing = "realizable"
 SIDES = (1, -1)  # right, left
 
 

@@ -24,8 +24,16 @@ i+1 starts, whatever the bias sequence.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+
+#: The bias timing: ``realizable`` (Sec. II: offset = eta_prev, what the simulator flies) or
+#: ``paper`` (Sec. VI: offset = eta, the printed derivatives). The one definition.
+Timing = Literal["realizable", "paper"]
+TIMINGS: tuple[Timing, ...] = ("paper", "realizable")
+#: The one default timing of the library and the CLI.
+DEFAULT_TIMING: Timing = "realizable"
 
 UPSTROKE = 0  # segment index of the upstroke; then the two halves of the downstroke
 
@@ -118,7 +126,7 @@ class StrokeCycle:
 
 
 def cycle_from_bias(
-    omega: float, delta: float, eta: float, eta_prev: float, timing: str = "realizable"
+    omega: float, delta: float, eta: float, eta_prev: float, timing: Timing = DEFAULT_TIMING
 ) -> StrokeCycle:
     """The cycle applied when the bias command is ``eta`` and the previous one ``eta_prev``.
 
