@@ -28,6 +28,9 @@ def _reports_in_tmp(tmp_path, monkeypatch):
     # flights draw their figures in the test's process (pytest has matplotlib loaded; a child
     # per CPU would load it again for every flight); the tests of the children unset this
     monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", "0")
+    # one terminal width for every test, wherever it runs (a terminal, a pipe, an xdist worker):
+    # the 150 columns flapcli gives piped output; the tests of 80 columns set their own
+    monkeypatch.setenv("COLUMNS", "150")
 
 
 def make_vehicle(chord, taper_frac, length, alpha_deg, dx=2e-3, hw=4e-3, dz=0.0, mass=90e-6):

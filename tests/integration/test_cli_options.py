@@ -187,7 +187,7 @@ def test_out_is_a_symlink(files, target):
 
 def test_out_holding_another_commands_run(files):
     run = files / "flight"
-    res = runner.invoke(app, ["fly", str(files / "m.yaml"), "--out", str(run)])
+    res = runner.invoke(app, ["fly", str(files / "m.yaml"), "--out", str(run), "--format", "none"])
     assert res.exit_code == 0, res.output
     for command, extra in (
         (("sweep", "s.yaml"), ("--resume",)),

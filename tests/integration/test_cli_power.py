@@ -56,7 +56,9 @@ def test_derivatives_human_output_prints_the_power_line():
 
 def test_fly_summary_has_the_flights_aerodynamic_power_and_energy(tmp_path):
     out = tmp_path / "f"
-    res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out), "--json"])
+    res = runner.invoke(
+        app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out), "--json", "--format", "none"]
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     v = load_vehicle(CONFIGS / "paper_vehicle.yaml")
@@ -80,7 +82,7 @@ def test_fly_power_of_another_model_is_the_truth_models_and_says_so(tmp_path):
         "vehicle: veh.yaml\nduration: 0.1 s\ncontroller: {type: open_loop}\n"
         "simulation: {model: quasi_steady}\n"
     )
-    res = runner.invoke(app, ["fly", str(m), "--out", str(tmp_path / "f")])
+    res = runner.invoke(app, ["fly", str(m), "--out", str(tmp_path / "f"), "--format", "none"])
     assert res.exit_code == 0, res.output
     text = " ".join(res.stdout.split())
     assert "mean aerodynamic power 4.8" in text and "mJ over 0.100 s" in text

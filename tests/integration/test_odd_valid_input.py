@@ -57,7 +57,7 @@ def test_names_in_a_flight_and_a_sweep(tmp_path):
     v = _vehicle(tmp_path, "veh")
     m = tmp_path / "m.yaml"
     m.write_text(f"name: {json.dumps(name)}\nvehicle: {v.name}\nduration: 0.05 s\n")
-    res = runner.invoke(app, ["fly", str(m), "--out", str(tmp_path / "f")])
+    res = runner.invoke(app, ["fly", str(m), "--out", str(tmp_path / "f"), "--format", "none"])
     _clean(res)
     assert res.stdout.startswith(f"{shown}: status ok")
     s = tmp_path / "s.yaml"
@@ -152,7 +152,7 @@ def test_a_vehicle_up_the_tree_is_allowed_and_noted(tmp_path):
     assert res.exit_code == 0, res.output
     assert res.stderr.startswith("note: ") and "outside this file's folder" in res.stderr
     out = tmp_path / "out"
-    res = runner.invoke(app, ["fly", str(m), "--out", str(out)])
+    res = runner.invoke(app, ["fly", str(m), "--out", str(out), "--format", "none"])
     assert res.exit_code == 0, res.output
     assert json.loads((out / "manifest.json").read_text())["inputs"]["vehicle_path_escapes"] is True
 
