@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+duration: 0.5 s
+waypoints:
+  - {time: 0 s, position: [0 s, 0 mm, 0 mm]}

@@ -1,0 +1,5 @@
+vehicle: ../vehicle_ok.yaml
+variables:
+  wing.length: {low: 10 mm, high: 20 mm}
+objective: {minimize: hover_power_W}
+method: gradient_descent

@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+variables:
+  wing.length: {low: 10 mm, high: 20 mm}
+objective: {minimize: hover_powr_W}

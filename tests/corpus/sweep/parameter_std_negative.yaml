@@ -1,0 +1,4 @@
+vehicle: ../vehicle_ok.yaml
+design: lhs
+samples: 8
+parameters: {mass: {distribution: normal, mean: 90 mg, std: -1 mg}}

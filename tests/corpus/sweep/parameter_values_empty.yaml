@@ -1,0 +1,2 @@
+vehicle: ../vehicle_ok.yaml
+parameters: {mass: {values: []}}
