@@ -103,6 +103,10 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
         if text not in _NUMERIC["seen"]:
             _NUMERIC["seen"].append(text)
         return
+    if text.startswith("Environment variable '") and "could not be parsed" in text:
+        text = text.splitlines()[0] + " It is ignored."  # numba's warning carries a traceback
+        _err(f"warning: {text}")
+        return
     if issubclass(category, PlausibilityWarning) and (m := _WARNED_KEY.match(text)):
         _NUMERIC["keys"].append(m.group(1))
     _err(f"{'note' if issubclass(category, OutsideFolderNote) else 'warning'}: {message}")
@@ -187,6 +191,7 @@ def handle_errors(fn):
                 if isinstance(kwargs.get("out"), _EmptyOut):
                     msg = "is empty; give a folder (--out . for the current one)"
                     raise ConfigError([Problem("--out", "", msg)])
+                _library_environment()
                 try:
                     return fn(*args, **kwargs)
                 finally:  # before the error line of a failure, which points at it
@@ -386,6 +391,17 @@ def _figure_processes() -> int | None:
             [Problem(FIGURE_PROCESSES_ENV, "", f"{text[:20]!r} is not a whole number from 0 to 5")]
         )
     return int(text)
+
+
+def _library_environment() -> None:
+    """Environment variables of flapcli's libraries that would fail inside them (numba raised
+    ValueError at its first parallel call on ``NUMBA_NUM_THREADS=0``): refused by name."""
+    from .config import ConfigError, Problem
+
+    text = os.environ.get("NUMBA_NUM_THREADS")
+    if text is not None and not (text.strip().isascii() and text.strip().isdigit() and int(text) >= 1):
+        msg = f"{text[:20]!r} is not a whole number of at least 1 (numba's threads); unset it or fix it"
+        raise ConfigError([Problem("NUMBA_NUM_THREADS", "", msg)])
 
 
 def _fly_formats(text: str) -> tuple[tuple[str, ...], str]:

@@ -136,3 +136,38 @@ def test_an_empty_out_is_one_line_naming_out_for_every_command(tmp_path, monkeyp
     assert res.exit_code == 2, res.output
     assert res.stderr.splitlines() == ["error: --out: is empty; give a folder (--out . for the current one)"]
     assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- libraries' variables
+@pytest.mark.parametrize("value", ["0", "-1", "abc", "1.5", "²", ""])
+@pytest.mark.parametrize("command", ["derivatives", "fly"])
+def test_numba_num_threads_is_input_refused_by_name(tmp_path, command, value):
+    """NUMBA_NUM_THREADS=0 was an internal error (numba's ValueError at its first parallel
+    call); 'abc' a warning carrying numba's traceback."""
+    args = [str(CONFIGS / "hover_short.yaml")] if command == "fly" else []
+    res = runner.invoke(app, [command, *args, "--out", str(tmp_path / "o")], env={"NUMBA_NUM_THREADS": value})
+    assert res.exit_code == 2, res.output
+    (line,) = res.stderr.splitlines()
+    assert line.startswith("error: NUMBA_NUM_THREADS: ") and "whole number" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_numba_variable_it_cannot_parse_is_one_warning_line(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    flapcli = str(Path(sys.executable).parent / "flapcli")
+    env = {**os.environ, "NUMBA_OPT": "fast please"}
+    res = subprocess.run(
+        [flapcli, "fly", str(CONFIGS / "hover_short.yaml"), "--out", str(tmp_path / "o"), "--format", "none"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert res.returncode == 0, res.stderr
+    (w,) = [ln for ln in res.stderr.splitlines() if "NUMBA_OPT" in ln]
+    assert w.startswith("warning: Environment variable 'NUMBA_OPT'") and w.endswith("It is ignored.")
+    assert "Traceback" not in res.stderr
