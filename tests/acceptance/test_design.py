@@ -72,12 +72,20 @@ def _analytic_optimum(paper):
     return R, c, p_of_c(c)
 
 
+@pytest.fixture(scope="module")
+def analytic_optimum():
+    """:func:`_analytic_optimum` of Table 2, computed once for the four solvers compared to it."""
+    from flapcli.vehicle import paper_vehicle
+
+    return _analytic_optimum(paper_vehicle())
+
+
 @pytest.mark.parametrize(
     "method, seed", [("auto", 1), ("slsqp", 0), ("slsqp", 5), ("differential_evolution", 3)]
 )
-def test_readme_example_optimum(paper, method, seed):
+def test_readme_example_optimum(paper, analytic_optimum, method, seed):
     r = optimize(replace(README_PROBLEM, method=method, seed=seed), paper, landscape_points=0)
-    R, c, P = _analytic_optimum(paper)
+    R, c, P = analytic_optimum
     assert r.status == "optimal"
     assert r.x["wing.length"] == pytest.approx(R, rel=1e-6)
     assert r.x["wing.chord"] == pytest.approx(c, rel=1e-9)

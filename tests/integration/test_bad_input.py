@@ -206,7 +206,9 @@ def test_nesting_beyond_a_megabyte_is_refused_unread(tmp_path):
 
 def test_hundreds_of_thousands_of_nodes_hit_the_expansion_budget(tmp_path):
     f = tmp_path / "wide.yaml"
-    f.write_text(_VEHICLE + "x: [" + ",".join(["1"] * 300_000) + "]\n")
+    # 210,000 scalars: beyond the 200,000-node budget (the whole document is composed before
+    # the budget is counted, so every node costs time)
+    f.write_text(_VEHICLE + "x: [" + ",".join(["1"] * 210_000) + "]\n")
     _refused(tmp_path, f, "more than 200000 nodes")
 
 
