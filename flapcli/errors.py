@@ -13,6 +13,10 @@ import contextlib
 import warnings
 from collections.abc import Callable, Iterator
 
+#: The exit statuses of the ``flapcli`` command (a contract: docs/reference and the tests name
+#: them): success, a run that failed, bad input, an internal error, an interrupt.
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 70, 130
+
 
 class OutputError(Exception):
     """An output folder or file cannot be used (bad input: exit status 2)."""

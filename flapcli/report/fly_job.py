@@ -14,7 +14,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..config import mission_to_dict
 from ..errors import StopFlag, stop_requests
+from ..procs import start_numba_without_scipy
 from .io import run_folder
 from .tables import TABLE_FORMATS
 
@@ -181,3 +183,21 @@ def run_fly_job(
         manifest.data["warnings"] = list(res.warnings)
         manifest.finish(status, partial=res.partial, reason=res.reason)
         return FlightOutcome(res.status, folder, res, summary, late)
+
+
+def fly_file_job(mission, path: Path, folder: Path, **options) -> FlightOutcome:
+    """:func:`run_fly_job` for a mission read from the file at ``path``: numba started (without
+    scipy's BLAS), the manifest's inputs and its note when the vehicle file lies outside the
+    mission's folder; ``options`` as :func:`run_fly_job` takes them."""
+    start_numba_without_scipy()
+    inputs = {
+        "mission": str(path),
+        "vehicle": mission.vehicle_source,
+        "vehicle_path_escapes": mission.vehicle_path_escapes,
+    }
+    notes = []
+    if mission.vehicle_path_escapes:
+        notes.append(
+            f"vehicle file {mission.vehicle_source} lies outside the mission's folder ('..' or a symlink)"
+        )
+    return run_fly_job(mission, mission_to_dict(mission), inputs, folder, notes=notes, **options)

@@ -15,7 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import StopFlag
+from ..config import ConfigError, Problem, sweep_to_dict
+from ..errors import RunError, StopFlag
 from ..study.designs import design_id, generate_designs
 from ..study.sweep import SweepResult, evaluate_batch, execute_sweep
 from .io import (
@@ -295,3 +296,18 @@ def _sensitivity(res, folder: Path, formats=("png",)) -> dict:
 
 def cpu_count() -> int:
     return os.cpu_count() or 1
+
+
+def sweep_file_job(spec, path: Path, folder: Path, **options) -> SweepOutcome:
+    """:func:`run_sweep_job` for a sweep read from the file at ``path`` (``options`` as it takes
+    them); a ``--resume`` of a folder made by another sweep is bad input naming the file."""
+    try:
+        res = run_sweep_job(spec, sweep_to_dict(spec), {"sweep": str(path)}, folder, **options)
+    except SweepMismatch as exc:
+        raise ConfigError([Problem(str(path), "", str(exc))]) from None
+    if res.status != "interrupted" and res.all_invalid is not None:  # the sample or grid is wrong
+        raise RunError(
+            f"{path}: every one of the {res.summary['designs']} designs is invalid (the first: "
+            f"{res.all_invalid}); check the parameters' ranges (rows in {res.results})"[:400]
+        )
+    return res
