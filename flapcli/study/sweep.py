@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import os
-import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -21,10 +20,17 @@ from typing import Any
 
 import numpy as np
 
-from ..procs import die_with_parent, safe_path_children
 from ..result import jsonable, short_repr
 from ..vehicle import Vehicle
 from .designs import design_id, generate_designs
+from .executors import (  # noqa: F401 - connect_dask and dask_address_problem are read from here too
+    DASK_CONNECT_TIMEOUT_S,
+    DASK_SCHEMES,
+    connect_dask,
+    dask_address_problem,
+    executor,
+    shared,
+)
 from .parameters import MISSION_PARAMETERS, PARAMETER_KINDS, design_problems, vehicle_parameters
 from .specs import SweepSpec
 
@@ -37,13 +43,13 @@ def evaluate_columns(
     of the batch as columns (one entry per design, in order). Every design gets a ``status``
     (``ok``, ``invalid`` or ``failed``) and a ``reason``; ``spec`` (the sweep spec) carries what
     the metrics need beyond the vehicle (the mission of ``fly``); ``controller`` is the nominal
-    controller every design flies (``fly_design: nominal``; :func:`nominal_controller`), or
-    :data:`WORKER_CONTROLLER` for the one this worker process was given when it started."""
+    controller every design flies (``fly_design: nominal``; :func:`nominal_controller`); ``base``
+    and ``controller`` may stand for the ones this worker process was given when it started
+    (:func:`flapcli.study.executors.shared`)."""
     from ..schemes import vehicle_values
     from .metrics import METRICS, BatchContext
 
-    if isinstance(controller, str) and controller == WORKER_CONTROLLER:
-        controller = _WORKER_STATE.get("controller")
+    base, controller = shared(base), shared(controller)  # sent to a local worker once
 
     n = len(batch)
     paths = list(dict.fromkeys(p for _, d in batch for p in d))  # a sweep's designs share them
@@ -201,19 +207,6 @@ def evaluate_batch_csv(base, batch, metrics, spec, columns, controller=None) -> 
     return len(batch), format_columns(cols, columns, len(batch))
 
 
-#: ``controller`` argument of the evaluation that means: the one this worker process was given
-#: when it started (:func:`_start_worker`), so that it crosses to each worker once, not per task
-WORKER_CONTROLLER = "<the worker's nominal controller>"
-_WORKER_STATE: dict = {}
-
-
-def _start_worker(parent_pid: int, controller=None) -> None:
-    """A local worker's initializer: die with the parent, keep the nominal controller."""
-    die_with_parent(parent_pid)
-    if controller is not None:
-        _WORKER_STATE["controller"] = controller
-
-
 def nominal_controller(spec: SweepSpec):
     """The controller of ``fly_design: nominal``: the flown mission's controller designed once,
     for the sweep's base vehicle (or the mission's ``controller.design_vehicle``); every design
@@ -228,94 +221,6 @@ def nominal_controller(spec: SweepSpec):
         raise RunError(
             f"fly_design: nominal: the controller design for the base vehicle failed: {exc}"
         ) from None
-
-
-def is_timeout(exc: BaseException) -> bool:
-    """Whether ``exc`` is a timeout of a Dask wait or connect (asyncio's TimeoutError is the
-    builtin one only from Python 3.11)."""
-    import asyncio
-
-    return isinstance(exc, (TimeoutError, asyncio.TimeoutError))
-
-
-DASK_CONNECT_TIMEOUT_S = 8.0  # a closed port fails within this (the issue asks for under 10 s)
-
-
-#: The Dask address schemes flapcli connects to (and inproc:// to a scheduler in this process;
-#: ucx:// needs hardware and libraries flapcli does not set up).
-DASK_SCHEMES = ("tcp", "tls")
-
-
-def dask_address_problem(address: object) -> str | None:
-    """Why ``address`` cannot be a ``--dask`` scheduler address (None when it can be tried)."""
-    if not isinstance(address, str) or "://" not in address or len(address) > 300:
-        return f"{str(address)[:80]!r} is not a scheduler address (tcp://host:port)"
-    scheme, _, rest = address.partition("://")
-    if scheme == "inproc":  # inproc://host/pid/n: a scheduler in this process (a test's cluster)
-        parts = rest.split("/")
-        if len(parts) >= 2 and parts[1] == str(os.getpid()):
-            return None
-        return "inproc:// reaches a scheduler inside the same process only; use tcp://host:port"
-    if scheme not in DASK_SCHEMES:
-        return f"{scheme[:20]!r}:// schedulers are not supported; use tcp://host:port (or tls://)"
-    if scheme == "tls":
-        try:
-            import dask
-
-            tls = dask.config.get("distributed.comm.tls", default={}) or {}
-        except ImportError:
-            return None  # said below: dask.distributed is not installed
-        client = tls.get("client") or {}
-        if not (tls.get("ca-file") and client.get("cert")):
-            return (
-                "tls:// needs Dask's TLS certificates (distributed.comm.tls.ca-file and "
-                ".client.cert in Dask's configuration), and none are set"
-            )
-    return None
-
-
-def connect_dask(address: str):
-    """A Dask client for ``address`` (``tcp://host:port``), failing within a few seconds.
-
-    Raises
-    ------
-    OutputError
-        When the address is malformed or nothing answers there in time.
-    """
-    from ..errors import OutputError
-
-    problem = dask_address_problem(address)
-    if problem:
-        raise OutputError(f"--dask: {problem}")
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise OutputError("--dask: dask.distributed is not installed (pip install flapcli[dask])") from None
-    # Client's timeout bounds the TCP connect, not the handshake: a server that accepts and then
-    # answers something else (an HTTP server) kept Client() waiting forever. Bound it all.
-    made: dict = {}
-
-    def make() -> None:
-        try:
-            made["client"] = Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread below
-            made["error"] = exc
-
-    t = threading.Thread(target=make, daemon=True, name="flapcli-dask-connect")
-    t.start()
-    t.join(DASK_CONNECT_TIMEOUT_S + 3.0)
-    if t.is_alive():
-        raise OutputError(
-            f"--dask: no Dask scheduler answered at {address} within {DASK_CONNECT_TIMEOUT_S + 3.0:g} s"
-        )
-    exc = made.get("error")
-    if isinstance(exc, (OSError, ValueError, TypeError)) or (
-        exc is not None and is_timeout(exc)
-    ):  # ssl.SSLError is an OSError
-        raise OutputError(f"--dask: cannot reach a scheduler at {address} ({type(exc).__name__})") from None
-    if exc is not None:
-        raise exc
-    return made["client"]
 
 
 def execute_sweep(
@@ -372,86 +277,11 @@ def execute_sweep(
         if progress:
             progress(n)
 
-    if dask_address or dask_client is not None:
-        from dask.distributed import wait
-
-        client = dask_client or connect_dask(dask_address)
-        try:
-            base = client.scatter(spec.base, broadcast=True)
-            kw = {} if controller is None else {"controller": client.scatter(controller, broadcast=True)}
-            futs = [client.submit(fn, base, b, *args, pure=False, **kw) for b in todo]
-            remaining = set(futs)
-            while remaining:
-                if stop():
-                    client.cancel(list(remaining))
-                    return False
-                try:
-                    done, _ = wait(list(remaining), timeout=0.25, return_when="FIRST_COMPLETED")
-                except Exception as exc:  # dask's wait raises where concurrent.futures' returns
-                    if is_timeout(exc):
-                        continue
-                    raise
-                for fut in done:
-                    remaining.discard(fut)
-                    handle(fut.result())
-        finally:
-            if dask_client is None:
-                client.close()
-        return True
-    if workers <= 1:
-        for b in todo:
-            if stop():
-                return False
-            handle(fn(spec.base, b, *args, controller=controller))
-        return True
-    from concurrent.futures import FIRST_COMPLETED, wait
-
-    finished = False
-    kw = {} if controller is None else {"controller": WORKER_CONTROLLER}
-    with safe_path_children():  # the workers start (at submit) without the working folder
-        ex = local_pool(workers, "fly" in spec.metrics, controller)
-        try:
-            futs = {ex.submit(fn, spec.base, b, *args, **kw) for b in todo}
-        except BaseException:
-            ex.shutdown(wait=False, cancel_futures=True)
-            raise
-    try:
-        while futs:
-            if stop():
-                return False
-            done, futs = wait(futs, timeout=0.25, return_when=FIRST_COMPLETED)
-            for fut in done:
-                handle(fut.result())
-        finished = True
-        return True
-    finally:
-        if finished:
-            ex.shutdown(wait=True)
-        else:  # stopped or failing: do not wait for running designs
-            stop_pool(ex)
-
-
-def local_pool(workers: int, flies: bool, controller=None):
-    """The local worker pool of sweeps and optimisations: ``workers`` processes that die with
-    this one and leave Ctrl-C to it, started (at the first submit: call it and submit within
-    :func:`flapcli.procs.safe_path_children`) by spawn when they fly (numba's threads do not
-    survive a fork), else by fork; each keeps ``controller`` (``fly_design: nominal``)."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    ctx = mp.get_context("spawn" if flies else "fork")
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(), controller)
-    )
-
-
-def stop_pool(ex) -> None:
-    """Shut a :func:`local_pool` down without waiting for the tasks running in it."""
-    procs = list((getattr(ex, "_processes", None) or {}).values())
-    ex.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        if p.is_alive():
-            p.terminate()
+    ex = executor(workers, dask_address, dask_client, spawn="fly" in spec.metrics)
+    with ex:  # waits for the workers when every design is done, terminates them otherwise
+        base = ex.share(spec.base)
+        ctl = None if controller is None else ex.share(controller)
+        return ex.run(fn, [(base, b, *args, ctl) for b in todo], handle, stop)
 
 
 def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None):

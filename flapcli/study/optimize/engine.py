@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..executors import executor, shared
 from .problem import FD_STEP, FEASIBILITY_TOL, Constraint, Evaluate, OptimizeProblem
 
 
@@ -20,8 +21,8 @@ def _as_float(v) -> float:
 
 
 def _evaluate_chunk(evaluate: Evaluate, designs: list[dict]) -> list[dict]:
-    """One evaluator call where a Dask worker runs it."""
-    return list(evaluate(designs))
+    """One evaluator call where a worker runs it (``evaluate`` sent to each worker once)."""
+    return list(shared(evaluate)(designs))
 
 
 class _Engine:
@@ -34,8 +35,8 @@ class _Engine:
         self.evaluate = evaluate
         self.workers = int(workers)
         self.dask_address = dask_address
-        self._client = None
-        self._remote = None
+        self._executor = None  # the workers', started at the first batch that needs them
+        self._remote = None  # the evaluator as the workers' tasks see it
         self.lo, self.hi = problem.lower, problem.upper
         self.D = len(problem.variables)
         self.cache: dict[tuple, dict] = {}
@@ -45,7 +46,6 @@ class _Engine:
         self.f_scale = 1.0
         self.objective = problem.objective
         self.set_constraints(problem.constraints)
-        self._pool = None
         self.worst_f = 1.0
         self.progress: Callable[[int], None] | None = None
         self.evaluated = 0  # designs evaluated, the landscape's included (for progress reports)
@@ -84,45 +84,26 @@ class _Engine:
 
     def _call(self, designs: list[dict]) -> list[dict]:
         chunks = self._chunks(designs)
-        if self.dask_address is not None:
-            parts = self._dask_map(chunks)
-        elif self.workers <= 1 or (len(designs) < 2 * self.workers and not self._flies()):
+        if self.dask_address is None and (
+            self.workers <= 1 or (len(designs) < 2 * self.workers and not self._flies())
+        ):
             parts = [self.evaluate(c) for c in chunks]
         else:
-            from ...procs import safe_path_children
-            from ..sweep import local_pool
-
-            with safe_path_children():  # workers start (at submit) without the working folder
-                if self._pool is None:
-                    self._pool = local_pool(self.workers, self._flies())
-                parts = list(self._pool.map(self.evaluate, chunks))
+            if self._executor is None:
+                self._executor = executor(self.workers, self.dask_address, spawn=self._flies())
+                self._remote = self._executor.share(self.evaluate)
+            parts = self._executor.map(_evaluate_chunk, [(self._remote, c) for c in chunks])
         out = []
         for part in parts:
             out.extend(part)
         return out
 
-    def _dask_map(self, chunks: list[list[dict]]) -> list:
-        """The chunks on the Dask scheduler at ``dask_address`` (the evaluator sent once)."""
-        from ..sweep import connect_dask
-
-        if self._client is None:
-            self._client = connect_dask(self.dask_address)
-            self._remote = self._client.scatter(self.evaluate, broadcast=True)
-        futs = [self._client.submit(_evaluate_chunk, self._remote, c, pure=False) for c in chunks]
-        return self._client.gather(futs)
-
     def close(self, abort: bool = False):
-        if self._pool is not None:
-            if abort:
-                from ..sweep import stop_pool
-
-                stop_pool(self._pool)
-            else:
-                self._pool.shutdown()
-            self._pool = None
-        if self._client is not None:
-            self._client.close()
-            self._client = None
+        """Close the workers: wait for them, or (``abort``: interrupted or failing) terminate
+        them without waiting for running flights."""
+        if self._executor is not None:
+            self._executor.close(abort=abort)
+            self._executor = None
 
     def rows(self, U: np.ndarray, purpose: str = "point") -> list[dict]:
         """Metric rows of scaled designs U (S, D), evaluating the new ones in one batch."""

@@ -1,0 +1,111 @@
+"""The executors sweeps and optimisations share: the same results wherever the tasks run, shared
+objects sent once, and a stop (or an aborted optimisation) that terminates running workers.
+Synchronised on files the tasks write, never on sleeps."""
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from flapcli.study.executors import InProcess, LocalPool, executor, shared
+from flapcli.study.optimize import Objective, OptimizeProblem, Variable
+from flapcli.study.optimize.engine import _Engine
+
+
+def _scaled(k, factor):
+    return k * shared(factor)
+
+
+def _pid(_k):
+    return os.getpid()
+
+
+def _block(folder: str, k: int):
+    """Say this worker runs, then wait for ever (only terminating it ends the task)."""
+    Path(folder, f"running-{k}-{os.getpid()}").write_text("")
+    while True:
+        time.sleep(0.05)
+
+
+def _wait_for(predicate, what: str, timeout: float = 60.0):
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is dead: its parent has not reaped it yet
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("make", [InProcess, lambda: LocalPool(2, spawn=False)], ids=["in-process", "pool"])
+def test_map_and_run_give_every_result_with_the_shared_object(make):
+    with make() as ex:
+        factor = ex.share(3)
+        assert ex.map(_scaled, [(k, factor) for k in range(7)]) == [3 * k for k in range(7)]
+        seen = []
+        assert ex.run(_scaled, [(k, factor) for k in range(7)], seen.append) is True
+        assert sorted(seen) == [3 * k for k in range(7)]  # any order: as they finish
+
+
+def test_the_pool_runs_in_other_processes():
+    with LocalPool(2, spawn=False) as ex:
+        pids = set(ex.map(_pid, [(k,) for k in range(8)]))
+    assert os.getpid() not in pids and 1 <= len(pids) <= 2
+
+
+def test_executor_picks_by_arguments():
+    assert isinstance(executor(1), InProcess) and not isinstance(executor(1), LocalPool)
+    assert isinstance(executor(2), LocalPool) and executor(3, spawn=True).spawn
+
+
+def test_a_stop_terminates_the_running_workers(tmp_path):
+    ex = LocalPool(2, spawn=False)
+    running = lambda: sorted(tmp_path.glob("running-*"))  # noqa: E731
+    # the stop comes once both workers are inside a task that never ends by itself
+    finished = ex.run(_block, [(str(tmp_path), k) for k in range(4)], print, lambda: len(running()) >= 2)
+    assert finished is False
+    pids = [int(p.name.rsplit("-", 1)[1]) for p in running()]
+    _wait_for(lambda: not any(_alive(p) for p in pids), "the workers to be terminated", timeout=10.0)
+    assert len(running()) == 2  # the two queued tasks never started
+
+
+def test_an_aborted_optimisation_terminates_its_workers(tmp_path):
+    def evaluator(designs):  # a local function pickles by reference; fork workers have it
+        return [_block(str(tmp_path), 0)]
+
+    problem = OptimizeProblem(variables=(Variable("x", 0.0, 1.0),), objective=Objective("f"))
+    evaluator.metrics = ("fly",)  # a flown evaluator: one design per task, on the workers
+    engine = _Engine(problem, evaluator, workers=2)
+
+    import threading
+
+    errors = []
+
+    def evaluate():
+        try:
+            engine._call([{"x": 0.1}, {"x": 0.9}])
+        except BaseException as exc:  # noqa: BLE001 - the broken pool's error, expected
+            errors.append(exc)
+
+    t = threading.Thread(target=evaluate, daemon=True)
+    # forked workers (a flown evaluator's are spawned, which needs it importable): they
+    # inherit this local function
+    engine._executor = LocalPool(2, spawn=False)
+    engine._remote = engine._executor.share(evaluator)
+    t.start()
+    _wait_for(lambda: len(list(tmp_path.glob("running-*"))) >= 2, "both designs to be evaluating")
+    engine.close(abort=True)  # what optimize does when it is interrupted or fails
+    pids = [int(p.name.rsplit("-", 1)[1]) for p in tmp_path.glob("running-*")]
+    _wait_for(lambda: not any(_alive(p) for p in pids), "the workers to be terminated", timeout=10.0)
+    t.join(30)
+    assert not t.is_alive()
