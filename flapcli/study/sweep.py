@@ -2,9 +2,9 @@
 
 The designs come from :mod:`flapcli.study.designs` (each with its stable ``design_id``, so a
 resumed or re-run sweep recognises the designs it has done). Evaluation of the closed-form
-metrics is vectorised over a batch of designs; executors run batches in local processes or
-on a Dask cluster, and every finished batch is handed back at once, so nothing finished is
-lost when a sweep is interrupted.
+metrics is vectorised over a batch of designs; the executors of :mod:`flapcli.study.executors`
+run batches in this process, in local processes or on a Dask cluster, and every finished batch
+is handed back at once, so nothing finished is lost when a sweep is interrupted.
 """
 
 from __future__ import annotations
