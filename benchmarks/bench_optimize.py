@@ -77,7 +77,8 @@ def main() -> None:
     n = answers[1]["evaluations"]
     print(f"flapcli optimize (flown constraint, {n} designs evaluated; best of {rep} fresh processes):")
     for w, t in best.items():
-        print(f"  --workers {w}: {t:.1f} s ({t / n:.2f} s per design)")
+        runs = ", ".join(f"{x:.1f}" for x in walls[w])
+        print(f"  --workers {w}: {t:.1f} s ({t / n:.2f} s per design; every run, alternating: {runs} s)")
     same = answers[1] == answers[2]
     a, b = answers[1], answers[2]
     differ = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
