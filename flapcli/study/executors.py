@@ -50,7 +50,7 @@ class InProcess:
         return obj
 
     def run(self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None) -> bool:
-        stop = should_stop or _never
+        stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
         for task in tasks:
             if stop():
                 return False
@@ -130,7 +130,7 @@ class LocalPool(InProcess):
     def run(self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None) -> bool:
         from concurrent.futures import FIRST_COMPLETED, wait
 
-        stop = should_stop or _never
+        stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
         pending = set(self._submit_all(fn, tasks))
         while pending:
             if stop():
@@ -184,7 +184,7 @@ class DaskCluster(InProcess):
     def run(self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None) -> bool:
         from dask.distributed import wait
 
-        stop = should_stop or _never
+        stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
         client = self.client
         remaining = {client.submit(fn, *task, pure=False) for task in tasks}
         while remaining:
@@ -216,7 +216,7 @@ def executor(workers: int = 1, dask_address: str | None = None, dask_client=None
     """The executor of a study: the Dask cluster at ``dask_address`` (or of ``dask_client``),
     else ``workers`` local processes (started by spawn when ``spawn``: the tasks fly), else
     this process."""
-    if dask_address is not None or dask_client is not None:
+    if dask_address or dask_client is not None:
         return DaskCluster(dask_address, dask_client)
     if workers > 1:
         return LocalPool(workers, spawn)

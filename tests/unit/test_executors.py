@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from flapcli.errors import StopFlag
 from flapcli.study.executors import InProcess, LocalPool, executor, shared
 from flapcli.study.optimize import Objective, OptimizeProblem, Variable
 from flapcli.study.optimize.engine import _Engine
@@ -55,6 +56,20 @@ def test_map_and_run_give_every_result_with_the_shared_object(make):
         seen = []
         assert ex.run(_scaled, [(k, factor) for k in range(7)], seen.append) is True
         assert sorted(seen) == [3 * k for k in range(7)]  # any order: as they finish
+
+
+def test_a_stop_flag_falsy_until_set_stops_the_run():
+    # the CLI's StopFlag is False until Ctrl-C or SIGTERM sets it: read by calling, not by truth
+    flag = StopFlag()
+    seen = []
+
+    def on_result(r):
+        seen.append(r)
+        if len(seen) == 2:
+            flag.set(2)
+
+    assert InProcess().run(_scaled, [(k, 1) for k in range(5)], on_result, flag) is False
+    assert seen == [0, 1]
 
 
 def test_the_pool_runs_in_other_processes():
