@@ -508,7 +508,7 @@ def _scheme_report(vehicle, sch: Scheme, stab, rtol, y_scale, x_scale) -> Scheme
         hover=ctrb,
         attainable=attainable_wrench(sch.B, sch.input_bounds),
     )
-    if sch.name == "bias":
+    if SCHEMES[sch.name].held_differs:
         Ps = (sch.persistent_B / y_scale[:, None]) * sch.input_ranges[None, :]
         pr, psv = numerical_rank(Ps, rtol)
         Up, _, _ = np.linalg.svd(Ps)

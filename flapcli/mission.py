@@ -154,9 +154,9 @@ class Mission:
             out.append(("initial.position", f"starts at X = {x0:g} m, at or below the ground ({g:g} m)"))
         out.extend(_initial_within_stop_rules(self.initial, self.settings))
         ctype = getattr(self.controller, "type", None)
-        if ctype == "wingbeat" and not self.waypoints:
-            out.append(("waypoints", "a wingbeat controller needs waypoints"))
-        if ctype == "open_loop":
+        if getattr(self.controller, "needs_waypoints", False) and not self.waypoints:
+            out.append(("waypoints", f"a {ctype} controller needs waypoints"))
+        if getattr(self.controller, "fixed_commands", False):
             out.extend(_open_loop_within_limits(self.controller, self.vehicle))
         return out
 

@@ -168,13 +168,16 @@ class SchemeMatrices:
 
 @dataclass(frozen=True)
 class SchemeDef:
-    """One actuation scheme: its inputs (with units) and how it builds its matrices."""
+    """One actuation scheme: its inputs (with units) and how it builds its matrices;
+    ``held_differs``: an input held cycle after cycle acts differently from one wingbeat's
+    (its persistent matrix is not B_A1: the rank report adds the persistent rank)."""
 
     name: str
     inputs: tuple[str, ...]
     input_units: tuple[str, ...]
     description: str
     build: Callable[[HoverBatch], SchemeMatrices]
+    held_differs: bool = False
 
 
 def _sccpfm_parts(h: HoverBatch):
@@ -233,6 +236,7 @@ SCHEMES: dict[str, SchemeDef] = {
             ("rad/s",) * 4 + ("rad", "rad"),
             "sccpfm plus a wing bias per wing (the paper's six inputs)",
             _bias,
+            held_differs=True,
         ),
     )
 }

@@ -29,6 +29,9 @@ class AeroModel:
         derivatives, and the wing-phase loads a free body shows).
     within_wingbeat : bool
         Whether the loads vary within a wingbeat (False: each cycle's average is held).
+    reference : bool
+        The full model: what a flight's aerodynamic power is computed on, whichever model
+        flew (:func:`flapcli.report.flight.flight_power_summary`).
     """
 
     name: str
@@ -36,6 +39,7 @@ class AeroModel:
     description: str
     body_motion_loads: bool
     within_wingbeat: bool
+    reference: bool = False
 
 
 AERO_MODELS: dict[str, AeroModel] = {
@@ -47,6 +51,7 @@ AERO_MODELS: dict[str, AeroModel] = {
             "blade elements with flapping plus body translation and rotation (paper Sec. III.B)",
             body_motion_loads=True,
             within_wingbeat=True,
+            reference=True,
         ),
         AeroModel(
             "quasi_steady",

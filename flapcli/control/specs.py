@@ -13,7 +13,13 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
+from ..aero.models import AERO_MODELS
 from ..spec import boolean, choice, custom, nested, quantity, sequence
+
+#: What a wingbeat controller may be designed on: the model flown (identified by flying it), or
+#: alone any model whose loads do not depend on body motion (no stability derivatives, no phase
+#: loads to identify: :attr:`flapcli.aero.models.AeroModel.body_motion_loads`).
+DESIGN_MODELS = ("flown", *(name for name, m in AERO_MODELS.items() if not m.body_motion_loads))
 
 
 @dataclass(frozen=True)
@@ -26,6 +32,12 @@ class OpenLoopSpec:
 
     controller: ClassVar[str] = "flapcli.control.open_loop:OpenLoop"
     builder: ClassVar[str] = ""  # from_spec alone
+    #: the flight needs waypoints to track
+    needs_waypoints: ClassVar[bool] = False
+    #: the file writes the commands: they are checked against the vehicle's limits before flying
+    fixed_commands: ClassVar[bool] = True
+    #: designed by identification flights before the mission (their cost counts in the budget)
+    designed_by_flying: ClassVar[bool] = False
     type: Literal["open_loop"] = choice("open_loop", doc="fixed or scheduled commands (default trim)")
     omega: tuple[float, ...] | None = sequence("frequency", None, doc="wingbeat frequency, both wings", ge=0)
     omega_R: tuple[float, ...] | None = sequence("frequency", None, doc="right wing frequency", ge=0)
@@ -139,12 +151,16 @@ class WingbeatSpec:
     #: builds it (a function of spec and mission at the flight floor: it identifies the flown
     #: model by flying it on its periodic orbit)
     builder: ClassVar[str] = "flapcli.identify:design_wingbeat"
+    needs_waypoints: ClassVar[bool] = True
+    fixed_commands: ClassVar[bool] = False
+    designed_by_flying: ClassVar[bool] = True
     type: Literal["wingbeat"] = choice("wingbeat", doc="per-wingbeat LQR and allocation (needs waypoints)")
     allocation: Literal["hover", "scheduled"] = choice(
         "hover", doc="pseudoinverse of the hover matrices, or a Newton step at the current inputs"
     )
-    design_model: Literal["flown", "quasi_steady", "averaged"] = choice(
+    design_model: str = choice(
         "flown",
+        options=DESIGN_MODELS,
         doc="model the gains, trim and allocation are designed on: the model flown (identified on its "
         "orbit), or the simplified model alone (the paper's robustness experiment)",
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..aero.models import AERO_MODELS
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 from .tables import TABLE_FORMATS, TableWriter, records_to_columns, write_table
 
@@ -47,7 +48,7 @@ def flight_summary(res, power: dict | None = None) -> dict:
 
 
 def flight_power_summary(vehicle, res) -> dict:
-    """The flight's mean aerodynamic power and energy by the truth model:
+    """The flight's mean aerodynamic power and energy by the reference model (truth):
     ``mean_aero_power_W`` (what the flapping supplies on average), ``aero_energy_J``,
     ``mean_aero_power_into_air_W``, ``aero_power_model`` and ``aero_power_integration``. A
     truth-model flight integrated them in its loop (:attr:`FlightResult.aero_energy`); for a
@@ -65,16 +66,17 @@ def flight_power_summary(vehicle, res) -> dict:
         fp = flight_power(vehicle, res)
         energy, air = fp.energy_J, fp.mean_air_power_W * T
         how = "after the flight, Gauss quadrature along the recorded strokes and body motion"
+    reference = next(name for name, m in AERO_MODELS.items() if m.reference)
     out = {
         "mean_aero_power_W": energy / T,
         "aero_energy_J": energy,
         "mean_aero_power_into_air_W": air / T,
-        "aero_power_model": "truth",
+        "aero_power_model": reference,
         "aero_power_integration": how,
     }
-    if res.settings.model != out["aero_power_model"]:
+    if not AERO_MODELS[res.settings.model].reference:
         out["aero_power_note"] = (
-            f"the flight flew the {res.settings.model} model; its power is the truth model's "
+            f"the flight flew the {res.settings.model} model; its power is the {reference} model's "
             "(blade elements) along the flown strokes and body motion"
         )
     return out

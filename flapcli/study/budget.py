@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..control.specs import CONTROLLER_SPECS
+
 #: s per closed-form design of a sweep (measured 0.8 ms)
 SWEEP_DESIGN_S = 2e-3
 #: s per closed-form design inside an optimisation (measured 1.3 ms)
@@ -82,8 +84,8 @@ def _hours_option(seconds: float) -> str:
 
 def flight_cost(vehicle, duration: float, settings, controller: str = "wingbeat") -> tuple[float, float]:
     """(seconds, bytes) of one flight of ``duration`` s: the controller's design (for a
-    ``wingbeat`` controller) and the flight loop, steps x blade elements per wingbeat, plus the
-    time history it records."""
+    controller designed by flying, such as ``wingbeat``) and the flight loop, steps x blade
+    elements per wingbeat, plus the time history it records."""
     from ..aero.quasi_steady import hover_frequency
 
     try:
@@ -95,7 +97,7 @@ def flight_cost(vehicle, duration: float, settings, controller: str = "wingbeat"
     per_beat = settings.steps_per_cycle * settings.blade_elements * STEP_ELEMENT_S
     beats = max(duration, 0.0) * f_hz
     seconds = FLIGHT_SETUP_S + beats * per_beat
-    if controller == "wingbeat":
+    if CONTROLLER_SPECS[controller].designed_by_flying:
         seconds += DESIGN_WINGBEATS * per_beat
     rows = beats * settings.steps_per_cycle / max(settings.record_every, 1)
     return seconds, rows * FLIGHT_ROW_BYTES
