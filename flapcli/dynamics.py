@@ -363,6 +363,21 @@ def rk4_interval(t0, y, h, n, wings, k, fixed_wrench, states, means):
     return t
 
 
+@njit(cache=True)
+def _record_state(rec, counter, t, y, wings):
+    """Fill the next row of ``rec`` (``counter[1]``) with the time, the state and the wing
+    angles (the wrench columns follow, from the next RK4 stage); return the row's index."""
+    r = counter[1]
+    rec[r, 0] = t
+    for j in range(13):
+        rec[r, 1 + j] = y[j]
+    for w in range(2):
+        phi, _ = wing_kinematics(wings[w], t)
+        rec[r, 14 + w] = phi
+    counter[1] += 1
+    return r
+
+
 #: Why :func:`fly_events` returned (``EV_PAUSE``: its step budget ran out, mid-segment perhaps).
 EV_DONE, EV_CYCLE, EV_FULL, EV_NONFINITE, EV_TILT, EV_GROUND, EV_SPEED, EV_PAUSE = 0, 1, 2, 3, 4, 5, 6, 7
 
@@ -437,15 +452,7 @@ def fly_events(
             t = t_next if i == n - 1 else t + h
             counter[0] += 1
             if counter[0] % every == 0:
-                r = counter[1]
-                rec[r, 0] = t
-                for j in range(13):
-                    rec[r, 1 + j] = y[j]
-                for w in range(2):
-                    phi, _ = wing_kinematics(wings[w], t)
-                    rec[r, 14 + w] = phi
-                pending = r
-                counter[1] += 1
+                pending = _record_state(rec, counter, t, y, wings)
         # the wrench of the last recorded state, if no step followed it
         if pending >= 0:
             wrench_at(t, y, wings, k, fx, W[0])
@@ -469,17 +476,10 @@ def fly_events(
             code = EV_DONE
         if code >= 0:
             if counter[0] % every != 0:
-                r = counter[1]
-                rec[r, 0] = t
-                for j in range(13):
-                    rec[r, 1 + j] = y[j]
-                for w in range(2):
-                    phi, _ = wing_kinematics(wings[w], t)
-                    rec[r, 14 + w] = phi
+                r = _record_state(rec, counter, t, y, wings)
                 wrench_at(t, y, wings, k, fx, W[0])
                 for j in range(6):
                     rec[r, 16 + j] = W[0, j]
-                counter[1] += 1
             return t, code
         ended = False
         for w in range(2):

@@ -304,24 +304,7 @@ class WingbeatController:
         yaw moment at that velocity and rate (a body-velocity yaw, the phase is the yaw
         actuator). Tilting the body, not the split cycle, makes the horizontal force."""
         out = self._ref_out
-        tr = self.trajectory
-        attitude_command(
-            t,
-            tr.times,
-            tr.points,
-            tr.headings,
-            self._turn,
-            self.vehicle.mass,
-            self.vehicle.gravity,
-            self.S,
-            self.design_model.phase_wrench,
-            self._side_map,
-            float(self.inertia[0]),
-            self.lin.with_phase,
-            PHASE_REF_LIMIT,
-            self._wind,
-            out,
-        )
+        attitude_command(t, *self._reference_arguments(), out)
         psi = out[13]
         Rc = rotation(np.array([math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0]))
         return out[0:3].copy(), out[3:6].copy(), out[6:9].copy(), out[9:13].copy(), Rc, out[14], out[15]
@@ -333,10 +316,15 @@ class WingbeatController:
 
     def _references(self, ts: np.ndarray) -> np.ndarray:
         """:meth:`_reference_at` for an array of times (s)."""
-        tr = self.trajectory
         out = np.empty((len(ts), 19))
-        attitude_commands(
-            ts,
+        attitude_commands(ts, *self._reference_arguments(), out)
+        return out
+
+    def _reference_arguments(self) -> tuple:
+        """What :func:`~flapcli.control.refkernel.attitude_command` (and its array form) read
+        besides the time and the output: the trajectory and the design model's loads."""
+        tr = self.trajectory
+        return (
             tr.times,
             tr.points,
             tr.headings,
@@ -350,9 +338,7 @@ class WingbeatController:
             self.lin.with_phase,
             PHASE_REF_LIMIT,
             self._wind,
-            out,
         )
-        return out
 
     def reference(self, t: float):
         """Commanded position, velocity, acceleration (inertial), attitude quaternion and the
