@@ -22,6 +22,7 @@ from ..spec import KINDS as _SPEC_KINDS
 from ..spec import spec_fields
 from ..study.metrics import METRICS
 from ..study.optimize import (
+    SENSES,
     Objective,
     OptimizeSpec,
     Variable,
@@ -750,7 +751,6 @@ def sweep_to_dict(s) -> dict:
 
 
 # --------------------------------------------------------------------------- optimize
-SENSES = ("minimize", "maximize")
 
 
 def _read_objective(r: Reader, value: Any, path: tuple):
