@@ -201,7 +201,7 @@ def _exit_interrupted(signum, frame) -> None:
 def stop_on_signals():
     """Ctrl-C and SIGTERM set a :class:`flapcli.errors.StopFlag` that long loops poll (no
     exception in the middle of a computation or a write); a second one stops at once."""
-    from .errors import StopFlag
+    from .errors import StopFlag, stop_may_raise
 
     flag = StopFlag()
 
@@ -209,6 +209,8 @@ def stop_on_signals():
         if flag:
             raise KeyboardInterrupt
         flag.set(signum)
+        if stop_may_raise():  # a controller design, which writes nothing: stop it where it is
+            raise KeyboardInterrupt
 
     old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -67,12 +67,22 @@ _REQUESTS: list[Callable[[], bool]] = []
 @contextlib.contextmanager
 def stop_requests(flag: Callable[[], bool]) -> Iterator[None]:
     """While open, :func:`stop_requested` is true once ``flag()`` is: the flights a controller
-    design makes for itself (identification, trim) stop with the run that asked for them."""
+    design makes for itself (identification, trim) stop with the run that asked for them.
+
+    The code inside writes nothing, so a stop may also cut it short anywhere
+    (:func:`stop_may_raise`): the command's signal handler then raises KeyboardInterrupt at
+    once, also while numba or a library is being imported (seconds on a loaded machine)."""
     _REQUESTS.append(flag)
     try:
         yield
     finally:
         _REQUESTS.remove(flag)
+
+
+def stop_may_raise() -> bool:
+    """Whether a stop request may raise KeyboardInterrupt where it lands (inside
+    :func:`stop_requests`: computation that writes nothing)."""
+    return bool(_REQUESTS)
 
 
 def stop_requested() -> bool:

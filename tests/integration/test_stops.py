@@ -189,3 +189,48 @@ def test_sigterm_before_a_command_s_own_handler_is_a_ctrl_c():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert res.returncode == 130, res.stderr
     assert res.stderr.strip().splitlines()[-1] == "interrupted" and "Traceback" not in res.stderr
+
+
+@pytest.mark.slow
+def test_sigterm_while_a_sweep_designs_its_nominal_controller_stops_it(tmp_path):
+    """fly_design: nominal designs once, before any design is flown: the signal stops that
+    design (it waited for it), the manifest says interrupted and results.csv holds no row."""
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    (tmp_path / "fine.yaml").write_text(
+        "vehicle: veh.yaml\nduration: 2 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
+        "controller: {type: wingbeat, allocation: hover}\n"
+        "simulation: {model: truth, blade_elements: 400, steps_per_cycle: 4000}\n"
+    )
+    (tmp_path / "s.yaml").write_text(
+        "vehicle: veh.yaml\ndesign: grid\nfly_design: nominal\nparameters:\n"
+        "  mass: {values: [89 mg, 90 mg]}\nmetrics: [{fly: fine.yaml}]\n"
+    )
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [FLAPCLI, "sweep", "s.yaml", "--out", "o", "--workers", "1", "--max-hours", "100"],
+        cwd=tmp_path,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+    def running() -> bool:
+        try:
+            return json.loads((out / "manifest.json").read_text()).get("status") == "running"
+        except (OSError, ValueError):
+            return False
+
+    try:
+        _wait_for(running, 300, "the sweep to start")
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "0 of 2 designs" in err
+    assert took < 30, took  # the design alone took minutes
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and man["partial"] is True
+    assert len((out / "results.csv").read_text().splitlines()) == 1  # the header
