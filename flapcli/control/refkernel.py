@@ -101,8 +101,9 @@ def _tilt(nx, ny, nz):
 
 @njit(cache=True)
 def attitude_command(
-    t, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind, out
-):
+    t, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind,
+    force, out,
+):  # fmt: skip
     """The commanded flight at t (s) on the design model, into ``out`` (19,): position (3),
     velocity (3), acceleration (3) (inertial), attitude quaternion (4), heading (rad), thrust
     increment (N), wing phase difference (rad), heading rate (rad/s), heading acceleration
@@ -111,10 +112,12 @@ def attitude_command(
     ``turn`` = [turn_fraction, largest heading rate, largest heading acceleration]; ``S`` (6, 6)
     the design model's stability derivatives, ``c`` (6,) its phase loads, ``PN`` (6, 5) the
     wrench the five commands make; ``wind`` (3,) the steady wind (m/s, inertial) the design
-    trims against. The attitude points the lift along what the commanded acceleration needs plus
-    the design model's loads at the commanded velocity relative to the air and heading rate
-    (three fixed-point passes: the loads in body axes depend on the tilt they ask for); the phase
-    cancels the yaw moment of those loads.
+    trims against; ``force`` (3,) a steady force (N, inertial) on the vehicle the lift must
+    lean against besides (an estimated disturbance; zeros: none). The attitude points the lift
+    along what the commanded acceleration needs, less that force, plus the design model's loads
+    at the commanded velocity relative to the air and heading rate (three fixed-point passes:
+    the loads in body axes depend on the tilt they ask for); the phase cancels the yaw moment
+    of those loads.
     """
     pva = np.empty((3, 3))
     trajectory_state(t, times, points, pva)
@@ -127,6 +130,8 @@ def attitude_command(
     for i in range(3):
         need[i] = m * (Rc[0, i] * pva[2, 0] + Rc[1, i] * pva[2, 1] + Rc[2, i] * pva[2, 2])
     need[0] += m * g
+    for i in range(3):
+        need[i] -= Rc[0, i] * force[0] + Rc[1, i] * force[1] + Rc[2, i] * force[2]
     h = need.copy()
     theta = 0.0
     va = np.empty(3)  # the commanded velocity relative to the air
@@ -206,9 +211,11 @@ def trajectory_states(ts, times, points, out):
 
 @njit(cache=True)
 def attitude_commands(
-    ts, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind, out
-):
-    """:func:`attitude_command` at each time of ``ts`` (k,), rows of ``out`` (k, 19)."""
+    ts, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind,
+    forces, out,
+):  # fmt: skip
+    """:func:`attitude_command` at each time of ``ts`` (k,), rows of ``out`` (k, 19); ``forces``
+    (k, 3) the force of each time."""
     for i in range(ts.shape[0]):
         attitude_command(
             ts[i],
@@ -225,6 +232,7 @@ def attitude_commands(
             with_phase,
             phase_limit,
             wind,
+            forces[i],
             out[i],
         )
 

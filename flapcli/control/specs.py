@@ -141,6 +141,11 @@ class Feedback:
         doc="trim against the mission's steady wind (known before the flight; gusts and turbulence "
         "are not): the design model's loads at the velocity relative to the air",
     )
+    disturbance_observer: bool = boolean(
+        False,
+        doc="estimate a steady unknown force and moment from the cycle means (on the design model) "
+        "and cancel them: the moment through the inputs, the force by leaning into it in the reference",
+    )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ and of those loads, and the side effects of the commanded inputs are fed forward
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field, replace
 
@@ -69,6 +70,17 @@ HEADING_INTEGRAL_LIMIT = 0.5
 # own flights stay within a few tenths of a degree; an unknown imbalance is integrated beyond it)
 HEADING_DEADBAND = math.radians(0.5)
 PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are identified at 0.05)
+# the disturbance observer (feedback.disturbance_observer): the share of a wingbeat's residual
+# taken into the estimate [Fx, Fy, Fz, Mx, My, Mz] (paper mission, measured: 0.5 on the force
+# and the moments about x and y together made the wingbeat frequency alternate on a vehicle 10 %
+# lighter than its design; the moment about z, which only the wing phase cancels and which
+# must be caught early, takes 0.5), and its bounds (force: share of the weight; moments: share
+# of the moment authority about x and y; about z, what the phase reference may make)
+OBSERVER_GAIN = (0.2, 0.2, 0.2, 0.2, 0.2, 0.5)
+OBSERVER_FORCE_LIMIT = 0.5
+OBSERVER_MOMENT_LIMIT = 1.0
+#: the cycle means the observer compares with their prediction: body velocities and rates
+OBSERVER_ROWS = (3, 4, 5, 9, 10, 11)
 
 
 @dataclass(frozen=True)
@@ -132,6 +144,7 @@ class WingbeatController:
     tolerance: dict | None = None
     design_choice: str = "flown"
     wind: tuple = (0.0, 0.0, 0.0)
+    observer: bool = False
 
     def __post_init__(self):
         v = self.vehicle
@@ -223,6 +236,30 @@ class WingbeatController:
         plant_phase = abs(float(pm.phase_wrench[5])) > 1e-3 * abs(self.b_yaw) * self.omega0
         self.closed_loop_radius = lin.spectral_radius(loop, drop_phase=not (with_phase or plant_phase))
         self.U, self.W = lin.input_maps(B1, B2)
+        # the disturbance observer: a constant unknown wrench d (body axes) enters the design
+        # model as the commanded wrench does; over a cycle it moves the cycle means away from
+        # their prediction (from the state rebuilt at the cycle's start and the input flown) by
+        # (M0 Rv + M1) d: the rebuilt start missed it over the cycle before, the cycle's own
+        # mean over the cycle itself. A force shows in the velocities' means, a moment in the
+        # rates', so the six rows separate them
+        beat = self.lin.beat
+        mi = lin.MEAN_STATES
+        self._obs_M0 = beat.M0[np.ix_(mi, mi)]
+        self._obs_M1 = beat.M1[mi]
+        J = (self._obs_M0 @ self.lin.Rv + self._obs_M1)[:, :6]
+        self._obs_inv = np.linalg.pinv(J[list(OBSERVER_ROWS)])
+        self._obs_limit = np.array(
+            [OBSERVER_FORCE_LIMIT * v.weight] * 3
+            + [OBSERVER_MOMENT_LIMIT * auth["Mx"], OBSERVER_MOMENT_LIMIT * auth["My"]]
+            + [abs(self.phase_yaw) * PHASE_REF_LIMIT]
+        )
+        self.force_estimate = np.zeros(3)  # N, inertial: leaned against in the reference
+        self.moment_estimate = np.zeros(3)  # N m, body: cancelled by the inputs
+        self.theta_dist = 0.0  # rad: the phase offset whose yaw moment cancels moment_estimate[2]
+        self._obs_pred: np.ndarray | None = None
+        self._obs_n = 0  # residuals taken into the estimate
+        self.force_log: list = []  # (t, force estimate in effect from t on)
+        self._force_t: list = []  # the times of force_log
         # running controller state
         self.integral_state = np.zeros(3)
         self.heading_state = 0.0  # integral of the heading error (rad s), simplified designs
@@ -273,6 +310,7 @@ class WingbeatController:
             },
             design_choice=spec.design_model,
             wind=_known_wind(spec, mission),
+            observer=bool(getattr(spec.feedback, "disturbance_observer", False)),
         )
 
     def hover_twin(self, integral_ratio: float = 1.0) -> WingbeatController:
@@ -304,25 +342,45 @@ class WingbeatController:
         yaw moment at that velocity and rate (a body-velocity yaw, the phase is the yaw
         actuator). Tilting the body, not the split cycle, makes the horizontal force."""
         out = self._ref_out
-        attitude_command(t, *self._reference_arguments(), out)
+        attitude_command(t, *self._reference_arguments(), self._force_at(t), out)
         psi = out[13]
         Rc = rotation(np.array([math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0]))
         return out[0:3].copy(), out[3:6].copy(), out[6:9].copy(), out[9:13].copy(), Rc, out[14], out[15]
 
     def _reference_at(self, *ts: float) -> np.ndarray:
         """:func:`~flapcli.control.refkernel.attitude_command` rows (19 numbers each) at the
-        times ``ts`` (s), in one compiled call."""
-        return self._references(np.array(ts, dtype=float))
+        times ``ts`` (s), in one compiled call, with the force estimate in effect now."""
+        ts_ = np.array(ts, dtype=float)
+        return self._references(ts_, np.repeat(self.force_estimate[None, :], len(ts_), axis=0))
 
-    def _references(self, ts: np.ndarray) -> np.ndarray:
-        """:meth:`_reference_at` for an array of times (s)."""
+    def _force_at(self, t: float) -> np.ndarray:
+        """The force estimate (N, inertial) the controller leaned against at time t (s)."""
+        j = bisect.bisect_right(self._force_t, t) - 1
+        return np.zeros(3) if j < 0 else self.force_log[j][1]
+
+    def _forces_at(self, ts: np.ndarray) -> np.ndarray:
+        """:meth:`_force_at` at each time of ``ts`` (k, 3)."""
+        out = np.zeros((len(ts), 3))
+        if self.force_log:
+            t_log = np.array([x for x, _ in self.force_log])
+            f_log = np.array([f for _, f in self.force_log])
+            j = np.searchsorted(t_log, ts, side="right") - 1
+            out[j >= 0] = f_log[j[j >= 0]]
+        return out
+
+    def _references(self, ts: np.ndarray, forces: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`_reference_at` for an array of times (s); ``forces`` (k, 3): the force
+        estimates leaned against (default: those in effect at each time)."""
+        if forces is None:
+            forces = self._forces_at(ts)
         out = np.empty((len(ts), 19))
-        attitude_commands(ts, *self._reference_arguments(), out)
+        attitude_commands(ts, *self._reference_arguments(), np.ascontiguousarray(forces, dtype=float), out)
         return out
 
     def _reference_arguments(self) -> tuple:
         """What :func:`~flapcli.control.refkernel.attitude_command` (and its array form) read
-        besides the time and the output: the trajectory and the design model's loads."""
+        besides the time, the force estimate and the output: the trajectory and the design
+        model's loads."""
         tr = self.trajectory
         return (
             tr.times,
@@ -378,6 +436,28 @@ class WingbeatController:
         du, s1, s2 = alloc.allocate(wrench - dG)
         return np.minimum(np.maximum(u + du, self.lower), self.upper), s1, s2
 
+    def _observe(self, t: float, ybar: np.ndarray, R: np.ndarray) -> None:
+        """One wingbeat of the disturbance observer: the cycle means ``ybar`` against their
+        prediction (made when the cycle began) give the part of the disturbance the estimate
+        does not cancel yet; a share of it is added (the force in inertial axes, so that it
+        stays put as the body leans into it, the moments in body axes)."""
+        if self._obs_pred is not None:
+            r = ybar - self._obs_pred
+            # a Kalman gain for a constant of large initial uncertainty: the first residual
+            # whole, then 1/n of each, down to the steady share OBSERVER_GAIN
+            self._obs_n += 1
+            g = np.asarray(OBSERVER_GAIN, float)
+            gain = np.where(g > 0, np.maximum(g, 1.0 / self._obs_n), 0.0)
+            dd = gain * (self._obs_inv @ r[list(OBSERVER_ROWS)])
+            lim = self._obs_limit
+            self.force_estimate = np.clip(self.force_estimate + R @ dd[0:3], -lim[0:3], lim[0:3])
+            self.moment_estimate = np.clip(self.moment_estimate + dd[3:6], -lim[3:6], lim[3:6])
+            if self.lin.with_phase:
+                th = -self.moment_estimate[2] / self.phase_yaw
+                self.theta_dist = min(max(th, -PHASE_REF_LIMIT), PHASE_REF_LIMIT)
+        self.force_log.append((t, self.force_estimate.copy()))
+        self._force_t.append(t)
+
     def _hold(self, ctx: CycleContext, i: int) -> WingCommand:
         u = self.u
         cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
@@ -427,7 +507,9 @@ class WingbeatController:
         ybar[6:9] = attitude_error(q, q_c)
         ybar[9:12] = x_meas[10:13] - w_c
         phase = self._phase_difference(t)
-        ybar[12] = 0.5 * (phase + self.phase_last) - th_c - self.theta_trim
+        ybar[12] = 0.5 * (phase + self.phase_last) - th_c - self.theta_trim - self.theta_dist
+        if self.observer:
+            self._observe(t, ybar, R)
         if self.integral and t > self.t_last:
             # accumulated in the inertial frame, so that a heading turn does not carry one
             # axis's integral onto another
@@ -441,7 +523,7 @@ class WingbeatController:
         z = np.zeros(lin.N_Z + 2)
         z[: lin.N_PHYS] = y[: lin.N_PHYS]
         z[lin.I_INT] = Rc.T @ self.integral_state
-        z[lin.I_PHASE] = phase - th_now - self.theta_trim
+        z[lin.I_PHASE] = phase - th_now - self.theta_trim - self.theta_dist
         z[lin.N_Z :] = self.du_prev[4:6]
         w5 = -self.K @ z
         if math.isfinite(self.heading_integral_time):
@@ -458,6 +540,8 @@ class WingbeatController:
         ff = np.zeros(6)
         ff[0] = thrust
         ff[3:5] = (self.inertia * wdot_n - self.S[3:6] @ x_n - self.design_model.phase_wrench[3:6] * th_n)[:2]
+        if self.observer:
+            ff[3:5] -= self.moment_estimate[:2]
         wrench = ff.copy()  # [Fx, -, Fz, Mx, My, nu] (allocation.command_matrix)
         wrench[list(COMMAND_ROWS)] += w5
         u, s1, s2 = self._allocate(wrench)
@@ -466,6 +550,8 @@ class WingbeatController:
         du = u - (self.u_trim + self.allocator_hover._P @ ff[list(COMMAND_ROWS)])
         self.v_prev = self.U @ du + self.W @ self.du_prev[4:6]
         self.du_prev = du
+        if self.observer:
+            self._obs_pred = self._obs_M0 @ z[lin.MEAN_STATES] + self._obs_M1 @ self.v_prev
         if self.record is not None:
             self.record.append((t, du))
         self.u = u
