@@ -42,6 +42,7 @@ class Probe:
     make: Callable
     bisections: int = 3
     needs: str = ""  # a spec field the probe needs ("Vehicle.cg", "Mission.environment")
+    observer: bool = False  # flown with controller.feedback.disturbance_observer
 
 
 def _mass(sign: float):
@@ -132,6 +133,33 @@ PROBES = {
             (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0),
             _wind_y,
             needs="Mission.environment",
+        ),
+        Probe(
+            "chord_left_shorter_observer",
+            "left wing's chord shorter, with the disturbance observer",
+            "%",
+            (0.5, 1, 2, 3, 5),
+            _chord_left,
+            needs="Vehicle.wing_left",
+            observer=True,
+        ),
+        Probe(
+            "cg_z_observer",
+            "centre of mass along body z, with the disturbance observer",
+            "mm",
+            (0.2, 0.4, 0.7, 1.0, 1.5, 2.0),
+            _cg_z,
+            needs="Vehicle.cg",
+            observer=True,
+        ),
+        Probe(
+            "wind_y_observer",
+            "steady wind along +Y, with the disturbance observer",
+            "m/s",
+            (0.3, 0.5, 0.7, 1.0, 1.5, 2.0),
+            _wind_y,
+            needs="Mission.environment",
+            observer=True,
         ),
         Probe(
             "gust_z",
@@ -316,6 +344,8 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     ctl = build_controller(m)
     data["nominal_design_s"] = time.perf_counter() - t0
+    ctl_observer = copy.deepcopy(ctl)
+    ctl_observer.observer = True  # controller.feedback.disturbance_observer: true
     for name, probe in PROBES.items():
         if args.only and name not in args.only:
             continue
@@ -323,7 +353,8 @@ def main(argv=None) -> None:
             print(f"{name}: skipped ({probe.needs} does not exist in this flapcli)", file=sys.stderr)
             data["envelope"].pop(name, None)
             continue
-        data["envelope"][name] = envelope(probe, m, ctl, log=lambda s: print(s, file=sys.stderr))
+        flown = ctl_observer if probe.observer else ctl
+        data["envelope"][name] = envelope(probe, m, flown, log=lambda s: print(s, file=sys.stderr))
     if not args.no_design_models and not args.only:
         data["design_models"] = design_models()
     out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
