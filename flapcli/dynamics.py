@@ -12,7 +12,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from .aero.kernels import (
     quasi_steady_wing_accumulate,
@@ -23,6 +22,7 @@ from .aero.kernels import (
 from .aero.models import AERO_MODELS
 from .aero.truth import BladeElements
 from .aero.wind import wind_at
+from .jit import njit
 
 MODEL_TRUTH = AERO_MODELS["truth"].code
 MODEL_AVERAGED = AERO_MODELS["averaged"].code

@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ..jit import njit
 
 CONST_FIELDS = ("rho", "alpha", "kL", "kD", "ycp", "xcp", "dx", "hw", "dz")
 DEG = math.pi / 180.0
