@@ -46,7 +46,13 @@ def file_mode() -> int:
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename
+    """:func:`atomic_write_chunks` of one piece."""
+    atomic_write_chunks(path, [data])
+
+
+def atomic_write_chunks(path: Path, chunks) -> None:
+    """Write the byte strings ``chunks`` (an iterable, written as they come) to ``path`` through
+    a temporary file in the same folder, then rename
     (a reader sees the old file or the new one, never a part; a symlink at ``path`` is
     replaced, not followed).
 
@@ -60,7 +66,8 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            for data in chunks:
+                fh.write(data)
             fh.flush()
             os.fchmod(fh.fileno(), file_mode())
             os.fsync(fh.fileno())

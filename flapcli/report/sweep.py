@@ -202,14 +202,132 @@ class ResultsCSV:
 
     def finalize_sorted(self) -> None:
         """Rewrite sorted by design order (atomically, lines kept byte for byte), once the
-        sweep is complete."""
+        sweep is complete. A file over :data:`SORT_IN_MEMORY_BYTES` is checked by streaming
+        (already in order: left as it is) or sorted in runs of :data:`SORT_RUN_LINES` lines
+        merged from temporary files, so that its size does not bound memory."""
         from .io import atomic_write_bytes
 
         self._repair()
+        if self.path.stat().st_size > SORT_IN_MEMORY_BYTES:
+            self._external_sort()
+            return
         lines = self.path.read_bytes().split(b"\n")
         header, body = lines[0], [ln for ln in lines[1:] if ln]
         body.sort(key=lambda ln: int(ln.split(b",", 1)[0]))
         atomic_write_bytes(self.path, b"\n".join([header, *body]) + b"\n")
+
+    def _external_sort(self) -> None:
+        import heapq
+        import tempfile
+
+        from .io import atomic_write_chunks
+
+        def key(line: bytes) -> int:
+            return int(line.split(b",", 1)[0])
+
+        with open(self.path, "rb") as fh:
+            header = fh.readline()
+            last, ordered = -1, True
+            for line in fh:
+                if line.strip() and key(line) < last:
+                    ordered = False
+                    break
+                if line.strip():
+                    last = key(line)
+        if ordered:
+            return
+        with tempfile.TemporaryDirectory(dir=self.path.parent, prefix=".sort-") as tmp:
+            runs = []
+            with open(self.path, "rb") as fh:
+                fh.readline()
+                while block := [ln for ln in itertools.islice(fh, SORT_RUN_LINES) if ln.strip()]:
+                    block.sort(key=key)
+                    run = Path(tmp) / f"run{len(runs)}"
+                    run.write_bytes(b"".join(ln if ln.endswith(b"\n") else ln + b"\n" for ln in block))
+                    runs.append(run)
+            handles = [open(r, "rb") for r in runs]  # noqa: SIM115 - closed below
+            try:
+                atomic_write_chunks(self.path, itertools.chain([header], heapq.merge(*handles, key=key)))
+            finally:
+                for h in handles:
+                    h.close()
+
+    @staticmethod
+    def read_chunks(path: Path, chunksize: int):
+        """:meth:`read` in tables of ``chunksize`` rows (a whole file, after the run)."""
+        import pandas as pd
+
+        return pd.read_csv(
+            path, keep_default_na=False, na_values=[""], dtype={"design_id": str}, chunksize=chunksize
+        )
+
+
+#: results.csv larger than this is sorted by merging sorted runs from temporary files
+SORT_IN_MEMORY_BYTES = 64 * 2**20
+#: lines per sorted run of that merge
+SORT_RUN_LINES = 40_000
+#: a sweep of more designs than this is summarised by reading results.csv in chunks, and its
+#: figures and sample statistics come from a random subsample (:func:`large_results`)
+LARGE_RESULTS_ROWS = 100_000
+#: rows per chunk of that reading
+SUMMARY_CHUNK_ROWS = 50_000
+#: designs in the subsample of a large sweep's figures and statistics (seed 0, design order)
+SUBSAMPLE_ROWS = 20_000
+
+
+def large_results(path: Path, spec, n_designs: int):
+    """What a sweep of more than :data:`LARGE_RESULTS_ROWS` designs reports, read in chunks of
+    :data:`SUMMARY_CHUNK_ROWS` rows so that memory does not grow with the designs:
+    (the subsample table, the designs counted, status counts, the smallest and largest of each
+    metric over every design, the first design's reason).
+
+    The subsample is :data:`SUBSAMPLE_ROWS` designs drawn at random (seed 0) without
+    replacement, in design order; the figures and a sampled sweep's statistics are drawn from
+    it. The extremes are exact over every design; designs tying for one are counted per chunk
+    (to 1e-12 of each chunk's extreme) and represented by the one with the lowest parameter
+    values, as :func:`flapcli.study.sweep.summarize` does for a whole table."""
+    import pandas as pd
+
+    from ..study.sweep import _FIXED_COLUMNS, summarize
+
+    params = list(spec.paths)
+    m = min(SUBSAMPLE_ROWS, n_designs)
+    pick = None if m >= n_designs else np.sort(np.random.default_rng(0).choice(n_designs, m, replace=False))
+    parts, counts = [], {}
+    extremes: dict[str, list] = {}
+    order: list[str] = []
+    first_reason, rows = None, 0
+    fixed = {*_FIXED_COLUMNS, *params}
+    for chunk in ResultsCSV.read_chunks(path, SUMMARY_CHUNK_ROWS):
+        rows += len(chunk)
+        if first_reason is None and len(chunk):
+            first_reason = str(chunk["reason"].iloc[0])
+        for k, v in chunk["status"].value_counts().items():
+            counts[k] = counts.get(k, 0) + int(v)
+        parts.append(chunk if pick is None else chunk[np.isin(chunk["design_index"].to_numpy(), pick)])
+        metrics = [c for c in chunk.columns if c not in fixed and chunk[c].dtype.kind in "fi"]
+        for r in summarize(chunk, metrics, params):
+            if r["metric"] not in extremes:
+                order.append(r["metric"])
+            extremes.setdefault(r["metric"], []).append(r)
+    best_worst = [_combine_extremes(extremes[c], params) for c in order]
+    counts = dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+    table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+    return table, rows, counts, best_worst, first_reason
+
+
+def _combine_extremes(rows: list[dict], params: list[str]) -> dict:
+    """One :func:`summarize` row from those of the chunks of a table."""
+    out = dict(rows[0])
+    for side, pick in (("min", min), ("max", max)):
+        value = pick(r[side] for r in rows)
+        tied = [r for r in rows if abs(r[side] - value) <= 1e-12 * max(abs(value), 1e-300)]
+        best = min(tied, key=lambda r: (*(r[f"{side}_parameters"][p] for p in params), r[f"{side}_design"]))
+        out[side] = best[side]
+        out[f"{side}_design"] = best[f"{side}_design"]
+        out[f"{side}_parameters"] = best[f"{side}_parameters"]
+        out[f"{side}_ties"] = sum(r[f"{side}_ties"] for r in tied)
+    return out
 
 
 # --------------------------------------------------------------------------- display
@@ -276,10 +394,10 @@ def _title(spec, what: str) -> str:
 
 
 def _n_designs(spec) -> str:
-    from ..study.designs import generate_designs
+    from ..study.designs import design_sequence
 
     try:
-        return f"{len(generate_designs(spec))} designs"
+        return f"{len(design_sequence(spec))} designs"
     except (ValueError, MemoryError):  # pragma: no cover - a design the reader let through
         return "designs"
 

@@ -17,8 +17,10 @@ from pathlib import Path
 
 from ..config import ConfigError, Problem, sweep_to_dict
 from ..errors import RunError, StopFlag
-from ..study.designs import design_id, generate_designs
+from ..result import jsonable
+from ..study.designs import design_id, design_sequence
 from ..study.sweep import SweepResult, evaluate_batch, execute_sweep
+from . import sweep as sweep_report
 from .io import (
     Manifest,
     RunLock,
@@ -65,6 +67,20 @@ def result_columns(spec) -> list[str]:
     return cols
 
 
+class DesignIds:
+    """The ``design_id`` of each design index of a sweep, computed when asked for (what
+    :meth:`ResultsCSV.done_designs` checks a resumed row against), without a table of them."""
+
+    def __init__(self, designs):
+        self.designs = designs
+
+    def __len__(self) -> int:
+        return len(self.designs)
+
+    def get(self, index: int, default=None):
+        return design_id(self.designs[index]) if 0 <= index < len(self.designs) else default
+
+
 def run_sweep_job(
     spec,
     resolved: dict,
@@ -104,15 +120,16 @@ def run_sweep_job(
             clear_run(folder)
             # a killed run's manifest lists no files, and rows are appended: start results.csv anew
             results.unlink(missing_ok=True)
-        designs = list(enumerate(generate_designs(spec)))
+        designs = design_sequence(spec)  # compact: a grid's designs are made from their index
+        n_designs = len(designs)
         cols = result_columns(spec)
         done: set[int] = set()
         if resume and results.exists():
-            expected = {i: design_id(d) for i, d in designs}
-            done = ResultsCSV.done_designs(results, cols, expected, should_stop=stop)
+            done = ResultsCSV.done_designs(results, cols, DesignIds(designs), should_stop=stop)
         # by index: designs may repeat (a Sobol' sample of discrete values, a grid listing a
         # value twice), so an id alone does not say which of them is done
-        pending = [(i, d) for i, d in designs if i not in done]
+        pending = ((i, d) for i, d in enumerate(designs) if i not in done)  # made as they are run
+        n_pending = n_designs - len(done)
         manifest = Manifest(
             folder,
             "sweep",
@@ -122,13 +139,24 @@ def run_sweep_job(
         )
         manifest.data.update(
             sweep_hash=spec_hash,
-            designs_total=len(designs),
-            designs_skipped_on_resume=len(designs) - len(pending),
+            designs_total=n_designs,
+            designs_skipped_on_resume=len(done),
         )
         manifest.start()
         try:
             return _run(
-                spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats
+                spec,
+                folder,
+                results,
+                cols,
+                (pending, n_pending),
+                manifest,
+                workers,
+                dask,
+                progress,
+                stop,
+                client,
+                formats,
             )
         except BaseException as exc:
             manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
@@ -155,12 +183,13 @@ def _preload_reporting() -> None:
 def _run(
     spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats=("png",)
 ) -> SweepOutcome:
+    pending, n_pending = pending
     csvw = ResultsCSV(results, cols)
     if "fly" in spec.metrics and not dask:
         _preload_reporting()
     t0 = time.time()
     done = [0]
-    bar = progress(len(pending)) if progress else contextlib.nullcontext(lambda n: None)
+    bar = progress(n_pending) if progress else contextlib.nullcontext(lambda n: None)
     with bar as update:
 
         def count(n):
@@ -177,15 +206,33 @@ def _run(
             columns=cols,
             should_stop=stop,
             timings=manifest.data["timings_s"],
+            total=n_pending,
         )
     elapsed = time.time() - t0
     manifest.data["timings_s"]["evaluation"] = elapsed
     manifest.data["designs_evaluated_this_run"] = done[0]
     if not finished:
         manifest.finish("interrupted", partial=True, reason="interrupted (Ctrl-C or SIGTERM)")
-        return SweepOutcome("interrupted", folder, results, done[0], len(pending))
+        return SweepOutcome("interrupted", folder, results, done[0], n_pending)
     csvw.finalize_sorted()
-    res = SweepResult(spec, ResultsCSV.read(results), elapsed, workers, dask, done[0])
+    total = manifest.data["designs_total"]
+    large = None
+    if total > sweep_report.LARGE_RESULTS_ROWS and spec.design != "sobol":
+        # read in chunks: the summary over every design, figures and statistics of a subsample
+        sub, rows, counts, best_worst, first_reason = sweep_report.large_results(results, spec, total)
+        res = SweepResult(spec, sub, elapsed, workers, dask, done[0])
+        large = {
+            "designs": rows,
+            "status_counts": counts,
+            "best_worst": jsonable(best_worst),
+            "subsample": {"designs": len(sub), "seed": 0, "used_for": "figures and statistics"},
+        }
+        manifest.data["notes"].append(
+            f"{rows:,} designs: figures and statistics from a random subsample of {len(sub):,} (seed 0); "
+            "smallest and largest over every design"
+        )
+    else:
+        res = SweepResult(spec, ResultsCSV.read(results), elapsed, workers, dask, done[0])
     df = res.table
     plotted, constant = plotted_metrics(spec, df)
     stats = res.statistics
@@ -205,6 +252,8 @@ def _run(
         "results": str(results),
     }
     summary.update(flights)
+    if large is not None:
+        summary.update(large)
     if stats is not None:
         summary["statistics"] = stats.to_dict(orient="records")
     from .figures import close
@@ -217,11 +266,14 @@ def _run(
         close(fig)
     manifest.finish("complete")
     all_invalid = None
-    if len(df) and bool((df["status"] == "invalid").all()):
+    if large is not None:
+        if set(large["status_counts"]) == {"invalid"}:
+            all_invalid = str(first_reason)
+    elif len(df) and bool((df["status"] == "invalid").all()):
         all_invalid = str(df["reason"].iloc[0])
         manifest.data["notes"].append(f"every design is invalid (the first: {all_invalid})"[:300])
         manifest.write()
-    return SweepOutcome("complete", folder, results, done[0], len(pending), summary, all_invalid)
+    return SweepOutcome("complete", folder, results, done[0], n_pending, summary, all_invalid)
 
 
 #: fly_status values whose share of the flights a flight sweep reports (others are counted too)

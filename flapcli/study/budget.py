@@ -34,9 +34,18 @@ STEP_ELEMENT_S = 6e-6
 DESIGN_WINGBEATS = 400
 #: s of start-up per flight (compiled kernels loaded, controller set up; measured about 1 s)
 FLIGHT_SETUP_S = 2.0
-#: bytes per design a sweep holds (its design, then its row of the results table, read whole to
-#: summarise it), before the bytes of its columns
+#: bytes per design a sweep holds in memory when its designs are a list of dicts (Sobol') and
+#: its results table is read whole (up to flapcli.report.sweep.LARGE_RESULTS_ROWS designs),
+#: before the bytes of its columns
 SWEEP_DESIGN_BYTES = 600
+#: rows a streamed sweep holds at once, whatever its designs: the batches in flight and the
+#: chunks (50,000 rows) and subsample (20,000) its summary reads after the run
+STREAM_ROWS = 150_000
+#: designs past which a sweep's summary is read in chunks (flapcli.report.sweep.LARGE_RESULTS_ROWS)
+STREAM_DESIGNS = 100_000
+#: bytes per design a streamed sweep holds for the whole run: a sample's parameter values
+#: (8 bytes each, for a grid none), a resumed run's set of done designs (about 70 bytes)
+STREAM_DESIGN_BYTES = 8
 #: bytes per cell of a results or history table held in memory (float, parse and sort overhead)
 CELL_BYTES = 24
 #: bytes of the interpreter, numpy, numba and pandas before any design
@@ -133,7 +142,12 @@ def estimate_sweep(spec, workers: int) -> Estimate:
     n = sweep_designs(spec)
     per = SWEEP_DESIGN_S
     cols = 5 + len(spec.parameters) + METRIC_COLUMNS
-    mem = BASE_BYTES + n * (SWEEP_DESIGN_BYTES + cols * CELL_BYTES)
+    row_bytes = SWEEP_DESIGN_BYTES + cols * CELL_BYTES
+    if spec.design == "sobol" or n <= STREAM_DESIGNS:
+        mem = BASE_BYTES + n * row_bytes
+    else:  # designs made as they run, the results read back in chunks
+        held = 0 if spec.design == "grid" else STREAM_DESIGN_BYTES * len(spec.parameters)
+        mem = BASE_BYTES + STREAM_ROWS * row_bytes + n * held
     flown = "fly" in spec.metrics and spec.mission is not None
     if flown:
         s, b = _mission_cost(spec.mission)

@@ -7,10 +7,12 @@ Every executor offers:
 * ``share(obj)``: what the tasks get in place of an object every task needs (the base vehicle,
   an evaluator, a nominal controller), sent to each worker once; a task resolves it with
   :func:`shared`;
-* ``run(fn, tasks, on_result, should_stop)``: ``fn(*task)`` for every task, ``on_result`` called
-  in this process with each result as it finishes. ``should_stop`` is polled between results;
-  when it turns true the pending tasks are cancelled (local workers are terminated, running
-  tasks and all) and ``run`` returns False;
+* ``run(fn, tasks, on_result, should_stop, max_in_flight=None)``: ``fn(*task)`` for every task,
+  ``on_result`` called in this process with each result as it finishes. ``should_stop`` is
+  polled between results; when it turns true the pending tasks are cancelled (local workers are
+  terminated, running tasks and all) and ``run`` returns False. ``tasks`` may be a lazy
+  iterable: with ``max_in_flight`` at most that many are submitted and not yet handed back at
+  any time (a sweep of ten million designs holds a few batches, not all of them);
 * ``map(fn, tasks)``: the results in task order;
 * ``close(abort=False)``: wait for the workers to finish, or (``abort``: a run stopped or
   failing) terminate them without waiting. An executor is a context manager that closes
@@ -23,9 +25,10 @@ not survive a fork), else by fork, without the working folder on their path.
 
 from __future__ import annotations
 
+import itertools
 import os
 import threading
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -49,9 +52,11 @@ class InProcess:
     def share(self, obj):
         return obj
 
-    def run(self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None) -> bool:
+    def run(
+        self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None, max_in_flight=None
+    ) -> bool:
         stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
-        for task in tasks:
+        for task in tasks:  # one at a time: max_in_flight holds anyway
             if stop():
                 return False
             on_result(fn(*task))
@@ -68,6 +73,11 @@ class InProcess:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         self.close(abort=exc_type is not None)
+
+
+def _take(tasks: Iterator[Task], n: int | None) -> Iterable[Task]:
+    """The next ``n`` tasks (every one left when ``n`` is None)."""
+    return tasks if n is None else itertools.islice(tasks, max(1, int(n)))
 
 
 # --------------------------------------------------------------------------- local workers
@@ -127,11 +137,14 @@ class LocalPool(InProcess):
                 self.close(abort=True)
                 raise
 
-    def run(self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None) -> bool:
+    def run(
+        self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None, max_in_flight=None
+    ) -> bool:
         from concurrent.futures import FIRST_COMPLETED, wait
 
         stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
-        pending = set(self._submit_all(fn, tasks))
+        todo = iter(tasks)
+        pending = set(self._submit_all(fn, _take(todo, max_in_flight)))
         while pending:
             if stop():
                 self.close(abort=True)
@@ -139,6 +152,8 @@ class LocalPool(InProcess):
             done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
             for fut in done:
                 on_result(fut.result())
+            if max_in_flight is not None and done:
+                pending |= set(self._submit_all(fn, _take(todo, len(done))))
         return True
 
     def map(self, fn: Callable, tasks: Iterable[Task]) -> list:
@@ -181,12 +196,15 @@ class DaskCluster(InProcess):
     def share(self, obj):
         return self.client.scatter(obj, broadcast=True)
 
-    def run(self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None) -> bool:
+    def run(
+        self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None, max_in_flight=None
+    ) -> bool:
         from dask.distributed import wait
 
         stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
         client = self.client
-        remaining = {client.submit(fn, *task, pure=False) for task in tasks}
+        todo = iter(tasks)
+        remaining = {client.submit(fn, *task, pure=False) for task in _take(todo, max_in_flight)}
         while remaining:
             if stop():
                 client.cancel(list(remaining))
@@ -200,6 +218,8 @@ class DaskCluster(InProcess):
             for fut in done:
                 remaining.discard(fut)
                 on_result(fut.result())
+            if max_in_flight is not None and done:
+                remaining |= {client.submit(fn, *task, pure=False) for task in _take(todo, len(done))}
         return True
 
     def map(self, fn: Callable, tasks: Iterable[Task]) -> list:

@@ -9,11 +9,12 @@ is handed back at once, so nothing finished is lost when a sweep is interrupted.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
@@ -192,6 +193,17 @@ def batches(designs: list[tuple[int, dict]], size: int) -> list[list[tuple[int, 
     return [designs[i : i + size] for i in range(0, len(designs), size)]
 
 
+def iter_batches(designs: Iterable[tuple[int, dict]], size: int) -> Iterator[list[tuple[int, dict]]]:
+    """:func:`batches` of a lazy iterable, one batch made at a time."""
+    it = iter(designs)
+    while chunk := list(itertools.islice(it, size)):
+        yield chunk
+
+
+#: batches submitted and not yet handed back, per worker (the rest are made when there is room)
+BATCHES_IN_FLIGHT_PER_WORKER = 3
+
+
 def auto_batch_size(spec: SweepSpec, n_designs: int, workers: int) -> int:
     if spec.batch_size:
         return spec.batch_size
@@ -225,7 +237,7 @@ def nominal_controller(spec: SweepSpec):
 
 def execute_sweep(
     spec: SweepSpec,
-    pending: list[tuple[int, dict]],
+    pending: Iterable[tuple[int, dict]],
     on_rows: Callable,
     workers: int = 1,
     dask_address: str | None = None,
@@ -234,8 +246,13 @@ def execute_sweep(
     columns: list | None = None,
     should_stop: Callable[[], bool] | None = None,
     timings: dict | None = None,
+    total: int | None = None,
 ) -> bool:
     """Evaluate ``pending`` designs, calling ``on_rows`` with each finished batch.
+
+    ``pending`` may be a lazy iterable of ``(index, design)`` with ``total`` its length: batches
+    are made from it as the workers take them, at most :data:`BATCHES_IN_FLIGHT_PER_WORKER` per
+    worker at a time, so memory does not grow with the number of designs.
 
     ``on_rows`` receives the batch's CSV text when ``columns`` is given (formatted in the
     worker), else its list of row dicts. ``workers`` local processes (1: in this process), or a
@@ -250,14 +267,15 @@ def execute_sweep(
     the rows do not depend on where they ran.
     """
     stop = should_stop if should_stop is not None else (lambda: False)
-    size = auto_batch_size(spec, len(pending), workers)
-    todo = batches(pending, size)
+    n_pending = total if total is not None else len(pending)  # type: ignore[arg-type]
+    size = auto_batch_size(spec, n_pending, workers)
+    todo = iter_batches(pending, size)
     if columns is not None:
         fn, args = evaluate_batch_csv, (spec.metrics, spec, columns)
     else:
         fn, args = evaluate_batch, (spec.metrics, spec)
     controller = None
-    if spec.nominal_design and pending:
+    if spec.nominal_design and n_pending:
         from ..errors import stop_requests
 
         t0 = time.perf_counter()
@@ -281,7 +299,9 @@ def execute_sweep(
     with ex:  # waits for the workers when every design is done, terminates them otherwise
         base = ex.share(spec.base)
         ctl = None if controller is None else ex.share(controller)
-        return ex.run(fn, [(base, b, *args, ctl) for b in todo], handle, stop)
+        w = ex.workers if ex.workers else max(8, workers)  # a Dask cluster's size is its own
+        cap = BATCHES_IN_FLIGHT_PER_WORKER * max(1, w) + 1
+        return ex.run(fn, ((base, b, *args, ctl) for b in todo), handle, stop, max_in_flight=cap)
 
 
 def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None):
