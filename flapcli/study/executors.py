@@ -32,6 +32,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..errors import stop_requests
 from ..procs import die_with_parent, safe_path_children
 
 #: Seconds between two polls of ``should_stop`` while tasks run elsewhere.
@@ -55,11 +56,27 @@ class InProcess:
     def run(
         self, fn: Callable, tasks: Iterable[Task], on_result: Callable, should_stop=None, max_in_flight=None
     ) -> bool:
-        stop = should_stop if should_stop is not None else _never  # a StopFlag is falsy until set
-        for task in tasks:  # one at a time: max_in_flight holds anyway
-            if stop():
+        if should_stop is None:
+            for task in tasks:  # one at a time: max_in_flight holds anyway
+                on_result(fn(*task))
+            return True
+        for task in tasks:
+            if should_stop():
                 return False
-            on_result(fn(*task))
+            try:
+                # a task computes and writes nothing: the flights and controller designs inside
+                # it poll the run's stop (flapcli.errors.stop_requested), and a signal may end
+                # it where it lands, so a stop is honoured within a fraction of a second, not
+                # at the end of a design's flight
+                with stop_requests(should_stop):
+                    result = fn(*task)
+            except KeyboardInterrupt:
+                if should_stop():
+                    return False
+                raise
+            if should_stop():
+                return False  # finished while stopping (a flight may have ended "interrupted")
+            on_result(result)
         return True
 
     def map(self, fn: Callable, tasks: Iterable[Task]) -> list:

@@ -124,3 +124,48 @@ def test_an_aborted_optimisation_terminates_its_workers(tmp_path):
     _wait_for(lambda: not any(_alive(p) for p in pids), "the workers to be terminated", timeout=10.0)
     t.join(30)
     assert not t.is_alive()
+
+
+def test_a_stop_reaches_the_task_running_in_this_process_and_its_result_is_dropped():
+    """In this process (``--workers 1``) a task used to run to its end before the stop was seen
+    (a design's whole flight): now the flights and designs inside it see the run's stop
+    (stop_requested), and what a task returns while stopping (an interrupted flight) is not a
+    result; the tasks after it never start."""
+    import signal
+
+    from flapcli.errors import stop_requested
+
+    flag = StopFlag()
+    started = []
+
+    def task(k):
+        started.append(k)
+        if k == 1:
+            flag.set(signal.SIGTERM)  # the signal arrives while task 1 runs
+        return k, stop_requested()
+
+    results = []
+    assert InProcess().run(task, [(0,), (1,), (2,)], results.append, should_stop=flag) is False
+    assert results == [(0, False)] and started == [0, 1]
+    assert not stop_requested()  # the request is closed with the run
+
+
+def test_a_signal_raised_inside_a_task_in_this_process_is_a_stop():
+    """The command's signal handler may raise KeyboardInterrupt where the signal lands inside
+    a task (it writes nothing): with the stop set, run returns False instead of raising; without
+    it (a KeyboardInterrupt of the user's own) it propagates."""
+    import signal
+
+    flag = StopFlag()
+
+    def stopped(_k):
+        flag.set(signal.SIGINT)
+        raise KeyboardInterrupt
+
+    assert InProcess().run(stopped, [(0,)], lambda r: None, should_stop=flag) is False
+
+    def interrupted(_k):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        InProcess().run(interrupted, [(0,)], lambda r: None, should_stop=StopFlag())
