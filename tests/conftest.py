@@ -1,3 +1,4 @@
+import time
 from pathlib import Path
 
 import numpy as np
@@ -65,3 +66,14 @@ def kicked(initial):
     from dataclasses import replace
 
     return replace(initial, attitude_deg=KICK_ATTITUDE_DEG, rates=KICK_RATES)
+
+
+def wait_for(predicate, timeout: float, what: str) -> None:
+    """Poll ``predicate`` (an event: a file, a manifest stage, a process) until it holds; a
+    fault test's only wait. ``timeout`` is a bound for a loaded machine, not a timing claim."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")

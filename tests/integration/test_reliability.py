@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from ..conftest import CONFIGS
+from ..conftest import CONFIGS, wait_for
 
 FLAPCLI = str(Path(sys.executable).parent / "flapcli")
 PLANTED = ("json", "numpy", "matplotlib")
@@ -354,15 +354,6 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _wait_for(predicate, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
-
-
 def _kill_when_workers_run(args, cwd: Path) -> list[int]:
     """Start ``flapcli args``, SIGKILL it once two workers run; return the workers' ids, which
     must all be gone within 5 s of the kill (every child, the resource tracker included)."""
@@ -370,7 +361,7 @@ def _kill_when_workers_run(args, cwd: Path) -> list[int]:
         pytest.skip("needs /proc to see the workers")
     proc = subprocess.Popen([FLAPCLI, *args], cwd=cwd, env=_env(), stderr=subprocess.PIPE)
     try:
-        _wait_for(lambda: len(_children(proc.pid)) >= 2, 300, "two workers")
+        wait_for(lambda: len(_children(proc.pid)) >= 2, 300, "two workers")
         workers = _children(proc.pid)
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=60)
@@ -378,7 +369,7 @@ def _kill_when_workers_run(args, cwd: Path) -> list[int]:
         if proc.poll() is None:
             proc.kill()
     killed = time.monotonic()
-    _wait_for(lambda: not any(_alive(p) for p in workers), 5.0, "the workers to die with their parent")
+    wait_for(lambda: not any(_alive(p) for p in workers), 5.0, "the workers to die with their parent")
     assert time.monotonic() - killed < 5.0
     return workers
 
@@ -445,7 +436,7 @@ def test_a_second_signal_while_stopping_exits_130_quietly(tmp_path, signals):
             return False
 
     try:
-        _wait_for(flying, 300, "the flight")
+        wait_for(flying, 300, "the flight")
         for _ in range(signals):  # back to back: the later ones land while the run stops
             proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)

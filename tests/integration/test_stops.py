@@ -20,7 +20,7 @@ from flapcli.errors import StopFlag, stop_requested, stop_requests
 from flapcli.sim import InitialConditions, SimulationSettings, simulate
 from flapcli.vehicle import paper_vehicle
 
-from ..conftest import CONFIGS
+from ..conftest import CONFIGS, wait_for
 
 FLAPCLI = str(Path(sys.executable).parent / "flapcli")
 
@@ -116,15 +116,6 @@ def _stage(out: Path) -> str | None:
         return None
 
 
-def _wait_for(predicate, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_while_the_controller_is_designed_stops_the_run(tmp_path, sig):
@@ -151,7 +142,7 @@ def test_a_signal_while_the_controller_is_designed_stops_the_run(tmp_path, sig):
         text=True,
     )
     try:
-        _wait_for(lambda: _stage(out) == "designing the controller", 300, "the design")
+        wait_for(lambda: _stage(out) == "designing the controller", 300, "the design")
         sent = time.monotonic()
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
@@ -220,7 +211,7 @@ def test_sigterm_while_a_sweep_designs_its_nominal_controller_stops_it(tmp_path)
             return False
 
     try:
-        _wait_for(running, 300, "the sweep to start")
+        wait_for(running, 300, "the sweep to start")
         sent = time.monotonic()
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
