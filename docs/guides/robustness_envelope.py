@@ -1,7 +1,8 @@
 """The numbers of docs/guides/robustness.md: the robustness envelope of the paper vehicle.
 
 ``python docs/guides/robustness_envelope.py`` flies them (several minutes) and writes
-``docs/guides/robustness_envelope.json``; ``--only NAME`` refreshes one probe. The cheap test
+``docs/guides/robustness_envelope.json``; ``--only NAME`` refreshes one probe; ``--render``
+flies nothing and rewrites the generated blocks of the guide and of README.md from the JSON. The cheap test
 (tests/acceptance/test_robustness_guide.py) checks that the page quotes the JSON; a slow one
 flies the edges of one probe again and checks that they still say what the JSON says.
 
@@ -274,6 +275,53 @@ def design_models() -> dict:
     return out
 
 
+#: Issue 19's single perturbations, flown with the disturbance observer on (the guide's table
+#: "the observer on"): key, the guide's row label, the probe and magnitude (None: nothing changed).
+OBSERVER_FLIGHTS = (
+    ("nominal", "nothing changed", None, 0.0),
+    ("mass_heavier_10", "mass +10 %", "mass_heavier", 10.0),
+    ("mass_lighter_10", "mass -10 %", "mass_lighter", 10.0),
+    ("chord_left_shorter_3", "left wing's chord -3 %", "chord_left_shorter", 3.0),
+    ("cg_z_0.2", "centre of mass 0.2 mm along body z", "cg_z", 0.2),
+    ("wind_y_0.3", "steady wind 0.3 m/s along +Y, unknown (`wind_trim: false`)", "wind_y", 0.3),
+    ("gust_z_0.5", "1-cosine gust, 0.5 m/s peak along +Z, 50 ms at t = 2 s", "gust_z", 0.5),
+    ("sensor_noise_1", "sensor noise 0.1 mm, 0.2 deg, 5 deg/s", "sensor_noise", 1.0),
+    ("quasi_steady", "designed on the simplified model (`design_model: quasi_steady`)", None, 0.0),
+)
+
+
+def observer_flights(log=print) -> dict:
+    """The paper mission with ``controller.feedback.disturbance_observer`` on, the controller
+    designed once for the paper vehicle, flown with each of :data:`OBSERVER_FLIGHTS` (the last
+    designed on the simplified model, the observer on as well)."""
+    from flapcli.fly_mission import build_controller
+
+    m = paper_mission()
+    spec = m.controller
+    ctl = build_controller(m)
+    ctl.observer = True  # controller.feedback.disturbance_observer: true
+    out = {}
+    for key, _label, probe, x in OBSERVER_FLIGHTS:
+        if key == "quasi_steady":
+            qs = replace(
+                m,
+                controller=replace(
+                    spec,
+                    design_model="quasi_steady",
+                    feedback=replace(spec.feedback, disturbance_observer=True),
+                ),
+            )
+            out[key] = fly_once(qs, build_controller(qs))
+        elif probe is None:
+            out[key] = fly_once(m, ctl)
+        elif available(PROBES[probe]):
+            out[key] = fly_once(PROBES[probe].make(m, x), ctl)
+        else:
+            continue
+        log(f"  observer {key}: {out[key]['status']}")
+    return out
+
+
 def tolerance_study(workers: int = 2) -> dict:
     """configs/tolerance_study.yaml (one nominal controller, 64 flights): the share of the flights
     per status and the percentiles of their tracking errors, as its summary gives them."""
@@ -312,6 +360,64 @@ def study_from(folder: Path) -> dict:
     }
 
 
+GUIDE = Path(__file__).with_name("robustness.md")
+README = ROOT / "README.md"
+
+
+def blocks(data: dict) -> dict:
+    """Each generated block whose data the JSON has: (page, its opening marker's first words, its
+    closing marker) and its text."""
+    makers = (  # the JSON key, the page, the block's name in its markers, the renderer
+        ("envelope", GUIDE, "the envelope table", table),
+        ("design_models", GUIDE, "the design models", design_models_table),
+        ("tolerance_study", GUIDE, "the tolerance study", study_text),
+        ("observer_flights", GUIDE, "the observer flights", observer_table),
+        ("envelope", README, "robustness", readme_block),
+    )
+    return {
+        (page, "<!-- " + name.removeprefix("the "), f"<!-- end of {name} -->"): make(data)
+        for key, page, name, make in makers
+        if data.get(key)
+    }
+
+
+def block_text(page: str, opening: str, closing: str) -> str:
+    """The text between a generated block's markers (the opening marker's line excluded)."""
+    start = page.index(opening)
+    end = page.index(closing, start)
+    return page[start:end].split("\n", 1)[1].strip()
+
+
+def render(data: dict) -> list[Path]:
+    """Rewrite every generated block from ``data``; returns the pages changed."""
+    changed = []
+    for path in (GUIDE, README):
+        page = old = path.read_text()
+        for (p, opening, closing), text in blocks(data).items():
+            if p != path:
+                continue
+            start = page.index(opening)
+            head = page.index("\n", start) + 1
+            end = page.index(closing, start)
+            page = page[:head] + text + "\n" + page[end:]
+        if page != old:
+            tmp = path.with_name(path.name + ".tmp")
+            tmp.write_text(page)
+            tmp.replace(path)
+            changed.append(path)
+    return changed
+
+
+def _save(data: dict, out: Path) -> None:
+    """Write the JSON; when it is the one beside this file, re-render the pages from it."""
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    tmp.replace(out)
+    if out.resolve() == OUT.resolve():
+        for path in render(data):
+            print(f"rewrote {path.relative_to(ROOT)}", file=sys.stderr)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", action="append", help="probe(s) to refresh (default all that exist)")
@@ -320,24 +426,37 @@ def main(argv=None) -> None:
         "--design-models", action="store_true", help="refresh only the flights designed on each model"
     )
     ap.add_argument("--study", action="store_true", help="run only the tolerance study")
+    ap.add_argument(
+        "--observer-flights", action="store_true", help="refresh only the flights with the observer on"
+    )
     ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default: beside this file)")
     ap.add_argument(
         "--study-from", type=Path, help="record the tolerance study from a finished sweep folder instead"
     )
+    ap.add_argument("--render", action="store_true", help="fly nothing: rewrite the generated blocks")
     args = ap.parse_args(argv)
     from flapcli.fly_mission import build_controller
 
     out = args.out
     data = json.loads(out.read_text()) if out.exists() else {}
+    if args.render:
+        for path in render(data):
+            print(f"rewrote {path.relative_to(ROOT)}")
+        return
     data.setdefault("envelope", {})
     if args.design_models:
         data["design_models"] = design_models()
-        out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        _save(data, out)
         print(design_models_table(data))
+        return
+    if args.observer_flights:
+        data["observer_flights"] = observer_flights(log=lambda s: print(s, file=sys.stderr))
+        _save(data, out)
+        print(observer_table(data))
         return
     if args.study or args.study_from:
         data["tolerance_study"] = study_from(args.study_from) if args.study_from else tolerance_study()
-        out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        _save(data, out)
         print(json.dumps(data["tolerance_study"], indent=1))
         return
     m = paper_mission()
@@ -357,10 +476,14 @@ def main(argv=None) -> None:
         data["envelope"][name] = envelope(probe, m, flown, log=lambda s: print(s, file=sys.stderr))
     if not args.no_design_models and not args.only:
         data["design_models"] = design_models()
-    out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+        data["observer_flights"] = observer_flights(log=lambda s: print(s, file=sys.stderr))
+    _save(data, out)
     print(table(data))
     if "design_models" in data:
         print(design_models_table(data))
+    if "observer_flights" in data:
+        print(observer_table(data))
+    print(readme_block(data))
 
 
 def study_text(data: dict) -> str:
@@ -396,6 +519,86 @@ def design_models_table(data: dict) -> str:
             f"| {f['max_phase_difference_rad']:.3g} rad |"
         )
     return "\n".join(rows)
+
+
+def _status(f: dict) -> str:
+    if f["status"] == "ok":
+        return "ok"
+    cycle = any(w.startswith("wingbeat-to-wingbeat limit cycle") for w in f["warnings"])
+    return f"**{f['status']}**" + (" (limit cycle)" if cycle else "")
+
+
+def observer_table(data: dict) -> str:
+    """The guide's table of issue 19's single perturbations flown with the observer on."""
+    rows = [
+        "| flown with | status | max position error | final position error | max attitude error "
+        "| max wing phase difference |",
+        "|---|---|---|---|---|---|",
+    ]
+    flights = data.get("observer_flights", {})
+    for key, label, _probe, _x in OBSERVER_FLIGHTS:
+        f = flights.get(key)
+        if f is None:
+            continue
+        rows.append(
+            f"| {label} | {_status(f)} | {1e3 * f['max_position_error_m']:.3g} mm "
+            f"| {1e3 * f['final_position_error_m']:.3g} mm | {f['max_attitude_error_deg']:.3g} deg "
+            f"| {f['max_phase_difference_rad']:.2g} rad |"
+        )
+    return "\n".join(rows)
+
+
+#: README's envelope rows: (label, the probes whose largest ``ok`` magnitudes it quotes, joined by " / ")
+README_ENVELOPE = (
+    ("mass heavier / lighter than the design", ("mass_heavier", "mass_lighter")),
+    ("left wing's chord shorter than the right's", ("chord_left_shorter",)),
+    ("centre of mass off along body z", ("cg_z",)),
+    ("steady wind along +Y, unknown to the controller", ("wind_y",)),
+    ("1-cosine gust along +Z, 50 ms (peak speed)", ("gust_z",)),
+    ("sensor noise, times (0.1 mm, 0.2 deg, 5 deg/s)", ("sensor_noise",)),
+)
+README_DESIGNS = (
+    ("flown", "`flown` (default)"),
+    ("quasi_steady", "`quasi_steady`"),
+    ("averaged", "`averaged`"),
+)
+
+
+def readme_block(data: dict) -> str:
+    """README's "Robustness" numbers: the envelope, the tolerance study's fractions and the
+    paper mission designed on each model, from the JSON."""
+    env = data["envelope"]
+    rows = [
+        "| change, alone (paper vehicle, paper mission) | largest flown `ok` |",
+        "|---|---|",
+    ]
+    for label, names in README_ENVELOPE:
+        if all(n in env for n in names):
+            largest = " / ".join(_fmt(env[n]["largest_ok"], env[n]["unit"]) for n in names)
+            rows.append(f"| {label} | {largest} |")
+    out = "\n".join(rows)
+    t = data.get("tolerance_study")
+    if t:
+        fr = t["fly_status_fractions"]
+        out += (
+            f"\n\nThe tolerance study (`configs/tolerance_study.yaml`, {t['flights']} flights, every "
+            f"tolerance and the wind and noise at once): {100 * fr['ok']:.3g} % `ok`, "
+            f"{100 * fr['degraded']:.3g} % `degraded`, {100 * fr['diverged']:.3g} % `diverged`."
+        )
+    dm = data.get("design_models", {})
+    if dm:
+        out += (
+            "\n\n| `controller.design_model` (truth model flown) | status | max attitude error "
+            "| final position error |\n|---|---|---|---|"
+        )
+        for key, label in README_DESIGNS:
+            f = dm.get(key)
+            if f is not None:
+                out += (
+                    f"\n| {label} | {_status(f)} | {f['max_attitude_error_deg']:.3g} deg "
+                    f"| {1e3 * f['final_position_error_m']:.3g} mm |"
+                )
+    return out
 
 
 def _fmt(x: float | None, unit: str) -> str:

@@ -76,6 +76,39 @@ def test_the_guide_quotes_the_envelope_the_script_wrote():
     assert "a tilt of 0.3 deg in pitch and 0.2 deg in yaw" in page
 
 
+def test_every_generated_block_is_what_the_script_renders_from_the_json():
+    """README's "Robustness" numbers and the guide's tables and sentence are the script's
+    rendering of the JSON (`python docs/guides/robustness_envelope.py --render` rewrites them)."""
+    data = _data()
+    made = envelope.blocks(data)
+    pages = {p for p, _, _ in made}
+    assert pages == {GUIDE, ROOT / "README.md"}
+    # every block the pages carry is rendered: the observer flights and README's included
+    assert len(made) == 5
+    for (path, opening, closing), text in made.items():
+        assert envelope.block_text(path.read_text(), opening, closing) == text, (
+            f"{path.name} {opening!r}: regenerate with python docs/guides/robustness_envelope.py --render"
+        )
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 200
+    block = envelope.block_text(readme, "<!-- robustness", "<!-- end of robustness -->")
+    # the README quotes each single change's envelope, the study's three fractions and the three designs
+    for name in ("mass_heavier", "mass_lighter", "chord_left_shorter", "cg_z", "wind_y", "gust_z"):
+        e = data["envelope"][name]
+        assert f"{e['largest_ok']:.3g} {e['unit']}" in block
+    assert f"{data['envelope']['sensor_noise']['largest_ok']:.3g} x" in block
+    for share in data["tolerance_study"]["fly_status_fractions"].values():
+        assert f"{100 * share:.3g} %" in block
+    for name in ("flown", "quasi_steady", "averaged"):
+        assert f"`{name}`" in block
+    # the observer table names each flight of the script, in its order
+    page = GUIDE.read_text()
+    table = envelope.block_text(page, "<!-- observer flights", "<!-- end of the observer flights -->")
+    labels = [row.split(" | ")[0].lstrip("| ") for row in table.splitlines()[2:]]
+    flown = data["observer_flights"]
+    assert labels == [label for key, label, _, _ in envelope.OBSERVER_FLIGHTS if key in flown]
+
+
 @pytest.mark.slow
 def test_the_mass_envelope_edges_fly_as_the_json_says():
     """The largest mass errors flown ok are ok again, and the first beyond them are not."""
