@@ -161,8 +161,20 @@ def quat_multiply(a, b) -> np.ndarray:
 def attitude_error(q: np.ndarray, q_cmd: np.ndarray) -> np.ndarray:
     """Small rotation vector (rad, body axes of ``q_cmd``) taking the commanded attitude
     ``q_cmd`` to ``q``: twice the vector part of conj(q_cmd) q, on the short way round."""
-    e = quat_multiply(np.r_[q_cmd[0], -np.asarray(q_cmd[1:4])], q)
-    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
+    # the product of quat_multiply in Python floats (the same IEEE arithmetic; no np.r_ and
+    # numpy scalars: this runs once per wingbeat of every closed-loop flight)
+    a0, a1, a2, a3 = np.asarray(q_cmd, dtype=float).tolist()
+    b0, b1, b2, b3 = np.asarray(q, dtype=float).tolist()
+    a1, a2, a3 = -a1, -a2, -a3
+    e0 = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
+    s = 2.0 if e0 >= 0 else -2.0
+    return np.array(
+        [
+            s * (a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2),
+            s * (a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1),
+            s * (a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0),
+        ]
+    )
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

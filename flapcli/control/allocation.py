@@ -80,12 +80,14 @@ class Allocator:
         rows = list(self.commanded_axes)
         self._P = self._pinv(rows)
         self._rows = rows
+        self._index = np.array(rows, dtype=np.intp)  # the rows as an index array
+        self._primary = np.array([r in PRIMARY for r in rows])
 
     def allocate(self, wrench_des: np.ndarray) -> tuple[np.ndarray, float, float]:
         """Inputs for the desired wrench increment (6,), and the scale factors applied to the
         primary and secondary commands (1 = no saturation)."""
-        w = np.asarray(wrench_des, float)[self._rows]
-        prim = np.array([r in PRIMARY for r in self._rows])
+        w = np.asarray(wrench_des, float)[self._index]
+        prim = self._primary
         u1 = self._P @ np.where(prim, w, 0.0)
         s1 = self._max_scale(np.zeros(6), u1)
         u = s1 * u1

@@ -57,6 +57,7 @@ from .trim import hover_trim
 
 COMMANDS = lin.COMMANDS
 COMMAND_ROWS = lin.COMMAND_ROWS
+_COMMAND_INDEX = np.array(COMMAND_ROWS)  # the same rows as an index array (no list to convert)
 INTEGRAL_LIMIT = 0.05  # m s: anti-windup bound of each position integral
 TURN_AUTHORITY = 0.2  # share of the rolling-moment authority a heading turn may use
 # designs on the simplified model (design_model quasi_steady or averaged), which has no flapping
@@ -271,6 +272,9 @@ class WingbeatController:
         self.last = {}
         self.u = self.u_trim.copy()
         self.record: list | None = None  # (t, feedback input increments) per computation, if set
+        self._ref_forces: dict = {}  # number of times -> the force rows of _reference_now
+        self._near_key: tuple | None = None
+        self._near: tuple = ()
 
     @property
     def phase_wrench(self) -> np.ndarray:
@@ -352,6 +356,28 @@ class WingbeatController:
         times ``ts`` (s), in one compiled call, with the force estimate in effect now."""
         ts_ = np.array(ts, dtype=float)
         return self._references(ts_, np.repeat(self.force_estimate[None, :], len(ts_), axis=0))
+
+    def _reference_now(self, ts: tuple) -> np.ndarray:
+        """:meth:`_reference_at` at the times ``ts`` (s), as the control law calls it once per
+        wingbeat: the same compiled call, its arguments kept between wingbeats."""
+        k = len(ts)
+        forces = self._ref_forces.get(k)
+        if forces is None:
+            forces = self._ref_forces[k] = np.empty((k, 3))
+        forces[:] = self.force_estimate
+        out = np.empty((k, 19))
+        attitude_commands(np.array(ts, dtype=float), *self._reference_arguments(), forces, out)
+        return out
+
+    def _near_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The inputs beyond which a command counts as at its limit (within 1e-9 of it),
+        computed again only when the limits are replaced."""
+        lo, hi = self.lower, self.upper
+        key = self._near_key
+        if key is None or key[0] is not lo or key[1] is not hi:
+            self._near = (hi - 1e-9 * np.abs(hi), lo + 1e-9 * np.abs(lo))
+            self._near_key = (lo, hi)
+        return self._near
 
     def _force_at(self, t: float) -> np.ndarray:
         """The force estimate (N, inertial) the controller leaned against at time t (s)."""
@@ -486,11 +512,12 @@ class WingbeatController:
             return self._hold(ctx, i)
         x_meas = ctx.mean_state
         t_meas = 0.5 * (self.t_last + t)  # the middle of the cycle the mean is over
-        q = x_meas[6:10] / np.linalg.norm(x_meas[6:10])
+        q4 = x_meas[6:10]
+        q = q4 / math.sqrt(q4.dot(q4))  # np.linalg.norm's own arithmetic, without its checks
         # the reference at five times: the middle of the last cycle (errors), now (heading,
         # phase), the middle of the next cycle (feedforward) and one step either side for rates
         h_m, t_n = t - t_meas, t + 0.5 * self.T
-        ref = self._reference_at(t_meas - h_m, t_meas, t, t_n, t_n + 0.5 * self.T)
+        ref = self._reference_now((t_meas - h_m, t_meas, t, t_n, t_n + 0.5 * self.T))
         p_c, v_c, q_c, th_c = ref[1, 0:3], ref[1, 3:6], ref[1, 9:13], ref[1, 15]
         q_now, th_now = ref[2, 9:13], ref[2, 15]
         v_n, q_n, thrust, th_n = ref[3, 3:6], ref[3, 9:13], ref[3, 14], ref[3, 15]
@@ -514,7 +541,9 @@ class WingbeatController:
             # accumulated in the inertial frame, so that a heading turn does not carry one
             # axis's integral onto another
             self.integral_state += (x_meas[0:3] - p_c) * (t - self.t_last)
-            np.clip(self.integral_state, -INTEGRAL_LIMIT, INTEGRAL_LIMIT, out=self.integral_state)
+            # np.clip(., -L, L), as the two ufuncs it is made of (its wrapper costs more)
+            np.maximum(self.integral_state, -INTEGRAL_LIMIT, out=self.integral_state)
+            np.minimum(self.integral_state, INTEGRAL_LIMIT, out=self.integral_state)
         self.t_last = t
         self.phase_last = phase
         # the hover states at the start of the cycle the command is held for, from their cycle
@@ -543,11 +572,11 @@ class WingbeatController:
         if self.observer:
             ff[3:5] -= self.moment_estimate[:2]
         wrench = ff.copy()  # [Fx, -, Fz, Mx, My, nu] (allocation.command_matrix)
-        wrench[list(COMMAND_ROWS)] += w5
+        wrench[_COMMAND_INDEX] += w5
         u, s1, s2 = self._allocate(wrench)
         # the feedback part of what is applied (saturation included), for the next cycle's
         # reconstruction and bias-delay state
-        du = u - (self.u_trim + self.allocator_hover._P @ ff[list(COMMAND_ROWS)])
+        du = u - (self.u_trim + self.allocator_hover._P @ ff[_COMMAND_INDEX])
         self.v_prev = self.U @ du + self.W @ self.du_prev[4:6]
         self.du_prev = du
         if self.observer:
@@ -555,9 +584,8 @@ class WingbeatController:
         if self.record is not None:
             self.record.append((t, du))
         self.u = u
-        at_limit = np.any(u >= self.upper - 1e-9 * np.abs(self.upper)) or np.any(
-            u <= self.lower + 1e-9 * np.abs(self.lower)
-        )
+        near_upper, near_lower = self._near_limits()
+        at_limit = bool((u >= near_upper).any() or (u <= near_lower).any())
         self.last = {
             "t": t,
             "wrench": wrench,

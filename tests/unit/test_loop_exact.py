@@ -1,0 +1,70 @@
+"""The flight loop's per-wingbeat shortcuts compute exactly what the plain forms they replace
+compute (bit for bit: a flight's time history must not move when the loop gets faster)."""
+
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flapcli.config import load_mission
+from flapcli.control.allocation import PRIMARY, Allocator
+from flapcli.control.wingbeat import WingbeatController
+from flapcli.dynamics import attitude_error, quat_multiply
+
+ROOT = Path(__file__).resolve().parents[2]
+unit = st.floats(-1.0, 1.0, allow_nan=False)
+quaternion = st.tuples(unit, unit, unit, unit).filter(lambda q: sum(x * x for x in q) > 1e-6)
+
+
+def _attitude_error_plain(q, q_cmd):
+    """The definition: twice the vector part of conj(q_cmd) q, the short way round."""
+    e = quat_multiply(np.r_[q_cmd[0], -np.asarray(q_cmd[1:4])], q)
+    return 2.0 * (e[1:4] if e[0] >= 0 else -e[1:4])
+
+
+@settings(max_examples=100, deadline=None)
+@given(quaternion, quaternion)
+def test_attitude_error_is_the_quaternion_product_bit_for_bit(a, b):
+    q = np.array(a) / np.linalg.norm(a)
+    qc = np.array(b) / np.linalg.norm(b)
+    got, want = attitude_error(q, qc), _attitude_error_plain(q, qc)
+    assert got.tobytes() == want.tobytes()  # the same IEEE operations in the same order
+
+
+def _allocate_plain(al: Allocator, wrench):
+    """Allocator.allocate as first written (lists built at every call)."""
+    w = np.asarray(wrench, float)[list(al.commanded_axes)]
+    prim = np.array([r in PRIMARY for r in al.commanded_axes])
+    u1 = al._P @ np.where(prim, w, 0.0)
+    s1 = al._max_scale(np.zeros(6), u1)
+    u = s1 * u1
+    u2 = al._P @ np.where(prim, 0.0, w)
+    s2 = al._max_scale(u, u2)
+    u = u + s2 * u2
+    return np.minimum(np.maximum(u, al.lower), al.upper), s1, s2
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(-1e-3, 1e-3, allow_nan=False), min_size=6, max_size=6))
+def test_allocation_index_arrays_change_nothing(wrench):
+    rng = np.random.default_rng(3)
+    al = Allocator(rng.normal(size=(6, 6)), -np.full(6, 0.5), np.full(6, 0.5))
+    got, want = al.allocate(np.array(wrench)), _allocate_plain(al, np.array(wrench))
+    assert got[0].tobytes() == want[0].tobytes() and got[1:] == want[1:]
+
+
+def test_controller_shortcuts_match_their_plain_forms():
+    """The reference at five times (one call, its force rows reused) and the at-a-limit
+    thresholds: exactly :meth:`_reference_at` and the formula, also after the limits change."""
+    m = load_mission(ROOT / "configs" / "paper_mission.yaml")
+    c = WingbeatController.from_spec(m.controller, m)  # the simplified design: no flights
+    c.force_estimate = np.array([1e-5, -2e-5, 3e-6])
+    ts = (0.1, 0.3, 1.7, 2.9, 6.05)
+    for _ in range(2):  # the second call reuses the force rows
+        assert c._reference_now(ts).tobytes() == c._reference_at(*ts).tobytes()
+    for _ in range(2):
+        hi, lo = c._near_limits()
+        assert hi.tobytes() == (c.upper - 1e-9 * np.abs(c.upper)).tobytes()
+        assert lo.tobytes() == (c.lower + 1e-9 * np.abs(c.lower)).tobytes()
+        c.upper, c.lower = c.upper * 0.5, c.lower * 0.5  # new limits: thresholds follow
