@@ -53,7 +53,24 @@ def lay_out(fig, rect=(0, 0, 1, 1)) -> None:
         for a in ax.get_children():
             if isinstance(a, (Line2D, Collection, Legend)) or (isinstance(a, Patch) and a is not ax.patch):
                 a.set_in_layout(False)
-    TightLayoutEngine(rect=rect).execute(fig)
+    # tight_layout with a rect measures every axes twice, on the same unchanged figure (the
+    # second pass only fits the first's margins into the rect): measure each once (the same
+    # boxes, so the same layout, in about half the time: the tick labels' layout is most of it)
+    measured: dict = {}
+    for ax in fig.axes:
+
+        def once(renderer=None, *args, _ax=ax, _get=ax.get_tightbbox, **kwargs):
+            key = (id(renderer), args, tuple(sorted(kwargs.items())))
+            if key not in measured.setdefault(id(_ax), {}):
+                measured[id(_ax)][key] = _get(renderer, *args, **kwargs)
+            return measured[id(_ax)][key]
+
+        ax.get_tightbbox = once
+    try:
+        TightLayoutEngine(rect=rect).execute(fig)
+    finally:
+        for ax in fig.axes:
+            del ax.get_tightbbox
 
 
 def user_text(text: object, limit: int = 80) -> str:
