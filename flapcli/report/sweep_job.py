@@ -165,8 +165,9 @@ def run_sweep_job(
 
 def _preload_reporting() -> None:
     """Import what the summary and figures need (pandas, matplotlib: 0.6 s) in a background
-    thread while the workers fly, which leaves the parent idle. Only where the workers are
-    spawned, not forked (a fork while a thread holds the import lock could deadlock a child)."""
+    thread while the workers fly, which leaves the parent idle. Only once the local workers
+    have started (they are forked: a fork while a thread holds the import lock could deadlock
+    a child)."""
     import threading
 
     def load() -> None:
@@ -185,14 +186,22 @@ def _run(
 ) -> SweepOutcome:
     pending, n_pending = pending
     csvw = ResultsCSV(results, cols)
-    if "fly" in spec.metrics and not dask:
+    # a flight sweep's parent preloads the reporting stack while the flights run: at once in
+    # this process, else once the first result says the (forked) workers have all started
+    preload = "fly" in spec.metrics and not dask
+    if preload and workers <= 1:
         _preload_reporting()
+        preload = False
     t0 = time.time()
     done = [0]
     bar = progress(n_pending) if progress else contextlib.nullcontext(lambda n: None)
     with bar as update:
 
         def count(n):
+            nonlocal preload
+            if preload:
+                _preload_reporting()
+                preload = False
             done[0] += n
             update(done[0])
 

@@ -19,14 +19,20 @@ Every executor offers:
   itself, aborting when the block raised.
 
 Local workers (:class:`LocalPool`) die with this process and leave Ctrl-C to it
-(:func:`flapcli.procs.die_with_parent`); they start by spawn when they fly (numba's threads do
-not survive a fork), else by fork, without the working folder on their path.
+(:func:`flapcli.procs.die_with_parent`). On Linux they start by fork, so they inherit what this
+process has imported and loaded: workers that fly get numba's kernels warm from this process
+(:func:`flapcli.sim.warm_up`, run here before the fork), paying neither the imports nor the
+cache load each (about 2 s a worker), and fly exactly the machine code a flight in this
+process flies. flapcli's kernels start no threads (none is ``parallel``), so a fork is safe.
+Elsewhere (macOS, Windows), workers that fly start by spawn, without the working folder on
+their path.
 """
 
 from __future__ import annotations
 
 import itertools
 import os
+import sys
 import threading
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -120,11 +126,15 @@ def _start_worker(parent_pid: int, state: dict) -> None:
 
 
 class LocalPool(InProcess):
-    """``workers`` local processes that die with this one (started at the first task)."""
+    """``workers`` local processes that die with this one (started at the first task).
 
-    def __init__(self, workers: int, spawn: bool):
+    ``warm``, when given, runs in this process just before forked workers start (once): what
+    it loads (numba's kernels) the workers inherit instead of loading it each."""
+
+    def __init__(self, workers: int, spawn: bool, warm: Callable[[], object] | None = None):
         self.workers = int(workers)
         self.spawn = bool(spawn)
+        self.warm = warm
         self._state: dict[str, Any] = {}
         self._pool = None
 
@@ -140,6 +150,8 @@ class LocalPool(InProcess):
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
+        if self._pool is None and self.warm is not None and not self.spawn:
+            self.warm()  # inherited by every forked worker
         with safe_path_children():  # the workers start (at submit) without the working folder
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(
@@ -249,14 +261,34 @@ class DaskCluster(InProcess):
             self._client = None
 
 
-def executor(workers: int = 1, dask_address: str | None = None, dask_client=None, spawn: bool = False):
+#: Whether local workers that fly may start by fork (from a process whose kernels are warm):
+#: on Linux. macOS's system libraries are not fork-safe once loaded; Windows has no fork.
+FORK_FLIGHT_WORKERS = sys.platform.startswith("linux")
+
+
+def _warm_flights() -> None:
+    from ..sim import warm_up
+
+    warm_up()
+
+
+def executor(
+    workers: int = 1,
+    dask_address: str | None = None,
+    dask_client=None,
+    spawn: bool = False,
+    flies: bool = False,
+):
     """The executor of a study: the Dask cluster at ``dask_address`` (or of ``dask_client``),
-    else ``workers`` local processes (started by spawn when ``spawn``: the tasks fly), else
-    this process."""
+    else ``workers`` local processes, else this process. Local workers start by spawn when
+    ``spawn``; when the tasks fly (``flies``) they are forked from this process with numba's
+    kernels warmed here first (:data:`FORK_FLIGHT_WORKERS`; spawned elsewhere)."""
     if dask_address or dask_client is not None:
         return DaskCluster(dask_address, dask_client)
     if workers > 1:
-        return LocalPool(workers, spawn)
+        if flies and not FORK_FLIGHT_WORKERS:
+            return LocalPool(workers, True)
+        return LocalPool(workers, spawn, warm=_warm_flights if flies else None)
     return InProcess()
 
 

@@ -295,7 +295,7 @@ def execute_sweep(
         if progress:
             progress(n)
 
-    ex = executor(workers, dask_address, dask_client, spawn="fly" in spec.metrics)
+    ex = executor(workers, dask_address, dask_client, flies="fly" in spec.metrics)
     with ex:  # waits for the workers when every design is done, terminates them otherwise
         base = ex.share(spec.base)
         ctl = None if controller is None else ex.share(controller)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from flapcli.errors import StopFlag
-from flapcli.study.executors import InProcess, LocalPool, executor, shared
+from flapcli.study.executors import FORK_FLIGHT_WORKERS, InProcess, LocalPool, executor, shared
 from flapcli.study.optimize import Objective, OptimizeProblem, Variable
 from flapcli.study.optimize.engine import _Engine
 
@@ -78,6 +78,23 @@ def test_the_pool_runs_in_other_processes():
     assert os.getpid() not in pids and 1 <= len(pids) <= 2
 
 
+def _kernel_load_s(_k):
+    from flapcli.sim import warm_up
+
+    return os.getpid(), warm_up()  # 0.0 once this process has the kernels loaded
+
+
+@pytest.mark.skipif(not FORK_FLIGHT_WORKERS, reason="flying workers are spawned off Linux")
+def test_flying_workers_start_with_the_kernels_loaded_here():
+    """Workers that fly are forked after this process loaded numba's kernels: none of them
+    loads them again, not even for its first task (a spawned worker took seconds for it), and
+    they keep them from task to task."""
+    with executor(2, flies=True) as ex:
+        got = ex.map(_kernel_load_s, [(k,) for k in range(6)])
+    assert all(pid != os.getpid() for pid, _ in got)
+    assert [s for _, s in got] == [0.0] * 6
+
+
 def test_executor_picks_by_arguments():
     assert isinstance(executor(1), InProcess) and not isinstance(executor(1), LocalPool)
     assert isinstance(executor(2), LocalPool) and executor(3, spawn=True).spawn
@@ -113,8 +130,7 @@ def test_an_aborted_optimisation_terminates_its_workers(tmp_path):
             errors.append(exc)
 
     t = threading.Thread(target=evaluate, daemon=True)
-    # forked workers (a flown evaluator's are spawned, which needs it importable): they
-    # inherit this local function
+    # forked workers (as a flown evaluator's are on Linux): they inherit this local function
     engine._executor = LocalPool(2, spawn=False)
     engine._remote = engine._executor.share(evaluator)
     t.start()

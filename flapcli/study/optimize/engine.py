@@ -90,7 +90,7 @@ class _Engine:
             parts = [self.evaluate(c) for c in chunks]
         else:
             if self._executor is None:
-                self._executor = executor(self.workers, self.dask_address, spawn=self._flies())
+                self._executor = executor(self.workers, self.dask_address, flies=self._flies())
                 self._remote = self._executor.share(self.evaluate)
             parts = self._executor.map(_evaluate_chunk, [(self._remote, c) for c in chunks])
         out = []
