@@ -12,10 +12,11 @@ import numpy as np
 from .aero.models import AERO_MODELS
 from .analysis import StabilityDerivatives
 from .averaging import hover_frequency
+from .control.health import DEFAULT_TOLERANCE
 from .control.open_loop import OpenLoop
 from .control.wingbeat import DesignModel, WingbeatController, hover_trim
 from .dynamics import quat_to_matrix
-from .errors import RunError
+from .errors import RunError, warn
 from .sim import InitialConditions, SimulationSettings, simulate
 from .vehicle import Vehicle
 
@@ -328,6 +329,32 @@ def aero_model(vehicle: Vehicle, settings=None, trim=None) -> DesignModel:
     return DesignModel("truth", stab.matrix, pw, trim=None if trim is None else u, effectiveness=B)
 
 
+def _simplified_design_warnings(ctl: WingbeatController, choice: str) -> None:
+    """Say so when a design on the simplified model may not hold on the flown model: when the
+    simplified model itself rocks the vehicle within a wingbeat beyond the rocking tolerance
+    (then the flow's angle to the wings swings with the rocking, the loads of which the
+    simplified model has not: on the rocking corner of the design box, 15 deg peak to peak, the
+    design's loop is stable on the identified flown model but the flight diverges within 2.2 s
+    unless the design is given the yaw damping of the wings' lift), and when its loop as
+    implemented is unstable on the flown model identified on its orbit."""
+    tol = (ctl.tolerance or {}).get("rocking") or DEFAULT_TOLERANCE["rocking"]
+    rock = float(ctl.design_model.rocking)
+    if rock > tol:
+        warn(
+            f"controller.design_model {choice}: the simplified model rocks this vehicle "
+            f"{math.degrees(rock):.3g} deg peak to peak within a wingbeat (beyond the "
+            f"{math.degrees(tol):.3g} deg of controller.tolerance.rocking), and the loads of the flow's "
+            "angle that rocking brings are not in it: the loop designed on it may not hold on the flown "
+            "model (design_model: flown identifies them)"
+        )
+    if ctl.closed_loop_radius >= 1.0:
+        warn(
+            f"controller.design_model {choice}: the loop designed on the simplified model is unstable on "
+            f"the flown model identified on its orbit (spectral radius {ctl.closed_loop_radius:.4g} per "
+            "wingbeat); design_model: flown designs on the flown model"
+        )
+
+
 def design_wingbeat(spec, mission):
     """The wingbeat controller of a mission, designed on ``spec.design_model``: ``flown``
     (default) uses the flown model's stability derivatives, phase loads and effectiveness
@@ -347,6 +374,8 @@ def design_wingbeat(spec, mission):
         moving = AERO_MODELS[mission.settings.model].body_motion_loads
         design = DesignModel.simplified(choice, mission.vehicle if moving else None)
     ctl = WingbeatController.from_spec(spec, mission, design_model=design, plant=flown)
+    if choice != "flown":
+        _simplified_design_warnings(ctl, choice)
     slip = wings_slip(hp.u, hp.omega0)
     if trim is not None and AERO_MODELS[mission.settings.model].within_wingbeat and not slip:
         u = closed_loop_trim(ctl, mission.settings)

@@ -69,10 +69,12 @@ def rocking_orbit(
     n: int = 256,
     tol: float = 1e-10,
     max_iter: int = 200,
+    mean=None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The periodic zero-mean body motion (module docstring) of one wingbeat of the two wings'
     ``cycles`` ({+1: StrokeCycle, -1: StrokeCycle}, same period), the left wing flapping
-    ``theta`` (rad of wingbeat phase) behind the right.
+    ``theta`` (rad of wingbeat phase) behind the right, about a mean body motion ``mean`` (6,)
+    (velocity m/s and rate rad/s, body axes; default at rest).
 
     Returns the times (n,) (s, from the right wing's cycle start), the body motion (n, 6)
     (velocity m/s, rate rad/s, body axes) and the cycle-mean wrench (6,) (N, N m)."""
@@ -83,8 +85,10 @@ def rocking_orbit(
     phi = {s: cycles[s].position(wing_t[s]) for s in SIDES}
     phidot = {s: cycles[s].rate(wing_t[s]) for s in SIDES}
 
+    xbar = np.zeros(6) if mean is None else np.asarray(mean, float)
+
     def loads(x):
-        return sum(_wing_wrench_moving(k, s, phi[s], phidot[s], x) for s in SIDES)
+        return sum(_wing_wrench_moving(k, s, phi[s], phidot[s], x + xbar) for s in SIDES)
 
     M = np.concatenate([np.full(3, float(mass)), np.asarray(inertia, float)])
     x = np.zeros((n, 6))
@@ -107,6 +111,14 @@ def rocking_orbit(
         if step < tol:
             break
     return t, x, loads(x).mean(axis=0)
+
+
+def attitude_rocking(t: np.ndarray, x: np.ndarray) -> float:
+    """Peak-to-peak attitude (rad) within the wingbeat of a rocking orbit (``t``, ``x`` from
+    :func:`rocking_orbit`; uniform grid): the zero-mean body rates integrated (rectangle rule on
+    the grid), the largest of the three axes."""
+    angle = np.cumsum(x[:, 3:], axis=0) * (t[1] - t[0])
+    return float(np.max(angle.max(axis=0) - angle.min(axis=0)))
 
 
 def held_cycles(omega: float, u) -> dict:
@@ -133,3 +145,31 @@ def phase_loads(
     plus = rocking_orbit(k, mass, inertia, cycles, theta, n)[2]
     minus = rocking_orbit(k, mass, inertia, cycles, -theta, n)[2]
     return (plus - minus) / (2 * theta)
+
+
+#: steps of the central differences in the mean body motion: 1 mm/s and 0.02 rad/s (the loads
+#: are linear in them to 1e-4 over 4x smaller or larger steps: the stroke speeds are m/s)
+MOTION_STEPS = (1e-3, 1e-3, 1e-3, 2e-2, 2e-2, 2e-2)
+
+
+def stability_derivatives(
+    k: QuasiSteadyConstants, mass: float, inertia, cycles: dict, n: int = 256
+) -> np.ndarray:
+    """d(cycle-mean wrench)/d(mean body velocity, rate) (6x6; rows Fx..Mz, columns u, v, w, p,
+    q, r) of the simplified model on a free body: the mean motion added to the airspeed along
+    the stroke, and the rocking it changes (a side velocity unbalances the wings' drag, the
+    body rolls at the wingbeat, and that rectifies into a moment about z, as a wing phase
+    difference does). Central differences of :func:`rocking_orbit` (steps
+    :data:`MOTION_STEPS`).
+
+    What it cannot contain: whatever the flow's angle to the wing does (the velocity normal to
+    the stroke plane): no vertical damping (dFx/du = 0), no pitch or yaw damping from the wings'
+    lift (dMy/dq, dMz/dr about 0)."""
+    S = np.zeros((6, 6))
+    for j, h in enumerate(MOTION_STEPS):
+        e = np.zeros(6)
+        e[j] = h
+        plus = rocking_orbit(k, mass, inertia, cycles, n=n, mean=e)[2]
+        minus = rocking_orbit(k, mass, inertia, cycles, n=n, mean=-e)[2]
+        S[:, j] = (plus - minus) / (2 * h)
+    return S

@@ -66,6 +66,13 @@ TURN_AUTHORITY = 0.2  # share of the rolling-moment authority a heading turn may
 # time scale (45 ms for Table 2), and its anti-windup bound (rad of heading error times that time)
 QS_TURN_RATE = 1.0
 QS_HEADING_INTEGRAL = 0.5
+# margins of a design on the simplified model for what that model has not (the loads of the
+# flow's angle to the wing: docs/guides/controller-design-models.md, "Across the test fleet"):
+# attitude time scales at least this many times 1/z, with z the right-half-plane zero of the
+# phase channel (the phase's yaw moment over the differential frequency's, both the design
+# model's), and the phase loop this many wingbeats (the flown design's: 4)
+QS_ZERO_RATIO = 2.0
+QS_PHASE_WINGBEATS = 8.0
 HEADING_INTEGRAL_LIMIT = 0.5
 # rad: the heading error a design for a symmetric vehicle leaves to the proportional loop (its
 # own flights stay within a few tenths of a degree; an unknown imbalance is integrated beyond it)
@@ -96,6 +103,7 @@ class DesignModel:
     phase_wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
     trim: np.ndarray | None = None  # inputs that hold it on its periodic orbit (else closed forms)
     effectiveness: np.ndarray | None = None  # persistent, on the orbit (else the closed forms')
+    rocking: float = 0.0  # rad, peak to peak: the attitude's rocking within a wingbeat it predicts
 
     @classmethod
     def simplified(cls, name: str = "quasi_steady", vehicle=None) -> DesignModel:
@@ -112,7 +120,12 @@ class DesignModel:
         u = np.asarray(hp.u, float)
         omega = hp.omega0 + 0.5 * (u[2] + u[3])  # unequal frequencies: identified at their mean
         cycles = rocking.held_cycles(omega, u)
-        return cls(name, phase_wrench=rocking.phase_loads(hp.k, vehicle.mass, vehicle.inertia_diag, cycles))
+        m, inertia = vehicle.mass, vehicle.inertia_diag
+        stability = rocking.stability_derivatives(hp.k, m, inertia, cycles)
+        stability[:3] = 0.0  # the moments only (docs/guides/controller-design-models.md)
+        t, x, _ = rocking.rocking_orbit(hp.k, m, inertia, cycles)
+        pw = rocking.phase_loads(hp.k, m, inertia, cycles)
+        return cls(name, stability, pw, rocking=rocking.attitude_rocking(t, x))
 
 
 def _known_wind(spec, mission) -> tuple:
@@ -180,7 +193,7 @@ class WingbeatController:
         self.N = self.allocator_hover._P
         self._side_map = P @ self.N  # the wrench the five commands make
         auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
-        scaled = lin.default_weights(v, self.omega0, auth, dm.stability)
+        scaled = lin.default_weights(v, self.omega0, auth, dm.stability, self._simplified_margins(B1))
         self.weight_overrides = {k: float(x) for k, x in (self.weights or {}).items()}
         scaled.update(self.weight_overrides)
         self.weights = scaled
@@ -286,6 +299,24 @@ class WingbeatController:
         return float((self.omega0 + 0.5 * (self.u_trim[2] + self.u_trim[3])) / (2 * math.pi))
 
     # ------------------------------------------------------------------ construction
+    def _simplified_margins(self, B1: np.ndarray) -> dict | None:
+        """The design time scales (:data:`~flapcli.control.design.DESIGN_DEFAULTS` keys) of a design
+        on the simplified model, which knows neither the vertical damping nor the pitch and yaw
+        damping of the wings' lift: attitude loops no faster than :data:`QS_ZERO_RATIO` over the
+        phase channel's right-half-plane zero (the differential frequency's direct moment about
+        z, ``B1[5, 2]``, against its phase's, ``phase_wrench[5]``: at the light, small corner of
+        the design box, 229 Hz, the zero is at 17.6 1/s, below the 22 1/s of a 45 ms loop), and
+        the phase loop :data:`QS_PHASE_WINGBEATS` wingbeats long. None for the flown design, and
+        for a simplified design without phase loads (flying the simplified model itself)."""
+        b_yaw, phase_yaw = abs(float(B1[5, 2])), abs(float(self.design_model.phase_wrench[5]))
+        if self.design_choice == "flown" or not (b_yaw > 0 and phase_yaw > 1e-3 * b_yaw * self.omega0):
+            return None  # the flown design, or the simplified one flying the simplified model
+        zero = phase_yaw / b_yaw  # 1/s
+        return {
+            "phase_wingbeats": QS_PHASE_WINGBEATS,
+            "attitude_time": max(lin.DESIGN_DEFAULTS["attitude_time"], QS_ZERO_RATIO / zero),
+        }
+
     @classmethod
     def from_spec(
         cls, spec, mission, design_model: DesignModel | None = None, plant: DesignModel | None = None
