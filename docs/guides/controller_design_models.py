@@ -159,7 +159,103 @@ def flight(mission_path, duration=None, kick=False) -> dict:
     }
 
 
+def fleet(flights: bool = False) -> dict:
+    """The simplified design across the test fleet (tests/acceptance/test_envelope.py), for a
+    hover: the spectral radius of the loop as implemented on each vehicle's truth model
+    identified on its orbit, as designed and with parts of the design taken out (the free-body
+    moment derivatives; the margins of the simplified design, i.e. the flown design's time
+    scales; both: the design before either), the simplified model's own rocking within a
+    wingbeat and, with ``flights``, a 3 s hover from the suite's kick."""
+    from flapcli.control import wingbeat
+    from flapcli.control.reference import Trajectory
+
+    sys.path.insert(0, str(ROOT))
+    from tests.acceptance.test_envelope import FLEET, box_vehicle
+
+    settings = load_mission(ROOT / "configs" / "hover.yaml").settings
+    hover = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros(1))
+    out = {}
+    for name, params in FLEET.items():
+        v = box_vehicle(name, *params)
+        truth = aero_model(v, settings)
+        dm = DesignModel.simplified("quasi_steady", v)
+        no_moments = replace(dm, stability=np.zeros((6, 6)))
+
+        def radius(design, margins=True, v=v, truth=truth):
+            saved = wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS
+            if not margins:  # the flown design's time scales
+                wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = (
+                    0.0,
+                    lin.DESIGN_DEFAULTS["phase_wingbeats"],
+                )
+            try:
+                c = WingbeatController(
+                    v, hover, design_model=design, plant=truth, design_choice="quasi_steady"
+                )
+            finally:
+                wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = saved
+            return c
+
+        ctl = radius(dm)
+        row = {
+            "hover_frequency_hz": 1.0 / ctl.T,
+            "spectral_radius": ctl.closed_loop_radius,
+            "spectral_radius_without_moment_derivatives": radius(no_moments).closed_loop_radius,
+            "spectral_radius_without_margins": radius(dm, margins=False).closed_loop_radius,
+            "spectral_radius_before": radius(no_moments, margins=False).closed_loop_radius,
+            "attitude_time_scale_s": ctl.weights["tilt"] / ctl.weights["rate"],
+            "phase_zero_rad_s": abs(ctl.phase_yaw / ctl.b_yaw),
+            "rocking_deg": math.degrees(dm.rocking),
+        }
+        if flights:
+            base = load_mission(ROOT / "configs" / "hover.yaml")
+            m = replace(
+                base,
+                vehicle=v,
+                duration=3.0,
+                initial=replace(base.initial, attitude_deg=(0.0, 0.3, -0.2), rates=(0.1, -0.06, 0.08)),
+                controller=replace(base.controller, design_model="quasi_steady"),
+            )
+            c = build_controller(m)
+            res = simulate(m.vehicle, c, m.duration, m.initial, m.settings)
+            sm = c.summary(res)
+            sm.update(assess(res, sm))
+            row["hover_3s"] = {
+                k: sm[k]
+                for k in (
+                    "status",
+                    "max_position_error_m",
+                    "max_attitude_error_deg",
+                    "max_phase_difference_rad",
+                )
+            }
+        out[name] = row
+    return out
+
+
+def fleet_table(rows: dict) -> str:
+    """The guide's fleet table from :func:`fleet`."""
+    head = (
+        "| vehicle | spectral radius | without the moment derivatives | without the margins | before both "
+        "| attitude time scale | phase zero | rocking (simplified model) |"
+    )
+    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    for name, r in rows.items():
+        lines.append(
+            f"| {name} | {r['spectral_radius']:.4f} | {r['spectral_radius_without_moment_derivatives']:.4f} "
+            f"| {r['spectral_radius_without_margins']:.4f} | {r['spectral_radius_before']:.4f} "
+            f"| {1e3 * r['attitude_time_scale_s']:.3g} ms | {r['phase_zero_rad_s']:.3g} 1/s "
+            f"| {r['rocking_deg']:.2g} deg |"
+        )
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["fleet"]:
+        rows = fleet(flights="--flights" in sys.argv)
+        print(json.dumps(rows, indent=1))
+        print(fleet_table(rows))
+        sys.exit(0)
     dur = float(sys.argv[1]) if len(sys.argv) > 1 else None
     out = {"linear": linear()}
     for name in ("paper_mission", "paper_mission_quasi_steady", "paper_mission_averaged"):
