@@ -167,15 +167,16 @@ def main(argv: list[str]) -> int:
         os.nice(10)
     except (AttributeError, OSError):
         pass
-    from . import flight_figures  # noqa: F401 - the plotting stack, loaded while the parent flies
+    from . import flight_figures  # the plotting stack, loaded while the parent flies
     from .flight import draw_flight_figures
 
+    only = tuple(n for n in (argv[1] if len(argv) > 1 else "").split(",") if n) or None
+    flight_figures.prepare(only)  # their empty panels, while the parent still flies
     data = sys.stdin.buffer.read()
     if not data:
         return 0  # the parent drew nothing (or died)
     folder, res, mission, formats = pickle.loads(data)
     t0 = time.perf_counter()
-    only = tuple(n for n in (argv[1] if len(argv) > 1 else "").split(",") if n) or None
     names = draw_flight_figures(Path(folder), res, mission, formats, only)
     sys.stdout.write(json.dumps({"figures": names, "seconds": time.perf_counter() - t0}))
     return 0

@@ -31,6 +31,41 @@ MIN_VIEW_HALF_MM = 1.0
 C_FLOWN, C_CMD, C_RIGHT, C_LEFT, C_LIMIT, C_SAT = "C0", "k", "C0", "C1", "C3", "C3"
 
 
+_TALL = {"height_ratios": [1, 1, 1, 1.2]}
+#: Each figure's grid of panels (the arguments of ``plt.subplots``).
+GRIDS = {
+    "trajectory": ((1, 3), {"figsize": (13.5, 5.0)}),
+    "position": ((4, 1), {"sharex": True, "figsize": (8.5, 9.0), "gridspec_kw": _TALL}),
+    "attitude": ((4, 1), {"sharex": True, "figsize": (8.5, 9.5), "gridspec_kw": _TALL}),
+    "controls": ((5, 1), {"sharex": True, "figsize": (8.5, 11.0)}),
+    "wing_forces": ((3, 2), {"figsize": (13.0, 8.5), "gridspec_kw": {"width_ratios": [1.25, 1]}}),
+}
+_PREPARED: dict[str, list] = {}  # figure name -> empty (fig, axs) made ahead by prepare()
+
+
+def prepare(names: tuple[str, ...] | None = None) -> None:
+    """Make the empty panels of the figures in ``names`` (default: all) ahead of their data,
+    and load the fonts and the mathtext parser their labels use: what a figure child does while
+    the flight it will draw is still flying. A figure drawn later takes its panels from here
+    (the same ``plt.subplots`` call, made earlier: the same file)."""
+    for name in names or tuple(GRIDS):
+        args, kwargs = GRIDS[name]
+        _PREPARED.setdefault(name, []).append(plt.subplots(*args, **kwargs))
+    fig = plt.figure(figsize=(1, 1))
+    fig.text(0.5, 0.5, r"$F_x$ $\varphi$", fontsize=7)
+    fig.canvas.draw()
+    plt.close(fig)
+
+
+def _subplots(name: str):
+    """The figure ``name``'s empty panels: made ahead by :func:`prepare`, or now."""
+    ready = _PREPARED.get(name)
+    if ready:
+        return ready.pop()
+    args, kwargs = GRIDS[name]
+    return plt.subplots(*args, **kwargs)
+
+
 # --------------------------------------------------------------------------- axis helpers
 def _extent(*arrays) -> tuple[float, float]:
     parts = [np.ravel(np.asarray(a, float)) for a in arrays if a is not None and np.size(a)]
@@ -185,7 +220,7 @@ def trajectory_figure(d: FlightData):
     p = d.position * 1e3
     c = d.position_cmd * 1e3 if d.position_cmd is not None else None
     w = d.waypoints * 1e3 if d.waypoints is not None else None
-    fig, axs = plt.subplots(1, 3, figsize=(13.5, 5.0))
+    fig, axs = _subplots("trajectory")
     for ax, (name, i, j, xl, yl) in zip(axs, views, strict=True):
         if c is not None:
             ax.plot(c[:, i], c[:, j], "--", color=C_CMD, lw=1.2, label="commanded")
@@ -230,9 +265,7 @@ def position_figure(d: FlightData):
     position (dashed) and the waypoints at their times; the tracking error in mm: the cycle
     means' per axis and the largest instantaneous one (Fig. 7). In open loop, the drift from
     the start."""
-    fig, axs = plt.subplots(
-        4, 1, sharex=True, figsize=(8.5, 9.0), gridspec_kw={"height_ratios": [1, 1, 1, 1.2]}
-    )
+    fig, axs = _subplots("position")
     t, cm = d.t, d.cycle_means
     names = ("X (up)", "Y", "Z")
     for k, ax in enumerate(axs[:3]):
@@ -292,9 +325,7 @@ def attitude_figure(d: FlightData):
     (sideways), whatever the heading (:func:`flapcli.dynamics.heading_tilt`): within the
     wingbeat (light), the cycle means and the commanded attitude; the attitude error of the
     cycle means about each body axis (Fig. 8)."""
-    fig, axs = plt.subplots(
-        4, 1, sharex=True, figsize=(8.5, 9.5), gridspec_kw={"height_ratios": [1, 1, 1, 1.2]}
-    )
+    fig, axs = _subplots("attitude")
     cm = d.cycle_means
     att, att_cmd = d.attitude_deg, d.attitude_cmd_deg
     if att is None:  # (FlightData built by hand without them)
@@ -343,7 +374,7 @@ def controls_figure(d: FlightData):
     whose inputs were at a limit shaded (Figs. 9-11)."""
     cs, lim = d.controls, d.limits
     R, L = cs.right, cs.left
-    fig, axs = plt.subplots(5, 1, sharex=True, figsize=(8.5, 11.0))
+    fig, axs = _subplots("controls")
     panels = (
         ("wingbeat frequency [Hz]", R.frequency_hz, L.frequency_hz, "Hz", "frequency"),
         ("split cycle δ [rad/s]", R.delta_rad_s, L.delta_rad_s, "rad/s", "δ"),
@@ -427,7 +458,7 @@ def wing_forces_figure(d: FlightData):
     resolution that shows the waveform. Right: the loads' means over every wingbeat of the
     flight (the lift against the weight)."""
     ld = d.loads
-    fig, axs = plt.subplots(3, 2, figsize=(13.0, 8.5), gridspec_kw={"width_ratios": [1.25, 1]})
+    fig, axs = _subplots("wing_forces")
     tm = ld.t * 1e3
     style = "-" if ld.dense else ".-"
     ax = axs[0, 0]

@@ -398,3 +398,23 @@ def test_decimated_data_keep_the_largest_error_and_the_end_points(turning):
         assert small.euler_deg[:, k].max() == d.euler_deg[:, k].max()
     assert small.cycle_means is d.cycle_means and small.controls is d.controls  # per wingbeat: whole
     assert d.decimated(buckets=len(d.t)) is d  # nothing to gain: the same data
+
+
+def test_panels_made_ahead_draw_the_same_files(turning, tmp_path):
+    """A figure child makes its figures' empty panels while the flight still flies
+    (:func:`prepare`); what it then draws is byte for byte what a figure made from scratch is."""
+    from flapcli.report import flight_figures as ff
+    from flapcli.report.io import atomic_savefig
+
+    _, _, d = turning
+    for name, make in FIGURES:
+        files = []
+        for ahead in (False, True):
+            if ahead:
+                ff.prepare((name,))
+            fig = make(d)
+            files.append(tmp_path / f"{name}_{ahead}.png")
+            atomic_savefig(files[-1], fig, ("png",), tight=False)
+            close(fig)
+        assert files[0].read_bytes() == files[1].read_bytes(), name
+    assert not any(ff._PREPARED.values())  # each panel made ahead was used
