@@ -181,28 +181,35 @@ def fly(
     controls.csv (or .parquet with --format parquet), summary.json and the figures trajectory,
     position, attitude, controls and wing_forces.
     """
-    from .config import load_mission
-    from .report.fly_job import fly_file_job
-    from .report.io import plan_output
-    from .study.budget import estimate_flight
+    from .report.figure_worker import start_figure_pool
 
     formats, table_format = fly_formats(format_)
-    processes = figure_processes()
-    m = load_mission(mission)
-    check_budget(estimate_flight(m), mission, max_hours, max_memory)
-    folder = plan_output(out, "fly", m.name, force=force)
-    with stop_on_signals() as stop, terminal.progress("flying", "s", m.duration, quiet=json_) as progress:
-        job = fly_file_job(
-            m,
-            mission,
-            folder,
-            force=force,
-            stop=stop,
-            progress=progress,
-            formats=formats,
-            table_format=table_format,
-            figure_processes=processes,
-        )
+    # the figure children first: they load matplotlib while this process loads the rest
+    pool = start_figure_pool(formats, figure_processes())
+    try:
+        from .config import load_mission
+        from .report.fly_job import fly_file_job
+        from .report.io import plan_output
+        from .study.budget import estimate_flight
+
+        m = load_mission(mission)
+        check_budget(estimate_flight(m), mission, max_hours, max_memory)
+        folder = plan_output(out, "fly", m.name, force=force)
+        with stop_on_signals() as stop, terminal.progress("flying", "s", m.duration, quiet=json_) as progress:
+            job = fly_file_job(
+                m,
+                mission,
+                folder,
+                force=force,
+                stop=stop,
+                progress=progress,
+                formats=formats,
+                table_format=table_format,
+                figure_pool=pool,
+            )
+    finally:
+        if pool is not None:
+            pool.cancel()  # nothing when they finished; stopped when the command failed first
     code = terminal.fly(job, m.name, json_, table_format, formats)
     if code:
         raise typer.Exit(code)

@@ -158,6 +158,18 @@ class FigurePool:
             w.cancel()
 
 
+def start_figure_pool(formats: tuple[str, ...], processes: int | None = None) -> FigurePool | None:
+    """The children that will draw a flight's figures, started now so that they load the
+    plotting stack while the flight is prepared and flown: ``processes`` of them (default one
+    per usable CPU, at most five), or None when no figure is drawn (no ``formats``) or they
+    are drawn in this process (0)."""
+    from ..procs import usable_cpus
+    from .flight import figure_groups
+
+    n = usable_cpus() if processes is None else processes
+    return FigurePool(figure_groups(n)) if formats and n > 0 else None
+
+
 def main(argv: list[str]) -> int:
     """The child: import the plotting stack, read the flight from stdin, draw, report."""
     from ..procs import die_with_parent

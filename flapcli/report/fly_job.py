@@ -81,20 +81,22 @@ def run_fly_job(
     table_format: str = "csv",
     figures_in_parallel: bool = True,
     figure_processes: int | None = None,
+    figure_pool=None,
 ) -> FlightOutcome:
     """Design the controller, fly the mission and write its outputs into ``folder``.
 
     The figures are drawn by ``figure_processes`` child processes (default: one per usable
     CPU, at most five; 0, or ``figures_in_parallel`` False: in this process) started first
     (they load the plotting stack while the controller is designed and the mission flown), in
-    parallel with the tables. A flight that records more than :data:`STREAM_ROWS`
+    parallel with the tables; ``figure_pool``: such children started earlier still
+    (:func:`~flapcli.report.figure_worker.start_figure_pool`), which the job then owns. A
+    flight that records more than :data:`STREAM_ROWS`
     rows streams its history to ``timeseries`` as it goes and keeps about :data:`KEEP_ROWS`
     rows in memory.
     """
     from ..fly_mission import build_controller, fly
-    from ..procs import usable_cpus
-    from .figure_worker import FigurePool
-    from .flight import figure_groups, flight_power_summary, history_sink, write_flight
+    from .figure_worker import start_figure_pool
+    from .flight import flight_power_summary, history_sink, write_flight
 
     stop = stop if stop is not None else StopFlag()
     seeds = {}
@@ -108,8 +110,9 @@ def run_fly_job(
     ) as manifest:
         t0 = time.perf_counter()
         # one child per core (the parent writes the tables meanwhile, then waits)
-        n = usable_cpus() if figure_processes is None else figure_processes
-        worker = FigurePool(figure_groups(n)) if figures_in_parallel and formats and n > 0 else None
+        worker = figure_pool
+        if worker is None and figures_in_parallel:
+            worker = start_figure_pool(formats, figure_processes)
         writer = None
         try:
             _stage(manifest, "designing the controller")
