@@ -392,7 +392,7 @@ def _controls(res, limits: ControlLimits | None) -> ControlSteps:
 
 def _interp_state(res, tau: float) -> np.ndarray:
     t, ys = res.t, res.states
-    j = int(np.clip(np.searchsorted(t, tau, side="right") - 1, 0, len(t) - 2))
+    j = min(max(int(t.searchsorted(tau, side="right")) - 1, 0), len(t) - 2)  # clip, on an int
     h = t[j + 1] - t[j]
     a = 0.0 if h <= 0 else (tau - t[j]) / h
     y = (1 - a) * ys[j] + a * ys[j + 1]
@@ -418,11 +418,11 @@ def _wing_schedule(cycles: list, side: int):
 
 
 def _wing_params_at(schedule, starts: np.ndarray, tau: float) -> np.ndarray:
-    k = int(np.clip(np.searchsorted(starts, tau, side="right") - 1, 0, len(schedule) - 1))
+    k = min(max(int(starts.searchsorted(tau, side="right")) - 1, 0), len(schedule) - 1)
     bounds, segs = schedule[k]
     if len(segs) == 1:
         return segs[0]
-    s = int(np.clip(np.searchsorted(bounds, tau, side="right") - 1, 0, 2))
+    s = min(max(int(bounds.searchsorted(tau, side="right")) - 1, 0), 2)
     return segs[s]
 
 
