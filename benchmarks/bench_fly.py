@@ -2,13 +2,16 @@
 
 Prints the one-time compilation (or cache load) separately, the cost of one right-hand side
 (both wings, truth model) in microseconds, and simulated seconds per wall second of a 2 s
-open-loop hover and of the paper mission's closed loop (14 s).
+open-loop hover and of the paper mission's closed loop (14 s), the compiled kernel's share of
+that loop (its kernel limit), then ``flapcli fly configs/paper_mission.yaml`` end to end in fresh
+processes (figures on) against its 14 s of flight, its loop against that kernel limit.
 Run: ``python benchmarks/bench_fly.py``.
 """
 
 import math
 import os
 import time
+from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
@@ -48,14 +51,14 @@ def main() -> None:
         f"2 s open-loop hover: wall {best:.3f} s -> real-time factor {2.0 / best:.1f}x "
         f"(simulated seconds per wall second), status {res.status}"
     )
-    paper_mission()
+    print(f"load average (1 min) at the start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    limit = paper_mission()
+    end_to_end(limit)
 
 
-def paper_mission() -> None:
+def paper_mission() -> float:
     """The paper mission's flight loop, closed loop (the controller called every wingbeat),
     best of 3 in this process (the controller designed once, outside the timing)."""
-    from pathlib import Path
-
     import flapcli.sim as sim
     from flapcli.config import load_mission
     from flapcli.fly_mission import build_controller, fly
@@ -89,6 +92,33 @@ def paper_mission() -> None:
         f"  the compiled kernel's share of the loop (measured inside the same flights, best of 3): "
         f"{best_share:.0%}, i.e. the loop runs at {best_share:.0%} of its kernel limit "
         f"({m.duration / best / best_share:.1f}x real time); target >= 80 %"
+    )
+    return m.duration / best / best_share
+
+
+def end_to_end(limit: float, runs: int = 3) -> None:
+    """``flapcli fly configs/paper_mission.yaml`` (figures on) in fresh processes after one
+    unmeasured run, its whole wall time against the 14 s flown, its split from the manifest,
+    and its flight loop against the kernel limit measured above in this run."""
+    import tempfile
+
+    from bench_cli import _fly_runs
+
+    with tempfile.TemporaryDirectory() as d:
+        _fly_runs(Path(d), [], n=1)  # the first run of a new tree writes bytecode and caches
+        (wall, t, _), walls = _fly_runs(Path(d), [], n=runs)
+    loop = t["flight_loop"]
+    after = t.get("writing", 0.0) + t.get("figures", 0.0)
+    print(
+        f"flapcli fly configs/paper_mission.yaml, fresh process, figures on (best of {runs} after one "
+        f"unmeasured run): {wall:.2f} s wall -> {14.0 / wall:.1f}x real time end to end (target >= 7x); "
+        f"the runs: {', '.join(f'{w:.2f}' for w in walls)} s"
+    )
+    print(
+        f"  split: start-up and exit {wall - t['total']:.2f} s, controller design "
+        f"{t['controller_design']:.2f} s, flight loop {loop:.2f} s ({14.0 / loop / limit:.0%} of the "
+        f"kernel limit above), tables and figures after the flight {after:.2f} s (the slowest figure "
+        f"child drew for {t.get('figures_drawing', 0.0):.2f} s)"
     )
 
 
