@@ -588,7 +588,9 @@ def readme_block(data: dict) -> str:
     dm = data.get("design_models", {})
     if dm:
         out += (
-            "\n\n| `controller.design_model` (truth model flown) | status | max attitude error "
+            "\n\nThe paper mission with the controller designed on each model, the truth model flown "
+            "(`quasi_steady` and `averaged`: the simplified model alone):"
+            "\n\n| `controller.design_model` | status | max attitude error "
             "| final position error |\n|---|---|---|---|"
         )
         for key, label in README_DESIGNS:
