@@ -569,13 +569,17 @@ def _orbit_correction(vehicle: Vehicle, kargs: KernelArgs, cmds, y0: np.ndarray)
         return zero
     T = osc[0].cycle.period
     x, wq = gauss_legendre(24)
-    acc_int, ang_int, acc_int2, ang_int2 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    nodes = list(zip(x.tolist(), wq.tolist(), strict=True))
+    # the integrals per component in Python floats: the same IEEE operations as on 3-vectors,
+    # without numpy's per-call cost (this runs at 24 nodes per interval for every flight)
+    acc_int, ang_int, acc_int2, ang_int2 = [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3
     w = np.empty(6)
     yrest = y0.copy()
     yrest[3:6] = 0.0
     yrest[10:13] = 0.0
-    g_body = quat_to_matrix(y0[6:10]).T @ np.array([-vehicle.gravity, 0.0, 0.0])
-    inertia = vehicle.inertia_diag
+    g_body = (quat_to_matrix(y0[6:10]).T @ np.array([-vehicle.gravity, 0.0, 0.0])).tolist()
+    inertia = vehicle.inertia_diag.tolist()
+    mass = vehicle.mass
     fixed = np.zeros(6)
     # integrate over the union of both wings' segment bounds within [0, T]
     cuts = sorted({0.0, T, *[b for o in osc for b in o.bounds if 0 < b < T]})
@@ -585,17 +589,20 @@ def _orbit_correction(vehicle: Vehicle, kargs: KernelArgs, cmds, y0: np.ndarray)
             while o.cycle is not None and o.segment < 2 and o.next_event <= mid:
                 o.advance()
         wings = np.stack([o.interval_params() for o in osc])
-        for xi, wi in zip(x, wq, strict=True):
+        for xi, wi in nodes:
             tau = a + (b - a) * (xi + 1) / 2
             wrench_at(tau, yrest, wings, kargs, fixed, w)
             weight = (b - a) / 2 * wi * (T - tau) / T
-            acc, alpha = w[:3] / vehicle.mass + g_body, w[3:] / inertia
-            acc_int += weight * acc
-            ang_int += weight * alpha
-            acc_int2 += 0.5 * (T - tau) * weight * acc
-            ang_int2 += 0.5 * (T - tau) * weight * alpha
-    dv, dw = -acc_int, -ang_int
-    return dv, dw, -0.5 * T * dv - acc_int2, -0.5 * T * dw - ang_int2
+            half = 0.5 * (T - tau) * weight
+            wl = w.tolist()
+            for k in range(3):
+                acc, alpha = wl[k] / mass + g_body[k], wl[3 + k] / inertia[k]
+                acc_int[k] += weight * acc
+                ang_int[k] += weight * alpha
+                acc_int2[k] += half * acc
+                ang_int2[k] += half * alpha
+    dv, dw = -np.array(acc_int), -np.array(ang_int)
+    return dv, dw, -0.5 * T * dv - np.array(acc_int2), -0.5 * T * dw - np.array(ang_int2)
 
 
 class _Hold:
@@ -619,6 +626,21 @@ def _shift_state(y: np.ndarray, dv, dw, dx, dth) -> None:
     y[0:3] += quat_to_matrix(y[6:10]) @ dx
     q = quat_multiply(y[6:10], np.r_[1.0, 0.5 * np.asarray(dth)])
     y[6:10] = q / np.linalg.norm(q)
+
+
+_HOVER_CONSTANTS: dict = {}
+
+
+def _hover_constants(vehicle: Vehicle) -> tuple[QuasiSteadyConstants, float]:
+    """The vehicle's quasi-steady constants and hover frequency (rad/s), computed once per
+    vehicle (a controller's design flies dozens of short flights of one vehicle)."""
+    out = _HOVER_CONSTANTS.get(vehicle)
+    if out is None:
+        if len(_HOVER_CONSTANTS) > 256:
+            _HOVER_CONSTANTS.clear()
+        k = QuasiSteadyConstants.from_vehicle(vehicle)
+        out = _HOVER_CONSTANTS[vehicle] = (k, hover_frequency(vehicle, k))
+    return out
 
 
 class Flight:
@@ -655,8 +677,8 @@ class Flight:
         self.kargs_still = kernel_args(vehicle, settings.model, settings.blade_elements)
         self.air = air_field(environment, duration)
         self.kargs = with_air(self.kargs_still, self.air)
-        self.k = QuasiSteadyConstants.from_vehicle(vehicle)
-        self.h_nom = 2 * math.pi / hover_frequency(vehicle, self.k) / settings.steps_per_cycle
+        self.k, omega0 = _hover_constants(vehicle)
+        self.h_nom = 2 * math.pi / omega0 / settings.steps_per_cycle
         q0 = quat_from_euler(*np.deg2rad(initial.attitude_deg))
         v_body = quat_to_matrix(q0).T @ np.asarray(initial.velocity, float)
         self.y = initial_state(initial.position, v_body, q0, initial.rates)

@@ -68,3 +68,58 @@ def test_controller_shortcuts_match_their_plain_forms():
         assert hi.tobytes() == (c.upper - 1e-9 * np.abs(c.upper)).tobytes()
         assert lo.tobytes() == (c.lower + 1e-9 * np.abs(c.lower)).tobytes()
         c.upper, c.lower = c.upper * 0.5, c.lower * 0.5  # new limits: thresholds follow
+
+
+def _orbit_correction_plain(vehicle, kargs, cmds, y0):
+    """flapcli.sim._orbit_correction with its integrals on numpy 3-vectors (as first written)."""
+    from flapcli.control.base import LEFT, RIGHT
+    from flapcli.dynamics import quat_to_matrix, wrench_at
+    from flapcli.geometry import gauss_legendre
+    from flapcli.sim import WingOscillator
+
+    osc = [WingOscillator(RIGHT, True), WingOscillator(LEFT, True)]
+    for o, c in zip(osc, cmds, strict=True):
+        o.start(0.0, c)
+    T = osc[0].cycle.period
+    x, wq = gauss_legendre(24)
+    acc_int, ang_int, acc_int2, ang_int2 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    w = np.empty(6)
+    yrest = y0.copy()
+    yrest[3:6] = 0.0
+    yrest[10:13] = 0.0
+    g_body = quat_to_matrix(y0[6:10]).T @ np.array([-vehicle.gravity, 0.0, 0.0])
+    cuts = sorted({0.0, T, *[b for o in osc for b in o.bounds if 0 < b < T]})
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        mid = 0.5 * (a + b)
+        for o in osc:
+            while o.cycle is not None and o.segment < 2 and o.next_event <= mid:
+                o.advance()
+        wings = np.stack([o.interval_params() for o in osc])
+        for xi, wi in zip(x, wq, strict=True):
+            tau = a + (b - a) * (xi + 1) / 2
+            wrench_at(tau, yrest, wings, kargs, np.zeros(6), w)
+            weight = (b - a) / 2 * wi * (T - tau) / T
+            acc, alpha = w[:3] / vehicle.mass + g_body, w[3:] / vehicle.inertia_diag
+            acc_int += weight * acc
+            ang_int += weight * alpha
+            acc_int2 += 0.5 * (T - tau) * weight * acc
+            ang_int2 += 0.5 * (T - tau) * weight * alpha
+    dv, dw = -acc_int, -ang_int
+    return dv, dw, -0.5 * T * dv - acc_int2, -0.5 * T * dw - ang_int2
+
+
+def test_orbit_correction_per_component_is_the_vector_form_bit_for_bit():
+    """The on-orbit start's integrals, per component in Python floats, on an asymmetric
+    vehicle with unequal wing commands and a tilted start."""
+    from flapcli.control.base import WingCommand
+    from flapcli.dynamics import initial_state, kernel_args, quat_from_euler
+    from flapcli.sim import _orbit_correction
+    from flapcli.vehicle import paper_vehicle
+
+    v = paper_vehicle()
+    k = kernel_args(v, "truth", 6)
+    cmds = [WingCommand(760.0, 3.0, 0.02), WingCommand(745.0, -2.0, -0.01)]
+    y0 = initial_state((0, 0, 0), (0.01, -0.02, 0.005), quat_from_euler(0.1, -0.2, 0.3), (0.3, 0.1, -0.2))
+    got, want = _orbit_correction(v, k, cmds, y0), _orbit_correction_plain(v, k, cmds, y0)
+    for g, w in zip(got, want, strict=True):
+        assert np.asarray(g).tobytes() == np.asarray(w).tobytes()
