@@ -40,17 +40,23 @@ GRIDS = {
     "controls": ((5, 1), {"sharex": True, "figsize": (8.5, 11.0)}),
     "wing_forces": ((3, 2), {"figsize": (13.0, 8.5), "gridspec_kw": {"width_ratios": [1.25, 1]}}),
 }
+#: Major ticks per axis made ahead by :func:`prepare` (the paper mission's panels draw 5 to 11).
+PREPARED_TICKS = 10
 _PREPARED: dict[str, list] = {}  # figure name -> empty (fig, axs) made ahead by prepare()
 
 
 def prepare(names: tuple[str, ...] | None = None) -> None:
     """Make the empty panels of the figures in ``names`` (default: all) ahead of their data,
-    and load the fonts and the mathtext parser their labels use: what a figure child does while
-    the flight it will draw is still flying. A figure drawn later takes its panels from here
-    (the same ``plt.subplots`` call, made earlier: the same file)."""
+    with their usual ticks, and load the fonts and the mathtext parser their labels use: what
+    a figure child does while the flight it will draw is still flying. A figure drawn later
+    takes its panels from here (the same calls, made earlier: the same file)."""
     for name in names or tuple(GRIDS):
         args, kwargs = GRIDS[name]
-        _PREPARED.setdefault(name, []).append(plt.subplots(*args, **kwargs))
+        fig, axs = plt.subplots(*args, **kwargs)
+        for ax in fig.axes:  # the ticks a panel usually draws (made as drawing would make them)
+            ax.xaxis.get_major_ticks(PREPARED_TICKS)
+            ax.yaxis.get_major_ticks(PREPARED_TICKS)
+        _PREPARED.setdefault(name, []).append((fig, axs))
     fig = plt.figure(figsize=(1, 1))
     fig.text(0.5, 0.5, r"$F_x$ $\varphi$", fontsize=7)
     fig.canvas.draw()
