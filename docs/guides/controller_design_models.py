@@ -1,6 +1,6 @@
 """The numbers of docs/guides/controller-design-models.md (run by
 tests/acceptance/test_design_models.py; ``python docs/guides/controller_design_models.py``
-prints them).
+prints them; ``... fleet [--flights]`` the fleet table, ``... corners`` the box's 256 corners).
 
 Linear part: the wingbeat controller designed on the simplified model (``design_model:
 quasi_steady``; ``averaged`` has the same closed forms and the same design) against the flown
@@ -159,7 +159,35 @@ def flight(mission_path, duration=None, kick=False) -> dict:
     }
 
 
-def fleet(flights: bool = False) -> dict:
+def corner_vehicles() -> dict:
+    """The 256 corners of the design box (tests/acceptance/test_envelope.py's BOX), by name."""
+    import itertools
+
+    sys.path.insert(0, str(ROOT))
+    from tests.acceptance.test_envelope import BOX
+
+    names = list(BOX)
+    return {
+        "corner_" + "".join(map(str, c)): tuple(BOX[k][i] for k, i in zip(names, c, strict=True))
+        for c in itertools.product((0, 1), repeat=len(names))
+    }
+
+
+def corners_summary(rows: dict) -> dict:
+    """How many of :func:`fleet`'s rows are unstable as designed and before, and of the unstable
+    ones how many the simplified model says rock beyond 5 deg (the design's warning)."""
+    unstable = [r for r in rows.values() if not r["spectral_radius"] < 1.0]
+    quiet = [r["spectral_radius"] for r in unstable if r["rocking_deg"] <= 5.0]
+    return {
+        "vehicles": len(rows),
+        "unstable": len(unstable),
+        "unstable_before": sum(not r["spectral_radius_before"] < 1.0 for r in rows.values()),
+        "unstable_rocking_beyond_5_deg": len(unstable) - len(quiet),
+        "largest_radius_rocking_within_5_deg": max(quiet, default=None),
+    }
+
+
+def fleet(flights: bool = False, vehicles: dict | None = None) -> dict:
     """The simplified design across the test fleet (tests/acceptance/test_envelope.py), for a
     hover: the spectral radius of the loop as implemented on each vehicle's truth model
     identified on its orbit, as designed and with parts of the design taken out (the free-body
@@ -172,10 +200,11 @@ def fleet(flights: bool = False) -> dict:
     sys.path.insert(0, str(ROOT))
     from tests.acceptance.test_envelope import FLEET, box_vehicle
 
+    vehicles = FLEET if vehicles is None else vehicles
     settings = load_mission(ROOT / "configs" / "hover.yaml").settings
     hover = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros(1))
     out = {}
-    for name, params in FLEET.items():
+    for name, params in vehicles.items():
         v = box_vehicle(name, *params)
         truth = aero_model(v, settings)
         dm = DesignModel.simplified("quasi_steady", v)
@@ -251,6 +280,9 @@ def fleet_table(rows: dict) -> str:
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["corners"]:
+        print(json.dumps(corners_summary(fleet(vehicles=corner_vehicles())), indent=1))
+        sys.exit(0)
     if sys.argv[1:2] == ["fleet"]:
         rows = fleet(flights="--flights" in sys.argv)
         print(json.dumps(rows, indent=1))
