@@ -64,32 +64,40 @@ def paper_mission() -> float:
     from flapcli.fly_mission import build_controller, fly
 
     m = load_mission(Path(__file__).resolve().parents[1] / "configs" / "paper_mission.yaml")
-    kernel = sim.fly_events
-    spent = [0.0]
+    kernel, loop = sim.fly_events, sim.Flight._loop
+    spent = [0.0, 0.0]  # CPU seconds in the kernel, in the loop
 
-    def timed(*args):  # the compiled event loop's own time, measured inside the same flight
-        t0 = time.perf_counter()
+    # the compiled event loop's own time and the loop's, measured inside the same flights in
+    # CPU time (this thread's: what other processes on a loaded machine take is not counted)
+    def timed(*args):
+        t0 = time.thread_time()
         out = kernel(*args)
-        spent[0] += time.perf_counter() - t0
+        spent[0] += time.thread_time() - t0
         return out
 
-    sim.fly_events = timed
+    def timed_loop(self):
+        t0 = time.thread_time()
+        out = loop(self)
+        spent[1] += time.thread_time() - t0
+        return out
+
+    sim.fly_events, sim.Flight._loop = timed, timed_loop
     best, best_share, res = math.inf, 0.0, None
     try:
         for _ in range(3):
-            spent[0] = 0.0
+            spent[:] = [0.0, 0.0]
             res = fly(m, controller=build_controller(m))
             best = min(best, res.wall_time)
-            best_share = max(best_share, spent[0] / res.wall_time)
+            best_share = max(best_share, spent[0] / spent[1])
     finally:
-        sim.fly_events = kernel
+        sim.fly_events, sim.Flight._loop = kernel, loop
     err = res.controller_summary["max_position_error_m"] * 1e3
     print(
         f"paper mission ({m.duration:.0f} s, closed loop): loop {best:.3f} s -> "
         f"{m.duration / best:.1f}x real time (target >= 20x); max position error {err:.4f} mm"
     )
     print(
-        f"  the compiled kernel's share of the loop (measured inside the same flights, best of 3): "
+        f"  the compiled kernel's share of the loop (CPU time inside the same flights, best of 3): "
         f"{best_share:.0%}, i.e. the loop runs at {best_share:.0%} of its kernel limit "
         f"({m.duration / best / best_share:.1f}x real time); target >= 80 %"
     )
