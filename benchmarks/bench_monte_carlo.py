@@ -36,7 +36,7 @@ def nominal_file(folder: Path) -> Path:
     return f
 
 
-def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> float:
+def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> tuple[float, dict]:
     args = [
         "sweep",
         config,
@@ -56,7 +56,11 @@ def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> fl
         raise SystemExit(f"sweep failed ({res.returncode}): {res.stderr[-800:]}")
     s = json.loads(res.stdout)
     assert s["status_counts"].get("ok", 0) == 16, s["status_counts"]
-    return wall
+    return wall, s
+
+
+def best(runs: list[tuple[float, dict]]) -> tuple[float, dict]:
+    return min(runs, key=lambda r: r[0])
 
 
 def main() -> None:
@@ -66,24 +70,43 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2, help="fresh runs of each, the best kept")
     rep = ap.parse_args().repeat
     with tempfile.TemporaryDirectory() as d:
-        walls = {w: min(run(w, Path(d) / f"w{w}") for _ in range(rep)) for w in (1, 2)}
         nom_cfg = str(nominal_file(Path(d)))
-        nominal = {w: min(run(w, Path(d) / f"n{w}", nom_cfg) for _ in range(rep)) for w in (1, 2)}
+        got: dict[tuple[str, int], list] = {}
+        for k in range(rep):  # alternating, so that a change of the machine's load hits both modes
+            for w in (1, 2):
+                got.setdefault(("each", w), []).append(run(w, Path(d) / f"w{w}_{k}"))
+                got.setdefault(("nominal", w), []).append(run(w, Path(d) / f"n{w}_{k}", nom_cfg))
     ceiling = machine_ceiling()
+    walls = {w: best(got[("each", w)]) for w in (1, 2)}
+    nominal = {w: best(got[("nominal", w)]) for w in (1, 2)}
     print(f"flapcli sweep configs/monte_carlo.yaml (16 designs flown; best of {rep} fresh processes):")
-    for w, t in walls.items():
-        print(f"  --workers {w}: {t:.1f} s ({16 / t:.2f} designs/s, {t / 16:.2f} s per design)")
+    for w, (t, s) in walls.items():
+        print(
+            f"  --workers {w}: {t:.1f} s ({16 / t:.2f} designs/s, {t / 16:.2f} s per design; "
+            f"evaluation {s['elapsed_s']:.1f} s)"
+        )
     print(
-        f"  speed-up 1 -> 2 workers: {walls[1] / walls[2]:.2f}x (target >= 1.6x); machine ceiling "
+        f"  speed-up 1 -> 2 workers: {walls[1][0] / walls[2][0]:.2f}x (target >= 1.6x); machine ceiling "
         f"(2 processes of pure CPU work): {ceiling:.2f}x; cpu_count={os.cpu_count()}"
     )
     print("the same sweep with fly_design: nominal (one controller design for the 16 flights):")
-    for w, t in nominal.items():
-        print(f"  --workers {w}: {t:.1f} s ({16 / t:.2f} flights/s, {t / 16:.2f} s per flight)")
+    for w, (t, s) in nominal.items():
+        print(
+            f"  --workers {w}: {t:.1f} s ({16 / t:.2f} flights/s, {t / 16:.2f} s per flight; evaluation "
+            f"{s['elapsed_s']:.1f} s of which the nominal design {s['nominal_design_s']:.1f} s)"
+        )
+    e1, n1 = walls[1][1], nominal[1][1]
+    flights = n1["elapsed_s"] - n1["nominal_design_s"]
     print(
-        f"  nominal against per-design, one worker: {walls[1] / nominal[1]:.2f}x faster (target >= 3x); "
-        f"two workers: {walls[2] / nominal[2]:.2f}x; nominal 1 -> 2 workers: "
-        f"{nominal[1] / nominal[2]:.2f}x (machine ceiling {ceiling:.2f}x)"
+        f"  nominal against per-design, one worker: {walls[1][0] / nominal[1][0]:.2f}x faster "
+        f"(target >= 3x); two workers: {walls[2][0] / nominal[2][0]:.2f}x; nominal 1 -> 2 workers: "
+        f"{nominal[1][0] / nominal[2][0]:.2f}x (machine ceiling {ceiling:.2f}x)"
+    )
+    print(
+        f"  one worker, evaluation only: {e1['elapsed_s'] / n1['elapsed_s']:.2f}x; the rest of each command "
+        f"(start-up, tables, figures): {walls[1][0] - e1['elapsed_s']:.1f} s per-design, "
+        f"{nominal[1][0] - n1['elapsed_s']:.1f} s nominal; a nominal row {flights / 16:.3f} s, a per-design "
+        f"row {(e1['elapsed_s'] - n1['nominal_design_s']) / 16:.3f} s"
     )
 
 

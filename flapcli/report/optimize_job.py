@@ -17,6 +17,7 @@ from ..errors import StopFlag
 from ..study import optimize as optimization  # optimize looked up on call (a test replaces it)
 from .io import run_folder
 from .optimize import write_optimize_report
+from .sweep_job import preload_reporting
 
 
 @dataclass
@@ -64,8 +65,15 @@ def run_optimize_job(
             seeds={"optimize": spec.seed},
             inputs=inputs,
         ) as manifest:
+            # a flown problem's parent waits while its local workers fly: it imports the report's
+            # stack (pandas, matplotlib) meanwhile, once the first batch says they have started
+            # (they are forked: no thread may run at a fork)
+            preload = [workers > 1 and not dask and "fly" in spec.metric_groups]
 
             def update(n: int) -> None:  # after every batch: the place to honour a stop request
+                if preload[0]:
+                    preload[0] = False
+                    preload_reporting()
                 if progress is not None:
                     progress(n)
                 if stop:

@@ -163,7 +163,7 @@ def run_sweep_job(
             raise
 
 
-def _preload_reporting() -> None:
+def preload_reporting() -> None:
     """Import what the summary and figures need (pandas, matplotlib: 0.6 s) in a background
     thread while the workers fly, which leaves the parent idle. Only once the local workers
     have started (they are forked: a fork while a thread holds the import lock could deadlock
@@ -190,7 +190,7 @@ def _run(
     # this process, else once the first result says the (forked) workers have all started
     preload = "fly" in spec.metrics and not dask
     if preload and workers <= 1:
-        _preload_reporting()
+        preload_reporting()
         preload = False
     t0 = time.time()
     done = [0]
@@ -200,7 +200,7 @@ def _run(
         def count(n):
             nonlocal preload
             if preload:
-                _preload_reporting()
+                preload_reporting()
                 preload = False
             done[0] += n
             update(done[0])
