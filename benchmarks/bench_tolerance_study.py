@@ -1,7 +1,8 @@
 """Benchmark: ``flapcli sweep configs/tolerance_study.yaml`` (64 paper-mission flights with one
 nominal controller, ``fly_design: nominal``) on 1 and 2 local workers, whole commands in fresh
 processes: flights/s and seconds per flight from each run's summary (the nominal design
-included), and the speed-up beside the machine's parallel ceiling measured in the same run.
+included), and the speed-up beside the machine's parallel ceiling measured in the same run
+(before, between and after the two runs: the load of a shared machine moves within minutes).
 
 Run: ``python benchmarks/bench_tolerance_study.py`` (a few minutes; ``--samples N`` for fewer).
 """
@@ -53,9 +54,14 @@ def main() -> None:
         d = args.keep or Path(tmp)
         d.mkdir(parents=True, exist_ok=True)
         cfg = config(Path(d), args.samples)
-        runs = {w: run(cfg, w, Path(d) / f"w{w}") for w in (1, 2)}
+        # the ceiling before, between and after the runs: a shared machine's load moves in minutes
+        ceilings = [machine_ceiling()]
+        runs = {}
+        for w in (1, 2):
+            runs[w] = run(cfg, w, Path(d) / f"w{w}")
+            ceilings.append(machine_ceiling())
         same = (Path(d) / "w1" / "results.csv").read_bytes() == (Path(d) / "w2" / "results.csv").read_bytes()
-    ceiling = machine_ceiling()
+    ceiling = sum(ceilings) / len(ceilings)
     n = args.samples
     print(f"flapcli sweep configs/tolerance_study.yaml ({n} paper-mission flights, fly_design: nominal):")
     for w, (wall, s) in runs.items():
@@ -66,7 +72,10 @@ def main() -> None:
         )
     r = runs[2][1]["flights_per_second"] / runs[1][1]["flights_per_second"]
     print(
-        f"  speed-up 1 -> 2 workers: {r:.2f}x; machine ceiling (2 processes of pure CPU work): {ceiling:.2f}x"
+        f"  speed-up 1 -> 2 workers: {r:.2f}x; machine ceiling (2 processes of pure CPU work): "
+        f"{ceiling:.2f}x (the mean of {', '.join(f'{c:.2f}' for c in ceilings)}: before, between and "
+        "after the runs); "
+        f"{r / ceiling:.0%} of the ceiling"
     )
     fr = runs[1][1]["fly_status_fractions"]
     print(f"  fractions: {', '.join(f'{k} {v:.3g}' for k, v in fr.items() if v is not None)}")
