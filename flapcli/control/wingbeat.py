@@ -684,14 +684,15 @@ class WingbeatController:
             err = np.linalg.norm(res.position - pc, axis=1)
             tr = {"rows": err.size, "sum_sq": float(err @ err), "max": float(err.max())}
         final_target = self.trajectory.points[-1]
+        # the cycle means' attitude against the command at each cycle's middle (the commands
+        # in one compiled call: the same kernel, with the force estimate in effect then)
+        means = [c for c in res.cycles if c.side == RIGHT and c.mean_state is not None]
+        q_cmd = self._references(np.array([c.t_start + 0.5 * c.period for c in means]))[:, 9:13]
         att_err = []
-        for c in res.cycles:
-            if c.side != RIGHT or c.mean_state is None:
-                continue
+        for c, qc in zip(means, q_cmd, strict=True):
             ms = c.mean_state
             qm = ms[6:10] / np.linalg.norm(ms[6:10])
-            tm = c.t_start + 0.5 * c.period
-            att_err.append(np.linalg.norm(attitude_error(qm, self.reference(tm)[3])))
+            att_err.append(np.linalg.norm(attitude_error(qm, qc)))
         first = [c.omega for c in res.cycles if c.t_start < 1.0]
         out = {
             "rms_position_error_m": math.sqrt(tr["sum_sq"] / tr["rows"]),

@@ -123,3 +123,16 @@ def test_orbit_correction_per_component_is_the_vector_form_bit_for_bit():
     got, want = _orbit_correction(v, k, cmds, y0), _orbit_correction_plain(v, k, cmds, y0)
     for g, w in zip(got, want, strict=True):
         assert np.asarray(g).tobytes() == np.asarray(w).tobytes()
+
+
+def test_commands_at_many_times_are_those_at_each_time_bit_for_bit():
+    """The summary takes the commanded attitude at every cycle's middle from one compiled call:
+    the same numbers as asking at each time, force estimates in effect included."""
+    m = load_mission(ROOT / "configs" / "paper_mission.yaml")
+    c = WingbeatController.from_spec(m.controller, m)
+    c.force_log = [(0.5, np.array([1e-5, 0.0, -2e-5])), (4.0, np.array([0.0, 3e-5, 1e-5]))]
+    c._force_t = [t for t, _ in c.force_log]
+    ts = np.array([0.01, 0.5, 0.77, 2.9, 4.0, 6.3, 9.99, 13.5])
+    many = c._references(ts)[:, 9:13]
+    for t, q in zip(ts, many, strict=True):
+        assert q.tobytes() == c.reference(float(t))[3].tobytes()
