@@ -1,6 +1,14 @@
-"""The numbers of docs/guides/controller-design-models.md (run by
-tests/acceptance/test_design_models.py; ``python docs/guides/controller_design_models.py``
-prints them; ``... fleet [--flights]`` the fleet table, ``... corners`` the box's 256 corners).
+"""The numbers of docs/guides/controller-design-models.md.
+
+``python docs/guides/controller_design_models.py`` computes them (the linear diagnosis, the
+paper mission flown with each design, the test fleet, the box's 256 corners, a two-leg mission
+across the fleet: about an hour on one core), writes ``controller_design_models.json`` beside
+this file and rewrites the guide's generated blocks from it; ``--only PART`` refreshes one part
+(``linear``, ``paper_missions``, ``fleet``, ``corners``, ``short_missions``); ``--render``
+computes nothing and rewrites the blocks from the JSON. tests/acceptance/test_design_models_guide.py
+checks that the page's blocks are the JSON's rendering and recomputes a cheap part (the designed
+loop's spectral radius on two fleet vehicles); tests/acceptance/test_design_models.py runs the
+functions below and checks the claims.
 
 Linear part: the wingbeat controller designed on the simplified model (``design_model:
 quasi_steady``; ``averaged`` has the same closed forms and the same design) against the flown
@@ -9,14 +17,17 @@ wingbeat): as designed (the simplified model's wing-phase loads on a free body,
 :mod:`flapcli.rocking`) and, for the diagnosis of why those loads are needed, on the closed
 forms alone. The identified numbers are used here only to *judge* the simplified design, never
 inside it.
-Flight part: the paper mission's first seconds with each design.
+Flight part: the paper mission with each design, and the envelope test's two-leg mission across
+the fleet.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -32,6 +43,14 @@ from flapcli.identify import aero_model
 from flapcli.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
+OUT = Path(__file__).with_name("controller_design_models.json")
+GUIDE = Path(__file__).with_name("controller-design-models.md")
+#: the paper mission's configs per design (``controller.design_model``)
+PAPER_MISSIONS = {
+    "flown": "paper_mission.yaml",
+    "quasi_steady": "paper_mission_quasi_steady.yaml",
+    "averaged": "paper_mission_averaged.yaml",
+}
 STATES = "X Y Z u v w heading tilt_y tilt_z p q r int_X int_Y int_Z phase".split()
 
 
@@ -116,6 +135,7 @@ def linear(mission_path=ROOT / "configs" / "paper_mission_quasi_steady.yaml") ->
         "frequency_yaw_Nms_per_rad": b,
         "rhp_zero_rad_s": -c / b,
         "dMz_dp_identified": float(flown.stability[5, 3]),
+        "dMx_dp_identified": float(flown.stability[3, 3]),
         "turn_yaw_impulse_Nms_per_90deg": abs(float(flown.stability[5, 3])) * math.pi / 2,
         "differential_bias_impulse_from_zero_Nms": impulse_per_rad * 2 * eta_max,
         "heading_rate_limit_rad_s": qs.trajectory.max_heading_rate,
@@ -175,95 +195,188 @@ def corner_vehicles() -> dict:
 
 def corners_summary(rows: dict) -> dict:
     """How many of :func:`fleet`'s rows are unstable as designed and before, and of the unstable
-    ones how many the simplified model says rock beyond 5 deg (the design's warning)."""
-    unstable = [r for r in rows.values() if not r["spectral_radius"] < 1.0]
-    quiet = [r["spectral_radius"] for r in unstable if r["rocking_deg"] <= 5.0]
+    ones how many the simplified model says rock beyond 5 deg (the design's warning); the box
+    values that all the unstable corners rocking within 5 deg share (``rows`` named as
+    :func:`corner_vehicles` names them)."""
+    unstable = {k: r for k, r in rows.items() if not r["spectral_radius"] < 1.0}
+    quiet = {k: r["spectral_radius"] for k, r in unstable.items() if r["rocking_deg"] <= 5.0}
+    sys.path.insert(0, str(ROOT))
+    from tests.acceptance.test_envelope import BOX
+
+    corners = corner_vehicles()
+    shared = {}
+    for i, key in enumerate(BOX):
+        values = {corners[k][i] for k in quiet if k in corners}
+        if len(values) == 1:
+            shared[key] = values.pop()
     return {
         "vehicles": len(rows),
         "unstable": len(unstable),
         "unstable_before": sum(not r["spectral_radius_before"] < 1.0 for r in rows.values()),
         "unstable_rocking_beyond_5_deg": len(unstable) - len(quiet),
-        "largest_radius_rocking_within_5_deg": max(quiet, default=None),
+        "largest_radius_rocking_within_5_deg": max(quiet.values(), default=None),
+        "unstable_rocking_within_5_deg": sorted(quiet),
+        "shared_by_those_within_5_deg": shared,
     }
 
 
-def fleet(flights: bool = False, vehicles: dict | None = None) -> dict:
+def _ratio(a: float, b: float) -> float | None:
+    return None if b == 0.0 else float(a / b)
+
+
+def fleet_row(name: str, params: tuple, variants: bool = True) -> dict:
+    """One vehicle of :func:`fleet` (``variants``: also the designs with parts taken out)."""
+    from flapcli.control import wingbeat
+    from flapcli.control.reference import Trajectory
+
+    sys.path.insert(0, str(ROOT))
+    from tests.acceptance.test_envelope import box_vehicle
+
+    settings = load_mission(ROOT / "configs" / "hover.yaml").settings
+    hover = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros(1))
+    v = box_vehicle(name, *params)
+    truth = aero_model(v, settings)
+    dm = DesignModel.simplified("quasi_steady", v)
+
+    def design(model, margins=True):
+        saved = wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS
+        if not margins:  # the flown design's time scales
+            wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = (
+                0.0,
+                lin.DESIGN_DEFAULTS["phase_wingbeats"],
+            )
+        try:
+            return WingbeatController(v, hover, design_model=model, plant=truth, design_choice="quasi_steady")
+        finally:
+            wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = saved
+
+    ctl = design(dm)
+    s, t = np.asarray(dm.stability), np.asarray(truth.stability)
+    row = {
+        "hover_frequency_hz": 1.0 / ctl.T,
+        "spectral_radius": ctl.closed_loop_radius,
+        "attitude_time_scale_s": ctl.weights["tilt"] / ctl.weights["rate"],
+        "phase_zero_rad_s": float(abs(ctl.phase_yaw / ctl.b_yaw)),
+        "rocking_deg": math.degrees(dm.rocking),
+        # the wing phase's loads (N or N m per rad of phase): the simplified model on a free
+        # body and the truth model identified on its orbit
+        "phase_loads_derived": [float(x) for x in dm.phase_wrench],
+        "phase_loads_identified": [float(x) for x in truth.phase_wrench],
+        # the moment derivatives the design uses, derived over identified
+        "dMz_dv_derived": float(s[5, 1]),
+        "dMz_dv_identified": float(t[5, 1]),
+        "dMz_dv_ratio": _ratio(s[5, 1], t[5, 1]),
+        "dMx_dp_ratio": _ratio(s[3, 3], t[3, 3]),
+        "dMy_dw_ratio": _ratio(s[4, 2], t[4, 2]),
+    }
+    if variants:
+        no_moments = replace(dm, stability=np.zeros((6, 6)))
+        row["spectral_radius_without_moment_derivatives"] = design(no_moments).closed_loop_radius
+        row["spectral_radius_without_margins"] = design(dm, margins=False).closed_loop_radius
+        row["spectral_radius_before"] = design(no_moments, margins=False).closed_loop_radius
+    return row
+
+
+def fleet(vehicles: dict | None = None) -> dict:
     """The simplified design across the test fleet (tests/acceptance/test_envelope.py), for a
     hover: the spectral radius of the loop as implemented on each vehicle's truth model
     identified on its orbit, as designed and with parts of the design taken out (the free-body
     moment derivatives; the margins of the simplified design, i.e. the flown design's time
     scales; both: the design before either), the simplified model's own rocking within a
-    wingbeat and, with ``flights``, a 3 s hover from the suite's kick."""
-    from flapcli.control import wingbeat
-    from flapcli.control.reference import Trajectory
-
+    wingbeat, its wing-phase loads and moment derivatives against the identified ones."""
     sys.path.insert(0, str(ROOT))
-    from tests.acceptance.test_envelope import FLEET, box_vehicle
+    from tests.acceptance.test_envelope import FLEET
 
     vehicles = FLEET if vehicles is None else vehicles
-    settings = load_mission(ROOT / "configs" / "hover.yaml").settings
-    hover = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros(1))
+    return {name: fleet_row(name, params) for name, params in vehicles.items()}
+
+
+def short_missions(vehicles: dict | None = None) -> dict:
+    """The envelope test's two-leg mission (tests/acceptance/test_envelope.py: 30 mm along +Y,
+    turning to face it, then 30 mm along +Z) from the suite's kick, designed on the simplified
+    model, on each fleet vehicle."""
+    sys.path.insert(0, str(ROOT))
+    from tests.acceptance.test_envelope import FLEET, TWO_LEGS, box_vehicle
+    from tests.conftest import kicked
+
+    base = load_mission(ROOT / "configs" / "hover.yaml")
     out = {}
-    for name, params in vehicles.items():
-        v = box_vehicle(name, *params)
-        truth = aero_model(v, settings)
-        dm = DesignModel.simplified("quasi_steady", v)
-        no_moments = replace(dm, stability=np.zeros((6, 6)))
-
-        def radius(design, margins=True, v=v, truth=truth):
-            saved = wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS
-            if not margins:  # the flown design's time scales
-                wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = (
-                    0.0,
-                    lin.DESIGN_DEFAULTS["phase_wingbeats"],
-                )
-            try:
-                c = WingbeatController(
-                    v, hover, design_model=design, plant=truth, design_choice="quasi_steady"
-                )
-            finally:
-                wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = saved
-            return c
-
-        ctl = radius(dm)
-        row = {
-            "hover_frequency_hz": 1.0 / ctl.T,
-            "spectral_radius": ctl.closed_loop_radius,
-            "spectral_radius_without_moment_derivatives": radius(no_moments).closed_loop_radius,
-            "spectral_radius_without_margins": radius(dm, margins=False).closed_loop_radius,
-            "spectral_radius_before": radius(no_moments, margins=False).closed_loop_radius,
-            "attitude_time_scale_s": ctl.weights["tilt"] / ctl.weights["rate"],
-            "phase_zero_rad_s": abs(ctl.phase_yaw / ctl.b_yaw),
-            "rocking_deg": math.degrees(dm.rocking),
-        }
-        if flights:
-            base = load_mission(ROOT / "configs" / "hover.yaml")
-            m = replace(
-                base,
-                vehicle=v,
-                duration=3.0,
-                initial=replace(base.initial, attitude_deg=(0.0, 0.3, -0.2), rates=(0.1, -0.06, 0.08)),
-                controller=replace(base.controller, design_model="quasi_steady"),
-            )
+    for name, params in (FLEET if vehicles is None else vehicles).items():
+        m = replace(
+            base,
+            vehicle=box_vehicle(name, *params),
+            waypoints=TWO_LEGS,
+            duration=6.5,
+            initial=kicked(base.initial),
+            controller=replace(base.controller, design_model="quasi_steady"),
+        )
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
             c = build_controller(m)
-            res = simulate(m.vehicle, c, m.duration, m.initial, m.settings)
-            sm = c.summary(res)
-            sm.update(assess(res, sm))
-            row["hover_3s"] = {
-                k: sm[k]
-                for k in (
-                    "status",
-                    "max_position_error_m",
-                    "max_attitude_error_deg",
-                    "max_phase_difference_rad",
-                )
-            }
-        out[name] = row
+        res = simulate(m.vehicle, c, m.duration, m.initial, m.settings)
+        sm = c.summary(res)
+        sm.update(assess(res, sm))
+        out[name] = {
+            k: sm[k]
+            for k in ("status", "max_position_error_m", "final_position_error_m", "max_attitude_error_deg")
+        }
+        out[name]["warnings"] = list(sm["warnings"])
+        out[name]["design_warnings"] = [str(w.message) for w in said]
     return out
 
 
-def fleet_table(rows: dict) -> str:
-    """The guide's fleet table from :func:`fleet`."""
+PARTS = {
+    "linear": lambda: linear(),
+    "paper_missions": lambda: {d: flight(ROOT / "configs" / f) for d, f in PAPER_MISSIONS.items()},
+    "fleet": lambda: fleet(),
+    "corners": lambda: corners_summary(fleet(vehicles=corner_vehicles())),
+    "short_missions": lambda: short_missions(),
+}
+
+
+# --- the page's generated blocks, from the JSON ---------------------------------------------
+
+
+def paper_table(data: dict) -> str:
+    """The paper mission flown with each design."""
+    rows = [
+        "| design | status | max position error | final position error | max attitude error "
+        "| wing phase after 0.5 s | spectral radius |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, f in data["paper_missions"].items():
+        rows.append(
+            f"| `{name}` | {f['status']} | {1e3 * f['max_position_error_m']:.3g} mm "
+            f"| {1e3 * f['final_position_error_m']:.3g} mm | {f['max_attitude_error_deg']:.2g} deg "
+            f"| within {f['max_phase_difference_after_0.5s_rad']:.2g} rad "
+            f"| {f['closed_loop_spectral_radius']:.3f} |"
+        )
+    return "\n".join(rows)
+
+
+def phase_loads_table(data: dict) -> str:
+    """The wing phase's yaw moment across the fleet, derived and identified."""
+    rows = [
+        "| vehicle | dMz/dtheta, simplified model on a free body | identified on the truth model | ratio |",
+        "|---|---|---|---|",
+    ]
+    ratios = []
+    for name, r in data["fleet"].items():
+        d, i = r["phase_loads_derived"][5], r["phase_loads_identified"][5]
+        ratios.append(d / i)
+        rows.append(f"| {name} | {_g(d)} N m/rad | {_g(i)} N m/rad | {d / i:.2f} |")
+    t2 = data["fleet"]["table2_120Hz"]
+    return "\n".join(rows) + (
+        f"\n\nThe derivation gives {min(ratios):.2f} to {max(ratios):.2f} of the identified moment; the "
+        "difference is what the blade-element model adds: the flow's angle to the wing changes as "
+        f"the body moves. For table2_120Hz the side force is {_g(t2['phase_loads_derived'][1], 2)} N/rad "
+        f"against {_g(t2['phase_loads_identified'][1], 2)}."
+    )
+
+
+def fleet_table(data: dict) -> str:
+    """The guide's fleet table, and how many vehicles each design is stable on."""
+    rows = data["fleet"]
     head = (
         "| vehicle | spectral radius | without the moment derivatives | without the margins | before both "
         "| attitude time scale | phase zero | rocking (simplified model) |"
@@ -276,20 +389,227 @@ def fleet_table(rows: dict) -> str:
             f"| {1e3 * r['attitude_time_scale_s']:.3g} ms | {r['phase_zero_rad_s']:.3g} 1/s "
             f"| {r['rocking_deg']:.2g} deg |"
         )
-    return "\n".join(lines)
+    n = len(rows)
+    before = sum(r["spectral_radius_before"] < 1.0 for r in rows.values())
+    now = sum(r["spectral_radius"] < 1.0 for r in rows.values())
+    return "\n".join(lines) + (
+        '\n\n"Before both" is the design with the phase loads alone and the `flown` design\'s time '
+        f"scales: stable on {_count(before)} of the {_count(n)}. As designed: stable on {_count(now)} "
+        f"of the {_count(n)}."
+    )
+
+
+def moments_text(data: dict) -> str:
+    """The free-body moment derivatives against the identified ones."""
+    rows = data["fleet"]
+    t2 = rows["table2_120Hz"]
+
+    def span(key):
+        v = [r[key] for r in rows.values() if r[key] is not None]
+        return min(v), max(v)
+
+    zv, xp, yw = span("dMz_dv_ratio"), span("dMx_dp_ratio"), span("dMy_dw_ratio")
+    return (
+        f"For table2_120Hz the side velocity's moment about z is {_g(t2['dMz_dv_derived'], 3, '+')} N m "
+        f"per m/s against {_g(t2['dMz_dv_identified'], 2, '+')} identified on the truth model. Across the "
+        f"fleet the derivation gives {zv[0]:.2g} to {zv[1]:.2g} of the identified dMz/dv, the counter-torque "
+        f"dMx/dp {xp[0]:.2g} to {xp[1]:.2g} of it, and dMy/dw {yw[0]:.2g} to {yw[1]:.2g} times it"
+        + (" (a negative ratio: the opposite sign)." if yw[0] < 0 else ".")
+    )
+
+
+def warning_block(data: dict) -> str:
+    """The design's warning on the fleet vehicle the simplified model rocks most."""
+    name = max(data["fleet"], key=lambda k: data["fleet"][k]["rocking_deg"])
+    said = [w for w in data["short_missions"][name]["design_warnings"] if "rocks this vehicle" in w]
+    return "```text\n" + "\n".join(f"warning: {w}" for w in said) + "\n```"
+
+
+def corners_text(data: dict) -> str:
+    """The box's corners."""
+    c = data["corners"]
+    words = {  # the box's parameters (tests/acceptance/test_envelope.py): words, scale, unit
+        "mass": ("mass", 1e6, " mg"),
+        "length": ("wing length", 1e3, " mm"),
+        "chord": ("chord", 1e3, " mm"),
+        "taper_fraction": ("taper fraction", 1.0, ""),
+        "alpha_deg": ("alpha", 1.0, " deg"),
+        "root_x": ("wing root x", 1e3, " mm"),
+        "root_z": ("wing root z", 1e3, " mm"),
+        "height": ("body height", 1e3, " mm"),
+    }
+    shared = " and ".join(
+        f"{w} {scale * x:g}{unit}"
+        for k, x in c["shared_by_those_within_5_deg"].items()
+        for w, scale, unit in (words[k],)
+    )
+    quiet = c["unstable"] - c["unstable_rocking_beyond_5_deg"]
+    largest = c["largest_radius_rocking_within_5_deg"]
+    out = (
+        f"Over the {c['vehicles']} corners of the design box, {c['unstable']} loops are unstable as "
+        f"designed, against {c['unstable_before']} before. The simplified model rocks "
+        f"{c['unstable_rocking_beyond_5_deg']} of those {c['unstable']} beyond 5 deg, so the design warns "
+        f"about them."
+    )
+    if quiet:
+        out += (
+            f" The other {quiet} are marginal: spectral radius at most {largest:.5g}, an e-folding of "
+            f"{1 / math.log(largest):.3g} wingbeats. They share {shared} (the box's other parameters vary), "
+            "and the design warns about them through its spectral radius."
+        )
+    return out
+
+
+def short_text(data: dict) -> str:
+    """The two-leg mission across the fleet."""
+    rows = data["short_missions"]
+    ok = {k: r for k, r in rows.items() if r["status"] == "ok"}
+    out = (
+        f"`ok` on {_count(len(ok))} of the {_count(len(rows))}, within "
+        f"{1e3 * max(r['max_position_error_m'] for r in ok.values()):.2g} mm and "
+        f"{max(r['max_attitude_error_deg'] for r in ok.values()):.2g} deg."
+    )
+    for k, r in rows.items():
+        if k not in ok:
+            pos, att = r["max_position_error_m"], r["max_attitude_error_deg"]
+            if math.isfinite(pos) and pos < 1.0:
+                out += f" {k}: `{r['status']}`, {1e3 * pos:.3g} mm, {att:.2g} deg."
+            else:
+                out += f" {k}: `{r['status']}`."
+    return out
+
+
+def diagnosis_text(data: dict) -> str:
+    """The unstable loop on the closed forms alone (the paper vehicle)."""
+    d = data["linear"]
+    return (
+        "Without the phase loads, the design's yaw axis is unstable on the truth model: the loop as\n"
+        f"implemented has a spectral radius of {d['spectral_radius_closed_forms_only']:.3g} per wingbeat, "
+        "its unstable mode the yaw rate (about\nbody z) together with the wing phase difference."
+    )
+
+
+def diagnosis_list(data: dict) -> str:
+    """What was tried on the closed forms alone, and the phase's yaw moment given (the paper vehicle)."""
+    d = data["linear"]
+    nu, lock, given = (
+        d["spectral_radius_nu_scale_times"],
+        d["spectral_radius_phase_lock_gain_per_s"],
+        d["spectral_radius_given_phase_yaw"],
+    )
+    ratio = d["phase_yaw_derived_Nm_per_rad"] / d["phase_yaw_identified_Nm_per_rad"]
+    locks = [f"{v:.3g}" for v in lock.values()]
+    gains = list(lock)
+    return "\n".join(
+        (
+            "- The simplified model's only persistent yaw input is the differential frequency, with a",
+            f"  direct moment of {_g(d['frequency_yaw_Nms_per_rad'])} N m per rad/s. A differential "
+            "frequency also integrates into a",
+            f"  phase difference, whose yaw moment ({_g(d['phase_yaw_identified_Nm_per_rad'], 2, '+')} "
+            "N m per rad on the truth model) has the",
+            f"  opposite sign: a right-half-plane zero at {d['rhp_zero_rad_s']:.3g} rad/s. At the "
+            "frequencies an attitude loop",
+            "  works at, the yaw input acts with the opposite sign to the one the closed forms give.",
+            f"- Slower yaw loops do not help: the differential frequency {1 / 0.03:.0f} times dearer in the "
+            f"design still leaves a radius of {nu['0.03']:.3g}; three times cheaper, {nu['3']:.3g}.",
+            f"  Leaving the yaw axis alone gives {d['spectral_radius_without_yaw_control']:.3g} (the truth "
+            "model's lateral hover is unstable).",
+            f"  A phase-lock term on the differential frequency gives {', '.join(locks[:-1])} and "
+            f"{locks[-1]} for {', '.join(gains[:-1])} and {gains[-1]} 1/s:",
+            "  a right-half-plane zero does not move under feedback.",
+            "- Given the phase's yaw moment (and the margins of the fleet section, which come with it), the",
+            "  same design is stable, but only if the number is about right (times the identified value): "
+            + ", ".join(f"{_TIMES.get(k, k + ' times')} {v:.3g}" for k, v in given.items())
+            + ".",
+            f"  The free-body derivation above gives {ratio:.2f} times the identified value.",
+            "- An estimate of that moment in flight was tried before (a recursive least-squares fit of the",
+            "  yaw acceleration on the phase): it came too late and too small, the unstable mode had",
+            "  grown by then, and the flight diverged.",
+        )
+    )
+
+
+def heading_text(data: dict) -> str:
+    """The paper vehicle's heading numbers."""
+    d = data["linear"]
+    return (
+        f"For the paper vehicle the counter-torque is {_g(abs(d['dMx_dp_identified']), 2)} N m per rad/s "
+        f"(identified), the heading integral's time constant {1e3 * d['heading_integral_time_s']:.3g} ms "
+        f"and the turn-rate limit {d['heading_rate_limit_rad_s']:.3g} rad/s."
+    )
+
+
+_TIMES = {"0.2": "a fifth", "0.5": "half", "1": "once", "2": "twice", "5": "five times"}
+
+
+def _g(x: float, digits: int = 3, sign: str = "") -> str:
+    """``x`` to ``digits`` significant digits, exponents as the page writes them (1.4e-8)."""
+    return f"{x:{sign}.{digits}g}".replace("e-0", "e-").replace("e+0", "e")
+
+
+_WORDS = "zero one two three four five six seven eight nine ten".split()
+
+
+def _count(n: int) -> str:
+    return _WORDS[n] if 0 <= n < len(_WORDS) else str(n)
+
+
+#: the generated blocks: the block's name in its markers, the JSON parts it needs, the renderer
+BLOCKS = (
+    ("the paper mission", ("paper_missions",), paper_table),
+    ("the phase loads", ("fleet",), phase_loads_table),
+    ("the fleet table", ("fleet",), fleet_table),
+    ("the moment derivatives", ("fleet",), moments_text),
+    ("the rocking warning", ("fleet", "short_missions"), warning_block),
+    ("the corners", ("corners",), corners_text),
+    ("the short missions", ("short_missions",), short_text),
+    ("the heading numbers", ("linear",), heading_text),
+    ("the unstable loop", ("linear",), diagnosis_text),
+    ("the diagnosis list", ("linear",), diagnosis_list),
+)
+
+
+def _envelope_module():
+    """docs/guides/robustness_envelope.py (its block helpers are the ones used here)."""
+    here = str(Path(__file__).parent)
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    import robustness_envelope
+
+    return robustness_envelope
+
+
+def blocks(data: dict) -> dict:
+    """Each generated block whose data the JSON has: (page, its opening marker's first words, its
+    closing marker) and its text (the markers as docs/guides/robustness_envelope.py names them)."""
+    return {
+        (GUIDE, "<!-- " + name.removeprefix("the "), f"<!-- end of {name} -->"): make(data)
+        for name, needs, make in BLOCKS
+        if all(data.get(k) for k in needs)
+    }
+
+
+def render(data: dict) -> list:
+    """Rewrite the guide's generated blocks from ``data``; returns the pages changed."""
+    return _envelope_module().rewrite(blocks(data))
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", action="append", choices=list(PARTS), help="part(s) to refresh (default all)")
+    ap.add_argument("--render", action="store_true", help="compute nothing: rewrite the generated blocks")
+    args = ap.parse_args(argv)
+    data = json.loads(OUT.read_text()) if OUT.exists() else {}
+    if not args.render:
+        for part in args.only or PARTS:
+            print(f"computing {part}", file=sys.stderr)
+            data[part] = PARTS[part]()
+        tmp = OUT.with_name(OUT.name + ".tmp")
+        tmp.write_text(json.dumps(data, indent=1, default=float) + "\n")
+        tmp.replace(OUT)
+    for path in render(data):
+        print(f"rewrote {path.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":
-    if sys.argv[1:2] == ["corners"]:
-        print(json.dumps(corners_summary(fleet(vehicles=corner_vehicles())), indent=1))
-        sys.exit(0)
-    if sys.argv[1:2] == ["fleet"]:
-        rows = fleet(flights="--flights" in sys.argv)
-        print(json.dumps(rows, indent=1))
-        print(fleet_table(rows))
-        sys.exit(0)
-    dur = float(sys.argv[1]) if len(sys.argv) > 1 else None
-    out = {"linear": linear()}
-    for name in ("paper_mission", "paper_mission_quasi_steady", "paper_mission_averaged"):
-        out[name] = flight(ROOT / "configs" / f"{name}.yaml", dur)
-    print(json.dumps(out, indent=1))
+    main()

@@ -390,10 +390,16 @@ def block_text(page: str, opening: str, closing: str) -> str:
 
 def render(data: dict) -> list[Path]:
     """Rewrite every generated block from ``data``; returns the pages changed."""
+    return rewrite(blocks(data))
+
+
+def rewrite(made: dict) -> list[Path]:
+    """Write each block of ``made`` ({(page, opening, closing): text}, as :func:`blocks` gives
+    them) between its markers; returns the pages changed (each written atomically)."""
     changed = []
-    for path in (GUIDE, README):
+    for path in dict.fromkeys(p for p, _, _ in made):
         page = old = path.read_text()
-        for (p, opening, closing), text in blocks(data).items():
+        for (p, opening, closing), text in made.items():
             if p != path:
                 continue
             start = page.index(opening)
