@@ -5,7 +5,7 @@ script's rendering of the JSON and that the prose around them quotes no measured
 designs the simplified controller again for two fleet vehicles and checks that the JSON still
 says what the design gives."""
 
-import importlib.util
+import importlib
 import json
 import re
 import sys
@@ -17,12 +17,8 @@ from ..conftest import CONFIGS
 ROOT = CONFIGS.parent
 GUIDE = ROOT / "docs" / "guides" / "controller-design-models.md"
 DATA = ROOT / "docs" / "guides" / "controller_design_models.json"
-_spec = importlib.util.spec_from_file_location(
-    "controller_design_models", ROOT / "docs" / "guides" / "controller_design_models.py"
-)
-measure = importlib.util.module_from_spec(_spec)
-sys.modules["controller_design_models"] = measure
-_spec.loader.exec_module(measure)
+sys.path.insert(0, str(GUIDE.parent))  # the script and the robustness guide's, beside the page
+measure = importlib.import_module("controller_design_models")
 block_text = measure._envelope_module().block_text
 
 #: the numbers the prose outside the generated blocks may quote: settings and names, not
