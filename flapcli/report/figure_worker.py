@@ -21,15 +21,26 @@ import threading
 import time
 from pathlib import Path
 
-from ..errors import RunError
+from ..errors import OutputError, RunError
+
+#: Whether a figure child forks its further groups (Linux, where a fork of a process that has
+#: loaded numpy and matplotlib is safe; elsewhere one child per group).
+FORK_GROUPS = sys.platform.startswith("linux") and hasattr(os, "fork")
 
 
 class FigureWorker:
     """A child process that draws a flight's figures (see the module's docstring): those named
-    in ``names`` (default: all)."""
+    in ``names`` (default: all); with ``groups``, the figures of every group, each group in a
+    process of its own forked from the child once the flight has come (they share its
+    plotting stack and its prepared panels: matplotlib is imported once)."""
 
-    def __init__(self, names: tuple[str, ...] | None = None) -> None:
+    def __init__(
+        self, names: tuple[str, ...] | None = None, groups: tuple[tuple[str, ...], ...] | None = None
+    ) -> None:
         self.names = tuple(names) if names else None
+        spec = ",".join(self.names or ())
+        if groups:
+            spec = ";".join(",".join(g) for g in groups)
         self.proc: subprocess.Popen | None = None
         self.finished = False
         self._feeder: threading.Thread | None = None
@@ -41,9 +52,7 @@ class FigureWorker:
         try:
             # isolated (-I), with the parent's sys.path: nothing from the working folder runs
             self.proc = subprocess.Popen(
-                python_module_command(
-                    "flapcli.report.figure_worker", str(os.getpid()), ",".join(self.names or ())
-                ),
+                python_module_command("flapcli.report.figure_worker", str(os.getpid()), spec),
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE,
@@ -117,7 +126,10 @@ class FigurePool:
     draws them all)."""
 
     def __init__(self, groups: tuple[tuple[str, ...], ...]) -> None:
-        self.workers = [FigureWorker(g) for g in groups]
+        if len(groups) > 1 and FORK_GROUPS:  # one child, forked per group
+            self.workers = [FigureWorker(groups=groups)]
+        else:
+            self.workers = [FigureWorker(g) for g in groups]
 
     @property
     def alive(self) -> bool:
@@ -170,8 +182,90 @@ def start_figure_pool(formats: tuple[str, ...], processes: int | None = None) ->
     return FigurePool(figure_groups(n)) if formats and n > 0 else None
 
 
+def _read_all(fd: int) -> bytes:
+    chunks = []
+    while chunk := os.read(fd, 1 << 16):
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def _fork_group(group: tuple[str, ...], inherited: list[int]) -> tuple[int, int, int]:
+    """A process forked from this one (its plotting stack loaded) that makes the panels of
+    ``group``, waits for the flight (sent by :func:`_send`), draws ``group`` and reports: its
+    pid, the write end of its flight pipe and the read end of its report pipe. ``inherited``:
+    descriptors of the groups forked before, which it closes."""
+    from . import flight_figures
+    from .flight import draw_flight_figures
+
+    me = os.getpid()
+    data_r, data_w = os.pipe()
+    report_r, report_w = os.pipe()
+    pid = os.fork()
+    if pid:
+        os.close(data_r)
+        os.close(report_w)
+        return pid, data_w, report_r
+    code = 1
+    try:  # the forked child: draw, report, and leave without running the parent's exit code
+        for fd in (data_w, report_r, *inherited):
+            os.close(fd)
+        null = os.open(os.devnull, os.O_RDWR)  # stdin and stdout are the first process's
+        os.dup2(null, 0)
+        os.dup2(null, 1)
+        from ..procs import die_with_parent
+
+        die_with_parent(me)
+        flight_figures.prepare(group)
+        raw = _read_all(data_r)  # until the process it was forked from has sent all (or died)
+        data = raw[8:]
+        report: dict = {"figures": []}  # nothing to draw
+        if len(data) != int.from_bytes(raw[:8], "little"):
+            report = {"error": "the flight's data were cut short"}
+        elif data:
+            folder, res, mission, formats = pickle.loads(data)
+            t0 = time.perf_counter()
+            try:
+                names = draw_flight_figures(Path(folder), res, mission, formats, group)
+                report = {"figures": names, "seconds": time.perf_counter() - t0}
+            except Exception as exc:  # reported to the process it was forked from, which raises it
+                report = {"error": str(exc) or type(exc).__name__, "output": isinstance(exc, OutputError)}
+        os.write(report_w, json.dumps(report).encode())
+        code = 0
+    finally:
+        os._exit(code)
+
+
+def _send(data_w: int, data: bytes) -> None:
+    """Hand the flight to a forked group (length first, then the bytes)."""
+    try:
+        payload = len(data).to_bytes(8, "little") + data
+        view = memoryview(payload)
+        while view:
+            view = view[os.write(data_w, view) :]
+    except OSError:  # it died: its report says so
+        pass
+    finally:
+        os.close(data_w)
+
+
+def _collect(pid: int, report_r: int) -> dict:
+    """The report of a forked group, once it has finished."""
+    raw = _read_all(report_r)
+    os.close(report_r)
+    _, status = os.waitpid(pid, 0)
+    report = json.loads(raw.decode() or "{}")
+    if "error" in report:
+        raise (OutputError if report.get("output") else RuntimeError)(report["error"])
+    if status != 0 or "figures" not in report:
+        raise RuntimeError(f"a figure process died (wait status {status})")
+    return report
+
+
 def main(argv: list[str]) -> int:
-    """The child: import the plotting stack, read the flight from stdin, draw, report."""
+    """The child: import the plotting stack, read the flight from stdin, draw, report. Its
+    figures are ``argv[1]``: names separated by commas, or groups of them separated by
+    semicolons, each group after the first drawn by a process forked from this one once the
+    plotting stack is loaded (matplotlib imported once, the panels made in parallel)."""
     from ..procs import die_with_parent
 
     die_with_parent(int(argv[0]))
@@ -182,21 +276,35 @@ def main(argv: list[str]) -> int:
     from . import flight_figures  # the plotting stack, loaded while the parent flies
     from .flight import draw_flight_figures
 
-    only = tuple(n for n in (argv[1] if len(argv) > 1 else "").split(",") if n) or None
-    flight_figures.prepare(only)  # their empty panels, while the parent still flies
+    spec = argv[1] if len(argv) > 1 else ""
+    groups = [g for g in (tuple(n for n in part.split(",") if n) for part in spec.split(";")) if g]
+    forked: list[tuple[int, int, int]] = []
+    mine = tuple(n for g in groups for n in g) or None
+    if len(groups) > 1 and FORK_GROUPS:
+        for g in groups[1:]:
+            forked.append(_fork_group(g, [fd for _, w, r in forked for fd in (w, r)]))
+        mine = groups[0]
+    flight_figures.prepare(mine)  # their empty panels, while the parent still flies
     data = sys.stdin.buffer.read()
+    for _, data_w, _ in forked:
+        _send(data_w, data)
     if not data:
+        for pid, _, report_r in forked:
+            _collect(pid, report_r)
         return 0  # the parent drew nothing (or died)
     folder, res, mission, formats = pickle.loads(data)
     t0 = time.perf_counter()
-    names = draw_flight_figures(Path(folder), res, mission, formats, only)
-    sys.stdout.write(json.dumps({"figures": names, "seconds": time.perf_counter() - t0}))
+    names = draw_flight_figures(Path(folder), res, mission, formats, mine)
+    seconds = time.perf_counter() - t0
+    for pid, _, report_r in forked:
+        report = _collect(pid, report_r)
+        names += report["figures"]
+        seconds = max(seconds, report.get("seconds") or 0.0)
+    sys.stdout.write(json.dumps({"figures": names, "seconds": seconds}))
     return 0
 
 
 if __name__ == "__main__":
-    from ..errors import OutputError
-
     if len(sys.argv) != 3 or not sys.argv[1].isascii() or not sys.argv[1].isdigit():
         from ..procs import refuse_direct_run
 

@@ -12,6 +12,7 @@ from flapcli.config import make_mission
 from flapcli.flightdata import ControlLimits, flight_data, recompute_loads, unwrap_deg
 from flapcli.fly_mission import fly
 from flapcli.kinematics import StrokeCycle
+from flapcli.report.figure_worker import FORK_GROUPS
 from flapcli.report.figures import close
 from flapcli.report.flight_figures import (
     FIGURES,
@@ -418,3 +419,27 @@ def test_panels_made_ahead_draw_the_same_files(turning, tmp_path):
             close(fig)
         assert files[0].read_bytes() == files[1].read_bytes(), name
     assert not any(ff._PREPARED.values())  # each panel made ahead was used
+
+
+@pytest.mark.skipif(not FORK_GROUPS, reason="figure groups are forked on Linux only")
+def test_a_forked_group_draws_the_same_file_and_its_failure_is_raised(turning, tmp_path):
+    """The figure child forks a process per further group of figures: what that process draws
+    is byte for byte what this one draws, and when it fails its message is raised here."""
+    import pickle
+
+    from flapcli.report import figure_worker as fw
+    from flapcli.report.flight import draw_flight_figures
+
+    _, _, d = turning
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    draw_flight_figures(here, d, None, ("png",), ("position",))
+    pid, data_w, report_r = fw._fork_group(("position",), [])
+    fw._send(data_w, pickle.dumps((str(there), d, None, ("png",))))
+    assert fw._collect(pid, report_r)["figures"] == ["position"]
+    assert (here / "position.png").read_bytes() == (there / "position.png").read_bytes()
+    pid, data_w, report_r = fw._fork_group(("position",), [])
+    fw._send(data_w, pickle.dumps((str(there), None, None, ("png",))))  # nothing it can draw
+    with pytest.raises(RuntimeError):
+        fw._collect(pid, report_r)
