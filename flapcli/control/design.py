@@ -73,9 +73,11 @@ DESIGN_DEFAULTS = {
     "position_ratio": 2.0,  # tau_pos / tau_att
     "authority_position_ratio": 3.0,  # tau_pos / tau_att when the moment authority sets tau_att
     "integral_ratio": 5.0,  # tau_int / tau_pos
-    "phase_wingbeats": 4.0,  # nu scale = phase scale / (this x T)
-    "tilt_deg": 3.0,  # attitude scale (heading and tilt)
-    "phase": 0.2,  # phase scale (rad)
+    "phase_wingbeats": 1.0,  # nu scale = phase scale / (this x T)
+    "tilt_deg": 3.0,  # attitude scale (tilt)
+    "heading_deg": 1.5,  # heading scale
+    "rate_fraction": 0.4,  # body-rate scale, as a share of the tilt scale over the attitude time
+    "phase": 0.4,  # phase scale (rad)
     "fore_aft_force": 0.1,  # Fz (split cycle) scale relative to what the same tilt would give
 }
 
@@ -144,9 +146,9 @@ def default_weights(
     return {
         "position": p_s,
         "velocity": p_s / t_pos,
-        "heading": th,
+        "heading": math.radians(d["heading_deg"]),
         "tilt": th,
-        "rate": th / max(t_x, t_y),
+        "rate": d["rate_fraction"] * th / max(t_x, t_y),
         "integral": p_s * t_int,
         "phase": d["phase"],
         "Fx": p_s * (m / t_pos**2 + cu / t_pos),

@@ -6,8 +6,13 @@ with one warning line:
 
 * a wingbeat-to-wingbeat limit cycle: ``limit_cycle_ratio`` (the mean of |omega_i -
   omega_(i-1)| over the second half of each wing's cycles, divided by the mean omega there, the
-  larger of the two wings) above :data:`LIMIT_CYCLE_RATIO_MAX`. A smooth manoeuvre changes the
-  frequency by far less per wingbeat (the fast mission: 2e-4); an alternating loop by percents;
+  larger of the two wings) times the square root of ``limit_cycle_coherence`` above
+  :data:`LIMIT_CYCLE_RATIO_MAX`. A smooth manoeuvre changes the frequency by far less per
+  wingbeat (the fast mission: 2e-4); an alternating loop by percents. The coherence
+  (:func:`frequency_coherence`) tells a limit cycle, which repeats itself, from the random
+  jitter that noisy readings make the feedback put on the frequency: it is the share of the
+  frequency's variance that comes back one period later (1 for a period-2 alternation or any
+  steady oscillation of period up to :data:`COHERENCE_LAGS` wingbeats, near 0 for jitter);
 * inputs at a limit (the allocation scaled a command down or an input sits on its bound) in
   more than :data:`SATURATED_FRACTION_MAX` of the wingbeats (``saturated_fraction``);
 * a tracking error beyond what the mission allows: the largest position error or attitude
@@ -33,6 +38,7 @@ import numpy as np
 from .specs import Tolerance
 
 LIMIT_CYCLE_RATIO_MAX = 2e-3
+COHERENCE_LAGS = 32  # wingbeats: the longest period a limit cycle is looked for at
 SATURATED_FRACTION_MAX = 0.05
 ANTIPHASE_RAD = 0.5 * math.pi  # cycle-mean phase difference beyond which the wings are out of phase
 ANTIPHASE_WINGBEATS = 10  # ... for more than this many wingbeats in a row
@@ -163,6 +169,42 @@ def limit_cycle_ratio(cycles: list) -> float:
     return out
 
 
+def _second_halves(cycles: list):
+    for side in (1, -1):
+        om = np.array([c.omega for c in cycles if c.side == side and c.complete])
+        yield om[len(om) // 2 :]
+
+
+def frequency_coherence(cycles: list) -> float:
+    """How much the wingbeat frequency repeats itself over the second half of each wing's
+    complete cycles, the larger of the two wings (1 with fewer than three cycles there, so that
+    the limit-cycle ratio alone decides).
+
+    The frequency sequence less its straight-line trend (a manoeuvre's slow change) is
+    correlated with itself shifted by 2 to :data:`COHERENCE_LAGS` wingbeats; the coherence is
+    the largest of these correlations, at least 0. A limit cycle is periodic: a period-2
+    alternation reads 1 at a shift of 2, a steady oscillation of period P reads about 1 at a
+    shift of P. Independent jitter from wingbeat to wingbeat (noisy readings through the
+    feedback) reads about 2.5 / sqrt(n) for n wingbeats (0.09 over 840): the largest of 31
+    sample correlations of a sequence without memory. A shift of 1 is left out: jitter the
+    loop answers in the next wingbeat is negatively correlated there, whatever its cause."""
+    out = 0.0
+    for om in _second_halves(cycles):
+        if len(om) < 3 or not np.all(np.isfinite(om)):
+            if len(om) >= 1:
+                out = 1.0
+            continue
+        t = np.arange(len(om), dtype=float)
+        x = om - np.polyval(np.polyfit(t, om, 1), t)
+        var = float(x @ x)
+        if var <= 0.0:
+            continue
+        lags = range(2, min(COHERENCE_LAGS, len(om) - 1) + 1)
+        best = max((float(x[:-k] @ x[k:]) / var for k in lags), default=1.0)
+        out = max(out, best)
+    return min(max(out, 0.0), 1.0)
+
+
 def saturated_fraction(cycles: list) -> float:
     """Share of the controller's computations (wingbeats) with an input at a limit, from
     the ``saturated`` flag it reports per cycle (0 for a controller that reports none)."""
@@ -177,16 +219,18 @@ def assess(res, summary: dict | None = None) -> dict:
     :class:`RockingObserver`'s largest peak to peak, rad; nan when not measured)."""
     summary = summary or {}
     lcr = limit_cycle_ratio(res.cycles)
+    coherence = frequency_coherence(res.cycles)
     sat = saturated_fraction(res.cycles)
     phase = cycle_mean_phase_difference(res.cycles)
     max_phase = float(np.max(np.abs(phase))) if phase.size else 0.0
     antiphase = longest_run(np.abs(phase) > ANTIPHASE_RAD)
     rocking = float(getattr(res, "rocking", math.nan))
     warnings = []
-    if lcr > LIMIT_CYCLE_RATIO_MAX:
+    if lcr * math.sqrt(coherence) > LIMIT_CYCLE_RATIO_MAX:
         warnings.append(
             f"wingbeat-to-wingbeat limit cycle: the frequency changes by {100 * lcr:.2g} % of omega "
-            f"per wingbeat over the second half (limit_cycle_ratio {lcr:.3g} > {LIMIT_CYCLE_RATIO_MAX:g})"
+            f"per wingbeat over the second half, and repeats itself (limit_cycle_ratio {lcr:.3g} "
+            f"times the square root of limit_cycle_coherence {coherence:.2g} > {LIMIT_CYCLE_RATIO_MAX:g})"
         )
     if sat > SATURATED_FRACTION_MAX:
         warnings.append(
@@ -227,6 +271,7 @@ def assess(res, summary: dict | None = None) -> dict:
         "status": status,
         "warnings": warnings,
         "limit_cycle_ratio": lcr,
+        "limit_cycle_coherence": coherence,
         "saturated_fraction": sat,
         "max_phase_difference_rad": max_phase,
         "max_rocking_deg": math.degrees(rocking),

@@ -159,6 +159,8 @@ class SensedController:
         self._rng = np.random.default_rng(sensors.seed)
         self._past: dict[int, deque] = {}
         self._filters = {side: CycleMeanFilter(sensors) for side in (1, -1)} if sensors.filter else {}
+        if sensors.filter and hasattr(inner, "rate_noise"):
+            inner.rate_noise = sensors.rate_noise  # it blends the rates read with its prediction
         self.readings: list[tuple[float, np.ndarray]] = []  # (t, mean state read), right wing
 
     def __getattr__(self, name):

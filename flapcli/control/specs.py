@@ -141,10 +141,12 @@ class Feedback:
         doc="trim against the mission's steady wind (known before the flight; gusts and turbulence "
         "are not): the design model's loads at the velocity relative to the air",
     )
-    disturbance_observer: bool = boolean(
-        False,
+    disturbance_observer: bool | None = boolean(
+        None,
         doc="estimate a steady unknown force and moment from the cycle means (on the design model) "
-        "and cancel them: the moment through the inputs, the force by leaning into it in the reference",
+        "and cancel them: the moment through the inputs, the force by leaning into it in the reference "
+        "(default: on for the flown design model, off for the simplified ones, whose missing loads are "
+        "not constant)",
     )
 
 

@@ -53,6 +53,7 @@ from .base import RIGHT, CycleContext, WingCommand
 from .health import DEFAULT_TOLERANCE
 from .reference import TrackingObserver, Trajectory
 from .refkernel import attitude_command, attitude_commands, attitude_rates
+from .sensors import filter_gain
 from .trim import hover_trim
 
 COMMANDS = lin.COMMANDS
@@ -81,12 +82,33 @@ PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are
 # the disturbance observer (feedback.disturbance_observer): the share of a wingbeat's residual
 # taken into the estimate [Fx, Fy, Fz, Mx, My, Mz] (paper mission, measured: 0.5 on the force
 # and the moments about x and y together made the wingbeat frequency alternate on a vehicle 10 %
-# lighter than its design; the moment about z, which only the wing phase cancels and which
-# must be caught early, takes 0.5), and its bounds (force: share of the weight; moments: share
-# of the moment authority about x and y; about z, what the phase reference may make)
-OBSERVER_GAIN = (0.2, 0.2, 0.2, 0.2, 0.2, 0.5)
+# lighter than its design), and its bounds (force: share of the weight; moments: share of the
+# moment authority about x and y; about z, what the phase reference may make).
+# The moment about z is cancelled through the phase reference, i.e. through the phase channel
+# and its right-half-plane zero at |phase_yaw / b_yaw| (62 rad/s for Table 2, 11 rad/s for a
+# 397 Hz vehicle of the test fleet): its first residual is taken whole, so that a moment present
+# from the start is met within two wingbeats, where the phase channel can follow that step (a
+# share of at most OBSERVER_Z_FIRST times the zero times the wingbeat period: 1 for Table 2,
+# 0.054 at 397 Hz, where a whole first residual, a kick read as a moment, threw the phase off by
+# radians within four wingbeats); after it the estimate moves with a bandwidth of
+# OBSERVER_Z_BANDWIDTH times that zero, at most the share OBSERVER_GAIN[5] a wingbeat. Measured:
+# on the paper mission, shares of 1/n down to 0.5 (the earlier schedule) read the phase moment's
+# lag behind the phase, while the phase moves fast, as more moment (0.25-0.27 rad of phase
+# reference where 0.19 cancels a left chord 3 % short) and overshot; on the 397 Hz vehicle a
+# share above about 0.005 a wingbeat (bandwidth 2 rad/s and up) made the frequency alternate
+# and the hover diverge
+OBSERVER_GAIN = (0.2, 0.2, 0.2, 0.2, 0.2, 0.05)
+OBSERVER_Z_BANDWIDTH = 0.1
+OBSERVER_Z_FIRST = 2.0
 OBSERVER_FORCE_LIMIT = 0.5
 OBSERVER_MOMENT_LIMIT = 1.0
+# with noisy rate readings (sensors: rate_noise), the rate means fed back are blended with their
+# prediction from the cycle before (the state rebuilt then and the input flown): the rate change
+# per wingbeat the design model does not predict, as a share of the design's rate scale (paper
+# vehicle: 0.035 rad/s against 5 deg/s of noise, a weight of 0.34 on the reading; measured on the
+# paper mission with that noise: the differential frequency's jitter from one wingbeat to the
+# next falls to about 40 %, while the attitude error stays within 1.3 deg)
+RATE_PROCESS = 0.05
 #: the cycle means the observer compares with their prediction: body velocities and rates
 OBSERVER_ROWS = (3, 4, 5, 9, 10, 11)
 
@@ -136,6 +158,14 @@ def _known_wind(spec, mission) -> tuple:
     if env is None or not getattr(spec.feedback, "wind_trim", True):
         return (0.0, 0.0, 0.0)
     return tuple(float(x) for x in env.wind)
+
+
+def observer_on(spec) -> bool:
+    """Whether the disturbance observer runs: ``controller.feedback.disturbance_observer``, by
+    default on for the flown design model and off for the simplified ones (their missing
+    stability derivatives are loads that change with the motion, not a constant to estimate)."""
+    on = getattr(spec.feedback, "disturbance_observer", None)
+    return spec.design_model == "flown" if on is None else bool(on)
 
 
 @dataclass
@@ -207,7 +237,8 @@ class WingbeatController:
             # designed on the simplified model, which has no flapping counter-torque: turns no
             # faster than the body-rate error the design accepts, and integral action on the
             # heading against the load it does not know (docs/guides/controller-design-models.md)
-            max_rate = min(max_rate, QS_TURN_RATE * self.weights["rate"])
+            attitude_rate = self.weights["rate"] / lin.DESIGN_DEFAULTS["rate_fraction"]
+            max_rate = min(max_rate, QS_TURN_RATE * attitude_rate)
         # heading integral action on every design: a flown vehicle is never exactly the design
         # vehicle, and unequal wings held at a phase offset (to make the moment about z their
         # unequal lift needs) leave a steady rolling moment no trim of the design vehicle
@@ -216,7 +247,7 @@ class WingbeatController:
         # 11.5 deg). On a design for a symmetric vehicle on the flown model, which has no such
         # moment of its own, only the heading error beyond HEADING_DEADBAND is integrated: the
         # flights it is designed for (heading errors of a tenth of a degree) stay as they were
-        tau_att = self.weights["tilt"] / self.weights["rate"]
+        tau_att = lin.DESIGN_DEFAULTS["rate_fraction"] * self.weights["tilt"] / self.weights["rate"]
         self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
         self.heading_deadband = 0.0
         if self.design_choice == "flown" and v.symmetric:
@@ -267,10 +298,19 @@ class WingbeatController:
             + [OBSERVER_MOMENT_LIMIT * auth["Mx"], OBSERVER_MOMENT_LIMIT * auth["My"]]
             + [abs(self.phase_yaw) * PHASE_REF_LIMIT]
         )
+        g = np.array(OBSERVER_GAIN, float)
+        self._obs_first_z = 1.0
+        if with_phase:
+            zero = abs(self.phase_yaw / self.b_yaw)  # rad/s: the phase channel's right-half-plane zero
+            g[5] = min(g[5], OBSERVER_Z_BANDWIDTH * zero * self.T)
+            self._obs_first_z = min(1.0, OBSERVER_Z_FIRST * zero * self.T)
+        self._obs_gain = g
         self.force_estimate = np.zeros(3)  # N, inertial: leaned against in the reference
         self.moment_estimate = np.zeros(3)  # N m, body: cancelled by the inputs
         self.theta_dist = 0.0  # rad: the phase offset whose yaw moment cancels moment_estimate[2]
         self._obs_pred: np.ndarray | None = None
+        self.rate_noise = 0.0  # rad/s: the noise of the rates read (set by the sensors that read them)
+        self._rate_gain: float | None = None
         self._obs_n = 0  # residuals taken into the estimate
         self.force_log: list = []  # (t, force estimate in effect from t on)
         self._force_t: list = []  # the times of force_log
@@ -345,7 +385,7 @@ class WingbeatController:
             },
             design_choice=spec.design_model,
             wind=_known_wind(spec, mission),
-            observer=bool(getattr(spec.feedback, "disturbance_observer", False)),
+            observer=observer_on(spec),
         )
 
     def hover_twin(self, integral_ratio: float = 1.0) -> WingbeatController:
@@ -503,8 +543,9 @@ class WingbeatController:
             # a Kalman gain for a constant of large initial uncertainty: the first residual
             # whole, then 1/n of each, down to the steady share OBSERVER_GAIN
             self._obs_n += 1
-            g = np.asarray(OBSERVER_GAIN, float)
+            g = self._obs_gain
             gain = np.where(g > 0, np.maximum(g, 1.0 / self._obs_n), 0.0)
+            gain[5] = self._obs_first_z if self._obs_n == 1 else g[5]
             dd = gain * (self._obs_inv @ r[list(OBSERVER_ROWS)])
             lim = self._obs_limit
             self.force_estimate = np.clip(self.force_estimate + R @ dd[0:3], -lim[0:3], lim[0:3])
@@ -514,6 +555,15 @@ class WingbeatController:
                 self.theta_dist = min(max(th, -PHASE_REF_LIMIT), PHASE_REF_LIMIT)
         self.force_log.append((t, self.force_estimate.copy()))
         self._force_t.append(t)
+
+    def _rate_filter_gain(self) -> float:
+        """The weight of a noisy rate reading against the rates predicted from the last cycle
+        (:func:`~flapcli.control.sensors.filter_gain`: process noise the share
+        RATE_PROCESS of the design's rate scale per wingbeat, measurement noise the readings')."""
+        if self._rate_gain is None:
+            q = (RATE_PROCESS * self.weights["rate"]) ** 2
+            self._rate_gain = filter_gain(q, self.rate_noise**2)
+        return self._rate_gain
 
     def _hold(self, ctx: CycleContext, i: int) -> WingCommand:
         u = self.u
@@ -568,6 +618,9 @@ class WingbeatController:
         ybar[12] = 0.5 * (phase + self.phase_last) - th_c - self.theta_trim - self.theta_dist
         if self.observer:
             self._observe(t, ybar, R)
+        if self.rate_noise > 0 and self._obs_pred is not None:
+            k = self._rate_filter_gain()
+            ybar[9:12] = self._obs_pred[9:12] + k * (ybar[9:12] - self._obs_pred[9:12])
         if self.integral and t > self.t_last:
             # accumulated in the inertial frame, so that a heading turn does not carry one
             # axis's integral onto another
@@ -610,7 +663,7 @@ class WingbeatController:
         du = u - (self.u_trim + self.allocator_hover._P @ ff[_COMMAND_INDEX])
         self.v_prev = self.U @ du + self.W @ self.du_prev[4:6]
         self.du_prev = du
-        if self.observer:
+        if self.observer or self.rate_noise > 0:
             self._obs_pred = self._obs_M0 @ z[lin.MEAN_STATES] + self._obs_M1 @ self.v_prev
         if self.record is not None:
             self.record.append((t, du))

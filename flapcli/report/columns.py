@@ -97,6 +97,11 @@ _FLY_SUMMARY = (
         "within-wingbeat attitude rocking (peak to peak) beyond which it is degraded",
     ),
     ("limit_cycle_ratio", "1", "mean |omega_i - omega_(i-1)| / mean omega over the second half"),
+    (
+        "limit_cycle_coherence",
+        "1",
+        "largest autocorrelation of the second half's wingbeat frequency at a shift of 2 to 32 wingbeats",
+    ),
     ("saturated_fraction", "1", "share of the wingbeats with an input at a limit"),
     (
         "max_phase_difference_rad",

@@ -109,6 +109,42 @@ def test_paper_controller_flies_a_vehicle_10_percent_heavier_or_lighter(tmp_path
     assert abs(d["mean_frequency_hz"] - 120.0 * math.sqrt(mass_mg / 90.0)) < 1.0
 
 
+ISSUE_19_LOADS = {
+    # the left wing's chord 3 % short (3.88 mm against 4 mm): a moment of -1.6e-7 N m about
+    # body z from the first wingbeat, which only the wing phase cancels (0.19 rad of it)
+    "left_chord_3_percent_short": ("wing_left: {chord: 3.88 mm}\n", ""),
+    # a steady 0.3 m/s along +Y the controller is not told (feedback.wind_trim false)
+    "unknown_wind": ("", "environment: {wind: [0 m/s, 0.3 m/s, 0 m/s]}\n"),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(ISSUE_19_LOADS))
+def test_paper_controller_flies_loads_it_does_not_know(tmp_path, case):
+    """Issue 19's done-when: the controller designed for the paper vehicle flies the paper
+    mission ok (position within 10 mm, attitude within 5 deg, wings in phase) on a vehicle whose
+    left wing is 3 % short in chord, and in a steady wind it is not told about. The default
+    controller estimates both loads (the disturbance observer) and cancels them; without it
+    both flights were degraded (7.75 and 5.05 deg)."""
+    _vehicle(tmp_path, "paper.yaml")
+    wing, environment = ISSUE_19_LOADS[case]
+    (tmp_path / "flown.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text() + wing)
+    text = (CONFIGS / "paper_mission.yaml").read_text()
+    text = text.replace("vehicle: paper_vehicle.yaml", "vehicle: flown.yaml")
+    text = text.replace(
+        "controller: {type: wingbeat, allocation: hover}",
+        "controller: {type: wingbeat, allocation: hover, design_vehicle: paper.yaml, "
+        "feedback: {wind_trim: false}}",
+    )
+    f = tmp_path / "mission.yaml"
+    f.write_text(text + environment)
+    d, _ = _fly_cli(tmp_path, f)
+    assert d["status"] == "ok", d["warnings"]
+    assert d["max_position_error_m"] <= 10e-3
+    assert d["max_attitude_error_deg"] <= 5.0
+    assert d["max_phase_difference_rad"] < math.pi / 2
+
+
 @pytest.mark.slow
 def test_a_flight_that_settles_in_antiphase_is_degraded(tmp_path):
     """A hover designed with the wing-phase yaw moment of the wrong sign (phase_yaw -8.7e-7 N m/rad

@@ -179,3 +179,46 @@ def test_rocking_beyond_the_tolerance_is_degraded():
     assert any("rocking" in w for w in h["warnings"])
     # the mission allows more
     assert assess(rocking, {"tolerance": {"rocking": np.radians(8.0)}})["status"] == "ok"
+
+
+def test_limit_cycle_is_told_from_jitter_by_its_coherence():
+    """A limit cycle repeats itself; the jitter noisy readings put on the frequency does not.
+    Of three sequences with the same mean step from one wingbeat to the next (0.45 % of omega,
+    more than twice the limit; the paper mission behind 0.1 mm, 0.2 deg and 5 deg/s of sensor
+    noise read 0.65 % before the controller filtered its rate readings, 0.27 % after), the
+    period-2 alternation and the oscillation of period 9 wingbeats (the deliberately wrong
+    gains of tests/acceptance/test_envelope.py swing at about that period) are limit cycles,
+    and independent jitter is not."""
+    n, rng = 1700, np.random.default_rng(3)
+    k = np.arange(n)
+    shapes = {
+        "alternation": (-1.0) ** k,
+        "period_9": np.sin(2 * np.pi * k / 9),
+        "jitter": rng.standard_normal(n),
+    }
+    for name, shape in shapes.items():
+        step = np.mean(np.abs(np.diff(shape[n // 2 :])))
+        om = 754.0 * (1 + 0.0045 * shape / step)
+        h = assess(SimpleNamespace(status="ok", cycles=_cycles(om, om)), {})
+        assert h["limit_cycle_ratio"] == pytest.approx(0.0045, rel=0.02)
+        coherent = name != "jitter"
+        # a steady oscillation comes back whole one period later (coherence 1 to within the
+        # sampling of a period of 9 at whole wingbeats: cos(2 pi / 18) at worst); 850 samples of
+        # jitter without memory read about 2.5 / sqrt(850) = 0.09, the largest of 31 correlations
+        if coherent:
+            assert h["limit_cycle_coherence"] > 0.9
+        else:
+            assert h["limit_cycle_coherence"] < 0.2
+        assert (h["status"] == "degraded") == coherent, (name, h)
+        assert any("limit cycle" in w for w in h["warnings"]) == coherent
+
+
+def test_a_limit_cycle_buried_in_jitter_is_still_caught():
+    """A period-2 alternation of 0.4 % of omega with as much jitter again on top: the jitter
+    lowers the coherence to about the alternation's share of the variance, not to 0, and the
+    flight is degraded."""
+    n, rng = 1700, np.random.default_rng(4)
+    shape = 0.004 * (-1.0) ** np.arange(n) + 0.004 * rng.standard_normal(n)
+    h = assess(SimpleNamespace(status="ok", cycles=_cycles(754.0 * (1 + shape), 754.0 * (1 + shape))), {})
+    assert 0.3 < h["limit_cycle_coherence"] < 0.7
+    assert h["status"] == "degraded"
