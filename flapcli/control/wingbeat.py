@@ -223,7 +223,11 @@ class WingbeatController:
         self.N = self.allocator_hover._P
         self._side_map = P @ self.N  # the wrench the five commands make
         auth = lin.moment_authority(P, self.u_trim, self.lower, self.upper)
-        scaled = lin.default_weights(v, self.omega0, auth, dm.stability, self._simplified_margins(B1))
+        margins = self._simplified_margins(B1)
+        scaled = lin.default_weights(v, self.omega0, auth, dm.stability, margins)
+        # the body-rate scale's share of the tilt scale over the attitude time (1/s): the
+        # attitude time scale of the design is that share times tilt / rate
+        rate_fraction = {**lin.DESIGN_DEFAULTS, **(margins or {})}["rate_fraction"]
         self.weight_overrides = {k: float(x) for k, x in (self.weights or {}).items()}
         scaled.update(self.weight_overrides)
         self.weights = scaled
@@ -237,7 +241,7 @@ class WingbeatController:
             # designed on the simplified model, which has no flapping counter-torque: turns no
             # faster than the body-rate error the design accepts, and integral action on the
             # heading against the load it does not know (docs/guides/controller-design-models.md)
-            attitude_rate = self.weights["rate"] / lin.DESIGN_DEFAULTS["rate_fraction"]
+            attitude_rate = self.weights["rate"] / rate_fraction
             max_rate = min(max_rate, QS_TURN_RATE * attitude_rate)
         # heading integral action on every design: a flown vehicle is never exactly the design
         # vehicle, and unequal wings held at a phase offset (to make the moment about z their
@@ -247,7 +251,7 @@ class WingbeatController:
         # 11.5 deg). On a design for a symmetric vehicle on the flown model, which has no such
         # moment of its own, only the heading error beyond HEADING_DEADBAND is integrated: the
         # flights it is designed for (heading errors of a tenth of a degree) stay as they were
-        tau_att = lin.DESIGN_DEFAULTS["rate_fraction"] * self.weights["tilt"] / self.weights["rate"]
+        tau_att = rate_fraction * self.weights["tilt"] / self.weights["rate"]
         self.heading_integral_time = QS_HEADING_INTEGRAL * tau_att
         self.heading_deadband = 0.0
         if self.design_choice == "flown" and v.symmetric:
@@ -353,6 +357,11 @@ class WingbeatController:
             return None  # the flown design, or the simplified one flying the simplified model
         zero = phase_yaw / b_yaw  # 1/s
         return {
+            # the phase, heading and rate scales of the flown design before it was made faster
+            # for unknown moments about z (its observer is off on these designs)
+            "phase": 0.2,
+            "heading_deg": lin.DESIGN_DEFAULTS["tilt_deg"],
+            "rate_fraction": 1.0,
             "phase_wingbeats": QS_PHASE_WINGBEATS,
             "attitude_time": max(lin.DESIGN_DEFAULTS["attitude_time"], QS_ZERO_RATIO / zero),
         }
