@@ -43,7 +43,7 @@ class Probe:
     make: Callable
     bisections: int = 3
     needs: str = ""  # a spec field the probe needs ("Vehicle.cg", "Mission.environment")
-    observer: bool = False  # flown with controller.feedback.disturbance_observer
+    observer: bool | None = None  # controller.feedback.disturbance_observer (None: the default, on)
 
 
 def _mass(sign: float):
@@ -101,7 +101,7 @@ PROBES = {
             "mass_heavier",
             "flown vehicle heavier than the design",
             "%",
-            (5, 10, 15, 20, 25, 30, 40, 50),
+            (5, 10, 15, 20, 25, 30, 40, 50, 60, 70, 80, 100),
             _mass(1),
         ),
         Probe(
@@ -136,31 +136,31 @@ PROBES = {
             needs="Mission.environment",
         ),
         Probe(
-            "chord_left_shorter_observer",
-            "left wing's chord shorter, with the disturbance observer",
+            "chord_left_shorter_no_observer",
+            "left wing's chord shorter, without the disturbance observer",
             "%",
             (0.5, 1, 2, 3, 5),
             _chord_left,
             needs="Vehicle.wing_left",
-            observer=True,
+            observer=False,
         ),
         Probe(
-            "cg_z_observer",
-            "centre of mass along body z, with the disturbance observer",
+            "cg_z_no_observer",
+            "centre of mass along body z, without the disturbance observer",
             "mm",
             (0.2, 0.4, 0.7, 1.0, 1.5, 2.0),
             _cg_z,
             needs="Vehicle.cg",
-            observer=True,
+            observer=False,
         ),
         Probe(
-            "wind_y_observer",
-            "steady wind along +Y, with the disturbance observer",
+            "wind_y_no_observer",
+            "steady wind along +Y, without the disturbance observer",
             "m/s",
             (0.3, 0.5, 0.7, 1.0, 1.5, 2.0),
             _wind_y,
             needs="Mission.environment",
-            observer=True,
+            observer=False,
         ),
         Probe(
             "gust_z",
@@ -290,16 +290,17 @@ OBSERVER_FLIGHTS = (
 )
 
 
-def observer_flights(log=print) -> dict:
-    """The paper mission with ``controller.feedback.disturbance_observer`` on, the controller
-    designed once for the paper vehicle, flown with each of :data:`OBSERVER_FLIGHTS` (the last
-    designed on the simplified model, the observer on as well)."""
+def observer_flights(log=print, on: bool = True) -> dict:
+    """The paper mission with ``controller.feedback.disturbance_observer`` on (``on``; the
+    default of the flown design) or off, the controller designed once for the paper vehicle,
+    flown with each of :data:`OBSERVER_FLIGHTS` (the last designed on the simplified model, the
+    observer on or off as well)."""
     from flapcli.fly_mission import build_controller
 
     m = paper_mission()
     spec = m.controller
     ctl = build_controller(m)
-    ctl.observer = True  # controller.feedback.disturbance_observer: true
+    ctl.observer = on  # controller.feedback.disturbance_observer
     out = {}
     for key, _label, probe, x in OBSERVER_FLIGHTS:
         if key == "quasi_steady":
@@ -308,7 +309,7 @@ def observer_flights(log=print) -> dict:
                 controller=replace(
                     spec,
                     design_model="quasi_steady",
-                    feedback=replace(spec.feedback, disturbance_observer=True),
+                    feedback=replace(spec.feedback, disturbance_observer=on),
                 ),
             )
             out[key] = fly_once(qs, build_controller(qs))
@@ -318,7 +319,7 @@ def observer_flights(log=print) -> dict:
             out[key] = fly_once(PROBES[probe].make(m, x), ctl)
         else:
             continue
-        log(f"  observer {key}: {out[key]['status']}")
+        log(f"  observer {'on' if on else 'off'} {key}: {out[key]['status']}")
     return out
 
 
@@ -372,6 +373,7 @@ def blocks(data: dict) -> dict:
         ("design_models", GUIDE, "the design models", design_models_table),
         ("tolerance_study", GUIDE, "the tolerance study", study_text),
         ("observer_flights", GUIDE, "the observer flights", observer_table),
+        ("no_observer_flights", GUIDE, "the flights without the observer", no_observer_table),
         ("envelope", README, "robustness", readme_block),
     )
     return {
@@ -435,6 +437,9 @@ def main(argv=None) -> None:
     ap.add_argument(
         "--observer-flights", action="store_true", help="refresh only the flights with the observer on"
     )
+    ap.add_argument(
+        "--no-observer-flights", action="store_true", help="refresh only the flights with the observer off"
+    )
     ap.add_argument("--out", type=Path, default=OUT, help="the JSON to update (default: beside this file)")
     ap.add_argument(
         "--study-from", type=Path, help="record the tolerance study from a finished sweep folder instead"
@@ -460,6 +465,11 @@ def main(argv=None) -> None:
         _save(data, out)
         print(observer_table(data))
         return
+    if args.no_observer_flights:
+        data["no_observer_flights"] = observer_flights(log=lambda s: print(s, file=sys.stderr), on=False)
+        _save(data, out)
+        print(no_observer_table(data))
+        return
     if args.study or args.study_from:
         data["tolerance_study"] = study_from(args.study_from) if args.study_from else tolerance_study()
         _save(data, out)
@@ -469,8 +479,8 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     ctl = build_controller(m)
     data["nominal_design_s"] = time.perf_counter() - t0
-    ctl_observer = copy.deepcopy(ctl)
-    ctl_observer.observer = True  # controller.feedback.disturbance_observer: true
+    ctl_off = copy.deepcopy(ctl)
+    ctl_off.observer = False  # controller.feedback.disturbance_observer: false
     for name, probe in PROBES.items():
         if args.only and name not in args.only:
             continue
@@ -478,11 +488,12 @@ def main(argv=None) -> None:
             print(f"{name}: skipped ({probe.needs} does not exist in this flapcli)", file=sys.stderr)
             data["envelope"].pop(name, None)
             continue
-        flown = ctl_observer if probe.observer else ctl
+        flown = ctl_off if probe.observer is False else ctl
         data["envelope"][name] = envelope(probe, m, flown, log=lambda s: print(s, file=sys.stderr))
     if not args.no_design_models and not args.only:
         data["design_models"] = design_models()
         data["observer_flights"] = observer_flights(log=lambda s: print(s, file=sys.stderr))
+        data["no_observer_flights"] = observer_flights(log=lambda s: print(s, file=sys.stderr), on=False)
     _save(data, out)
     print(table(data))
     if "design_models" in data:
@@ -534,16 +545,16 @@ def _status(f: dict) -> str:
     return f"**{f['status']}**" + (" (limit cycle)" if cycle else "")
 
 
-def observer_table(data: dict) -> str:
+def observer_table(data: dict, key: str = "observer_flights") -> str:
     """The guide's table of issue 19's single perturbations flown with the observer on."""
     rows = [
         "| flown with | status | max position error | final position error | max attitude error "
         "| max wing phase difference |",
         "|---|---|---|---|---|---|",
     ]
-    flights = data.get("observer_flights", {})
-    for key, label, _probe, _x in OBSERVER_FLIGHTS:
-        f = flights.get(key)
+    flights = data.get(key, {})
+    for name, label, _probe, _x in OBSERVER_FLIGHTS:
+        f = flights.get(name)
         if f is None:
             continue
         rows.append(
@@ -552,6 +563,11 @@ def observer_table(data: dict) -> str:
             f"| {f['max_phase_difference_rad']:.2g} rad |"
         )
     return "\n".join(rows)
+
+
+def no_observer_table(data: dict) -> str:
+    """The guide's table of issue 19's single perturbations flown with the observer off."""
+    return observer_table(data, "no_observer_flights")
 
 
 #: README's envelope rows: (label, the probes whose largest ``ok`` magnitudes it quotes, joined by " / ")

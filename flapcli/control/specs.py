@@ -145,8 +145,7 @@ class Feedback:
         None,
         doc="estimate a steady unknown force and moment from the cycle means (on the design model) "
         "and cancel them: the moment through the inputs, the force by leaning into it in the reference "
-        "(default: on for the flown design model, off for the simplified ones, whose missing loads are "
-        "not constant)",
+        "(default: on for the flown design model, off for the simplified ones, which are tuned without it)",
     )
 
 

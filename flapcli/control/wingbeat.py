@@ -162,8 +162,10 @@ def _known_wind(spec, mission) -> tuple:
 
 def observer_on(spec) -> bool:
     """Whether the disturbance observer runs: ``controller.feedback.disturbance_observer``, by
-    default on for the flown design model and off for the simplified ones (their missing
-    stability derivatives are loads that change with the motion, not a constant to estimate)."""
+    default on for the flown design model and off for the simplified ones (their margins,
+    :meth:`WingbeatController._simplified_margins`, are tuned without it; a design model without
+    the loads of the body's motion would read them as disturbances that change with the motion,
+    docs/guides/robustness.md)."""
     on = getattr(spec.feedback, "disturbance_observer", None)
     return spec.design_model == "flown" if on is None else bool(on)
 

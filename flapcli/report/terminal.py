@@ -373,10 +373,13 @@ def fly_lines(res, summary: dict) -> list[str]:
     if "saturated_fraction" in cs:
         parts.append(f"inputs at a limit in {100 * cs['saturated_fraction']:.3g} % of the wingbeats")
     if "limit_cycle_ratio" in cs:
-        parts.append(f"limit-cycle ratio {cs['limit_cycle_ratio']:.2g}")
+        ratio = f"limit-cycle ratio {cs['limit_cycle_ratio']:.2g}"
+        if "limit_cycle_coherence" in cs:
+            ratio += f" (coherence {cs['limit_cycle_coherence']:.2g})"
+        parts.append(ratio)
     lines.append("wingbeats: " + ", ".join(parts))
     shown |= {"trim_frequency_hz", "mean_frequency_hz", "max_abs_bias_deg", "saturated_fraction"}
-    shown |= {"limit_cycle_ratio"}
+    shown |= {"limit_cycle_ratio", "limit_cycle_coherence"}
     if "closed_loop_spectral_radius" in cs:
         lines.append(
             f"controller: {cs.get('design_model', '?')} design model, {cs.get('allocation', '?')} "

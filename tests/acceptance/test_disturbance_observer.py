@@ -14,20 +14,22 @@ import numpy as np
 import pytest
 
 from flapcli.config import load_mission
+from flapcli.control.sensors import Sensors
 from flapcli.environment import Environment
 from flapcli.fly_mission import build_controller, fly
 
 from ..conftest import CONFIGS, KICK_YAML
 
 
-def _mission(tmp_path, observer: bool):
+def _mission(tmp_path, observer: bool | None):
     shutil.copy(CONFIGS / "paper_vehicle.yaml", tmp_path / "veh.yaml")
     f = tmp_path / f"hover_{observer}.yaml"
     f.write_text(
-        f"vehicle: veh.yaml\nduration: 0.4 s\n"
+        "vehicle: veh.yaml\nduration: 0.4 s\n"
         "waypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
-        "controller: {type: wingbeat, feedback: {wind_trim: false, "
-        f"disturbance_observer: {str(observer).lower()}}}}}\n"
+        "controller: {type: wingbeat, feedback: {wind_trim: false"
+        + ("" if observer is None else f", disturbance_observer: {str(observer).lower()}")
+        + "}}\n"
         f"{KICK_YAML}"
     )
     return load_mission(f)
@@ -68,3 +70,41 @@ def test_an_unknown_wind_is_read_as_a_force_and_leaned_against(tmp_path):
     _, off = _fly(still, replace(still, environment=windy.environment))
     assert s["status"] == "ok"
     assert s["max_attitude_error_deg"] < off["max_attitude_error_deg"]
+
+
+def test_the_moment_estimate_about_z_holds_still_behind_noisy_sensors(tmp_path):
+    """Behind issue 19's sensor noise (0.1 mm, 0.2 deg, 5 deg/s) a hover of the paper vehicle,
+    which has no moment about z to find, keeps the phase-reference offset of its moment
+    estimate small and nearly still: the noise does not walk it towards the 0.19 rad that a left
+    wing 3 % short in chord needs, nor jitter it from one wingbeat to the next (the earlier
+    estimator, a share of up to a half of each residual, made the differential frequency jitter
+    past the limit-cycle check)."""
+    m = _mission(tmp_path, None)
+    m = replace(
+        m,
+        duration=1.0,
+        sensors=Sensors(
+            position_noise=0.1e-3, attitude_noise=np.radians(0.2), rate_noise=np.radians(5.0), seed=1
+        ),
+    )
+    ctl = build_controller(m)  # reads through the sensors (SensedController), observer on by default
+    assert ctl.observer
+    offsets = []
+    observe = ctl.inner._observe
+
+    def logged(t, ybar, R):
+        observe(t, ybar, R)
+        offsets.append(ctl.inner.theta_dist)
+
+    ctl.inner._observe = logged
+    s = fly(m, controller=ctl).to_dict()
+    assert s["status"] == "ok", s["warnings"]
+    th = np.array(offsets)
+    # One reading's rate noise (5 deg/s) through the first residual, taken whole, moves the
+    # offset by 0.025 rad (one standard deviation, for the paper vehicle's observer): the offset
+    # stays within three of them, and the noise does not walk it further. Each later wingbeat
+    # adds 0.05 of a residual, about 0.0012 rad of noise: the steps stay within twice that,
+    # a hundredth of the 0.19 rad the chord case needs.
+    assert np.max(np.abs(th)) < 3 * 0.025
+    assert np.max(np.abs(th[len(th) // 2 :])) < 0.025
+    assert np.sqrt(np.mean(np.diff(th[2:]) ** 2)) < 2 * 0.0012

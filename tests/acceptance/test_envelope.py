@@ -192,15 +192,17 @@ def test_paper_mission_designed_on_the_quasi_steady_model(tmp_path):
 
 @pytest.mark.slow
 def test_deliberately_wrong_gains_limit_cycle_and_say_degraded(tmp_path):
-    """A hover designed for a wing-phase yaw moment 4.4 times too small (phase_yaw 2e-7 N m/rad
+    """A hover designed for a wing-phase yaw moment 2.2 times too small (phase_yaw 4e-7 N m/rad
     against the identified 8.7e-7) leans on the phase too hard: the wings' frequencies swing
-    from one wingbeat to the next, the inputs sit at their limits, and the flight finishes
-    degraded (exit status 0) with one warning per cause."""
-    f = _mission_file(tmp_path, "hover.yaml", phase_yaw='"2e-7 N*m/rad"')
+    from one wingbeat to the next in a limit cycle that repeats itself (the health check's
+    coherence, unlike the jitter of sensor noise), and the flight finishes degraded (exit
+    status 0) with one warning per cause. (4.4 times too small, 2e-7, now diverges within
+    0.2 s: the phase channel is designed faster than it was.)"""
+    f = _mission_file(tmp_path, "hover.yaml", phase_yaw='"4e-7 N*m/rad"')
     f.write_text(f.read_text().replace("duration: 4 s", "duration: 2 s"))
     d, err = _fly_cli(tmp_path, f)
     assert d["status"] == "degraded"
-    assert d["limit_cycle_ratio"] > 2e-3 and d["saturated_fraction"] > 0.05
+    assert d["limit_cycle_ratio"] > 2e-3 and d["limit_cycle_coherence"] > 0.5
     assert any("limit cycle" in w for w in d["warnings"])
     assert len([ln for ln in err.splitlines() if ln.startswith("warning: ")]) == len(d["warnings"])
     man = json.loads((tmp_path / "out" / "manifest.json").read_text())

@@ -36,29 +36,35 @@ def test_the_guide_quotes_the_envelope_the_script_wrote():
     # the prose's claims about the mass envelope's edges
     e = _data()["envelope"]
     edges = [e[k]["at_largest_ok"] for k in ("mass_heavier", "mass_lighter")]
-    assert [f"{f['max_rocking_deg']:.2g}" for f in edges] == ["0.42", "0.64"]
-    assert "rock 0.42 and 0.64 deg" in page
-    for f in edges:
-        assert f["status"] == "ok" and f["max_attitude_error_deg"] < 0.25
-        assert f["max_phase_difference_rad"] < 0.05 and f["max_rocking_deg"] < 1.0
-    for k in ("mass_heavier", "mass_lighter"):  # what ends it: the position tolerance alone
-        bad = e[k]["at_first_not_ok"]
-        assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
-        assert bad["warnings"][0].startswith("tracking: position error")
-    for k, att in (("chord_left_shorter", "4.71"), ("cg_z", "4.86")):  # what ends these: attitude
+    assert [f"{f['max_rocking_deg']:.2g}" for f in edges] == ["0.32", "0.86"]
+    assert "rock 0.32 and 0.86 deg" in page
+    for f in edges:  # "the attitude error stays within 4 deg, the wings within 0.06 rad of phase"
+        assert f["status"] == "ok" and f["max_attitude_error_deg"] < 4.0
+        assert f["max_phase_difference_rad"] < 0.06 and f["max_rocking_deg"] < 1.0
+    # what ends it: heavier, the position tolerance alone; lighter, a limit cycle
+    bad = e["mass_heavier"]["at_first_not_ok"]
+    assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
+    assert bad["warnings"][0].startswith("tracking: position error")
+    bad = e["mass_lighter"]["at_first_not_ok"]
+    assert bad["status"] == "degraded" and bad["warnings"][0].startswith("wingbeat-to-wingbeat limit cycle")
+    assert "limit_cycle_coherence 0.96" in bad["warnings"][0] and "coherence 0.96" in page
+    for k, att in (("chord_left_shorter", "4.82"), ("cg_z", "4.9")):  # what ends these: attitude
         bad = e[k]["at_first_not_ok"]
         assert bad["status"] == "degraded" and len(bad["warnings"]) == 1
         assert bad["warnings"][0].startswith("tracking: attitude error")
         assert f"{e[k]['at_largest_ok']['max_attitude_error_deg']:.3g}" == att
-    assert "4.71 and 4.86 deg" in page
-    for k, att in (("wind_y", "5.05"), ("gust_z", "5.19")):  # one step beyond: the attitude
+    assert "4.82 and 4.9 deg" in page
+    for k, att in (("wind_y", "5.05"), ("gust_z", "5.16")):  # one step beyond: the attitude
         w = e[k]["at_first_not_ok"]["warnings"]
         assert len(w) == 1 and w[0].startswith(f"tracking: attitude error up to {att} deg")
+    # the noise ends in a limit cycle that repeats itself (not the jitter of the noise)
     w = e["sensor_noise"]["at_first_not_ok"]["warnings"]
-    assert len(w) == 1 and "limit_cycle_ratio 0.00203" in w[0] and "0.00203 against 0.002" in page
+    assert "limit_cycle_coherence 0.84" in w[0] and "coherence 0.84" in page
     ok_noise = e["sensor_noise"]["at_largest_ok"]
-    assert ok_noise["max_position_error_m"] < 0.5e-3 and ok_noise["max_attitude_error_deg"] < 1.0
-    assert e["chord_left_shorter"]["largest_ok"] == 1.875 and "a left chord 1.88 % shorter" in page
+    assert ok_noise["max_position_error_m"] < 1e-3 and ok_noise["max_attitude_error_deg"] < 2.0
+    assert e["chord_left_shorter"]["largest_ok"] == 3.0 and "now flies 3 %" in page
+    # issue 19's single perturbations: every one ok with the default controller
+    assert all(f["status"] == "ok" for f in _data()["observer_flights"].values())
     # the flights designed on each model: the simplified designs fly the paper mission ok
     start = page.index("<!-- design models")
     end = page.index("<!-- end of the design models -->")
@@ -84,7 +90,7 @@ def test_every_generated_block_is_what_the_script_renders_from_the_json():
     pages = {p for p, _, _ in made}
     assert pages == {GUIDE, ROOT / "README.md"}
     # every block the pages carry is rendered: the observer flights and README's included
-    assert len(made) == 5
+    assert len(made) == 6  # with the flights without the observer
     for (path, opening, closing), text in made.items():
         assert envelope.block_text(path.read_text(), opening, closing) == text, (
             f"{path.name} {opening!r}: regenerate with python docs/guides/robustness_envelope.py --render"

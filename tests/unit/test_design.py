@@ -116,7 +116,9 @@ def test_weights_are_the_same_in_wingbeats_for_vehicles_of_different_frequency()
             (w["tilt"] / w["rate"] / T, w["position"] / w["velocity"] / T, w["phase"] / w["nu"] / T)
         )
     np.testing.assert_allclose(per_beat[0], per_beat[1], rtol=1e-12)
-    np.testing.assert_allclose(per_beat[0], (4.0, 8.0, 4.0), rtol=1e-12)
+    # attitude 4 wingbeats (the rate scale a share 0.4 of tilt over it), position 8, phase 1
+    d = lin.DESIGN_DEFAULTS
+    np.testing.assert_allclose(per_beat[0], (4.0 / d["rate_fraction"], 8.0, d["phase_wingbeats"]), rtol=1e-12)
 
 
 def test_default_weights_follow_the_wingbeat_and_the_authority():
@@ -128,7 +130,7 @@ def test_default_weights_follow_the_wingbeat_and_the_authority():
     auth = lin.moment_authority(hp.P, hp.u, hp.lower, hp.upper)
     w = lin.default_weights(v, hp.omega0, auth)
     th = math.radians(3.0)
-    assert w["rate"] == pytest.approx(th / (4 * T), rel=1e-12)
+    assert w["rate"] == pytest.approx(lin.DESIGN_DEFAULTS["rate_fraction"] * th / (4 * T), rel=1e-12)
     assert w["My"] == pytest.approx(v.inertia_diag[1] * th / (4 * T) ** 2, rel=1e-12)
     weak = lin.default_weights(v, hp.omega0, {"Mx": auth["Mx"], "My": 1e-3 * auth["My"]})
     assert weak["rate"] < w["rate"] and weak["My"] < w["My"]

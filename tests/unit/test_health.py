@@ -185,7 +185,7 @@ def test_limit_cycle_is_told_from_jitter_by_its_coherence():
     """A limit cycle repeats itself; the jitter noisy readings put on the frequency does not.
     Of three sequences with the same mean step from one wingbeat to the next (0.45 % of omega,
     more than twice the limit; the paper mission behind 0.1 mm, 0.2 deg and 5 deg/s of sensor
-    noise read 0.65 % before the controller filtered its rate readings, 0.27 % after), the
+    noise read 0.65 % with unfiltered rate readings, 0.2 % as flown now), the
     period-2 alternation and the oscillation of period 9 wingbeats (the deliberately wrong
     gains of tests/acceptance/test_envelope.py swing at about that period) are limit cycles,
     and independent jitter is not."""
