@@ -23,7 +23,8 @@ Local workers (:class:`LocalPool`) die with this process and leave Ctrl-C to it
 process has imported and loaded: workers that fly get numba's kernels warm from this process
 (:func:`flapcli.sim.warm_up`, run here before the fork), paying neither the imports nor the
 cache load each (about 2 s a worker), and fly exactly the machine code a flight in this
-process flies. flapcli's kernels start no threads (none is ``parallel``), so a fork is safe.
+process flies. flapcli's kernels start no threads (none is ``parallel``), so a fork is safe;
+when another thread runs in this process (a notebook's kernel), they start by spawn.
 Elsewhere (macOS, Windows), workers that fly start by spawn, without the working folder on
 their path.
 """
@@ -119,6 +120,14 @@ def shared(value):
     return _WORKER_STATE[value.key] if isinstance(value, Shared) else value
 
 
+def _other_threads() -> list:
+    """The threads running beside this one, but for the progress bar's refresh (rich's: it only
+    redraws the bar on the terminal, which a forked worker never touches)."""
+    me = threading.current_thread()
+    others = [t for t in threading.enumerate() if t is not me and t.is_alive()]
+    return [t for t in others if type(t).__name__ != "_RefreshThread"]
+
+
 def _start_worker(parent_pid: int, state: dict) -> None:
     """A local worker's initializer: die with the parent, keep the shared objects."""
     die_with_parent(parent_pid)
@@ -151,7 +160,12 @@ class LocalPool(InProcess):
         from concurrent.futures import ProcessPoolExecutor
 
         if self._pool is None and self.warm is not None and not self.spawn:
-            self.warm()  # inherited by every forked worker
+            if _other_threads():
+                # a fork while another thread runs (a notebook's kernel, a caller's own) may
+                # leave a child holding a lock nobody releases: start them afresh instead
+                self.spawn = True
+            else:
+                self.warm()  # inherited by every forked worker
         with safe_path_children():  # the workers start (at submit) without the working folder
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(

@@ -78,21 +78,68 @@ def test_the_pool_runs_in_other_processes():
     assert os.getpid() not in pids and 1 <= len(pids) <= 2
 
 
-def _kernel_load_s(_k):
-    from flapcli.sim import warm_up
+_KERNEL_LOADS = """
+import json, os
+from flapcli.sim import warm_up
+from flapcli.study.executors import executor
 
-    return os.getpid(), warm_up()  # 0.0 once this process has the kernels loaded
+def load_s(_k):
+    return os.getpid(), warm_up()  # 0.0 once the process has the kernels loaded
+
+if __name__ == "__main__":
+    with executor(2, flies=True) as ex:
+        print(json.dumps([os.getpid(), ex.map(load_s, [(k,) for k in range(6)])]))
+"""
 
 
 @pytest.mark.skipif(not FORK_FLIGHT_WORKERS, reason="flying workers are spawned off Linux")
-def test_flying_workers_start_with_the_kernels_loaded_here():
+def test_flying_workers_start_with_the_kernels_loaded_here(tmp_path):
     """Workers that fly are forked after this process loaded numba's kernels: none of them
     loads them again, not even for its first task (a spawned worker took seconds for it), and
-    they keep them from task to task."""
-    with executor(2, flies=True) as ex:
-        got = ex.map(_kernel_load_s, [(k,) for k in range(6)])
-    assert all(pid != os.getpid() for pid, _ in got)
+    they keep them from task to task. In a process of its own: a test runner's threads (an
+    xdist worker's) would have the workers spawned."""
+    import json
+    import subprocess
+    import sys
+
+    script = tmp_path / "loads.py"
+    script.write_text(_KERNEL_LOADS)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    parent, got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert all(pid != parent for pid, _ in got)
     assert [s for _, s in got] == [0.0] * 6
+
+
+def test_flying_workers_start_afresh_when_another_thread_runs():
+    """A fork while another thread runs may deadlock the child: the workers are spawned."""
+    import threading
+
+    release = threading.Event()
+    t = threading.Thread(target=release.wait, daemon=True)
+    t.start()
+    try:
+        with executor(2, flies=True) as ex:
+            assert sorted(ex.map(_scaled, [(k, 2) for k in range(3)])) == [0, 2, 4]
+            assert ex.spawn
+    finally:
+        release.set()
+        t.join()
+
+
+def test_a_progress_bar_does_not_keep_flying_workers_from_forking():
+    """rich's progress bar redraws from its own thread on a terminal: that thread alone does
+    not make the workers spawn (an interactive sweep gets the warm workers too)."""
+    import threading
+
+    from rich.console import Console
+    from rich.progress import Progress
+
+    from flapcli.study.executors import _other_threads
+
+    with open(os.devnull, "w") as sink, Progress(console=Console(force_terminal=True, file=sink)):
+        assert any(type(t).__name__ == "_RefreshThread" for t in threading.enumerate())
+        assert _other_threads() == []
 
 
 def test_executor_picks_by_arguments():
