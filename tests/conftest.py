@@ -1,3 +1,5 @@
+import os
+import sys
 import time
 from pathlib import Path
 
@@ -17,6 +19,40 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
 
 
+def pytest_configure(config):
+    """Python children (every ``flapcli`` a test starts, the figure children, the pool workers,
+    xdist's workers) keep their bytecode in pytest's cache folder when the environment says
+    PYTHONDONTWRITEBYTECODE: otherwise each of them compiles flapcli's modules from source again
+    (and, in a venv installed without bytecode, numpy's and pandas'). Nothing is written into
+    the source tree; a user's own PYTHONPYCACHEPREFIX is kept."""
+    cache = getattr(config, "cache", None)  # None under -p no:cacheprovider
+    if cache is None or os.environ.get("PYTHONPYCACHEPREFIX"):
+        return
+    if sys.flags.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        os.environ["PYTHONPYCACHEPREFIX"] = str(cache.mkdir("pycache"))
+        os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+
+
+def _test_environment(monkeypatch, reports: Path) -> None:
+    """Runs without --out write under a temporary reports root, never the repo's."""
+    monkeypatch.setenv("FLAPCLI_REPORTS", str(reports))
+    # flights draw their figures in the test's process (pytest has matplotlib loaded; a child
+    # per CPU would load it again for every flight); the tests of the children unset this
+    monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", "0")
+    # one terminal width for every test, wherever it runs (a terminal, a pipe, an xdist worker):
+    # the 150 columns flapcli gives piped output; the tests of 80 columns set their own
+    monkeypatch.setenv("COLUMNS", "150")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _session_environment(tmp_path_factory):
+    """The same environment for module- and session-scoped fixtures, which are set up before
+    any test's own fixtures (a module fixture's flight would otherwise start figure children)."""
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        _test_environment(monkeypatch, tmp_path_factory.mktemp("reports"))
+        yield
+
+
 @pytest.fixture
 def paper():
     return paper_vehicle()
@@ -24,14 +60,7 @@ def paper():
 
 @pytest.fixture(autouse=True)
 def _reports_in_tmp(tmp_path, monkeypatch):
-    """Runs without --out write under a temporary reports root, never the repo's."""
-    monkeypatch.setenv("FLAPCLI_REPORTS", str(tmp_path / "reports"))
-    # flights draw their figures in the test's process (pytest has matplotlib loaded; a child
-    # per CPU would load it again for every flight); the tests of the children unset this
-    monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", "0")
-    # one terminal width for every test, wherever it runs (a terminal, a pipe, an xdist worker):
-    # the 150 columns flapcli gives piped output; the tests of 80 columns set their own
-    monkeypatch.setenv("COLUMNS", "150")
+    _test_environment(monkeypatch, tmp_path / "reports")
 
 
 def make_vehicle(chord, taper_frac, length, alpha_deg, dx=2e-3, hw=4e-3, dz=0.0, mass=90e-6):

@@ -84,8 +84,10 @@ def test_one_rank_tolerance_printed_the_same_by_derivatives_and_rank(tmp_path):
     assert dj["rank_rtol"] == rj["rank_rtol"] == RANK_RTOL
 
 
-def test_every_file_written_is_listed(tmp_path):
-    out = _at_80(["derivatives", "--stability", "--out", str(tmp_path / "d")])
+def test_every_file_written_is_listed(tmp_path, monkeypatch):
+    # a short --out: a long temporary path (an xdist worker's) wraps inside a file name at 80
+    monkeypatch.chdir(tmp_path)
+    out = _at_80(["derivatives", "--stability", "--out", "d"])
     listed = " ".join(out.split()).split("wrote ", 1)[1]
     for f in (tmp_path / "d").iterdir():
         if f.name != "manifest.json" and not f.name.startswith("."):  # (the run lock)
