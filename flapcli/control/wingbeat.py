@@ -95,8 +95,8 @@ PHASE_REF_LIMIT = 0.3  # rad: the phase the reference may ask for (its loads are
 # on the paper mission, shares of 1/n down to 0.5 (the earlier schedule) read the phase moment's
 # lag behind the phase, while the phase moves fast, as more moment (0.25-0.27 rad of phase
 # reference where 0.19 cancels a left chord 3 % short) and overshot; on the 397 Hz vehicle a
-# share above about 0.005 a wingbeat (bandwidth 2 rad/s and up) made the frequency alternate
-# and the hover diverge
+# steady share of 0.05 a wingbeat (20 rad/s, above its zero) made the frequency alternate and the
+# hover diverge, 0.01 (4 rad/s) held it
 OBSERVER_GAIN = (0.2, 0.2, 0.2, 0.2, 0.2, 0.05)
 OBSERVER_Z_BANDWIDTH = 0.1
 OBSERVER_Z_FIRST = 2.0
@@ -105,9 +105,10 @@ OBSERVER_MOMENT_LIMIT = 1.0
 # with noisy rate readings (sensors: rate_noise), the rate means fed back are blended with their
 # prediction from the cycle before (the state rebuilt then and the input flown): the rate change
 # per wingbeat the design model does not predict, as a share of the design's rate scale (paper
-# vehicle: 0.035 rad/s against 5 deg/s of noise, a weight of 0.34 on the reading; measured on the
-# paper mission with that noise: the differential frequency's jitter from one wingbeat to the
-# next falls to about 40 %, while the attitude error stays within 1.3 deg)
+# vehicle: 0.023 rad/s against 5 deg/s of noise, a weight of 0.33 on the reading). Measured on the
+# paper mission with that noise and a rate scale 0.6 of the tilt's pace: the limit-cycle ratio
+# of the frequency's jitter fell from 0.0065 to 0.0027; with the default gains it reads 0.00197,
+# the attitude error 1.38 deg
 RATE_PROCESS = 0.05
 #: the cycle means the observer compares with their prediction: body velocities and rates
 OBSERVER_ROWS = (3, 4, 5, 9, 10, 11)
