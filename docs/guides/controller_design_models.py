@@ -45,6 +45,10 @@ from flapcli.sim import simulate
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).with_name("controller_design_models.json")
 GUIDE = Path(__file__).with_name("controller-design-models.md")
+#: the phase loop (wingbeats) of the simplified design before its margins: the `flown` design's
+#: until that was made faster for its observer (the simplified design keeps that design's other
+#: scales, flapcli/control/wingbeat.py); the margins make it QS_PHASE_WINGBEATS
+BEFORE_PHASE_WINGBEATS = 4.0
 #: the paper mission's configs per design (``controller.design_model``)
 PAPER_MISSIONS = {
     "flown": "paper_mission.yaml",
@@ -240,11 +244,8 @@ def fleet_row(name: str, params: tuple, variants: bool = True) -> dict:
 
     def design(model, margins=True):
         saved = wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS
-        if not margins:  # the flown design's time scales
-            wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = (
-                0.0,
-                lin.DESIGN_DEFAULTS["phase_wingbeats"],
-            )
+        if not margins:  # neither margin
+            wingbeat.QS_ZERO_RATIO, wingbeat.QS_PHASE_WINGBEATS = 0.0, BEFORE_PHASE_WINGBEATS
         try:
             return WingbeatController(v, hover, design_model=model, plant=truth, design_choice="quasi_steady")
         finally:
@@ -281,8 +282,9 @@ def fleet(vehicles: dict | None = None) -> dict:
     """The simplified design across the test fleet (tests/acceptance/test_envelope.py), for a
     hover: the spectral radius of the loop as implemented on each vehicle's truth model
     identified on its orbit, as designed and with parts of the design taken out (the free-body
-    moment derivatives; the margins of the simplified design, i.e. the flown design's time
-    scales; both: the design before either), the simplified model's own rocking within a
+    moment derivatives; the margins of the simplified design, i.e. attitude loops no slower
+    than the flown design's and a phase loop of BEFORE_PHASE_WINGBEATS; both: the design before
+    either), the simplified model's own rocking within a
     wingbeat, its wing-phase loads and moment derivatives against the identified ones."""
     sys.path.insert(0, str(ROOT))
     from tests.acceptance.test_envelope import FLEET
@@ -393,9 +395,9 @@ def fleet_table(data: dict) -> str:
     before = sum(r["spectral_radius_before"] < 1.0 for r in rows.values())
     now = sum(r["spectral_radius"] < 1.0 for r in rows.values())
     return "\n".join(lines) + (
-        '\n\n"Before both" is the design with the phase loads alone and the `flown` design\'s time '
-        f"scales: stable on {_count(before)} of the {_count(n)}. As designed: stable on {_count(now)} "
-        f"of the {_count(n)}."
+        '\n\n"Before both" is the design with the phase loads alone, without the moment '
+        f"derivatives and the margins: stable on {_count(before)} of the {_count(n)}. As designed: "
+        f"stable on {_count(now)} of the {_count(n)}."
     )
 
 

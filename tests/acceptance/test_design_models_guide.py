@@ -9,6 +9,7 @@ import importlib
 import json
 import re
 import sys
+import warnings
 
 import pytest
 
@@ -95,19 +96,39 @@ def test_the_prose_says_what_the_json_says():
 
 @pytest.mark.parametrize("name", ["table2_120Hz", "light_small_229Hz"])
 def test_the_designed_loop_on_two_fleet_vehicles_is_the_json_s(name):
-    """The simplified design again (no flights but the truth model's identification on its
-    orbit), for Table 2 and the corner whose attitude loops the phase zero slows. The design is
-    a deterministic function of the code: rerun here it gives the same bits; elsewhere only the
-    floating-point summation order (BLAS, numba) can differ, which moves the last few digits of
-    the identified derivatives and so of the radius. 1e-7 relative is far above that and far
+    """The simplified design again, as designed and with parts taken out (no flights but the
+    truth model's identification on its orbit), for Table 2 and the corner whose attitude loops
+    the phase zero slows. The design is a deterministic function of the code: rerun here it
+    gives the same bits; elsewhere only the floating-point summation order (BLAS, numba) can
+    differ, which moves the last few digits of the identified derivatives and so of the radius
+    (a design rebuilt outside a flight: 4e-11, below). 1e-7 relative is far above that and far
     below the table's last printed digit (5e-5 on a radius near 1): a change of the design that
     moves a printed digit fails."""
     sys.path.insert(0, str(ROOT))
     from tests.acceptance.test_envelope import FLEET
 
-    row = measure.fleet_row(name, FLEET[name], variants=False)
+    row = measure.fleet_row(name, FLEET[name])  # as designed and with parts taken out
     ref = _data()["fleet"][name]
-    for key in ("spectral_radius", "phase_zero_rad_s", "rocking_deg", "attitude_time_scale_s"):
+    radii = [k for k in row if k.startswith("spectral_radius")]
+    assert len(radii) == 4
+    for key in radii + ["phase_zero_rad_s", "rocking_deg", "attitude_time_scale_s"]:
         assert row[key] == pytest.approx(ref[key], rel=1e-7), key
     for key in ("phase_loads_derived", "phase_loads_identified"):
         assert row[key][5] == pytest.approx(ref[key][5], rel=1e-7), key
+
+
+@pytest.mark.parametrize("design", list(measure.PAPER_MISSIONS))
+def test_the_paper_mission_s_designs_are_the_json_s(design):
+    """Each design of the paper mission's table again (its identification flights, not the
+    mission): the loop's spectral radius the flight reported. A design rebuilt outside the flight
+    agrees with the flight's to about 1e-10 relative (measured: 4e-11 for `flown`, the
+    identification's summation order); 1e-7 relative is far below the table's last digit (5e-4)
+    and catches a change of the design the page's flights were flown with."""
+    from flapcli.config import load_mission
+    from flapcli.fly_mission import build_controller
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a design's plausibility warnings are not the point here
+        ctl = build_controller(load_mission(CONFIGS / measure.PAPER_MISSIONS[design]))
+    ref = _data()["paper_missions"][design]["closed_loop_spectral_radius"]
+    assert ctl.closed_loop_radius == pytest.approx(ref, rel=1e-7)
