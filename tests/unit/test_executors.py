@@ -137,9 +137,12 @@ def test_a_progress_bar_does_not_keep_flying_workers_from_forking():
 
     from flapcli.study.executors import _other_threads
 
+    # threads an earlier test of this process left running (dask's, under pytest-xdist) count,
+    # and are not the bar's: the bar adds none
+    before = set(_other_threads())
     with open(os.devnull, "w") as sink, Progress(console=Console(force_terminal=True, file=sink)):
         assert any(type(t).__name__ == "_RefreshThread" for t in threading.enumerate())
-        assert _other_threads() == []
+        assert set(_other_threads()) <= before
 
 
 def test_executor_picks_by_arguments():
