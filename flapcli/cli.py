@@ -185,7 +185,8 @@ def fly(
 
     formats, table_format = fly_formats(format_)
     # the figure children first: they load matplotlib while this process loads the rest
-    pool = start_figure_pool(formats, figure_processes())
+    processes = figure_processes()
+    pool = start_figure_pool(formats, processes)
     try:
         from .config import load_mission
         from .report.fly_job import fly_file_job
@@ -206,6 +207,7 @@ def fly(
                 formats=formats,
                 table_format=table_format,
                 figure_pool=pool,
+                figure_processes=processes,  # 0: drawn here (no pool), not one child per CPU
             )
     finally:
         if pool is not None:

@@ -176,6 +176,25 @@ def test_figures_are_drawn_in_process_when_the_worker_cannot_start(tmp_path, mon
         assert (out / f"{name}.png").stat().st_size > 0
 
 
+def test_no_figure_processes_draws_the_figures_in_this_process(tmp_path, monkeypatch):
+    """FLAPCLI_FIGURE_PROCESSES=0 (the suite's setting): no child is started for the figures
+    (the command once started one per CPU when the variable said 0)."""
+    import flapcli.report.figure_worker as fw
+
+    monkeypatch.setenv("FLAPCLI_FIGURE_PROCESSES", "0")
+
+    def no_child(*a, **k):
+        raise AssertionError("a figure child was started")
+
+    monkeypatch.setattr(fw, "FigurePool", no_child)
+    out = tmp_path / "f"
+    _fly([str(CONFIGS / "open_loop_hover.yaml")], out)
+    man = json.loads((out / "manifest.json").read_text())
+    assert "figures_drawing" not in man["timings_s"]  # drawn here, not by a child
+    for name in ("trajectory", "position", "attitude", "controls", "wing_forces"):
+        assert (out / f"{name}.png").stat().st_size > 0
+
+
 def test_a_failing_figure_worker_is_reported_and_keeps_the_tables(tmp_path, monkeypatch):
     """The child breaks (here: it is handed something it cannot draw): exit 1, one line, the
     tables and summary written, the manifest failed."""
