@@ -58,7 +58,7 @@ def _constant(name: str):
 def test_flight_health_thresholds():
     lcr, sat = _quoted(
         "docs/guides/vehicles-and-missions.md",
-        r"relative to the mean frequency, above ([\d.e-]+)\), inputs at a limit in more than (\d+) %",
+        r"`limit_cycle_coherence`, above ([\d.e-]+)\), inputs at a limit in more than (\d+) %",
     )
     assert float(lcr) == _constant("LIMIT_CYCLE_RATIO_MAX")
     assert float(sat) / 100 == _constant("SATURATED_FRACTION_MAX")
