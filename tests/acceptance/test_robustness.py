@@ -48,6 +48,21 @@ def _fly_cli(tmp_path, path, out="out"):
     return json.loads(res.stdout), res.stderr
 
 
+def _mission_designed_for_paper(tmp_path, feedback="", tail=""):
+    """The paper mission flying ``flown.yaml`` with the controller designed for ``paper.yaml``
+    (both written by the caller), its controller given ``feedback`` and ``tail`` appended."""
+    text = (CONFIGS / "paper_mission.yaml").read_text()
+    text = text.replace("vehicle: paper_vehicle.yaml", "vehicle: flown.yaml")
+    extra = f", feedback: {feedback}" if feedback else ""
+    text = text.replace(
+        "controller: {type: wingbeat, allocation: hover}",
+        "controller: {type: wingbeat, allocation: hover, design_vehicle: paper.yaml" + extra + "}",
+    )
+    f = tmp_path / "mission.yaml"
+    f.write_text(text + tail)
+    return f
+
+
 def test_design_vehicle_equal_to_the_flown_one_changes_nothing(tmp_path):
     """design_vehicle naming the flown vehicle (as a file, and inline) designs the same
     controller: the flight is bit-identical to the one without it."""
@@ -91,15 +106,7 @@ def test_paper_controller_flies_a_vehicle_10_percent_heavier_or_lighter(tmp_path
     vehicle's hover frequency: the integrators make up the 10 % of weight)."""
     _vehicle(tmp_path, "paper.yaml")
     _vehicle(tmp_path, "flown.yaml", mass_mg)
-    text = (CONFIGS / "paper_mission.yaml").read_text()
-    text = text.replace("vehicle: paper_vehicle.yaml", "vehicle: flown.yaml")
-    text = text.replace(
-        "controller: {type: wingbeat, allocation: hover}",
-        "controller: {type: wingbeat, allocation: hover, design_vehicle: paper.yaml}",
-    )
-    f = tmp_path / "mission.yaml"
-    f.write_text(text + KICK_YAML)
-    d, _ = _fly_cli(tmp_path, f)
+    d, _ = _fly_cli(tmp_path, _mission_designed_for_paper(tmp_path, tail=KICK_YAML))
     assert d["status"] == "ok", d["warnings"]
     assert d["max_position_error_m"] <= 10e-3
     assert d["max_attitude_error_deg"] <= 5.0
@@ -129,15 +136,7 @@ def test_paper_controller_flies_loads_it_does_not_know(tmp_path, case):
     _vehicle(tmp_path, "paper.yaml")
     wing, environment = ISSUE_19_LOADS[case]
     (tmp_path / "flown.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text() + wing)
-    text = (CONFIGS / "paper_mission.yaml").read_text()
-    text = text.replace("vehicle: paper_vehicle.yaml", "vehicle: flown.yaml")
-    text = text.replace(
-        "controller: {type: wingbeat, allocation: hover}",
-        "controller: {type: wingbeat, allocation: hover, design_vehicle: paper.yaml, "
-        "feedback: {wind_trim: false}}",
-    )
-    f = tmp_path / "mission.yaml"
-    f.write_text(text + environment)
+    f = _mission_designed_for_paper(tmp_path, feedback="{wind_trim: false}", tail=environment)
     d, _ = _fly_cli(tmp_path, f)
     assert d["status"] == "ok", d["warnings"]
     assert d["max_position_error_m"] <= 10e-3

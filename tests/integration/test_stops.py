@@ -37,6 +37,21 @@ def _flight(monkeypatch, budget: int, should_stop=None, model="truth", duration=
     return simulate(v, ctl, duration, ini, st, should_stop=should_stop)
 
 
+def _signal_once(proc, ready, what, sig):
+    """Once ``ready()`` holds (polled, see wait_for), send ``sig`` to ``proc`` and wait for it:
+    its stderr and the seconds from the signal to its exit. ``proc`` is killed if anything
+    fails on the way."""
+    try:
+        wait_for(ready, 300, what)
+        sent = time.monotonic()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=120)
+        return err, time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
 @pytest.mark.parametrize("model", ["truth", "quasi_steady", "averaged"])
 def test_a_paused_loop_flies_bit_for_bit_as_one_that_never_pauses(monkeypatch, model):
     """Pauses every 7 x 6 step-elements (7 steps: mid-segment, with a row waiting for its wrench)
@@ -141,15 +156,7 @@ def test_a_signal_while_the_controller_is_designed_stops_the_run(tmp_path, sig):
         stderr=subprocess.PIPE,
         text=True,
     )
-    try:
-        wait_for(lambda: _stage(out) == "designing the controller", 300, "the design")
-        sent = time.monotonic()
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=120)
-        took = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    err, took = _signal_once(proc, lambda: _stage(out) == "designing the controller", "the design", sig)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and err.strip().splitlines() == [
         "interrupted before the flight began; nothing flown (o)"
@@ -210,15 +217,7 @@ def test_sigterm_while_a_sweep_designs_its_nominal_controller_stops_it(tmp_path)
         except (OSError, ValueError):
             return False
 
-    try:
-        wait_for(running, 300, "the sweep to start")
-        sent = time.monotonic()
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=120)
-        took = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    err, took = _signal_once(proc, running, "the sweep to start", signal.SIGTERM)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "0 of 2 designs" in err
     assert took < 30, took  # the design alone took minutes
