@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 
 
 def _import_matplotlib_for_files():
@@ -71,6 +72,49 @@ def lay_out(fig, rect=(0, 0, 1, 1)) -> None:
     finally:
         for ax in fig.axes:
             del ax.get_tightbbox
+
+
+@contextmanager
+def text_layouts_once():
+    """Within this context each text's layout (its lines' extents and offsets, which
+    matplotlib computes afresh every time a layout pass, a legend or the drawing asks for a
+    text's extent) is computed once per renderer and reused: the same numbers, so the same
+    file. Texts that wrap (laid out by their position) or use TeX are left alone. Yields a
+    function that forgets what was laid out (call it when a figure is done)."""
+    from matplotlib.text import Text
+
+    plain = Text._get_layout
+    cache: dict = {}
+
+    def _get_layout(self, renderer):
+        if self.get_wrap() or self.get_usetex():
+            return plain(self, renderer)
+        fp = self.get_fontproperties()
+        key = (
+            renderer,  # held by the key: its id is not reused while cached
+            self.get_figure(root=True).dpi,
+            self.get_text(),
+            self.get_parse_math(),
+            tuple(fp.get_family()), fp.get_style(), fp.get_variant(), fp.get_weight(),
+            fp.get_stretch(), fp.get_size_in_points(), fp.get_file(), fp.get_math_fontfamily(),
+            self._linespacing,
+            self._get_multialignment(),
+            self.get_rotation(),
+            self.get_rotation_mode(),
+            self.get_horizontalalignment(),
+            self.get_verticalalignment(),
+        )  # fmt: skip
+        done = cache.get(key)
+        if done is None:
+            done = cache[key] = plain(self, renderer)
+        bbox, *rest = done
+        return (bbox.frozen(), *rest)  # a copy of the box: callers may move theirs
+
+    Text._get_layout = _get_layout
+    try:
+        yield cache.clear
+    finally:
+        Text._get_layout = plain
 
 
 def user_text(text: object, limit: int = 80) -> str:

@@ -134,14 +134,16 @@ def draw_flight_figures(
 ) -> list[str]:
     """Draw the flight's figures (those in ``names``; default: all) into ``folder`` from
     ``data`` (:func:`figure_data`, or a FlightResult with its mission); returns their names."""
-    from .figures import close
-    from .flight_figures import flight_figures
+    from .figures import close, text_layouts_once
+    from .flight_figures import FIGURE_DPI, flight_figures
 
     drawn = []
-    for name, fig in flight_figures(data, mission, names):
-        atomic_savefig(folder / f"{name}.png", fig, formats, tight=False)
-        close(fig)
-        drawn.append(name)
+    with text_layouts_once() as forget:
+        for name, fig in flight_figures(data, mission, names):
+            atomic_savefig(folder / f"{name}.png", fig, formats, dpi=FIGURE_DPI, tight=False)
+            close(fig)
+            forget()
+            drawn.append(name)
     return drawn
 
 

@@ -32,6 +32,9 @@ C_FLOWN, C_CMD, C_RIGHT, C_LEFT, C_LIMIT, C_SAT = "C0", "k", "C0", "C1", "C3", "
 
 
 _TALL = {"height_ratios": [1, 1, 1, 1.2]}
+#: The resolution the figures are made at and saved with (one renderer then measures their
+#: layout and draws them: every text is laid out once, not once per resolution).
+FIGURE_DPI = 120
 #: Each figure's grid of panels (the arguments of ``plt.subplots``).
 GRIDS = {
     "trajectory": ((1, 3), {"figsize": (13.5, 5.0)}),
@@ -40,6 +43,8 @@ GRIDS = {
     "controls": ((5, 1), {"sharex": True, "figsize": (8.5, 11.0)}),
     "wing_forces": ((3, 2), {"figsize": (13.0, 8.5), "gridspec_kw": {"width_ratios": [1.25, 1]}}),
 }
+for _args, _kwargs in GRIDS.values():
+    _kwargs["dpi"] = FIGURE_DPI
 #: Major ticks per axis made ahead by :func:`prepare` (the paper mission's panels draw 5 to 11).
 PREPARED_TICKS = 10
 _PREPARED: dict[str, list] = {}  # figure name -> empty (fig, axs) made ahead by prepare()
@@ -57,7 +62,7 @@ def prepare(names: tuple[str, ...] | None = None) -> None:
             ax.xaxis.get_major_ticks(PREPARED_TICKS)
             ax.yaxis.get_major_ticks(PREPARED_TICKS)
         _PREPARED.setdefault(name, []).append((fig, axs))
-    fig = plt.figure(figsize=(1, 1))
+    fig = plt.figure(figsize=(1, 1), dpi=FIGURE_DPI)  # (mathtext is parsed per resolution)
     fig.text(0.5, 0.5, r"$F_x$ $\varphi$", fontsize=7)
     fig.canvas.draw()
     plt.close(fig)

@@ -443,3 +443,44 @@ def test_a_forked_group_draws_the_same_file_and_its_failure_is_raised(turning, t
     fw._send(data_w, pickle.dumps((str(there), None, None, ("png",))))  # nothing it can draw
     with pytest.raises(RuntimeError):
         fw._collect(pid, report_r)
+
+
+def test_text_laid_out_once_draws_the_same_file(tmp_path):
+    """Texts laid out once and reused (:func:`text_layouts_once`) draw byte for byte what
+    matplotlib draws laying each out afresh, for texts that share their string but differ in
+    one thing that moves or sizes them (size, rotation, alignment, weight, mathtext, lines,
+    line spacing, rotation mode), on a figure drawn twice and at two resolutions."""
+    import matplotlib.pyplot as plt
+
+    from flapcli.report.figures import text_layouts_once
+    from flapcli.report.io import atomic_savefig
+
+    def draw(path):
+        fig, ax = plt.subplots(figsize=(4, 3), dpi=90)
+        ax.plot([0, 1], [0, 1], label="a $F_x$ label")
+        ax.legend(loc="best")
+        ax.set_title("same text")
+        s = "same text"
+        variants = [
+            {}, {"fontsize": 14}, {"rotation": 30}, {"rotation": 90, "rotation_mode": "anchor"},
+            {"ha": "right"}, {"va": "top"}, {"weight": "bold"}, {"family": "monospace"},
+        ]  # fmt: skip
+        for i, kw in enumerate(variants):
+            ax.text(0.1 + 0.1 * i, 0.5, s, **kw)
+        ax.text(0.2, 0.2, "two\nlines", linespacing=2.5, multialignment="right")
+        ax.text(0.2, 0.8, "$F_x$ same text", parse_math=False)
+        ax.text(0.6, 0.8, "$F_x$ same text")
+        ax.set_xlabel("same text")
+        fig.tight_layout()
+        for dpi in (60, 120):
+            atomic_savefig(path.with_name(f"{path.stem}_{dpi}.png"), fig, ("png",), dpi=dpi, tight=False)
+        plt.close(fig)
+
+    draw(tmp_path / "plain.png")
+    with text_layouts_once():
+        draw(tmp_path / "cached.png")
+    for dpi in (60, 120):
+        assert (tmp_path / f"plain_{dpi}.png").read_bytes() == (tmp_path / f"cached_{dpi}.png").read_bytes()
+    from matplotlib.text import Text
+
+    assert Text._get_layout.__module__ == "matplotlib.text"  # restored
