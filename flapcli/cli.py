@@ -270,6 +270,7 @@ def sweep(
             progress=lambda total: terminal.progress("sweep", "designs", total, quiet=json_),
             stop=stop,
             formats=formats,
+            figure_processes=figure_processes(),  # 0: drawn here (the suite's setting)
         )
     code = terminal.sweep(spec, res, json_)
     if code:

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import csv
 import errno
+import functools
 import io
 import itertools
 import os
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -411,26 +414,38 @@ def sweep_figures(df, spec, stats=None):
     sigma and percentiles, the correlation of every metric with every parameter and each metric
     against its most correlated parameter; a grid of one parameter line plots, of two a heat map
     per metric, of more the main effects; a sobol sweep each metric against each parameter."""
+    for name, draw, _ in sweep_figure_plan(df, spec, stats):
+        yield name, draw()
+
+
+def sweep_figure_plan(df, spec, stats=None) -> list[tuple[str, Callable[[], Any], int]]:
+    """The figures :func:`sweep_figures` draws, not drawn yet: (name, a function drawing it, its
+    number of panels), in order (what figure processes share out among themselves:
+    :mod:`flapcli.report.sweep_figure_workers`)."""
     ok = df[df["status"] == "ok"]
     metrics, _ = plotted_metrics(spec, df)
     params = list(spec.parameters)
     if ok.empty or not metrics:
-        return
+        return []
+    n = len(metrics)
+    plan: list[tuple[str, Callable[[], Any], int]] = []
     if spec.sampled and "fly_status" in ok and ok["fly_status"].notna().any():
-        yield "tracking_errors", tracking_figure(spec, ok)
+        plan.append(("tracking_errors", lambda: tracking_figure(spec, ok), 2))
     if spec.sampled and stats is not None:
-        yield "histograms", histogram_figure(spec, ok, metrics, stats)
-        yield "correlations", correlation_figure(spec, metrics, stats)
-        yield "scatter", strongest_scatter_figure(spec, ok, metrics, stats)
+        plan.append(("histograms", lambda: histogram_figure(spec, ok, metrics, stats), n))
+        plan.append(("correlations", lambda: correlation_figure(spec, metrics, stats), 2))
+        plan.append(("scatter", lambda: strongest_scatter_figure(spec, ok, metrics, stats), n))
     elif spec.design == "grid" and len(params) == 1:
-        yield "metrics_vs_" + params[0].path.replace(".", "_"), line_figure(spec, ok, metrics)
+        name = "metrics_vs_" + params[0].path.replace(".", "_")
+        plan.append((name, lambda: line_figure(spec, ok, metrics), n))
     elif spec.design == "grid" and len(params) == 2:
         for m in metrics:
-            yield f"heatmap_{m}", heatmap_figure(spec, ok, m)
+            plan.append((f"heatmap_{m}", functools.partial(heatmap_figure, spec, ok, m), 1))
     elif spec.design == "grid":
-        yield "main_effects", main_effects_figure(spec, ok, metrics)
+        plan.append(("main_effects", lambda: main_effects_figure(spec, ok, metrics), n * len(params)))
     else:
-        yield "scatter", scatter_grid_figure(spec, ok, metrics)
+        plan.append(("scatter", lambda: scatter_grid_figure(spec, ok, metrics), n * len(params)))
+    return plan
 
 
 def line_figure(spec, ok, metrics):

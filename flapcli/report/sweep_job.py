@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..config import ConfigError, Problem, sweep_to_dict
 from ..errors import RunError, StopFlag
+from ..procs import usable_cpus
 from ..result import jsonable
 from ..study.designs import design_id, design_sequence
 from ..study.sweep import SweepResult, evaluate_batch, execute_sweep
@@ -32,6 +33,7 @@ from .io import (
     to_json,
 )
 from .sweep import ResultsCSV, plotted_metrics, sweep_figures
+from .sweep_figure_workers import SweepFigureWorkers
 
 
 class SweepMismatch(Exception):
@@ -94,6 +96,7 @@ def run_sweep_job(
     progress: Callable[[int], contextlib.AbstractContextManager] | None = None,
     stop: StopFlag | None = None,
     formats: tuple[str, ...] = ("png",),
+    figure_processes: int | None = None,
 ) -> SweepOutcome:
     """Run (or resume) a sweep into ``folder`` (chosen by :func:`flapcli.report.io.plan_output`).
 
@@ -102,7 +105,9 @@ def run_sweep_job(
     ``progress(total)`` returns a context manager yielding ``update(n_done)``. When ``stop``
     is set (Ctrl-C, SIGTERM) the job ends as ``interrupted``: the rows finished so far stay in
     results.csv and the manifest says partial. On any failure the manifest is closed as
-    ``failed`` before the error propagates.
+    ``failed`` before the error propagates. ``figure_processes``: processes drawing the
+    figures (:mod:`flapcli.report.sweep_figure_workers`; default one per usable CPU; 0: drawn
+    in this process).
     """
     stop = stop if stop is not None else StopFlag()
     spec_hash = hashlib.sha1(to_json(resolved, indent=None).encode()).hexdigest()[:16]
@@ -143,6 +148,8 @@ def run_sweep_job(
             designs_skipped_on_resume=len(done),
         )
         manifest.start()
+        n = usable_cpus() if figure_processes is None else figure_processes
+        drawers = SweepFigureWorkers(n)  # forked now: it loads the plotting stack while the sweep runs
         try:
             return _run(
                 spec,
@@ -157,24 +164,28 @@ def run_sweep_job(
                 stop,
                 client,
                 formats,
+                drawers,
             )
         except BaseException as exc:
             manifest.close_quietly("failed", f"{type(exc).__name__}: {exc}"[:300])
             raise
+        finally:
+            drawers.cancel()  # nothing left running (a no-op once it has reported)
 
 
-def preload_reporting() -> None:
+def preload_reporting(figures: bool = True) -> None:
     """Import what the summary and figures need (pandas, matplotlib: 0.6 s) in a background
     thread while the workers fly, which leaves the parent idle. Only once the local workers
     have started (they are forked: a fork while a thread holds the import lock could deadlock
-    a child)."""
+    a child). ``figures`` false: pandas only (figure processes draw the figures)."""
     import threading
 
     def load() -> None:
         try:
             import pandas  # noqa: F401
 
-            from . import figures  # noqa: F401 - matplotlib
+            if figures:
+                from . import figures as _  # noqa: F401 - matplotlib
         except Exception:  # noqa: BLE001 - only a head start; the real import reports errors
             pass
 
@@ -182,15 +193,16 @@ def preload_reporting() -> None:
 
 
 def _run(
-    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats=("png",)
+    spec, folder, results, cols, pending, manifest, workers, dask, progress, stop, client, formats, drawers
 ) -> SweepOutcome:
     pending, n_pending = pending
     csvw = ResultsCSV(results, cols)
     # a flight sweep's parent preloads the reporting stack while the flights run: at once in
     # this process, else once the first result says the (forked) workers have all started
+    # (only pandas when figure processes draw the figures)
     preload = "fly" in spec.metrics and not dask
     if preload and workers <= 1:
-        preload_reporting()
+        preload_reporting(not drawers.alive)
         preload = False
     t0 = time.time()
     done = [0]
@@ -200,7 +212,7 @@ def _run(
         def count(n):
             nonlocal preload
             if preload:
-                preload_reporting()
+                preload_reporting(not drawers.alive)
                 preload = False
             done[0] += n
             update(done[0])
@@ -245,6 +257,9 @@ def _run(
     df = res.table
     plotted, constant = plotted_metrics(spec, df)
     stats = res.statistics
+    # the figure processes draw while this one writes the tables (else it draws them below)
+    t_figures = time.perf_counter()
+    drawing = drawers.send(folder, df, spec, stats, formats)
     flights = (
         flight_summary(spec, df, done[0], elapsed, manifest.data["timings_s"])
         if "fly" in spec.metrics
@@ -265,14 +280,18 @@ def _run(
         summary.update(large)
     if stats is not None:
         summary["statistics"] = stats.to_dict(orient="records")
-    from .figures import close
-
     if spec.design == "sobol":
         summary["sensitivity"] = _sensitivity(res, folder, formats)
     atomic_write_json(folder / "summary.json", summary)
-    for name, fig in sweep_figures(df, spec, stats):
-        atomic_savefig(folder / f"{name}.png", fig, formats)
-        close(fig)
+    if drawing:
+        drawers.wait()
+    else:
+        from .figures import close
+
+        for name, fig in sweep_figures(df, spec, stats):
+            atomic_savefig(folder / f"{name}.png", fig, formats)
+            close(fig)
+    manifest.data["timings_s"]["figures"] = time.perf_counter() - t_figures
     manifest.finish("complete")
     all_invalid = None
     if large is not None:

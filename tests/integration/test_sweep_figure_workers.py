@@ -1,0 +1,144 @@
+"""A sweep's figures drawn by forked figure processes (flapcli.report.sweep_figure_workers): the
+same files, byte for byte, as flapcli's own process draws; a failure in them fails the sweep as
+it would in flapcli's process; a cancelled child is gone.
+
+The children are started from fresh Python processes: the test process may run other threads
+(xdist's), and no figure process is forked then."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from flapcli.cli import app
+from flapcli.report.sweep_figure_workers import FORK_OK, shares
+
+from ..conftest import CONFIGS
+
+pytestmark = pytest.mark.skipif(not FORK_OK, reason="figure processes are forked on Linux only")
+
+runner = CliRunner()
+
+# a sampled sweep of closed forms: three figures (histograms, correlations, scatter), cheap
+BODY = (
+    "design: lhs\nsamples: 24\nseed: 5\nparameters:\n"
+    "  mass: {distribution: normal, mean: 90 mg, std: 4 mg}\n  wing.length: {low: 13 mm, high: 17 mm}\n"
+    "metrics: [derivatives, power]\n"
+)
+
+# runs flapcli's command line in a fresh process, recording whether the figure processes took
+# the table; an optional patch makes writing one figure fail as a full disk would
+RUN = """
+import json, sys
+import flapcli.report.io as io
+import flapcli.report.sweep_figure_workers as w
+import flapcli.report.sweep_job as job
+record, fail = sys.argv[1], sys.argv[2]
+sys.argv = ["flapcli", *sys.argv[3:]]
+seen = []
+send = w.SweepFigureWorkers.send
+def spy(self, *a):
+    ok = send(self, *a)
+    seen.append(ok)
+    return ok
+w.SweepFigureWorkers.send = spy
+if fail:
+    save = io.atomic_savefig
+    def refuse(path, *a, **k):
+        if path.stem == fail:
+            raise io.OutputError(f"{path}: no space left on device")
+        return save(path, *a, **k)
+    io.atomic_savefig = job.atomic_savefig = refuse  # where each process looks it up
+from flapcli.cli import app
+from flapcli.cli_support import run_app
+code = run_app(app)
+open(record, "w").write(json.dumps(seen))
+sys.exit(code)
+"""
+
+
+def _file(tmp_path: Path) -> Path:
+    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    f = tmp_path / "s.yaml"
+    f.write_text("vehicle: veh.yaml\n" + BODY)
+    return f
+
+
+def _fresh(tmp_path: Path, processes: str, out: Path, fail: str = ""):
+    import os
+
+    record = tmp_path / f"seen-{processes}-{fail}.json"
+    env = {**os.environ, "FLAPCLI_FIGURE_PROCESSES": processes}
+    args = ["sweep", str(_file(tmp_path)), "--out", str(out), "--workers", "1", "--force"]
+    res = subprocess.run(
+        [sys.executable, "-c", RUN, str(record), fail, *args], capture_output=True, text=True, env=env
+    )
+    return res, json.loads(record.read_text()) if record.exists() else None
+
+
+def test_shares_cover_every_figure_once_and_balance_the_panels():
+    weights = [2, 6, 2, 6]  # a flight sweep's tracking, histograms, correlations, scatter
+    parts = shares(weights, 2)
+    assert sorted(i for p in parts for i in p) == [0, 1, 2, 3]
+    assert sorted(sum(weights[i] for i in p) for p in parts) == [8, 8]
+    assert shares(weights, 8) == [[1], [3], [0], [2]]  # no more processes than figures
+    assert shares([3], 1) == [[0]] and shares([], 2) == []
+
+
+@pytest.mark.parametrize("processes", ["1", "2"])
+def test_figure_processes_write_the_same_files_as_flapcli_itself(tmp_path, processes):
+    f = _file(tmp_path)
+    mine = tmp_path / "here"
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(mine), "--workers", "1"])  # drawn here
+    assert res.exit_code == 0, res.output
+    theirs = tmp_path / "children"
+    done, seen = _fresh(tmp_path, processes, theirs)
+    assert done.returncode == 0, done.stderr
+    assert seen == [True]  # the figure processes took the table and drew
+    pngs = sorted(p.name for p in mine.glob("*.png"))
+    assert pngs == ["correlations.png", "histograms.png", "scatter.png"]
+    assert sorted(p.name for p in theirs.glob("*.png")) == pngs
+    for name in [*pngs, "results.csv", "statistics.csv"]:
+        assert (theirs / name).read_bytes() == (mine / name).read_bytes(), name
+    man = json.loads((theirs / "manifest.json").read_text())
+    assert man["status"] == "complete" and set(pngs) <= set(man["files"])
+    assert man["timings_s"]["figures"] > 0
+
+
+@pytest.mark.parametrize("processes", ["0", "2"])
+def test_a_figure_the_disk_refuses_fails_the_sweep_wherever_it_is_drawn(tmp_path, processes):
+    out = tmp_path / "o"
+    res, seen = _fresh(tmp_path, processes, out, fail="scatter")
+    assert seen == [processes != "0"]  # drawn (and refused) by the figure processes, or here
+    assert res.returncode == 2, (res.returncode, res.stderr)  # an output error: exit status 2
+    lines = [ln for ln in res.stderr.strip().splitlines() if "outside this file's folder" not in ln]
+    assert len(lines) == 1 and "scatter.png: no space left on device" in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "failed" and "no space left" in man["reason"]
+    assert not (out / "scatter.png").exists()
+
+
+def test_a_cancelled_figure_process_is_gone_and_the_caller_draws():
+    code = """
+import os
+from flapcli.report.sweep_figure_workers import SweepFigureWorkers
+w = SweepFigureWorkers(2)
+assert w.alive, "no figure process was forked"
+pid = w.pid
+w.cancel()
+try:
+    os.kill(pid, 0)
+    print("still there")
+except ProcessLookupError:
+    print("gone")
+assert not w.alive and w.send("x", None, None, None, ("png",)) is False  # the caller draws
+none = SweepFigureWorkers(0)
+print("none" if not none.alive else "forked")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["gone", "none"]
