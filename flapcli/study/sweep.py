@@ -467,38 +467,39 @@ def summarize(df, metrics_cols: list[str], params: list[str] | None = None) -> l
     lowest parameter values (compared in the order of ``params``, then by design id), and
     ``min_ties`` / ``max_ties`` count the designs that share it (1: no tie)."""
     ok = df[df["status"] == "ok"]
+    ids = ok["design_id"].to_numpy()
+    values = {p: ok[p].to_numpy() for p in params or []}
+    rank: list = []  # each design's place in the order that breaks ties, made when first needed
+
+    def first(tied: np.ndarray) -> int:
+        if not rank:
+            keys = [k for k in [*(params or []), "design_id"] if k in ok.columns]
+            order = ok.reset_index(drop=True).sort_values(by=keys, kind="stable").index.to_numpy()
+            r = np.empty(len(order), dtype=np.int64)
+            r[order] = np.arange(len(order))
+            rank.append(r)
+        return int(tied[np.argmin(rank[0][tied])])
+
     out = []
     for c in metrics_cols:
-        col = ok[c].replace([np.inf, -np.inf], np.nan).dropna()
-        if col.empty:
+        v = ok[c].to_numpy(dtype=float, na_value=np.nan)
+        fin = np.isfinite(v)
+        if not fin.any():
             continue
-        (i, n_min), (j, n_max) = (_extreme(ok, col, col.min(), params), _extreme(ok, col, col.max(), params))
-        row = {
-            "metric": c,
-            "min": float(col[i]),
-            "min_design": str(ok.at[i, "design_id"]),
-            "max": float(col[j]),
-            "max_design": str(ok.at[j, "design_id"]),
-            "min_ties": n_min,
-            "max_ties": n_max,
-        }
-        if params:
-            row["min_parameters"] = {p: float(ok.at[i, p]) for p in params}
-            row["max_parameters"] = {p: float(ok.at[j, p]) for p in params}
-        out.append(row)
+        row: dict = {"metric": c}
+        for side, value in (("min", v[fin].min()), ("max", v[fin].max())):
+            tied = np.flatnonzero(fin & (np.abs(v - value) <= 1e-12 * max(abs(value), 1e-300)))
+            i = int(tied[0]) if len(tied) == 1 else first(tied)
+            row[side] = float(v[i])
+            row[f"{side}_design"] = str(ids[i])
+            row[f"{side}_ties"] = len(tied)
+            if params:
+                row[f"{side}_parameters"] = {p: float(values[p][i]) for p in params}
+        out.append(
+            {k: row[k] for k in ("metric", "min", "min_design", "max", "max_design", "min_ties", "max_ties")}
+            | {k: row[k] for k in ("min_parameters", "max_parameters") if k in row}
+        )
     return out
-
-
-def _extreme(ok, col, value: float, params: list[str] | None) -> tuple[object, int]:
-    """(index of the design representing the extreme ``value`` of ``col``, how many tie)."""
-    tied = col.index[np.abs(col.to_numpy(float) - value) <= 1e-12 * max(abs(value), 1e-300)]
-    if len(tied) == 1:
-        return tied[0], 1
-    keys = [*(params or []), "design_id"]
-    first = ok.loc[tied, [k for k in keys if k in ok.columns]].sort_values(
-        by=[k for k in keys if k in ok.columns]
-    )
-    return first.index[0], len(tied)
 
 
 def is_constant(values, rtol: float = 1e-9) -> bool:
