@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -36,7 +37,19 @@ def nominal_file(folder: Path) -> Path:
     return f
 
 
+#: The per-design mode's command on one worker when issue 23 was written (quiet, 2 cores)
+ISSUE_BASELINE_S = 10.7
+
+
+def _tree_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> tuple[float, dict]:
+    """One fresh ``flapcli sweep``: its wall time and its ``--json`` summary, with ``load`` (the
+    1-minute load average at its start), ``cpu_s`` (its process tree's CPU time) and
+    ``timings`` (its manifest's stages) added."""
     args = [
         "sweep",
         config,
@@ -47,6 +60,7 @@ def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> tu
         "--force",
         "--json",
     ]
+    load, cpu0 = os.getloadavg()[0], _tree_cpu()
     t0 = time.perf_counter()
     res = subprocess.run(
         [sys.executable, "-m", "flapcli", *args], capture_output=True, text=True, env=ENV, cwd=ROOT
@@ -56,6 +70,8 @@ def run(workers: int, out: Path, config: str = "configs/monte_carlo.yaml") -> tu
         raise SystemExit(f"sweep failed ({res.returncode}): {res.stderr[-800:]}")
     s = json.loads(res.stdout)
     assert s["status_counts"].get("ok", 0) == 16, s["status_counts"]
+    s["load"], s["cpu_s"] = load, _tree_cpu() - cpu0
+    s["timings"] = json.loads((out / "manifest.json").read_text())["timings_s"]
     return wall, s
 
 
@@ -95,6 +111,17 @@ def main() -> None:
             f"  --workers {w}: {t:.1f} s ({16 / t:.2f} flights/s, {t / 16:.2f} s per flight; evaluation "
             f"{s['elapsed_s']:.1f} s of which the nominal design {s['nominal_design_s']:.1f} s)"
         )
+    for mode, runs in (("per-design", walls), ("nominal", nominal)):
+        for w, (t, s) in runs.items():
+            tm = s["timings"]
+            figs = tm.get("figures", float("nan"))
+            other = tm["total"] - tm["evaluation"] - figs
+            print(
+                f"  {mode}, --workers {w} (its best run, load {s['load']:.1f} at its start): CPU of the "
+                f"process tree {s['cpu_s']:.1f} s; start-up and exit {t - tm['total']:.1f} s, "
+                f"evaluation {tm['evaluation']:.1f} s, tables and figures after it {figs:.1f} s, "
+                f"the rest {other:.1f} s"
+            )
     e1, n1 = walls[1][1], nominal[1][1]
     flights = n1["elapsed_s"] - n1["nominal_design_s"]
     print(
@@ -107,6 +134,10 @@ def main() -> None:
         f"(start-up, tables, figures): {walls[1][0] - e1['elapsed_s']:.1f} s per-design, "
         f"{nominal[1][0] - n1['elapsed_s']:.1f} s nominal; a nominal row {flights / 16:.3f} s, a per-design "
         f"row {(e1['elapsed_s'] - n1['nominal_design_s']) / 16:.3f} s"
+    )
+    print(
+        f"  nominal, one worker, against the issue's baseline (the per-design command then, "
+        f"{ISSUE_BASELINE_S} s quiet): {ISSUE_BASELINE_S / nominal[1][0]:.2f}x faster (target >= 3x)"
     )
 
 

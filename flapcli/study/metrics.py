@@ -276,6 +276,13 @@ def apply_mission_parameters(mission, params: dict):
     return mission
 
 
+#: A flown row keeps its flight's first and last recorded states only: its columns come from
+#: the cycle records and from the observers the loop hands every recorded row (tracking errors,
+#: rocking), and the final position from the last state (a test checks the row is the same as
+#: with the whole history kept)
+ROW_KEEP_EVERY = 2**62
+
+
 def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
     import copy
 
@@ -294,7 +301,7 @@ def _fly(ctx: BatchContext, spec) -> dict[str, Any]:
         if ctl is not None and sensors is not None and getattr(ctl, "sensors", sensors) != sensors:
             # a controller reading through sensors, this design's own (fly.seed): read through them
             ctl = type(ctl)(ctl.inner, sensors)
-        res = fly(mission, controller=ctl)
+        res = fly(mission, controller=ctl, keep_every=ROW_KEEP_EVERY)
         out = {
             "fly_status": res.status,
             "fly_reason": res.reason,
