@@ -41,6 +41,7 @@ KERNEL_SOURCES = (
     "aero/coefficients.py",
     "dynamics.py",
     "control/refkernel.py",
+    "control/lawkernel.py",
 )
 
 

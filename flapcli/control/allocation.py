@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .lawkernel import allocate
+
 PRIMARY = (0, 3, 4, 5)  # Fx, Mx, My, Mz; the forces Fy, Fz are secondary
 
 
@@ -85,25 +87,11 @@ class Allocator:
 
     def allocate(self, wrench_des: np.ndarray) -> tuple[np.ndarray, float, float]:
         """Inputs for the desired wrench increment (6,), and the scale factors applied to the
-        primary and secondary commands (1 = no saturation)."""
-        w = np.asarray(wrench_des, float)[self._index]
-        prim = self._primary
-        u1 = self._P @ np.where(prim, w, 0.0)
-        s1 = self._max_scale(np.zeros(6), u1)
-        u = s1 * u1
-        u2 = self._P @ np.where(prim, 0.0, w)
-        s2 = self._max_scale(u, u2)
-        u = u + s2 * u2
-        return np.minimum(np.maximum(u, self.lower), self.upper), s1, s2
-
-    def _max_scale(self, base: np.ndarray, du: np.ndarray) -> float:
-        s = 1.0
-        # Python floats: the same IEEE arithmetic as numpy's scalars, without their overhead
-        # (this runs twice per wingbeat of every flight)
-        upper, lower, b, d = self.upper.tolist(), self.lower.tolist(), base.tolist(), du.tolist()
-        for j in range(6):
-            if d[j] > 0:
-                s = min(s, (upper[j] - b[j]) / d[j])
-            elif d[j] < 0:
-                s = min(s, (lower[j] - b[j]) / d[j])
-        return max(0.0, s)
+        primary and secondary commands (1 = no saturation): one compiled call
+        (:func:`flapcli.control.lawkernel.allocate`, which the wingbeat law calls too)."""
+        u = np.empty(self._P.shape[0])
+        lo, hi = np.ascontiguousarray(self.lower, dtype=float), np.ascontiguousarray(self.upper, dtype=float)
+        s1, s2 = allocate(
+            self._P, self._index, self._primary, lo, hi, np.ascontiguousarray(wrench_des, float), u
+        )
+        return u, s1, s2

@@ -48,11 +48,12 @@ from ..averaging import (
 )
 from ..dynamics import attitude_error, quat_to_euler, rotation
 from . import design as lin
+from . import lawkernel as lk
 from .allocation import Allocator, command_matrix, persistent_matrix
 from .base import RIGHT, CycleContext, WingCommand
 from .health import DEFAULT_TOLERANCE
 from .reference import TrackingObserver, Trajectory
-from .refkernel import attitude_command, attitude_commands, attitude_rates
+from .refkernel import attitude_command, attitude_commands
 from .sensors import filter_gain
 from .trim import hover_trim
 
@@ -112,6 +113,12 @@ OBSERVER_MOMENT_LIMIT = 1.0
 RATE_PROCESS = 0.05
 #: the cycle means the observer compares with their prediction: body velocities and rates
 OBSERVER_ROWS = (3, 4, 5, 9, 10, 11)
+#: what :meth:`WingbeatController.info` reports of a control computation, in the order of the
+#: compiled law's ``info`` slots (:data:`flapcli.control.lawkernel.N_INFO`)
+INFO_KEYS = (
+    "Fx_des", "Fy_des", "Fz_des", "Mx_des", "My_des", "Mz_des", "Mz_frequency", "nu_des",
+    "saturation_primary", "saturation_secondary", "saturated", "phase_difference_rad",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -169,6 +176,13 @@ def observer_on(spec) -> bool:
     docs/guides/robustness.md)."""
     on = getattr(spec.feedback, "disturbance_observer", None)
     return spec.design_model == "flown" if on is None else bool(on)
+
+
+def _state_scalar(slot: int, doc: str) -> property:
+    """A scalar of the controller's running state, held in the array the compiled law updates."""
+    return property(
+        lambda self: float(self._sc[slot]), lambda self, v: self._sc.__setitem__(slot, v), doc=doc
+    )
 
 
 @dataclass
@@ -312,29 +326,109 @@ class WingbeatController:
             g[5] = min(g[5], OBSERVER_Z_BANDWIDTH * zero * self.T)
             self._obs_first_z = min(1.0, OBSERVER_Z_FIRST * zero * self.T)
         self._obs_gain = g
-        self.force_estimate = np.zeros(3)  # N, inertial: leaned against in the reference
-        self.moment_estimate = np.zeros(3)  # N m, body: cancelled by the inputs
-        self.theta_dist = 0.0  # rad: the phase offset whose yaw moment cancels moment_estimate[2]
-        self._obs_pred: np.ndarray | None = None
+        # the running state, in arrays the compiled law (flapcli.control.lawkernel) updates in
+        # place: the estimates (force N inertial, leaned against in the reference; moment N m
+        # body, cancelled by the inputs), and its scalars (the properties below name them)
+        self._est = np.zeros(6)
+        self._sc = np.zeros(6)
+        self._pred = np.zeros(len(lin.MEAN_STATES))  # the cycle means predicted for the next cycle
+        self._info = np.zeros(lk.N_INFO)  # what the last computation did (info())
+        self._last_t: float | None = None  # when the last computation ran (None: none yet)
+        self._last_side = 0
         self.rate_noise = 0.0  # rad/s: the noise of the rates read (set by the sensors that read them)
         self._rate_gain: float | None = None
-        self._obs_n = 0  # residuals taken into the estimate
         self.force_log: list = []  # (t, force estimate in effect from t on)
         self._force_t: list = []  # the times of force_log
-        # running controller state
         self.integral_state = np.zeros(3)
-        self.heading_state = 0.0  # integral of the heading error (rad s), simplified designs
-        self.t_last = 0.0
-        self.phase_last = 0.0
         self.v_prev = np.zeros(lin.N_V)  # plant input of the last cycle (feedback part)
         self.du_prev = np.zeros(6)  # input increments of the last cycle (feedback part)
         self.wing_clock = {}  # side -> (t_start, index, omega)
-        self.last = {}
         self.u = self.u_trim.copy()
         self.record: list | None = None  # (t, feedback input increments) per computation, if set
         self._ref_forces: dict = {}  # number of times -> the force rows of _reference_now
         self._near_key: tuple | None = None
         self._near: tuple = ()
+        self._law_setup(with_phase)
+
+    def _law_setup(self, with_phase: bool) -> None:
+        """The compiled law's constant arguments (:func:`~flapcli.control.lawkernel.wingbeat_law`)."""
+        par = np.zeros(lk.N_PAR)
+        par[lk.P_T] = self.T
+        par[lk.P_THETA_TRIM] = self.theta_trim
+        par[lk.P_DEADBAND] = self.heading_deadband
+        par[lk.P_HEADING_TIME] = self.heading_integral_time
+        par[lk.P_HEADING_LIMIT] = HEADING_INTEGRAL_LIMIT
+        par[lk.P_INTEGRAL_LIMIT] = INTEGRAL_LIMIT
+        par[lk.P_OBS_FIRST_Z] = self._obs_first_z
+        par[lk.P_PHASE_YAW] = self.phase_yaw
+        par[lk.P_B_YAW] = self.b_yaw
+        self._par = par
+        # the moment rows of the stability derivatives, and whether numpy's product reads them
+        # with unit stride along a column (a Fortran-ordered matrix, as the identified ones are:
+        # lawkernel.fused_rows sums those the way numpy does), so that the numbers are the same
+        Sm = self.S[3:6]
+        fortran = bool(Sm.strides[1] != Sm.itemsize and Sm.strides[0] == Sm.itemsize)
+        al = self.allocator_hover
+        c = np.ascontiguousarray
+        self._law_matrices = (
+            c(self.lin.Rm), c(self.lin.Rv), c(self.K), c(Sm), fortran,
+            c(self.inertia, dtype=float), c(self._obs_inv), c(self._obs_gain), c(self._obs_limit),
+            np.array(OBSERVER_ROWS, dtype=np.intp),
+            np.array([lin.N_PHYS, lin.I_INT.start, lin.I_PHASE, lin.N_Z], dtype=np.intp),
+        )  # fmt: skip
+        self._law_apply = (
+            c(self.u_trim), c(al._P), al._index, c(self.U), c(self.W), c(self._obs_M0), c(self._obs_M1),
+            np.array(lin.MEAN_STATES, dtype=np.intp),
+        )  # fmt: skip
+        self._law_hover = (al._primary, c(al.lower, dtype=float), c(al.upper, dtype=float))
+
+    # the running state's scalars, kept in the array the compiled law updates
+    theta_dist = _state_scalar(
+        lk.SC_THETA, "rad: the phase offset whose yaw moment cancels moment_estimate[2]"
+    )
+    heading_state = _state_scalar(lk.SC_HEADING, "integral of the heading error (rad s)")
+    t_last = _state_scalar(lk.SC_T_LAST, "s: when the last cycle mean ended")
+    phase_last = _state_scalar(lk.SC_PHASE_LAST, "rad: the wing phase difference then")
+
+    @property
+    def force_estimate(self) -> np.ndarray:
+        """N, inertial: the disturbance force the reference leans against (a view of the state)."""
+        return self._est[0:3]
+
+    @force_estimate.setter
+    def force_estimate(self, value) -> None:
+        self._est[0:3] = value
+
+    @property
+    def moment_estimate(self) -> np.ndarray:
+        """N m, body: the disturbance moment the inputs cancel (a view of the state)."""
+        return self._est[3:6]
+
+    @moment_estimate.setter
+    def moment_estimate(self, value) -> None:
+        self._est[3:6] = value
+
+    @property
+    def _obs_pred(self) -> np.ndarray | None:
+        """The cycle means predicted for the cycle under way (None before the first prediction)."""
+        return self._pred if self._sc[lk.SC_HAVE_PRED] else None
+
+    @property
+    def last(self) -> dict:
+        """What the last control computation did ({} before the first)."""
+        if self._last_t is None:
+            return {}
+        w = self._info.tolist()
+        return {
+            "t": self._last_t,
+            "wrench": np.array(w[0:5] + [w[7]]),
+            "s1": w[8],
+            "s2": w[9],
+            "phase": w[11],
+            "side": self._last_side,
+            "Mz_total": w[5],
+            "saturated": w[10],
+        }
 
     @property
     def phase_wrench(self) -> np.ndarray:
@@ -529,7 +623,7 @@ class WingbeatController:
         step about the current operating point, ``u = u_cur + B(op)^+ (w_des - dG(op))``, with
         ``dG(op)`` the closed-form cycle average at the current inputs (held: eta_prev = eta)
         minus trim, and ``B(op)`` re-evaluated there (every eighth wingbeat)."""
-        if self.allocation != "scheduled" or not self.last:
+        if self.allocation != "scheduled" or self._last_t is None:
             du, s1, s2 = self.allocator_hover.allocate(wrench)
             return self.u_trim + du, s1, s2
         u = self.u
@@ -544,29 +638,6 @@ class WingbeatController:
         alloc = Allocator(command_matrix(self._B_sched), self.lower - u, self.upper - u)
         du, s1, s2 = alloc.allocate(wrench - dG)
         return np.minimum(np.maximum(u + du, self.lower), self.upper), s1, s2
-
-    def _observe(self, t: float, ybar: np.ndarray, R: np.ndarray) -> None:
-        """One wingbeat of the disturbance observer: the cycle means ``ybar`` against their
-        prediction (made when the cycle began) give the part of the disturbance the estimate
-        does not cancel yet; a share of it is added (the force in inertial axes, so that it
-        stays put as the body leans into it, the moments in body axes)."""
-        if self._obs_pred is not None:
-            r = ybar - self._obs_pred
-            # a Kalman gain for a constant of large initial uncertainty: the first residual
-            # whole, then 1/n of each, down to the steady share OBSERVER_GAIN
-            self._obs_n += 1
-            g = self._obs_gain
-            gain = np.where(g > 0, np.maximum(g, 1.0 / self._obs_n), 0.0)
-            gain[5] = self._obs_first_z if self._obs_n == 1 else g[5]
-            dd = gain * (self._obs_inv @ r[list(OBSERVER_ROWS)])
-            lim = self._obs_limit
-            self.force_estimate = np.clip(self.force_estimate + R @ dd[0:3], -lim[0:3], lim[0:3])
-            self.moment_estimate = np.clip(self.moment_estimate + dd[3:6], -lim[3:6], lim[3:6])
-            if self.lin.with_phase:
-                th = -self.moment_estimate[2] / self.phase_yaw
-                self.theta_dist = min(max(th, -PHASE_REF_LIMIT), PHASE_REF_LIMIT)
-        self.force_log.append((t, self.force_estimate.copy()))
-        self._force_t.append(t)
 
     def _rate_filter_gain(self) -> float:
         """The weight of a noisy rate reading against the rates predicted from the last cycle
@@ -584,9 +655,15 @@ class WingbeatController:
         return cmd
 
     def command(self, ctx: CycleContext) -> WingCommand:
+        """The asking wing's command for its next cycle: once per wingbeat, from the cycle
+        means of the wingbeat that ended (:func:`~flapcli.control.lawkernel.wingbeat_law`,
+        compiled: the errors against the commanded flight, the disturbance observer, the rate
+        blend, the integrals, the reconstruction of the state at the cycle's start, the gains,
+        the feedforward and the allocation); the wing that starts second takes its share."""
         t = ctx.t
         i = 0 if ctx.side == RIGHT else 1
-        if self.last and t - self.last["t"] < 0.5 * self.T and ctx.side != self.last["side"]:
+        last_t = self._last_t
+        if last_t is not None and t - last_t < 0.5 * self.T and ctx.side != self._last_side:
             # one control computation per wingbeat serves both wings: the wing that starts
             # second (within half a cycle) takes its share of the first one's (computing again
             # at each wing's own start would hand each wing half of a different solution once
@@ -595,124 +672,56 @@ class WingbeatController:
         prev_clock = self.wing_clock.get(ctx.side)
         if prev_clock is not None:
             self.wing_clock[ctx.side] = (t, ctx.cycle_index, prev_clock[2])
+        self._last_side = ctx.side
         if ctx.mean_state is None:
             # first wingbeat: no cycle mean yet, and the instantaneous state carries the
             # periodic orbit (a sampled state would read it as an error): hold trim
-            self.last = {"t": t, "wrench": np.zeros(6), "s1": 1.0, "s2": 1.0, "phase": 0.0}
-            self.last.update({"Mz_total": 0.0, "side": ctx.side, "saturated": 0.0})
+            info = self._info
+            info[:] = 0.0
+            info[6] = self.b_yaw * 0.0
+            info[8] = info[9] = 1.0
+            self._last_t = t
             self.u = self.u_trim.copy()
             self.t_last = t
             return self._hold(ctx, i)
-        x_meas = ctx.mean_state
-        t_meas = 0.5 * (self.t_last + t)  # the middle of the cycle the mean is over
-        q4 = x_meas[6:10]
-        q = q4 / math.sqrt(q4.dot(q4))  # np.linalg.norm's own arithmetic, without its checks
-        # the reference at five times: the middle of the last cycle (errors), now (heading,
-        # phase), the middle of the next cycle (feedforward) and one step either side for rates
-        h_m, t_n = t - t_meas, t + 0.5 * self.T
-        ref = self._reference_now((t_meas - h_m, t_meas, t, t_n, t_n + 0.5 * self.T))
-        p_c, v_c, q_c, th_c = ref[1, 0:3], ref[1, 3:6], ref[1, 9:13], ref[1, 15]
-        q_now, th_now = ref[2, 9:13], ref[2, 15]
-        v_n, q_n, thrust, th_n = ref[3, 3:6], ref[3, 9:13], ref[3, 14], ref[3, 15]
-        psi = ref[2, 13]
-        Rc = rotation((math.cos(0.5 * psi), math.sin(0.5 * psi), 0.0, 0.0))
-        w_c, w_n, wdot_n, scratch = self._rates_out
-        attitude_rates(ref[0, 9:13], q_c, q_now, h_m, h_m, w_c, scratch)
-        attitude_rates(q_now, q_n, ref[4, 9:13], 0.5 * self.T, 0.5 * self.T, w_n, wdot_n)
-        R = rotation(q)
-        # cycle means of the hover states' errors and of the phase
-        ybar = np.zeros(len(lin.MEAN_STATES))
-        ybar[0:3] = Rc.T @ (x_meas[0:3] - p_c)
-        ybar[3:6] = x_meas[3:6] - R.T @ v_c
-        ybar[6:9] = attitude_error(q, q_c)
-        ybar[9:12] = x_meas[10:13] - w_c
+        x_meas = np.ascontiguousarray(ctx.mean_state, dtype=float)
         phase = self._phase_difference(t)
-        ybar[12] = 0.5 * (phase + self.phase_last) - th_c - self.theta_trim - self.theta_dist
+        rate_on = self.rate_noise > 0
+        if rate_on:
+            self._par[lk.P_RATE_GAIN] = self._rate_filter_gain()
+        near_hi, near_lo = self._near_limits()
+        state = (self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc)
+        if self.allocation != "scheduled" or last_t is None:
+            lk.wingbeat_law(
+                t, x_meas, phase, *self._reference_arguments(), *self._law_matrices,
+                self.observer, self.integral, rate_on, self._par, *self._law_hover, *self._law_apply,
+                self.observer or rate_on, near_hi, near_lo, *state, self.u, self._info,
+            )  # fmt: skip
+        else:
+            z, ff, wrench = np.empty(self.K.shape[1]), np.empty(6), np.empty(6)
+            lk.law_wrench(
+                t, x_meas, phase, *self._reference_arguments(), *self._law_matrices,
+                self.observer, self.integral, rate_on, self._par, *state, z, ff, wrench, self._info,
+            )  # fmt: skip
+            u, s1, s2 = self._allocate(wrench)
+            self.u = u
+            lk.law_apply(
+                u, s1, s2, *self._law_apply, self.observer or rate_on, near_hi, near_lo,
+                z, ff, self.v_prev, self.du_prev, self._pred, self._sc, self._info,
+            )  # fmt: skip
         if self.observer:
-            self._observe(t, ybar, R)
-        if self.rate_noise > 0 and self._obs_pred is not None:
-            k = self._rate_filter_gain()
-            ybar[9:12] = self._obs_pred[9:12] + k * (ybar[9:12] - self._obs_pred[9:12])
-        if self.integral and t > self.t_last:
-            # accumulated in the inertial frame, so that a heading turn does not carry one
-            # axis's integral onto another
-            self.integral_state += (x_meas[0:3] - p_c) * (t - self.t_last)
-            # np.clip(., -L, L), as the two ufuncs it is made of (its wrapper costs more)
-            np.maximum(self.integral_state, -INTEGRAL_LIMIT, out=self.integral_state)
-            np.minimum(self.integral_state, INTEGRAL_LIMIT, out=self.integral_state)
-        self.t_last = t
-        self.phase_last = phase
-        # the hover states at the start of the cycle the command is held for, from their cycle
-        # means and the last cycle's input (the integrals and the phase are exact already)
-        y = self.lin.Rm @ ybar + self.lin.Rv @ self.v_prev
-        z = np.zeros(lin.N_Z + 2)
-        z[: lin.N_PHYS] = y[: lin.N_PHYS]
-        z[lin.I_INT] = Rc.T @ self.integral_state
-        z[lin.I_PHASE] = phase - th_now - self.theta_trim - self.theta_dist
-        z[lin.N_Z :] = self.du_prev[4:6]
-        w5 = -self.K @ z
-        if math.isfinite(self.heading_integral_time):
-            # the heading error's cycle mean times the cycle's length (t - t_meas is half of it)
-            e = ybar[6]
-            e = math.copysign(max(abs(e) - self.heading_deadband, 0.0), e)
-            self.heading_state += e * 2.0 * (t - t_meas)
-            lim = HEADING_INTEGRAL_LIMIT * self.heading_integral_time
-            self.heading_state = min(max(self.heading_state, -lim), lim)
-            w5[2] -= self.K[2, 6] * self.heading_state / self.heading_integral_time
-        # feedforward over the next cycle: thrust, and the moments of the commanded rotation
-        # and of the design model's loads at the commanded velocity, rates and phase
-        x_n = np.concatenate((rotation(q_n).T @ (v_n - self._wind), w_n))
-        ff = np.zeros(6)
-        ff[0] = thrust
-        ff[3:5] = (self.inertia * wdot_n - self.S[3:6] @ x_n - self.design_model.phase_wrench[3:6] * th_n)[:2]
-        if self.observer:
-            ff[3:5] -= self.moment_estimate[:2]
-        wrench = ff.copy()  # [Fx, -, Fz, Mx, My, nu] (allocation.command_matrix)
-        wrench[_COMMAND_INDEX] += w5
-        u, s1, s2 = self._allocate(wrench)
-        # the feedback part of what is applied (saturation included), for the next cycle's
-        # reconstruction and bias-delay state
-        du = u - (self.u_trim + self.allocator_hover._P @ ff[_COMMAND_INDEX])
-        self.v_prev = self.U @ du + self.W @ self.du_prev[4:6]
-        self.du_prev = du
-        if self.observer or self.rate_noise > 0:
-            self._obs_pred = self._obs_M0 @ z[lin.MEAN_STATES] + self._obs_M1 @ self.v_prev
+            self.force_log.append((t, self._est[0:3].copy()))
+            self._force_t.append(t)
         if self.record is not None:
-            self.record.append((t, du))
-        self.u = u
-        near_upper, near_lower = self._near_limits()
-        at_limit = bool((u >= near_upper).any() or (u <= near_lower).any())
-        self.last = {
-            "t": t,
-            "wrench": wrench,
-            "s1": s1,
-            "s2": s2,
-            "phase": phase,
-            "side": ctx.side,
-            "Mz_total": self.b_yaw * w5[4] + self.phase_yaw * phase,
-            "saturated": float(s1 < 1.0 or s2 < 1.0 or at_limit),
-        }
+            self.record.append((t, self.du_prev.copy()))
+        self._last_t = t
         return self._hold(ctx, i)
 
     def info(self, side: int) -> dict:
         """What the last control computation did (added to the cycle's record)."""
-        if not self.last:
+        if self._last_t is None:
             return {}
-        w = np.asarray(self.last["wrench"], dtype=float).tolist()  # plain floats for the record
-        return {
-            "Fx_des": w[0],
-            "Fy_des": w[1],
-            "Fz_des": w[2],
-            "Mx_des": w[3],
-            "My_des": w[4],
-            "Mz_des": self.last["Mz_total"],
-            "Mz_frequency": self.b_yaw * w[5],
-            "nu_des": w[5],
-            "saturation_primary": self.last["s1"],
-            "saturation_secondary": self.last["s2"],
-            "saturated": self.last["saturated"],
-            "phase_difference_rad": self.last["phase"],
-        }
+        return dict(zip(INFO_KEYS, self._info.tolist(), strict=True))  # plain floats for the record
 
     # ------------------------------------------------------------------ reporting
     def commanded(self, ts: np.ndarray) -> dict[str, np.ndarray]:

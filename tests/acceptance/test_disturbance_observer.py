@@ -90,13 +90,17 @@ def test_the_moment_estimate_about_z_holds_still_behind_noisy_sensors(tmp_path):
     ctl = build_controller(m)  # reads through the sensors (SensedController), observer on by default
     assert ctl.observer
     offsets = []
-    observe = ctl.inner._observe
+    inner = ctl.inner
+    command = inner.command
 
-    def logged(t, ybar, R):
-        observe(t, ybar, R)
-        offsets.append(ctl.inner.theta_dist)
+    def logged(ctx):  # the offset after each wingbeat's observer step (one force_log entry each)
+        n = len(inner.force_log)
+        out = command(ctx)
+        if len(inner.force_log) > n:
+            offsets.append(inner.theta_dist)
+        return out
 
-    ctl.inner._observe = logged
+    inner.command = logged
     s = fly(m, controller=ctl).to_dict()
     assert s["status"] == "ok", s["warnings"]
     th = np.array(offsets)

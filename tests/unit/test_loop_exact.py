@@ -1,5 +1,6 @@
 """The flight loop's per-wingbeat shortcuts compute exactly what the plain forms they replace
-compute (bit for bit: a flight's time history must not move when the loop gets faster)."""
+compute (bit for bit: a flight's time history must not move when the loop gets faster). The
+compiled control law and allocation: tests/unit/test_law_kernel.py."""
 
 from pathlib import Path
 
@@ -8,7 +9,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flapcli.config import load_mission
-from flapcli.control.allocation import PRIMARY, Allocator
 from flapcli.control.wingbeat import WingbeatController
 from flapcli.dynamics import attitude_error, quat_multiply
 
@@ -30,28 +30,6 @@ def test_attitude_error_is_the_quaternion_product_bit_for_bit(a, b):
     qc = np.array(b) / np.linalg.norm(b)
     got, want = attitude_error(q, qc), _attitude_error_plain(q, qc)
     assert got.tobytes() == want.tobytes()  # the same IEEE operations in the same order
-
-
-def _allocate_plain(al: Allocator, wrench):
-    """Allocator.allocate as first written (lists built at every call)."""
-    w = np.asarray(wrench, float)[list(al.commanded_axes)]
-    prim = np.array([r in PRIMARY for r in al.commanded_axes])
-    u1 = al._P @ np.where(prim, w, 0.0)
-    s1 = al._max_scale(np.zeros(6), u1)
-    u = s1 * u1
-    u2 = al._P @ np.where(prim, 0.0, w)
-    s2 = al._max_scale(u, u2)
-    u = u + s2 * u2
-    return np.minimum(np.maximum(u, al.lower), al.upper), s1, s2
-
-
-@settings(max_examples=100, deadline=None)
-@given(st.lists(st.floats(-1e-3, 1e-3, allow_nan=False), min_size=6, max_size=6))
-def test_allocation_index_arrays_change_nothing(wrench):
-    rng = np.random.default_rng(3)
-    al = Allocator(rng.normal(size=(6, 6)), -np.full(6, 0.5), np.full(6, 0.5))
-    got, want = al.allocate(np.array(wrench)), _allocate_plain(al, np.array(wrench))
-    assert got[0].tobytes() == want[0].tobytes() and got[1:] == want[1:]
 
 
 def test_controller_shortcuts_match_their_plain_forms():
