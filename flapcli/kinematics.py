@@ -48,6 +48,16 @@ def xi(omega: float, delta: float) -> float:
     return -2.0 * np.pi * delta / (omega - 2.0 * delta)
 
 
+def segment_times(omega: float, delta: float) -> tuple[float, float, float]:
+    """Times (s) from a cycle's start of the end of its upstroke, of its mid-downstroke and of
+    the cycle, ``(t1, t2, 2 pi / omega)``, for frequency ``omega`` and split cycle ``delta``."""
+    return (
+        np.pi / (omega - delta),
+        np.pi * (3 * omega - 2 * delta) / (2 * omega * (omega - delta)),
+        2 * np.pi / omega,
+    )
+
+
 @dataclass(frozen=True)
 class StrokeCycle:
     """Parameters applied over one wingbeat cycle of one wing.
@@ -95,10 +105,7 @@ class StrokeCycle:
 
     def segment_bounds(self) -> np.ndarray:
         """Times (s) from the cycle start of the segment boundaries: [0, t1, t2, 2 pi / w]."""
-        w, d = self.omega, self.delta
-        t1 = np.pi / (w - d)
-        t2 = np.pi * (3 * w - 2 * d) / (2 * w * (w - d))
-        return np.array([0.0, t1, t2, 2 * np.pi / w])
+        return np.array([0.0, *segment_times(self.omega, self.delta)])
 
     def phase(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Phase theta (rad) and segment index at times t (s) within the cycle."""

@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kinematics
 from .aero.models import AERO_MODELS
 from .aero.quasi_steady import QuasiSteadyConstants, hover_frequency
 from .averaging import cycle_average_closed
-from .control.base import LEFT, RIGHT, Controller, CycleContext, WingCommand
+from .control.base import LEFT, RIGHT, Controller, CycleContext, PlainInfo, WingCommand
 from .control.health import RockingObserver
 from .dynamics import (
     EV_CYCLE,
@@ -55,9 +56,13 @@ from .vehicle import Vehicle
 
 
 # --------------------------------------------------------------------------- records
-def _plain(v):
-    """A numpy scalar as the Python number it holds; anything else as it is."""
-    return v.item() if isinstance(v, np.generic) else v
+def _plain_dict(d: dict | None) -> dict:
+    """``d`` with its numpy scalars as Python numbers (a new dict; {} for None)."""
+    if type(d) is PlainInfo:  # plain numbers already, and the caller's own
+        return d
+    if not d:
+        return {}
+    return {k: v.item() if isinstance(v, np.generic) else v for k, v in d.items()}
 
 
 @dataclass(slots=True)
@@ -442,17 +447,24 @@ class WingOscillator:
         self.index += 1
         self.segment = 0
         if cmd.omega > 0:
-            c = StrokeCycle(cmd.omega, cmd.delta, offset, cmd.eta - offset)
+            # in Python floats (the same arithmetic as StrokeCycle's properties on the command's
+            # numpy scalars, without their cost: this runs at every wing cycle of every flight)
+            w, d = float(cmd.omega), float(cmd.delta)
+            eta = float(cmd.eta)
+            offset = float(offset)
+            c = StrokeCycle(w, d, offset, eta - offset)
             self.cycle = c
-            self.bounds = t + c.segment_bounds()
+            t1, t2, period = kinematics.segment_times(w, d)
+            self.bounds = np.array([t + 0.0, t + t1, t + t2, t + period])
             self.eta_last = cmd.eta
-            up = c.omega - c.delta
-            dn = c.omega + c.sigma
+            up = w - d
+            dn = w + kinematics.sigma(w, d)
+            x = kinematics.xi(w, d)
             self._params = np.array(
                 [
-                    [1.0, up, 0.0, t, c.offset, -1.0],
-                    [1.0, dn, c.xi, t, c.offset, 1.0],
-                    [1.0 + c.dA, dn, c.xi, t, c.offset, 1.0],
+                    [1.0, up, 0.0, t, offset, -1.0],
+                    [1.0, dn, x, t, offset, 1.0],
+                    [1.0 + c.dA, dn, x, t, offset, 1.0],
                 ]
             )
         else:  # wings stopped: hold position, no events
@@ -712,11 +724,11 @@ class Flight:
         if o.side in self.open:
             prev, t0, cum0 = self.open[o.side]
             if t > t0:
-                m = (self.cum - cum0) / (t - t0)
-                mean_state, mean_wrench = m[:13].copy(), m[13:19].copy()
+                m = (self.cum - cum0) / (t - t0)  # a fresh array: its parts need no copies
+                mean_state, mean_wrench = m[:13], m[13:19]
                 prev.mean_state, prev.mean_wrench = mean_state, mean_wrench
                 if self.kargs.model == MODEL_TRUTH:
-                    prev.mean_power = m[19:21].copy()
+                    prev.mean_power = m[19:21]
             prev.complete = True
         ctx = CycleContext(t, o.side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
         cmd = self.controller.command(ctx)
@@ -735,7 +747,7 @@ class Flight:
             offset=o.cycle.offset if o.cycle else 0.0,
             dA=o.cycle.dA if o.cycle else 0.0,
             # plain floats: a numpy scalar costs 32 bytes and a wingbeat a dozen of them
-            controller={k: _plain(v) for k, v in (self.controller.info(o.side) or {}).items()},
+            controller=_plain_dict(self.controller.info(o.side)),
         )
         self.cycles.append(rec)
         self.open[o.side] = (rec, t, self.cum.copy())
@@ -743,14 +755,18 @@ class Flight:
     def _load(self, o: WingOscillator) -> None:
         """Copy a wing's cycle into the arrays of the compiled loop."""
         w = 0 if o.side == RIGHT else 1
-        self.seg_params[w] = 0.0
-        self.seg_params[w, : o._params.shape[0]] = o._params
-        self.bounds[w] = math.inf
-        self.bounds[w, : len(o.bounds)] = o.bounds
+        params, bounds = o._params, o.bounds
+        if params.shape[0] == 3:  # a flapping wing's three segments (the common case: one copy)
+            self.seg_params[w] = params
+            self.bounds[w] = bounds
+        else:
+            self.seg_params[w] = 0.0
+            self.seg_params[w, : params.shape[0]] = params
+            self.bounds[w] = math.inf
+            self.bounds[w, : len(bounds)] = bounds
         self.seg[w] = 0
-        self.fixed[w] = 0.0
-        if self.kargs.model == MODEL_AVERAGED and o.cycle is not None:
-            self.fixed[w] = cycle_average_closed(self.k, o.side, o.cycle)
+        if self.kargs.model == MODEL_AVERAGED:  # (fixed stays zero on the other models)
+            self.fixed[w] = 0.0 if o.cycle is None else cycle_average_closed(self.k, o.side, o.cycle)
 
     def _record_now(self) -> None:
         """Record the current state as a row (the wrench computed for it)."""
@@ -802,8 +818,9 @@ class Flight:
                 return "diverged", stop_reason(self.y, t, s) or f"non-finite state at t = {t:.4f} s"
             if code == EV_DONE:
                 break
+            ended = self.seg.tolist()  # each wing's segment: 3 when its cycle has ended
             for w, o in enumerate(self.osc):
-                if self.seg[w] >= 3:
+                if ended[w] >= 3:
                     self.start_cycle(o)
                     self._load(o)
             if self.should_stop():

@@ -10,6 +10,12 @@ import numpy as np
 RIGHT, LEFT = 1, -1
 
 
+class PlainInfo(dict):
+    """What a controller reports of a cycle (:meth:`Controller.info`) when its values are plain
+    Python numbers already and the dict is the caller's own: the flight loop keeps it as the
+    cycle's record as it is (any other dict is copied, its numpy scalars made Python numbers)."""
+
+
 @dataclass(frozen=True)
 class WingCommand:
     """Commands one wing holds for its whole next cycle (zero-order hold).

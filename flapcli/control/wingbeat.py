@@ -50,7 +50,7 @@ from ..dynamics import attitude_error, quat_to_euler, rotation
 from . import design as lin
 from . import lawkernel as lk
 from .allocation import Allocator, command_matrix, persistent_matrix
-from .base import RIGHT, CycleContext, WingCommand
+from .base import LEFT, RIGHT, CycleContext, PlainInfo, WingCommand
 from .health import DEFAULT_TOLERANCE
 from .reference import TrackingObserver, Trajectory
 from .refkernel import attitude_command, attitude_commands
@@ -333,6 +333,7 @@ class WingbeatController:
         self._sc = np.zeros(6)
         self._pred = np.zeros(len(lin.MEAN_STATES))  # the cycle means predicted for the next cycle
         self._info = np.zeros(lk.N_INFO)  # what the last computation did (info())
+        self._info_dict: dict | None = None  # the same as a dict, once asked for
         self._last_t: float | None = None  # when the last computation ran (None: none yet)
         self._last_side = 0
         self.rate_noise = 0.0  # rad/s: the noise of the rates read (set by the sensors that read them)
@@ -609,12 +610,12 @@ class WingbeatController:
     # ------------------------------------------------------------------ control law
     def _phase_difference(self, t: float) -> float:
         """Wing phase difference right minus left (rad of wingbeat phase) at time t."""
-        ph = {}
-        for side, (ts, idx, om) in self.wing_clock.items():
-            ph[side] = 2 * math.pi * idx + om * (t - ts)
-        if len(ph) < 2:
+        right, left = self.wing_clock.get(RIGHT), self.wing_clock.get(LEFT)
+        if right is None or left is None:
             return 0.0
-        return ph[1] - ph[-1]
+        return (2 * math.pi * right[1] + right[2] * (t - right[0])) - (
+            2 * math.pi * left[1] + left[2] * (t - left[0])
+        )
 
     def _allocate(self, wrench: np.ndarray):
         """Inputs for a desired wrench increment about trim.
@@ -680,6 +681,7 @@ class WingbeatController:
             info[:] = 0.0
             info[6] = self.b_yaw * 0.0
             info[8] = info[9] = 1.0
+            self._info_dict = None
             self._last_t = t
             self.u = self.u_trim.copy()
             self.t_last = t
@@ -714,6 +716,7 @@ class WingbeatController:
             self._force_t.append(t)
         if self.record is not None:
             self.record.append((t, self.du_prev.copy()))
+        self._info_dict = None
         self._last_t = t
         return self._hold(ctx, i)
 
@@ -721,7 +724,9 @@ class WingbeatController:
         """What the last control computation did (added to the cycle's record)."""
         if self._last_t is None:
             return {}
-        return dict(zip(INFO_KEYS, self._info.tolist(), strict=True))  # plain floats for the record
+        if self._info_dict is None:  # once per computation (both wings' records report it)
+            self._info_dict = dict(zip(INFO_KEYS, self._info.tolist(), strict=True))
+        return PlainInfo(self._info_dict)  # plain floats, the caller's own
 
     # ------------------------------------------------------------------ reporting
     def commanded(self, ts: np.ndarray) -> dict[str, np.ndarray]:

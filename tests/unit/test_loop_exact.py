@@ -114,3 +114,57 @@ def test_commands_at_many_times_are_those_at_each_time_bit_for_bit():
     many = c._references(ts)[:, 9:13]
     for t, q in zip(ts, many, strict=True):
         assert q.tobytes() == c.reference(float(t))[3].tobytes()
+
+
+def _start_plain(t, cmd, offset):
+    """WingOscillator.start's cycle as first written: StrokeCycle's properties on the command."""
+    from flapcli.kinematics import StrokeCycle
+
+    c = StrokeCycle(cmd.omega, cmd.delta, offset, cmd.eta - offset)
+    up, dn = c.omega - c.delta, c.omega + c.sigma
+    params = np.array(
+        [
+            [1.0, up, 0.0, t, c.offset, -1.0],
+            [1.0, dn, c.xi, t, c.offset, 1.0],
+            [1.0 + c.dA, dn, c.xi, t, c.offset, 1.0],
+        ]
+    )
+    return t + c.segment_bounds(), params
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.floats(0.0, 20.0),
+    st.floats(50.0, 3000.0),
+    st.floats(-0.45, 0.45),
+    st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
+)
+def test_an_oscillator_cycle_in_python_floats_is_strokecycles_bit_for_bit(t, omega, split, etas):
+    """The wing cycle's segments and event times from Python floats are those of StrokeCycle's
+    properties on the command's numpy scalars, over three cycles (the bias carried over)."""
+    from flapcli.control.base import RIGHT, WingCommand
+    from flapcli.sim import WingOscillator
+
+    o = WingOscillator(RIGHT, on_orbit=True)
+    offset = None
+    for k, eta in enumerate(etas):
+        cmd = WingCommand(np.float64(omega), np.float64(split * omega), np.float64(eta))
+        offset = cmd.eta if offset is None else offset
+        tk = t + k * 2 * np.pi / omega
+        o.start(tk, cmd)
+        bounds, params = _start_plain(tk, cmd, offset)
+        assert o.bounds.tobytes() == bounds.tobytes() and o._params.tobytes() == params.tobytes()
+        assert (o.cycle.offset, o.cycle.dA) == (float(offset), float(cmd.eta - offset))
+        offset = cmd.eta
+
+
+def test_a_record_keeps_a_controllers_plain_info_and_makes_numpy_scalars_plain():
+    from flapcli.control.base import PlainInfo
+    from flapcli.sim import _plain_dict
+
+    plain = PlainInfo(a=1.0, b=-0.0)
+    assert _plain_dict(plain) is plain
+    mixed = _plain_dict({"a": np.float64(0.1), "b": np.int64(3), "c": "x"})
+    assert mixed == {"a": 0.1, "b": 3, "c": "x"}
+    assert [type(v) for v in mixed.values()] == [float, int, str]
+    assert _plain_dict(None) == {} and _plain_dict({}) == {}
