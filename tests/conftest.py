@@ -19,18 +19,49 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
 
 
+def _installed_with_bytecode() -> bool:
+    """Whether the libraries came with their bytecode (pip compiles them on install; uv does not
+    by default): numpy's, pandas' and matplotlib's first modules have a current ``.pyc``."""
+    import importlib.util
+
+    for name in ("numpy", "pandas", "matplotlib"):
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            return False
+        try:
+            pyc = Path(importlib.util.cache_from_source(spec.origin))
+        except (NotImplementedError, ValueError):
+            return False
+        if not pyc.exists() or pyc.stat().st_mtime < Path(spec.origin).stat().st_mtime:
+            return False
+    return True
+
+
 def pytest_configure(config):
-    """Python children (every ``flapcli`` a test starts, the figure children, the pool workers,
-    xdist's workers) keep their bytecode in pytest's cache folder when the environment says
+    """The session's Python processes (xdist's workers, every ``flapcli`` a test starts, the
+    figure children, the pool workers) keep their bytecode when the environment says
     PYTHONDONTWRITEBYTECODE: otherwise each of them compiles flapcli's modules from source again
-    (and, in a venv installed without bytecode, numpy's and pandas'). Nothing is written into
-    the source tree; a user's own PYTHONPYCACHEPREFIX is kept."""
-    cache = getattr(config, "cache", None)  # None under -p no:cacheprovider
-    if cache is None or os.environ.get("PYTHONPYCACHEPREFIX"):
+    (about 0.3 s of CPU a process, and the suite starts about 150).
+
+    - Libraries installed with their bytecode (pip): the processes read it, and write flapcli's
+      and the tests' beside their sources (``__pycache__``, ignored by git, where numba's kernel
+      cache already is), as Python does by default.
+    - Libraries without it (uv's default): every process would compile numpy's and pandas'
+      again, so all bytecode goes under pytest's cache folder (PYTHONPYCACHEPREFIX).
+
+    A user's own PYTHONPYCACHEPREFIX is kept. Runs once, in the first process: the others
+    inherit the environment it leaves."""
+    if os.environ.get("PYTHONPYCACHEPREFIX"):
         return
-    if sys.flags.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"):
-        os.environ["PYTHONPYCACHEPREFIX"] = str(cache.mkdir("pycache"))
-        os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+    if not (sys.flags.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE")):
+        return
+    if not _installed_with_bytecode():
+        cache = getattr(config, "cache", None)  # None under -p no:cacheprovider
+        if cache is None:
+            return
+        os.environ["PYTHONPYCACHEPREFIX"] = sys.pycache_prefix = str(cache.mkdir("pycache"))
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+    sys.dont_write_bytecode = False  # this process's later imports, pytest's rewritten tests
 
 
 def _test_environment(monkeypatch, reports: Path) -> None:

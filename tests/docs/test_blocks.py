@@ -123,13 +123,12 @@ def test_yaml_blocks_validate(b, tmp_path):
     work = _scratch(tmp_path)
     path = work / "configs" / "docs_block.yaml"
     path.write_text(b.text)
-    out = subprocess.run(
-        [sys.executable, "-m", "flapcli", "validate", str(path)],
-        capture_output=True,
-        text=True,
-        env=_env(tmp_path),
-    )
-    assert out.returncode == 0, f"{b.name}: {out.stdout}{out.stderr}"
+    from typer.testing import CliRunner
+
+    from flapcli.cli import app
+
+    out = CliRunner().invoke(app, ["validate", str(path)])  # what `flapcli validate` says of it
+    assert out.exit_code == 0, f"{b.name}: {out.output}"
     shipped = re.search(r"`(configs/[\w.]+\.yaml)`:$", b.before)
     if shipped:  # shown as a shipped file: it is (part of) that file
         assert b.text in (ROOT / shipped.group(1)).read_text(), f"{b.name} is not {shipped.group(1)}"

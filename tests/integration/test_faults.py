@@ -10,6 +10,7 @@ import errno
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -185,15 +186,33 @@ def _grid_sweep(tmp_path, n=30) -> Path:
     return f
 
 
-def test_disk_full_sweep_resumes_to_the_byte_identical_result(tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def grid_run(tmp_path_factory):
+    """The grid sweep of :func:`_grid_sweep` run once to the end (about 3 s: 60 rows and 11
+    figures): its file and its finished folder, which no test changes (each copies it)."""
+    tmp = tmp_path_factory.mktemp("grid")
+    f = _grid_sweep(tmp)
+    done = tmp / "done"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(done), "--workers", "1"]).exit_code == 0
+    return f, done
+
+
+def _finished_sweep(grid_run, tmp_path, name="o") -> tuple[Path, Path]:
+    """The grid sweep's file and a copy of its finished folder, this test's own, as if the test
+    had run the sweep into ``tmp_path / name`` itself."""
+    f, done = grid_run
+    out = tmp_path / name
+    shutil.copytree(done, out)
+    return f, out
+
+
+def test_disk_full_sweep_resumes_to_the_byte_identical_result(tmp_path, monkeypatch, grid_run):
     """The third append hits a full disk, half written: the file is cut back to whole rows, the
     run says so (exit 2) and closes its manifest; with space again, --resume completes it to
     exactly the bytes of an uninterrupted run."""
     import flapcli.report.sweep as sweep_report
 
-    f = _grid_sweep(tmp_path)
-    full = tmp_path / "full"
-    assert runner.invoke(app, ["sweep", str(f), "--out", str(full), "--workers", "1"]).exit_code == 0
+    f, full = _finished_sweep(grid_run, tmp_path, "full")  # an uninterrupted run
     real_write = os.write
     calls = []
 
@@ -218,12 +237,10 @@ def test_disk_full_sweep_resumes_to_the_byte_identical_result(tmp_path, monkeypa
     assert (cut / "results.csv").read_bytes() == (full / "results.csv").read_bytes()
 
 
-def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
+def test_a_second_run_into_a_locked_folder_is_refused(tmp_path, grid_run):
     from flapcli.report.io import RunLock
 
-    f = _grid_sweep(tmp_path)
-    out = tmp_path / "o"
-    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    f, out = _finished_sweep(grid_run, tmp_path)
     before = (out / "results.csv").read_bytes()
     with RunLock(out):  # another run holds the folder
         res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
@@ -279,10 +296,8 @@ def test_two_concurrent_resumes_one_runs_the_other_is_refused(tmp_path):
     ],
     ids=["fake-row", "cut-row-inside", "no-header", "duplicate", "junk"],
 )
-def test_resume_refuses_rows_it_cannot_trust(tmp_path, damage, message):
-    f = _grid_sweep(tmp_path)
-    out = tmp_path / "o"
-    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+def test_resume_refuses_rows_it_cannot_trust(tmp_path, grid_run, damage, message):
+    f, out = _finished_sweep(grid_run, tmp_path)
     lines = (out / "results.csv").read_text().splitlines()
     (out / "results.csv").write_text("\n".join(damage(lines)) + "\n")
     res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
@@ -292,10 +307,8 @@ def test_resume_refuses_rows_it_cannot_trust(tmp_path, damage, message):
 
 
 @pytest.mark.parametrize("content", [b"", b"\x00\xff\xfe binary \x89PNG\r\n"], ids=["empty", "binary"])
-def test_resume_on_an_empty_or_binary_results_file(tmp_path, content):
-    f = _grid_sweep(tmp_path)
-    out = tmp_path / "o"
-    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+def test_resume_on_an_empty_or_binary_results_file(tmp_path, grid_run, content):
+    f, out = _finished_sweep(grid_run, tmp_path)
     (out / "results.csv").write_bytes(content)
     res = runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"])
     assert "Traceback" not in res.output
@@ -305,10 +318,8 @@ def test_resume_on_an_empty_or_binary_results_file(tmp_path, content):
         assert res.exit_code == 0 and len(pd.read_csv(out / "results.csv")) == 60
 
 
-def test_a_cut_last_line_is_dropped_and_resumed(tmp_path):
-    f = _grid_sweep(tmp_path)
-    full = tmp_path / "full"
-    assert runner.invoke(app, ["sweep", str(f), "--out", str(full), "--workers", "1"]).exit_code == 0
+def test_a_cut_last_line_is_dropped_and_resumed(tmp_path, grid_run):
+    f, full = _finished_sweep(grid_run, tmp_path, "full")
     cut = tmp_path / "cut"
     cut.mkdir()
     data = (full / "results.csv").read_bytes()

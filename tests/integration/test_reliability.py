@@ -9,6 +9,7 @@ a marker. Fault tests synchronise on events (workers appearing, a file), never o
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -484,13 +485,25 @@ def test_a_full_disk_while_an_optimisation_is_written_leaves_no_output_unmarked(
 
 
 # --------------------------------------------------------------------------- --resume reads safely
+@pytest.fixture(scope="module")
+def finished_sweep(tmp_path_factory):
+    """:func:`_sweep_file`'s sweep run once to the end: its file and its finished folder, which
+    no test changes (each copies it)."""
+    tmp = tmp_path_factory.mktemp("sweep")
+    f = _sweep_file(tmp)
+    assert _invoke(["sweep", str(f), "--out", str(tmp / "done"), "--workers", "1"]).exit_code == 0
+    return f, tmp / "done"
+
+
 @pytest.mark.parametrize("damage", ["fifo", "sparse-3GB", "nul-line", "nul-no-newline", "symlink"])
-def test_resume_refuses_a_results_file_it_cannot_trust_without_reading_it_whole(tmp_path, damage):
+def test_resume_refuses_a_results_file_it_cannot_trust_without_reading_it_whole(
+    tmp_path, finished_sweep, damage
+):
     """A FIFO hung the resume, 3 GB of NUL bytes were read whole and then truncated to nothing:
     each is refused in one line naming the file, and left as it was."""
-    f = _sweep_file(tmp_path)
+    f, done = finished_sweep
     out = tmp_path / "o"
-    assert _invoke(["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    shutil.copytree(done, out)  # this test's own finished run
     results = out / "results.csv"
     good = results.read_bytes()
     results.unlink()

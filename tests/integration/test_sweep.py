@@ -170,21 +170,30 @@ def _sweep_cmd(f, out, *extra):
     return [sys.executable, "-m", "flapcli.cli", "sweep", str(f), "--out", str(out), "--workers", "1", *extra]
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
-def test_killed_sweep_resumes_to_the_same_rows(tmp_path, sig):
-    """Each design flies a short hover (about a second of work), so when the first row is on
-    disk the sweep is seconds from its end: the signal lands midway on any machine."""
+@pytest.fixture(scope="module")
+def flown_sweep(tmp_path_factory):
+    """A sweep whose designs each fly a short hover (about a second of work a design), and its
+    uninterrupted run (a ``flapcli`` process, as the killed ones are), which no test changes."""
+    tmp = tmp_path_factory.mktemp("flown")
     f = _write(
-        tmp_path,
+        tmp,
         "design: grid\nparameters:\n  mass: {start: 84 mg, stop: 96 mg, num: 6}\n"
         "metrics: [derivatives, {fly: hover.yaml}]\n",
     )
-    (tmp_path / "hover.yaml").write_text(
+    (tmp / "hover.yaml").write_text(
         "vehicle: veh.yaml\nduration: 0.5 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
     )
-    full = tmp_path / "full"
+    full = tmp / "full"
     assert subprocess.run(_sweep_cmd(f, full), capture_output=True).returncode == 0
+    return f, full
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_sweep_resumes_to_the_same_rows(tmp_path, flown_sweep, sig):
+    """Each design flies a short hover (about a second of work), so when the first row is on
+    disk the sweep is seconds from its end: the signal lands midway on any machine."""
+    f, full = flown_sweep
     cut = tmp_path / "cut"
     proc = subprocess.Popen(_sweep_cmd(f, cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     res_csv = cut / "results.csv"
