@@ -445,7 +445,37 @@ def sweep_figure_plan(df, spec, stats=None) -> list[tuple[str, Callable[[], Any]
         plan.append(("main_effects", lambda: main_effects_figure(spec, ok, metrics), n * len(params)))
     else:
         plan.append(("scatter", lambda: scatter_grid_figure(spec, ok, metrics), n * len(params)))
-    return plan
+    return [(name, functools.partial(_at_saved_resolution, draw), w) for name, draw, w in plan]
+
+
+def _at_saved_resolution(draw: Callable[[], Any]):
+    """The figure ``draw()`` makes, at the resolution it is saved at (:data:`SWEEP_FIGURE_DPI`):
+    its layout's renderer then draws it (its texts measured once, not at 100 dpi for the
+    layout and again at 120 for the file)."""
+    fig = draw()
+    fig.set_dpi(SWEEP_FIGURE_DPI)
+    return fig
+
+
+#: The resolution of a sweep's PNG figures (dots per inch)
+SWEEP_FIGURE_DPI = 120
+
+
+def save_sweep_figures(folder: Path, plan, formats: tuple[str, ...] = ("png",)) -> list[str]:
+    """Draw the figures of ``plan`` (entries of :func:`sweep_figure_plan`) and write each into
+    ``folder`` atomically, one file per format; returns the names written. Each text is laid
+    out once per figure (:func:`flapcli.report.figures.text_layouts_once`: the same files)."""
+    from .figures import close, text_layouts_once
+    from .io import atomic_savefig
+
+    names: list[str] = []
+    with text_layouts_once() as forget:
+        for name, draw, _ in plan:
+            fig = draw()
+            names += atomic_savefig(Path(folder) / f"{name}.png", fig, formats, dpi=SWEEP_FIGURE_DPI)
+            close(fig)
+            forget()
+    return names
 
 
 def line_figure(spec, ok, metrics):

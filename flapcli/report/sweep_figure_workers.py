@@ -205,16 +205,9 @@ def _fork_share(plan, part: list[int], folder: Path, formats) -> tuple[int, int]
 
 
 def _draw(plan, part: list[int], folder: Path, formats) -> list[str]:
-    from .figures import close
-    from .io import atomic_savefig
+    from .sweep import save_sweep_figures
 
-    names: list[str] = []
-    for i in part:
-        name, draw, _ = plan[i]
-        fig = draw()
-        names += atomic_savefig(folder / f"{name}.png", fig, formats)
-        close(fig)
-    return names
+    return save_sweep_figures(folder, [plan[i] for i in part], formats)
 
 
 def _error(exc: Exception) -> dict:

@@ -25,14 +25,13 @@ from . import sweep as sweep_report
 from .io import (
     Manifest,
     RunLock,
-    atomic_savefig,
     atomic_write_csv,
     atomic_write_json,
     clear_run,
     read_manifest,
     to_json,
 )
-from .sweep import ResultsCSV, plotted_metrics, sweep_figures
+from .sweep import ResultsCSV, plotted_metrics, save_sweep_figures, sweep_figure_plan
 from .sweep_figure_workers import SweepFigureWorkers
 
 
@@ -286,11 +285,7 @@ def _run(
     if drawing:
         drawers.wait()
     else:
-        from .figures import close
-
-        for name, fig in sweep_figures(df, spec, stats):
-            atomic_savefig(folder / f"{name}.png", fig, formats)
-            close(fig)
+        save_sweep_figures(folder, sweep_figure_plan(df, spec, stats), formats)
     manifest.data["timings_s"]["figures"] = time.perf_counter() - t_figures
     manifest.finish("complete")
     all_invalid = None

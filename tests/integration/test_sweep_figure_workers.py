@@ -35,7 +35,6 @@ RUN = """
 import json, sys
 import flapcli.report.io as io
 import flapcli.report.sweep_figure_workers as w
-import flapcli.report.sweep_job as job
 record, fail = sys.argv[1], sys.argv[2]
 sys.argv = ["flapcli", *sys.argv[3:]]
 seen = []
@@ -51,7 +50,7 @@ if fail:
         if path.stem == fail:
             raise io.OutputError(f"{path}: no space left on device")
         return save(path, *a, **k)
-    io.atomic_savefig = job.atomic_savefig = refuse  # where each process looks it up
+    io.atomic_savefig = refuse  # inherited by the forked figure processes
 from flapcli.cli import app
 from flapcli.cli_support import run_app
 code = run_app(app)

@@ -146,11 +146,10 @@ def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatc
     from flapcli.report.derivatives import write_derivatives
     from flapcli.report.figures import plt
     from flapcli.report.flight import draw_flight_figures, figure_data
-    from flapcli.report.io import atomic_savefig
     from flapcli.report.optimize import write_optimize_report
     from flapcli.report.rank import write_rank
     from flapcli.report.sensitivity import write_sensitivity_report
-    from flapcli.report.sweep import sweep_figures
+    from flapcli.report.sweep import save_sweep_figures, sweep_figure_plan
 
     d, f = results["DerivativesResult"], results["FlightResult"]
     cli = tmp_path / "cli"
@@ -161,8 +160,7 @@ def test_plot_draws_the_figures_the_commands_write(results, tmp_path, monkeypatc
     write_sensitivity_report(cli, results["SobolResult"])
     write_optimize_report(cli, results["OptimizeResult"])
     sw = results["SweepResult"]
-    for name, fig in sweep_figures(sw.table, sw.spec, sw.statistics):  # as the sweep job saves them
-        atomic_savefig(cli / f"{name}.png", fig)
+    save_sweep_figures(cli, sweep_figure_plan(sw.table, sw.spec, sw.statistics))  # as the sweep job does
     helpers = {
         plot.derivatives: d,
         plot.rank: results["RankResult"],
