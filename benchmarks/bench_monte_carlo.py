@@ -114,7 +114,7 @@ def main() -> None:
     for mode, runs in (("per-design", walls), ("nominal", nominal)):
         for w, (t, s) in runs.items():
             tm = s["timings"]
-            figs = tm.get("figures", float("nan"))
+            figs = tm.get("report", float("nan"))
             other = tm["total"] - tm["evaluation"] - figs
             print(
                 f"  {mode}, --workers {w} (its best run, load {s['load']:.1f} at its start): CPU of the "

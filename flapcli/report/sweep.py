@@ -573,6 +573,10 @@ def scatter_grid_figure(spec, ok, metrics):
 
 
 def _stat(stats, q: str) -> dict:
+    """The row of quantity ``q`` of :func:`flapcli.study.sweep.sample_statistics`' table (or
+    of its records, as the summary holds them)."""
+    if isinstance(stats, list):
+        return next(r for r in stats if r["quantity"] == q)
     return stats[stats["quantity"] == q].iloc[0].to_dict()
 
 
@@ -781,7 +785,8 @@ def extremes_rows(spec, summary: dict, metrics: list[str]) -> list[tuple[str, st
 
 
 def statistics_rows(spec, stats, metrics: list[str]) -> list[tuple[str, ...]]:
-    """(metric [unit], mean, sigma, 5 %, 50 %, 95 %) of the drawn metrics, in display units."""
+    """(metric [unit], mean, sigma, 5 %, 50 %, 95 %) of the drawn metrics, in display units
+    (``stats``: the statistics table, or the summary's records of it)."""
     rows = []
     for m in metrics:
         st = _stat(stats, m)

@@ -1,16 +1,18 @@
-"""A sweep's figures drawn by child processes, in parallel with each other and with the rest
-of the sweep's report.
+"""A sweep's report (statistics.csv, summary.json, the figures) written by child processes,
+its figures drawn in parallel with each other and with the tables.
 
-:class:`SweepFigureWorkers` forks one child when the sweep starts. It loads the plotting stack
-(pandas, matplotlib: about a second of CPU) while the sweep designs and flies, on another CPU,
-then waits for the finished table. Given it (:meth:`SweepFigureWorkers.draw`), it forks a
-sibling per further share of the figures (they share its loaded stack), draws its own share,
-and reports the files written. The figures are those :func:`flapcli.report.sweep.sweep_figures`
-draws in this process, drawn by the same code from the same table, written atomically.
+:class:`SweepFigureWorkers` forks one child when the sweep starts. It loads the reporting
+stack (pandas, matplotlib: about a second of CPU) while the sweep designs and flies, on another
+CPU, then waits. Given the finished run (:meth:`SweepFigureWorkers.report`) it reads
+results.csv and writes the report (:func:`flapcli.report.sweep_job.write_report`, the code
+flapcli's own process runs otherwise), with a sibling forked per further share of the
+figures (they share its loaded stack and the table), and hands the summary back. flapcli's
+process then never loads pandas or matplotlib for the report.
 
-Only where a fork is safe (Linux, no other thread running in this process); elsewhere, or
-with ``FLAPCLI_FIGURE_PROCESSES=0``, the caller draws them itself. Each child ignores Ctrl-C,
-dies with the process it was forked from, and leaves without running its exit code.
+Only where a fork is safe (Linux, no other thread running in this process); elsewhere, with
+``FLAPCLI_FIGURE_PROCESSES=0``, or when the child is gone, flapcli's process writes the report
+itself. Each child ignores Ctrl-C, dies with the process it was forked from, and leaves
+without running its exit code.
 """
 
 from __future__ import annotations
@@ -79,43 +81,38 @@ class SweepFigureWorkers:
     def alive(self) -> bool:
         return self.pid is not None
 
-    def send(self, folder: Path, df, spec, stats, formats: tuple[str, ...]) -> bool:
-        """Hand the finished table to the child, which starts drawing; False (the child
-        stopped) when it cannot take it: the caller draws the figures itself."""
-        if self.pid is None:
-            return False
-        try:
-            data = pickle.dumps((str(folder), df, spec, stats, tuple(formats)), protocol=5)
-        except (pickle.PicklingError, TypeError, AttributeError):
-            self.cancel()
-            return False
-        try:
-            _write_all(self._data_w, len(data).to_bytes(8, "little") + data)
-        except OSError:
-            self.cancel()
-            return False
-        finally:
-            os.close(self._data_w)
-            self._data_w = -1
-        return True
-
-    def wait(self) -> list[str]:
-        """The names of the files the figure processes wrote, once they have all finished.
+    def report(self, spec, folder: Path, results: Path, run: dict, formats: tuple[str, ...]) -> dict | None:
+        """The report of the finished run written by the child (what
+        :func:`flapcli.report.sweep_job.write_report` returns), or None when the child cannot
+        write it (it is gone): the caller then writes it itself.
 
         Raises
         ------
-        OutputError
-            When a figure could not be written (the disk refused it).
-        RuntimeError
-            When drawing failed, with what went wrong.
+        Exception
+            What writing the report raised in the child (an :class:`OutputError` when a file
+            could not be written).
         """
-        assert self.pid is not None
+        if self.pid is None:
+            return None
+        try:
+            data = pickle.dumps((spec, str(folder), str(results), run, tuple(formats)), protocol=5)
+            _write_all(self._data_w, len(data).to_bytes(8, "little") + data)
+        except (OSError, pickle.PicklingError, TypeError, AttributeError):
+            self.cancel()
+            return None
+        os.close(self._data_w)
+        self._data_w = -1
         raw = _read_all(self._report_r)
         os.close(self._report_r)
         self._report_r = -1
-        _, status = os.waitpid(self.pid, 0)
+        os.waitpid(self.pid, 0)
         self.pid = None
-        return _report(raw, status)
+        if not raw:
+            return None  # it died (killed): nothing it wrote is partial, the caller writes it all
+        out = pickle.loads(raw)
+        if "error" in out:
+            raise out["error"]
+        return out["report"]
 
     def cancel(self) -> None:
         """Stop the child (and the siblings it forked: they die with it); nothing it has not
@@ -138,46 +135,76 @@ class SweepFigureWorkers:
 
 
 def _child(parent: int, data_r: int, report_w: int, processes: int) -> int:
-    """The forked child: load the plotting stack, wait for the table, draw a share of the
-    figures and have siblings draw the other shares, report."""
+    """The forked child: load the reporting stack, wait for the finished run, write its report
+    (a share of the figures drawn by siblings), hand it back."""
     from ..procs import die_with_parent
 
     null = os.open(os.devnull, os.O_RDWR)  # stdin and stdout are the sweep's (--json prints there)
     os.dup2(null, 0)
     os.dup2(null, 1)
     die_with_parent(parent)
-    import pandas  # noqa: F401 - the table's library, loaded before it comes
+    import pandas  # noqa: F401 - loaded while the sweep runs
 
-    from . import figures  # noqa: F401 - matplotlib, loaded while the sweep runs
-    from .sweep import sweep_figure_plan
+    from . import figures  # noqa: F401 - matplotlib
+    from .sweep_job import write_report
 
-    # its length, then the table (worker processes forked from the sweep later hold the pipe's
+    # its length, then the run (worker processes forked from the sweep later hold the pipe's
     # write end too: the end of the data is its length, not the pipe's end)
     head = _read_exact(data_r, 8)
     data = _read_exact(data_r, int.from_bytes(head, "little")) if len(head) == 8 else b""
     os.close(data_r)
     if not data:
-        return 0  # cancelled (or the sweep died): nothing to draw
-    folder, df, spec, stats, formats = pickle.loads(data)
-    plan = sweep_figure_plan(df, spec, stats)
-    parts = shares([w for _, _, w in plan], processes)
-    siblings = [_fork_share(plan, part, Path(folder), formats) for part in parts[1:]]
+        return 0  # cancelled (or the sweep died): nothing to write
+    spec, folder, results, run, formats = pickle.loads(data)
+    out: dict
     try:
-        report = {"figures": _draw(plan, parts[0] if parts else [], Path(folder), formats)}
-    except Exception as exc:  # noqa: BLE001 - reported to the sweep, which raises it
-        report = _error(exc)
-    for pid, r in siblings:
-        raw_s = _read_all(r)
-        os.close(r)
-        _, status = os.waitpid(pid, 0)
-        if "error" in report:
-            continue
-        try:
-            report["figures"] += _report(raw_s, status)
-        except Exception as exc:  # noqa: BLE001
-            report = _error(exc)
-    _write_all(report_w, json.dumps(report).encode())
+        shared = _shared_figures(spec, Path(folder), formats, processes)
+        out = {"report": write_report(spec, Path(folder), Path(results), run, formats, shared)}
+    except Exception as exc:  # noqa: BLE001 - raised again by the sweep's process
+        out = {"error": exc}
+    try:
+        payload = pickle.dumps(out, protocol=5)
+        pickle.loads(payload)  # an exception that cannot be rebuilt there is sent as its message
+    except Exception:  # noqa: BLE001
+        exc = out.get("error")
+        err = RuntimeError((str(exc) or type(exc).__name__) if exc is not None else "the report")
+        payload = pickle.dumps({"error": err}, protocol=5)
+    _write_all(report_w, payload)
     return 0
+
+
+def _shared_figures(spec, folder: Path, formats, processes: int):
+    """``write_report``'s ``figures``: the figures shared out among this process and siblings
+    forked from it once the table is read (a share each, the heaviest first to the least
+    loaded); the function it returns draws this process's share and waits for the others."""
+    from .sweep import save_sweep_figures, sweep_figure_plan
+
+    def start(df, stats):
+        plan = sweep_figure_plan(df, spec, stats)
+        parts = shares([w for _, _, w in plan], processes)
+        siblings = [_fork_share(plan, part, folder, formats) for part in parts[1:]]
+
+        def finish() -> list[str]:
+            names: list[str] = []
+            errors: list[Exception] = []
+            try:
+                names += save_sweep_figures(folder, [plan[i] for i in parts[0]] if parts else [], formats)
+            finally:
+                for pid, r in siblings:
+                    raw = _read_all(r)
+                    os.close(r)
+                    _, status = os.waitpid(pid, 0)
+                    try:
+                        names += _sibling_report(raw, status)
+                    except Exception as exc:  # noqa: BLE001 - the first is raised once all are done
+                        errors.append(exc)
+            if errors:
+                raise errors[0]
+            return names
+
+        return finish
+
+    return start
 
 
 def _fork_share(plan, part: list[int], folder: Path, formats) -> tuple[int, int]:
@@ -195,7 +222,9 @@ def _fork_share(plan, part: list[int], folder: Path, formats) -> tuple[int, int]
 
         die_with_parent(os.getppid())  # with the child it was forked from
         try:
-            report = {"figures": _draw(plan, part, folder, formats)}
+            from .sweep import save_sweep_figures
+
+            report = {"figures": save_sweep_figures(folder, [plan[i] for i in part], formats)}
         except Exception as exc:  # noqa: BLE001
             report = _error(exc)
         _write_all(w, json.dumps(report).encode())
@@ -204,17 +233,11 @@ def _fork_share(plan, part: list[int], folder: Path, formats) -> tuple[int, int]
         os._exit(code)
 
 
-def _draw(plan, part: list[int], folder: Path, formats) -> list[str]:
-    from .sweep import save_sweep_figures
-
-    return save_sweep_figures(folder, [plan[i] for i in part], formats)
-
-
 def _error(exc: Exception) -> dict:
     return {"error": str(exc) or type(exc).__name__, "output": isinstance(exc, OutputError)}
 
 
-def _report(raw: bytes, status: int) -> list[str]:
+def _sibling_report(raw: bytes, status: int) -> list[str]:
     try:
         report = json.loads(raw.decode() or "{}")
     except ValueError:

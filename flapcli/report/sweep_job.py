@@ -172,19 +172,18 @@ def run_sweep_job(
             drawers.cancel()  # nothing left running (a no-op once it has reported)
 
 
-def preload_reporting(figures: bool = True) -> None:
+def preload_reporting() -> None:
     """Import what the summary and figures need (pandas, matplotlib: 0.6 s) in a background
     thread while the workers fly, which leaves the parent idle. Only once the local workers
     have started (they are forked: a fork while a thread holds the import lock could deadlock
-    a child). ``figures`` false: pandas only (figure processes draw the figures)."""
+    a child)."""
     import threading
 
     def load() -> None:
         try:
             import pandas  # noqa: F401
 
-            if figures:
-                from . import figures as _  # noqa: F401 - matplotlib
+            from . import figures  # noqa: F401 - matplotlib
         except Exception:  # noqa: BLE001 - only a head start; the real import reports errors
             pass
 
@@ -197,11 +196,11 @@ def _run(
     pending, n_pending = pending
     csvw = ResultsCSV(results, cols)
     # a flight sweep's parent preloads the reporting stack while the flights run: at once in
-    # this process, else once the first result says the (forked) workers have all started
-    # (only pandas when figure processes draw the figures)
-    preload = "fly" in spec.metrics and not dask
+    # this process, else once the first result says the (forked) workers have all started;
+    # not when the figure process writes the report (it has the stack loaded)
+    preload = "fly" in spec.metrics and not dask and not drawers.alive
     if preload and workers <= 1:
-        preload_reporting(not drawers.alive)
+        preload_reporting()
         preload = False
     t0 = time.time()
     done = [0]
@@ -211,7 +210,7 @@ def _run(
         def count(n):
             nonlocal preload
             if preload:
-                preload_reporting(not drawers.alive)
+                preload_reporting()
                 preload = False
             done[0] += n
             update(done[0])
@@ -235,35 +234,72 @@ def _run(
         manifest.finish("interrupted", partial=True, reason="interrupted (Ctrl-C or SIGTERM)")
         return SweepOutcome("interrupted", folder, results, done[0], n_pending)
     csvw.finalize_sorted()
-    total = manifest.data["designs_total"]
-    large = None
-    if total > sweep_report.LARGE_RESULTS_ROWS and spec.design != "sobol":
+    run = {
+        "elapsed": elapsed,
+        "workers": workers,
+        "dask": dask,
+        "evaluated": done[0],
+        "total": manifest.data["designs_total"],
+        "timings": dict(manifest.data["timings_s"]),
+    }
+    # the figure process reads the results and writes the tables and figures (it has pandas
+    # and matplotlib loaded); else this process does
+    t_report = time.perf_counter()
+    report = drawers.report(spec, folder, results, run, formats)
+    if report is None:
+        report = write_report(spec, folder, results, run, formats)
+    manifest.data["timings_s"]["report"] = time.perf_counter() - t_report
+    manifest.data["notes"].extend(report["notes"])
+    manifest.finish("complete")
+    all_invalid = report["all_invalid"]
+    if report["invalid_note"]:
+        manifest.data["notes"].append(report["invalid_note"])
+        manifest.write()
+    return SweepOutcome("complete", folder, results, done[0], n_pending, report["summary"], all_invalid)
+
+
+def write_report(spec, folder: Path, results: Path, run: dict, formats=("png",), figures=None) -> dict:
+    """What follows a finished evaluation: results.csv read (in chunks for a large sweep),
+    statistics.csv, summary.json, the Sobol' report and the figures written into ``folder``.
+    ``run``: the evaluation's ``elapsed`` seconds, ``workers``, ``dask``, designs ``evaluated``,
+    their ``total`` and its ``timings``. ``figures(df, stats)``, when given, starts drawing the
+    figures elsewhere and returns a function that waits for them (default: drawn here, last).
+
+    Returns
+    -------
+    dict
+        ``summary`` (summary.json's content), ``notes`` for the manifest, ``all_invalid`` (the
+        first design's reason when every design is invalid) and ``invalid_note`` (the note
+        that says so, added once the manifest is finished).
+    """
+    elapsed, workers, dask, evaluated = run["elapsed"], run["workers"], run["dask"], run["evaluated"]
+    large, notes = None, []
+    if run["total"] > sweep_report.LARGE_RESULTS_ROWS and spec.design != "sobol":
         # read in chunks: the summary over every design, figures and statistics of a subsample
-        sub, rows, counts, best_worst, first_reason = sweep_report.large_results(results, spec, total)
-        res = SweepResult(spec, sub, elapsed, workers, dask, done[0])
+        sub, rows, counts, best_worst, first_reason = sweep_report.large_results(results, spec, run["total"])
+        res = SweepResult(spec, sub, elapsed, workers, dask, evaluated)
         large = {
             "designs": rows,
             "status_counts": counts,
             "best_worst": jsonable(best_worst),
             "subsample": {"designs": len(sub), "seed": 0, "used_for": "figures and statistics"},
         }
-        manifest.data["notes"].append(
+        notes.append(
             f"{rows:,} designs: figures and statistics from a random subsample of {len(sub):,} (seed 0); "
             "smallest and largest over every design"
         )
     else:
-        res = SweepResult(spec, ResultsCSV.read(results), elapsed, workers, dask, done[0])
+        res = SweepResult(spec, ResultsCSV.read(results), elapsed, workers, dask, evaluated)
     df = res.table
     plotted, constant = plotted_metrics(spec, df)
     stats = res.statistics
-    # the figure processes draw while this one writes the tables (else it draws them below)
-    t_figures = time.perf_counter()
-    drawing = drawers.send(folder, df, spec, stats, formats)
-    flights = (
-        flight_summary(spec, df, done[0], elapsed, manifest.data["timings_s"])
-        if "fly" in spec.metrics
-        else {}
-    )
+    if figures is None:
+
+        def figures(df, stats):
+            return lambda: save_sweep_figures(folder, sweep_figure_plan(df, spec, stats), formats)
+
+    finish = figures(df, stats)  # the figure processes draw while this one writes the tables
+    flights = flight_summary(spec, df, evaluated, elapsed, run["timings"]) if "fly" in spec.metrics else {}
     if stats is not None:
         if flights:
             stats = _with_fractions(stats, flights["fly_status_fractions"], flights["flights"])
@@ -282,21 +318,15 @@ def _run(
     if spec.design == "sobol":
         summary["sensitivity"] = _sensitivity(res, folder, formats)
     atomic_write_json(folder / "summary.json", summary)
-    if drawing:
-        drawers.wait()
-    else:
-        save_sweep_figures(folder, sweep_figure_plan(df, spec, stats), formats)
-    manifest.data["timings_s"]["figures"] = time.perf_counter() - t_figures
-    manifest.finish("complete")
-    all_invalid = None
+    finish()
+    all_invalid = invalid_note = None
     if large is not None:
         if set(large["status_counts"]) == {"invalid"}:
             all_invalid = str(first_reason)
     elif len(df) and bool((df["status"] == "invalid").all()):
         all_invalid = str(df["reason"].iloc[0])
-        manifest.data["notes"].append(f"every design is invalid (the first: {all_invalid})"[:300])
-        manifest.write()
-    return SweepOutcome("complete", folder, results, done[0], n_pending, summary, all_invalid)
+        invalid_note = f"every design is invalid (the first: {all_invalid})"[:300]
+    return {"summary": summary, "notes": notes, "all_invalid": all_invalid, "invalid_note": invalid_note}
 
 
 #: fly_status values whose share of the flights a flight sweep reports (others are counted too)

@@ -492,9 +492,7 @@ def sweep(spec, res, json_: bool) -> int:
         for p in spec.parameters
     )
     if "statistics" in summary:
-        import pandas as pd
-
-        stats = pd.DataFrame(summary["statistics"])
+        stats = summary["statistics"]  # its records: no pandas to load for them
         t = table(f"statistics over the {summary['status_counts'].get('ok', 0)} designs with status ok")
         for c in ("metric", "mean", "sigma", "5 %", "50 %", "95 %"):
             t.add_column(c, justify="left" if c == "metric" else "right", no_wrap=True)

@@ -1,6 +1,6 @@
-"""A sweep's figures drawn by forked figure processes (flapcli.report.sweep_figure_workers): the
-same files, byte for byte, as flapcli's own process draws; a failure in them fails the sweep as
-it would in flapcli's process; a cancelled child is gone.
+"""A sweep's report written by forked processes (flapcli.report.sweep_figure_workers): the same
+files, byte for byte, and the same summary as flapcli's own process writes; a failure in them
+fails the sweep as it would in flapcli's process; a cancelled child is gone.
 
 The children are started from fresh Python processes: the test process may run other threads
 (xdist's), and no figure process is forked then."""
@@ -29,8 +29,8 @@ BODY = (
     "metrics: [derivatives, power]\n"
 )
 
-# runs flapcli's command line in a fresh process, recording whether the figure processes took
-# the table; an optional patch makes writing one figure fail as a full disk would
+# runs flapcli's command line in a fresh process, recording whether the figure processes wrote
+# the report; an optional patch makes writing one figure fail as a full disk would
 RUN = """
 import json, sys
 import flapcli.report.io as io
@@ -38,12 +38,11 @@ import flapcli.report.sweep_figure_workers as w
 record, fail = sys.argv[1], sys.argv[2]
 sys.argv = ["flapcli", *sys.argv[3:]]
 seen = []
-send = w.SweepFigureWorkers.send
+report = w.SweepFigureWorkers.report
 def spy(self, *a):
-    ok = send(self, *a)
-    seen.append(ok)
-    return ok
-w.SweepFigureWorkers.send = spy
+    seen.append(self.alive)
+    return report(self, *a)
+w.SweepFigureWorkers.report = spy
 if fail:
     save = io.atomic_savefig
     def refuse(path, *a, **k):
@@ -96,22 +95,26 @@ def test_figure_processes_write_the_same_files_as_flapcli_itself(tmp_path, proce
     theirs = tmp_path / "children"
     done, seen = _fresh(tmp_path, processes, theirs)
     assert done.returncode == 0, done.stderr
-    assert seen == [True]  # the figure processes took the table and drew
+    assert seen == [True]  # the figure processes wrote the report
     pngs = sorted(p.name for p in mine.glob("*.png"))
     assert pngs == ["correlations.png", "histograms.png", "scatter.png"]
     assert sorted(p.name for p in theirs.glob("*.png")) == pngs
     for name in [*pngs, "results.csv", "statistics.csv"]:
         assert (theirs / name).read_bytes() == (mine / name).read_bytes(), name
+    summaries = [json.loads((d / "summary.json").read_text()) for d in (mine, theirs)]
+    for s in summaries:  # this run's own
+        del s["elapsed_s"], s["designs_per_second"], s["results"]
+    assert summaries[0] == summaries[1]
     man = json.loads((theirs / "manifest.json").read_text())
     assert man["status"] == "complete" and set(pngs) <= set(man["files"])
-    assert man["timings_s"]["figures"] > 0
+    assert man["timings_s"]["report"] > 0
 
 
 @pytest.mark.parametrize("processes", ["0", "2"])
 def test_a_figure_the_disk_refuses_fails_the_sweep_wherever_it_is_drawn(tmp_path, processes):
     out = tmp_path / "o"
     res, seen = _fresh(tmp_path, processes, out, fail="scatter")
-    assert seen == [processes != "0"]  # drawn (and refused) by the figure processes, or here
+    assert seen == [processes != "0"]  # written (and refused) by the figure processes, or here
     assert res.returncode == 2, (res.returncode, res.stderr)  # an output error: exit status 2
     lines = [ln for ln in res.stderr.strip().splitlines() if "outside this file's folder" not in ln]
     assert len(lines) == 1 and "scatter.png: no space left on device" in lines[0], res.stderr
@@ -134,7 +137,7 @@ try:
     print("still there")
 except ProcessLookupError:
     print("gone")
-assert not w.alive and w.send("x", None, None, None, ("png",)) is False  # the caller draws
+assert not w.alive and w.report(None, "x", "x", {}, ("png",)) is None  # the caller writes it
 none = SweepFigureWorkers(0)
 print("none" if not none.alive else "forked")
 """
