@@ -89,6 +89,10 @@ def paper_mission() -> float:
             res = fly(m, controller=build_controller(m))
             best = min(best, res.wall_time)
             best_share = max(best_share, spent[0] / spent[1])
+        # one more flight, not among the best of 3 (its timers cost): what the loop's Python does
+        # between the kernel's returns, the per-wingbeat control law (the controller's command,
+        # its compiled law included) apart from the rest (the flight loop's bookkeeping)
+        split = _python_split(m, spent)
     finally:
         sim.fly_events, sim.Flight._loop = kernel, loop
     err = res.controller_summary["max_position_error_m"] * 1e3
@@ -101,7 +105,44 @@ def paper_mission() -> float:
         f"{best_share:.0%}, i.e. the loop runs at {best_share:.0%} of its kernel limit "
         f"({m.duration / best / best_share:.1f}x real time); target >= 80 %"
     )
+    law, rest, returns = split
+    print(
+        f"  the loop's Python between kernel returns ({returns} returns, CPU, a fourth flight): "
+        f"control law {law:.3f} s, loop bookkeeping {rest:.3f} s "
+        f"({law / returns * 1e6:.1f} and {rest / returns * 1e6:.1f} us a return)"
+    )
     return m.duration / best / best_share
+
+
+def _python_split(m, spent) -> tuple[float, float, int]:
+    """CPU seconds of the controller's command (the control law) and of the rest of the loop's
+    Python, and the kernel's returns, in one flight of ``m`` (its controller designed first,
+    outside the timing; the kernel and loop timers of :func:`paper_mission` in place)."""
+    import flapcli.sim as sim
+    from flapcli.control.wingbeat import WingbeatController
+    from flapcli.fly_mission import build_controller, fly
+
+    command, kernel = WingbeatController.command, sim.fly_events
+    law, returns = [0.0], [0]
+
+    def timed_command(self, ctx):
+        t0 = time.thread_time()
+        out = command(self, ctx)
+        law[0] += time.thread_time() - t0
+        return out
+
+    def counted(*args):
+        returns[0] += 1
+        return kernel(*args)
+
+    ctl = build_controller(m)
+    WingbeatController.command, sim.fly_events = timed_command, counted
+    spent[:] = [0.0, 0.0]
+    try:
+        fly(m, controller=ctl)
+    finally:
+        WingbeatController.command, sim.fly_events = command, kernel
+    return law[0], spent[1] - spent[0] - law[0], returns[0]
 
 
 def end_to_end(limit: float, runs: int = 3) -> None:
