@@ -125,6 +125,24 @@ def die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+def other_threads() -> list:
+    """The threads running beside this one, but for the progress bar's refresh (rich's: it only
+    redraws the bar on the terminal, which a forked child never touches)."""
+    import threading
+
+    me = threading.current_thread()
+    others = [t for t in threading.enumerate() if t is not me and t.is_alive()]
+    return [t for t in others if type(t).__name__ != "_RefreshThread"]
+
+
+def fork_is_safe() -> bool:
+    """Whether this process may fork a child that goes on running Python: on Linux (macOS's
+    system libraries are not fork-safe once loaded; Windows has no fork), with no other thread
+    running (:func:`other_threads`: one that holds a lock at the fork leaves the child holding
+    it for ever)."""
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and not other_threads()
+
+
 def usable_cpus() -> int:
     """The CPUs this process may run on (its affinity where the OS tells it, else all)."""
     try:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..aero.models import AERO_MODELS
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
-from .tables import TABLE_FORMATS, TableWriter, records_to_columns, write_table
+from .tables import TABLE_FORMATS, records_to_columns, table_writer, write_table
 
 #: the figures every flight draws (:data:`flapcli.report.flight_figures.FIGURES`, named here
 #: so that listing them imports no matplotlib)
@@ -96,13 +96,18 @@ def write_flight_tables(folder: Path, res, table_format: str = "csv", history: b
         write_table(folder / "controls.parquet", records_to_columns(records), table_format)
 
 
-def history_sink(path: Path, table_format: str, controller=None):
-    """A :class:`TableWriter` for ``timeseries``, and the sink that writes the flight loop's
-    recorded rows into it (the commanded flight beside them, when ``controller`` has
-    ``commanded``), chunk by chunk as the flight goes."""
+def history_sink(
+    path: Path, table_format: str, controller=None, partial: bool = True, fork: bool | None = None
+):
+    """A table writer for ``timeseries`` (:func:`~flapcli.report.tables.table_writer`: with
+    ``fork``, by default where a fork is safe, a forked process formats and writes the rows
+    beside the flight), and the sink that hands it the flight loop's recorded rows (the
+    commanded flight beside them, when ``controller`` has ``commanded``), chunk by chunk as the
+    flight goes. ``partial``: the file is written as ``<name>.partial`` until committed (kept
+    if the run fails), else hidden."""
     from ..sim import rows_to_columns
 
-    writer = TableWriter(path, table_format, partial=True)
+    writer = table_writer(path, table_format, partial=partial, fork=fork)
     commanded = getattr(controller, "commanded", None)
     measured = getattr(controller, "measured", None)  # behind sensors: what it read
 
@@ -157,6 +162,7 @@ def write_flight(
     table_format: str = "csv",
     history: bool = True,
     figures=None,
+    streamed=None,
 ) -> dict:
     """Tables (:func:`write_flight_tables`), summary.json and figures; returns the summary.
 
@@ -164,7 +170,9 @@ def write_flight(
     the figures (``figures``: drawing them, or waiting for ``figures``, a started
     :class:`~flapcli.report.figure_worker.FigureWorker` that draws them in parallel with the
     tables); ``power`` (:func:`flight_power_summary`) joins the summary; ``mission`` gives the
-    figures their name and waypoints; ``formats`` the figure formats.
+    figures their name and waypoints; ``formats`` the figure formats; ``streamed``: the writer
+    the history streamed into during the flight (:func:`history_sink`), committed here after
+    the other tables, while the figures are drawn.
     """
     import time
 
@@ -177,6 +185,8 @@ def write_flight(
         write_flight_tables(folder, res, table_format, history)
         summary = flight_summary(res, power)
         atomic_write_json(folder / "summary.json", summary)
+        if streamed is not None:
+            streamed.commit()
     except BaseException:
         if drawing:
             figures.cancel()

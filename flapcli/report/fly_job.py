@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..config import mission_to_dict
 from ..errors import StopFlag, stop_requests
-from ..procs import start_numba_without_scipy
+from ..procs import fork_is_safe, start_numba_without_scipy
 from .io import run_folder
 from .tables import TABLE_FORMATS
 
@@ -139,6 +139,12 @@ def run_fly_job(
                     "rows_expected": rows,
                     "kept_every": keep_every,
                 }
+            elif table_format == "csv" and fork_is_safe():
+                # a forked process formats the history as it is recorded, beside the flight
+                # (on a CPU the figure children leave idle), instead of this one after it: the
+                # same file, the same rows kept in memory
+                path = folder / "timeseries.csv"
+                writer, sink = history_sink(path, "csv", controller, partial=False, fork=True)
             _stage(manifest, "flying")
             res = fly(
                 mission,
@@ -155,9 +161,6 @@ def run_fly_job(
             t1 = time.perf_counter()
             power = flight_power_summary(mission.vehicle, res)
             manifest.data["timings_s"]["aero_power"] = time.perf_counter() - t1
-            if writer is not None:
-                writer.commit()
-                manifest.data["history"]["rows_written"] = writer.rows
             summary = write_flight(
                 folder,
                 res,
@@ -168,7 +171,10 @@ def run_fly_job(
                 table_format,
                 history=writer is None,
                 figures=worker,
+                streamed=writer,
             )
+            if "history" in manifest.data:
+                manifest.data["history"]["rows_written"] = writer.rows
         except BaseException:
             if writer is not None:  # keep the streamed history as timeseries.*.partial
                 writer.abort(keep=True)

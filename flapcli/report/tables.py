@@ -183,6 +183,191 @@ class TableWriter:
             self.abort()
 
 
+class ForkedTableWriter:
+    """A :class:`TableWriter` run by a process forked from this one, so that the formatting of
+    the chunks (most of a table's cost) runs beside this process's own work: a flight streams
+    its history into it as it flies. The same arguments, methods and file as
+    :class:`TableWriter`'s: the file is opened here (an error is raised here), :meth:`write`
+    hands the chunk to a thread that sends it down a pipe and returns at once (unless the
+    writing process is :data:`BACKLOG` chunks behind), :meth:`commit` waits for that process
+    to write the rest and rename the file into place, and raises what it could not write.
+
+    The process closes every descriptor it inherited but its pipes and its file (a pipe's
+    reader, such as a figure child waiting for the end of its input, must not wait for it),
+    ignores Ctrl-C and dies with this process; start it only where a fork is safe
+    (:func:`table_writer`). It keeps this process's priority: niced, it would starve on a busy
+    machine while this process waits for it at the commit.
+    """
+
+    #: Chunks sent and not yet taken before :meth:`write` waits.
+    BACKLOG = 4
+
+    def __init__(self, path: Path, fmt: str = "csv", partial: bool = False):
+        import queue
+        import threading
+
+        self._writer = TableWriter(path, fmt, partial)
+        self.path = self._writer.path
+        self.rows = 0
+        self._report: dict | None = None
+        data_r, data_w = os.pipe()
+        report_r, report_w = os.pipe()
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the writing process: serve, report, and leave without the parent's exit code
+            code = 1
+            try:
+                os.close(data_w)
+                os.close(report_r)
+                _serve_table(self._writer, data_r, report_w, parent)
+                code = 0
+            finally:
+                os._exit(code)
+        os.close(data_r)
+        os.close(report_w)
+        self._pid, self._report_r = pid, report_r
+        self._writer._fh.close()  # this process's copy (nothing written through it)
+        self._queue: queue.Queue = queue.Queue(self.BACKLOG)
+        self._sender = threading.Thread(
+            target=_send_frames, args=(self._queue, data_w), name="flapcli-table-sender", daemon=True
+        )
+        self._sender.start()
+
+    def write(self, columns: dict[str, np.ndarray]) -> None:
+        """Hand over rows: equal-length arrays, the same names in the same order every time."""
+        import pickle
+
+        if self._report is not None:
+            raise ValueError(f"{self.path}: the table is closed")
+        n = len(next(iter(columns.values()))) if columns else 0
+        self._queue.put(pickle.dumps(("rows", columns), protocol=5))
+        self.rows += n
+
+    def _finish(self, message: tuple) -> dict:
+        """Send the last message, wait for the process and return its report."""
+        import json
+        import pickle
+
+        if self._report is None:
+            self._queue.put(pickle.dumps(message, protocol=5))
+            self._queue.put(None)
+            self._sender.join()
+            chunks = []
+            while chunk := os.read(self._report_r, 1 << 16):
+                chunks.append(chunk)
+            os.close(self._report_r)
+            os.waitpid(self._pid, 0)
+            try:
+                self._report = json.loads(b"".join(chunks).decode() or "{}")
+            except ValueError:
+                self._report = {}
+        return self._report
+
+    def commit(self) -> None:
+        """Wait for the rows handed over to be written, and the file renamed into place.
+
+        Raises
+        ------
+        OutputError
+            When the file could not be written (naming it), or the writing process died.
+        """
+        report = self._finish(("commit", None))
+        if "error" in report:
+            raise OutputError(report["error"])
+        if "rows" not in report:
+            self._remove(keep=False)
+            raise OutputError(f"{self.path}: cannot write (the process writing it died)")
+
+    def abort(self, keep: bool = False) -> None:
+        """Stop writing: the temporary file removed (or, with ``keep``, a ``.partial`` file left
+        with what was written)."""
+        report = self._finish(("abort", keep))
+        if not report:  # the process died before it could act
+            self._remove(keep)
+
+    def _remove(self, keep: bool) -> None:
+        tmp = self._writer._tmp
+        if tmp is not None and not (keep and tmp.endswith(PARTIAL_SUFFIX)):
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+
+
+def _send_frames(frames, fd: int) -> None:
+    """The sending thread of a :class:`ForkedTableWriter`: each frame (length first) down the
+    pipe ``fd`` until None; when the reader has gone, the rest are taken and dropped."""
+    alive = True
+    while (frame := frames.get()) is not None:
+        if not alive:
+            continue
+        try:
+            view = memoryview(len(frame).to_bytes(8, "little") + frame)
+            while view:
+                view = view[os.write(fd, view) :]
+        except OSError:  # the writing process died: its (missing) report says so
+            alive = False
+    os.close(fd)
+
+
+def _serve_table(writer: TableWriter, data_r: int, report_w: int, parent: int) -> None:
+    """The forked process of a :class:`ForkedTableWriter`: write the chunks read from
+    ``data_r`` into ``writer`` until told to commit or abort (or the pipe closes without a
+    word: abort, a ``.partial`` file kept), then report on ``report_w``."""
+    import json
+    import pickle
+
+    from ..procs import die_with_parent
+
+    die_with_parent(parent)
+    keep = {data_r, report_w, writer._fh.fileno()}
+    for name in os.listdir("/proc/self/fd"):  # (Linux: the only system that forks one)
+        fd = int(name)
+        if fd > 2 and fd not in keep:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+    null = os.open(os.devnull, os.O_RDWR)  # the terminal is the parent's
+    for fd in (0, 1):
+        os.dup2(null, fd)
+    report: dict = {}
+    try:
+        with open(data_r, "rb", buffering=1 << 20) as pipe:
+            while True:
+                head = pipe.read(8)
+                if len(head) < 8:  # the parent went without a word
+                    writer.abort(keep=True)
+                    break
+                kind, payload = pickle.loads(pipe.read(int.from_bytes(head, "little")))
+                if kind == "rows":
+                    writer.write(payload)
+                elif kind == "commit":
+                    writer.commit()
+                    report = {"rows": writer.rows}
+                    break
+                else:
+                    writer.abort(keep=bool(payload))
+                    report = {"aborted": True}
+                    break
+    except OutputError as exc:  # (the writer has removed its file)
+        report = {"error": str(exc)}
+    except BaseException as exc:
+        writer.abort(keep=True)
+        report = {"error": f"{writer.path}: cannot write ({type(exc).__name__}: {exc})"}
+    os.write(report_w, json.dumps(report).encode())
+
+
+def table_writer(path: Path, fmt: str = "csv", partial: bool = False, fork: bool | None = None):
+    """A :class:`ForkedTableWriter` when ``fork`` (default: when this process may fork,
+    :func:`flapcli.procs.fork_is_safe`), else a :class:`TableWriter`: the same file."""
+    if fork is None:
+        from ..procs import fork_is_safe
+
+        fork = fork_is_safe()
+    return ForkedTableWriter(path, fmt, partial) if fork else TableWriter(path, fmt, partial)
+
+
 def write_table(path: Path, columns: dict[str, np.ndarray], fmt: str = "csv", chunk: int = 65536) -> None:
     """Write a whole table of named columns atomically, in chunks of ``chunk`` rows."""
     n = len(next(iter(columns.values()))) if columns else 0

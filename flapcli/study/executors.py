@@ -41,6 +41,7 @@ from typing import Any
 
 from ..errors import stop_requests
 from ..procs import die_with_parent, safe_path_children
+from ..procs import other_threads as _other_threads
 
 #: Seconds between two polls of ``should_stop`` while tasks run elsewhere.
 POLL_S = 0.25
@@ -118,14 +119,6 @@ class Shared:
 def shared(value):
     """In a task: the object ``value`` stands for (:meth:`LocalPool.share`), else ``value``."""
     return _WORKER_STATE[value.key] if isinstance(value, Shared) else value
-
-
-def _other_threads() -> list:
-    """The threads running beside this one, but for the progress bar's refresh (rich's: it only
-    redraws the bar on the terminal, which a forked worker never touches)."""
-    me = threading.current_thread()
-    others = [t for t in threading.enumerate() if t is not me and t.is_alive()]
-    return [t for t in others if type(t).__name__ != "_RefreshThread"]
 
 
 def _start_worker(parent_pid: int, state: dict) -> None:

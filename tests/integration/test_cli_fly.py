@@ -138,6 +138,55 @@ def test_streamed_history_is_the_file_kept_in_memory_writes(tmp_path, monkeypatc
         assert (tmp_path / "streamed" / name).stat().st_size > 0
 
 
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="a fork")
+@pytest.mark.parametrize("case", ["plain", "sensed", "diverging"])
+def test_history_formatted_beside_the_flight_is_the_file_written_after_it(tmp_path, monkeypatch, case):
+    """A flight's history formatted by a forked process as the flight records it (in chunks,
+    the commanded and, behind sensors, the measured histories beside them) is byte for byte
+    the file written from the flight's result after it, and the summary is the same; for a
+    flight that diverges too (its partial history)."""
+    import flapcli.report.fly_job as fly_job
+    import flapcli.report.tables as tables
+    import flapcli.sim as sim
+
+    text = (CONFIGS / "hover_short.yaml").read_text().replace("duration: 2 s", "duration: 0.6 s")
+    if case != "plain":  # a draught read through noisy sensors: the readings come as it flies
+        text += "environment: {wind: [0 m/s, 0.1 m/s, 0.2 m/s]}\n"
+        delay = 1 if case == "diverging" else 0  # (a wingbeat late, it tumbles)
+        text += f"sensors: {{position_noise: 0.1 mm, attitude_noise: 0.2 deg, delay_cycles: {delay}}}\n"
+    (tmp_path / "paper_vehicle.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    mission = tmp_path / "m.yaml"
+    mission.write_text(text)
+    monkeypatch.setattr(sim.Recorder, "CHUNK", 97)  # many chunks, boundaries anywhere in a wingbeat
+    forked = []
+
+    class Spy(tables.ForkedTableWriter):
+        def __init__(self, *args, **kwargs):
+            forked.append(1)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(tables, "ForkedTableWriter", Spy)
+    summaries = {}
+    for fork in (True, False):
+        monkeypatch.setattr(fly_job, "fork_is_safe", lambda fork=fork: fork)
+        out = tmp_path / str(fork)
+        res = runner.invoke(app, ["fly", str(mission), "--format", "csv,none", "--out", str(out), "--json"])
+        assert res.exit_code == (1 if case == "diverging" else 0), res.output
+        summaries[fork] = json.loads(res.stdout)
+    assert forked == [1]  # the first flight's history was formatted beside it
+    assert summaries[True]["status"] == ("diverged" if case == "diverging" else "ok")
+    a, b = ((tmp_path / str(f) / "timeseries.csv").read_bytes() for f in (True, False))
+    assert a == b and len(a.splitlines()) > 10 * 97
+    if case != "plain":
+        assert b"X_meas" in a.split(b"\n", 1)[0]
+    for k in summaries[True]:
+        if k not in ("wall_time_s", "real_time_factor", "out_dir"):
+            assert summaries[True][k] == summaries[False][k], k
+    assert sorted(p.name for p in (tmp_path / "True").iterdir()) == sorted(
+        p.name for p in (tmp_path / "False").iterdir()
+    )
+
+
 def test_parquet_tables_hold_the_csv_numbers(tmp_path):
     pytest.importorskip("pyarrow")
     from flapcli.averaging import hover_frequency

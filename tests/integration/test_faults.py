@@ -146,6 +146,7 @@ def test_signal_while_a_finished_flight_is_written_completes_the_writing(tmp_pat
         real(path, columns, fmt)
 
     monkeypatch.setattr(flight_report, "write_table", write_and_signal)
+    monkeypatch.setattr("flapcli.report.fly_job.fork_is_safe", lambda: False)  # written after the flight
     out = tmp_path / "f"
     res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
     assert sent == ["timeseries.csv"]
@@ -168,11 +169,32 @@ def test_a_failure_while_writing_closes_the_manifest(tmp_path, monkeypatch):
         raise OutputError(f"{path}: cannot write (No space left on device)")
 
     monkeypatch.setattr(flight_report, "write_table", full)
+    monkeypatch.setattr("flapcli.report.fly_job.fork_is_safe", lambda: False)  # written after the flight
     out = tmp_path / "f"
     res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
     assert res.exit_code == 2 and "No space left" in res.stderr and "Traceback" not in res.output
     man = _manifest(out)
     assert man["status"] == "failed" and man["partial"] is True
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="a fork")
+def test_a_full_disk_while_the_history_is_written_beside_the_flight(tmp_path, monkeypatch):
+    """The history formatted by a forked process as the flight goes (:class:`ForkedTableWriter`)
+    meets a full disk: the run fails as it does when it writes after the flight (one line
+    naming the file, exit 2, the manifest says failed) and leaves no timeseries file behind."""
+    from flapcli.report import tables
+
+    def full(self, data):
+        raise self._fail(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
+
+    monkeypatch.setattr(tables.TableWriter, "_write_bytes", full)  # (inherited by the fork)
+    monkeypatch.setattr("flapcli.report.fly_job.fork_is_safe", lambda: True)
+    out = tmp_path / "f"
+    res = runner.invoke(app, ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(out)])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert "timeseries.csv: cannot write (No space left on device)" in res.stderr
+    assert _manifest(out)["status"] == "failed"
+    assert not [p.name for p in out.iterdir() if p.name.startswith((".timeseries", "timeseries"))]
 
 
 # --------------------------------------------------------------------------- sweeps

@@ -99,3 +99,90 @@ def test_records_become_typed_columns():
     c = records_to_columns(rows)
     assert c["i"].dtype == np.int64 and c["b"].dtype == bool and c["s"].dtype == object
     assert np.isnan(c["f"][1])
+
+
+# --------------------------------------------------------------------------- forked writer
+forks = pytest.mark.skipif(not hasattr(os, "fork") or not os.path.isdir("/proc/self/fd"), reason="Linux")
+
+
+def _leftovers(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+@forks
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_a_forked_writer_writes_the_same_file(tmp_path, fmt):
+    """The chunks formatted by a forked process make byte for byte the file this process
+    writes; nothing is visible until the commit, which reports the rows."""
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow")
+    from flapcli.report.tables import ForkedTableWriter
+
+    rng = np.random.default_rng(7)
+    n = 3000
+    cols = {"t": np.arange(n) * 1e-3, "x": rng.normal(size=n) * 10.0 ** rng.integers(-300, 300, n)}
+    cols["x"][::97] = np.nan
+    files = []
+    for cls in (TableWriter, ForkedTableWriter):
+        path = tmp_path / f"{cls.__name__}.{fmt}"
+        w = cls(path, fmt)
+        for i in range(0, n, 700):
+            w.write({k: v[i : i + 700] for k, v in cols.items()})
+        assert not path.exists()
+        w.commit()
+        assert w.rows == n
+        files.append(path.read_bytes())
+    assert files[0] == files[1]
+    assert _leftovers(tmp_path) == sorted(f"{c}.{fmt}" for c in ("TableWriter", "ForkedTableWriter"))
+
+
+@forks
+def test_a_forked_writer_fails_at_the_commit_and_leaves_nothing(tmp_path):
+    """What the forked process could not write is raised at the commit (an OutputError naming
+    the file); when it died, the commit says so; an abort leaves nothing, or the ``.partial``
+    file when asked to keep it."""
+    import signal
+
+    from flapcli.report.tables import ForkedTableWriter
+
+    w = ForkedTableWriter(tmp_path / "t.csv")
+    w.write({"a": np.ones(2), "b": np.ones(2)})
+    w.write({"b": np.ones(2), "a": np.ones(2)})  # (raised by the forked process, reported at the end)
+    with pytest.raises(OutputError, match=r"t\.csv: cannot write .*columns changed"):
+        w.commit()
+    assert _leftovers(tmp_path) == []
+    w = ForkedTableWriter(tmp_path / "t.csv")
+    w.write({"a": np.ones(2)})
+    os.kill(w._pid, signal.SIGKILL)
+    with pytest.raises(OutputError, match=r"t\.csv: cannot write \(the process writing it died\)"):
+        w.commit()
+    assert _leftovers(tmp_path) == []
+    w = ForkedTableWriter(tmp_path / "t.csv")
+    w.write({"a": np.ones(2)})
+    w.abort()
+    w.abort()  # (once is enough)
+    assert _leftovers(tmp_path) == []
+    w = ForkedTableWriter(tmp_path / "t.csv", partial=True)
+    w.write({"a": np.ones(2)})
+    w.abort(keep=True)
+    assert (tmp_path / "t.csv.partial").read_text() == "a\n1\n1\n"
+
+
+@forks
+def test_a_forked_writer_holds_no_pipe_of_this_process(tmp_path):
+    """The forked process closes the descriptors it inherited: a pipe this process closes
+    reads as ended at once (a figure child waiting for the end of its input does not wait for
+    the table)."""
+    import select
+
+    from flapcli.report.tables import ForkedTableWriter
+
+    r, w = os.pipe()
+    writer = ForkedTableWriter(tmp_path / "t.csv")
+    try:
+        os.close(w)
+        ready, _, _ = select.select([r], [], [], 10.0)
+        assert ready and os.read(r, 1) == b""  # the end, with the writer still running
+    finally:
+        os.close(r)
+        writer.abort()
