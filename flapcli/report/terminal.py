@@ -140,7 +140,11 @@ def progress(label: str, unit: str, total: float | None = None, quiet: bool = Fa
     """The one progress display of every long run, on stderr, on a terminal only, gone when done.
     With a ``total``: a bar, the count (``s``: simulated seconds, two decimals; else a count of
     ``unit`` with its rate) and the time left; without one: a spinner, the running count of
-    ``unit`` and the time taken. Yields ``update(done)``."""
+    ``unit`` and the time taken. Yields ``update(done)`` (which does nothing when quiet or off
+    a terminal: rich is then not even imported, a tenth of a second of start-up)."""
+    if quiet or not sys.stderr.isatty():
+        yield lambda done: None
+        return
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -163,9 +167,7 @@ def progress(label: str, unit: str, total: float | None = None, quiet: bool = Fa
         cols += (TextColumn("{task.fields[rate]:.0f} " + unit + "/s"), TimeElapsedColumn())
         cols += (TextColumn("ETA"), TimeRemainingColumn())
     t0 = time.time()
-    with Progress(
-        *cols, console=Console(stderr=True), disable=quiet or not sys.stderr.isatty(), transient=True
-    ) as prog:
+    with Progress(*cols, console=Console(stderr=True), transient=True) as prog:
         task = prog.add_task(label, total=total, rate=0.0)
         yield lambda done: prog.update(task, completed=done, rate=done / max(time.time() - t0, 1e-9))
 

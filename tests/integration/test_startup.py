@@ -67,6 +67,25 @@ def test_fly_leaves_the_plotting_and_tables_stack_to_its_figure_worker(tmp_path)
     assert (tmp_path / "f" / "position.png").exists()
 
 
+def test_fly_json_draws_no_progress_and_imports_no_rich(tmp_path):
+    """``fly --json`` (and any run off a terminal) shows no progress bar, so it imports no
+    rich (a tenth of a second of start-up); the run is the same."""
+    mods, _ = _modules(
+        [
+            "fly",
+            str(CONFIGS / "open_loop_hover.yaml"),
+            "--out",
+            str(tmp_path / "f"),
+            "--json",
+            "--format",
+            "csv,none",
+        ],
+        tmp_path,
+    )
+    assert "rich" not in mods
+    assert (tmp_path / "f" / "timeseries.csv").exists()
+
+
 def test_numba_started_without_scipy_leaves_scipy_importable():
     """The block on scipy.linalg's BLAS lasts only while numba sets up: flapcli's kernels run,
     scipy.linalg imports and works after it."""
