@@ -181,14 +181,16 @@ def _shared_figures(spec, folder: Path, formats, processes: int):
 
     def start(df, stats):
         plan = sweep_figure_plan(df, spec, stats)
-        parts = shares([w for _, _, w in plan], processes)
-        siblings = [_fork_share(plan, part, folder, formats) for part in parts[1:]]
+        weights = [w for _, _, w in plan]
+        # this process writes the tables too: it takes the lightest share
+        parts = sorted(shares(weights, processes), key=lambda p: -sum(weights[i] for i in p))
+        siblings = [_fork_share(plan, part, folder, formats) for part in parts[:-1]]
 
         def finish() -> list[str]:
             names: list[str] = []
             errors: list[Exception] = []
             try:
-                names += save_sweep_figures(folder, [plan[i] for i in parts[0]] if parts else [], formats)
+                names += save_sweep_figures(folder, [plan[i] for i in parts[-1]] if parts else [], formats)
             finally:
                 for pid, r in siblings:
                     raw = _read_all(r)
