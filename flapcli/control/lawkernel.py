@@ -357,17 +357,62 @@ def law_apply(u, s1, s2, u_trim, P, index, U, W, M0, M1, mean_rows, predict, nea
     info[10] = 1.0 if (s1 < 1.0 or s2 < 1.0 or at_limit) else 0.0
 
 
+@njit(cache=True, inline="always")
+def _matrix(buf, table, i):
+    """Block ``i`` of a packed buffer (:func:`pack`) as a C-ordered matrix."""
+    o, r, c = table[i, 0], table[i, 1], table[i, 2]
+    return buf[o : o + r * c].reshape((r, c))
+
+
+@njit(cache=True, inline="always")
+def _vector(buf, table, i):
+    """Block ``i`` of a packed buffer (:func:`pack`) as a vector."""
+    o, r, c = table[i, 0], table[i, 1], table[i, 2]
+    return buf[o : o + r * c]
+
+
+def pack(blocks, dtype) -> tuple[np.ndarray, np.ndarray]:
+    """Arrays (vectors or matrices) in one contiguous buffer of ``dtype`` and the table of
+    their [offset, rows, columns] (a vector: one column), so that a compiled call takes two
+    arguments for all of them (numba's dispatch costs about 0.1 us an argument)."""
+    table = np.zeros((len(blocks), 3), dtype=np.intp)
+    o = 0
+    for i, b in enumerate(blocks):
+        b = np.asarray(b)
+        r, c = (b.shape[0], 1) if b.ndim == 1 else b.shape
+        table[i] = o, r, c
+        o += r * c
+    buf = np.empty(o, dtype=dtype)
+    for i, b in enumerate(blocks):
+        buf[table[i, 0] : table[i, 0] + table[i, 1] * table[i, 2]] = np.asarray(b).ravel()
+    return buf, table
+
+
+#: the blocks of :func:`wingbeat_law`'s packed constants, in order: floats, then integers
+FLOAT_BLOCKS = ("Rm", "Rv", "K", "S_moment", "inertia", "obs_inv", "obs_gain", "obs_limit",
+                "lower", "upper", "u_trim", "P", "U", "W", "M0", "M1")  # fmt: skip
+INT_BLOCKS = ("obs_rows", "layout", "index", "mean_rows", "primary")
+
+
 @njit(cache=True, error_model="numpy")
 def wingbeat_law(
     t, x_meas, phase, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase,
-    phase_limit, wind, Rm, Rv, K, S_moment, moment_fortran, inertia, obs_inv, obs_gain,
-    obs_limit, obs_rows, layout, observer, integral, rate_on, par, primary, lower, upper, u_trim, P, index,
-    U, W, M0, M1, mean_rows, predict, near_hi, near_lo, est, integ, v_prev, du_prev, pred, sc, u, info,
+    phase_limit, wind, cf, tf, ci, ti, moment_fortran, observer, integral, rate_on, predict, par, near_hi,
+    near_lo, est, integ, v_prev, du_prev, pred, sc, u, info,
 ):  # fmt: skip
     """One control computation with the hover allocation: :func:`law_wrench`, the inputs
     ``u = u_trim + allocate(wrench)`` (:func:`allocate` through ``P``, the primary commands
-    ``primary``, within ``lower``/``upper`` about trim), :func:`law_apply`. ``info`` (N_INFO,)
-    receives what the computation did (its slots: :data:`N_INFO`)."""
+    first, within ``lower``/``upper`` about trim), :func:`law_apply`. The constant matrices and
+    index arrays come packed (:func:`pack`: ``cf``/``tf`` the blocks :data:`FLOAT_BLOCKS`,
+    ``ci``/``ti`` :data:`INT_BLOCKS`); ``info`` (N_INFO,) receives what the computation did."""
+    Rm, Rv, K = _matrix(cf, tf, 0), _matrix(cf, tf, 1), _matrix(cf, tf, 2)
+    S_moment, inertia = _matrix(cf, tf, 3), _vector(cf, tf, 4)
+    obs_inv, obs_gain, obs_limit = _matrix(cf, tf, 5), _vector(cf, tf, 6), _vector(cf, tf, 7)
+    lower, upper, u_trim = _vector(cf, tf, 8), _vector(cf, tf, 9), _vector(cf, tf, 10)
+    P, U, W = _matrix(cf, tf, 11), _matrix(cf, tf, 12), _matrix(cf, tf, 13)
+    M0, M1 = _matrix(cf, tf, 14), _matrix(cf, tf, 15)
+    obs_rows, layout, index = _vector(ci, ti, 0), _vector(ci, ti, 1), _vector(ci, ti, 2)
+    mean_rows, primary = _vector(ci, ti, 3), _vector(ci, ti, 4) != 0
     z = np.empty(K.shape[1])
     ff = np.empty(6)
     wrench = np.empty(6)

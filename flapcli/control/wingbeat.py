@@ -349,6 +349,7 @@ class WingbeatController:
         self._ref_forces: dict = {}  # number of times -> the force rows of _reference_now
         self._near_key: tuple | None = None
         self._near: tuple = ()
+        self._ref_args: tuple | None = None  # (trajectory, _reference_arguments() of it)
         self._law_setup(with_phase)
 
     def _law_setup(self, with_phase: bool) -> None:
@@ -371,17 +372,26 @@ class WingbeatController:
         fortran = bool(Sm.strides[1] != Sm.itemsize and Sm.strides[0] == Sm.itemsize)
         al = self.allocator_hover
         c = np.ascontiguousarray
-        self._law_matrices = (
-            c(self.lin.Rm), c(self.lin.Rv), c(self.K), c(Sm), fortran,
-            c(self.inertia, dtype=float), c(self._obs_inv), c(self._obs_gain), c(self._obs_limit),
-            np.array(OBSERVER_ROWS, dtype=np.intp),
-            np.array([lin.N_PHYS, lin.I_INT.start, lin.I_PHASE, lin.N_Z], dtype=np.intp),
-        )  # fmt: skip
-        self._law_apply = (
-            c(self.u_trim), c(al._P), al._index, c(self.U), c(self.W), c(self._obs_M0), c(self._obs_M1),
-            np.array(lin.MEAN_STATES, dtype=np.intp),
-        )  # fmt: skip
-        self._law_hover = (al._primary, c(al.lower, dtype=float), c(al.upper, dtype=float))
+        k = {  # the law's constants by the names of lawkernel's blocks
+            "Rm": c(self.lin.Rm), "Rv": c(self.lin.Rv), "K": c(self.K), "S_moment": c(Sm),
+            "inertia": c(self.inertia, dtype=float), "obs_inv": c(self._obs_inv),
+            "obs_gain": c(self._obs_gain), "obs_limit": c(self._obs_limit),
+            "lower": c(al.lower, dtype=float), "upper": c(al.upper, dtype=float), "u_trim": c(self.u_trim),
+            "P": c(al._P), "U": c(self.U), "W": c(self.W), "M0": c(self._obs_M0), "M1": c(self._obs_M1),
+            "obs_rows": np.array(OBSERVER_ROWS, dtype=np.intp),
+            "layout": np.array([lin.N_PHYS, lin.I_INT.start, lin.I_PHASE, lin.N_Z], dtype=np.intp),
+            "index": al._index, "mean_rows": np.array(lin.MEAN_STATES, dtype=np.intp), "primary": al._primary,
+        }  # fmt: skip
+        first = ("Rm", "Rv", "K", "S_moment")  # law_wrench's arguments, moment_fortran after them
+        rest = ("inertia", "obs_inv", "obs_gain", "obs_limit", "obs_rows", "layout")
+        self._law_matrices = (*(k[n] for n in first), fortran, *(k[n] for n in rest))
+        self._law_apply = tuple(k[n] for n in ("u_trim", "P", "index", "U", "W", "M0", "M1", "mean_rows"))
+        # the same, packed for the hover law's one call (lawkernel.pack: fewer arguments to dispatch)
+        self._law_packed = (
+            *lk.pack([k[n] for n in lk.FLOAT_BLOCKS], float),
+            *lk.pack([k[n] for n in lk.INT_BLOCKS], np.intp),
+            fortran,
+        )
 
     # the running state's scalars, kept in the array the compiled law updates
     theta_dist = _state_scalar(
@@ -694,10 +704,13 @@ class WingbeatController:
         near_hi, near_lo = self._near_limits()
         state = (self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc)
         if self.allocation != "scheduled" or last_t is None:
+            ref_args = self._ref_args
+            if ref_args is None or ref_args[0] is not self.trajectory:  # (a new trajectory: again)
+                ref_args = self._ref_args = (self.trajectory, self._reference_arguments())
             lk.wingbeat_law(
-                t, x_meas, phase, *self._reference_arguments(), *self._law_matrices,
-                self.observer, self.integral, rate_on, self._par, *self._law_hover, *self._law_apply,
-                self.observer or rate_on, near_hi, near_lo, *state, self.u, self._info,
+                t, x_meas, phase, *ref_args[1], *self._law_packed, self.observer,
+                self.integral, rate_on, self.observer or rate_on, self._par, near_hi, near_lo, *state,
+                self.u, self._info,
             )  # fmt: skip
         else:
             z, ff, wrench = np.empty(self.K.shape[1]), np.empty(6), np.empty(6)
