@@ -267,8 +267,11 @@ def test_tolerance_study_is_the_same_on_one_worker_two_workers_and_dask(tmp_path
     # A process that compiled the numba kernels itself flies them with other last bits (1e-15)
     # than one that loaded them from numba's cache (seen on a fresh clone: this test's process had
     # compiled them, its workers loaded them). That is the compiler's, not the executors': every
-    # run here is its own `flapcli` process loading the cache, which a first run writes.
-    _sweep_process(f, tmp_path / "compile", "--workers", "1")
+    # run here is its own `flapcli` process loading the cache, which a first run writes (the same
+    # study on one design: only its compiled kernels are kept).
+    warm = tmp_path / "warm"
+    warm.mkdir()
+    _sweep_process(_small_tolerance_study(warm, samples=1), warm / "compile", "--workers", "1")
     one = _sweep_process(f, tmp_path / "one", "--workers", "1")
     two = _sweep_process(f, tmp_path / "two", "--workers", "2")
     with distributed.LocalCluster(

@@ -2,6 +2,7 @@
 resume of a cut sweep (designs repeat when a parameter takes discrete values)."""
 
 import json
+import shutil
 
 import numpy as np
 import pandas as pd
@@ -109,7 +110,7 @@ def test_resumed_sobol_sweep_with_repeated_designs_completes_and_matches(tmp_pat
     full = tmp_path / "full"
     assert _sweep(f, full).exit_code == 0
     cut = tmp_path / "cut"
-    assert _sweep(f, cut).exit_code == 0
+    shutil.copytree(full, cut)  # the same run, to be cut
     lines = (cut / "results.csv").read_text().splitlines(keepends=True)
     (cut / "results.csv").write_text("".join(lines[: 1 + 21]))  # as if killed after 21 rows
     (cut / "sensitivity.csv").unlink()

@@ -125,8 +125,17 @@ def test_fly_human_summary_in_mm_deg_hz_json_in_si_with_out_dir(tmp_path):
         assert raw not in out
     assert "tracking: position error rms" in out and " mm" in out and " deg" in out and " Hz" in out
     data = json.loads(
-        runner.invoke(
-            app, ["fly", str(CONFIGS / "hover_short.yaml"), "--out", str(tmp_path / "g"), "--json"]
+        runner.invoke(  # the JSON and the folder it names (the figures are the first run's)
+            app,
+            [
+                "fly",
+                str(CONFIGS / "hover_short.yaml"),
+                "--out",
+                str(tmp_path / "g"),
+                "--json",
+                "--format",
+                "none",
+            ],
         ).stdout
     )
     assert data["out_dir"] == str(tmp_path / "g")
