@@ -58,19 +58,27 @@ sys.exit(code)
 """
 
 
-def _file(tmp_path: Path) -> Path:
+# a sobol sweep: its scatter grid and the Sobol' report (sensitivity.csv and its figures)
+SOBOL = (
+    "design: sobol\nsamples: 16\nseed: 3\nparameters:\n"
+    "  wing.length: {low: 13 mm, high: 17 mm}\n  mass: {low: 86 mg, high: 94 mg}\n"
+    "metrics: [derivatives]\n"
+)
+
+
+def _file(tmp_path: Path, body: str = BODY) -> Path:
     (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
     f = tmp_path / "s.yaml"
-    f.write_text("vehicle: veh.yaml\n" + BODY)
+    f.write_text("vehicle: veh.yaml\n" + body)
     return f
 
 
-def _fresh(tmp_path: Path, processes: str, out: Path, fail: str = ""):
+def _fresh(tmp_path: Path, processes: str, out: Path, fail: str = "", body: str = BODY):
     import os
 
     record = tmp_path / f"seen-{processes}-{fail}.json"
     env = {**os.environ, "FLAPCLI_FIGURE_PROCESSES": processes}
-    args = ["sweep", str(_file(tmp_path)), "--out", str(out), "--workers", "1", "--force"]
+    args = ["sweep", str(_file(tmp_path, body)), "--out", str(out), "--workers", "1", "--force"]
     res = subprocess.run(
         [sys.executable, "-c", RUN, str(record), fail, *args], capture_output=True, text=True, env=env
     )
@@ -86,20 +94,27 @@ def test_shares_cover_every_figure_once_and_balance_the_panels():
     assert shares([3], 1) == [[0]] and shares([], 2) == []
 
 
-@pytest.mark.parametrize("processes", ["1", "2"])
-def test_figure_processes_write_the_same_files_as_flapcli_itself(tmp_path, processes):
-    f = _file(tmp_path)
+@pytest.mark.parametrize(
+    "processes, body, files",
+    [
+        ("1", BODY, ["correlations.png", "histograms.png", "scatter.png", "statistics.csv"]),
+        ("2", BODY, ["correlations.png", "histograms.png", "scatter.png", "statistics.csv"]),
+        ("2", SOBOL, ["scatter.png", "sensitivity.csv", "sensitivity_bars.png", "sensitivity_total.png"]),
+    ],
+)
+def test_figure_processes_write_the_same_files_as_flapcli_itself(tmp_path, processes, body, files):
+    f = _file(tmp_path, body)
     mine = tmp_path / "here"
-    res = runner.invoke(app, ["sweep", str(f), "--out", str(mine), "--workers", "1"])  # drawn here
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(mine), "--workers", "1"])  # written here
     assert res.exit_code == 0, res.output
     theirs = tmp_path / "children"
-    done, seen = _fresh(tmp_path, processes, theirs)
+    done, seen = _fresh(tmp_path, processes, theirs, body=body)
     assert done.returncode == 0, done.stderr
     assert seen == [True]  # the figure processes wrote the report
     pngs = sorted(p.name for p in mine.glob("*.png"))
-    assert pngs == ["correlations.png", "histograms.png", "scatter.png"]
+    assert set(pngs) == {f for f in files if f.endswith(".png")}
     assert sorted(p.name for p in theirs.glob("*.png")) == pngs
-    for name in [*pngs, "results.csv", "statistics.csv"]:
+    for name in [*files, "results.csv"]:
         assert (theirs / name).read_bytes() == (mine / name).read_bytes(), name
     summaries = [json.loads((d / "summary.json").read_text()) for d in (mine, theirs)]
     for s in summaries:  # this run's own
