@@ -7,6 +7,11 @@ Then the same sweep with ``fly_design: nominal`` (the controller designed once, 
 vehicle, and flown by every design: issue 23 asks it to be at least 3x faster than the
 per-design mode on one worker), measured in the same run, and its ratio to the per-design mode.
 
+For each mode's best run it also prints the 1-minute load average at its start, the CPU time
+of its process tree (the figure processes included) and where its seconds went (start-up and
+exit, the evaluation, the report after it: ``timings_s`` of its manifest), and the nominal
+mode's ratio to the issue's baseline of 10.7 s.
+
 Run: ``python benchmarks/bench_monte_carlo.py`` (about two minutes).
 """
 
