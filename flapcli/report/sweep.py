@@ -572,6 +572,80 @@ def scatter_grid_figure(spec, ok, metrics):
     return _metric_by_parameter(spec, metrics, draw, "every design, each metric against each parameter")
 
 
+# --------------------------------------------------------------------------- panels made ahead
+def _histogram_grid(n: int) -> tuple[tuple, dict]:
+    ncol = 2 if n > 1 else 1
+    nrow = -(-n // ncol)
+    return (nrow, ncol), {
+        "figsize": (6.2 * ncol, 2.9 * nrow + 0.8),
+        "squeeze": False,
+        "layout": "constrained",
+    }
+
+
+def _strongest_grid(n: int) -> tuple[tuple, dict]:
+    ncol = 3 if n > 2 else n
+    nrow = -(-n // ncol)
+    return (nrow, ncol), {
+        "figsize": (4.3 * ncol, 3.2 * nrow + 0.7),
+        "squeeze": False,
+        "layout": "constrained",
+    }
+
+
+def _correlation_grid(n_params: int, n_metrics: int) -> tuple[tuple, dict]:
+    return (), {"figsize": (1.5 * n_params + 4.6, 0.42 * n_metrics + 2.0), "layout": "constrained"}
+
+
+_TRACKING_GRID: tuple[tuple, dict] = (
+    (1, 2),
+    {"figsize": (11.0, 3.9), "squeeze": False, "layout": "constrained"},
+)
+
+#: ticks made ahead on each axis of a prepared panel (a panel draws 5 to 9)
+PREPARED_TICKS = 10
+#: panels made ahead by :func:`prepare_sweep_figures`, by their plt.subplots arguments
+_PREPARED: dict[str, list] = {}
+
+
+def _grid_key(args: tuple, kwargs: dict) -> str:
+    return repr((args, sorted(kwargs.items())))
+
+
+def _subplots(*args, **kwargs):
+    """``plt.subplots(*args, **kwargs)``: panels made ahead with these arguments
+    (:func:`prepare_sweep_figures`), or made now (the same calls: the same figure)."""
+    from .figures import plt
+
+    ready = _PREPARED.get(_grid_key(args, kwargs))
+    if ready:
+        return ready.pop()
+    return plt.subplots(*args, **kwargs)
+
+
+def prepare_sweep_figures(spec) -> None:
+    """Make ahead the empty panels, with their usual ticks, of the figures a sampled sweep
+    draws when every metric it names has values: what a figure process does while the sweep
+    still runs. A figure whose metrics turn out fewer (a constant one left out) makes its own."""
+    from ..study.metrics import METRICS
+    from .figures import plt
+
+    if not spec.sampled:
+        return
+    n = len(dict.fromkeys(spec.plots or [c for m in spec.metrics for c in METRICS[m].key_columns]))
+    if not n:
+        return
+    grids = [_histogram_grid(n), _correlation_grid(len(spec.parameters), n), _strongest_grid(n)]
+    if "fly" in spec.metrics:
+        grids.append(_TRACKING_GRID)
+    for args, kwargs in grids:
+        fig, axs = plt.subplots(*args, **kwargs)
+        for ax in fig.axes:  # the ticks a panel usually draws (made as drawing would make them)
+            ax.xaxis.get_major_ticks(PREPARED_TICKS)
+            ax.yaxis.get_major_ticks(PREPARED_TICKS)
+        _PREPARED.setdefault(_grid_key(args, kwargs), []).append((fig, axs))
+
+
 def _stat(stats, q: str) -> dict:
     """The row of quantity ``q`` of :func:`flapcli.study.sweep.sample_statistics`' table (or
     of its records, as the summary holds them)."""
@@ -584,14 +658,10 @@ def histogram_figure(spec, ok, metrics, stats):
     """One histogram per metric, with its mean, mean -/+ sigma and 5/50/95 percentiles."""
     from matplotlib.ticker import MaxNLocator
 
-    from .figures import plt
-
     n = len(metrics)
-    ncol = 2 if n > 1 else 1
-    nrow = -(-n // ncol)
-    fig, axs = plt.subplots(
-        nrow, ncol, figsize=(6.2 * ncol, 2.9 * nrow + 0.8), squeeze=False, layout="constrained"
-    )
+    args, kwargs = _histogram_grid(n)
+    nrow, ncol = args
+    fig, axs = _subplots(*args, **kwargs)
     for k, m in enumerate(metrics):
         ax = axs[k // ncol, k % ncol]
         ml, mu, mf = _label(m)
@@ -641,7 +711,6 @@ def tracking_figure(spec, ok):
     from matplotlib.ticker import MaxNLocator
 
     from ..control.health import DEFAULT_TOLERANCE
-    from .figures import plt
 
     ctl = getattr(spec.mission, "controller", None)
     tol = getattr(ctl, "tolerance", None)
@@ -651,7 +720,7 @@ def tracking_figure(spec, ok):
         ("fly_max_position_error_m", "largest position error", "mm", 1e3, tol_pos * 1e3),
         ("fly_max_attitude_error_deg", "largest attitude error", "deg", 1.0, math.degrees(tol_att)),
     ]
-    fig, axs = plt.subplots(1, 2, figsize=(11.0, 3.9), squeeze=False, layout="constrained")
+    fig, axs = _subplots(*_TRACKING_GRID[0], **_TRACKING_GRID[1])
     status = ok["fly_status"].fillna("").astype(str)
     n = int((status != "").sum())
     for ax, (col, label, unit, f, tol_v) in zip(axs[0], panels, strict=True):
@@ -690,11 +759,11 @@ def tracking_figure(spec, ok):
 
 def correlation_figure(spec, metrics, stats):
     """Pearson correlation of every drawn metric (rows) with every parameter (columns)."""
-    from .figures import plt
 
     params = [p.path for p in spec.parameters]
     M = np.array([[_stat(stats, m)[f"corr_{p}"] for p in params] for m in metrics], float)
-    fig, ax = plt.subplots(figsize=(1.5 * len(params) + 4.6, 0.42 * len(metrics) + 2.0), layout="constrained")
+    args, kwargs = _correlation_grid(len(params), len(metrics))
+    fig, ax = _subplots(*args, **kwargs)
     im = ax.imshow(M, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
     ax.set_xticks(range(len(params)), [_axis(*parameter_display(p)[:2]) for p in spec.parameters], fontsize=8)
     ax.set_yticks(range(len(metrics)), [_label(m)[0] for m in metrics], fontsize=8)
@@ -709,15 +778,12 @@ def correlation_figure(spec, metrics, stats):
 
 def strongest_scatter_figure(spec, ok, metrics, stats):
     """Each metric against the parameter it correlates with most, with the least-squares line."""
-    from .figures import plt
 
     params = list(spec.parameters)
     n = len(metrics)
-    ncol = 3 if n > 2 else n
-    nrow = -(-n // ncol)
-    fig, axs = plt.subplots(
-        nrow, ncol, figsize=(4.3 * ncol, 3.2 * nrow + 0.7), squeeze=False, layout="constrained"
-    )
+    args, kwargs = _strongest_grid(n)
+    nrow, ncol = args
+    fig, axs = _subplots(*args, **kwargs)
     for k, m in enumerate(metrics):
         ax = axs[k // ncol, k % ncol]
         st = _stat(stats, m)

@@ -3,7 +3,8 @@ its figures drawn in parallel with each other and with the tables.
 
 :class:`SweepFigureWorkers` forks one child when the sweep starts. It loads the reporting
 stack (pandas, matplotlib: about a second of CPU) while the sweep designs and flies, on another
-CPU, then waits. Given the finished run (:meth:`SweepFigureWorkers.report`) it reads
+CPU, and makes the empty panels of the figures it expects to draw, then waits. Given the
+finished run (:meth:`SweepFigureWorkers.report`) it reads
 results.csv and writes the report (:func:`flapcli.report.sweep_job.write_report`, the code
 flapcli's own process runs otherwise), with a sibling forked per further share of the
 figures (they share its loaded stack and the table), and hands the summary back. flapcli's
@@ -50,7 +51,7 @@ class SweepFigureWorkers:
     child (:attr:`alive` false) where a fork is not safe or ``processes`` is 0: the caller
     then draws the figures itself. ``processes``: how many processes draw at most."""
 
-    def __init__(self, processes: int) -> None:
+    def __init__(self, processes: int, spec=None) -> None:
         self.processes = processes
         self.pid: int | None = None
         self._data_w = self._report_r = -1
@@ -70,7 +71,7 @@ class SweepFigureWorkers:
             try:
                 os.close(data_w)
                 os.close(report_r)
-                code = _child(parent, data_r, report_w, processes)
+                code = _child(parent, data_r, report_w, processes, spec)
             finally:
                 os._exit(code)
         os.close(data_r)
@@ -134,9 +135,10 @@ class SweepFigureWorkers:
         self.pid = None
 
 
-def _child(parent: int, data_r: int, report_w: int, processes: int) -> int:
-    """The forked child: load the reporting stack, wait for the finished run, write its report
-    (a share of the figures drawn by siblings), hand it back."""
+def _child(parent: int, data_r: int, report_w: int, processes: int, spec=None) -> int:
+    """The forked child: load the reporting stack (and make the panels of ``spec``'s figures
+    ahead), wait for the finished run, write its report (a share of the figures drawn by
+    siblings), hand it back."""
     from ..procs import die_with_parent
 
     null = os.open(os.devnull, os.O_RDWR)  # stdin and stdout are the sweep's (--json prints there)
@@ -146,7 +148,14 @@ def _child(parent: int, data_r: int, report_w: int, processes: int) -> int:
     import pandas  # noqa: F401 - loaded while the sweep runs
 
     from . import figures  # noqa: F401 - matplotlib
+    from .sweep import prepare_sweep_figures
     from .sweep_job import write_report
+
+    if spec is not None:
+        try:
+            prepare_sweep_figures(spec)  # while the sweep runs
+        except Exception:  # noqa: BLE001 - only a head start: the figures make their own panels
+            pass
 
     # its length, then the run (worker processes forked from the sweep later hold the pipe's
     # write end too: the end of the data is its length, not the pipe's end)

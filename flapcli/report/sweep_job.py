@@ -148,7 +148,7 @@ def run_sweep_job(
         )
         manifest.start()
         n = usable_cpus() if figure_processes is None else figure_processes
-        drawers = SweepFigureWorkers(n)  # forked now: it loads the plotting stack while the sweep runs
+        drawers = SweepFigureWorkers(n, spec)  # forked now: it loads the plotting stack while the sweep runs
         try:
             return _run(
                 spec,

@@ -159,3 +159,32 @@ print("none" if not none.alive else "forked")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["gone", "none"]
+
+
+def test_panels_made_ahead_draw_the_same_files(tmp_path):
+    """The panels a figure process makes while the sweep runs (prepare_sweep_figures) are all
+    taken by the figures, which come out the same bytes as figures that make their own."""
+    import flapcli.report.sweep as sweep_report
+    from flapcli.config import load_sweep
+    from flapcli.report.sweep import ResultsCSV, prepare_sweep_figures, save_sweep_figures, sweep_figure_plan
+    from flapcli.study.sweep import SweepResult
+
+    f = _file(tmp_path)
+    out = tmp_path / "o"
+    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    spec = load_sweep(f)
+    res = SweepResult(spec, ResultsCSV.read(out / "results.csv"), 1.0)
+    drawn = {}
+    for ahead in (False, True):
+        folder = tmp_path / f"ahead-{ahead}"
+        folder.mkdir()
+        if ahead:
+            prepare_sweep_figures(spec)
+            assert (
+                sum(len(v) for v in sweep_report._PREPARED.values()) == 3
+            )  # histograms, correlations, scatter
+        save_sweep_figures(folder, sweep_figure_plan(res.table, spec, res.statistics))
+        drawn[ahead] = {p.name: p.read_bytes() for p in folder.glob("*.png")}
+    assert not any(sweep_report._PREPARED.values())  # every panel made ahead was taken
+    assert sorted(drawn[True]) == ["correlations.png", "histograms.png", "scatter.png"]
+    assert drawn[True] == drawn[False]
