@@ -69,9 +69,13 @@ def _fly_runs(tmp: Path, extra: list[str], n: int = 3):
     runs = []
     for _i in range(n):
         args = ["fly", "configs/paper_mission.yaml", "--json", "--out", str(out), "--force", *extra]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         wall, rss, _ = run(args)
-        man = json.loads((out / "manifest.json").read_text())
-        runs.append((wall, man["timings_s"], rss))
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        timings = json.loads((out / "manifest.json").read_text())["timings_s"]
+        # CPU of the whole tree (flapcli, its figure children and table writer: each waited for)
+        timings["tree_cpu_s"] = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+        runs.append((wall, timings, rss))
     return min(runs, key=lambda r: r[0]), sorted(r[0] for r in runs)
 
 

@@ -4,7 +4,8 @@ Prints the one-time compilation (or cache load) separately, the cost of one righ
 (both wings, truth model) in microseconds, and simulated seconds per wall second of a 2 s
 open-loop hover and of the paper mission's closed loop (14 s), the compiled kernel's share of
 that loop (its kernel limit), then ``flapcli fly configs/paper_mission.yaml`` end to end in fresh
-processes (figures on) against its 14 s of flight, its loop against that kernel limit.
+processes (figures on) against its 14 s of flight, its loop against that kernel limit, and the
+CPU of its process tree against its wall time (the floor the CPUs set).
 Run: ``python benchmarks/bench_fly.py``.
 """
 
@@ -155,7 +156,9 @@ def end_to_end(limit: float, runs: int = 3) -> None:
 
     with tempfile.TemporaryDirectory() as d:
         _fly_runs(Path(d), [], n=1)  # the first run of a new tree writes bytecode and caches
+        load0 = os.getloadavg()[0]
         (wall, t, _), walls = _fly_runs(Path(d), [], n=runs)
+        load1 = os.getloadavg()[0]
     loop = t["flight_loop"]
     after = t.get("writing", 0.0) + t.get("figures", 0.0)
     print(
@@ -168,6 +171,12 @@ def end_to_end(limit: float, runs: int = 3) -> None:
         f"{t['controller_design']:.2f} s, flight loop {loop:.2f} s ({14.0 / loop / limit:.0%} of the "
         f"kernel limit above), tables and figures after the flight {after:.2f} s (the slowest figure "
         f"child drew for {t.get('figures_drawing', 0.0):.2f} s)"
+    )
+    cpu, cores = t["tree_cpu_s"], os.cpu_count() or 1
+    print(
+        f"  CPU of that run's process tree (flapcli, its figure children, its table writer): {cpu:.2f} s, "
+        f"so at least {cpu / cores:.2f} s on {cores} CPUs: its wall time is {wall / (cpu / cores):.2f}x "
+        f"that floor (load average {load0:.1f} before the runs, {load1:.1f} after)"
     )
 
 
