@@ -183,11 +183,15 @@ def fly(
     """
     from .report.figure_worker import start_figure_pool
 
-    formats, table_format = fly_formats(format_)
-    # the figure children first: they load matplotlib while this process loads the rest
+    # the figure children first, before this process imports numpy: they load matplotlib while
+    # it loads the rest (none for ``--format ...,none``; the option is read whole just below)
     processes = figure_processes()
-    pool = start_figure_pool(formats, processes)
+    pool = start_figure_pool(("png",) if "none" not in format_.lower() else (), processes)
     try:
+        formats, table_format = fly_formats(format_)
+        if not formats and pool is not None:
+            pool.cancel()
+            pool = None
         from .config import load_mission
         from .report.fly_job import fly_file_job
         from .report.io import plan_output

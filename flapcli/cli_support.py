@@ -119,6 +119,13 @@ def _unexpected(exc: BaseException) -> typer.Exit:
     return _fail(f"error: internal error ({_first_line(exc)}); traceback in {_crash_log(exc)}", EXIT_INTERNAL)
 
 
+def _config_error() -> type:
+    """:class:`flapcli.config.ConfigError`, imported when asked (flapcli.config loads numpy)."""
+    from .config import ConfigError
+
+    return ConfigError
+
+
 def handle_errors(fn):
     """The error boundary of every command: expected failures become one line each on stderr
     (file and key where there is one): exit 2 for bad input, 1 for a run that failed, 130 for
@@ -129,7 +136,6 @@ def handle_errors(fn):
     def wrapper(*args, **kwargs):
         import warnings
 
-        from .config import ConfigError
         from .errors import OutputError, RunError
 
         terminal.reset_warnings()
@@ -147,7 +153,7 @@ def handle_errors(fn):
                     _numeric_note()
             except (typer.Exit, typer.Abort, SystemExit):
                 raise
-            except ConfigError as exc:
+            except _config_error() as exc:  # (imported when a failure comes: fly starts first)
                 for p in exc.problems:
                     terminal.err(f"error: {p}")
                 raise typer.Exit(EXIT_BAD_INPUT) from None

@@ -5,28 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..aero.models import AERO_MODELS
+from .figure_worker import FLIGHT_FIGURE_NAMES, figure_groups  # noqa: F401 - named here too
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 from .tables import TABLE_FORMATS, records_to_columns, table_writer, write_table
-
-#: the figures every flight draws (:data:`flapcli.report.flight_figures.FIGURES`, named here
-#: so that listing them imports no matplotlib)
-FLIGHT_FIGURE_NAMES = ("trajectory", "position", "attitude", "controls", "wing_forces")
-#: relative cost of drawing each (measured on the paper mission), to share them out
-_FIGURE_COST = {"trajectory": 0.38, "position": 0.36, "attitude": 0.33, "controls": 0.5, "wing_forces": 0.5}
-
-
-def figure_groups(n: int) -> tuple[tuple[str, ...], ...]:
-    """The flight figures shared out into ``n`` groups (1 to 5) of nearly equal drawing cost,
-    each in the order the figures are listed (largest cost first into the cheapest group)."""
-    n = max(1, min(int(n), len(FLIGHT_FIGURE_NAMES)))
-    groups: list[list[str]] = [[] for _ in range(n)]
-    load = [0.0] * n
-    for name in sorted(FLIGHT_FIGURE_NAMES, key=lambda k: -_FIGURE_COST[k]):
-        i = load.index(min(load))
-        groups[i].append(name)
-        load[i] += _FIGURE_COST[name]
-    order = {k: i for i, k in enumerate(FLIGHT_FIGURE_NAMES)}
-    return tuple(tuple(sorted(g, key=order.__getitem__)) for g in groups)
 
 
 def flight_output_names(table_format: str = "csv", formats: tuple[str, ...] = ("png",)) -> str:

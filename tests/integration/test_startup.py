@@ -86,6 +86,36 @@ def test_fly_json_draws_no_progress_and_imports_no_rich(tmp_path):
     assert (tmp_path / "f" / "timeseries.csv").exists()
 
 
+def test_fly_starts_its_figure_children_before_it_loads_numpy(tmp_path):
+    """The figure children start first, before flapcli's own process imports numpy (and numba,
+    and the mission): they load matplotlib while it loads the rest."""
+    probe = (
+        "import json, subprocess, sys\n"
+        "seen = []\n"
+        "real = subprocess.Popen.__init__\n"
+        "def spy(self, args, *a, **k):\n"
+        "    if 'flapcli.report.figure_worker' in ' '.join(map(str, args)):\n"
+        "        seen.append(sorted(m for m in ('numpy', 'numba', 'flapcli.config') if m in sys.modules))\n"
+        "    real(self, args, *a, **k)\n"
+        "subprocess.Popen.__init__ = spy\n"
+        "import flapcli.cli\n"
+        "from flapcli.cli_support import run_app\n"
+        "sys.argv = ['flapcli', *sys.argv[1:]]\n"
+        "code = run_app(flapcli.cli.app)\n"
+        "sys.stderr.write('SEEN ' + json.dumps(seen) + '\\n')\n"
+        "sys.exit(code)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "FLAPCLI_FIGURE_PROCESSES"}
+    args = ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(tmp_path / "f"), "--json"]
+    out = subprocess.run(
+        [sys.executable, "-c", probe, *args], capture_output=True, text=True, cwd=tmp_path, env=env
+    )
+    assert out.returncode == 0, out.stderr
+    seen = json.loads(next(ln for ln in out.stderr.splitlines() if ln.startswith("SEEN "))[5:])
+    assert seen and seen[0] == [], seen  # a child started, before any of them was loaded
+    assert (tmp_path / "f" / "position.png").exists()
+
+
 def test_numba_started_without_scipy_leaves_scipy_importable():
     """The block on scipy.linalg's BLAS lasts only while numba sets up: flapcli's kernels run,
     scipy.linalg imports and works after it."""
