@@ -23,8 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lawkernel import allocate
-
 PRIMARY = (0, 3, 4, 5)  # Fx, Mx, My, Mz; the forces Fy, Fz are secondary
 
 
@@ -89,6 +87,8 @@ class Allocator:
         """Inputs for the desired wrench increment (6,), and the scale factors applied to the
         primary and secondary commands (1 = no saturation): one compiled call
         (:func:`flapcli.control.lawkernel.allocate`, which the wingbeat law calls too)."""
+        from .lawkernel import allocate  # numba: loaded by the first allocation, not by the trim
+
         u = np.empty(self._P.shape[0])
         lo, hi = np.ascontiguousarray(self.lower, dtype=float), np.ascontiguousarray(self.upper, dtype=float)
         s1, s2 = allocate(

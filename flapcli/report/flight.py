@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..aero.models import AERO_MODELS
-from .figure_worker import FLIGHT_FIGURE_NAMES, figure_groups  # noqa: F401 - named here too
+from .flight_names import FLIGHT_FIGURE_NAMES, figure_groups  # noqa: F401 - named here too
 from .io import atomic_savefig, atomic_write_json, atomic_write_records
 from .tables import TABLE_FORMATS, records_to_columns, table_writer, write_table
 

@@ -49,9 +49,12 @@ def shares(weights: list[int], n: int) -> list[list[int]]:
 class SweepFigureWorkers:
     """The child that draws a sweep's figures (see the module's docstring), forked now, or no
     child (:attr:`alive` false) where a fork is not safe or ``processes`` is 0: the caller
-    then draws the figures itself. ``processes``: how many processes draw at most."""
+    then draws the figures itself. ``processes``: how many processes draw at most;
+    ``write_report``: what writes the report in the child (default
+    :func:`flapcli.report.sweep_job.write_report`, handed in by that module, which imports this
+    one)."""
 
-    def __init__(self, processes: int, spec=None) -> None:
+    def __init__(self, processes: int, spec=None, write_report=None) -> None:
         self.processes = processes
         self.pid: int | None = None
         self._data_w = self._report_r = -1
@@ -71,7 +74,7 @@ class SweepFigureWorkers:
             try:
                 os.close(data_w)
                 os.close(report_r)
-                code = _child(parent, data_r, report_w, processes, spec)
+                code = _child(parent, data_r, report_w, processes, spec, write_report)
             finally:
                 os._exit(code)
         os.close(data_r)
@@ -135,7 +138,7 @@ class SweepFigureWorkers:
         self.pid = None
 
 
-def _child(parent: int, data_r: int, report_w: int, processes: int, spec=None) -> int:
+def _child(parent: int, data_r: int, report_w: int, processes: int, spec=None, write_report=None) -> int:
     """The forked child: load the reporting stack (and make the panels of ``spec``'s figures
     ahead), wait for the finished run, write its report (a share of the figures drawn by
     siblings), hand it back."""
@@ -149,7 +152,6 @@ def _child(parent: int, data_r: int, report_w: int, processes: int, spec=None) -
 
     from . import figures  # noqa: F401 - matplotlib
     from .sweep import prepare_sweep_figures
-    from .sweep_job import write_report
 
     if spec is not None:
         try:
@@ -167,6 +169,8 @@ def _child(parent: int, data_r: int, report_w: int, processes: int, spec=None) -
     spec, folder, results, run, formats = pickle.loads(data)
     out: dict
     try:
+        if write_report is None:
+            raise RuntimeError("no report writer was handed to the figure process")
         shared = _shared_figures(spec, Path(folder), formats, processes)
         out = {"report": write_report(spec, Path(folder), Path(results), run, formats, shared)}
     except Exception as exc:  # noqa: BLE001 - raised again by the sweep's process

@@ -148,7 +148,8 @@ def run_sweep_job(
         )
         manifest.start()
         n = usable_cpus() if figure_processes is None else figure_processes
-        drawers = SweepFigureWorkers(n, spec)  # forked now: it loads the plotting stack while the sweep runs
+        # forked now: it loads the plotting stack while the sweep runs
+        drawers = SweepFigureWorkers(n, spec, write_report)
         try:
             return _run(
                 spec,
