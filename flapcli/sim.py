@@ -452,21 +452,24 @@ class WingOscillator:
             w, d = float(cmd.omega), float(cmd.delta)
             eta = float(cmd.eta)
             offset = float(offset)
-            c = StrokeCycle(w, d, offset, eta - offset)
-            self.cycle = c
+            dA = eta - offset
+            self.cycle = StrokeCycle(w, d, offset, dA)
             t1, t2, period = kinematics.segment_times(w, d)
-            self.bounds = np.array([t + 0.0, t + t1, t + t2, t + period])
             self.eta_last = cmd.eta
             up = w - d
             dn = w + kinematics.sigma(w, d)
             x = kinematics.xi(w, d)
-            self._params = np.array(
+            # the three segments' parameters and the four event times in one allocation
+            a = np.array(
                 [
-                    [1.0, up, 0.0, t, offset, -1.0],
-                    [1.0, dn, x, t, offset, 1.0],
-                    [1.0 + c.dA, dn, x, t, offset, 1.0],
+                    1.0, up, 0.0, t, offset, -1.0,
+                    1.0, dn, x, t, offset, 1.0,
+                    1.0 + dA, dn, x, t, offset, 1.0,
+                    t + 0.0, t + t1, t + t2, t + period,
                 ]
-            )
+            )  # fmt: skip
+            self._params = a[:18].reshape(3, 6)
+            self.bounds = a[18:]
         else:  # wings stopped: hold position, no events
             self.cycle = None
             self.bounds = np.array([t, math.inf])
