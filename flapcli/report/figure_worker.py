@@ -269,10 +269,9 @@ def main(argv: list[str]) -> int:
     from ..procs import die_with_parent
 
     die_with_parent(int(argv[0]))
-    try:  # take only what the parent leaves: its controller design and flight come first
-        os.nice(10)
-    except (AttributeError, OSError):
-        pass
+    # not niced: the command waits for these figures once its flight is over, and a niced child
+    # starves on a busy machine (six busy processes on two CPUs: over a minute for the five
+    # figures of a stopped flight; an unprivileged process cannot take its priority back)
     from . import flight_figures  # the plotting stack, loaded while the parent flies
     from .flight import draw_flight_figures
 
