@@ -40,5 +40,38 @@ def test_readme_speed_numbers_are_the_recorded_runs():
 
 def test_one_digit_off_is_caught():
     block = _block()
-    assert "4.55 s" in block
-    assert _unquoted(block.replace("4.55 s", "4.56 s")) == ["4.56"]
+    assert "3.50 s" in block
+    assert _unquoted(block.replace("3.50 s", "3.51 s")) == ["3.51"]
+
+
+def _quoted_lines(text: str) -> list[str]:
+    """The benchmark output a page quotes: its ``> `` lines, as the run printed them."""
+    out = []
+    for line in text.splitlines():
+        if line.startswith("> "):
+            out.append(line[2:].removesuffix("<br>").replace("&nbsp;", " ").rstrip())
+    return out
+
+
+def _unrecorded_quotes(guide: str) -> list[str]:
+    recorded = {line.rstrip() for line in RUN.read_text(encoding="utf-8").splitlines()}
+    return [q for q in _quoted_lines(guide) if q not in recorded]
+
+
+GUIDE = ROOT / "docs" / "guides" / "speed.md"
+
+
+def test_the_speed_guide_quotes_the_recorded_run_line_for_line():
+    # the guide's example output is the recorded run's lines, verbatim (so its numbers are
+    # README's numbers and cannot drift from them)
+    guide = GUIDE.read_text(encoding="utf-8")
+    assert len(_quoted_lines(guide)) > 10, "the speed guide quotes no run"
+    missing = _unrecorded_quotes(guide)
+    assert not missing, f"the speed guide quotes lines the recorded run did not print: {missing}"
+
+
+def test_a_quoted_line_one_digit_off_is_caught():
+    guide = GUIDE.read_text(encoding="utf-8")
+    line = next(ln for ln in guide.splitlines() if ln.startswith("> ") and "--workers 1:" in ln)
+    changed = line.replace("--workers 1: ", "--workers 1: 9", 1)
+    assert _unrecorded_quotes(guide.replace(line, changed, 1)) == _quoted_lines(changed)
