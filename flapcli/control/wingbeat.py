@@ -185,6 +185,16 @@ def _state_scalar(slot: int, doc: str) -> property:
     )
 
 
+def _estimate_view(start: int, doc: str) -> property:
+    """Three numbers of the disturbance observer's estimate, a view of the array the compiled
+    law updates (assigning writes into it)."""
+
+    def set_(self, value) -> None:
+        self._est[start : start + 3] = value
+
+    return property(lambda self: self._est[start : start + 3], set_, doc=doc + " (a view of the state)")
+
+
 @dataclass
 class WingbeatController:
     """Per-wingbeat LQR + pseudoinverse allocation (see module docstring).
@@ -401,23 +411,8 @@ class WingbeatController:
     t_last = _state_scalar(lk.SC_T_LAST, "s: when the last cycle mean ended")
     phase_last = _state_scalar(lk.SC_PHASE_LAST, "rad: the wing phase difference then")
 
-    @property
-    def force_estimate(self) -> np.ndarray:
-        """N, inertial: the disturbance force the reference leans against (a view of the state)."""
-        return self._est[0:3]
-
-    @force_estimate.setter
-    def force_estimate(self, value) -> None:
-        self._est[0:3] = value
-
-    @property
-    def moment_estimate(self) -> np.ndarray:
-        """N m, body: the disturbance moment the inputs cancel (a view of the state)."""
-        return self._est[3:6]
-
-    @moment_estimate.setter
-    def moment_estimate(self, value) -> None:
-        self._est[3:6] = value
+    force_estimate = _estimate_view(0, "N, inertial: the disturbance force the reference leans against")
+    moment_estimate = _estimate_view(3, "N m, body: the disturbance moment the inputs cancel")
 
     @property
     def _obs_pred(self) -> np.ndarray | None:
