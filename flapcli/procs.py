@@ -151,6 +151,50 @@ def usable_cpus() -> int:
         return os.cpu_count() or 1
 
 
+#: The one module of scipy.linalg that numba's compiled ``np.dot`` calls into (its BLAS)
+CYTHON_BLAS = "scipy.linalg.cython_blas"
+
+
+def load_blas_alone() -> bool:
+    """Load ``scipy.linalg.cython_blas`` (the BLAS functions numba's compiled ``np.dot``
+    calls: the control law's) by itself, without the rest of ``scipy.linalg`` (0.15-0.3 s of
+    imports: f2py, array-API shims, pydoc, unittest ...), before numba sets up its CPU target.
+
+    numba imports that module by name, once while it sets up (to learn that BLAS is there)
+    and once at a kernel's first BLAS call (for the functions' addresses); both then find it
+    loaded. The same extension module, so the same BLAS and the same numbers. For a command
+    line process that flies (``sweep`` with a ``fly:`` metric): a later ``import scipy.linalg``
+    still works (its extensions import this one by name too), but its ``cython_blas``
+    attribute is not set, so not for library use. Returns whether it is loaded now.
+    """
+    import importlib.machinery
+    import importlib.util
+
+    if CYTHON_BLAS in sys.modules:
+        return True
+    if "scipy.linalg" in sys.modules or "numba.np.arraymath" in sys.modules:
+        return False  # loaded anyway, or numba has set up without it
+    try:
+        import scipy
+
+        folder = os.path.join(os.path.dirname(os.path.abspath(scipy.__file__)), "linalg")
+        names = [os.path.join(folder, "cython_blas" + s) for s in importlib.machinery.EXTENSION_SUFFIXES]
+        path = next((p for p in names if os.path.isfile(p)), None)
+        spec = importlib.util.spec_from_file_location(CYTHON_BLAS, path) if path else None
+        if spec is None or spec.loader is None:
+            return False
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[CYTHON_BLAS] = module
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            del sys.modules[CYTHON_BLAS]
+            raise
+    except Exception:  # noqa: BLE001 - only a head start: numba imports scipy.linalg as ever
+        return False
+    return True
+
+
 def start_numba_without_scipy() -> None:
     """Initialise numba's CPU target now without importing ``scipy.linalg`` (0.15 s).
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..config import ConfigError, Problem, sweep_to_dict
 from ..errors import RunError, StopFlag
-from ..procs import usable_cpus
+from ..procs import load_blas_alone, usable_cpus
 from ..result import jsonable
 from ..study.designs import design_id, design_sequence
 from ..study.sweep import SweepResult, evaluate_batch, execute_sweep
@@ -406,7 +406,11 @@ def cpu_count() -> int:
 
 def sweep_file_job(spec, path: Path, folder: Path, **options) -> SweepOutcome:
     """:func:`run_sweep_job` for a sweep read from the file at ``path`` (``options`` as it takes
-    them); a ``--resume`` of a folder made by another sweep is bad input naming the file."""
+    them); a ``--resume`` of a folder made by another sweep is bad input naming the file. A
+    sweep that flies loads scipy's BLAS alone first (:func:`flapcli.procs.load_blas_alone`:
+    numba's set-up then skips the rest of scipy.linalg)."""
+    if "fly" in spec.metrics:
+        load_blas_alone()
     try:
         res = run_sweep_job(spec, sweep_to_dict(spec), {"sweep": str(path)}, folder, **options)
     except SweepMismatch as exc:
