@@ -7,8 +7,10 @@ import errno
 import functools
 import io
 import itertools
+import math
 import os
 import textwrap
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -69,18 +71,29 @@ def _stream_results_lines(path: Path, max_bytes: int):
         fh.close()
 
 
+#: Seconds at least between two fsyncs of results.csv's appended rows (see :class:`ResultsCSV`)
+SYNC_INTERVAL_S = 1.0
+
+
 class ResultsCSV:
-    """``results.csv``: header once, then each finished batch appended in one write + fsync.
+    """``results.csv``: header once, then each finished batch appended in one write.
 
     Appends loop until every byte is written; if the disk refuses (full, quota), the file is cut
     back to the rows before the batch and :class:`OutputError` says so, so that the file always
     reads as a CSV of complete rows and ``--resume`` continues it. A kill can at worst cut the
     last line short; opening the file again drops such a line. Never written through a symlink.
+
+    A killed process loses no appended row (they are the system's once written). They reach the
+    disk (fsync) at most :data:`SYNC_INTERVAL_S` apart and when the run ends (:meth:`sync`): a
+    power cut loses at most that last second's rows, which ``--resume`` evaluates again. An fsync
+    a row costs 4-8 ms, as long as a short flight's row takes 0.1 s.
     """
 
     def __init__(self, path: Path, columns: list[str]):
         self.path = Path(path)
         self.columns = columns
+        self._synced_at = -math.inf  # time.monotonic() of the last fsync
+        self._unsynced = False
         if self.path.is_symlink():
             raise OutputError(f"{self.path}: is a symlink; flapcli does not write through symlinks")
         if not self.path.exists() or self.path.stat().st_size == 0:
@@ -104,7 +117,11 @@ class ResultsCSV:
                 if n <= 0:
                     raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
                 done += n
-            os.fsync(fd)
+            if mode != "a" or time.monotonic() - self._synced_at >= SYNC_INTERVAL_S:
+                os.fsync(fd)
+                self._synced_at, self._unsynced = time.monotonic(), False
+            else:
+                self._unsynced = True
         except OSError as exc:
             try:
                 os.ftruncate(fd, start)  # no half-written batch stays behind
@@ -139,9 +156,24 @@ class ResultsCSV:
         self.append_text(format_rows(rows, self.columns))
 
     def append_text(self, text: str) -> None:
-        """Append complete, already formatted lines (one write loop, then fsync)."""
+        """Append complete, already formatted lines (one write loop; an fsync when the last
+        was :data:`SYNC_INTERVAL_S` ago)."""
         if text:
             self._write(text)
+
+    def sync(self) -> None:
+        """fsync the rows appended since the last one (when the run ends)."""
+        if not self._unsynced:
+            return
+        try:
+            fd = os.open(self.path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot write ({exc.strerror or exc})") from None
+        self._synced_at, self._unsynced = time.monotonic(), False
 
     @staticmethod
     def read(path: Path):
@@ -205,19 +237,27 @@ class ResultsCSV:
 
     def finalize_sorted(self) -> None:
         """Rewrite sorted by design order (atomically, lines kept byte for byte), once the
-        sweep is complete. A file over :data:`SORT_IN_MEMORY_BYTES` is checked by streaming
-        (already in order: left as it is) or sorted in runs of :data:`SORT_RUN_LINES` lines
-        merged from temporary files, so that its size does not bound memory."""
+        sweep is complete; a file in order already is left as it is (its last rows synced). A
+        file over :data:`SORT_IN_MEMORY_BYTES` is checked by streaming or sorted in runs of
+        :data:`SORT_RUN_LINES` lines merged from temporary files, so that its size does not
+        bound memory."""
         from .io import atomic_write_bytes
 
         self._repair()
         if self.path.stat().st_size > SORT_IN_MEMORY_BYTES:
             self._external_sort()
+            self.sync()
             return
-        lines = self.path.read_bytes().split(b"\n")
+        data = self.path.read_bytes()
+        lines = data.split(b"\n")
         header, body = lines[0], [ln for ln in lines[1:] if ln]
         body.sort(key=lambda ln: int(ln.split(b",", 1)[0]))
-        atomic_write_bytes(self.path, b"\n".join([header, *body]) + b"\n")
+        text = b"\n".join([header, *body]) + b"\n"
+        if text == data:  # in order already (one worker): its rows only need to reach the disk
+            self.sync()
+            return
+        atomic_write_bytes(self.path, text)
+        self._unsynced = False
 
     def _external_sort(self) -> None:
         import heapq

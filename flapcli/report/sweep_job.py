@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..config import ConfigError, Problem, sweep_to_dict
-from ..errors import RunError, StopFlag
+from ..errors import OutputError, RunError, StopFlag
 from ..procs import load_blas_alone, usable_cpus
 from ..result import jsonable
 from ..study.designs import design_id, design_sequence
@@ -216,22 +216,28 @@ def _run(
             done[0] += n
             update(done[0])
 
-        finished = execute_sweep(
-            spec,
-            pending,
-            csvw.append_text,
-            workers=workers,
-            dask_client=client,
-            progress=count,
-            columns=cols,
-            should_stop=stop,
-            timings=manifest.data["timings_s"],
-            total=n_pending,
-        )
+        try:
+            finished = execute_sweep(
+                spec,
+                pending,
+                csvw.append_text,
+                workers=workers,
+                dask_client=client,
+                progress=count,
+                columns=cols,
+                should_stop=stop,
+                timings=manifest.data["timings_s"],
+                total=n_pending,
+            )
+        except BaseException:
+            with contextlib.suppress(OutputError):
+                csvw.sync()  # the rows finished before the failure reach the disk
+            raise
     elapsed = time.time() - t0
     manifest.data["timings_s"]["evaluation"] = elapsed
     manifest.data["designs_evaluated_this_run"] = done[0]
     if not finished:
+        csvw.sync()
         manifest.finish("interrupted", partial=True, reason="interrupted (Ctrl-C or SIGTERM)")
         return SweepOutcome("interrupted", folder, results, done[0], n_pending)
     csvw.finalize_sorted()
