@@ -7,8 +7,11 @@ what it is and so how the tests run it:
   copy of ``configs/``, so that ``vehicle: paper_vehicle.yaml`` resolves). A block that the
   paragraph before introduces as "`configs/NAME.yaml`:" must also be part of that shipped file.
 - ``bash``: commands, run as written by bash (``set -e``) in a scratch folder holding a copy of
-  ``configs/``, one folder per page, the page's blocks in order. A ``yaml`` block introduced
-  by "... (`NAME.yaml`):" is written there as NAME.yaml first, for the commands that use it.
+  ``configs/``, one folder per page, the page's blocks in order. A line that is one plain
+  ``flapcli`` command (no pipe, redirection, glob or variable) runs in the test's process, as
+  the console script would (the same exit status and output), to spare a process start each.
+  A ``yaml`` block introduced by "... (`NAME.yaml`):" is written there as NAME.yaml first, for
+  the commands that use it.
 - ``console``: ``$ command`` lines, each followed by lines of its output. The command runs as in
   ``bash``; each output line shown must appear in what it prints, in that order (lines it prints
   in between may be left out), with ``...`` standing for any text and every number compared

@@ -95,6 +95,76 @@ def _bash(script: str, cwd: Path, env: dict, timeout: float = 600) -> subprocess
     )
 
 
+#: characters that give bash something to do on a line beyond starting one program with words
+#: (pipes, redirections, globs, variables, quoting, sequencing, comments)
+SHELL_CHARACTERS = set("|&;<>()$`\\\"'*?[]{}~!#")
+
+#: a line that changes the shell's state for the lines after it, or spans several lines
+SHELL_STATE = re.compile(
+    r"^\s*(?:(?:cd|pushd|popd|export|unset|source|set|shopt|alias|declare|local|trap|umask|function)\b|\.\s)"
+    r"|^\s*\w+="
+    r"|\b(if|then|else|fi|for|while|until|do|done|case|esac)\b"
+    r"|[\\&]\s*$"
+)
+
+
+def _flapcli_words(line: str) -> list[str] | None:
+    """The arguments of a line that is one ``flapcli`` command and nothing else for bash to do."""
+    words = line.split()
+    if not words or words[0] != "flapcli" or SHELL_CHARACTERS & set(line):
+        return None
+    return words[1:]
+
+
+def _in_process(args: list[str], cwd: Path, env: dict) -> subprocess.CompletedProcess:
+    """``flapcli ARGS`` as bash would run it (in ``cwd``, with ``env``), but in this process.
+
+    The pages' commands are tested here for what they do and print, not for how a process
+    starts (tests/integration/test_startup.py runs the real console script): each start of
+    ``flapcli`` costs its imports and numba's cache load again (about 0.5 s of CPU, 1-1.5 s with
+    matplotlib for the figures), and the docs run dozens of them. The exit status is the one
+    the console script would return, and the output is its standard output and error."""
+    import traceback
+
+    from typer.testing import CliRunner
+
+    from flapcli.cli import app
+
+    changed: dict[str, str | None] = {k: v for k, v in env.items() if os.environ.get(k) != v}
+    changed.update({k: None for k in os.environ if k not in env})
+    here, argv = Path.cwd(), sys.argv
+    os.chdir(cwd)
+    sys.argv = [shutil.which("flapcli", path=env.get("PATH")) or "flapcli", *args]  # the manifest's argv
+    try:
+        res = CliRunner().invoke(app, args, env=changed, prog_name="flapcli")
+    finally:
+        os.chdir(here)
+        sys.argv = argv
+    err = res.stderr
+    if res.exception is not None and not isinstance(res.exception, SystemExit):
+        err += "".join(traceback.format_exception(res.exception))
+    return subprocess.CompletedProcess(["flapcli", *args], res.exit_code, res.stdout, err)
+
+
+def _run(script: str, cwd: Path, env: dict) -> subprocess.CompletedProcess:
+    """A block's commands as ``bash -e`` runs them, in order, stopping at the first that fails.
+
+    A block whose lines are independent commands (none of them changes the shell's state or
+    spans lines) is run line by line, each ``flapcli`` command that is nothing more in this
+    process (:func:`_in_process`) and any other line by bash; any other block by bash whole."""
+    lines = [ln for ln in script.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if any(SHELL_STATE.search(ln) for ln in lines):
+        return _bash(script, cwd, env)
+    code, stdout, stderr = 0, "", ""
+    for ln in lines:
+        words = _flapcli_words(ln)
+        step = _in_process(words, cwd, env) if words is not None else _bash(ln, cwd, env)
+        code, stdout, stderr = step.returncode, stdout + step.stdout, stderr + step.stderr
+        if code != 0:
+            break
+    return subprocess.CompletedProcess(script, code, stdout, stderr)
+
+
 def test_exemptions_are_still_there():
     """An exemption whose block was fixed or removed goes from EXEMPT."""
     found = {(str(b.page.relative_to(ROOT)), b.text.splitlines()[0]) for b in ALL if b.text.strip()}
@@ -154,11 +224,11 @@ def test_the_commands_of_each_page_run(page, tmp_path):
         if b.lang == "yaml" and saved:  # "... (`NAME.yaml`):" a file the page's commands use
             (work / saved.group(1)).write_text(b.text)
         elif b.lang == "bash" and not _front_door(b) and not _dask(b):
-            out = _bash(b.text, work, env)
+            out = _run(b.text, work, env)
             assert out.returncode == 0, f"{b.name}: exit {out.returncode}\n{out.stdout}\n{out.stderr}"
         elif b.lang == "console":
             for command, quoted in console_steps(b.text):
-                out = _bash(command, work, env)
+                out = _run(command, work, env)
                 assert out.returncode == 0, f"{b.name}: {command}: exit {out.returncode}\n{out.stderr}"
                 missing = missing_lines(quoted, out.stdout + "\n" + out.stderr)
                 assert not missing, (
@@ -255,3 +325,20 @@ def test_quoted_output_is_compared_number_by_number():
     assert not line_matches("cond 9.11e+04", "cond 9.13e+04")
     assert missing_lines(["a 1", "c 3"], "a 1\nb 2\nc 3") == []
     assert missing_lines(["c 3", "a 1"], "a 1\nb 2\nc 3") == ["a 1"]  # in order
+
+
+@pytest.mark.parametrize(
+    "args", [["validate", "configs/paper_vehicle.yaml"], ["validate", "configs/nothing.yaml"]]
+)
+def test_a_flapcli_line_run_here_is_what_bash_runs(args, tmp_path):
+    """A page's plain ``flapcli`` line run in this process (:func:`_run`) exits and prints as the
+    console script does, a failing one included; and a block stops at its first failing line,
+    as ``bash -e`` does."""
+    work, env = _scratch(tmp_path), _env(tmp_path)
+    line = " ".join(["flapcli", *args])
+    assert _flapcli_words(line) == args
+    here, real = _run(line, work, env), _bash(line, work, env)
+    assert (here.returncode, here.stdout, here.stderr) == (real.returncode, real.stdout, real.stderr)
+    assert (real.returncode == 0) == ("paper_vehicle" in line), real.stderr
+    stopped = _run(f"{line}\ntouch after", work, env)
+    assert stopped.returncode == real.returncode and (work / "after").exists() == (real.returncode == 0)
