@@ -174,21 +174,6 @@ def _nominal_sweep(tmp_path, fly_design="nominal", samples=3):
     return f
 
 
-def _sweep_process(f, out, *extra):
-    """:func:`_sweep` in a `flapcli` process of its own."""
-    import subprocess
-    import sys
-
-    res = subprocess.run(
-        [sys.executable, "-m", "flapcli", "sweep", str(f), "--out", str(out), *extra],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert res.returncode == 0, res.stdout + res.stderr
-    return pd.read_csv(out / "results.csv", keep_default_na=False, na_values=[""])
-
-
 def _sweep(f, out, *extra):
     res = runner.invoke(app, ["sweep", str(f), "--out", str(out), *extra])
     assert res.exit_code == 0, res.output
@@ -264,20 +249,17 @@ def test_tolerance_study_is_the_same_on_one_worker_two_workers_and_dask(tmp_path
     every row flew the one controller (the base vehicle's trim in every row)."""
     distributed = pytest.importorskip("dask.distributed")
     f = _small_tolerance_study(tmp_path)
-    # A process that compiled the numba kernels itself flies them with other last bits (1e-15)
-    # than one that loaded them from numba's cache (seen on a fresh clone: this test's process had
-    # compiled them, its workers loaded them). That is the compiler's, not the executors': every
-    # run here is its own `flapcli` process loading the cache, which a first run writes (the same
-    # study on one design: only its compiled kernels are kept).
-    warm = tmp_path / "warm"
-    warm.mkdir()
-    _sweep_process(_small_tolerance_study(warm, samples=1), warm / "compile", "--workers", "1")
-    one = _sweep_process(f, tmp_path / "one", "--workers", "1")
-    two = _sweep_process(f, tmp_path / "two", "--workers", "2")
+    # Every run is in this process (its kernels compiled here, or loaded from numba's cache),
+    # the two workers forked from it, and Dask's workers processes of their own loading the cache:
+    # a kernel compiled in a process and the same kernel loaded from the cache fly bit for bit
+    # alike (tests/unit/test_kernel_cache.py; they once differed by 1e-15, and on a clean clone,
+    # where this process compiles, every row here did), so the rows cannot depend on which.
+    one = _sweep(f, tmp_path / "one", "--workers", "1")
+    two = _sweep(f, tmp_path / "two", "--workers", "2")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
-        dask = _sweep_process(f, tmp_path / "dask", "--dask", cluster.scheduler_address)
+        dask = _sweep(f, tmp_path / "dask", "--dask", cluster.scheduler_address)
     text = (tmp_path / "one" / "results.csv").read_text()
     assert (tmp_path / "two" / "results.csv").read_text() == text
     assert (tmp_path / "dask" / "results.csv").read_text() == text
