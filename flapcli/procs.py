@@ -196,25 +196,28 @@ def load_blas_alone() -> bool:
 
 
 def start_numba_without_scipy() -> None:
-    """Initialise numba's CPU target now without importing ``scipy.linalg`` (0.15 s).
+    """Initialise numba's CPU target now without importing the package ``scipy.linalg``
+    (0.2 s of imports, which ``fly`` does not otherwise need).
 
-    numba imports ``scipy.linalg.cython_blas`` while it sets up its CPU target, only to learn
-    whether ``np.dot`` and friends can call BLAS in compiled code; flapcli's kernels call none.
-    For a command line process that will run compiled kernels (``fly``), the import is blocked
-    for that moment (numba then implements such calls without BLAS) and unblocked after, so a
-    later ``import scipy.linalg`` works as ever. Not for library use: a notebook may compile
-    its own ``np.dot``.
+    numba imports ``scipy.linalg.cython_blas`` while it sets up its CPU target, to learn
+    whether ``np.dot`` and friends can call BLAS in compiled code, and a compiled ``np.dot``
+    (the control law's) imports it again the first time it runs, for the BLAS functions'
+    addresses; importing it the usual way imports the whole package first. For a command line
+    process that will run compiled kernels (``fly``), the module is loaded on its own first
+    (:func:`load_blas_alone`: the same module, the same BLAS). Where it cannot be, the import
+    is blocked while numba sets up (numba then takes BLAS to be missing), and the first
+    compiled ``np.dot`` imports ``scipy.linalg`` as usual. Not for library use.
     """
-    import sys
-
-    key = "scipy.linalg.cython_blas"
-    if "numba.np.arraymath" in sys.modules or key in sys.modules:
-        return  # already set up, or scipy.linalg is loaded anyway
+    if "numba.np.arraymath" in sys.modules:
+        return  # already set up
     from numba.core.registry import cpu_target
 
-    sys.modules[key] = None  # type: ignore[assignment]  # "import" now raises ImportError
+    if load_blas_alone():
+        cpu_target.target_context.refresh()
+        return
+    sys.modules[CYTHON_BLAS] = None  # type: ignore[assignment]  # "import" now raises ImportError
     try:
         cpu_target.target_context.refresh()
     finally:
-        if sys.modules.get(key, 0) is None:
-            del sys.modules[key]
+        if sys.modules.get(CYTHON_BLAS, 0) is None:
+            del sys.modules[CYTHON_BLAS]

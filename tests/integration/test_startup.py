@@ -56,14 +56,16 @@ def test_commands_import_only_what_they_use(tmp_path, args, allowed):
 
 def test_fly_leaves_the_plotting_and_tables_stack_to_its_figure_worker(tmp_path):
     """The flight's process runs numba but neither pandas nor matplotlib (the figures are drawn
-    by child processes) nor scipy's modules (numba would load scipy.linalg's BLAS for itself;
-    fly's kernels call none, and the controller's linear algebra is flapcli.linalg). numba
-    imports the bare ``scipy`` package (13 ms) to read its version."""
+    by child processes) nor scipy's modules, but for the table of BLAS functions that numba's
+    compiled ``np.dot`` calls, loaded on its own (importing it the usual way imports the whole
+    of scipy.linalg; the controller's linear algebra is flapcli.linalg). numba imports the bare
+    ``scipy`` package (13 ms) to read its version."""
     mods, scipy = _modules(
         ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(tmp_path / "f")], tmp_path
     )
     assert mods & HEAVY <= {"numba", "llvmlite", "scipy"}, mods & HEAVY
-    assert not [m for m in scipy if m.startswith(("scipy.linalg", "scipy.special", "scipy.optimize"))], scipy
+    loaded = [m for m in scipy if m.startswith(("scipy.linalg", "scipy.special", "scipy.optimize"))]
+    assert loaded in ([], ["scipy.linalg.cython_blas"]), scipy
     assert (tmp_path / "f" / "position.png").exists()
 
 
@@ -117,16 +119,27 @@ def test_fly_starts_its_figure_children_before_it_loads_numpy(tmp_path):
 
 
 def test_numba_started_without_scipy_leaves_scipy_importable():
-    """The block on scipy.linalg's BLAS lasts only while numba sets up: flapcli's kernels run,
-    scipy.linalg imports and works after it."""
+    """numba set up without the package scipy.linalg: flapcli's kernels run, a compiled
+    ``np.dot`` calls BLAS (numpy's product to round-off) without importing the package, and scipy.linalg imports and works after it, its ``cython_blas``
+    the module loaded on its own."""
     code = (
         "import sys\n"
         "from flapcli.procs import start_numba_without_scipy\n"
         "start_numba_without_scipy()\n"
         "assert 'scipy.linalg' not in sys.modules\n"
         "from flapcli.sim import warm_up; warm_up()\n"
-        "import numpy as np, scipy.linalg\n"
+        "import numba, numpy as np\n"
+        "dot = numba.njit(lambda a, x: np.dot(a, x))\n"
+        "a, x = np.random.default_rng(1).random((5, 7)), np.random.default_rng(2).random(7)\n"
+        # sums of 7 products in [0, 1): any order of summation rounds within 7 eps of each other
+        "assert np.allclose(dot(a, x), a @ x, rtol=8 * np.finfo(float).eps, atol=0.0)\n"
+        "assert 'scipy.linalg' not in sys.modules\n"
+        "blas = sys.modules.get('scipy.linalg.cython_blas')\n"
+        "import scipy.linalg\n"
         "assert abs(scipy.linalg.det(np.eye(3) * 2.0) - 8.0) < 1e-12\n"
+        "from scipy.linalg import cython_blas, blas as fblas\n"
+        "assert blas is not None and cython_blas is blas\n"
+        "assert np.allclose(fblas.dgemv(1.0, a, x), a @ x)\n"
         "print('ok')\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
