@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from datetime import datetime
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -70,9 +71,14 @@ def _fly_runs(tmp: Path, extra: list[str], n: int = 3):
     for _i in range(n):
         args = ["fly", "configs/paper_mission.yaml", "--json", "--out", str(out), "--force", *extra]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        launched = time.time()
         wall, rss, _ = run(args)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        timings = json.loads((out / "manifest.json").read_text())["timings_s"]
+        manifest = json.loads((out / "manifest.json").read_text())
+        timings = manifest["timings_s"]
+        # from the launch to the manifest's start (interpreter, imports, options, the mission)
+        started = datetime.fromisoformat(manifest["started"]).timestamp()
+        timings["startup_s"] = started - launched - timings.get("manifest_setup", 0.0)
         # CPU of the whole tree (flapcli, its figure children and table writer: each waited for)
         timings["tree_cpu_s"] = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
         runs.append((wall, timings, rss))

@@ -172,12 +172,44 @@ def end_to_end(limit: float, runs: int = 3) -> None:
         f"kernel limit above), tables and figures after the flight {after:.2f} s (the slowest figure "
         f"child drew for {t.get('figures_drawing', 0.0):.2f} s)"
     )
+    profile(wall, t)
     cpu, cores = t["tree_cpu_s"], os.cpu_count() or 1
     print(
         f"  CPU of that run's process tree (flapcli, its figure children, its table writer): {cpu:.2f} s, "
         f"so at least {cpu / cores:.2f} s on {cores} CPUs: its wall time is {wall / (cpu / cores):.2f}x "
         f"that floor (load average {load0:.1f} before the runs, {load1:.1f} after)"
     )
+
+
+def profile(wall: float, t: dict) -> None:
+    """What each process of the best end-to-end run spent its time on (its manifest's timings;
+    the start-up from the launch to the manifest's start)."""
+    g = t.get
+    start = g("startup_s", 0.0) + g("manifest_setup", 0.0)
+    exit_ = wall - start - (g("total", 0.0) - g("manifest_setup", 0.0))
+    writing, figure_data = g("writing", 0.0), g("figure_data", 0.0)
+    inside = g("controller_design", 0.0) + g("flight_loop", 0.0) + writing + g("figures", 0.0)
+    other = g("total", 0.0) - g("manifest_setup", 0.0) - inside
+    print(
+        f"  profile, main process: start-up {start:.2f} s (interpreter, imports, options, the mission; "
+        f"numba's set-up {g('numba_setup', 0.0):.2f} s, manifest {g('manifest_setup', 0.0):.2f} s), "
+        f"controller design {g('controller_design', 0.0):.2f} s, flight loop {g('flight_loop', 0.0):.2f} s, "
+        f"figure data {figure_data:.2f} s, tables and summary {writing - figure_data:.2f} s, waiting "
+        f"for the figures {g('figures', 0.0):.2f} s, the rest {other:.2f} s, exit {exit_:.2f} s"
+    )
+    if "figures_import" in t:
+        print(
+            f"  profile, figure processes: imports {t['figures_import']:.2f} s, empty panels "
+            f"{t['figures_prepare']:.2f} s (the slowest process), ready "
+            f"{t['figures_ready_before_data']:.2f} s before the flight's data came"
+        )
+    each = [
+        f"{k[7:-5]} {t[k]:.2f} + {t[k[:-5] + '_save']:.2f} s"
+        for k in t
+        if k.startswith("figure_") and k.endswith("_make")
+    ]
+    if each:
+        print(f"  profile, each figure (make + save): {', '.join(each)}")
 
 
 if __name__ == "__main__":

@@ -91,7 +91,9 @@ class FigureWorker:
 
     def wait(self) -> dict:
         """Wait for the child; returns what it reports (``figures``: names written, ``seconds``
-        of drawing).
+        of drawing; ``each``: per figure, the seconds making and saving it; ``ready``: the
+        time (:func:`time.time`) its last process was ready to draw, ``import`` and ``prepare``
+        the seconds it took to import the plotting stack and to make the empty panels).
 
         Raises
         ------
@@ -161,10 +163,16 @@ class FigurePool:
         except RunError:
             self.cancel()
             raise
-        return {
+        out = {
             "figures": [n for r in reports for n in r.get("figures", [])],
             "seconds": max((r.get("seconds") or 0.0 for r in reports), default=0.0),
+            "each": {k: v for r in reports for k, v in (r.get("each") or {}).items()},
         }
+        if all(r.get("ready") for r in reports):  # (when the processes were ready, see main)
+            out["ready"] = max(r["ready"] for r in reports)
+            out["import"] = max(r.get("import") or 0.0 for r in reports)
+            out["prepare"] = max(r.get("prepare") or 0.0 for r in reports)
+        return out
 
     def cancel(self) -> None:
         for w in self.workers:
@@ -215,7 +223,10 @@ def _fork_group(group: tuple[str, ...], inherited: list[int]) -> tuple[int, int,
         from ..procs import die_with_parent
 
         die_with_parent(me)
+        t0 = time.perf_counter()
         flight_figures.prepare(group)
+        prepared = time.perf_counter() - t0
+        ready = time.time()
         raw = _read_all(data_r)  # until the process it was forked from has sent all (or died)
         data = raw[8:]
         report: dict = {"figures": []}  # nothing to draw
@@ -224,9 +235,11 @@ def _fork_group(group: tuple[str, ...], inherited: list[int]) -> tuple[int, int,
         elif data:
             folder, res, mission, formats = pickle.loads(data)
             t0 = time.perf_counter()
+            each: dict = {}
             try:
-                names = draw_flight_figures(Path(folder), res, mission, formats, group)
-                report = {"figures": names, "seconds": time.perf_counter() - t0}
+                names = draw_flight_figures(Path(folder), res, mission, formats, group, each)
+                report = {"figures": names, "seconds": time.perf_counter() - t0, "each": each}
+                report.update(ready=ready, prepare=prepared)
             except Exception as exc:  # reported to the process it was forked from, which raises it
                 report = {"error": str(exc) or type(exc).__name__, "output": isinstance(exc, OutputError)}
         os.write(report_w, json.dumps(report).encode())
@@ -268,6 +281,7 @@ def main(argv: list[str]) -> int:
     plotting stack is loaded (matplotlib imported once, the panels made in parallel)."""
     from ..procs import die_with_parent
 
+    t0 = time.perf_counter()
     die_with_parent(int(argv[0]))
     # not niced: the command waits for these figures once its flight is over, and a niced child
     # starves on a busy machine (six busy processes on two CPUs: over a minute for the five
@@ -275,6 +289,7 @@ def main(argv: list[str]) -> int:
     from . import flight_figures  # the plotting stack, loaded while the parent flies
     from .flight import draw_flight_figures
 
+    imported = time.perf_counter() - t0
     spec = argv[1] if len(argv) > 1 else ""
     groups = [g for g in (tuple(n for n in part.split(",") if n) for part in spec.split(";")) if g]
     forked: list[tuple[int, int, int]] = []
@@ -283,7 +298,9 @@ def main(argv: list[str]) -> int:
         for g in groups[1:]:
             forked.append(_fork_group(g, [fd for _, w, r in forked for fd in (w, r)]))
         mine = groups[0]
+    t1 = time.perf_counter()
     flight_figures.prepare(mine)  # their empty panels, while the parent still flies
+    prepared, ready = time.perf_counter() - t1, time.time()
     data = sys.stdin.buffer.read()
     for _, data_w, _ in forked:
         _send(data_w, data)
@@ -293,13 +310,20 @@ def main(argv: list[str]) -> int:
         return 0  # the parent drew nothing (or died)
     folder, res, mission, formats = pickle.loads(data)
     t0 = time.perf_counter()
-    names = draw_flight_figures(Path(folder), res, mission, formats, mine)
+    each: dict = {}
+    names = draw_flight_figures(Path(folder), res, mission, formats, mine, each)
     seconds = time.perf_counter() - t0
     for pid, _, report_r in forked:
         report = _collect(pid, report_r)
         names += report["figures"]
         seconds = max(seconds, report.get("seconds") or 0.0)
-    sys.stdout.write(json.dumps({"figures": names, "seconds": seconds}))
+        each.update(report.get("each") or {})
+        ready = max(ready, report.get("ready") or ready)
+        prepared = max(prepared, report.get("prepare") or 0.0)
+    # what each figure cost, and when the last process was ready (imported, panels made)
+    report = {"figures": names, "seconds": seconds, "each": each, "ready": ready}
+    report.update({"import": imported, "prepare": prepared})
+    sys.stdout.write(json.dumps(report))
     return 0
 
 

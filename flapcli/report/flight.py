@@ -117,19 +117,33 @@ def draw_flight_figures(
     mission=None,
     formats: tuple[str, ...] = ("png",),
     names: tuple[str, ...] | None = None,
+    seconds: dict | None = None,
 ) -> list[str]:
     """Draw the flight's figures (those in ``names``; default: all) into ``folder`` from
-    ``data`` (:func:`figure_data`, or a FlightResult with its mission); returns their names."""
+    ``data`` (:func:`figure_data`, or a FlightResult with its mission); returns their names.
+    ``seconds`` (a dict) receives, per figure, the seconds spent making it (its artists and
+    layout) and saving it (drawing and encoding its files)."""
+    import time
+
     from .figures import close, text_layouts_once
     from .flight_figures import FIGURE_DPI, flight_figures
 
     drawn = []
     with text_layouts_once() as forget:
-        for name, fig in flight_figures(data, mission, names):
+        figures = flight_figures(data, mission, names)
+        while True:
+            t0 = time.perf_counter()
+            made = next(figures, None)
+            if made is None:
+                break
+            name, fig = made
+            t1 = time.perf_counter()
             atomic_savefig(folder / f"{name}.png", fig, formats, dpi=FIGURE_DPI, tight=False)
             close(fig)
             forget()
             drawn.append(name)
+            if seconds is not None:
+                seconds[name] = [t1 - t0, time.perf_counter() - t1]
     return drawn
 
 
@@ -161,6 +175,7 @@ def write_flight(
     data = figure_data(res, mission) if formats else None
     if timings is not None:
         timings["figure_data"] = time.perf_counter() - t0
+    submitted = time.time()
     drawing = figures is not None and figures.submit(folder, data, None, formats)
     try:
         write_flight_tables(folder, res, table_format, history)
@@ -173,12 +188,22 @@ def write_flight(
             figures.cancel()
         raise
     t1 = time.perf_counter()
+    each: dict = {}
     if drawing:
         report = figures.wait()
+        each = report.get("each") or {}
         if timings is not None:
             timings["figures_drawing"] = report.get("seconds")
+            if report.get("ready"):  # the figure processes' start-up against the flight's end
+                timings["figures_ready_before_data"] = submitted - report["ready"]
+                timings["figures_import"] = report["import"]
+                timings["figures_prepare"] = report["prepare"]
     elif formats:
-        draw_flight_figures(folder, data, None, formats)
+        draw_flight_figures(folder, data, None, formats, seconds=each)
+    if timings is not None:
+        for name, (make, save) in each.items():
+            timings[f"figure_{name}_make"] = make
+            timings[f"figure_{name}_save"] = save
     if timings is not None:
         timings.update(writing=t1 - t0, figures=time.perf_counter() - t1)
     return summary

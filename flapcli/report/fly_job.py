@@ -82,6 +82,7 @@ def run_fly_job(
     figures_in_parallel: bool = True,
     figure_processes: int | None = None,
     figure_pool=None,
+    timings: dict | None = None,
 ) -> FlightOutcome:
     """Design the controller, fly the mission and write its outputs into ``folder``.
 
@@ -89,7 +90,8 @@ def run_fly_job(
     CPU, at most five; 0, or ``figures_in_parallel`` False: in this process) started first
     (they load the plotting stack while the controller is designed and the mission flown), in
     parallel with the tables; ``figure_pool``: such children started earlier still
-    (:func:`~flapcli.report.figure_worker.start_figure_pool`), which the job then owns. A
+    (:func:`~flapcli.report.figure_worker.start_figure_pool`), which the job then owns;
+    ``timings``: seconds spent before the job (its manifest's ``timings_s`` starts with them). A
     flight that records more than :data:`STREAM_ROWS`
     rows streams its history to ``timeseries`` as it goes and keeps about :data:`KEEP_ROWS`
     rows in memory.
@@ -109,6 +111,7 @@ def run_fly_job(
         folder, "fly", resolved, force=force, inputs=inputs, notes=notes, seeds=seeds or None
     ) as manifest:
         t0 = time.perf_counter()
+        manifest.data["timings_s"].update(timings or {})
         # one child per core (the parent writes the tables meanwhile, then waits)
         worker = figure_pool
         if worker is None and figures_in_parallel:
@@ -198,7 +201,9 @@ def fly_file_job(mission, path: Path, folder: Path, **options) -> FlightOutcome:
     """:func:`run_fly_job` for a mission read from the file at ``path``: numba started (without
     scipy's BLAS), the manifest's inputs and its note when the vehicle file lies outside the
     mission's folder; ``options`` as :func:`run_fly_job` takes them."""
+    t0 = time.perf_counter()
     start_numba_without_scipy()
+    timings = {"numba_setup": time.perf_counter() - t0}
     inputs = {
         "mission": str(path),
         "vehicle": mission.vehicle_source,
@@ -209,4 +214,6 @@ def fly_file_job(mission, path: Path, folder: Path, **options) -> FlightOutcome:
         notes.append(
             f"vehicle file {mission.vehicle_source} lies outside the mission's folder ('..' or a symlink)"
         )
-    return run_fly_job(mission, mission_to_dict(mission), inputs, folder, notes=notes, **options)
+    return run_fly_job(
+        mission, mission_to_dict(mission), inputs, folder, notes=notes, timings=timings, **options
+    )

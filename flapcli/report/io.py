@@ -466,6 +466,8 @@ class Manifest:
             "files": [],
             "notes": [],
         }
+        # (the git revision and the library versions: a command's start-up)
+        self.data["timings_s"]["manifest_setup"] = time.time() - self.t0
 
     def start(self) -> Manifest:
         try:
