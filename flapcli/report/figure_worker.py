@@ -181,12 +181,18 @@ class FigurePool:
 
 def start_figure_pool(formats: tuple[str, ...], processes: int | None = None) -> FigurePool | None:
     """The children that will draw a flight's figures, started now so that they load the
-    plotting stack while the flight is prepared and flown: ``processes`` of them (default one
-    per usable CPU, at most five), or None when no figure is drawn (no ``formats``) or they
-    are drawn in this process (0)."""
+    plotting stack while the flight is prepared and flown: ``processes`` of them (default:
+    where a figure child forks its groups and there are two CPUs or more, one per figure,
+    forked from one child once it has loaded the plotting stack, so that the CPUs share the
+    figures out among them as they finish, whatever each costs; else one per usable CPU, at
+    most five), or None when no figure is drawn (no ``formats``) or they are drawn in this
+    process (0)."""
     from ..procs import usable_cpus
 
-    n = usable_cpus() if processes is None else processes
+    n = processes
+    if n is None:
+        n = usable_cpus()
+        n = len(FLIGHT_FIGURE_NAMES) if FORK_GROUPS and n > 1 else n
     return FigurePool(figure_groups(n)) if formats and n > 0 else None
 
 
@@ -290,15 +296,16 @@ def main(argv: list[str]) -> int:
     from .flight import draw_flight_figures
 
     imported = time.perf_counter() - t0
+    t1 = time.perf_counter()  # (the empty panels, and the fonts and mathtext they need, from here)
     spec = argv[1] if len(argv) > 1 else ""
     groups = [g for g in (tuple(n for n in part.split(",") if n) for part in spec.split(";")) if g]
     forked: list[tuple[int, int, int]] = []
     mine = tuple(n for g in groups for n in g) or None
     if len(groups) > 1 and FORK_GROUPS:
+        flight_figures.warm_up()  # once, for every group forked from here
         for g in groups[1:]:
             forked.append(_fork_group(g, [fd for _, w, r in forked for fd in (w, r)]))
         mine = groups[0]
-    t1 = time.perf_counter()
     flight_figures.prepare(mine)  # their empty panels, while the parent still flies
     prepared, ready = time.perf_counter() - t1, time.time()
     data = sys.stdin.buffer.read()

@@ -50,11 +50,27 @@ PREPARED_TICKS = 10
 _PREPARED: dict[str, list] = {}  # figure name -> empty (fig, axs) made ahead by prepare()
 
 
+_WARM: list[bool] = []  # whether warm_up() ran in this process (or the one it was forked from)
+
+
+def warm_up() -> None:
+    """Load the fonts and the mathtext parser the figures' labels use (once per process; a
+    process forked after it has them)."""
+    if _WARM:
+        return
+    fig = plt.figure(figsize=(1, 1), dpi=FIGURE_DPI)  # (mathtext is parsed per resolution)
+    fig.text(0.5, 0.5, r"$F_x$ $\varphi$", fontsize=7)
+    fig.canvas.draw()
+    plt.close(fig)
+    _WARM.append(True)
+
+
 def prepare(names: tuple[str, ...] | None = None) -> None:
     """Make the empty panels of the figures in ``names`` (default: all) ahead of their data,
-    with their usual ticks, and load the fonts and the mathtext parser their labels use: what
-    a figure child does while the flight it will draw is still flying. A figure drawn later
-    takes its panels from here (the same calls, made earlier: the same file)."""
+    with their usual ticks, and load the fonts and the mathtext parser their labels use
+    (:func:`warm_up`): what a figure child does while the flight it will draw is still flying.
+    A figure drawn later takes its panels from here (the same calls, made earlier: the same
+    file)."""
     for name in names or tuple(GRIDS):
         args, kwargs = GRIDS[name]
         fig, axs = plt.subplots(*args, **kwargs)
@@ -62,10 +78,7 @@ def prepare(names: tuple[str, ...] | None = None) -> None:
             ax.xaxis.get_major_ticks(PREPARED_TICKS)
             ax.yaxis.get_major_ticks(PREPARED_TICKS)
         _PREPARED.setdefault(name, []).append((fig, axs))
-    fig = plt.figure(figsize=(1, 1), dpi=FIGURE_DPI)  # (mathtext is parsed per resolution)
-    fig.text(0.5, 0.5, r"$F_x$ $\varphi$", fontsize=7)
-    fig.canvas.draw()
-    plt.close(fig)
+    warm_up()
 
 
 def _subplots(name: str):
