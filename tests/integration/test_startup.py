@@ -120,8 +120,8 @@ def test_fly_starts_its_figure_children_before_it_loads_numpy(tmp_path):
 
 def test_numba_started_without_scipy_leaves_scipy_importable():
     """numba set up without the package scipy.linalg: flapcli's kernels run, a compiled
-    ``np.dot`` calls BLAS (numpy's product to round-off) without importing the package, and scipy.linalg imports and works after it, its ``cython_blas``
-    the module loaded on its own."""
+    ``np.dot`` calls BLAS (numpy's product to round-off) without importing the package, and
+    scipy.linalg imports and works after it, its ``cython_blas`` the module loaded on its own."""
     code = (
         "import sys\n"
         "from flapcli.procs import start_numba_without_scipy\n"
