@@ -38,6 +38,11 @@ def _installed_with_bytecode() -> bool:
 
 
 def pytest_configure(config):
+    _keep_bytecode(config)
+    _warm_kernels_for_workers(config)
+
+
+def _keep_bytecode(config) -> None:
     """The session's Python processes (xdist's workers, every ``flapcli`` a test starts, the
     figure children, the pool workers) keep their bytecode when the environment says
     PYTHONDONTWRITEBYTECODE: otherwise each of them compiles flapcli's modules from source again
@@ -62,6 +67,86 @@ def pytest_configure(config):
         os.environ["PYTHONPYCACHEPREFIX"] = sys.pycache_prefix = str(cache.mkdir("pycache"))
     os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     sys.dont_write_bytecode = False  # this process's later imports, pytest's rewritten tests
+
+
+def _kernel_stamp() -> tuple[Path, str] | None:
+    """Where the suite marks flapcli's kernel cache warm, and what the mark says: the kernel
+    sources' sizes and times (numba recompiles a kernel whose file was touched, in the same
+    folder). None when the kernels have no cache folder."""
+    from flapcli.jit import KERNEL_SOURCES, PACKAGE, cache_folder
+
+    folder = cache_folder()
+    if folder is None:
+        return None
+    stats = [(n, (PACKAGE / n).stat().st_size, (PACKAGE / n).stat().st_mtime_ns) for n in KERNEL_SOURCES]
+    return Path(folder) / "suite-warm.txt", repr(stats) + "\n"
+
+
+_WARMING: list = []  # the warm-up child of this session's first process (xdist's controller)
+WARM_LOCK = "FLAPCLI_TEST_KERNELS_LOCK"
+
+
+def _warm_kernels_for_workers(config) -> None:
+    """Under xdist with a cold kernel cache (a clean clone), compile every kernel once in one
+    child (tests/warm_kernels.py) while the workers start and collect, and let the workers
+    begin their tests when it is done (:func:`pytest_runtestloop`): otherwise both workers,
+    and each ``flapcli`` child started before the cache is written, compile the same kernels
+    (about 30 s of CPU each). The child holds an exclusive lock on a file for its life; a
+    worker takes a shared lock on it before its first test."""
+    import fcntl
+    import subprocess
+    import tempfile
+
+    if os.environ.get("PYTEST_XDIST_WORKER") or not getattr(config.option, "numprocesses", None):
+        return
+    if getattr(config.option, "dist", "no") == "no":
+        return
+    stamp = _kernel_stamp()
+    if stamp is None or (stamp[0].exists() and stamp[0].read_text() == stamp[1]):
+        return
+    fd, lock = tempfile.mkstemp(prefix="flapcli-kernels-", suffix=".lock")
+    fcntl.flock(fd, fcntl.LOCK_EX)  # the child's copy of the descriptor keeps the lock
+    env = {k: v for k, v in os.environ.items() if k != WARM_LOCK}
+    log = open(Path(lock).with_suffix(".log"), "w")  # noqa: SIM115 - the child writes it
+    proc = subprocess.Popen(
+        [sys.executable, str(ROOT / "tests" / "warm_kernels.py"), str(stamp[0]), stamp[1]],
+        pass_fds=(fd,),
+        stdin=subprocess.DEVNULL,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        env=env,
+    )
+    os.close(fd)
+    log.close()
+    _WARMING.append((proc, lock))
+    os.environ[WARM_LOCK] = lock  # the workers, started after this hook, inherit it
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtestloop(session):
+    """An xdist worker waits for the kernels' warm-up (if one runs) before its first test."""
+    lock = os.environ.get(WARM_LOCK)
+    if lock and os.environ.get("PYTEST_XDIST_WORKER") and not session.config.option.collectonly:
+        import fcntl
+
+        try:
+            with open(lock) as fh:
+                fcntl.flock(fh, fcntl.LOCK_SH)
+        except OSError:
+            pass  # no warm-up to wait for: each process compiles what it needs
+    yield
+
+
+def pytest_unconfigure(config):
+    for proc, lock in _WARMING:
+        if proc.poll() is None:
+            proc.terminate()
+        if proc.wait() not in (0, -15):  # its tests compiled for themselves: slower, not wrong
+            tail = Path(lock).with_suffix(".log").read_text()[-2000:]
+            sys.stderr.write(f"tests/warm_kernels.py exited {proc.returncode}:\n{tail}\n")
+        for p in (Path(lock), Path(lock).with_suffix(".log")):
+            p.unlink(missing_ok=True)
+    _WARMING.clear()
 
 
 def _test_environment(monkeypatch, reports: Path) -> None:
