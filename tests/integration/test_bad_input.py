@@ -136,21 +136,27 @@ def test_vehicle_path_escaping_the_mission_folder_is_allowed_and_reported(tmp_pa
 _VEHICLE = (CORPUS / "vehicle_ok.yaml").read_text()
 
 
-def _refused(tmp_path, f: Path, *subs: str, command: str = "derivatives") -> str:
-    """validate and the command both exit 2 with error lines holding ``subs``, writing nothing."""
+def _refused_by_validate(f: Path, *subs: str) -> str:
+    """validate exits 2 with error lines holding ``subs``."""
     res = runner.invoke(app, ["validate", str(f)])
     assert res.exit_code == 2, res.output
     assert "Traceback" not in res.output
     _only_problem_lines(res.stderr, summary=True)
     for sub in subs:
         assert sub in res.stderr, (sub, res.stderr[:2000])
+    return res.stderr
+
+
+def _refused(tmp_path, f: Path, *subs: str, command: str = "derivatives") -> str:
+    """validate and the command both exit 2 with error lines holding ``subs``, writing nothing."""
+    err = _refused_by_validate(f, *subs)
     out = tmp_path / "out"
     res2 = runner.invoke(app, [command, str(f), "--out", str(out)])
     assert res2.exit_code == 2, res2.output[:2000]
     assert "Traceback" not in res2.output
     _only_problem_lines(res2.stderr)
     assert not out.exists()
-    return res.stderr
+    return err
 
 
 def _subprocess(args: list[str], timeout: float = 60):
@@ -209,7 +215,12 @@ def test_hundreds_of_thousands_of_nodes_hit_the_expansion_budget(tmp_path):
     # 210,000 scalars: beyond the 200,000-node budget (the whole document is composed before
     # the budget is counted, so every node costs time)
     f.write_text(_VEHICLE + "x: [" + ",".join(["1"] * 210_000) + "]\n")
-    _refused(tmp_path, f, "more than 200000 nodes")
+    # validate alone: the budget is counted as the file is read (load_yaml), as every command
+    # reads its file; that a command turns the budget's error into its one line, exit 2 and
+    # nothing written is tested on the corpus's alias bomb (test_bad_input: the same error, its
+    # nodes made by aliases). What is new here is real nodes, counted by the one parse; a
+    # second parse of 210,000 nodes by the command (pure-Python YAML, 6 s) would add nothing.
+    _refused_by_validate(f, "more than 200000 nodes")
 
 
 def test_random_binary_is_refused(tmp_path):
