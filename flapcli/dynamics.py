@@ -23,6 +23,7 @@ from .aero.models import AERO_MODELS
 from .aero.truth import BladeElements
 from .aero.wind import wind_at
 from .jit import njit
+from .kinematics import segment_times, sigma, xi
 
 MODEL_TRUTH = AERO_MODELS["truth"].code
 MODEL_AVERAGED = AERO_MODELS["averaged"].code
@@ -393,10 +394,102 @@ def _record_state(rec, counter, t, y, wings):
 #: Why :func:`fly_events` returned (``EV_PAUSE``: its step budget ran out, mid-segment perhaps).
 EV_DONE, EV_CYCLE, EV_FULL, EV_NONFINITE, EV_TILT, EV_GROUND, EV_SPEED, EV_PAUSE = 0, 1, 2, 3, 4, 5, 6, 7
 
+# the kinematics' closed forms, compiled into the kernels (the same functions: one definition)
+_segment_times = njit(inline="always")(segment_times)
+_sigma = njit(inline="always")(sigma)
+_xi = njit(inline="always")(xi)
+
+
+@njit(cache=True)
+def cycle_segments(t, omega, delta, offset, dA, params, bounds):
+    """A wing's cycle started at ``t`` (s) with frequency ``omega`` and split cycle ``delta``
+    (rad/s), bias ``offset`` (rad) and amplitude term ``dA``: its three segments' parameters
+    ``params`` (3, 6) (``[A, Omega, phase0, t_start, offset, stroke_sign]``, :func:`fly_events`)
+    and the four event times ``bounds`` (4,) (s). A stopped wing (``omega <= 0``) holds its
+    stroke at ``offset``: one segment (the others zero) and no event (``bounds`` [t, inf, ...])."""
+    if omega > 0:
+        t1, t2, period = _segment_times(omega, delta)
+        up = omega - delta
+        dn = omega + _sigma(omega, delta)
+        x = _xi(omega, delta)
+        for s in range(3):
+            params[s, 0] = 1.0
+            params[s, 1] = dn
+            params[s, 2] = x
+            params[s, 3] = t
+            params[s, 4] = offset
+            params[s, 5] = 1.0
+        params[0, 1] = up
+        params[0, 2] = 0.0
+        params[0, 5] = -1.0
+        params[2, 0] = 1.0 + dA
+        bounds[0] = t + 0.0
+        bounds[1] = t + t1
+        bounds[2] = t + t2
+        bounds[3] = t + period
+    else:
+        for s in range(3):
+            for j in range(6):
+                params[s, j] = 0.0
+        params[0, 0] = 1.0
+        params[0, 3] = t
+        params[0, 4] = offset
+        params[0, 5] = -1.0
+        bounds[0] = t
+        for j in range(1, 4):
+            bounds[j] = math.inf
+
+
+#: the columns of ``cycles`` (2, CY_WIDTH), each wing's cycle bookkeeping in :func:`fly_events`:
+#: the running integrals when its cycle started (21, ``cum``'s), that start's time (s), whether
+#: the means of the cycle that ended are in (0/1), a start waiting for the kernel (0/1) and its
+#: ``[t, omega, delta, offset, dA]`` (:func:`cycle_segments`), the means of the cycle that
+#: ended (21: state, wrench, power; over [t0, t])
+CY_CUM0, CY_T0, CY_HAVE_MEAN, CY_START, CY_CMD, CY_MEAN = 0, 21, 22, 23, 24, 29
+CY_WIDTH = 50
+
+
+@njit(cache=True)
+def start_cycles(cycles, seg_params, bounds, seg):
+    """Start each wing's cycle that waits in ``cycles`` (``CY_START``): its segments into
+    ``seg_params[w]``, ``bounds[w]`` (:func:`cycle_segments`), its segment ``seg[w]`` back to 0."""
+    for w in range(2):
+        c = cycles[w]
+        if c[CY_START] != 0.0:
+            c[CY_START] = 0.0
+            cycle_segments(
+                c[CY_CMD],
+                c[CY_CMD + 1],
+                c[CY_CMD + 2],
+                c[CY_CMD + 3],
+                c[CY_CMD + 4],
+                seg_params[w],
+                bounds[w],
+            )
+            seg[w] = 0
+
+
+@njit(cache=True)
+def _close_cycle(c, cum, t):
+    """A wing's cycle ends at ``t``: the means over it (when it lasted) into ``c`` (a row of
+    ``cycles``), and the integrals and time its next cycle starts from."""
+    t0 = c[CY_T0]
+    n = cum.shape[0]
+    if t > t0:
+        d = t - t0
+        for j in range(n):
+            c[CY_MEAN + j] = (cum[j] - c[CY_CUM0 + j]) / d
+        c[CY_HAVE_MEAN] = 1.0
+    else:
+        c[CY_HAVE_MEAN] = 0.0
+    for j in range(n):
+        c[CY_CUM0 + j] = cum[j]
+    c[CY_T0] = t
+
 
 @njit(cache=True)
 def fly_events(
-    t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits, every, counter, rec, cum, pause
+    t, y, duration, h_nom, seg_params, bounds, seg, fixed, k, limits, every, counter, rec, cum, pause, cycles
 ):
     """Integrate from ``t`` through the stroke events of both wings until one of them ends its
     cycle (it needs a command), the flight ends, a stop rule fires, or the record buffer fills.
@@ -418,6 +511,10 @@ def fly_events(
     seconds per segment) comes back to Python, which honours a stop request, several times a
     second.
 
+    ``cycles`` (2, :data:`CY_WIDTH`): each wing's cycle bookkeeping (the ``CY_*`` columns). On
+    entry the cycles waiting there start (:func:`start_cycles`); when a wing ends its cycle its
+    means over it are left there, and the integrals its next cycle starts from.
+
     Returns
     -------
     t : float
@@ -425,6 +522,7 @@ def fly_events(
     code : int
         ``EV_*``: why it returned.
     """
+    start_cycles(cycles, seg_params, bounds, seg)
     K = np.empty((4, 13))
     W = np.empty((4, cum.shape[0] - 13))
     tmp = np.empty(13)
@@ -499,5 +597,6 @@ def fly_events(
                 seg[w] += 1
                 if seg[w] >= 3:
                     ended = True
+                    _close_cycle(cycles[w], cum, t)
         if ended:
             return t, EV_CYCLE

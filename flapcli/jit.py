@@ -40,6 +40,7 @@ KERNEL_SOURCES = (
     "aero/truth.py",
     "aero/coefficients.py",
     "dynamics.py",
+    "kinematics.py",
     "control/refkernel.py",
     "control/lawkernel.py",
 )

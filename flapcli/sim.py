@@ -19,13 +19,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kinematics
 from .aero.models import AERO_MODELS
 from .aero.quasi_steady import QuasiSteadyConstants, hover_frequency
 from .averaging import cycle_average_closed
 from .control.base import LEFT, RIGHT, Controller, CycleContext, PlainInfo, WingCommand
 from .control.health import RockingObserver
 from .dynamics import (
+    CY_CUM0,
+    CY_HAVE_MEAN,
+    CY_MEAN,
+    CY_START,
+    CY_T0,
+    CY_WIDTH,
     EV_CYCLE,
     EV_DONE,
     EV_FULL,
@@ -35,6 +40,7 @@ from .dynamics import (
     KernelArgs,
     StateIndex,
     attitude_error,
+    cycle_segments,
     fly_events,
     heading_tilt,
     initial_state,
@@ -43,6 +49,7 @@ from .dynamics import (
     quat_multiply,
     quat_to_euler,
     quat_to_matrix,
+    start_cycles,
     with_air,
     wrench_at,
 )
@@ -430,50 +437,58 @@ class WingOscillator:
         self.side = side
         self.on_orbit = on_orbit  # the first cycle starts at its own bias offset (no transient)
         self.eta_last = 0.0
-        self.cycle: StrokeCycle | None = None
         self.command: WingCommand | None = None
         self.t_start = 0.0
         self.index = -1
         self.segment = 0
+        # the cycle under way: whether the wing flaps, its bias offset and amplitude term (0 stopped)
+        self.flapping = False
+        self.offset = 0.0
+        self.dA = 0.0
         self.bounds = np.array([0.0, math.inf])
         self._params = np.zeros((1, 6))
 
-    def start(self, t: float, cmd: WingCommand) -> None:
-        """Begin the next cycle at ``t`` (s) with ``cmd``: offset eta_(i-1), dA = eta_i - eta_(i-1)
-        (on the orbit, the first cycle starts at its own bias, as if it had been flapping so)."""
+    @property
+    def cycle(self) -> StrokeCycle | None:
+        """The cycle under way (None when the wing is stopped)."""
+        if not self.flapping:
+            return None
+        cmd = self.command
+        return StrokeCycle(float(cmd.omega), float(cmd.delta), self.offset, self.dA)
+
+    def begin(self, t: float, cmd: WingCommand) -> tuple[float, float, float, float]:
+        """:meth:`start` without the segments: the next cycle's bias, offset eta_(i-1) and
+        dA = eta_i - eta_(i-1) (on the orbit, the first cycle starts at its own bias, as if it had
+        been flapping so). Returns what :func:`flapcli.dynamics.cycle_segments` takes besides the
+        time: omega, delta, the offset (a stopped wing's: the stroke it holds) and dA."""
         offset = cmd.eta if (self.on_orbit and self.index < 0) else self.eta_last
         self.command = cmd
         self.t_start = t
         self.index += 1
         self.segment = 0
-        if cmd.omega > 0:
-            # in Python floats (the same arithmetic as StrokeCycle's properties on the command's
-            # numpy scalars, without their cost: this runs at every wing cycle of every flight)
-            w, d = float(cmd.omega), float(cmd.delta)
-            eta = float(cmd.eta)
+        # in Python floats (the same arithmetic as StrokeCycle's properties on the command's
+        # numpy scalars, without their cost: this runs at every wing cycle of every flight)
+        w, d = float(cmd.omega), float(cmd.delta)
+        self.flapping = w > 0
+        if self.flapping:
             offset = float(offset)
-            dA = eta - offset
-            self.cycle = StrokeCycle(w, d, offset, dA)
-            t1, t2, period = kinematics.segment_times(w, d)
+            self.offset, self.dA = offset, float(cmd.eta) - offset
             self.eta_last = cmd.eta
-            up = w - d
-            dn = w + kinematics.sigma(w, d)
-            x = kinematics.xi(w, d)
-            # the three segments' parameters and the four event times in one allocation
-            a = np.array(
-                [
-                    1.0, up, 0.0, t, offset, -1.0,
-                    1.0, dn, x, t, offset, 1.0,
-                    1.0 + dA, dn, x, t, offset, 1.0,
-                    t + 0.0, t + t1, t + t2, t + period,
-                ]
-            )  # fmt: skip
-            self._params = a[:18].reshape(3, 6)
-            self.bounds = a[18:]
-        else:  # wings stopped: hold position, no events
-            self.cycle = None
-            self.bounds = np.array([t, math.inf])
-            self._params = np.array([[1.0, 0.0, 0.0, t, self.eta_last, -1.0]])
+            return w, d, offset, self.dA
+        self.offset = self.dA = 0.0  # wings stopped: hold position, no events
+        return w, d, float(self.eta_last), 0.0
+
+    def start(self, t: float, cmd: WingCommand) -> None:
+        """Begin the next cycle at ``t`` (s) with ``cmd`` (:meth:`begin`), its segments'
+        parameters and event times (:func:`flapcli.dynamics.cycle_segments`) in ``_params``
+        and ``bounds``."""
+        w, d, offset, dA = self.begin(t, cmd)
+        params, bounds = np.empty((3, 6)), np.empty(4)
+        cycle_segments(float(t), w, d, offset, dA, params, bounds)
+        if self.flapping:
+            self._params, self.bounds = params, bounds
+        else:
+            self._params, self.bounds = params[:1], bounds[:2]
 
     @property
     def next_event(self) -> float:
@@ -483,11 +498,11 @@ class WingOscillator:
     def advance(self) -> bool:
         """Pass the next event; True when the cycle has ended."""
         self.segment += 1
-        return self.cycle is None or self.segment >= 3
+        return not self.flapping or self.segment >= 3
 
     def interval_params(self) -> np.ndarray:
         """[A, Omega, phase0, t_start, offset, stroke_sign] of the current segment."""
-        return self._params[0 if self.cycle is None else self.segment]
+        return self._params[self.segment if self.flapping else 0]
 
 
 # --------------------------------------------------------------------------- recorder
@@ -701,7 +716,11 @@ class Flight:
         self.osc = [WingOscillator(RIGHT, initial.on_orbit), WingOscillator(LEFT, initial.on_orbit)]
         self.cum = np.zeros(21)  # running integral of the state (13), wrench (6) and power (2)
         self.cycles: list[CycleRecord] = []
-        self.open: dict[int, tuple[CycleRecord, float, np.ndarray]] = {}  # side -> (rec, t0, cum0)
+        self.open: dict[int, CycleRecord] = {}  # side -> the record of its cycle under way
+        # each wing's cycle bookkeeping, kept by the compiled loop (dynamics.CY_*): the integrals
+        # and time its cycle started from, the means of the cycle that ended, the start waiting
+        self.cycle_state = np.zeros((2, CY_WIDTH))
+        self.truth = self.kargs.model == MODEL_TRUTH
         self.rocking = RockingObserver(self.h_nom * settings.steps_per_cycle)
         track = self.observer
 
@@ -721,55 +740,40 @@ class Flight:
 
     # ------------------------------------------------------------------ steps
     def start_cycle(self, o: WingOscillator) -> None:
-        """Close the wing's previous cycle (its means), ask the controller, start the next."""
+        """Close the wing's previous cycle (its means, which the compiled loop took), ask the
+        controller, and leave the next cycle for the compiled loop to start (:func:`start_cycles`)."""
         t = self.t
+        c = self.cycle_state[0 if o.side == RIGHT else 1]
         mean_state = mean_wrench = None
-        if o.side in self.open:
-            prev, t0, cum0 = self.open[o.side]
-            if t > t0:
-                m = (self.cum - cum0) / (t - t0)  # a fresh array: its parts need no copies
+        prev = self.open.get(o.side)
+        if prev is not None:
+            if c[CY_HAVE_MEAN]:
+                m = c[CY_MEAN : CY_MEAN + 21].copy()  # a fresh array: its parts need no copies
                 mean_state, mean_wrench = m[:13], m[13:19]
                 prev.mean_state, prev.mean_wrench = mean_state, mean_wrench
-                if self.kargs.model == MODEL_TRUTH:
+                if self.truth:
                     prev.mean_power = m[19:21]
             prev.complete = True
         ctx = CycleContext(t, o.side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
         cmd = self.controller.command(ctx)
-        if not (math.isfinite(cmd.omega) and math.isfinite(cmd.delta) and math.isfinite(cmd.eta)):
+        omega, delta, eta = cmd.omega, cmd.delta, cmd.eta
+        if not (math.isfinite(omega) and math.isfinite(delta) and math.isfinite(eta)):
             raise FloatingPointError(f"controller returned a non-finite command {cmd}")
-        if cmd.omega > 0 and not abs(cmd.delta) < 0.5 * cmd.omega:
-            raise FloatingPointError(f"|delta| = {abs(cmd.delta):.4g} rad/s reaches omega/2")
-        o.start(t, cmd)
+        if omega > 0 and not abs(delta) < 0.5 * omega:
+            raise FloatingPointError(f"|delta| = {abs(delta):.4g} rad/s reaches omega/2")
+        w, d, offset, dA = o.begin(t, cmd)
+        c[CY_START : CY_START + 6] = (1.0, t, w, d, offset, dA)
+        if self.kargs.model == MODEL_AVERAGED:  # (fixed stays zero on the other models)
+            self.fixed[0 if o.side == RIGHT else 1] = (
+                0.0 if not o.flapping else cycle_average_closed(self.k, o.side, o.cycle)
+            )
+        # plain floats in the record: a numpy scalar costs 32 bytes and a wingbeat a dozen of them
+        info = _plain_dict(self.controller.info(o.side))
         rec = CycleRecord(
-            side=o.side,
-            index=o.index,
-            t_start=t,
-            omega=cmd.omega,
-            delta=cmd.delta,
-            eta=cmd.eta,
-            offset=o.cycle.offset if o.cycle else 0.0,
-            dA=o.cycle.dA if o.cycle else 0.0,
-            # plain floats: a numpy scalar costs 32 bytes and a wingbeat a dozen of them
-            controller=_plain_dict(self.controller.info(o.side)),
+            o.side, o.index, t, omega, delta, eta, o.offset, o.dA, False, None, None, None, info
         )
         self.cycles.append(rec)
-        self.open[o.side] = (rec, t, self.cum.copy())
-
-    def _load(self, o: WingOscillator) -> None:
-        """Copy a wing's cycle into the arrays of the compiled loop."""
-        w = 0 if o.side == RIGHT else 1
-        params, bounds = o._params, o.bounds
-        if params.shape[0] == 3:  # a flapping wing's three segments (the common case: one copy)
-            self.seg_params[w] = params
-            self.bounds[w] = bounds
-        else:
-            self.seg_params[w] = 0.0
-            self.seg_params[w, : params.shape[0]] = params
-            self.bounds[w] = math.inf
-            self.bounds[w, : len(bounds)] = bounds
-        self.seg[w] = 0
-        if self.kargs.model == MODEL_AVERAGED:  # (fixed stays zero on the other models)
-            self.fixed[w] = 0.0 if o.cycle is None else cycle_average_closed(self.k, o.side, o.cycle)
+        self.open[o.side] = rec
 
     def _record_now(self) -> None:
         """Record the current state as a row (the wrench computed for it)."""
@@ -808,6 +812,7 @@ class Flight:
                 rec.buffer,
                 self.cum,
                 self.pause,
+                self.cycle_state,
             )
             self.t = t
             if code == EV_FULL:
@@ -825,7 +830,6 @@ class Flight:
             for w, o in enumerate(self.osc):
                 if ended[w] >= 3:
                     self.start_cycle(o)
-                    self._load(o)
             if self.should_stop():
                 return "interrupted", f"interrupted at t = {self.t:.4f} s"
             n_cycles += 1
@@ -892,7 +896,7 @@ class Flight:
         try:
             for o in self.osc:
                 self.start_cycle(o)
-                self._load(o)
+            start_cycles(self.cycle_state, self.seg_params, self.bounds, self.seg)
             if self.state0 is not None:
                 self.y[:] = self.state0
             elif self.initial.on_orbit:
@@ -910,9 +914,11 @@ class Flight:
                 gc.enable()
         wall = time.perf_counter() - wall0
         if status == "ok":  # cycles that end with the flight are complete, with their means
-            for rec, t0, cum0 in self.open.values():
+            for rec in self.open.values():
                 if rec.t_start + rec.period <= self.t + 1e-9:
                     rec.complete = True
+                    c = self.cycle_state[0 if rec.side == RIGHT else 1]
+                    t0, cum0 = float(c[CY_T0]), c[CY_CUM0 : CY_CUM0 + 21]
                     if self.t > t0:
                         m = (self.cum - cum0) / (self.t - t0)
                         rec.mean_state, rec.mean_wrench = m[:13].copy(), m[13:19].copy()
@@ -962,9 +968,11 @@ def warm_up() -> float:
         fly_events(
             0.0, y.copy(), 2e-5, 1e-5, params, bounds, np.zeros(2, dtype=np.int64), np.zeros((2, 6)), k,
             limits, 1, np.zeros(2, dtype=np.int64), np.empty((64, 22)), np.zeros(21),
-            np.array([0.0, 0.0, 0.0, 0.0, -1.0]),
+            np.array([0.0, 0.0, 0.0, 0.0, -1.0]), np.zeros((2, CY_WIDTH)),
         )  # fmt: skip
         wrench_at(0.0, y, params[:, 0], k, np.zeros(6), np.empty(6))
+    start_cycles(np.zeros((2, CY_WIDTH)), params, bounds, np.zeros(2, dtype=np.int64))
+    cycle_segments(0.0, 700.0, 0.0, 0.0, 0.0, np.empty((3, 6)), np.empty(4))
     dt = time.perf_counter() - t0
     _COMPILE_TIME.append(dt)
     return dt
