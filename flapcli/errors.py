@@ -87,4 +87,6 @@ def stop_may_raise() -> bool:
 
 def stop_requested() -> bool:
     """Whether a stop request open in this process (:func:`stop_requests`) is set."""
+    if not _REQUESTS:  # (the common case, polled at every wing cycle of a flight)
+        return False
     return any(f() for f in _REQUESTS)

@@ -720,7 +720,9 @@ class Flight:
         # each wing's cycle bookkeeping, kept by the compiled loop (dynamics.CY_*): the integrals
         # and time its cycle started from, the means of the cycle that ended, the start waiting
         self.cycle_state = np.zeros((2, CY_WIDTH))
+        self._cycle_rows = (self.cycle_state[0], self.cycle_state[1])
         self.truth = self.kargs.model == MODEL_TRUTH
+        self.averaged = self.kargs.model == MODEL_AVERAGED
         self.rocking = RockingObserver(self.h_nom * settings.steps_per_cycle)
         track = self.observer
 
@@ -739,41 +741,40 @@ class Flight:
         self.pause = np.array([budget, 0.0, 0.0, 0.0, -1.0])
 
     # ------------------------------------------------------------------ steps
-    def start_cycle(self, o: WingOscillator) -> None:
-        """Close the wing's previous cycle (its means, which the compiled loop took), ask the
-        controller, and leave the next cycle for the compiled loop to start (:func:`start_cycles`)."""
-        t = self.t
-        c = self.cycle_state[0 if o.side == RIGHT else 1]
+    def start_cycle(self, w: int) -> None:
+        """Close wing ``w``'s (0 right, 1 left) previous cycle (its means, which the compiled loop
+        took), ask the controller, and leave the next cycle for the compiled loop to start
+        (:func:`start_cycles`)."""
+        t, o, c = self.t, self.osc[w], self._cycle_rows[w]
+        side = o.side
         mean_state = mean_wrench = None
-        prev = self.open.get(o.side)
+        prev = self.open.get(side)
         if prev is not None:
             if c[CY_HAVE_MEAN]:
                 m = c[CY_MEAN : CY_MEAN + 21].copy()  # a fresh array: its parts need no copies
-                mean_state, mean_wrench = m[:13], m[13:19]
-                prev.mean_state, prev.mean_wrench = mean_state, mean_wrench
+                mean_state = prev.mean_state = m[:13]
+                mean_wrench = prev.mean_wrench = m[13:19]
                 if self.truth:
                     prev.mean_power = m[19:21]
             prev.complete = True
-        ctx = CycleContext(t, o.side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
-        cmd = self.controller.command(ctx)
+        cmd = self.controller.command(
+            CycleContext(t, side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
+        )
         omega, delta, eta = cmd.omega, cmd.delta, cmd.eta
         if not (math.isfinite(omega) and math.isfinite(delta) and math.isfinite(eta)):
             raise FloatingPointError(f"controller returned a non-finite command {cmd}")
         if omega > 0 and not abs(delta) < 0.5 * omega:
             raise FloatingPointError(f"|delta| = {abs(delta):.4g} rad/s reaches omega/2")
-        w, d, offset, dA = o.begin(t, cmd)
-        c[CY_START : CY_START + 6] = (1.0, t, w, d, offset, dA)
-        if self.kargs.model == MODEL_AVERAGED:  # (fixed stays zero on the other models)
-            self.fixed[0 if o.side == RIGHT else 1] = (
-                0.0 if not o.flapping else cycle_average_closed(self.k, o.side, o.cycle)
-            )
+        c[CY_START : CY_START + 6] = (1.0, t, *o.begin(t, cmd))
+        if self.averaged:  # (fixed stays zero on the other models)
+            self.fixed[w] = cycle_average_closed(self.k, side, o.cycle) if o.flapping else 0.0
         # plain floats in the record: a numpy scalar costs 32 bytes and a wingbeat a dozen of them
-        info = _plain_dict(self.controller.info(o.side))
-        rec = CycleRecord(
-            o.side, o.index, t, omega, delta, eta, o.offset, o.dA, False, None, None, None, info
-        )
+        info = self.controller.info(side)
+        if type(info) is not PlainInfo:
+            info = _plain_dict(info)
+        rec = CycleRecord(side, o.index, t, omega, delta, eta, o.offset, o.dA, False, None, None, None, info)
         self.cycles.append(rec)
-        self.open[o.side] = rec
+        self.open[side] = rec
 
     def _record_now(self) -> None:
         """Record the current state as a row (the wrench computed for it)."""
@@ -795,46 +796,35 @@ class Flight:
             ]
         )
         rec, n_cycles = self.recorder, 0
-        while self.t < self.duration - 1e-12:
-            t, code = fly_events(
-                self.t,
-                self.y,
-                self.duration,
-                self.h_nom,
-                self.seg_params,
-                self.bounds,
-                self.seg,
-                self.fixed,
-                self.kargs,
-                limits,
-                s.record_every,
-                rec.counter,
-                rec.buffer,
-                self.cum,
-                self.pause,
-                self.cycle_state,
-            )
+        kernel, progress, should_stop, start = fly_events, self.progress, self.should_stop, self.start_cycle
+        # the compiled loop's arguments besides the time: arrays it updates in place, and constants
+        y, seg, end = self.y, self.seg, self.duration - 1e-12
+        args = (self.duration, self.h_nom, self.seg_params, self.bounds, seg, self.fixed, self.kargs, limits)
+        more = (s.record_every, rec.counter, rec.buffer, self.cum, self.pause, self.cycle_state)
+        t = self.t
+        while t < end:
+            t, code = kernel(t, y, *args, *more)
             self.t = t
-            if code == EV_FULL:
+            if code == EV_CYCLE:
+                right, left = seg.tolist()  # each wing's segment: 3 when its cycle has ended
+                if right >= 3:
+                    start(0)
+                if left >= 3:
+                    start(1)
+                if should_stop():
+                    return "interrupted", f"interrupted at t = {t:.4f} s"
+                n_cycles += 1
+                if progress is not None and n_cycles % 32 == 0:
+                    progress(t)
+            elif code == EV_FULL:
                 rec.flush()
-                continue
-            if code == EV_PAUSE:
-                if self.should_stop():
-                    return "interrupted", f"interrupted at t = {self.t:.4f} s"
-                continue
-            if code != EV_DONE and code != EV_CYCLE:
-                return "diverged", stop_reason(self.y, t, s) or f"non-finite state at t = {t:.4f} s"
-            if code == EV_DONE:
+            elif code == EV_PAUSE:
+                if should_stop():
+                    return "interrupted", f"interrupted at t = {t:.4f} s"
+            elif code == EV_DONE:
                 break
-            ended = self.seg.tolist()  # each wing's segment: 3 when its cycle has ended
-            for w, o in enumerate(self.osc):
-                if ended[w] >= 3:
-                    self.start_cycle(o)
-            if self.should_stop():
-                return "interrupted", f"interrupted at t = {self.t:.4f} s"
-            n_cycles += 1
-            if self.progress is not None and n_cycles % 32 == 0:
-                self.progress(self.t)
+            else:
+                return "diverged", stop_reason(y, t, s) or f"non-finite state at t = {t:.4f} s"
         return "ok", ""
 
     def _start_on_orbit(self) -> None:
@@ -894,8 +884,8 @@ class Flight:
         gc.disable()
         wall0 = time.perf_counter()
         try:
-            for o in self.osc:
-                self.start_cycle(o)
+            for w in range(2):
+                self.start_cycle(w)
             start_cycles(self.cycle_state, self.seg_params, self.bounds, self.seg)
             if self.state0 is not None:
                 self.y[:] = self.state0

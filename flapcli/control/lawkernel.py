@@ -389,22 +389,35 @@ def pack(blocks, dtype) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: the blocks of :func:`wingbeat_law`'s packed constants, in order: floats, then integers
+#: (``moment_fortran``: 1 when the stability derivatives' moment rows are held in Fortran order)
 FLOAT_BLOCKS = ("Rm", "Rv", "K", "S_moment", "inertia", "obs_inv", "obs_gain", "obs_limit",
                 "lower", "upper", "u_trim", "P", "U", "W", "M0", "M1")  # fmt: skip
-INT_BLOCKS = ("obs_rows", "layout", "index", "mean_rows", "primary")
+INT_BLOCKS = ("obs_rows", "layout", "index", "mean_rows", "primary", "moment_fortran")
+#: the blocks of the commanded flight's arguments (:func:`~flapcli.control.refkernel.
+#: attitude_commands`), packed for :func:`wingbeat_law`: the trajectory's times, points and
+#: headings, ``turn``, the design model's ``S``, ``c``, ``PN``, the steady wind, and ``scalars``
+#: [mass, gravity, inertia_x, with_phase (0/1), phase_limit]
+REF_BLOCKS = ("times", "points", "headings", "turn", "S", "c", "PN", "wind", "scalars")
 
 
 @njit(cache=True, error_model="numpy")
 def wingbeat_law(
-    t, x_meas, phase, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase,
-    phase_limit, wind, cf, tf, ci, ti, moment_fortran, observer, integral, rate_on, predict, par, near_hi,
-    near_lo, est, integ, v_prev, du_prev, pred, sc, u, info,
+    t, x_meas, phase, rf, rt, cf, tf, ci, ti, observer, integral, rate_on, par, near, est, integ, v_prev,
+    du_prev, pred, sc, u, info,
 ):  # fmt: skip
     """One control computation with the hover allocation: :func:`law_wrench`, the inputs
     ``u = u_trim + allocate(wrench)`` (:func:`allocate` through ``P``, the primary commands
-    first, within ``lower``/``upper`` about trim), :func:`law_apply`. The constant matrices and
-    index arrays come packed (:func:`pack`: ``cf``/``tf`` the blocks :data:`FLOAT_BLOCKS`,
-    ``ci``/``ti`` :data:`INT_BLOCKS`); ``info`` (N_INFO,) receives what the computation did."""
+    first, within ``lower``/``upper`` about trim), :func:`law_apply` (predicting the next cycle's
+    means when the observer or the rate blend needs them). The commanded flight's arguments,
+    the constant matrices and the index arrays come packed (:func:`pack`: ``rf``/``rt`` the
+    blocks :data:`REF_BLOCKS`, ``cf``/``tf`` :data:`FLOAT_BLOCKS`, ``ci``/``ti``
+    :data:`INT_BLOCKS`); ``near`` (2, 6): the inputs beyond which a command is at its upper,
+    lower limit; ``info`` (N_INFO,) receives what the computation did."""
+    times, points, headings = _vector(rf, rt, 0), _matrix(rf, rt, 1), _vector(rf, rt, 2)
+    turn, S, c, PN = _vector(rf, rt, 3), _matrix(rf, rt, 4), _vector(rf, rt, 5), _matrix(rf, rt, 6)
+    wind, scalars = _vector(rf, rt, 7), _vector(rf, rt, 8)
+    mass, gravity, inertia_x = scalars[0], scalars[1], scalars[2]
+    with_phase, phase_limit = scalars[3] != 0.0, scalars[4]
     Rm, Rv, K = _matrix(cf, tf, 0), _matrix(cf, tf, 1), _matrix(cf, tf, 2)
     S_moment, inertia = _matrix(cf, tf, 3), _vector(cf, tf, 4)
     obs_inv, obs_gain, obs_limit = _matrix(cf, tf, 5), _vector(cf, tf, 6), _vector(cf, tf, 7)
@@ -413,6 +426,9 @@ def wingbeat_law(
     M0, M1 = _matrix(cf, tf, 14), _matrix(cf, tf, 15)
     obs_rows, layout, index = _vector(ci, ti, 0), _vector(ci, ti, 1), _vector(ci, ti, 2)
     mean_rows, primary = _vector(ci, ti, 3), _vector(ci, ti, 4) != 0
+    moment_fortran = _vector(ci, ti, 5)[0] != 0
+    predict = observer or rate_on
+    near_hi, near_lo = near[0], near[1]
     z = np.empty(K.shape[1])
     ff = np.empty(6)
     wrench = np.empty(6)

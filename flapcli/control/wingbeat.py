@@ -359,7 +359,7 @@ class WingbeatController:
         self._ref_forces: dict = {}  # number of times -> the force rows of _reference_now
         self._near_key: tuple | None = None
         self._near: tuple = ()
-        self._ref_args: tuple | None = None  # (trajectory, _reference_arguments() of it)
+        self._ref_args: tuple | None = None  # (trajectory, _reference_arguments() of it packed)
         self._law_setup(with_phase)
 
     def _law_setup(self, with_phase: bool) -> None:
@@ -397,10 +397,10 @@ class WingbeatController:
         self._law_matrices = (*(k[n] for n in first), fortran, *(k[n] for n in rest))
         self._law_apply = tuple(k[n] for n in ("u_trim", "P", "index", "U", "W", "M0", "M1", "mean_rows"))
         # the same, packed for the hover law's one call (lawkernel.pack: fewer arguments to dispatch)
+        k["moment_fortran"] = np.array([int(fortran)], dtype=np.intp)
         self._law_packed = (
             *lk.pack([k[n] for n in lk.FLOAT_BLOCKS], float),
             *lk.pack([k[n] for n in lk.INT_BLOCKS], np.intp),
-            fortran,
         )
 
     # the running state's scalars, kept in the array the compiled law updates
@@ -558,9 +558,10 @@ class WingbeatController:
         lo, hi = self.lower, self.upper
         key = self._near_key
         if key is None or key[0] is not lo or key[1] is not hi:
-            self._near = (hi - 1e-9 * np.abs(hi), lo + 1e-9 * np.abs(lo))
+            near = np.stack((hi - 1e-9 * np.abs(hi), lo + 1e-9 * np.abs(lo)))  # the law's (2, 6)
+            self._near = (near[0], near[1], near)
             self._near_key = (lo, hi)
-        return self._near
+        return self._near[:2]
 
     def _force_at(self, t: float) -> np.ndarray:
         """The force estimate (N, inertial) the controller leaned against at time t (s)."""
@@ -606,6 +607,15 @@ class WingbeatController:
             PHASE_REF_LIMIT,
             self._wind,
         )
+
+    def _reference_packed(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_reference_arguments` packed as the compiled law takes them
+        (:data:`~flapcli.control.lawkernel.REF_BLOCKS`)."""
+        times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, limit, wind = (
+            self._reference_arguments()
+        )
+        scalars = [mass, gravity, inertia_x, 1.0 if with_phase else 0.0, limit]
+        return lk.pack([times, points, headings, turn, S, c, PN, wind, scalars], float)
 
     def reference(self, t: float):
         """Commanded position, velocity, acceleration (inertial), attitude quaternion and the
@@ -701,11 +711,10 @@ class WingbeatController:
         if self.allocation != "scheduled" or last_t is None:
             ref_args = self._ref_args
             if ref_args is None or ref_args[0] is not self.trajectory:  # (a new trajectory: again)
-                ref_args = self._ref_args = (self.trajectory, self._reference_arguments())
+                ref_args = self._ref_args = (self.trajectory, self._reference_packed())
             lk.wingbeat_law(
-                t, x_meas, phase, *ref_args[1], *self._law_packed, self.observer,
-                self.integral, rate_on, self.observer or rate_on, self._par, near_hi, near_lo, *state,
-                self.u, self._info,
+                t, x_meas, phase, *ref_args[1], *self._law_packed, self.observer, self.integral, rate_on,
+                self._par, self._near[2], *state, self.u, self._info,
             )  # fmt: skip
         else:
             z, ff, wrench = np.empty(self.K.shape[1]), np.empty(6), np.empty(6)
