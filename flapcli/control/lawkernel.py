@@ -400,33 +400,57 @@ INT_BLOCKS = ("obs_rows", "layout", "index", "mean_rows", "primary", "moment_for
 REF_BLOCKS = ("times", "points", "headings", "turn", "S", "c", "PN", "wind", "scalars")
 
 
+#: the float blocks of :func:`wingbeat_law`, in order: the commanded flight's, the constants',
+#: and ``near`` (2, 6): the inputs beyond which a command is at its upper, lower limit
+F_BLOCKS = (*REF_BLOCKS, *FLOAT_BLOCKS, "near")
+#: the blocks of the controller's running state (module docstring), the law's parameters last
+STATE_BLOCKS = ("est", "integ", "v_prev", "du_prev", "pred", "sc", "u", "info", "par")
+# the rows of wingbeat_law's table where each group of blocks starts
+_REF, _CONST, _NEAR, _INT, _STATE = (
+    0,
+    len(REF_BLOCKS),
+    len(F_BLOCKS) - 1,
+    len(F_BLOCKS),
+    len(F_BLOCKS) + len(INT_BLOCKS),
+)
+
+
+def views(buf: np.ndarray, table: np.ndarray) -> list[np.ndarray]:
+    """The vector blocks of a packed buffer (:func:`pack`) as views of it."""
+    return [buf[o : o + r * c] for o, r, c in table.tolist()]
+
+
 @njit(cache=True, error_model="numpy")
-def wingbeat_law(
-    t, x_meas, phase, rf, rt, cf, tf, ci, ti, observer, integral, rate_on, par, near, est, integ, v_prev,
-    du_prev, pred, sc, u, info,
-):  # fmt: skip
+def wingbeat_law(t, x_meas, phase, cf, ci, st, table, observer, integral, rate_on):
     """One control computation with the hover allocation: :func:`law_wrench`, the inputs
     ``u = u_trim + allocate(wrench)`` (:func:`allocate` through ``P``, the primary commands
     first, within ``lower``/``upper`` about trim), :func:`law_apply` (predicting the next cycle's
-    means when the observer or the rate blend needs them). The commanded flight's arguments,
-    the constant matrices and the index arrays come packed (:func:`pack`: ``rf``/``rt`` the
-    blocks :data:`REF_BLOCKS`, ``cf``/``tf`` :data:`FLOAT_BLOCKS`, ``ci``/``ti``
-    :data:`INT_BLOCKS`); ``near`` (2, 6): the inputs beyond which a command is at its upper,
-    lower limit; ``info`` (N_INFO,) receives what the computation did."""
-    times, points, headings = _vector(rf, rt, 0), _matrix(rf, rt, 1), _vector(rf, rt, 2)
-    turn, S, c, PN = _vector(rf, rt, 3), _matrix(rf, rt, 4), _vector(rf, rt, 5), _matrix(rf, rt, 6)
-    wind, scalars = _vector(rf, rt, 7), _vector(rf, rt, 8)
+    means when the observer or the rate blend needs them). Its arrays come packed (:func:`pack`):
+    ``cf`` the float blocks :data:`F_BLOCKS`, ``ci`` the integer blocks :data:`INT_BLOCKS`, ``st``
+    the running state :data:`STATE_BLOCKS` (updated in place; ``info`` (N_INFO,) receives what
+    the computation did), ``table`` the [offset, rows, columns] of all of them, in that order
+    (fewer arguments to dispatch: numba's dispatch costs about 0.1 us an array)."""
+    r, k = _REF, _CONST
+    times, points, headings = _vector(cf, table, r), _matrix(cf, table, r + 1), _vector(cf, table, r + 2)
+    turn, S, c = _vector(cf, table, r + 3), _matrix(cf, table, r + 4), _vector(cf, table, r + 5)
+    PN, wind, scalars = _matrix(cf, table, r + 6), _vector(cf, table, r + 7), _vector(cf, table, r + 8)
     mass, gravity, inertia_x = scalars[0], scalars[1], scalars[2]
     with_phase, phase_limit = scalars[3] != 0.0, scalars[4]
-    Rm, Rv, K = _matrix(cf, tf, 0), _matrix(cf, tf, 1), _matrix(cf, tf, 2)
-    S_moment, inertia = _matrix(cf, tf, 3), _vector(cf, tf, 4)
-    obs_inv, obs_gain, obs_limit = _matrix(cf, tf, 5), _vector(cf, tf, 6), _vector(cf, tf, 7)
-    lower, upper, u_trim = _vector(cf, tf, 8), _vector(cf, tf, 9), _vector(cf, tf, 10)
-    P, U, W = _matrix(cf, tf, 11), _matrix(cf, tf, 12), _matrix(cf, tf, 13)
-    M0, M1 = _matrix(cf, tf, 14), _matrix(cf, tf, 15)
-    obs_rows, layout, index = _vector(ci, ti, 0), _vector(ci, ti, 1), _vector(ci, ti, 2)
-    mean_rows, primary = _vector(ci, ti, 3), _vector(ci, ti, 4) != 0
-    moment_fortran = _vector(ci, ti, 5)[0] != 0
+    Rm, Rv, K = _matrix(cf, table, k), _matrix(cf, table, k + 1), _matrix(cf, table, k + 2)
+    S_moment, inertia = _matrix(cf, table, k + 3), _vector(cf, table, k + 4)
+    obs_inv, obs_gain = _matrix(cf, table, k + 5), _vector(cf, table, k + 6)
+    obs_limit, lower, upper = _vector(cf, table, k + 7), _vector(cf, table, k + 8), _vector(cf, table, k + 9)
+    u_trim, P, U = _vector(cf, table, k + 10), _matrix(cf, table, k + 11), _matrix(cf, table, k + 12)
+    W, M0, M1 = _matrix(cf, table, k + 13), _matrix(cf, table, k + 14), _matrix(cf, table, k + 15)
+    near = _matrix(cf, table, _NEAR)
+    i = _INT
+    obs_rows, layout, index = _vector(ci, table, i), _vector(ci, table, i + 1), _vector(ci, table, i + 2)
+    mean_rows, primary = _vector(ci, table, i + 3), _vector(ci, table, i + 4) != 0
+    moment_fortran = _vector(ci, table, i + 5)[0] != 0
+    o = _STATE
+    est, integ, v_prev = _vector(st, table, o), _vector(st, table, o + 1), _vector(st, table, o + 2)
+    du_prev, pred, sc = _vector(st, table, o + 3), _vector(st, table, o + 4), _vector(st, table, o + 5)
+    u, info, par = _vector(st, table, o + 6), _vector(st, table, o + 7), _vector(st, table, o + 8)
     predict = observer or rate_on
     near_hi, near_lo = near[0], near[1]
     z = np.empty(K.shape[1])

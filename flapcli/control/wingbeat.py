@@ -336,13 +336,18 @@ class WingbeatController:
             g[5] = min(g[5], OBSERVER_Z_BANDWIDTH * zero * self.T)
             self._obs_first_z = min(1.0, OBSERVER_Z_FIRST * zero * self.T)
         self._obs_gain = g
-        # the running state, in arrays the compiled law (flapcli.control.lawkernel) updates in
-        # place: the estimates (force N inertial, leaned against in the reference; moment N m
-        # body, cancelled by the inputs), and its scalars (the properties below name them)
-        self._est = np.zeros(6)
-        self._sc = np.zeros(6)
-        self._pred = np.zeros(len(lin.MEAN_STATES))  # the cycle means predicted for the next cycle
-        self._info = np.zeros(lk.N_INFO)  # what the last computation did (info())
+        # the running state, in one array the compiled law (flapcli.control.lawkernel) updates in
+        # place, its parts views of it (_bind_state): the estimates (_est: force N inertial,
+        # leaned against in the reference; moment N m body, cancelled by the inputs), the position
+        # integrals, the last cycle's plant input and input increments (feedback part), the cycle
+        # means predicted for the next cycle (_pred), the scalars (_sc: the properties below name
+        # them), the inputs u, what the last computation did (_info, for info()), the law's
+        # parameters (_par)
+        blocks = {"v_prev": lin.N_V, "pred": len(lin.MEAN_STATES), "info": lk.N_INFO, "par": lk.N_PAR}
+        sizes = [blocks.get(n, 3 if n == "integ" else 6) for n in lk.STATE_BLOCKS]
+        self._state, self._state_table = lk.pack([np.zeros(n) for n in sizes], float)
+        self._bind_state()
+        self.u[:] = self.u_trim
         self._info_dict: dict | None = None  # the same as a dict, once asked for
         self._last_t: float | None = None  # when the last computation ran (None: none yet)
         self._last_side = 0
@@ -350,21 +355,30 @@ class WingbeatController:
         self._rate_gain: float | None = None
         self.force_log: list = []  # (t, force estimate in effect from t on)
         self._force_t: list = []  # the times of force_log
-        self.integral_state = np.zeros(3)
-        self.v_prev = np.zeros(lin.N_V)  # plant input of the last cycle (feedback part)
-        self.du_prev = np.zeros(6)  # input increments of the last cycle (feedback part)
         self.wing_clock = {}  # side -> (t_start, index, omega)
-        self.u = self.u_trim.copy()
         self.record: list | None = None  # (t, feedback input increments) per computation, if set
         self._ref_forces: dict = {}  # number of times -> the force rows of _reference_now
         self._near_key: tuple | None = None
         self._near: tuple = ()
-        self._ref_args: tuple | None = None  # (trajectory, _reference_arguments() of it packed)
+        self._law_key: tuple | None = None  # (trajectory, at-a-limit thresholds) of _law_args
+        self._law_args: tuple = ()
         self._law_setup(with_phase)
+
+    def _bind_state(self) -> None:
+        """The running state's parts as views of the one array the compiled law updates."""
+        (
+            self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc, self.u,
+            self._info, self._par,
+        ) = lk.views(self._state, self._state_table)  # fmt: skip
+
+    def __setstate__(self, state: dict) -> None:
+        # a copy (pickle, deepcopy) holds the running state's parts as arrays of their own: views again
+        self.__dict__.update(state)
+        self._bind_state()
 
     def _law_setup(self, with_phase: bool) -> None:
         """The compiled law's constant arguments (:func:`~flapcli.control.lawkernel.wingbeat_law`)."""
-        par = np.zeros(lk.N_PAR)
+        par = self._par
         par[lk.P_T] = self.T
         par[lk.P_THETA_TRIM] = self.theta_trim
         par[lk.P_DEADBAND] = self.heading_deadband
@@ -374,7 +388,6 @@ class WingbeatController:
         par[lk.P_OBS_FIRST_Z] = self._obs_first_z
         par[lk.P_PHASE_YAW] = self.phase_yaw
         par[lk.P_B_YAW] = self.b_yaw
-        self._par = par
         # the moment rows of the stability derivatives, and whether numpy's product reads them
         # with unit stride along a column (a Fortran-ordered matrix, as the identified ones are:
         # lawkernel.fused_rows sums those the way numpy does), so that the numbers are the same
@@ -396,12 +409,31 @@ class WingbeatController:
         rest = ("inertia", "obs_inv", "obs_gain", "obs_limit", "obs_rows", "layout")
         self._law_matrices = (*(k[n] for n in first), fortran, *(k[n] for n in rest))
         self._law_apply = tuple(k[n] for n in ("u_trim", "P", "index", "U", "W", "M0", "M1", "mean_rows"))
-        # the same, packed for the hover law's one call (lawkernel.pack: fewer arguments to dispatch)
+        # the same, packed for the hover law's one call (lawkernel.pack: fewer arguments to
+        # dispatch; the floats again with the commanded flight's, _law_arguments)
         k["moment_fortran"] = np.array([int(fortran)], dtype=np.intp)
-        self._law_packed = (
-            *lk.pack([k[n] for n in lk.FLOAT_BLOCKS], float),
-            *lk.pack([k[n] for n in lk.INT_BLOCKS], np.intp),
-        )
+        self._law_floats = [k[n] for n in lk.FLOAT_BLOCKS]
+        self._law_ints = lk.pack([k[n] for n in lk.INT_BLOCKS], np.intp)
+
+    def _law_arguments(self) -> tuple:
+        """The compiled law's arrays (:func:`~flapcli.control.lawkernel.wingbeat_law`): its floats
+        (the commanded flight's arguments, the constants, the at-a-limit thresholds), integers,
+        the running state and the table of all three, packed again when the trajectory or the
+        limits are replaced."""
+        self._near_limits()
+        near = self._near[2]
+        key = self._law_key
+        if key is None or key[0] is not self.trajectory or key[1] is not near:
+            times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, limit, wind = (
+                self._reference_arguments()
+            )
+            scalars = [mass, gravity, inertia_x, 1.0 if with_phase else 0.0, limit]
+            ref = [times, points, headings, turn, S, c, PN, wind, scalars]
+            cf, tf = lk.pack([*ref, *self._law_floats, near], float)
+            ci, ti = self._law_ints
+            self._law_args = (cf, ci, self._state, np.concatenate((tf, ti, self._state_table)))
+            self._law_key = (self.trajectory, near)
+        return self._law_args
 
     # the running state's scalars, kept in the array the compiled law updates
     theta_dist = _state_scalar(
@@ -608,15 +640,6 @@ class WingbeatController:
             self._wind,
         )
 
-    def _reference_packed(self) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`_reference_arguments` packed as the compiled law takes them
-        (:data:`~flapcli.control.lawkernel.REF_BLOCKS`)."""
-        times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, limit, wind = (
-            self._reference_arguments()
-        )
-        scalars = [mass, gravity, inertia_x, 1.0 if with_phase else 0.0, limit]
-        return lk.pack([times, points, headings, turn, S, c, PN, wind, scalars], float)
-
     def reference(self, t: float):
         """Commanded position, velocity, acceleration (inertial), attitude quaternion and the
         heading frame (rotation about X)."""
@@ -698,7 +721,7 @@ class WingbeatController:
             info[8] = info[9] = 1.0
             self._info_dict = None
             self._last_t = t
-            self.u = self.u_trim.copy()
+            self.u[:] = self.u_trim
             self.t_last = t
             return self._hold(ctx, i)
         x_meas = np.ascontiguousarray(ctx.mean_state, dtype=float)
@@ -706,24 +729,18 @@ class WingbeatController:
         rate_on = self.rate_noise > 0
         if rate_on:
             self._par[lk.P_RATE_GAIN] = self._rate_filter_gain()
-        near_hi, near_lo = self._near_limits()
-        state = (self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc)
         if self.allocation != "scheduled" or last_t is None:
-            ref_args = self._ref_args
-            if ref_args is None or ref_args[0] is not self.trajectory:  # (a new trajectory: again)
-                ref_args = self._ref_args = (self.trajectory, self._reference_packed())
-            lk.wingbeat_law(
-                t, x_meas, phase, *ref_args[1], *self._law_packed, self.observer, self.integral, rate_on,
-                self._par, self._near[2], *state, self.u, self._info,
-            )  # fmt: skip
+            lk.wingbeat_law(t, x_meas, phase, *self._law_arguments(), self.observer, self.integral, rate_on)
         else:
+            near_hi, near_lo = self._near_limits()
+            state = (self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc)
             z, ff, wrench = np.empty(self.K.shape[1]), np.empty(6), np.empty(6)
             lk.law_wrench(
                 t, x_meas, phase, *self._reference_arguments(), *self._law_matrices,
                 self.observer, self.integral, rate_on, self._par, *state, z, ff, wrench, self._info,
             )  # fmt: skip
             u, s1, s2 = self._allocate(wrench)
-            self.u = u
+            self.u[:] = u
             lk.law_apply(
                 u, s1, s2, *self._law_apply, self.observer or rate_on, near_hi, near_lo,
                 z, ff, self.v_prev, self.du_prev, self._pred, self._sc, self._info,

@@ -438,6 +438,27 @@ def test_the_controller_state_attributes_are_views_of_what_the_law_updates(paper
     assert ref.tobytes() == c._reference_at(0.1, 0.2).tobytes()
 
 
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_a_copied_controller_flies_as_the_original(paper_mission, how):
+    """A copy (deepcopy, or pickled as a sweep ships its design to the workers) keeps its state's
+    parts as views of the array the compiled law updates: it flies the original's flight bit
+    for bit (kicked, so that the law moves every part), and the original is not moved by it."""
+    import copy
+    import pickle
+
+    from flapcli.sim import simulate
+
+    c = WingbeatController.from_spec(paper_mission.controller, paper_mission)
+    twin = copy.deepcopy(c) if how == "deepcopy" else pickle.loads(pickle.dumps(c))
+    initial = replace(paper_mission.initial, rates=(0.5, -0.4, 0.3))
+    runs = [simulate(paper_mission.vehicle, x, 0.3, initial, paper_mission.settings) for x in (twin, c)]
+    assert runs[0].states.tobytes() == runs[1].states.tobytes()
+    assert [r.controller for r in runs[0].cycles] == [r.controller for r in runs[1].cycles]
+    assert twin.u.tobytes() == c.u.tobytes() and twin.v_prev.tobytes() == c.v_prev.tobytes()
+    assert twin.integral_state.tobytes() == c.integral_state.tobytes() and np.any(c.v_prev != 0)
+    assert not np.shares_memory(twin._state, c._state)
+
+
 def test_allocation_is_the_plain_allocation_bit_for_bit():
     """Allocator.allocate (compiled) on random wrenches, saturating ones included."""
     rng = np.random.default_rng(5)
