@@ -684,6 +684,40 @@ def prepare_sweep_figures(spec) -> None:
             ax.xaxis.get_major_ticks(PREPARED_TICKS)
             ax.yaxis.get_major_ticks(PREPARED_TICKS)
         _PREPARED.setdefault(_grid_key(args, kwargs), []).append((fig, axs))
+    _first_uses(spec)
+
+
+def _first_uses(spec) -> None:
+    """What a process pays the first time it writes a sweep's report, paid ahead (0.1-0.2 s of
+    CPU, a fifth of the report after the last row here): the modules its tables and figures
+    import on first use (PIL's image plugins at the first PNG, pyarrow's pandas shims at the
+    first record, the metrics' display names, statistics for the titles), mathtext's parser
+    and fonts, laid out for the parameters' names as the figures write them, and the titles'
+    design count. Nothing drawn or written; the same files after it."""
+    import io
+
+    import pandas as pd
+    from PIL import Image
+
+    from .figures import close, plt
+
+    Image.preinit()  # the plugins the first savefig loads
+    table = pd.read_csv(io.BytesIO(b"a,b\nx,1.5\n"), keep_default_na=False, na_values=[""], dtype={"a": str})
+    table.to_dict(orient="records")
+    table["a"].value_counts().to_dict()
+    if "fly" in spec.metrics:
+        from ..control import health  # noqa: F401 - the tracking figure's tolerances
+    labels = [_axis(*parameter_display(p)[:2]) for p in spec.parameters]
+    labels += [_label(c)[0] for c in spec.plots or ()]
+    fig = plt.figure(dpi=SWEEP_FIGURE_DPI)
+    try:
+        renderer = fig.canvas.get_renderer()
+        for text in labels:
+            if "$" in text:  # mathtext: the parser is built, and the fonts loaded, at its first text
+                fig.text(0, 0, text, fontsize=8).get_window_extent(renderer)
+    finally:
+        close(fig)
+    _n_designs(spec)
 
 
 def _stat(stats, q: str) -> dict:
