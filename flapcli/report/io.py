@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -386,23 +387,38 @@ class RunLock:
 
 def git_revision() -> str | None:
     """The git revision of the flapcli source tree, when it is a checkout."""
+    return git_revision_later()()
+
+
+def git_revision_later() -> Callable[[], str | None]:
+    """:func:`git_revision`, its two ``git`` commands started now, side by side (20-40 ms):
+    the function it returns waits for them and gives the revision."""
     here = Path(__file__).resolve().parent
+    procs: list[subprocess.Popen] = []
     try:
-        rev = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
-        )
-        if rev.returncode == 0:
-            dirty = subprocess.run(
-                ["git", "status", "--porcelain"],
-                cwd=here,
-                capture_output=True,
-                text=True,
-                timeout=5,
+        for args in (["git", "rev-parse", "HEAD"], ["git", "status", "--porcelain"]):
+            procs.append(
+                subprocess.Popen(args, cwd=here, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
             )
-            return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return None
+    except OSError:
+        for p in procs:
+            p.kill()
+            p.wait()
+        return lambda: None
+
+    def result() -> str | None:
+        try:
+            (rev, _), (dirty, _) = (p.communicate(timeout=5) for p in procs)
+        except (OSError, subprocess.SubprocessError):
+            for p in procs:
+                p.kill()
+                p.wait()
+            return None
+        if procs[0].returncode != 0:
+            return None
+        return rev.strip() + ("-dirty" if procs[1].returncode == 0 and dirty.strip() else "")
+
+    return result
 
 
 def library_versions() -> dict[str, str | None]:
@@ -441,9 +457,10 @@ class Manifest:
     ):
         self.folder = Path(folder)
         self.t0 = time.time()
+        revision = git_revision_later()  # git runs while the versions are looked up
         self.data = {
             "flapcli_version": __version__,
-            "git_revision": git_revision(),
+            "git_revision": None,
             "command": command,
             "argv": sys.argv,
             "cwd": os.getcwd(),
@@ -466,6 +483,7 @@ class Manifest:
             "files": [],
             "notes": [],
         }
+        self.data["git_revision"] = revision()
         # (the git revision and the library versions: a command's start-up)
         self.data["timings_s"]["manifest_setup"] = time.time() - self.t0
 
