@@ -162,10 +162,10 @@ def load_blas_alone() -> bool:
 
     numba imports that module by name, once while it sets up (to learn that BLAS is there)
     and once at a kernel's first BLAS call (for the functions' addresses); both then find it
-    loaded. The same extension module, so the same BLAS and the same numbers. For a command
-    line process that flies (``sweep`` with a ``fly:`` metric): a later ``import scipy.linalg``
-    still works (its extensions import this one by name too), but its ``cython_blas``
-    attribute is not set, so not for library use. Returns whether it is loaded now.
+    loaded. The same extension module, so the same BLAS and the same numbers. A later
+    ``import scipy.linalg`` works as ever: its extensions import this one by name too, and its
+    ``cython_blas`` attribute is set when it is imported (:class:`_LinkBlas`). Returns whether
+    it is loaded now.
     """
     import importlib.machinery
     import importlib.util
@@ -192,7 +192,36 @@ def load_blas_alone() -> bool:
             raise
     except Exception:  # noqa: BLE001 - only a head start: numba imports scipy.linalg as ever
         return False
+    sys.meta_path.insert(0, _LinkBlas())
     return True
+
+
+class _LinkBlas:
+    """Import hook, once: when ``scipy.linalg`` is imported after :func:`load_blas_alone`, its
+    ``cython_blas`` attribute is set to the module loaded then (Python sets a submodule's
+    attribute only when it imports the submodule after its package)."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "scipy.linalg":
+            return None
+        import importlib.machinery
+
+        if self in sys.meta_path:
+            sys.meta_path.remove(self)
+        spec = importlib.machinery.PathFinder.find_spec(name, path, target)
+        loader = getattr(spec, "loader", None)
+        run = getattr(loader, "exec_module", None)
+        if run is None:
+            return spec
+
+        def exec_module(module) -> None:
+            run(module)
+            blas = sys.modules.get(CYTHON_BLAS)
+            if blas is not None and not hasattr(module, "cython_blas"):
+                module.cython_blas = blas
+
+        loader.exec_module = exec_module  # type: ignore[union-attr]  # this spec's own loader
+        return spec
 
 
 def start_numba_without_scipy() -> None:

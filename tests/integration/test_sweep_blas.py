@@ -1,7 +1,7 @@
 """A flying sweep loads scipy's BLAS alone (flapcli.procs.load_blas_alone) before numba sets up:
 its process never imports the rest of scipy.linalg, its compiled control law still calls BLAS,
 and its rows are the same bytes as in a process that imported scipy.linalg first (numba's own
-way); scipy.linalg imports and works after it."""
+way); scipy.linalg imports and works after it, its cython_blas attribute the module loaded."""
 
 import subprocess
 import sys
@@ -57,7 +57,7 @@ def test_scipy_linalg_imports_and_works_after_blas_was_loaded_alone():
         "from flapcli.sim import warm_up; warm_up()\n"
         "import numpy as np, scipy.linalg\n"
         "from scipy.linalg import cython_blas\n"
-        "assert cython_blas is sys.modules['scipy.linalg.cython_blas']\n"
+        "assert cython_blas is sys.modules['scipy.linalg.cython_blas'] is scipy.linalg.cython_blas\n"
         "assert 'dgemv' in cython_blas.__pyx_capi__\n"
         "assert abs(scipy.linalg.det(np.eye(3) * 2.0) - 8.0) < 1e-12\n"
         "print('ok')\n"
