@@ -38,6 +38,7 @@ from .cli_support import (
     check_resume,
     check_workers,
     choice,
+    coercion_without_pydantic,
     default_vehicle_path,
     example,
     figure_processes,
@@ -71,6 +72,7 @@ app = typer.Typer(
     "Shell completion: flapcli --install-completion (or --show-completion to see the script).",
 )
 argument_types_from_metavars()
+coercion_without_pydantic()
 
 
 @app.command(

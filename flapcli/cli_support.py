@@ -246,6 +246,72 @@ def argument_types_from_metavars() -> None:
     cls.display_type_rich = display_type_rich
 
 
+def coercion_without_pydantic() -> None:
+    """typer 0.29 coerces every parameter's value through a pydantic ``TypeAdapter``; importing
+    pydantic and building the adapters is 0.1 s of every command's start-up, for values that
+    need no conversion (the defaults, a string for a ``str`` option) or typer's own (a path).
+    Here those values take a quick route that gives what the adapter gives: a value already of
+    its option's type (a number within the option's bounds), a ``str`` for a ``str`` option,
+    a non-empty string for a path (made the path, then typer's own path checks), an option's
+    parser applied (its error left to the adapter). Any other value (a number typed on the
+    command line, a choice, a list) goes to typer's adapter, built when first needed."""
+    from typer import _coercion, core
+
+    build = getattr(core, "build_runtime_param", None)
+    base = getattr(_coercion, "RuntimeParam", None)
+    if build is None or base is None or getattr(build, "_flapcli", False):
+        return
+    from dataclasses import dataclass, field
+    from typing import Any, get_origin
+
+    from typer._param_types import coerce_cli_path, lenient_issubclass, routes_to_path
+    from typer._typing import is_number_type
+
+    @dataclass(frozen=True)
+    class Quick(base):  # type: ignore[misc, valid-type]
+        descriptor: Any = None
+        full: list = field(default_factory=list)  # typer's own, built when first needed
+
+        def _quick(self, value, param, ctx):
+            info, ann = self.parameter_info, self.annotation
+            if info.parser is not None:
+                return info.parser(value)
+            if get_origin(ann) is not None or getattr(info, "click_type", None) is not None:
+                raise LookupError
+            if ann is str and type(value) is str:
+                return value
+            if is_number_type(ann) and type(value) is ann and not getattr(info, "clamp", False):
+                lo, hi = info.min, info.max
+                if (lo is None or value >= lo) and (hi is None or value <= hi):
+                    return value
+                raise LookupError
+            if routes_to_path(ann, info) and isinstance(value, str) and value:
+                kind = info.path_type or ann
+                if lenient_issubclass(kind, Path):
+                    return coerce_cli_path(kind(value), info, path_type=kind, param=param, ctx=ctx)
+            raise LookupError
+
+        def _coerce_value(self, value, param, ctx):
+            if self.descriptor.file_annotation is None:
+                try:
+                    return self._quick(value, param, ctx)
+                except LookupError:
+                    pass
+                except (ValueError, TypeError, AssertionError):
+                    pass  # (typer's adapter raises it as its usage error)
+            if not self.full:
+                self.full.append(build(self.descriptor))
+            return self.full[0]._coerce_value(value, param=param, ctx=ctx)
+
+    def quick(descriptor):
+        return Quick(
+            parameter_info=descriptor.parameter_info, annotation=descriptor.annotation, descriptor=descriptor
+        )
+
+    quick._flapcli = True  # type: ignore[attr-defined]
+    core.build_runtime_param = quick
+
+
 def version_callback(value: bool):
     if value:
         typer.echo(f"flapcli {__version__}")

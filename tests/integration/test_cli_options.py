@@ -254,3 +254,56 @@ def test_dask_address_of_a_server_that_is_not_dask_fails_in_seconds(files):
     _one_line(res, "--dask", address)
     assert not (files / "o").exists()
     assert elapsed < 60, elapsed  # the bound is 8 s; a hang fails here instead of blocking CI
+
+
+def _coerced(param, runtime, ctx, value):
+    """What ``runtime`` makes of ``value`` for ``param``: ("value", it) or ("error", message)."""
+    from typer._click.exceptions import ClickException
+
+    try:
+        return "value", runtime._coerce_value(value, param=param, ctx=ctx)
+    except ClickException as exc:
+        return "error", exc.format_message()
+    except Exception as exc:  # noqa: BLE001 - (a parser given what the command line never gives)
+        return "raised", type(exc).__name__
+
+
+def test_quick_coercion_gives_what_typers_adapters_give(tmp_path):
+    """flapcli's commands coerce their values without pydantic where no conversion is needed
+    (:func:`flapcli.cli_support.coercion_without_pydantic`): for every parameter of every
+    command and values of every kind (the default, empty, numbers in and out of bounds, text,
+    a path that exists and one that does not), the value or the error is the adapter's."""
+    import typer
+    from typer import _click, _coercion
+
+    group = typer.main.get_command(app)
+    (tmp_path / "here.yaml").write_text("x: 1\n")
+    values = ["", " ", "0", "3", "-1", "2.5", "1e3", "nan", "abc", "here.yaml", "-"]
+    values.append(str(tmp_path / "nope.yaml"))
+    values += [-1.0, 0.0, 2.5, 3, -2, True, tmp_path / "here.yaml"]  # (values of other types, as a default)
+    checked = 0
+    old = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        for name, command in [("", group), *group.commands.items()]:
+            ctx = _click.Context(command, info_name=name or "flapcli")
+            for param in command.params:
+                descriptor = getattr(param, "type_descriptor", None)
+                if descriptor is None:
+                    continue
+                quick = typer.core.build_runtime_param(descriptor)
+                full = _coercion.build_runtime_param(descriptor)
+                assert quick is not full and type(quick) is not type(full)  # the quick route is on
+                for value in [param.default, *values]:
+                    if value is None:
+                        continue
+                    got, want = (repr(_coerced(param, r, ctx, value)) for r in (quick, full))
+                    assert got == want, (  # (repr: nan is nan)
+                        name,
+                        param.name,
+                        value,
+                    )
+                    checked += 1
+    finally:
+        os.chdir(old)
+    assert checked > 100

@@ -64,6 +64,7 @@ def test_fly_leaves_the_plotting_and_tables_stack_to_its_figure_worker(tmp_path)
         ["fly", str(CONFIGS / "open_loop_hover.yaml"), "--out", str(tmp_path / "f")], tmp_path
     )
     assert mods & HEAVY <= {"numba", "llvmlite", "scipy"}, mods & HEAVY
+    assert "pydantic" not in mods  # (typer's coercion of its options: the quick route)
     loaded = [m for m in scipy if m.startswith(("scipy.linalg", "scipy.special", "scipy.optimize"))]
     assert loaded in ([], ["scipy.linalg.cython_blas"]), scipy
     assert (tmp_path / "f" / "position.png").exists()
