@@ -146,19 +146,42 @@ def _in_process(args: list[str], cwd: Path, env: dict) -> subprocess.CompletedPr
     return subprocess.CompletedProcess(["flapcli", *args], res.exit_code, res.stdout, err)
 
 
+def _line(line: str, cwd: Path, env: dict) -> subprocess.CompletedProcess:
+    """One line of a block: a plain ``flapcli`` command in this process; ``flapcli ... | rest``
+    likewise, its output piped into the rest of the line, run by bash (the status is the last
+    command's, as bash's without pipefail); anything else by bash."""
+    words = _flapcli_words(line)
+    if words is not None:
+        return _in_process(words, cwd, env)
+    first, bar, rest = line.partition("|")
+    words = _flapcli_words(first)
+    if words is None or not bar or rest.startswith("|"):
+        return _bash(line, cwd, env)
+    head = _in_process(words, cwd, env)
+    tail = subprocess.run(
+        ["bash", "-ec", rest],
+        cwd=cwd,
+        env=env,
+        input=head.stdout,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    return subprocess.CompletedProcess(line, tail.returncode, tail.stdout, head.stderr + tail.stderr)
+
+
 def _run(script: str, cwd: Path, env: dict) -> subprocess.CompletedProcess:
     """A block's commands as ``bash -e`` runs them, in order, stopping at the first that fails.
 
     A block whose lines are independent commands (none of them changes the shell's state or
-    spans lines) is run line by line, each ``flapcli`` command that is nothing more in this
-    process (:func:`_in_process`) and any other line by bash; any other block by bash whole."""
+    spans lines) is run line by line (:func:`_line`: its ``flapcli`` command in this process,
+    :func:`_in_process`, when that is all bash would do with it); any other block by bash whole."""
     lines = [ln for ln in script.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if any(SHELL_STATE.search(ln) for ln in lines):
         return _bash(script, cwd, env)
     code, stdout, stderr = 0, "", ""
     for ln in lines:
-        words = _flapcli_words(ln)
-        step = _in_process(words, cwd, env) if words is not None else _bash(ln, cwd, env)
+        step = _line(ln, cwd, env)
         code, stdout, stderr = step.returncode, stdout + step.stdout, stderr + step.stderr
         if code != 0:
             break
@@ -332,13 +355,15 @@ def test_quoted_output_is_compared_number_by_number():
 )
 def test_a_flapcli_line_run_here_is_what_bash_runs(args, tmp_path):
     """A page's plain ``flapcli`` line run in this process (:func:`_run`) exits and prints as the
-    console script does, a failing one included; and a block stops at its first failing line,
-    as ``bash -e`` does."""
+    console script does, a failing one included, alone and piped into another command; and a
+    block stops at its first failing line, as ``bash -e`` does."""
     work, env = _scratch(tmp_path), _env(tmp_path)
     line = " ".join(["flapcli", *args])
     assert _flapcli_words(line) == args
-    here, real = _run(line, work, env), _bash(line, work, env)
-    assert (here.returncode, here.stdout, here.stderr) == (real.returncode, real.stdout, real.stderr)
+    for script in (f"{line} | tr a-z A-Z", line):
+        here, real = _run(script, work, env), _bash(script, work, env)
+        assert (here.returncode, here.stdout, here.stderr) == (real.returncode, real.stdout, real.stderr)
+        assert (real.stdout + real.stderr).strip()
     assert (real.returncode == 0) == ("paper_vehicle" in line), real.stderr
     stopped = _run(f"{line}\ntouch after", work, env)
     assert stopped.returncode == real.returncode and (work / "after").exists() == (real.returncode == 0)
