@@ -9,6 +9,7 @@ every computation of real flights (observer on and off, rate noise, no integral,
 allocation, saturating wrenches), and closed loop on a kicked flight of a mismatched vehicle.
 """
 
+import copy
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -289,6 +290,13 @@ def flown_design(paper_mission):
     return c.design_model, c.plant
 
 
+@pytest.fixture(scope="module")
+def simplified_design(paper_mission):
+    """The simplified design model of the paper vehicle (its free-body rocking derivatives cost
+    0.1-0.2 s), made once for the module; each use takes its own copy."""
+    return DesignModel.simplified("quasi_steady", paper_mission.vehicle)
+
+
 def _pair(mission, design=None, plant=None, **overrides):
     spec = mission.controller
     a = WingbeatController.from_spec(spec, mission, design_model=design, plant=plant)
@@ -332,16 +340,15 @@ unit = st.floats(-1.0, 1.0, allow_nan=False)
     st.floats(0.0, 13.0),
 )
 def test_random_cycle_means_give_the_same_law_bit_for_bit(
-    paper_mission, flown_design, steps, design, observer, noisy, integral, size, t0
+    paper_mission, flown_design, simplified_design, steps, design, observer, noisy, integral, size, t0
 ):
     """Random cycle means (position errors up to ``size`` x 10 mm, speeds 0.3 m/s, any
     attitude, rates 3 rad/s: saturating wrenches among them) anywhere along the paper mission
     (from ``t0``, s), random phase differences, the wing that asks alternating; observer, rate
     blend and integrals on and off."""
-    v = paper_mission.vehicle
     dm, plant = flown_design
     if design != "flown":
-        dm, plant = DesignModel.simplified("quasi_steady", v), None
+        dm, plant = copy.deepcopy(simplified_design), None  # of the paper vehicle
         if design == "simplified_fortran":  # the same numbers held in Fortran order
             dm = replace(dm, stability=np.asfortranarray(dm.stability))
     a, b = _pair(paper_mission, dm, plant, observer=observer, integral=integral)
@@ -368,7 +375,9 @@ def test_random_cycle_means_give_the_same_law_bit_for_bit(
     "case",
     ["default", "observer_off", "rate_noise", "no_integral", "scheduled", "simplified", "saturating"],
 )
-def test_every_computation_of_a_flight_is_the_plain_law_bit_for_bit(paper_mission, flown_design, case):
+def test_every_computation_of_a_flight_is_the_plain_law_bit_for_bit(
+    paper_mission, flown_design, simplified_design, case
+):
     """A kicked 1.5 s of the paper mission, each computation checked as it flies."""
     m = _short(paper_mission)
     dm, plant = flown_design
@@ -380,7 +389,8 @@ def test_every_computation_of_a_flight_is_the_plain_law_bit_for_bit(paper_missio
     elif case == "scheduled":
         m = replace(m, controller=replace(m.controller, allocation="scheduled"))
     elif case == "simplified":
-        dm, plant = DesignModel.simplified("quasi_steady", m.vehicle), None
+        assert m.vehicle == paper_mission.vehicle
+        dm, plant = copy.deepcopy(simplified_design), None  # of m.vehicle, the paper vehicle
     elif case == "saturating":  # 40 mm off and spinning: the allocation scales the commands down
         m = replace(m, initial=replace(m.initial, position=(0.02, -0.03, 0.04), rates=(2.0, -1.5, 2.5)))
     a, b = _pair(m, dm, plant, **over)
