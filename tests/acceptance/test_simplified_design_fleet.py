@@ -14,6 +14,8 @@ the identified truth model, but the flight diverges (docs/guides/controller-desi
 The design says so with a warning, and that flight is not ``ok``.
 """
 
+import copy
+import functools
 import math
 import warnings
 from dataclasses import replace
@@ -33,6 +35,17 @@ from .test_envelope import FLEET, HOVER, _fly, box_vehicle
 
 #: the fleet's vehicle the simplified model cannot be trusted on (it says so itself)
 ROCKING = "rocking_corner_41Hz"
+
+
+@functools.cache
+def _simplified(name) -> DesignModel:
+    """DesignModel.simplified("quasi_steady") of a fleet vehicle, made once for the module (its
+    free-body rocking derivatives cost 0.1-0.2 s); callers take :func:`_simplified_copy`."""
+    return DesignModel.simplified("quasi_steady", box_vehicle(name, *FLEET[name]))
+
+
+def _simplified_copy(name) -> DesignModel:
+    return copy.deepcopy(_simplified(name))
 
 
 def _hover(name, design_model="quasi_steady", duration=3.0):
@@ -55,7 +68,7 @@ def test_the_simplified_design_is_stable_on_every_fleet_vehicle(name):
     the flow's angle gives) are zero, whatever the truth model says."""
     m = _hover(name)
     v = m.vehicle
-    dm = DesignModel.simplified("quasi_steady", v)
+    dm = _simplified_copy(name)  # DesignModel.simplified("quasi_steady", v)
     assert np.all(dm.stability[:3] == 0.0)  # the force rows are left out
     assert np.all(dm.stability[:, 0] == 0.0)  # the velocity normal to the stroke plane
     truth = aero_model(v, m.settings)
@@ -76,7 +89,7 @@ def test_only_the_rocking_corner_rocks_beyond_the_tolerance():
     threshold itself, with the fleet's values far on either side of it."""
     tol = math.radians(5.0)
     for name in FLEET:
-        rock = DesignModel.simplified("quasi_steady", box_vehicle(name, *FLEET[name])).rocking
+        rock = _simplified_copy(name).rocking  # DesignModel.simplified("quasi_steady", vehicle)
         assert (rock > tol) == (name == ROCKING), (name, math.degrees(rock))
 
 
