@@ -4,6 +4,7 @@ is checked), so that no command, file or quoted output in the docs can go stale 
 from __future__ import annotations
 
 import doctest
+import hashlib
 import os
 import re
 import shutil
@@ -146,18 +147,50 @@ def _in_process(args: list[str], cwd: Path, env: dict) -> subprocess.CompletedPr
     return subprocess.CompletedProcess(["flapcli", *args], res.exit_code, res.stdout, err)
 
 
+#: finished runs of the pages' plain flapcli commands (see :func:`_shared_run`)
+RUNS: dict[tuple, subprocess.CompletedProcess] = {}
+
+
+def _folder_digest(folder: Path) -> str:
+    """A hash of every file under ``folder``: its path there and its bytes."""
+    h = hashlib.sha256()
+    for p in sorted(folder.rglob("*")):
+        if p.is_file():
+            h.update(f"{p.relative_to(folder)}\0".encode() + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _shared_run(args: list[str], cwd: Path, env: dict) -> subprocess.CompletedProcess:
+    """:func:`_in_process`, run once for the pages that run the very same command on the very
+    same files: the key is the arguments, every file of the scratch folder (where the page's
+    commands run) and the environment; only the reports root (each page's own) and pytest's
+    variables are left out of it. A run that wrote into the scratch folder is not shared (a
+    later line of its page may read what it wrote); the others write under the reports root,
+    which the pages' later commands do not read. (The design-studies and getting-started pages
+    both sweep configs/sweep_wing.yaml, three pages print `flapcli derivatives`, two
+    `flapcli rank`.)"""
+    same = {k: v for k, v in env.items() if k != "FLAPCLI_REPORTS" and not k.startswith("PYTEST_")}
+    key = (tuple(args), _folder_digest(cwd), tuple(sorted(same.items())))
+    if key in RUNS:
+        return RUNS[key]
+    out = _in_process(args, cwd, env)
+    if _folder_digest(cwd) == key[1]:
+        RUNS[key] = out
+    return out
+
+
 def _line(line: str, cwd: Path, env: dict) -> subprocess.CompletedProcess:
     """One line of a block: a plain ``flapcli`` command in this process; ``flapcli ... | rest``
     likewise, its output piped into the rest of the line, run by bash (the status is the last
     command's, as bash's without pipefail); anything else by bash."""
     words = _flapcli_words(line)
     if words is not None:
-        return _in_process(words, cwd, env)
+        return _shared_run(words, cwd, env)
     first, bar, rest = line.partition("|")
     words = _flapcli_words(first)
     if words is None or not bar or rest.startswith("|"):
         return _bash(line, cwd, env)
-    head = _in_process(words, cwd, env)
+    head = _shared_run(words, cwd, env)
     tail = subprocess.run(
         ["bash", "-ec", rest],
         cwd=cwd,
