@@ -255,17 +255,18 @@ def coercion_without_pydantic() -> None:
     a non-empty string for a path (made the path, then typer's own path checks), an option's
     parser applied (its error left to the adapter). Any other value (a number typed on the
     command line, a choice, a list) goes to typer's adapter, built when first needed."""
-    from typer import _coercion, core
-
+    try:  # typer's private modules: another typer (older, newer) simply keeps its own route
+        from typer import _coercion, core
+        from typer._param_types import coerce_cli_path, lenient_issubclass, routes_to_path
+        from typer._typing import is_number_type
+    except ImportError:
+        return
     build = getattr(core, "build_runtime_param", None)
     base = getattr(_coercion, "RuntimeParam", None)
     if build is None or base is None or getattr(build, "_flapcli", False):
         return
     from dataclasses import dataclass, field
     from typing import Any, get_origin
-
-    from typer._param_types import coerce_cli_path, lenient_issubclass, routes_to_path
-    from typer._typing import is_number_type
 
     @dataclass(frozen=True)
     class Quick(base):  # type: ignore[misc, valid-type]

@@ -29,3 +29,21 @@ def test_a_choice_outside_the_enum_is_one_problem_naming_the_option():
         cli_support.choice("--timing", "papre", cli_support.Timing)
     (problem,) = exc.value.problems
     assert str(problem) == "--timing: must be realizable or paper; got 'papre'"
+
+
+def test_quick_coercion_leaves_a_typer_without_its_private_modules_alone(monkeypatch):
+    """pyproject allows typer >= 0.12, whose private modules differ from 0.29's: where one of
+    them cannot be imported, ``coercion_without_pydantic`` changes nothing (typer's own route
+    stays) instead of failing every command at import."""
+    import sys
+
+    import typer
+
+    before = typer.core.build_runtime_param if hasattr(typer.core, "build_runtime_param") else None
+    monkeypatch.setitem(sys.modules, "typer._param_types", None)  # (None: importing it raises ImportError)
+    if before is not None:
+        monkeypatch.setattr(typer.core, "build_runtime_param", getattr(before, "__wrapped__", before))
+        monkeypatch.delattr(typer.core.build_runtime_param, "_flapcli", raising=False)
+    original = getattr(typer.core, "build_runtime_param", None)
+    cli_support.coercion_without_pydantic()
+    assert getattr(typer.core, "build_runtime_param", None) is original
