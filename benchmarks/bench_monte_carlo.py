@@ -12,12 +12,14 @@ of its process tree (the figure processes included) and where its seconds went (
 exit, the evaluation, the report after it: ``timings_s`` of its manifest), and the nominal
 mode's ratio to the issue's baseline of 10.7 s.
 
-Run: ``python benchmarks/bench_monte_carlo.py`` (about two minutes).
+Run: ``python benchmarks/bench_monte_carlo.py`` (about two minutes); ``--nominal-only`` runs
+the nominal mode on one worker alone, each run printed with its split.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import resource
 import subprocess
@@ -89,7 +91,16 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=2, help="fresh runs of each, the best kept")
-    rep = ap.parse_args().repeat
+    ap.add_argument(
+        "--nominal-only",
+        action="store_true",
+        help="only the nominal mode on one worker (issue 23's item 1), each run and its split",
+    )
+    opts = ap.parse_args()
+    rep = opts.repeat
+    if opts.nominal_only:
+        nominal_only(rep)
+        return
     with tempfile.TemporaryDirectory() as d:
         nom_cfg = str(nominal_file(Path(d)))
         got: dict[tuple[str, int], list] = {}
@@ -143,6 +154,36 @@ def main() -> None:
     print(
         f"  nominal, one worker, against the issue's baseline (the per-design command then, "
         f"{ISSUE_BASELINE_S} s quiet): {ISSUE_BASELINE_S / nominal[1][0]:.2f}x faster (target >= 3x)"
+    )
+
+
+def split(wall: float, s: dict) -> str:
+    """Where a nominal run's seconds went: start-up and exit, the nominal design, the rows, the
+    report after the last row (its manifest's ``timings_s``)."""
+    tm = s["timings"]
+    design = s["nominal_design_s"] or 0.0
+    rows, report = tm["evaluation"] - design, tm.get("report", math.nan)
+    return (
+        f"start-up and exit {wall - tm['total']:.2f} s, nominal design {design:.2f} s, 16 rows "
+        f"{rows:.2f} s ({rows / 16:.3f} s a row), report after the last row {report:.2f} s"
+    )
+
+
+def nominal_only(rep: int) -> None:
+    """``--nominal-only``: the nominal sweep on one worker, ``rep`` fresh runs, each printed with
+    its load and split, the best against the issue's baseline."""
+    runs = []
+    with tempfile.TemporaryDirectory() as d:
+        cfg = str(nominal_file(Path(d)))
+        for k in range(rep):
+            wall, s = run(1, Path(d) / f"n1_{k}", cfg)
+            runs.append((wall, s))
+            print(f"  run {k + 1}: {wall:.2f} s (load {s['load']:.1f} at its start): {split(wall, s)}")
+    t, s = best(runs)
+    print(
+        f"flapcli sweep configs/monte_carlo.yaml with fly_design: nominal, --workers 1, best of {rep}: "
+        f"{t:.2f} s, {ISSUE_BASELINE_S / t:.2f}x faster than the issue's {ISSUE_BASELINE_S} s (target >= 3x, "
+        f"<= {ISSUE_BASELINE_S / 3:.2f} s)"
     )
 
 
