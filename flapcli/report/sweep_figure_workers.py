@@ -18,6 +18,7 @@ without running its exit code.
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import pickle
@@ -158,6 +159,10 @@ def _child(parent: int, data_r: int, report_w: int, processes: int, spec=None, w
             prepare_sweep_figures(spec)  # while the sweep runs
         except Exception:  # noqa: BLE001 - only a head start: the figures make their own panels
             pass
+    # what is loaded now lasts as long as this process: frozen, the collector never scans it
+    # again (pandas' and matplotlib's objects; a full collection of them took 0.1 s of CPU in
+    # the report, after the last row), and the siblings forked from here do not copy its pages
+    gc.freeze()
 
     # its length, then the run (worker processes forked from the sweep later hold the pipe's
     # write end too: the end of the data is its length, not the pipe's end)

@@ -228,6 +228,7 @@ def _run(
                 should_stop=stop,
                 timings=manifest.data["timings_s"],
                 total=n_pending,
+                freeze_design=True,  # this process ends with the sweep
             )
         except BaseException:
             with contextlib.suppress(OutputError):

@@ -9,6 +9,7 @@ is handed back at once, so nothing finished is lost when a sweep is interrupted.
 
 from __future__ import annotations
 
+import gc
 import itertools
 import math
 import os
@@ -247,6 +248,7 @@ def execute_sweep(
     should_stop: Callable[[], bool] | None = None,
     timings: dict | None = None,
     total: int | None = None,
+    freeze_design: bool = False,
 ) -> bool:
     """Evaluate ``pending`` designs, calling ``on_rows`` with each finished batch.
 
@@ -264,7 +266,11 @@ def execute_sweep(
     With ``fly_design: nominal`` the controller is designed here, once (its seconds go to
     ``timings["nominal_design_s"]``), and sent to each local worker once, when it starts (to a
     Dask cluster once, scattered to every worker); each design flies a fresh copy of it, so
-    the rows do not depend on where they ran.
+    the rows do not depend on where they ran. ``freeze_design`` (the command line's process,
+    which ends with the sweep): the cyclic garbage collector is paused while the nominal
+    controller is designed and what exists then is frozen after it (:func:`gc.freeze`): numba's
+    set-up makes some 100,000 lasting objects, which the collector scanned again and again
+    (0.1 s of CPU); not for a library caller's process, whose objects it would freeze too.
     """
     stop = should_stop if should_stop is not None else (lambda: False)
     n_pending = total if total is not None else len(pending)  # type: ignore[arg-type]
@@ -279,6 +285,9 @@ def execute_sweep(
         from ..errors import stop_requests
 
         t0 = time.perf_counter()
+        collect = freeze_design and gc.isenabled()
+        if collect:
+            gc.disable()
         try:
             with stop_requests(stop):  # its identification flights poll the stop request
                 controller = nominal_controller(spec)
@@ -286,6 +295,10 @@ def execute_sweep(
             if stop():
                 return False
             raise
+        finally:
+            if collect:
+                gc.freeze()  # numba's objects and the design's last for the process anyway
+                gc.enable()
         if timings is not None:
             timings["nominal_design_s"] = time.perf_counter() - t0
 
