@@ -68,9 +68,18 @@ def test_dask_address_that_is_not_a_url(files):
     assert not (files / "o").exists()
 
 
-def test_dask_scheduler_that_is_not_there_fails_fast_and_writes_nothing(files):
-    """A closed port: one line within seconds (the connect timeout is 5 s), and no run folder
-    (the scheduler was once connected after the folder had been made)."""
+def _short_connect_bound(monkeypatch) -> None:
+    """The connect bound at 1 s instead of 8: these tests are about the one line and the folder
+    never made, which are the same whatever the bound; at 8 s each sat idle for 8-11 s."""
+    from flapcli.study import executors
+
+    monkeypatch.setattr(executors, "DASK_CONNECT_TIMEOUT_S", 1.0)
+
+
+def test_dask_scheduler_that_is_not_there_fails_fast_and_writes_nothing(files, monkeypatch):
+    """A closed port: one line within the connect bound, and no run folder (the scheduler was
+    once connected after the folder had been made)."""
+    _short_connect_bound(monkeypatch)
     t0 = time.time()
     res = runner.invoke(
         app, ["sweep", str(files / "s.yaml"), "--dask", "tcp://127.0.0.1:9", "--out", str(files / "o")]
@@ -228,11 +237,13 @@ def test_force_after_a_killed_sweep_starts_results_csv_anew(files):
         assert len(rows) == 3 and rows[0].startswith("design_index,"), rows
 
 
-def test_dask_address_of_a_server_that_is_not_dask_fails_in_seconds(files):
+def test_dask_address_of_a_server_that_is_not_dask_fails_in_seconds(files, monkeypatch):
     """An HTTP server accepts the connection and answers something else: Client() once waited
     for the handshake forever (a hang); now one line within the connect bound, nothing written."""
     import http.server
     import threading
+
+    _short_connect_bound(monkeypatch)
 
     class Quiet(http.server.BaseHTTPRequestHandler):
         def log_message(self, *args):
@@ -253,7 +264,7 @@ def test_dask_address_of_a_server_that_is_not_dask_fails_in_seconds(files):
         server.server_close()
     _one_line(res, "--dask", address)
     assert not (files / "o").exists()
-    assert elapsed < 60, elapsed  # the bound is 8 s; a hang fails here instead of blocking CI
+    assert elapsed < 60, elapsed  # the bound is 1 + 3 s here; a hang fails here instead of blocking CI
 
 
 def _coerced(param, runtime, ctx, value):
