@@ -73,12 +73,31 @@ def _file(tmp_path: Path, body: str = BODY) -> Path:
     return f
 
 
-def _fresh(tmp_path: Path, processes: str, out: Path, fail: str = "", body: str = BODY):
+@pytest.fixture(scope="module")
+def here(tmp_path_factory):
+    """``here(body)``: the sweep file of ``body`` and its run by flapcli in this process (the
+    figures drawn here), made once per body for the module's tests, which only read it."""
+    made: dict = {}
+
+    def run(body: str) -> tuple[Path, Path]:
+        if body not in made:
+            tmp = tmp_path_factory.mktemp("here")
+            f = _file(tmp, body)
+            res = runner.invoke(app, ["sweep", str(f), "--out", str(tmp / "here"), "--workers", "1"])
+            assert res.exit_code == 0, res.output
+            made[body] = (f, tmp / "here")
+        return made[body]
+
+    return run
+
+
+def _fresh(tmp_path: Path, processes: str, out: Path, fail: str = "", f: Path | None = None):
     import os
 
     record = tmp_path / f"seen-{processes}-{fail}.json"
     env = {**os.environ, "FLAPCLI_FIGURE_PROCESSES": processes}
-    args = ["sweep", str(_file(tmp_path, body)), "--out", str(out), "--workers", "1", "--force"]
+    f = f or _file(tmp_path)  # the figure tests pass the very file of flapcli's own run
+    args = ["sweep", str(f), "--out", str(out), "--workers", "1", "--force"]
     res = subprocess.run(
         [sys.executable, "-c", RUN, str(record), fail, *args], capture_output=True, text=True, env=env
     )
@@ -102,13 +121,10 @@ def test_shares_cover_every_figure_once_and_balance_the_panels():
         ("2", SOBOL, ["scatter.png", "sensitivity.csv", "sensitivity_bars.png", "sensitivity_total.png"]),
     ],
 )
-def test_figure_processes_write_the_same_files_as_flapcli_itself(tmp_path, processes, body, files):
-    f = _file(tmp_path, body)
-    mine = tmp_path / "here"
-    res = runner.invoke(app, ["sweep", str(f), "--out", str(mine), "--workers", "1"])  # written here
-    assert res.exit_code == 0, res.output
+def test_figure_processes_write_the_same_files_as_flapcli_itself(tmp_path, here, processes, body, files):
+    f, mine = here(body)  # written here
     theirs = tmp_path / "children"
-    done, seen = _fresh(tmp_path, processes, theirs, body=body)
+    done, seen = _fresh(tmp_path, processes, theirs, f=f)
     assert done.returncode == 0, done.stderr
     assert seen == [True]  # the figure processes wrote the report
     pngs = sorted(p.name for p in mine.glob("*.png"))
@@ -161,7 +177,7 @@ print("none" if not none.alive else "forked")
     assert res.stdout.split() == ["gone", "none"]
 
 
-def test_panels_made_ahead_draw_the_same_files(tmp_path):
+def test_panels_made_ahead_draw_the_same_files(tmp_path, here):
     """The panels a figure process makes while the sweep runs (prepare_sweep_figures) are all
     taken by the figures, which come out the same bytes as figures that make their own."""
     import flapcli.report.sweep as sweep_report
@@ -169,9 +185,7 @@ def test_panels_made_ahead_draw_the_same_files(tmp_path):
     from flapcli.report.sweep import ResultsCSV, prepare_sweep_figures, save_sweep_figures, sweep_figure_plan
     from flapcli.study.sweep import SweepResult
 
-    f = _file(tmp_path)
-    out = tmp_path / "o"
-    assert runner.invoke(app, ["sweep", str(f), "--out", str(out), "--workers", "1"]).exit_code == 0
+    f, out = here(BODY)
     spec = load_sweep(f)
     res = SweepResult(spec, ResultsCSV.read(out / "results.csv"), 1.0)
     drawn = {}
