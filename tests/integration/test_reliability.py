@@ -136,13 +136,23 @@ def test_the_figure_worker_run_by_hand_refuses_in_one_line(tmp_path):
 
 
 # --------------------------------------------------------------------------- --force
-def _derivatives_run(tmp_path) -> Path:
+@pytest.fixture(scope="module")
+def derivatives_run(tmp_path_factory) -> Path:
+    """``flapcli derivatives --out run`` run once for the module: a finished folder that no
+    test changes (each works on its own copy, :func:`_derivatives_run`)."""
     from typer.testing import CliRunner
 
     from flapcli.cli import app
 
-    out = tmp_path / "run"
+    out = tmp_path_factory.mktemp("derivatives") / "run"
     assert CliRunner().invoke(app, ["derivatives", "--out", str(out)]).exit_code == 0
+    return out
+
+
+def _derivatives_run(tmp_path, done: Path) -> Path:
+    """This test's own copy of the finished derivatives run, as if it had run it there."""
+    out = tmp_path / "run"
+    shutil.copytree(done, out)
     return out
 
 
@@ -161,8 +171,8 @@ def _force(out: Path):
 
 
 @pytest.mark.parametrize("kind", ["foreign", "parent", "absolute", "nested", "symlink", "folder"])
-def test_force_never_removes_what_flapcli_did_not_write(tmp_path, kind):
-    out = _derivatives_run(tmp_path)
+def test_force_never_removes_what_flapcli_did_not_write(tmp_path, derivatives_run, kind):
+    out = _derivatives_run(tmp_path, derivatives_run)
     victim = tmp_path / "thesis.tex"
     victim.write_text("three years of work")
     before = sorted(p.name for p in out.iterdir())
@@ -196,8 +206,8 @@ def test_force_never_removes_what_flapcli_did_not_write(tmp_path, kind):
     assert set(before) <= set(now)
 
 
-def test_force_removes_the_run_s_own_files_and_its_temporaries(tmp_path):
-    out = _derivatives_run(tmp_path)
+def test_force_removes_the_run_s_own_files_and_its_temporaries(tmp_path, derivatives_run):
+    out = _derivatives_run(tmp_path, derivatives_run)
     (out / ".summary.json.abc123_x.tmp").write_text("killed mid-rename")
     (out / "notes.txt.tmp").write_text("the user's")  # looks temporary, but not flapcli's
     (out / "B_A1.png").unlink()  # listed, gone: fine
