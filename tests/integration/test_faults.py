@@ -102,8 +102,8 @@ def test_sigkill_during_flight_leaves_a_partial_manifest_and_rerun_works(tmp_pat
     assert not list(out.glob(".*.tmp"))
     (out / ".manifest.json.cut.tmp").write_text('{"status": "runn')  # as a kill mid-write leaves
     m.write_text(m.read_text().replace("600 s", "0.05 s"))
-    res = subprocess.run([*PY, "fly", str(m), "--out", str(out), "--force"], capture_output=True, text=True)
-    assert res.returncode == 0, res.stderr
+    res = runner.invoke(app, ["fly", str(m), "--out", str(out), "--force"])  # the folder decides
+    assert res.exit_code == 0, res.output
     assert _manifest(out)["status"] == "complete"
     assert not list(out.glob(".*.tmp"))
 
@@ -125,8 +125,8 @@ def test_sigkill_of_a_streaming_flight_keeps_its_history_as_partial(tmp_path):
     rows = pd.read_csv(io.StringIO(text[: text.rindex("\n") + 1]))
     assert len(rows) > 1000 and rows["time"].is_monotonic_increasing
     m.write_text(m.read_text().replace("600 s", "0.05 s"))
-    res = subprocess.run([*PY, "fly", str(m), "--out", str(out), "--force"], capture_output=True, text=True)
-    assert res.returncode == 0, res.stderr
+    res = runner.invoke(app, ["fly", str(m), "--out", str(out), "--force"])  # the folder decides
+    assert res.exit_code == 0, res.output
     assert not part.exists() and (out / "timeseries.csv").exists()
 
 

@@ -173,7 +173,8 @@ def _sweep_cmd(f, out, *extra):
 @pytest.fixture(scope="module")
 def flown_sweep(tmp_path_factory):
     """A sweep whose designs each fly a short hover (about a second of work a design), and its
-    uninterrupted run (a ``flapcli`` process, as the killed ones are), which no test changes."""
+    uninterrupted run, which no test changes (run here: the killed runs are processes, and a
+    process flies as this one does, bit for bit, tests/unit/test_kernel_cache.py)."""
     tmp = tmp_path_factory.mktemp("flown")
     f = _write(
         tmp,
@@ -184,7 +185,8 @@ def flown_sweep(tmp_path_factory):
         "vehicle: veh.yaml\nduration: 0.5 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
     )
     full = tmp / "full"
-    assert subprocess.run(_sweep_cmd(f, full), capture_output=True).returncode == 0
+    res = runner.invoke(app, ["sweep", str(f), "--out", str(full), "--workers", "1"])
+    assert res.exit_code == 0, res.output
     return f, full
 
 
@@ -209,11 +211,12 @@ def test_killed_sweep_resumes_to_the_same_rows(tmp_path, flown_sweep, sig):
     assert 0 < len(partial) < 6
     man = json.loads((cut / "manifest.json").read_text())
     assert man["partial"] is True
-    # an --out holding results is refused without --resume
-    again = subprocess.run(_sweep_cmd(f, cut), capture_output=True, text=True)
-    assert again.returncode == 2 and "--resume" in again.stderr
-    done = subprocess.run(_sweep_cmd(f, cut, "--resume"), capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    # an --out holding results is refused without --resume (what the folder holds decides, not
+    # the process: both run here)
+    again = runner.invoke(app, ["sweep", str(f), "--out", str(cut), "--workers", "1"])
+    assert again.exit_code == 2 and "--resume" in again.stderr
+    done = runner.invoke(app, ["sweep", str(f), "--out", str(cut), "--workers", "1", "--resume"])
+    assert done.exit_code == 0, done.output
     assert res_csv.read_bytes() == (full / "results.csv").read_bytes()
     man = json.loads((cut / "manifest.json").read_text())
     assert man["status"] == "complete" and man["designs_skipped_on_resume"] == len(partial)
