@@ -758,7 +758,7 @@ class Flight:
                     prev.mean_power = m[19:21]
             prev.complete = True
         cmd = self.controller.command(
-            CycleContext(t, side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
+            CycleContext.of(t, side, o.index + 1, self.y.copy(), mean_state, mean_wrench)
         )
         omega, delta, eta = cmd.omega, cmd.delta, cmd.eta
         if not (math.isfinite(omega) and math.isfinite(delta) and math.isfinite(eta)):

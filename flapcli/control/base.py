@@ -9,6 +9,8 @@ import numpy as np
 
 RIGHT, LEFT = 1, -1
 
+_new, _set = object.__new__, object.__setattr__
+
 
 class PlainInfo(dict):
     """What a controller reports of a cycle (:meth:`Controller.info`) when its values are plain
@@ -27,6 +29,14 @@ class WingCommand:
     omega: float
     delta: float = 0.0
     eta: float = 0.0
+
+    @classmethod
+    def of(cls, omega: float, delta: float, eta: float) -> WingCommand:
+        """``WingCommand(omega, delta, eta)``, the same object built without the frozen class's
+        per-field assignment (a controller builds one for every wing cycle it commands)."""
+        cmd = _new(cls)
+        _set(cmd, "__dict__", {"omega": omega, "delta": delta, "eta": eta})
+        return cmd
 
 
 @dataclass(frozen=True)
@@ -56,6 +66,18 @@ class CycleContext:
     mean_state: np.ndarray | None = None
     mean_wrench: np.ndarray | None = None
     info: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, t, side, cycle_index, state, mean_state=None, mean_wrench=None) -> CycleContext:
+        """``CycleContext(t, side, cycle_index, state, mean_state, mean_wrench)``, the same object
+        built without the frozen class's per-field assignment (the flight loop builds one for
+        every wing cycle)."""
+        ctx = _new(cls)
+        _set(ctx, "__dict__", {
+            "t": t, "side": side, "cycle_index": cycle_index, "state": state,
+            "mean_state": mean_state, "mean_wrench": mean_wrench, "info": {},
+        })  # fmt: skip
+        return ctx
 
 
 class Controller(Protocol):

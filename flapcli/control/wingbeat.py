@@ -689,9 +689,9 @@ class WingbeatController:
 
     def _hold(self, ctx: CycleContext, i: int) -> WingCommand:
         u = self.u
-        cmd = WingCommand(omega=self.omega0 + u[2 + i], delta=u[i], eta=u[4 + i])
-        self.wing_clock[ctx.side] = (ctx.t, ctx.cycle_index, cmd.omega)
-        return cmd
+        omega = self.omega0 + u[2 + i]
+        self.wing_clock[ctx.side] = (ctx.t, ctx.cycle_index, omega)
+        return WingCommand.of(omega, u[i], u[4 + i])
 
     def command(self, ctx: CycleContext) -> WingCommand:
         """The asking wing's command for its next cycle: once per wingbeat, from the cycle
@@ -759,7 +759,7 @@ class WingbeatController:
         if self._last_t is None:
             return {}
         if self._info_dict is None:  # once per computation (both wings' records report it)
-            self._info_dict = dict(zip(INFO_KEYS, self._info.tolist(), strict=True))
+            self._info_dict = dict(zip(INFO_KEYS, self._info.tolist()))  # (N_INFO of each)
         return PlainInfo(self._info_dict)  # plain floats, the caller's own
 
     # ------------------------------------------------------------------ reporting

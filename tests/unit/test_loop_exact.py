@@ -5,6 +5,7 @@ compiled control law and allocation: tests/unit/test_law_kernel.py."""
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -168,3 +169,26 @@ def test_a_record_keeps_a_controllers_plain_info_and_makes_numpy_scalars_plain()
     assert mixed == {"a": 0.1, "b": 3, "c": "x"}
     assert [type(v) for v in mixed.values()] == [float, int, str]
     assert _plain_dict(None) == {} and _plain_dict({}) == {}
+
+
+def test_the_fast_constructors_make_the_dataclasses_own_objects():
+    """WingCommand.of and CycleContext.of build what the frozen dataclasses' constructors build:
+    equal, the same repr and hash, frozen, each context with an info dict of its own, and
+    dataclasses.replace works on them."""
+    import dataclasses
+
+    from flapcli.control.base import CycleContext, WingCommand
+
+    fast, plain = WingCommand.of(760.0, -3.5, 0.02), WingCommand(760.0, -3.5, 0.02)
+    assert fast == plain and repr(fast) == repr(plain) and hash(fast) == hash(plain)
+    assert fast != WingCommand(760.0, -3.5, 0.0)
+    assert dataclasses.replace(fast, eta=0.0) == WingCommand(760.0, -3.5, 0.0)
+    y, ms = np.arange(13.0), np.ones(13)
+    a, b = CycleContext.of(0.5, -1, 7, y, ms, None), CycleContext(0.5, -1, 7, y, ms, None)
+    assert repr(a) == repr(b) and vars(a) == {**vars(b), "state": y, "mean_state": ms}
+    assert all(getattr(a, f.name) is getattr(b, f.name) for f in dataclasses.fields(b) if f.name != "info")
+    assert dataclasses.replace(a, mean_state=None).mean_state is None
+    assert a.info == {} and a.info is not CycleContext.of(0.5, -1, 7, y).info
+    for obj in (fast, a):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            obj.side = 0
