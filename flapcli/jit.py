@@ -43,6 +43,7 @@ KERNEL_SOURCES = (
     "kinematics.py",
     "control/refkernel.py",
     "control/lawkernel.py",
+    "control/healthkernel.py",
 )
 
 

@@ -120,40 +120,17 @@ class RockingObserver:
     def __call__(self, rows: np.ndarray) -> None:
         if rows.shape[0] == 0 or not math.isfinite(self.period) or self.period <= 0:
             return
+        from .healthkernel import rocking_windows  # (compiled: imported with the first rows)
+
         data = np.concatenate((self._tail, rows[:, [0, 7, 8, 9, 10]]))
-        win = np.floor(data[:, 0] / self.period).astype(np.int64)
-        starts = np.flatnonzero(np.r_[True, win[1:] != win[:-1]])
+        ptp, counts = np.empty(len(data)), np.empty(len(data), np.int64)
+        last, done = rocking_windows(data, self.period, ptp, counts)
         # a window is done once the next one has begun: its line ends at the next one's first row
-        self._tail = data[starts[-1] :]
-        if starts.size < 2:
-            return
-        n = starts[-1]
-        counts = np.diff(starts)
-        q = data[:, 1:5] / np.linalg.norm(data[:, 1:5], axis=1)[:, None]
-        q0 = np.repeat(q[starts[:-1]], counts, axis=0)
-        e = _rotation_from(q0, q[:n])
-        e_end = _rotation_from(q[starts[:-1]], q[starts[1:]])
-        # the straight line from the window's first row to the next window's first row
-        t = data[:, 0]
-        t_a = np.repeat(t[starts[:-1]], counts)
-        span = np.repeat(t[starts[1:]] - t[starts[:-1]], counts)
-        e = e - ((t[:n] - t_a) / span)[:, None] * np.repeat(e_end, counts, axis=0)
-        hi = np.maximum.reduceat(e, starts[:-1], axis=0)
-        lo = np.minimum.reduceat(e, starts[:-1], axis=0)
-        ptp = np.max(hi - lo, axis=1)[counts >= self.MIN_ROWS]
+        self._tail = data[last:]
+        ptp = ptp[:done][counts[:done] >= self.MIN_ROWS]
         if ptp.size:
             m = float(ptp.max()) if np.all(np.isfinite(ptp)) else math.inf
             self.max = m if math.isnan(self.max) else max(self.max, m)
-
-
-def _rotation_from(q0: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) of ``q0^-1 q`` (body axes of ``q0``), small-angle: twice the
-    vector part, its scalar part made positive."""
-    w0, v0 = q0[:, 0], -q0[:, 1:]
-    w1, v1 = q[:, 0], q[:, 1:]
-    sc = w0 * w1 - np.sum(v0 * v1, axis=1)
-    vec = w0[:, None] * v1 + w1[:, None] * v0 + np.cross(v0, v1)
-    return 2.0 * vec * np.where(sc < 0, -1.0, 1.0)[:, None]
 
 
 def limit_cycle_ratio(cycles: list) -> float:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .refkernel import trajectory_heading, trajectory_state, trajectory_states
+from .refkernel import position_errors, trajectory_heading, trajectory_state, trajectory_states
 
 
 def _wrap(a: float) -> float:
@@ -100,7 +100,8 @@ class TrackingObserver:
         """Take a chunk of recorded rows (n, >= 4): time (s) and position (m) first."""
         if rows.shape[0] == 0:
             return
-        err = np.linalg.norm(rows[:, 1:4] - self.trajectory.positions(rows[:, 0]), axis=1)
+        tr, err = self.trajectory, np.empty(rows.shape[0])
+        position_errors(np.ascontiguousarray(rows, dtype=float), tr.times, tr.points, err)
         self.rows += err.size
         self.sum_sq += float(err @ err)
         self.max = max(self.max, float(err.max()))

@@ -211,6 +211,18 @@ def trajectory_states(ts, times, points, out):
 
 
 @njit(cache=True)
+def position_errors(rows, times, points, out):
+    """The distance (m) of each recorded row's position from the commanded one at its time, into
+    ``out`` (n,): rows (n, >= 4) of time (s) and inertial position (m) first (the numbers of
+    ``norm(rows[:, 1:4] - positions(rows[:, 0]), axis=1)``: the squares summed in order)."""
+    pva = np.empty((3, 3))
+    for i in range(rows.shape[0]):
+        trajectory_state(rows[i, 0], times, points, pva)
+        d0, d1, d2 = rows[i, 1] - pva[0, 0], rows[i, 2] - pva[0, 1], rows[i, 3] - pva[0, 2]
+        out[i] = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+
+
+@njit(cache=True)
 def attitude_commands(
     ts, times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, phase_limit, wind,
     forces, out,

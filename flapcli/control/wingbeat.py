@@ -759,7 +759,7 @@ class WingbeatController:
         if self._last_t is None:
             return {}
         if self._info_dict is None:  # once per computation (both wings' records report it)
-            self._info_dict = dict(zip(INFO_KEYS, self._info.tolist()))  # (N_INFO of each)
+            self._info_dict = dict(zip(INFO_KEYS, self._info.tolist(), strict=True))
         return PlainInfo(self._info_dict)  # plain floats, the caller's own
 
     # ------------------------------------------------------------------ reporting

@@ -1,6 +1,7 @@
 """Flight health (flapcli.control.health): the limit-cycle ratio, the saturated fraction and
 the tracking tolerance decide degraded; diverged stays diverged."""
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -222,3 +223,62 @@ def test_a_limit_cycle_buried_in_jitter_is_still_caught():
     h = assess(SimpleNamespace(status="ok", cycles=_cycles(754.0 * (1 + shape), 754.0 * (1 + shape))), {})
     assert 0.3 < h["limit_cycle_coherence"] < 0.7
     assert h["status"] == "degraded"
+
+
+def _rotation_from(q0: np.ndarray, q: np.ndarray) -> np.ndarray:
+    w0, v0 = q0[:, 0], -q0[:, 1:]
+    w1, v1 = q[:, 0], q[:, 1:]
+    sc = w0 * w1 - np.sum(v0 * v1, axis=1)
+    vec = w0[:, None] * v1 + w1[:, None] * v0 + np.cross(v0, v1)
+    return 2.0 * vec * np.where(sc < 0, -1.0, 1.0)[:, None]
+
+
+def _windows_plain(data: np.ndarray, period: float):
+    """RockingObserver's windows as first written, in numpy (the reference of its compiled
+    kernel): the index of the last window's start, each done window's peak to peak and rows."""
+    win = np.floor(data[:, 0] / period).astype(np.int64)
+    starts = np.flatnonzero(np.r_[True, win[1:] != win[:-1]])
+    if starts.size < 2:
+        return starts[-1], np.zeros(0), np.zeros(0, np.int64)
+    n = starts[-1]
+    counts = np.diff(starts)
+    q = data[:, 1:5] / np.linalg.norm(data[:, 1:5], axis=1)[:, None]
+    e = _rotation_from(np.repeat(q[starts[:-1]], counts, axis=0), q[:n])
+    e_end = _rotation_from(q[starts[:-1]], q[starts[1:]])
+    t = data[:, 0]
+    t_a = np.repeat(t[starts[:-1]], counts)
+    span = np.repeat(t[starts[1:]] - t[starts[:-1]], counts)
+    e = e - ((t[:n] - t_a) / span)[:, None] * np.repeat(e_end, counts, axis=0)
+    hi = np.maximum.reduceat(e, starts[:-1], axis=0)
+    lo = np.minimum.reduceat(e, starts[:-1], axis=0)
+    return starts[-1], np.max(hi - lo, axis=1), counts
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_rocking_windows_are_their_numpy_form_bit_for_bit(seed):
+    """On rocking rows with noise on the quaternion (not normalised), windows of too few rows
+    (a coarse record) and, for some seeds, a non-finite attitude: every window's peak to peak
+    and rows, and the tail, as the numpy form gives them (bytes); fed in chunks of random sizes,
+    the observer's largest peak to peak is the one of the whole."""
+    from flapcli.control.healthkernel import rocking_windows
+
+    rng = np.random.default_rng(seed)
+    f = rng.uniform(40.0, 400.0)
+    per_beat = int(rng.choice([3, 5, 24, 48]))
+    rows = _rocking_rows(np.radians(rng.uniform(0.1, 8.0)), f, 0.3, per_beat, ramp_rad_s=rng.normal())
+    rows[:, 7:11] *= 1.0 + 0.05 * rng.normal(size=(len(rows), 4))
+    if seed % 3 == 2:
+        rows[len(rows) // 2, 8] = np.nan
+    data = np.ascontiguousarray(rows[:, [0, 7, 8, 9, 10]])
+    ptp, counts = np.empty(len(data)), np.empty(len(data), np.int64)
+    last, done = rocking_windows(data, 1.0 / f, ptp, counts)
+    want = _windows_plain(data, 1.0 / f)
+    assert last == want[0] and done == len(want[1]) > 10
+    assert ptp[:done].tobytes() == want[1].tobytes() and counts[:done].tobytes() == want[2].tobytes()
+    obs, chunked = RockingObserver(1.0 / f), RockingObserver(1.0 / f)
+    obs(rows)
+    for part in np.split(rows, np.sort(rng.choice(np.arange(1, len(rows)), 12, replace=False))):
+        chunked(part)
+    sel = want[1][want[2] >= RockingObserver.MIN_ROWS]
+    whole = (float(sel.max()) if np.all(np.isfinite(sel)) else math.inf) if sel.size else math.nan
+    assert [obs.max, chunked.max] == [whole, whole] or math.isnan(whole) and math.isnan(obs.max)

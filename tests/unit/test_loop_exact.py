@@ -192,3 +192,31 @@ def test_the_fast_constructors_make_the_dataclasses_own_objects():
     for obj in (fast, a):
         with pytest.raises(dataclasses.FrozenInstanceError):
             obj.side = 0
+
+
+def test_the_tracking_observer_measures_what_numpy_measures_bit_for_bit():
+    """Its compiled distances (refkernel.position_errors) are numpy's norms of the rows' position
+    minus the commanded one, bit for bit, on rows before, along and after the paper mission."""
+    from flapcli.control.reference import TrackingObserver, Trajectory
+    from flapcli.control.refkernel import position_errors
+
+    m = load_mission(ROOT / "configs" / "paper_mission.yaml")
+    tr = Trajectory.from_waypoints(m.waypoints)
+    rng = np.random.default_rng(2)
+    rows = np.zeros((5000, 22))
+    rows[:, 0] = np.sort(rng.uniform(-1.0, m.duration + 1.0, len(rows)))
+    rows[:, 1:4] = tr.positions(rows[:, 0]) + 10.0 ** rng.uniform(-9, -2, (len(rows), 3)) * rng.normal(
+        size=(len(rows), 3)
+    )
+    err = np.empty(len(rows))
+    position_errors(rows, tr.times, tr.points, err)
+    want = np.linalg.norm(rows[:, 1:4] - tr.positions(rows[:, 0]), axis=1)
+    assert err.tobytes() == want.tobytes()
+    obs = TrackingObserver(tr)
+    obs(rows[:3000])
+    obs(rows[3000:])
+    assert obs.result() == {
+        "rows": 5000,
+        "sum_sq": float(want[:3000] @ want[:3000]) + float(want[3000:] @ want[3000:]),
+        "max": float(want.max()),
+    }
