@@ -510,7 +510,8 @@ FIGURE_PROCESSES_ENV = "FLAPCLI_FIGURE_PROCESSES"
 
 def figure_processes() -> int | None:
     """``$FLAPCLI_FIGURE_PROCESSES``: child processes drawing a flight's or a sweep's figures
-    (0 to 5; 0: drawn by flapcli itself, after the tables), or None (unset: one per usable CPU)."""
+    (0 to 5; 0: drawn by flapcli itself, after the tables), or None (unset: the command's default,
+    :func:`flapcli.report.figure_worker.start_figure_pool` for a flight's)."""
     text = os.environ.get(FIGURE_PROCESSES_ENV, "").strip()
     if not text:
         return None

@@ -6,8 +6,9 @@ its standard input when the flight is over, and waits for it after the tables ar
 The child runs in isolated mode with the parent's ``sys.path`` (nothing from the working
 folder is imported), ignores Ctrl-C and dies with its parent; it writes each figure atomically, and says
 on its standard output which it wrote. :class:`FigurePool` shares the figures out among
-several such children (one per CPU). When a child cannot be started, the figures are drawn in
-the parent (:func:`flapcli.report.flight.draw_flight_figures`).
+several such children (or, on Linux, one child that forks one process per group). When a
+child cannot be started, the figures are drawn in the parent
+(:func:`flapcli.report.flight.draw_flight_figures`).
 """
 
 from __future__ import annotations
