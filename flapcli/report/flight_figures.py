@@ -48,6 +48,19 @@ for _args, _kwargs in GRIDS.values():
 #: Major ticks per axis made ahead by :func:`prepare` (the paper mission's panels draw 5 to 11).
 PREPARED_TICKS = 10
 _PREPARED: dict[str, list] = {}  # figure name -> empty (fig, axs) made ahead by prepare()
+#: The labels in mathtext that do not depend on the flight, and their font sizes (None: the
+#: default): :func:`prepare` parses them for the figure's renderer ahead of the flight's data
+PHI_LABEL = r"stroke angle $\varphi$ [deg]"
+MEAN_FX_LABEL, LIFT_LABEL = "cycle-mean $F_x$ [mN]", "$F_x$ (lift)"
+MATHTEXT: dict[str, tuple[tuple[str, float | None], ...]] = {
+    "attitude": tuple((name, 8) for name in ANGLE_NAMES),
+    "wing_forces": (
+        (PHI_LABEL, None),
+        (MEAN_FX_LABEL, None),
+        (LIFT_LABEL, 7),
+        *((wrench_tex(n), 7) for n in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")),
+    ),
+}
 
 
 _WARM: list[bool] = []  # whether warm_up() ran in this process (or the one it was forked from)
@@ -71,14 +84,19 @@ def prepare(names: tuple[str, ...] | None = None) -> None:
     (:func:`warm_up`): what a figure child does while the flight it will draw is still flying.
     A figure drawn later takes its panels from here (the same calls, made earlier: the same
     file)."""
+    from matplotlib.font_manager import FontProperties
+
+    warm_up()
     for name in names or tuple(GRIDS):
         args, kwargs = GRIDS[name]
         fig, axs = plt.subplots(*args, **kwargs)
         for ax in fig.axes:  # the ticks a panel usually draws (made as drawing would make them)
             ax.xaxis.get_major_ticks(PREPARED_TICKS)
             ax.yaxis.get_major_ticks(PREPARED_TICKS)
+        renderer = fig.canvas.get_renderer()  # the one that lays the figure out and saves it
+        for text, size in MATHTEXT.get(name, ()):  # (each renderer parses its own mathtext)
+            renderer.get_text_width_height_descent(text, FontProperties(size=size), ismath=True)
         _PREPARED.setdefault(name, []).append((fig, axs))
-    warm_up()
 
 
 def _subplots(name: str):
@@ -488,7 +506,7 @@ def wing_forces_figure(d: FlightData):
     ax = axs[0, 0]
     ax.plot(tm, np.rad2deg(ld.phi[:, 0]), style, color=C_RIGHT, lw=1.2, ms=3, label="right")
     ax.plot(tm, np.rad2deg(ld.phi[:, 1]), "--", color=C_LEFT, lw=1.2, label="left")
-    ax.set_ylabel(r"stroke angle $\varphi$ [deg]")
+    ax.set_ylabel(PHI_LABEL)
     _legend_above_data(ax, ncol=2)
     for row, (rng, unit, names) in enumerate(
         ((slice(0, 3), "N", ("Fx", "Fy", "Fz")), (slice(3, 6), "N m", ("Mx", "My", "Mz"))), start=1
@@ -515,13 +533,13 @@ def wing_forces_figure(d: FlightData):
     t, mw = d.mean_wrench_t, d.mean_wrench
     ax = axs[0, 1]
     if len(t):
-        ax.plot(t, mw[:, 0] * 1e3, color="C0", lw=1.2, label="$F_x$ (lift)")
+        ax.plot(t, mw[:, 0] * 1e3, color="C0", lw=1.2, label=LIFT_LABEL)
     arrays = [mw[:, 0] * 1e3]
     if d.weight_N is not None:
         ax.axhline(d.weight_N * 1e3, color="k", ls=":", lw=1, label=f"weight {d.weight_N * 1e3:.4g} mN")
         arrays.append(np.array([d.weight_N * 1e3]))
     fit_y(ax, *_extent(*arrays), FLOORS["mN"])
-    ax.set_ylabel("cycle-mean $F_x$ [mN]")
+    ax.set_ylabel(MEAN_FX_LABEL)
     _legend_above_data(ax, ncol=2)
     ax.set_title("means over each wingbeat (right wing's cycles)", fontsize=9)
     for row, (cols, unit, names) in enumerate(
