@@ -25,6 +25,7 @@ from .averaging import cycle_average_closed
 from .control.base import LEFT, RIGHT, Controller, CycleContext, PlainInfo, WingCommand
 from .control.health import RockingObserver
 from .dynamics import (
+    CY_CMD,
     CY_CUM0,
     CY_HAVE_MEAN,
     CY_MEAN,
@@ -720,7 +721,10 @@ class Flight:
         # each wing's cycle bookkeeping, kept by the compiled loop (dynamics.CY_*): the integrals
         # and time its cycle started from, the means of the cycle that ended, the start waiting
         self.cycle_state = np.zeros((2, CY_WIDTH))
+        # each wing's row, and the same as a memoryview (Python floats in and out, without
+        # numpy's indexing: read and written at every wing cycle)
         self._cycle_rows = (self.cycle_state[0], self.cycle_state[1])
+        self._cycle_mv = (memoryview(self.cycle_state[0]), memoryview(self.cycle_state[1]))
         self.truth = self.kargs.model == MODEL_TRUTH
         self.averaged = self.kargs.model == MODEL_AVERAGED
         self.rocking = RockingObserver(self.h_nom * settings.steps_per_cycle)
@@ -745,12 +749,12 @@ class Flight:
         """Close wing ``w``'s (0 right, 1 left) previous cycle (its means, which the compiled loop
         took), ask the controller, and leave the next cycle for the compiled loop to start
         (:func:`start_cycles`)."""
-        t, o, c = self.t, self.osc[w], self._cycle_rows[w]
+        t, o, c, mv = self.t, self.osc[w], self._cycle_rows[w], self._cycle_mv[w]
         side = o.side
         mean_state = mean_wrench = None
         prev = self.open.get(side)
         if prev is not None:
-            if c[CY_HAVE_MEAN]:
+            if mv[CY_HAVE_MEAN]:
                 m = c[CY_MEAN : CY_MEAN + 21].copy()  # a fresh array: its parts need no copies
                 mean_state = prev.mean_state = m[:13]
                 mean_wrench = prev.mean_wrench = m[13:19]
@@ -765,7 +769,9 @@ class Flight:
             raise FloatingPointError(f"controller returned a non-finite command {cmd}")
         if omega > 0 and not abs(delta) < 0.5 * omega:
             raise FloatingPointError(f"|delta| = {abs(delta):.4g} rad/s reaches omega/2")
-        c[CY_START : CY_START + 6] = (1.0, t, *o.begin(t, cmd))
+        mv[CY_CMD + 1], mv[CY_CMD + 2], mv[CY_CMD + 3], mv[CY_CMD + 4] = o.begin(t, cmd)
+        mv[CY_CMD] = t
+        mv[CY_START] = 1.0
         if self.averaged:  # (fixed stays zero on the other models)
             self.fixed[w] = cycle_average_closed(self.k, side, o.cycle) if o.flapping else 0.0
         # plain floats in the record: a numpy scalar costs 32 bytes and a wingbeat a dozen of them
@@ -799,6 +805,7 @@ class Flight:
         kernel, progress, should_stop, start = fly_events, self.progress, self.should_stop, self.start_cycle
         # the compiled loop's arguments besides the time: arrays it updates in place, and constants
         y, seg, end = self.y, self.seg, self.duration - 1e-12
+        ended = memoryview(seg)  # each wing's segment: 3 when its cycle has ended
         args = (self.duration, self.h_nom, self.seg_params, self.bounds, seg, self.fixed, self.kargs, limits)
         more = (s.record_every, rec.counter, rec.buffer, self.cum, self.pause, self.cycle_state)
         t = self.t
@@ -806,10 +813,9 @@ class Flight:
             t, code = kernel(t, y, *args, *more)
             self.t = t
             if code == EV_CYCLE:
-                right, left = seg.tolist()  # each wing's segment: 3 when its cycle has ended
-                if right >= 3:
+                if ended[0] >= 3:
                     start(0)
-                if left >= 3:
+                if ended[1] >= 3:
                     start(1)
                 if should_stop():
                     return "interrupted", f"interrupted at t = {t:.4f} s"
