@@ -360,7 +360,7 @@ class WingbeatController:
         self._ref_forces: dict = {}  # number of times -> the force rows of _reference_now
         self._near_key: tuple | None = None
         self._near: tuple = ()
-        self._law_key: tuple | None = None  # (trajectory, at-a-limit thresholds) of _law_args
+        self._law_key: tuple | None = None  # (trajectory, lower, upper) of _law_args
         self._law_args: tuple = ()
         self._law_setup(with_phase)
 
@@ -420,10 +420,14 @@ class WingbeatController:
         (the commanded flight's arguments, the constants, the at-a-limit thresholds), integers,
         the running state and the table of all three, packed again when the trajectory or the
         limits are replaced."""
-        self._near_limits()
-        near = self._near[2]
         key = self._law_key
-        if key is None or key[0] is not self.trajectory or key[1] is not near:
+        if (
+            key is None
+            or key[0] is not self.trajectory
+            or key[1] is not self.lower
+            or key[2] is not self.upper
+        ):
+            near = np.stack(self._near_limits())
             times, points, headings, turn, mass, gravity, S, c, PN, inertia_x, with_phase, limit, wind = (
                 self._reference_arguments()
             )
@@ -432,7 +436,7 @@ class WingbeatController:
             cf, tf = lk.pack([*ref, *self._law_floats, near], float)
             ci, ti = self._law_ints
             self._law_args = (cf, ci, self._state, np.concatenate((tf, ti, self._state_table)))
-            self._law_key = (self.trajectory, near)
+            self._law_key = (self.trajectory, self.lower, self.upper)
         return self._law_args
 
     # the running state's scalars, kept in the array the compiled law updates
@@ -590,10 +594,9 @@ class WingbeatController:
         lo, hi = self.lower, self.upper
         key = self._near_key
         if key is None or key[0] is not lo or key[1] is not hi:
-            near = np.stack((hi - 1e-9 * np.abs(hi), lo + 1e-9 * np.abs(lo)))  # the law's (2, 6)
-            self._near = (near[0], near[1], near)
+            self._near = (hi - 1e-9 * np.abs(hi), lo + 1e-9 * np.abs(lo))
             self._near_key = (lo, hi)
-        return self._near[:2]
+        return self._near
 
     def _force_at(self, t: float) -> np.ndarray:
         """The force estimate (N, inertial) the controller leaned against at time t (s)."""
