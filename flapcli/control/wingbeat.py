@@ -693,7 +693,7 @@ class WingbeatController:
     def _hold(self, ctx: CycleContext, i: int) -> WingCommand:
         u = self.u
         omega = self.omega0 + u[2 + i]
-        self.wing_clock[ctx.side] = (ctx.t, ctx.cycle_index, omega)
+        self.wing_clock[ctx.side] = (ctx.t, ctx.cycle_index, float(omega))  # (the same double)
         return WingCommand.of(omega, u[i], u[4 + i])
 
     def command(self, ctx: CycleContext) -> WingCommand:
