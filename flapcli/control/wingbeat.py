@@ -185,6 +185,16 @@ def _state_scalar(slot: int, doc: str) -> property:
     )
 
 
+def _state_view(name: str, doc: str) -> property:
+    """An array of the controller's running state: a view of the array the compiled law updates
+    (assigning writes into it, so that the law sees what is set)."""
+
+    def set_(self, value) -> None:
+        getattr(self, name)[:] = value
+
+    return property(lambda self: getattr(self, name), set_, doc=doc + " (a view of the state)")
+
+
 def _estimate_view(start: int, doc: str) -> property:
     """Three numbers of the disturbance observer's estimate, a view of the array the compiled
     law updates (assigning writes into it)."""
@@ -347,7 +357,7 @@ class WingbeatController:
         sizes = [blocks.get(n, 3 if n == "integ" else 6) for n in lk.STATE_BLOCKS]
         self._state, self._state_table = lk.pack([np.zeros(n) for n in sizes], float)
         self._bind_state()
-        self.u[:] = self.u_trim
+        self._u[:] = self.u_trim
         self._info_dict: dict | None = None  # the same as a dict, once asked for
         self._last_t: float | None = None  # when the last computation ran (None: none yet)
         self._last_side = 0
@@ -367,7 +377,7 @@ class WingbeatController:
     def _bind_state(self) -> None:
         """The running state's parts as views of the one array the compiled law updates."""
         (
-            self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc, self.u,
+            self._est, self._integ, self._v_prev, self._du_prev, self._pred, self._sc, self._u,
             self._info, self._par,
         ) = lk.views(self._state, self._state_table)  # fmt: skip
 
@@ -448,6 +458,13 @@ class WingbeatController:
     phase_last = _state_scalar(lk.SC_PHASE_LAST, "rad: the wing phase difference then")
 
     force_estimate = _estimate_view(0, "N, inertial: the disturbance force the reference leans against")
+    # the running state's arrays (views of the array the compiled law updates; assigning writes into it)
+    u = _state_view(
+        "_u", "the inputs held over the cycle under way, [delta_R, delta_L, domega_R, domega_L, eta_R, eta_L]"
+    )
+    integral_state = _state_view("_integ", "m s, inertial: the position integrals")
+    v_prev = _state_view("_v_prev", "plant input of the last cycle (feedback part)")
+    du_prev = _state_view("_du_prev", "input increments of the last cycle (feedback part)")
     moment_estimate = _estimate_view(3, "N m, body: the disturbance moment the inputs cancel")
 
     @property
@@ -691,7 +708,7 @@ class WingbeatController:
         return self._rate_gain
 
     def _hold(self, ctx: CycleContext, i: int) -> WingCommand:
-        u = self.u
+        u = self._u
         omega = self.omega0 + u[2 + i]
         self.wing_clock[ctx.side] = (ctx.t, ctx.cycle_index, float(omega))  # (the same double)
         return WingCommand.of(omega, u[i], u[4 + i])
@@ -724,7 +741,7 @@ class WingbeatController:
             info[8] = info[9] = 1.0
             self._info_dict = None
             self._last_t = t
-            self.u[:] = self.u_trim
+            self._u[:] = self.u_trim
             self.t_last = t
             return self._hold(ctx, i)
         x_meas = np.ascontiguousarray(ctx.mean_state, dtype=float)
@@ -736,23 +753,23 @@ class WingbeatController:
             lk.wingbeat_law(t, x_meas, phase, *self._law_arguments(), self.observer, self.integral, rate_on)
         else:
             near_hi, near_lo = self._near_limits()
-            state = (self._est, self.integral_state, self.v_prev, self.du_prev, self._pred, self._sc)
+            state = (self._est, self._integ, self._v_prev, self._du_prev, self._pred, self._sc)
             z, ff, wrench = np.empty(self.K.shape[1]), np.empty(6), np.empty(6)
             lk.law_wrench(
                 t, x_meas, phase, *self._reference_arguments(), *self._law_matrices,
                 self.observer, self.integral, rate_on, self._par, *state, z, ff, wrench, self._info,
             )  # fmt: skip
             u, s1, s2 = self._allocate(wrench)
-            self.u[:] = u
+            self._u[:] = u
             lk.law_apply(
                 u, s1, s2, *self._law_apply, self.observer or rate_on, near_hi, near_lo,
-                z, ff, self.v_prev, self.du_prev, self._pred, self._sc, self._info,
+                z, ff, self._v_prev, self._du_prev, self._pred, self._sc, self._info,
             )  # fmt: skip
         if self.observer:
             self.force_log.append((t, self._est[0:3].copy()))
             self._force_t.append(t)
         if self.record is not None:
-            self.record.append((t, self.du_prev.copy()))
+            self.record.append((t, self._du_prev.copy()))
         self._info_dict = None
         self._last_t = t
         return self._hold(ctx, i)

@@ -443,6 +443,10 @@ def test_the_controller_state_attributes_are_views_of_what_the_law_updates(paper
     c.moment_estimate = [1e-9, 2e-9, 3e-9]
     c.theta_dist = 0.01
     assert c._est.tolist() == [1e-5, -2e-5, 3e-6, 1e-9, 2e-9, 3e-9]
+    c.integral_state, c.u = [1e-4, 0.0, -2e-4], c.u_trim + 1e-3  # written into the law's state
+    for part in (c.u, c.integral_state, c.v_prev, c.du_prev, c.force_estimate):
+        assert np.shares_memory(part, c._state)
+    assert c.integral_state.tolist() == [1e-4, 0.0, -2e-4] and c.u.tobytes() == (c.u_trim + 1e-3).tobytes()
     assert c.theta_dist == 0.01 and c.last == {} and c.info(RIGHT) == {}
     ref = c._reference_now((0.1, 0.2))
     assert ref.tobytes() == c._reference_at(0.1, 0.2).tobytes()
