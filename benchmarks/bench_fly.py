@@ -193,7 +193,8 @@ def profile(wall: float, t: dict) -> None:
     print(
         f"  profile, main process: start-up {start:.2f} s (interpreter, imports, options, the mission; "
         f"numba's set-up {g('numba_setup', 0.0):.2f} s, manifest {g('manifest_setup', 0.0):.2f} s), "
-        f"controller design {g('controller_design', 0.0):.2f} s, flight loop {g('flight_loop', 0.0):.2f} s, "
+        f"controller design {g('controller_design', 0.0):.2f} s (numba's cache loaded in "
+        f"{g('kernels_load', 0.0):.2f} s of it), flight loop {g('flight_loop', 0.0):.2f} s, "
         f"figure data {figure_data:.2f} s, tables and summary {writing - figure_data:.2f} s, waiting "
         f"for the figures {g('figures', 0.0):.2f} s, the rest {other:.2f} s, exit {exit_:.2f} s"
     )

@@ -126,6 +126,10 @@ def run_fly_job(
                 stop.set(stop.signal or 2)
                 controller = None
             manifest.data["timings_s"]["controller_design"] = time.perf_counter() - t0
+            from .. import sim
+
+            # (of it, numba's compiled kernels loaded from its cache, or compiled: the first flight's)
+            manifest.data["timings_s"]["kernels_load"] = sum(getattr(sim, "_COMPILE_TIME", ()))
             if stop:
                 manifest.finish("interrupted", partial=True, reason="interrupted before the flight began")
                 return FlightOutcome(
