@@ -266,11 +266,11 @@ def execute_sweep(
     With ``fly_design: nominal`` the controller is designed here, once (its seconds go to
     ``timings["nominal_design_s"]``), and sent to each local worker once, when it starts (to a
     Dask cluster once, scattered to every worker); each design flies a fresh copy of it, so
-    the rows do not depend on where they ran. ``freeze_design`` (the command line's process,
-    which ends with the sweep): the cyclic garbage collector is paused while the nominal
-    controller is designed and what exists then is frozen after it (:func:`gc.freeze`): numba's
-    set-up makes some 100,000 lasting objects, which the collector scanned again and again
-    (0.1 s of CPU); not for a library caller's process, whose objects it would freeze too.
+    the rows do not depend on where they ran. ``freeze_design`` (the command line's sweep):
+    the cyclic garbage collector is paused while the nominal controller is designed and what
+    exists then is frozen after it (:func:`gc.freeze`) until the sweep ends: numba's set-up
+    makes some 100,000 lasting objects, which the collector scanned again and again (0.1 s of
+    CPU). Not where something is frozen already (it would be unfrozen at the end too).
     """
     stop = should_stop if should_stop is not None else (lambda: False)
     n_pending = total if total is not None else len(pending)  # type: ignore[arg-type]
@@ -285,22 +285,30 @@ def execute_sweep(
         from ..errors import stop_requests
 
         t0 = time.perf_counter()
-        collect = freeze_design and gc.isenabled()
-        if collect:
+        # (only where nothing is frozen yet: what it freezes it unfreezes when the sweep ends)
+        frozen = freeze_design and gc.isenabled() and not gc.get_freeze_count()
+        if frozen:
             gc.disable()
         try:
             with stop_requests(stop):  # its identification flights poll the stop request
                 controller = nominal_controller(spec)
         except KeyboardInterrupt:
+            if frozen:
+                gc.enable()
             if stop():
                 return False
             raise
-        finally:
-            if collect:
-                gc.freeze()  # numba's objects and the design's last for the process anyway
+        except BaseException:
+            if frozen:
                 gc.enable()
+            raise
+        if frozen:
+            gc.freeze()  # numba's objects and the design's: they last as long as the sweep
+            gc.enable()
         if timings is not None:
             timings["nominal_design_s"] = time.perf_counter() - t0
+    else:
+        frozen = False
 
     def handle(result):
         n = result[0] if columns is not None else len(result)
@@ -308,13 +316,17 @@ def execute_sweep(
         if progress:
             progress(n)
 
-    ex = executor(workers, dask_address, dask_client, flies="fly" in spec.metrics)
-    with ex:  # waits for the workers when every design is done, terminates them otherwise
-        base = ex.share(spec.base)
-        ctl = None if controller is None else ex.share(controller)
-        w = ex.workers if ex.workers else max(8, workers)  # a Dask cluster's size is its own
-        cap = BATCHES_IN_FLIGHT_PER_WORKER * max(1, w) + 1
-        return ex.run(fn, ((base, b, *args, ctl) for b in todo), handle, stop, max_in_flight=cap)
+    try:
+        ex = executor(workers, dask_address, dask_client, flies="fly" in spec.metrics)
+        with ex:  # waits for the workers when every design is done, terminates them otherwise
+            base = ex.share(spec.base)
+            ctl = None if controller is None else ex.share(controller)
+            w = ex.workers if ex.workers else max(8, workers)  # a Dask cluster's size is its own
+            cap = BATCHES_IN_FLIGHT_PER_WORKER * max(1, w) + 1
+            return ex.run(fn, ((base, b, *args, ctl) for b in todo), handle, stop, max_in_flight=cap)
+    finally:
+        if frozen:
+            gc.unfreeze()  # a longer-lived process (a test's, a notebook's) collects them again
 
 
 def run_sweep(spec: SweepSpec, workers: int = 1, dask_address: str | None = None):
