@@ -43,21 +43,29 @@ import math
 
 import numpy as np
 
-from .aero.quasi_steady import QuasiSteadyConstants, wing_wrench
+from .aero.quasi_steady import QuasiSteadyConstants, wing_wrench_on
 from .geometry import spar_direction, stroke_tangent
 from .kinematics import StrokeCycle
 
 SIDES = (1, -1)  # right, left
 
 
-def _wing_wrench_moving(k: QuasiSteadyConstants, side: int, phi, phidot, x) -> np.ndarray:
+def _wing_frame(side: int, phi) -> tuple[np.ndarray, np.ndarray]:
+    """One wing's spar direction and stroke tangent (n, 3) at its stroke angles ``phi`` (n,):
+    fixed over the rocking orbit's iterations, so computed once."""
+    return spar_direction(phi, side), stroke_tangent(phi, side)
+
+
+def _wing_wrench_moving(k: QuasiSteadyConstants, side: int, frame, phidot, x) -> np.ndarray:
     """One wing's simplified-model wrench (n, 6) with the body moving at ``x`` (n, 6): body
-    velocity and rate; the stroke rate taken relative to the air at the centre of pressure."""
+    velocity and rate; the stroke rate taken relative to the air at the centre of pressure.
+    ``frame`` is the wing's (spar, tangent) at its stroke angles (:func:`_wing_frame`)."""
     kw = k.of(side)
-    r_cp = k.root_of(side) + kw.ycp * spar_direction(phi, side)
+    spar, tangent = frame
+    r_cp = k.root_of(side) + kw.ycp * spar
     v_cp = x[:, :3] + np.cross(x[:, 3:], r_cp)
-    along = np.einsum("ij,ij->i", v_cp, stroke_tangent(phi, side))
-    return wing_wrench(k, side, phi, phidot + along / kw.ycp)
+    along = np.einsum("ij,ij->i", v_cp, tangent)
+    return wing_wrench_on(k, side, spar, tangent, phidot + along / kw.ycp)
 
 
 def rocking_orbit(
@@ -84,11 +92,12 @@ def rocking_orbit(
     wing_t = {1: t, -1: np.mod(t - theta / omega, T)}
     phi = {s: cycles[s].position(wing_t[s]) for s in SIDES}
     phidot = {s: cycles[s].rate(wing_t[s]) for s in SIDES}
+    frame = {s: _wing_frame(s, phi[s]) for s in SIDES}
 
     xbar = np.zeros(6) if mean is None else np.asarray(mean, float)
 
     def loads(x):
-        return sum(_wing_wrench_moving(k, s, phi[s], phidot[s], x + xbar) for s in SIDES)
+        return sum(_wing_wrench_moving(k, s, frame[s], phidot[s], x + xbar) for s in SIDES)
 
     M = np.concatenate([np.full(3, float(mass)), np.asarray(inertia, float)])
     x = np.zeros((n, 6))

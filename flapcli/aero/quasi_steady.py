@@ -122,14 +122,24 @@ def wing_wrench(k: QuasiSteadyConstants, side: int, phi: np.ndarray, phidot: np.
     -------
     ndarray, shape (..., 6)
     """
+    phi = np.asarray(phi, dtype=float)
+    return wing_wrench_on(k, side, spar_direction(phi, side), stroke_tangent(phi, side), phidot)
+
+
+def wing_wrench_on(
+    k: QuasiSteadyConstants, side: int, spar: np.ndarray, tangent: np.ndarray, phidot: np.ndarray
+) -> np.ndarray:
+    """:func:`wing_wrench` with the wing's spar direction and stroke tangent at its stroke
+    angles given (``spar``, ``tangent`` (..., 3) from :func:`flapcli.geometry.spar_direction`
+    and :func:`flapcli.geometry.stroke_tangent`): for a caller that evaluates many stroke rates
+    at the same angles (the rocking orbit's fixed point). The same numbers as
+    :func:`wing_wrench`."""
     root = k.root_of(side)
     k = k.of(side)
-    phi = np.asarray(phi, dtype=float)
     phidot = np.asarray(phidot, dtype=float)
     q = phidot**2
     s = np.sign(phidot)[..., None]
-    spar = spar_direction(phi, side)
-    v_hat = s * stroke_tangent(phi, side)
+    v_hat = s * tangent
     x_hat = np.array([1.0, 0.0, 0.0])
     force = q[..., None] * (k.kL * x_hat - k.kD * v_hat)
     p = root + k.ycp * spar + k.xcp * (np.sin(k.alpha) * x_hat + np.cos(k.alpha) * v_hat)
