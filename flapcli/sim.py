@@ -969,6 +969,14 @@ def warm_up() -> float:
         wrench_at(0.0, y, params[:, 0], k, np.zeros(6), np.empty(6))
     start_cycles(np.zeros((2, CY_WIDTH)), params, bounds, np.zeros(2, dtype=np.int64))
     cycle_segments(0.0, 700.0, 0.0, 0.0, 0.0, np.empty((3, 6)), np.empty(4))
+    # the observers of the recorded rows (RockingObserver, TrackingObserver)
+    from .control.healthkernel import rocking_windows
+    from .control.refkernel import position_errors
+
+    rows = np.zeros((8, 22))
+    rows[:, 0], rows[:, 7] = np.arange(8) * 1e-3, 1.0
+    rocking_windows(np.ascontiguousarray(rows[:, [0, 7, 8, 9, 10]]), 3e-3, np.empty(8), np.empty(8, np.int64))
+    position_errors(rows, np.zeros(1), np.zeros((1, 3)), np.empty(8))
     dt = time.perf_counter() - t0
     _COMPILE_TIME.append(dt)
     return dt
