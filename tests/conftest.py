@@ -40,6 +40,7 @@ def _installed_with_bytecode() -> bool:
 def pytest_configure(config):
     _keep_bytecode(config)
     _warm_kernels_for_workers(config)
+    _compile_after_the_warm_up()
 
 
 def _keep_bytecode(config) -> None:
@@ -88,11 +89,11 @@ WARM_LOCK = "FLAPCLI_TEST_KERNELS_LOCK"
 
 def _warm_kernels_for_workers(config) -> None:
     """Under xdist with a cold kernel cache (a clean clone), compile every kernel once in one
-    child (tests/warm_kernels.py) while the workers start and collect, and let the workers
-    begin their tests when it is done (:func:`pytest_runtestloop`): otherwise both workers,
-    and each ``flapcli`` child started before the cache is written, compile the same kernels
-    (about 30 s of CPU each). The child holds an exclusive lock on a file for its life; a
-    worker takes a shared lock on it before its first test."""
+    child (tests/warm_kernels.py) while the workers start and run their tests, a worker
+    loading a kernel only once the child is done (:func:`_compile_after_the_warm_up`):
+    otherwise both workers, and each ``flapcli`` child started before the cache is written,
+    compile the same kernels (about 30 s of CPU each). The child holds an exclusive lock on a
+    file for its life; a worker takes a shared lock on it before a kernel's first call."""
     import fcntl
     import subprocess
     import tempfile
@@ -122,19 +123,38 @@ def _warm_kernels_for_workers(config) -> None:
     os.environ[WARM_LOCK] = lock  # the workers, started after this hook, inherit it
 
 
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtestloop(session):
-    """An xdist worker waits for the kernels' warm-up (if one runs) before its first test."""
-    lock = os.environ.get(WARM_LOCK)
-    if lock and os.environ.get("PYTEST_XDIST_WORKER") and not session.config.option.collectonly:
-        import fcntl
+def _wait_for_the_warm_up(lock: str) -> None:
+    import fcntl
 
-        try:
-            with open(lock) as fh:
-                fcntl.flock(fh, fcntl.LOCK_SH)
-        except OSError:
-            pass  # no warm-up to wait for: each process compiles what it needs
-    yield
+    try:
+        with open(lock) as fh:
+            fcntl.flock(fh, fcntl.LOCK_SH)  # free once the warm-up has exited
+    except OSError:
+        pass  # no warm-up to wait for: each process compiles what it needs
+
+
+def _compile_after_the_warm_up() -> None:
+    """In an xdist worker while the warm-up runs: a kernel's first call in this process
+    (numba's ``Dispatcher.compile``, which loads the kernel from the cache or compiles it)
+    waits for the warm-up first, and then loads what it compiled; the tests that call no
+    kernel run meanwhile, so that no CPU idles."""
+    lock = os.environ.get(WARM_LOCK)
+    if not lock or not os.environ.get("PYTEST_XDIST_WORKER"):
+        return
+    try:
+        from numba.core.dispatcher import Dispatcher
+    except ImportError:
+        return
+    real = Dispatcher.compile
+    waited: list = []
+
+    def compile_after_the_warm_up(self, sig):
+        if not waited:
+            _wait_for_the_warm_up(lock)
+            waited.append(True)
+        return real(self, sig)
+
+    Dispatcher.compile = compile_after_the_warm_up
 
 
 def pytest_unconfigure(config):
