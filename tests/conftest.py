@@ -226,6 +226,24 @@ KICK_RATES = (0.1, -0.06, 0.08)  # rad/s
 KICK_YAML = "initial: {attitude_deg: [0, 0.3, -0.2], rates: [0.1, -0.06, 0.08]}\n"
 
 
+def write_nominal_fly_sweep(folder: Path, duration: str) -> Path:
+    """A two-design sweep of the paper vehicle's mass with one nominal controller
+    (``fly_design: nominal``), each design flying a kicked closed-loop hover of ``duration``
+    (text with its unit) on a coarse truth model: writes veh.yaml, m.yaml and s.yaml into
+    ``folder`` and returns s.yaml."""
+    (folder / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
+    (folder / "m.yaml").write_text(
+        f"vehicle: veh.yaml\nduration: {duration}\nwaypoints:\n  - {{time: 0 s, position: [0, 0, 0]}}\n"
+        "controller: {type: wingbeat}\n" + KICK_YAML + "simulation: {model: truth, blade_elements: 6, "
+        "steps_per_cycle: 24}\n"
+    )
+    (folder / "s.yaml").write_text(
+        "vehicle: veh.yaml\ndesign: lhs\nsamples: 2\nseed: 4\nfly_design: nominal\n"
+        "parameters:\n  mass: {low: 86 mg, high: 94 mg}\nmetrics: [{fly: m.yaml}]\n"
+    )
+    return folder / "s.yaml"
+
+
 def kicked(initial):
     """``initial`` (InitialConditions) with :data:`KICK_ATTITUDE_DEG` and :data:`KICK_RATES`."""
     from dataclasses import replace

@@ -6,7 +6,7 @@ way); scipy.linalg imports and works after it, its cython_blas attribute the mod
 import subprocess
 import sys
 
-from ..conftest import CONFIGS, KICK_YAML
+from ..conftest import write_nominal_fly_sweep
 
 #: the sweep command in a process that reports which scipy modules it loaded
 PROBE = (
@@ -31,17 +31,8 @@ def _sweep(tmp_path, how: str, out: str) -> list[str]:
 
 
 def test_a_flying_sweep_loads_blas_alone_and_flies_the_same_rows(tmp_path):
-    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
     # closed loop: the compiled law's np.dot calls BLAS every wingbeat; kicked, so it works
-    (tmp_path / "m.yaml").write_text(
-        "vehicle: veh.yaml\nduration: 0.3 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
-        "controller: {type: wingbeat}\n" + KICK_YAML + "simulation: {model: truth, blade_elements: 6, "
-        "steps_per_cycle: 24}\n"
-    )
-    (tmp_path / "s.yaml").write_text(
-        "vehicle: veh.yaml\ndesign: lhs\nsamples: 2\nseed: 4\nfly_design: nominal\n"
-        "parameters:\n  mass: {low: 86 mg, high: 94 mg}\nmetrics: [{fly: m.yaml}]\n"
-    )
+    write_nominal_fly_sweep(tmp_path, "0.3 s")
     assert _sweep(tmp_path, "plain", "a") == '["scipy.linalg.cython_blas"]'
     assert _sweep(tmp_path, "scipy-first", "b") == '["scipy.linalg", "scipy.linalg.cython_blas"]'
     a, b = ((tmp_path / f / "results.csv").read_text() for f in "ab")

@@ -11,22 +11,12 @@ from flapcli.config import load_sweep
 from flapcli.study.designs import generate_designs
 from flapcli.study.sweep import execute_sweep
 
-from ..conftest import CONFIGS, KICK_YAML
+from ..conftest import write_nominal_fly_sweep
 
 
 @pytest.fixture
 def spec(tmp_path):
-    (tmp_path / "veh.yaml").write_text((CONFIGS / "paper_vehicle.yaml").read_text())
-    (tmp_path / "m.yaml").write_text(
-        "vehicle: veh.yaml\nduration: 0.2 s\nwaypoints:\n  - {time: 0 s, position: [0, 0, 0]}\n"
-        "controller: {type: wingbeat}\n" + KICK_YAML + "simulation: {model: truth, blade_elements: 6, "
-        "steps_per_cycle: 24}\n"
-    )
-    (tmp_path / "s.yaml").write_text(
-        "vehicle: veh.yaml\ndesign: lhs\nsamples: 2\nseed: 4\nfly_design: nominal\n"
-        "parameters:\n  mass: {low: 86 mg, high: 94 mg}\nmetrics: [{fly: m.yaml}]\n"
-    )
-    return load_sweep(tmp_path / "s.yaml")
+    return load_sweep(write_nominal_fly_sweep(tmp_path, "0.2 s"))
 
 
 def _rows(spec, seen: list | None = None, **kw) -> list:
