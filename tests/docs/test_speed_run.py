@@ -40,8 +40,8 @@ def test_readme_speed_numbers_are_the_recorded_runs():
 
 def test_one_digit_off_is_caught():
     block = _block()
-    assert "3.50 s" in block
-    assert _unquoted(block.replace("3.50 s", "3.51 s")) == ["3.51"]
+    assert "3.24 s" in block
+    assert _unquoted(block.replace("3.24 s", "3.25 s")) == ["3.25"]
 
 
 def _quoted_lines(text: str) -> list[str]:
