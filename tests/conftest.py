@@ -145,7 +145,9 @@ def _compile_after_the_warm_up() -> None:
         from numba.core.dispatcher import Dispatcher
     except ImportError:
         return
-    real = Dispatcher.compile
+    real = getattr(Dispatcher, "compile", None)
+    if real is None:  # another numba: each process compiles for itself, as before the warm-up
+        return
     waited: list = []
 
     def compile_after_the_warm_up(self, sig):
