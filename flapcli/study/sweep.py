@@ -281,34 +281,29 @@ def execute_sweep(
     else:
         fn, args = evaluate_batch, (spec.metrics, spec)
     controller = None
-    if spec.nominal_design and n_pending:
+    designs = bool(spec.nominal_design and n_pending)
+    # (only where nothing is frozen yet: what it freezes it unfreezes when the sweep ends)
+    frozen = designs and freeze_design and gc.isenabled() and not gc.get_freeze_count()
+    if designs:
         from ..errors import stop_requests
 
         t0 = time.perf_counter()
-        # (only where nothing is frozen yet: what it freezes it unfreezes when the sweep ends)
-        frozen = freeze_design and gc.isenabled() and not gc.get_freeze_count()
         if frozen:
             gc.disable()
         try:
             with stop_requests(stop):  # its identification flights poll the stop request
                 controller = nominal_controller(spec)
         except KeyboardInterrupt:
-            if frozen:
-                gc.enable()
             if stop():
                 return False
             raise
-        except BaseException:
+        finally:
             if frozen:
+                if controller is not None:  # numba's objects and the design's last as long as the sweep
+                    gc.freeze()
                 gc.enable()
-            raise
-        if frozen:
-            gc.freeze()  # numba's objects and the design's: they last as long as the sweep
-            gc.enable()
         if timings is not None:
             timings["nominal_design_s"] = time.perf_counter() - t0
-    else:
-        frozen = False
 
     def handle(result):
         n = result[0] if columns is not None else len(result)
